@@ -1,0 +1,1 @@
+"""Benchmarks and the harness (issue 4). Speed goals live here, never in unit tests."""

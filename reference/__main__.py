@@ -1,0 +1,105 @@
+"""`python -m reference render [scene.toml] --out DIR`: reference render of a scene (the
+embedded default when no file is given), written as image.exr (linear), image.png (sRGB),
+status.png (colour-coded fates), status.exr (the Status codes as floats) and render.json
+(status counts, timing, provenance). Every file is written atomically."""
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import jax
+
+jax.config.update("jax_enable_x64", True)  # program entry: before any array exists
+
+
+def _provenance():
+    import importlib.metadata as md
+    import platform
+    import subprocess
+
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                                check=False, cwd=os.path.dirname(__file__)).stdout.strip()
+    except OSError:
+        commit = ""
+    versions = {}
+    for p in ("jax", "jaxlib", "diffrax", "equinox", "numpy", "OpenImageIO", "colour-science"):
+        try:
+            versions[p] = md.version(p)
+        except md.PackageNotFoundError:
+            versions[p] = None
+    return {"commit": commit or None, "versions": versions, "python": platform.python_version(),
+            "device": str(jax.devices()[0]), "device_kind": jax.devices()[0].device_kind,
+            "cpu_count": os.cpu_count()}
+
+
+def _write_json(path, obj):
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w") as f:
+        json.dump(obj, f, indent=2, sort_keys=True)
+        f.write("\n")
+    os.replace(tmp, path)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m reference", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("render", help="render a scene with the reference")
+    r.add_argument("scene", nargs="?", help="TOML scene file (default: the embedded scene)")
+    r.add_argument("--out", default="reports/out/demo", help="output folder")
+    r.add_argument("--formulation", default="elliptic",
+                   choices=("elliptic", "kerr_schild", "binet"))
+    r.add_argument("--rtol", type=float, default=1e-12, help="ODE formulations only")
+    r.add_argument("--width", type=int, help="override camera.width")
+    r.add_argument("--height", type=int, help="override camera.height")
+    r.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args(argv)
+
+    import dataclasses
+
+    import numpy as np
+
+    import reference
+    import scene as sc
+    from scene._io import status_image, write_image
+
+    try:
+        s = sc.load(args.scene) if args.scene else sc.default()
+        if args.width is not None or args.height is not None:
+            cam = dataclasses.replace(s.camera, width=args.width or s.camera.width,
+                                      height=args.height or s.camera.height)
+            s = dataclasses.replace(s, camera=cam)
+        cfg = reference.ReferenceConfig(formulation=args.formulation, rtol=args.rtol,
+                                        atol=args.rtol)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    os.makedirs(args.out, exist_ok=True)
+    t0 = time.perf_counter()
+    res = reference.render(s, cfg, progress=not args.no_progress)
+    dt = time.perf_counter() - t0
+    write_image(os.path.join(args.out, "image.exr"), np.asarray(res.colour))
+    write_image(os.path.join(args.out, "image.png"), np.asarray(res.colour))
+    write_image(os.path.join(args.out, "status.png"), status_image(np.asarray(res.status)))
+    write_image(os.path.join(args.out, "status.exr"), np.asarray(res.status, np.float32))
+    summary = {
+        "scene": s.name, "width": s.camera.width, "height": s.camera.height,
+        "config": dataclasses.asdict(cfg), "status_counts": res.counts(),
+        "seconds_including_compile": dt,
+        "max_steps_per_ray": int(np.max(res.steps)),
+        "max_null_residual": float(np.max(res.null_residual)),
+        "max_ang_mom_residual": float(np.max(res.ang_mom_residual)),
+        "provenance": _provenance(),
+    }
+    _write_json(os.path.join(args.out, "render.json"), summary)
+    print(f"{s.name}: {s.camera.width}x{s.camera.height} in {dt:.1f} s "
+          f"({args.formulation}); {res.counts()}; wrote {args.out}/image.exr, image.png, "
+          "status.png, status.exr, render.json")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

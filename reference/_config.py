@@ -1,0 +1,44 @@
+"""Static configuration of the reference renderer (STYLE §4): each distinct value compiles a
+new program."""
+
+import dataclasses
+
+FORMULATIONS = ("elliptic", "kerr_schild", "binet")
+SOLVERS = ("dopri8", "tsit5")
+
+
+@dataclasses.dataclass(frozen=True)
+class ReferenceConfig:
+    """formulation: "elliptic" (default; exact up to float64 rounding and the Carlson
+    series, fastest), "kerr_schild" (Hamiltonian null geodesics in Cartesian Kerr-Schild
+    coordinates, no symmetry used), or "binet" (3-D x'' = -(3/2) R L^2 x / r^5).
+    rtol/atol: diffrax PID tolerances of the ODE formulations. The defaults (1e-12) keep their
+    landing directions within 1e-10 rad of the elliptic ones on ordinary rays (measured in
+    tests/test_reference.py). max_steps: per ray. chunk: rays per vmapped batch (memory
+    bound; under vmap a batch runs as long as its slowest ray, so rays are sorted by impact
+    parameter before batching). far_factor: for r_sphere = inf the ODE formulations stop at
+    r_far = far_factor * max(r_obs, b, 10 R) and add the analytic tail (docs/physics.md §6)."""
+
+    formulation: str = "elliptic"
+    rtol: float = 1e-12
+    atol: float = 1e-12
+    solver: str = "dopri8"
+    max_steps: int = 20_000
+    chunk: int = 16_384
+    far_factor: float = 1e4
+
+    def __post_init__(self):
+        if self.formulation not in FORMULATIONS:
+            raise ValueError(f"formulation must be one of {FORMULATIONS}, got {self.formulation!r}.")
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {SOLVERS}, got {self.solver!r}.")
+        for name in ("rtol", "atol"):
+            v = getattr(self, name)
+            if not (isinstance(v, float) and 1e-15 <= v <= 1e-2):
+                raise ValueError(f"{name} must be a float in [1e-15, 1e-2], got {v!r}.")
+        for name, lo in (("max_steps", 16), ("chunk", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+                raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}.")
+        if not (isinstance(self.far_factor, float) and self.far_factor >= 1e3):
+            raise ValueError(f"far_factor must be a float >= 1e3, got {self.far_factor!r}.")

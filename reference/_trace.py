@@ -1,0 +1,190 @@
+"""trace_ray: one backward ray from its initial data to its fate (STYLE §5).
+
+Events (docs/physics.md §6): SPHERE when r reaches the target radius on the observer's side
+(root-found on the dense output); HOLE when r < r_trig while r decreases (inside 1.5 R an
+inward ray cannot turn, so it reaches the past horizon; r_trig drops below the sphere when the
+sphere lies between); ESCAPE when r > r_esc (observer outside the sphere: an outward ray
+beyond max(2 r_obs, 3R) never returns). Rays whose fate is known at the start
+(OTHER_UNIVERSE; HOLE for an inward ray already below r_trig) are not integrated: a cheap
+radial ray runs in their lane and their status is set directly. G = c = 1."""
+
+import diffrax
+import equinox as eqx
+import jax.numpy as jnp
+import optimistix as optx
+
+from scene import Status
+
+from . import _elliptic
+from ._config import ReferenceConfig
+from ._geodesic import binet_rhs, binet_velocity, hamiltonian, ks_rhs, ks_velocity
+from ._initial import Photon, photon
+
+
+class Ray(eqx.Module):
+    """Per-ray result; a leading batch axis under vmap."""
+
+    status: jnp.ndarray  # int32 Status
+    landing: jnp.ndarray  # (3,) unit direction of the landing point (global Cartesian)
+    dphi: jnp.ndarray  # swept orbital angle, windings included
+    impact: jnp.ndarray  # b = |L| / |E|
+    energy: jnp.ndarray  # E of the backward tangent (unit local energy at the observer)
+    steps: jnp.ndarray  # accepted solver steps (0 for the elliptic formulation)
+    null_residual: jnp.ndarray  # |2H| / (E^2 + |p|^2) (KS), |C - C0| / C0 (Binet) at the end
+    ang_mom_residual: jnp.ndarray  # ||L| - |L0|| / max(|L0|, |E| R)
+
+
+def _radii(r_obs, r_sphere, b, R, cfg):
+    finite = jnp.isfinite(r_sphere)
+    b_f = jnp.where(jnp.isfinite(b), b, 0.0)
+    r_far = cfg.far_factor * jnp.maximum(jnp.maximum(r_obs, b_f), 10.0 * R)
+    r_target = jnp.where(finite, r_sphere, r_far)
+    r_trig = jnp.where(r_obs < r_sphere, 1.5 * R, jnp.minimum(1.5 * R, 0.5 * (R + r_sphere)))
+    r_esc = jnp.where(r_obs > r_sphere, jnp.maximum(2.0 * r_obs, 3.0 * R), jnp.inf)
+    return r_target, r_trig, r_esc
+
+
+def _r(y):
+    return jnp.sqrt(jnp.sum(y[0:3] * y[0:3]))
+
+
+def _ev_sphere(t, y, args, **kw):
+    return args["side"] * (args["r_target"] - _r(y))
+
+
+def _ev_hole(t, y, args, **kw):
+    return (_r(y) < args["r_trig"]) & (jnp.dot(y[0:3], args["vel"](y, args)) < 0)
+
+
+def _ev_escape(t, y, args, **kw):
+    return _r(y) > args["r_esc"]
+
+
+def _tail(u_far, b, R):
+    """Swept angle from r_far to infinity: int_0^u du / sqrt(w^2 - u^2 + R u^3), w = 1/b, to
+    first order in R u (next term O(R^2 u^2 theta^3) < 1e-20 at b u <= 1e-4):
+    theta - (R w / 2)(sec theta + cos theta - 2), theta = arcsin(b u)."""
+    th = jnp.arcsin(jnp.minimum(b * u_far, 1.0))
+    w = 1.0 / jnp.maximum(b, 1e-300)
+    corr = jnp.where(b > 0, 0.5 * R * w * (1.0 / jnp.cos(th) + jnp.cos(th) - 2.0), 0.0)
+    return th - corr
+
+
+def _solve(rhs, velocity, y0, args, cfg: ReferenceConfig):
+    solver = diffrax.Dopri8() if cfg.solver == "dopri8" else diffrax.Tsit5()
+    args = dict(args, vel=velocity)
+    event = diffrax.Event(
+        (_ev_sphere, _ev_hole, _ev_escape),
+        root_finder=optx.Newton(rtol=1e-14, atol=1e-14),
+        direction=(False, None, None),
+    )
+    return diffrax.diffeqsolve(
+        diffrax.ODETerm(rhs), solver, t0=0.0, t1=1e30, dt0=None, y0=y0, args=args,
+        stepsize_controller=diffrax.PIDController(rtol=cfg.rtol, atol=cfg.atol),
+        event=event, max_steps=cfg.max_steps, throw=False,
+    )
+
+
+def _binet_y0(ph: Photon, R):
+    x = ph.x
+    r = jnp.sqrt(jnp.sum(x * x))
+    r_hat = x / r
+    Lm = jnp.sqrt(jnp.sum(ph.ang_mom ** 2))
+    hr = 1.0 - R / r
+    # Null condition in Schwarzschild r, phi: (dr/dl)^2 = E^2 - h L^2 / r^2, r dphi/dl = L/r.
+    vr = jnp.sqrt(jnp.maximum(ph.energy ** 2 - hr * Lm * Lm / (r * r), 0.0))
+    vr = jnp.where(ph.outward, vr, -vr)
+    v = vr * r_hat + (Lm / r) * ph.tangent
+    v = v / jnp.sqrt(jnp.sum(v * v))
+    return jnp.concatenate([x, v, jnp.zeros((1,))])
+
+
+def trace_ray(frame, x, direction, R, r_sphere, cfg: ReferenceConfig) -> Ray:
+    """Trace the backward ray of one rest-space direction (right, up, forward components).
+
+    frame: (4, 4) rows (u, e_right, e_up, e_forward) in Kerr-Schild components; x: (3,)
+    observer position; R, r_sphere: scalars (r_sphere may be inf)."""
+    ph = photon(frame, x, R, direction)
+    r_obs = jnp.sqrt(jnp.sum(x * x))
+    inside = r_obs < R
+    other = inside & (ph.energy <= 0)
+    b = ph.impact
+    r_target, r_trig, r_esc = _radii(r_obs, r_sphere, b, R, cfg)
+    trivial_hole = ~inside & (r_obs < r_trig) & ~ph.outward
+    E_abs = jnp.abs(ph.energy)
+    L0 = jnp.sqrt(jnp.sum(ph.ang_mom ** 2))
+
+    if cfg.formulation == "elliptic":
+        u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
+        b_e = jnp.where(jnp.isfinite(b), b, 1e300)
+        status, dphi = _elliptic.swept_angle(1.0 / r_obs, u_s, b_e, ph.outward, R)
+        r_hat = x / r_obs
+        landing = jnp.cos(dphi) * r_hat + jnp.sin(dphi) * ph.tangent
+        steps = jnp.zeros((), jnp.int32)
+        null_res = jnp.zeros(())
+        l_res = jnp.zeros(())
+    else:
+        # Lanes whose fate is already known run a cheap outward radial ray instead.
+        skip = other | trivial_hole
+        dummy = photon(frame, x, R, jnp.array([0.0, 0.0, -1.0]))
+        ph_run = jax_tree_where(skip, dummy, ph)
+        r_target, _, r_esc = _radii(r_obs, r_sphere, jnp.where(skip, 0.0, b), R, cfg)
+        side = jnp.where(r_obs < r_target, 1.0, -1.0)
+        args = {"R": R, "r_target": r_target, "r_trig": r_trig, "r_esc": r_esc, "side": side}
+        if cfg.formulation == "kerr_schild":
+            y0 = jnp.concatenate([x, ph_run.p[1:], jnp.zeros((1,))])
+            args["E"] = ph_run.energy
+            sol = _solve(ks_rhs, ks_velocity, y0, args, cfg)
+        else:
+            y0 = _binet_y0(ph_run, R)
+            args["L2"] = jnp.sum(jnp.cross(y0[0:3], y0[3:6]) ** 2)
+            sol = _solve(binet_rhs, binet_velocity, y0, args, cfg)
+        yf = sol.ys[-1]
+        reached, hole, esc = sol.event_mask
+        maxed = sol.result == diffrax.RESULTS.max_steps_reached
+        status = jnp.select([reached, hole, esc, maxed],
+                            [Status.SPHERE, Status.HOLE, Status.ESCAPE, Status.MAX_STEPS],
+                            Status.MAX_STEPS).astype(jnp.int32)
+        xf = yf[0:3]
+        rf_ = jnp.sqrt(jnp.sum(xf * xf))
+        r_hat_f = xf / rf_
+        vel = ks_velocity(yf, args) if cfg.formulation == "kerr_schild" else yf[3:6]
+        t_f = vel - jnp.dot(vel, r_hat_f) * r_hat_f
+        t_n = jnp.sqrt(jnp.sum(t_f * t_f))
+        t_f = jnp.where(t_n > 0, t_f / jnp.where(t_n > 0, t_n, 1.0), ph.tangent)
+        tail = jnp.where(jnp.isfinite(r_sphere), 0.0, _tail(1.0 / rf_, jnp.where(skip, 0.0, b), R))
+        landing = jnp.cos(tail) * r_hat_f + jnp.sin(tail) * t_f
+        dphi = yf[6] + tail
+        steps = sol.stats["num_steps"].astype(jnp.int32)
+        if cfg.formulation == "kerr_schild":
+            pf = yf[3:6]
+            Lf = jnp.sqrt(jnp.sum(jnp.cross(xf, pf) ** 2))
+            null_res = jnp.abs(2.0 * hamiltonian(xf, pf, ph_run.energy, R)) / (
+                ph_run.energy ** 2 + jnp.sum(pf * pf))
+            l_res = jnp.abs(Lf - jnp.sqrt(jnp.sum(ph_run.ang_mom ** 2))) / jnp.maximum(
+                jnp.sqrt(jnp.sum(ph_run.ang_mom ** 2)), jnp.abs(ph_run.energy) * R)
+        else:
+            v0, vf = y0[3:6], yf[3:6]
+            L2 = args["L2"]
+            c0 = jnp.sum(v0 * v0) - R * L2 / r_obs ** 3
+            cf = jnp.sum(vf * vf) - R * L2 / rf_ ** 3
+            null_res = jnp.abs(cf - c0) / jnp.sum(v0 * v0)
+            Lf = jnp.sqrt(jnp.sum(jnp.cross(xf, vf) ** 2))
+            l_res = jnp.abs(Lf - jnp.sqrt(L2)) / jnp.maximum(jnp.sqrt(L2), 1e-300)
+        status = jnp.where(skip, Status.HOLE, status).astype(jnp.int32)
+        null_res = jnp.where(skip, 0.0, null_res)
+        l_res = jnp.where(skip, 0.0, l_res)
+
+    status = jnp.where(other, Status.OTHER_UNIVERSE, status).astype(jnp.int32)
+    status = jnp.where(trivial_hole & ~other, Status.HOLE, status).astype(jnp.int32)
+    ok = status == Status.SPHERE
+    landing = jnp.where(ok, landing, jnp.zeros(3))
+    dphi = jnp.where(ok, dphi, 0.0)
+    return Ray(status=status, landing=landing, dphi=dphi, impact=b, energy=ph.energy,
+               steps=steps, null_residual=null_res, ang_mom_residual=l_res)
+
+
+def jax_tree_where(cond, a, b):
+    import jax
+
+    return jax.tree.map(lambda u, v: jnp.where(cond, u, v), a, b)

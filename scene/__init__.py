@@ -1,0 +1,30 @@
+"""Scene model shared by the reference and the fast path. G = c = 1; lengths in units of R."""
+
+from ._camera import Camera as Camera
+from ._camera import ndc as ndc
+from ._camera import pixel_directions as pixel_directions
+from ._observer import Observer as Observer
+from ._observer import canonic as canonic
+from ._observer import ef_inner as ef_inner
+from ._observer import fall as fall
+from ._observer import generic as generic
+from ._observer import orbit as orbit
+from ._observer import rain as rain
+from ._observer import radial_frame as radial_frame
+from ._observer import tetrad as tetrad
+from ._observer import tetrad_at as tetrad_at
+from ._scene import DEFAULT_TOML as DEFAULT_TOML
+from ._scene import Scene as Scene
+from ._scene import default as default
+from ._scene import from_dict as from_dict
+from ._scene import load as load
+from ._sky import Sky as Sky
+from ._sky import direction_to_uv as direction_to_uv
+from ._sky import load_texture as load_texture
+from ._sky import procedural_texture as procedural_texture
+from ._sky import sample as sample
+from ._spacetime import Schwarzschild as Schwarzschild
+from ._spacetime import critical_impact as critical_impact
+from ._spacetime import h as h
+from ._spacetime import photon_sphere as photon_sphere
+from ._status import Status as Status

@@ -1,0 +1,76 @@
+"""Pinhole camera in the observer's rest space (thesis §5.1). One implementation, used by both
+renderers.
+
+Pixel (i, j), i the column from the left and j the row from the top, has normalised device
+coordinates x = 2 (i + 1/2)/W - 1, y = 1 - 2 (j + 1/2)/H; x is scaled by the aspect W/H and
+both by tan(fov/2), fov being the vertical field of view. The ray (x, y, 1) in (right, up,
+forward) camera coordinates is rotated by roll (about forward), pitch (about right) and yaw
+(about up), in that order, into the observer's standard frame (right, up, forward).
+The thesis's polar form (atan2(y, x), arctan |(x, y)|) is the same direction.
+"""
+
+import math
+
+import equinox as eqx
+import jax.numpy as jnp
+
+
+class Camera(eqx.Module):
+    """Image size is static (it sizes arrays); angles are traced. Angles in degrees.
+
+    yaw > 0 turns the view toward the right, pitch > 0 up, roll > 0 turns the camera's right
+    axis toward its up axis (the image content turns clockwise)."""
+
+    width: int = eqx.field(static=True)
+    height: int = eqx.field(static=True)
+    fov_deg: jnp.ndarray = eqx.field(converter=jnp.asarray, default=60.0)
+    yaw_deg: jnp.ndarray = eqx.field(converter=jnp.asarray, default=0.0)
+    pitch_deg: jnp.ndarray = eqx.field(converter=jnp.asarray, default=0.0)
+    roll_deg: jnp.ndarray = eqx.field(converter=jnp.asarray, default=0.0)
+
+    def __check_init__(self):
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"camera.{name} must be an integer >= 1, got {v!r}.")
+        fov = float(self.fov_deg)
+        if not (math.isfinite(fov) and 0.0 < fov < 180.0):
+            raise ValueError(f"camera.fov_deg must lie in (0, 180) degrees (a pinhole camera "
+                             f"cannot see a half-space), got fov_deg={fov!r}.")
+        for name in ("yaw_deg", "pitch_deg", "roll_deg"):
+            v = float(getattr(self, name))
+            if not math.isfinite(v):
+                raise ValueError(f"camera.{name} must be finite, got {v!r}.")
+
+
+def _rotation(camera: Camera):
+    """Matrix taking camera (right, up, forward) components to standard-frame components."""
+    y, p, r = (jnp.deg2rad(a) for a in (camera.yaw_deg, camera.pitch_deg, camera.roll_deg))
+    cy, sy, cp, sp, cr, sr = jnp.cos(y), jnp.sin(y), jnp.cos(p), jnp.sin(p), jnp.cos(r), jnp.sin(r)
+    o, z = jnp.ones_like(cy), jnp.zeros_like(cy)
+    # Columns are the images of the right, up, forward axes.
+    yaw = jnp.array([[cy, z, sy], [z, o, z], [-sy, z, cy]])
+    pitch = jnp.array([[o, z, z], [z, cp, sp], [z, -sp, cp]])
+    roll = jnp.array([[cr, -sr, z], [sr, cr, z], [z, z, o]])
+    return yaw @ pitch @ roll
+
+
+def ndc(camera: Camera, dtype=None):
+    """Normalised device coordinates of the pixel centres, scaled by aspect and tan(fov/2):
+    returns (x, y), each (height, width)."""
+    dtype = dtype or camera.fov_deg.dtype
+    W, H = camera.width, camera.height
+    x = (2.0 * (jnp.arange(W, dtype=dtype) + 0.5) / W - 1.0) * (W / H)
+    y = 1.0 - 2.0 * (jnp.arange(H, dtype=dtype) + 0.5) / H
+    t = jnp.tan(jnp.deg2rad(camera.fov_deg.astype(dtype)) / 2)
+    X, Y = jnp.meshgrid(x * t, y * t)
+    return X, Y
+
+
+def pixel_directions(camera: Camera, dtype=None):
+    """Unit rest-space viewing directions, (height, width, 3), as (right, up, forward)
+    components of the observer's standard frame."""
+    X, Y = ndc(camera, dtype)
+    d = jnp.stack([X, Y, jnp.ones_like(X)], axis=-1)
+    d = d / jnp.linalg.norm(d, axis=-1, keepdims=True)
+    return d @ _rotation(camera).astype(d.dtype).T

@@ -1,0 +1,268 @@
+"""Instantaneous observers and their rest-space frames.
+
+G = c = 1; lengths in units of R. Components are given in ingoing Eddington-Finkelstein
+coordinates (v, r) plus orthonormal angular components (theta-hat, phi-hat), which are regular
+at r = R; `tetrad` returns Cartesian Kerr-Schild components (t, x, y, z), with t = v - r.
+theta is the latitude (thesis Def. 1). Derivations: docs/physics.md §2-§3.
+"""
+
+import math
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+_RADIAL_KINDS = ("canonic", "fall", "rain")
+_KINDS = _RADIAL_KINDS + ("orbit", "generic")
+
+
+def _unit_vectors(theta, phi, xp=jnp):
+    """Euclidean r-hat, theta-hat (north), phi-hat (east) at latitude theta, longitude phi."""
+    ct, st, cp, sp = xp.cos(theta), xp.sin(theta), xp.cos(phi), xp.sin(phi)
+    r_hat = xp.stack([ct * cp, ct * sp, st])
+    th_hat = xp.stack([-st * cp, -st * sp, ct])
+    ph_hat = xp.stack([-sp, cp, xp.zeros_like(sp)])
+    return r_hat, th_hat, ph_hat
+
+
+def ef_inner(a, b, h):
+    """<a, b> for vectors given as (v, r, theta-hat, phi-hat) components; ds^2 = -h dv^2 +
+    2 dv dr + r^2 dOmega^2, so g_vv = -h, g_vr = 1, g_rr = 0."""
+    return (-h * a[0] * b[0] + a[0] * b[1] + a[1] * b[0] + a[2] * b[2] + a[3] * b[3])
+
+
+class Observer(eqx.Module):
+    """An instantaneous observer: position and unit future-pointing 4-velocity.
+
+    r, theta (latitude), phi: position. u: 4-velocity as (v, r, theta-hat, phi-hat)
+    components. kind: which construction made it (static). Build with `canonic`, `fall`,
+    `rain`, `orbit` or `generic`, which validate; the raw constructor validates too.
+    """
+
+    r: jnp.ndarray = eqx.field(converter=jnp.asarray)
+    theta: jnp.ndarray = eqx.field(converter=jnp.asarray)
+    phi: jnp.ndarray = eqx.field(converter=jnp.asarray)
+    u: jnp.ndarray = eqx.field(converter=jnp.asarray)
+    R: jnp.ndarray = eqx.field(converter=jnp.asarray)
+    kind: str = eqx.field(static=True, default="generic")
+
+    def __check_init__(self):
+        r, R = float(self.r), float(self.R)
+        th, ph = float(self.theta), float(self.phi)
+        u = np.asarray(self.u, dtype=np.float64)
+        if self.kind not in _KINDS:
+            raise ValueError(f"observer.kind must be one of {_KINDS}, got {self.kind!r}.")
+        if not (math.isfinite(r) and r > 0):
+            raise ValueError(f"observer.r must be finite and > 0, got r={r!r} (r = 0 is the "
+                             "singularity, where nothing can be rendered).")
+        if not (math.isfinite(th) and -math.pi / 2 <= th <= math.pi / 2):
+            raise ValueError(f"observer.theta is a latitude and must lie in [-pi/2, pi/2], "
+                             f"got theta={th!r}.")
+        if not math.isfinite(ph):
+            raise ValueError(f"observer.phi must be finite, got phi={ph!r}.")
+        if u.shape != (4,) or not np.all(np.isfinite(u)):
+            raise ValueError(f"observer.u must be 4 finite components (v, r, th, ph), got {u!r}.")
+        hr = 1.0 - R / r
+        norm = -hr * u[0] ** 2 + 2 * u[0] * u[1] + u[2] ** 2 + u[3] ** 2
+        scale = max(1.0, float(np.max(np.abs(u))) ** 2)
+        # The norm is a sum of terms of size |u|^2; 1e-9 of that is far above rounding
+        # (1e-16) and far below any physically different state.
+        if abs(norm + 1.0) > 1e-9 * scale:
+            raise ValueError(f"observer 4-velocity must be unit timelike (<u,u> = -1), got "
+                             f"<u,u> = {norm!r} for u = {u.tolist()} at r = {r}.")
+        # Future-pointing: <u, T> < 0 with T the rain observer, future timelike for all r > 0.
+        a = math.sqrt(R / r)
+        rain = np.array([1.0 / (1.0 + a), -a, 0.0, 0.0])
+        if not ef_inner(u, rain, hr) < 0:
+            raise ValueError(f"observer 4-velocity must be future-pointing, got u = "
+                             f"{u.tolist()} at r = {r} (<u, u_rain> must be < 0).")
+        if self.kind == "canonic" and r == R:
+            raise ValueError(f"Canonic observer exactly on the horizon (r = R = {R}) is "
+                             "undefined because h(R) = 0. Use r = R*(1 + 1e-6) or "
+                             "R*(1 - 1e-6), or a falling observer, which is regular there.")
+        if not self.radial and r == R:
+            raise ValueError(f"An observer with angular motion exactly on the horizon (r = R "
+                             f"= {R}) has no frame in the thesis's construction (a boost from "
+                             "the canonic observer, undefined at r = R). Move it off r = R.")
+
+    @property
+    def radial(self) -> bool:
+        """True when the observer has no angular velocity (closed-form, horizon-regular frame)."""
+        if self.kind in _RADIAL_KINDS:
+            return True
+        u = np.asarray(self.u)
+        return bool(u[2] == 0 and u[3] == 0)
+
+    @property
+    def energy(self):
+        """Killing energy per unit mass E = -u_v = h u^v - u^r."""
+        return (1.0 - self.R / self.r) * self.u[0] - self.u[1]
+
+    def position(self):
+        """Cartesian position r * r-hat (Kerr-Schild x, y, z)."""
+        r_hat, _, _ = _unit_vectors(self.theta, self.phi)
+        return self.r * r_hat
+
+
+def _check_R(R):
+    R = float(R)
+    if not (math.isfinite(R) and R > 0):
+        raise ValueError(f"R must be finite and > 0, got R={R!r}.")
+    return R
+
+
+def _radial_u(E, u_r, r, R):
+    """4-velocity (v, r, 0, 0) of a radial observer with energy E and dr/dtau = u_r.
+    u^v = (E + u^r)/h rewritten as 1/(E - u^r), regular at h = 0 (docs/physics.md §2)."""
+    return [1.0 / (E - u_r), u_r, 0.0, 0.0]
+
+
+def canonic(r, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
+    """Thesis Def. 10: static e_t/sqrt(h) outside, -e_r sqrt(-h) inside; undefined at r = R."""
+    R = _check_R(R)
+    r = float(r)
+    if not (math.isfinite(r) and r > 0):
+        raise ValueError(f"observer.r must be finite and > 0, got r={r!r}.")
+    if r == R:
+        raise ValueError(f"Canonic observer exactly on the horizon (r = R = {R}) is undefined "
+                         "because h(R) = 0. Use r = R*(1 + 1e-6) or R*(1 - 1e-6), or a falling "
+                         "observer, which is regular there.")
+    hr = 1.0 - R / r
+    if hr > 0:
+        u = [1.0 / math.sqrt(hr), 0.0, 0.0, 0.0]
+    else:
+        u = _radial_u(0.0, -math.sqrt(-hr), r, R)
+    return Observer(r, theta, phi, u, R, kind="canonic")
+
+
+def fall(r, r_start, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
+    """Radial free fall from rest at r_start (thesis §6.2): E = sqrt(h(r_start)), falling in."""
+    R = _check_R(R)
+    r, r_start = float(r), float(r_start)
+    if not (math.isfinite(r_start) and r_start > R):
+        raise ValueError(f"observer.r_start must be finite and > R = {R} (free fall from rest "
+                         f"starts outside the horizon), got r_start={r_start!r}.")
+    if not (math.isfinite(r) and 0 < r <= r_start):
+        raise ValueError(f"observer.r must lie in (0, r_start] for free fall from rest at "
+                         f"r_start={r_start}, got r={r!r} (the observer falls inward).")
+    E = math.sqrt(1.0 - R / r_start)
+    # E^2 - h(r) = R/r - R/r_start, written without cancellation.
+    u_r = -math.sqrt(max(R / r - R / r_start, 0.0))
+    return Observer(r, theta, phi, _radial_u(E, u_r, r, R), R, kind="fall")
+
+
+def rain(r, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
+    """Radial free fall from rest at infinity: E = 1, dr/dtau = -sqrt(R/r)."""
+    R = _check_R(R)
+    r = float(r)
+    if not (math.isfinite(r) and r > 0):
+        raise ValueError(f"observer.r must be finite and > 0, got r={r!r}.")
+    return Observer(r, theta, phi, _radial_u(1.0, -math.sqrt(R / r), r, R), R, kind="rain")
+
+
+def orbit_position(psi, zeta):
+    """Unit position and unit direction of motion at orbital angle psi in the plane through
+    the x axis inclined by zeta to the equator (thesis §5.3: node at phi = 0)."""
+    pos = np.array([math.cos(psi), math.sin(psi) * math.cos(zeta), math.sin(psi) * math.sin(zeta)])
+    vel = np.array([-math.sin(psi), math.cos(psi) * math.cos(zeta), math.cos(psi) * math.sin(zeta)])
+    return pos, vel
+
+
+def orbit(r, psi, zeta, r_turn, L, *, outgoing=False, R=1.0) -> Observer:
+    """Geodesic observer with specific angular momentum L in the orbit plane of inclination zeta
+    (thesis §5.3, §6.4), at radius r and orbital angle psi, with r' = 0 at r_turn (so that
+    E^2 = h(r_turn)(1 + L^2/r_turn^2)). outgoing selects the sign of dr/dtau."""
+    R = _check_R(R)
+    r, psi, zeta, r_turn, L = map(float, (r, psi, zeta, r_turn, L))
+    for name, val in (("r", r), ("psi", psi), ("zeta", zeta), ("r_turn", r_turn), ("L", L)):
+        if not math.isfinite(val):
+            raise ValueError(f"observer.{name} must be finite, got {val!r}.")
+    if not r_turn > R:
+        raise ValueError(f"observer.r_turn must be > R = {R} (the orbit starts at rest in r "
+                         f"outside the horizon, thesis §6.4), got r_turn={r_turn}.")
+    if not r > 0:
+        raise ValueError(f"observer.r must be > 0, got r={r}.")
+    E2 = (1.0 - R / r_turn) * (1.0 + L * L / (r_turn * r_turn))
+    V = (1.0 - R / r) * (1.0 + L * L / (r * r))
+    if E2 - V < -1e-12 * max(1.0, E2):
+        raise ValueError(f"observer at r={r} is not reachable on the orbit with r_turn={r_turn}, "
+                         f"L={L}: E^2 = {E2} < V_eff(r) = {V} (the rule is E^2 >= h(r)(1+L^2/r^2)).")
+    if r < R and outgoing:
+        raise ValueError(f"observer.outgoing=True at r={r} < R: inside the horizon every "
+                         "observer moves to smaller r.")
+    E = math.sqrt(E2)
+    u_r = math.sqrt(max(E2 - V, 0.0)) * (1.0 if outgoing else -1.0)
+    pos, vel = orbit_position(psi, zeta)
+    theta = math.asin(max(-1.0, min(1.0, pos[2])))
+    phi = math.atan2(pos[1], pos[0])
+    _, th_hat, ph_hat = _unit_vectors(theta, phi, xp=np)
+    u_tan = L / r
+    # u^v from E = h u^v - u^r; for u^r < 0 use the form regular at h = 0.
+    hr = 1.0 - R / r
+    if u_r < 0 or hr == 0:
+        u_v = (1.0 + L * L / (r * r)) / (E - u_r)
+    else:
+        u_v = (E + u_r) / hr
+    u = [u_v, u_r, u_tan * float(vel @ th_hat), u_tan * float(vel @ ph_hat)]
+    return Observer(r, theta, phi, u, R, kind="orbit")
+
+
+def generic(r, theta, phi, u, *, R=1.0) -> Observer:
+    """Any observer from its 4-velocity components (v, r, theta-hat, phi-hat)."""
+    return Observer(float(r), float(theta), float(phi), [float(x) for x in u], _check_R(R),
+                    kind="generic")
+
+
+def _ef_to_ks(a, r_hat, th_hat, ph_hat):
+    """(v, r, th-hat, ph-hat) components -> Cartesian Kerr-Schild (t, x, y, z); t = v - r."""
+    spatial = a[1] * r_hat + a[2] * th_hat + a[3] * ph_hat
+    return jnp.concatenate([jnp.reshape(a[0] - a[1], (1,)), spatial])
+
+
+def radial_frame(E, u_r):
+    """4-velocity and outward unit vector, (v, r, th, ph) components, of a radial observer with
+    Killing energy E and dr/dtau = u_r: u = (w, u_r), e_out = (w, E), w = 1/(E - u_r). The
+    form (E + u_r)/h of u^v is rewritten so that nothing divides by h (docs/physics.md §2)."""
+    w = 1.0 / (E - u_r)
+    zero = jnp.zeros_like(w)
+    return jnp.stack([w, u_r, zero, zero]), jnp.stack([w, E, zero, zero])
+
+
+def tetrad(observer: Observer, radial: bool | None = None):
+    """Observer 4-velocity and standard rest-space frame (thesis Remark 3), in Kerr-Schild
+    Cartesian contravariant components: rows (u, e_right, e_up, e_forward), shape (4, 4).
+
+    At zero yaw/pitch/roll, forward is the direction of the centre (Def. 13) and up the
+    projection of +theta-hat. Radial observers (canonic, fall, rain) use the closed form,
+    regular at r = R; others the pure boost of the canonic frame (thesis §5.3), which is what
+    the thesis's rotation-aberration-rotation pipeline implements.
+    """
+    if radial is None:
+        radial = observer.radial
+    return tetrad_at(observer.r, observer.theta, observer.phi, observer.u, observer.R, radial)
+
+
+def tetrad_at(r, theta, phi, u, R, radial: bool):
+    """`tetrad` from raw arrays (traceable, vmappable); radial is static."""
+    hr = 1.0 - R / r
+    r_hat, th_hat, ph_hat = _unit_vectors(theta, phi)
+    zero = jnp.zeros_like(r)
+    one = jnp.ones_like(r)
+    e_th = jnp.stack([zero, zero, one, zero])
+    e_ph = jnp.stack([zero, zero, zero, one])
+    if radial:
+        uu, e_out = radial_frame(hr * u[0] - u[1], u[1])
+    else:
+        s = jnp.sqrt(jnp.abs(hr))
+        outside = hr > 0
+        O = jnp.where(outside, jnp.stack([1 / s, zero, zero, zero]), jnp.stack([1 / s, -s, zero, zero]))
+        N = jnp.where(outside, jnp.stack([1 / s, s, zero, zero]), jnp.stack([1 / s, zero, zero, zero]))
+        gamma = -ef_inner(u, O, hr)
+
+        def boost(e):
+            return e + ef_inner(u, e, hr) / (1.0 + gamma) * (u + O)
+
+        e_out, e_th, e_ph = boost(N), boost(e_th), boost(e_ph)
+        uu = u
+    rows = [_ef_to_ks(v, r_hat, th_hat, ph_hat) for v in (uu, e_ph, e_th, -e_out)]
+    return jnp.stack(rows)

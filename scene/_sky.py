@@ -1,0 +1,128 @@
+"""The static sky sphere (thesis §1.1, §5.1): radius r_sphere centred on the hole (inf: the
+asymptotic direction), painted with an equirectangular texture.
+
+Texture layout: (height, width, 3) linear RGB float32; column 0 starts at longitude -pi and
+columns advance eastward; row 0 is latitude +pi/2 (north). Texel centres sit at
+((i + 1/2)/W * 2pi - pi, pi/2 - (j + 1/2)/H * pi). Sampling is bilinear, periodic in
+longitude and clamped in latitude.
+"""
+
+import math
+import os
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+
+class Sky(eqx.Module):
+    r_sphere: jnp.ndarray = eqx.field(converter=jnp.asarray)
+    texture: jnp.ndarray = eqx.field(converter=jnp.asarray)
+
+    def __check_init__(self):
+        r = float(self.r_sphere)
+        if math.isnan(r) or not r > 0:
+            raise ValueError(f"sky.r_sphere must be > 0 or inf, got r_sphere={r!r}.")
+        t = self.texture
+        if t.ndim != 3 or t.shape[2] != 3 or t.shape[0] < 2 or t.shape[1] < 2:
+            raise ValueError(f"sky texture must have shape (height >= 2, width >= 2, 3), got "
+                             f"{tuple(t.shape)}.")
+
+
+def procedural_texture(width: int = 2048, height: int = 1024, seed: int = 7) -> np.ndarray:
+    """Deterministic default sky: a colour per octant (signs of x, y, z), a 15-degree
+    latitude/longitude grid, the equator and prime meridian brighter, and a star field.
+    Linear RGB, float32, (height, width, 3)."""
+    lon = (np.arange(width) + 0.5) / width * 2 * np.pi - np.pi
+    lat = np.pi / 2 - (np.arange(height) + 0.5) / height * np.pi
+    LON, LAT = np.meshgrid(lon, lat)
+    x, y, z = np.cos(LAT) * np.cos(LON), np.cos(LAT) * np.sin(LON), np.sin(LAT)
+    octant = (x > 0).astype(int) * 4 + (y > 0).astype(int) * 2 + (z > 0).astype(int)
+    palette = np.array([
+        [0.05, 0.05, 0.25], [0.25, 0.05, 0.05], [0.05, 0.20, 0.05], [0.20, 0.20, 0.02],
+        [0.18, 0.02, 0.20], [0.02, 0.18, 0.20], [0.22, 0.10, 0.02], [0.10, 0.10, 0.10],
+    ], dtype=np.float64)
+    img = palette[octant]
+    step = np.deg2rad(15.0)
+    lw = 1.5 * np.pi / height  # line half-width: 1.5 texels of latitude
+    d_lat = np.abs((LAT + step / 2) % step - step / 2)
+    d_lon = np.abs((LON + step / 2) % step - step / 2) * np.maximum(np.cos(LAT), 1e-3)
+    grid = (d_lat < lw) | (d_lon < lw)
+    img = np.where(grid[..., None], 0.6, img)
+    major = (np.abs(LAT) < 2 * lw) | ((np.abs(LON) < 2 * lw / np.maximum(np.cos(LAT), 1e-3))
+                                      & (np.abs(LAT) < np.pi / 2 - 0.05))
+    img = np.where(major[..., None], np.array([1.0, 0.9, 0.3]), img)
+    rng = np.random.default_rng(seed)
+    n_stars = width * height // 400
+    # Uniform on the sphere: latitude from arcsin of a uniform variate.
+    s_lat = np.arcsin(rng.uniform(-1, 1, n_stars))
+    s_lon = rng.uniform(-np.pi, np.pi, n_stars)
+    s_b = rng.uniform(0.5, 4.0, n_stars) ** 2
+    col = ((s_lon + np.pi) / (2 * np.pi) * width).astype(int) % width
+    row = np.clip(((np.pi / 2 - s_lat) / np.pi * height).astype(int), 0, height - 1)
+    img[row, col] = np.maximum(img[row, col], s_b[:, None] * np.array([1.0, 0.95, 0.9]))
+    return img.astype(np.float32)
+
+
+def load_texture(path: str) -> np.ndarray:
+    """Read an equirectangular texture with OpenImageIO as linear float RGB (h, w, 3).
+
+    8-bit and 16-bit integer files (PNG, JPEG, TIFF) are taken as sRGB-encoded and decoded to
+    linear with colour-science; float files (EXR, HDR) are taken as linear."""
+    if not os.path.isfile(path):
+        raise ValueError(f"sky.texture: no such file {path!r}.")
+    import OpenImageIO as oiio  # imported here: renderers run where only JAX is installed
+
+    inp = oiio.ImageInput.open(path)
+    if inp is None:
+        raise ValueError(f"sky.texture: OpenImageIO cannot read {path!r}: {oiio.geterror()}")
+    try:
+        spec = inp.spec()
+        pixels = inp.read_image(0, 0, 0, spec.nchannels, "float")
+        fmt = str(spec.format)
+    finally:
+        inp.close()
+    if pixels is None:
+        raise ValueError(f"sky.texture: could not decode {path!r}: {oiio.geterror()}")
+    arr = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
+    if spec.nchannels == 1 or spec.nchannels == 2:
+        arr = np.repeat(arr[..., :1], 3, axis=-1)
+    elif spec.nchannels >= 3:
+        arr = arr[..., :3]
+    if arr.shape[0] < 2 or arr.shape[1] < 2:
+        raise ValueError(f"sky.texture {path!r} is {arr.shape[1]}x{arr.shape[0]}; it needs at "
+                         "least 2x2 texels.")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"sky.texture {path!r} holds NaN or Inf texels.")
+    if fmt in ("uint8", "uint16", "int8", "int16"):
+        import colour
+
+        arr = colour.cctf_decoding(arr, function="sRGB").astype(np.float32)
+    return arr
+
+
+def direction_to_uv(direction):
+    """Unit direction (..., 3) -> (longitude, latitude) in radians."""
+    x, y, z = direction[..., 0], direction[..., 1], direction[..., 2]
+    lon = jnp.arctan2(y, x)
+    lat = jnp.arctan2(z, jnp.hypot(x, y))
+    return lon, lat
+
+
+def sample(texture, direction):
+    """Bilinear texture lookup at unit directions (..., 3) -> linear RGB (..., 3)."""
+    H, W = texture.shape[0], texture.shape[1]
+    lon, lat = direction_to_uv(direction)
+    fx = (lon + jnp.pi) / (2 * jnp.pi) * W - 0.5
+    fy = (jnp.pi / 2 - lat) / jnp.pi * H - 0.5
+    x0 = jnp.floor(fx)
+    y0 = jnp.floor(fy)
+    tx = (fx - x0)[..., None].astype(texture.dtype)
+    ty = (fy - y0)[..., None].astype(texture.dtype)
+    x0i = x0.astype(jnp.int32) % W
+    x1i = (x0i + 1) % W
+    y0i = jnp.clip(y0.astype(jnp.int32), 0, H - 1)
+    y1i = jnp.clip(y0.astype(jnp.int32) + 1, 0, H - 1)
+    c00, c01 = texture[y0i, x0i], texture[y0i, x1i]
+    c10, c11 = texture[y1i, x0i], texture[y1i, x1i]
+    return (c00 * (1 - tx) + c01 * tx) * (1 - ty) + (c10 * (1 - tx) + c11 * tx) * ty
