@@ -65,9 +65,11 @@ class Observer(eqx.Module):
         hr = 1.0 - R / r
         norm = -hr * u[0] ** 2 + 2 * u[0] * u[1] + u[2] ** 2 + u[3] ** 2
         scale = max(1.0, float(np.max(np.abs(u))) ** 2)
-        # The norm is a sum of terms of size |u|^2; 1e-9 of that is far above rounding
-        # (1e-16) and far below any physically different state.
-        if abs(norm + 1.0) > 1e-9 * scale:
+        # The norm is a sum of terms of size |u|^2; 1e-9 of that is far above float64
+        # rounding (1e-16) and far below any physically different state. Without x64 the
+        # components are stored in float32, whose rounding (6e-8) sets the bound instead.
+        tol = max(1e-9, 50 * float(np.finfo(np.asarray(self.u).dtype).eps))
+        if abs(norm + 1.0) > tol * scale:
             raise ValueError(f"observer 4-velocity must be unit timelike (<u,u> = -1), got "
                              f"<u,u> = {norm!r} for u = {u.tolist()} at r = {r}.")
         # Future-pointing: <u, T> < 0 with T the rain observer, future timelike for all r > 0.
