@@ -19,8 +19,13 @@ def time_calls(fn, repeats: int = 3) -> dict:
         t0 = time.perf_counter()
         out = jax.block_until_ready(fn())
         runs.append(time.perf_counter() - t0)
-    return {"first_call_s": first, "warm_median_s": statistics.median(runs),
-            "warm_min_s": min(runs), "warm_runs_s": runs, "result": out}
+    return {
+        "first_call_s": first,
+        "warm_median_s": statistics.median(runs),
+        "warm_min_s": min(runs),
+        "warm_runs_s": runs,
+        "result": out,
+    }
 
 
 def provenance() -> dict:
@@ -29,8 +34,13 @@ def provenance() -> dict:
     import subprocess
 
     try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                                check=False, cwd=os.path.dirname(__file__)).stdout.strip()
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=False,
+            cwd=os.path.dirname(__file__),
+        ).stdout.strip()
     except OSError:
         commit = ""
     versions = {}
@@ -40,10 +50,16 @@ def provenance() -> dict:
         except md.PackageNotFoundError:
             versions[p] = None
     dev = jax.devices()[0]
-    return {"commit": commit or None, "versions": versions, "python": platform.python_version(),
-            "device": str(dev), "device_kind": dev.device_kind, "platform": dev.platform,
-            "cpu_count": os.cpu_count(),
-            "compilation_cache": bool(jax.config.jax_compilation_cache_dir)}
+    return {
+        "commit": commit or None,
+        "versions": versions,
+        "python": platform.python_version(),
+        "device": str(dev),
+        "device_kind": dev.device_kind,
+        "platform": dev.platform,
+        "cpu_count": os.cpu_count(),
+        "compilation_cache": bool(jax.config.jax_compilation_cache_dir),
+    }
 
 
 def write_json(path: str, obj) -> None:

@@ -36,49 +36,83 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     s = sc.default()
-    s = dataclasses.replace(s, camera=dataclasses.replace(s.camera, width=args.width,
-                                                          height=args.height))
+    s = dataclasses.replace(
+        s, camera=dataclasses.replace(s.camera, width=args.width, height=args.height)
+    )
     frame, x = sc.tetrad(s.observer), s.observer.position()
     dirs = np.asarray(sc.pixel_directions(s.camera, np.float64)).reshape(-1, 3)
     rng = np.random.default_rng(0)
     sample = dirs[rng.choice(dirs.shape[0], size=min(args.sample, dirs.shape[0]), replace=False)]
-    result = {"scene": s.name, "width": args.width, "height": args.height,
-              "provenance": provenance(), "formulations": {}}
+    result = {
+        "scene": s.name,
+        "width": args.width,
+        "height": args.height,
+        "provenance": provenance(),
+        "formulations": {},
+    }
 
     # 1. Full frame with the default formulation.
     cfg = ReferenceConfig()
     t = time_calls(lambda: reference.render(s, cfg).status, repeats=args.repeats)
-    result["frame"] = {"formulation": cfg.formulation, "config": dataclasses.asdict(cfg),
-                       "first_call_s": t["first_call_s"], "warm_median_s": t["warm_median_s"],
-                       "warm_runs_s": t["warm_runs_s"], "budget_s": 60.0,
-                       "within_budget": t["warm_median_s"] <= 60.0}
-    print(f"frame {args.width}x{args.height} elliptic: first {t['first_call_s']:.1f} s, "
-          f"warm median {t['warm_median_s']:.1f} s")
+    result["frame"] = {
+        "formulation": cfg.formulation,
+        "config": dataclasses.asdict(cfg),
+        "first_call_s": t["first_call_s"],
+        "warm_median_s": t["warm_median_s"],
+        "warm_runs_s": t["warm_runs_s"],
+        "budget_s": 60.0,
+        "within_budget": t["warm_median_s"] <= 60.0,
+    }
+    print(
+        f"frame {args.width}x{args.height} elliptic: first {t['first_call_s']:.1f} s, "
+        f"warm median {t['warm_median_s']:.1f} s"
+    )
 
     # 2. Each formulation on the sample: rays/s, steps per ray, error against the elliptic.
     ell = reference.trace_directions(frame, x, sample, s.R, s.r_sphere, cfg)
-    tight = reference.trace_directions(frame, x, sample, s.R, s.r_sphere,
-                                       ReferenceConfig(formulation="kerr_schild", rtol=1e-14,
-                                                       atol=1e-14))
+    tight = reference.trace_directions(
+        frame,
+        x,
+        sample,
+        s.R,
+        s.r_sphere,
+        ReferenceConfig(formulation="kerr_schild", rtol=1e-14, atol=1e-14),
+    )
     ok = (ell.status == Status.SPHERE) & (tight.status == Status.SPHERE)
     err_e = _angle(ell.landing[ok], tight.landing[ok])
     result["frame"]["max_error_rad_vs_kerr_schild_1e-14"] = float(err_e.max())
-    result["frame"]["status_mismatches_vs_kerr_schild_1e-14"] = int(np.sum(ell.status != tight.status))
-    print(f"elliptic vs Kerr-Schild(1e-14) on {len(sample)} rays: max {err_e.max():.2e} rad, "
-          f"{int(np.sum(ell.status != tight.status))} status mismatches")
-    for form, rtol in (("elliptic", None), ("kerr_schild", 1e-12), ("binet", 1e-12),
-                       ("kerr_schild", 1e-10), ("binet", 1e-10)):
-        c = ReferenceConfig(formulation=form) if rtol is None else ReferenceConfig(
-            formulation=form, rtol=rtol, atol=rtol)
-        t = time_calls(lambda c=c: reference.trace_directions(frame, x, sample, s.R, s.r_sphere,
-                                                              c).status, repeats=args.repeats)
+    result["frame"]["status_mismatches_vs_kerr_schild_1e-14"] = int(
+        np.sum(ell.status != tight.status)
+    )
+    print(
+        f"elliptic vs Kerr-Schild(1e-14) on {len(sample)} rays: max {err_e.max():.2e} rad, "
+        f"{int(np.sum(ell.status != tight.status))} status mismatches"
+    )
+    for form, rtol in (
+        ("elliptic", None),
+        ("kerr_schild", 1e-12),
+        ("binet", 1e-12),
+        ("kerr_schild", 1e-10),
+        ("binet", 1e-10),
+    ):
+        c = (
+            ReferenceConfig(formulation=form)
+            if rtol is None
+            else ReferenceConfig(formulation=form, rtol=rtol, atol=rtol)
+        )
+        t = time_calls(
+            lambda c=c: reference.trace_directions(frame, x, sample, s.R, s.r_sphere, c).status,
+            repeats=args.repeats,
+        )
         ray = reference.trace_directions(frame, x, sample, s.R, s.r_sphere, c)
         both = (ray.status == Status.SPHERE) & (tight.status == Status.SPHERE)
         err = _angle(ray.landing[both], tight.landing[both])
         key = form if rtol is None else f"{form}@{rtol:g}"
         result["formulations"][key] = {
-            "rays": len(sample), "rays_per_s": len(sample) / t["warm_median_s"],
-            "first_call_s": t["first_call_s"], "warm_median_s": t["warm_median_s"],
+            "rays": len(sample),
+            "rays_per_s": len(sample) / t["warm_median_s"],
+            "first_call_s": t["first_call_s"],
+            "warm_median_s": t["warm_median_s"],
             "steps_per_ray_mean": float(np.mean(ray.steps)),
             "steps_per_ray_max": int(np.max(ray.steps)),
             "max_error_rad_vs_kerr_schild_1e-14": float(err.max()),
@@ -86,8 +120,11 @@ def main(argv=None) -> int:
             "status_mismatches": int(np.sum(ray.status != tight.status)),
         }
         r = result["formulations"][key]
-        print(f"{key:20s} {r['rays_per_s']:10.0f} rays/s  steps/ray {r['steps_per_ray_mean']:6.1f}"
-              f" (max {r['steps_per_ray_max']})  max err {r['max_error_rad_vs_kerr_schild_1e-14']:.1e}")
+        print(
+            f"{key:20s} {r['rays_per_s']:10.0f} rays/s  steps/ray {r['steps_per_ray_mean']:6.1f}"
+            f" (max {r['steps_per_ray_max']})  max err "
+            f"{r['max_error_rad_vs_kerr_schild_1e-14']:.1e}"
+        )
     path = os.path.join(args.out, "reference.json")
     write_json(path, result)
     print(f"wrote {path}")

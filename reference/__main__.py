@@ -20,8 +20,13 @@ def _provenance():
     import subprocess
 
     try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                                check=False, cwd=os.path.dirname(__file__)).stdout.strip()
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=False,
+            cwd=os.path.dirname(__file__),
+        ).stdout.strip()
     except OSError:
         commit = ""
     versions = {}
@@ -30,9 +35,14 @@ def _provenance():
             versions[p] = md.version(p)
         except md.PackageNotFoundError:
             versions[p] = None
-    return {"commit": commit or None, "versions": versions, "python": platform.python_version(),
-            "device": str(jax.devices()[0]), "device_kind": jax.devices()[0].device_kind,
-            "cpu_count": os.cpu_count()}
+    return {
+        "commit": commit or None,
+        "versions": versions,
+        "python": platform.python_version(),
+        "device": str(jax.devices()[0]),
+        "device_kind": jax.devices()[0].device_kind,
+        "cpu_count": os.cpu_count(),
+    }
 
 
 def _write_json(path, obj):
@@ -44,14 +54,18 @@ def _write_json(path, obj):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m reference", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="python -m reference",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("render", help="render a scene with the reference")
     r.add_argument("scene", nargs="?", help="TOML scene file (default: the embedded scene)")
     r.add_argument("--out", default="reports/out/demo", help="output folder")
-    r.add_argument("--formulation", default="elliptic",
-                   choices=("elliptic", "kerr_schild", "binet"))
+    r.add_argument(
+        "--formulation", default="elliptic", choices=("elliptic", "kerr_schild", "binet")
+    )
     r.add_argument("--rtol", type=float, default=1e-12, help="ODE formulations only")
     r.add_argument("--width", type=int, help="override camera.width")
     r.add_argument("--height", type=int, help="override camera.height")
@@ -69,11 +83,13 @@ def main(argv=None) -> int:
     try:
         s = sc.load(args.scene) if args.scene else sc.default()
         if args.width is not None or args.height is not None:
-            cam = dataclasses.replace(s.camera, width=args.width or s.camera.width,
-                                      height=args.height or s.camera.height)
+            cam = dataclasses.replace(
+                s.camera, width=args.width or s.camera.width, height=args.height or s.camera.height
+            )
             s = dataclasses.replace(s, camera=cam)
-        cfg = reference.ReferenceConfig(formulation=args.formulation, rtol=args.rtol,
-                                        atol=args.rtol)
+        cfg = reference.ReferenceConfig(
+            formulation=args.formulation, rtol=args.rtol, atol=args.rtol
+        )
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -86,8 +102,11 @@ def main(argv=None) -> int:
     write_image(os.path.join(args.out, "status.png"), status_image(np.asarray(res.status)))
     write_image(os.path.join(args.out, "status.exr"), np.asarray(res.status, np.float32))
     summary = {
-        "scene": s.name, "width": s.camera.width, "height": s.camera.height,
-        "config": dataclasses.asdict(cfg), "status_counts": res.counts(),
+        "scene": s.name,
+        "width": s.camera.width,
+        "height": s.camera.height,
+        "config": dataclasses.asdict(cfg),
+        "status_counts": res.counts(),
         "seconds_including_compile": dt,
         "max_steps_per_ray": int(np.max(res.steps)),
         "max_null_residual": float(np.max(res.null_residual)),
@@ -95,9 +114,11 @@ def main(argv=None) -> int:
         "provenance": _provenance(),
     }
     _write_json(os.path.join(args.out, "render.json"), summary)
-    print(f"{s.name}: {s.camera.width}x{s.camera.height} in {dt:.1f} s "
-          f"({args.formulation}); {res.counts()}; wrote {args.out}/image.exr, image.png, "
-          "status.png, status.exr, render.json")
+    print(
+        f"{s.name}: {s.camera.width}x{s.camera.height} in {dt:.1f} s "
+        f"({args.formulation}); {res.counts()}; wrote {args.out}/image.exr, image.png, "
+        "status.png, status.exr, render.json"
+    )
     return 0
 
 

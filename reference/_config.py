@@ -29,7 +29,9 @@ class ReferenceConfig:
 
     def __post_init__(self):
         if self.formulation not in FORMULATIONS:
-            raise ValueError(f"formulation must be one of {FORMULATIONS}, got {self.formulation!r}.")
+            raise ValueError(
+                f"formulation must be one of {FORMULATIONS}, got {self.formulation!r}."
+            )
         if self.solver not in SOLVERS:
             raise ValueError(f"solver must be one of {SOLVERS}, got {self.solver!r}.")
         for name in ("rtol", "atol"):

@@ -86,19 +86,22 @@ def swept_angle(u_obs, u_sphere, b, outward, R):
     c_st = jnp.where(outward, jnp.where(us < uo, S, X), jnp.where(uo < us, S, H))
     c_l1 = (jnp.minimum(us, uo), jnp.maximum(us, uo))
     # Outer region (u <= u2).
-    o_st = jnp.where(outward, jnp.where(us < uo, S, X),
-                     jnp.where(us <= u2r, S, X))
+    o_st = jnp.where(outward, jnp.where(us < uo, S, X), jnp.where(us <= u2r, S, X))
     o_in_direct = ~outward & (uo < us) & (us <= u2r)
-    o_l1 = (jnp.where(outward | o_in_direct, jnp.minimum(us, uo), uo),
-            jnp.where(outward | o_in_direct, jnp.maximum(us, uo), u2r))
+    o_l1 = (
+        jnp.where(outward | o_in_direct, jnp.minimum(us, uo), uo),
+        jnp.where(outward | o_in_direct, jnp.maximum(us, uo), u2r),
+    )
     o_l2 = (jnp.where(~outward & (us < uo), us, zero), jnp.where(~outward & (us < uo), u2r, zero))
     # Inner region (u >= u3).
     i_hit_direct = outward & (us >= u3r) & (us < uo)
     i_hit_turn = outward & (us > uo)
     i_in_hit = ~outward & (uo < us)
     i_st = jnp.where(i_hit_direct | i_hit_turn | i_in_hit, S, H)
-    i_l1 = (jnp.where(i_hit_direct, us, jnp.where(i_hit_turn, u3r, uo)),
-            jnp.where(i_hit_direct, uo, jnp.where(i_hit_turn, uo, jnp.where(i_in_hit, us, uo))))
+    i_l1 = (
+        jnp.where(i_hit_direct, us, jnp.where(i_hit_turn, u3r, uo)),
+        jnp.where(i_hit_direct, uo, jnp.where(i_hit_turn, uo, jnp.where(i_in_hit, us, uo))),
+    )
     i_l2 = (jnp.where(i_hit_turn, u3r, zero), jnp.where(i_hit_turn, us, zero))
 
     status = jnp.where(outer, o_st, jnp.where(inner, i_st, c_st))
@@ -117,7 +120,8 @@ def swept_angle(u_obs, u_sphere, b, outward, R):
         return jnp.where(outer, _leg(y, x, rts, signs_outer, R), _leg(y, x, rts, signs_other, R))
 
     dphi = leg(y1, x1) + leg(y2, x2)
-    # b -> 0 (radial rays): dphi = int b du / sqrt(1 - b^2 u^2 + R b^2 u^3) = b |du| (1 + O(b^2 u^2)).
+    # b -> 0 (radial rays): dphi = int b du / sqrt(1 - b^2 u^2 + R b^2 u^3)
+    #                           = b |du| (1 + O(b^2 u^2)).
     small = b < 1e-6 * R
     dphi = jnp.where(small, b * jnp.abs(x1 - y1), dphi)
     return status.astype(jnp.int32), dphi

@@ -53,8 +53,9 @@ def photon(frame, x, R, direction):
     t = k[1:] - kr * r_hat
     tn = jnp.sqrt(jnp.sum(t * t))
     # Radial rays (L = 0) have no plane; any perpendicular unit vector serves (dphi = 0).
-    alt = jnp.cross(r_hat, jnp.where(jnp.abs(r_hat[2]) < 0.9, jnp.array([0.0, 0, 1]),
-                                     jnp.array([1.0, 0, 0])))
+    alt = jnp.cross(
+        r_hat, jnp.where(jnp.abs(r_hat[2]) < 0.9, jnp.array([0.0, 0, 1]), jnp.array([1.0, 0, 0]))
+    )
     alt = alt / jnp.sqrt(jnp.sum(alt * alt))
     tangent = jnp.where(tn > 1e-300, t / jnp.where(tn > 1e-300, tn, 1.0), alt)
     return Photon(x=x, k=k, p=p, energy=E, ang_mom=L, impact=b, outward=kr >= 0, tangent=tangent)

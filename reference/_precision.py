@@ -5,5 +5,7 @@ import jax.numpy as jnp
 
 def require_x64() -> None:
     if jnp.zeros(()).dtype != jnp.float64:
-        raise RuntimeError("reference/ needs float64: set JAX_ENABLE_X64=1, or call "
-                           "jax.config.update('jax_enable_x64', True) before creating any array.")
+        raise RuntimeError(
+            "reference/ needs float64: set JAX_ENABLE_X64=1, or call "
+            "jax.config.update('jax_enable_x64', True) before creating any array."
+        )

@@ -67,8 +67,9 @@ def _chunked(fn, n, chunk, progress, desc):
     return jax.tree.map(lambda *a: np.concatenate(a)[:n], *parts)
 
 
-def trace_directions(frame, x, dirs, R, r_sphere, config: ReferenceConfig, *, progress=False,
-                     desc="reference"):
+def trace_directions(
+    frame, x, dirs, R, r_sphere, config: ReferenceConfig, *, progress=False, desc="reference"
+):
     """Trace (n, 3) rest-space directions from one observer; returns a Ray of numpy arrays."""
     require_x64()
     dirs = jnp.asarray(dirs, jnp.float64)
@@ -84,7 +85,7 @@ def trace_directions(frame, x, dirs, R, r_sphere, config: ReferenceConfig, *, pr
     dirs_p = jnp.concatenate([dirs, jnp.broadcast_to(dirs[:1], (pad, 3))]) if pad else dirs
 
     def fn(s, e):
-        return _trace_chunk(frame, x, dirs_p[s:s + chunk], R, r_sphere, config)
+        return _trace_chunk(frame, x, dirs_p[s : s + chunk], R, r_sphere, config)
 
     ray = _chunked(fn, n, chunk, progress, desc)
     if order is not None:
@@ -94,10 +95,13 @@ def trace_directions(frame, x, dirs, R, r_sphere, config: ReferenceConfig, *, pr
     return ray
 
 
-def render(scene: sc.Scene, config: ReferenceConfig = ReferenceConfig(), *,
-           progress: bool = False) -> RenderResult:
-    """Reference render of a scene: one backward null geodesic per pixel, float64."""
+def render(
+    scene: sc.Scene, config: ReferenceConfig | None = None, *, progress: bool = False
+) -> RenderResult:
+    """Reference render of a scene: one backward null geodesic per pixel, float64.
+    config defaults to ReferenceConfig() (elliptic)."""
     require_x64()
+    config = config or ReferenceConfig()
     cam = scene.camera
     dirs = sc.pixel_directions(cam, jnp.float64).reshape(-1, 3)
     frame = sc.tetrad(scene.observer)
@@ -111,10 +115,16 @@ def result_from_rays(ray: Ray, scene: sc.Scene) -> RenderResult:
     shaped = jax.tree.map(lambda a: np.asarray(a).reshape(H, W, *np.shape(a)[1:]), ray)
     colour = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(shaped.landing)))
     colour = np.where((shaped.status == Status.SPHERE)[..., None], colour, 0.0).astype(np.float32)
-    return RenderResult(status=shaped.status, landing=shaped.landing, colour=colour,
-                        dphi=shaped.dphi, impact=shaped.impact, steps=shaped.steps,
-                        null_residual=shaped.null_residual,
-                        ang_mom_residual=shaped.ang_mom_residual)
+    return RenderResult(
+        status=shaped.status,
+        landing=shaped.landing,
+        colour=colour,
+        dphi=shaped.dphi,
+        impact=shaped.impact,
+        steps=shaped.steps,
+        null_residual=shaped.null_residual,
+        ang_mom_residual=shaped.ang_mom_residual,
+    )
 
 
 _OBSERVERS = ("canonic", "fall", "rain")
@@ -136,8 +146,17 @@ def _radial_u(r, observer, r_start, R):
     return np.stack([w, u_r, np.zeros_like(r), np.zeros_like(r)], axis=-1)
 
 
-def deflection(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0,
-               formulation="elliptic", config: ReferenceConfig | None = None):
+def deflection(
+    alpha,
+    r_obs,
+    r_sphere,
+    *,
+    observer="canonic",
+    r_start=None,
+    R=1.0,
+    formulation="elliptic",
+    config: ReferenceConfig | None = None,
+):
     """Per-ray reference: (status, dphi), arrays broadcast over the inputs.
 
     alpha: angle (rad) between the viewing direction and the direction of the centre in the
@@ -151,8 +170,11 @@ def deflection(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.
     R = float(R)
     if not (math.isfinite(R) and R > 0):
         raise ValueError(f"R must be finite and > 0, got R={R!r}.")
-    a, ro, rs = np.broadcast_arrays(np.asarray(alpha, np.float64), np.asarray(r_obs, np.float64),
-                                    np.asarray(r_sphere, np.float64))
+    a, ro, rs = np.broadcast_arrays(
+        np.asarray(alpha, np.float64),
+        np.asarray(r_obs, np.float64),
+        np.asarray(r_sphere, np.float64),
+    )
     shape = a.shape
     a, ro, rs = a.ravel(), ro.ravel(), rs.ravel()
     if not np.all(np.isfinite(a)):
@@ -160,16 +182,22 @@ def deflection(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.
     if np.any((a < 0) | (a > math.pi)):
         raise ValueError(f"alpha must lie in [0, pi] rad, got {a[(a < 0) | (a > math.pi)][:3]}.")
     if not np.all(np.isfinite(ro) & (ro > 0)):
-        raise ValueError(f"r_obs must be finite and > 0, got {ro[~(np.isfinite(ro) & (ro > 0))][:3]}.")
+        raise ValueError(
+            f"r_obs must be finite and > 0, got {ro[~(np.isfinite(ro) & (ro > 0))][:3]}."
+        )
     if np.any(np.isnan(rs) | ~(rs > R)):
-        raise ValueError(f"r_sphere must be > R = {R} (or inf), got {rs[np.isnan(rs) | ~(rs > R)][:3]}.")
+        raise ValueError(
+            f"r_sphere must be > R = {R} (or inf), got {rs[np.isnan(rs) | ~(rs > R)][:3]}."
+        )
     if np.any(rs == ro):
         raise ValueError("r_obs must differ from r_sphere (the observer cannot sit on the sphere).")
     rst = None
     if observer == "canonic":
         if np.any(ro == R):
-            raise ValueError(f"canonic observer exactly on the horizon (r_obs = R = {R}) is "
-                             "undefined because h(R) = 0; use R*(1 +- 1e-6) or observer='fall'.")
+            raise ValueError(
+                f"canonic observer exactly on the horizon (r_obs = R = {R}) is "
+                "undefined because h(R) = 0; use R*(1 +- 1e-6) or observer='fall'."
+            )
         if r_start is not None:
             raise ValueError("r_start applies only to observer='fall'.")
     elif observer == "fall":
@@ -179,8 +207,10 @@ def deflection(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.
         if not np.all(np.isfinite(rst) & (rst > R)):
             raise ValueError(f"r_start must be finite and > R = {R}, got {rst[~(rst > R)][:3]}.")
         if np.any(ro > rst):
-            raise ValueError(f"fall from rest at r_start needs r_obs <= r_start, got r_obs="
-                             f"{ro[ro > rst][:3]} > r_start={rst[ro > rst][:3]}.")
+            raise ValueError(
+                f"fall from rest at r_start needs r_obs <= r_start, got r_obs="
+                f"{ro[ro > rst][:3]} > r_start={rst[ro > rst][:3]}."
+            )
     elif r_start is not None:
         raise ValueError("r_start applies only to observer='fall'.")
     cfg = config or ReferenceConfig(formulation=formulation)
@@ -191,7 +221,8 @@ def deflection(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.
     u = _radial_u(ro, observer, rst, R)
     zeros = np.zeros_like(ro)
     frames = jax.vmap(lambda r, uu: sc.tetrad_at(r, 0.0, 0.0, uu, R, True))(
-        jnp.asarray(ro), jnp.asarray(u))
+        jnp.asarray(ro), jnp.asarray(u)
+    )
     xs = np.stack([ro, zeros, zeros], axis=-1)
     dirs = np.stack([np.sin(a), zeros, np.cos(a)], axis=-1)  # right = +phi-hat, forward = centre
     n = a.size
@@ -205,8 +236,9 @@ def deflection(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.
     F, X, D, S = padded(frames), padded(xs), padded(dirs), padded(rs)
 
     def fn(s, e):
-        return _trace_chunk_frames(F[s:s + chunk], X[s:s + chunk], D[s:s + chunk], R,
-                                   S[s:s + chunk], cfg)
+        return _trace_chunk_frames(
+            F[s : s + chunk], X[s : s + chunk], D[s : s + chunk], R, S[s : s + chunk], cfg
+        )
 
     ray = _chunked(fn, n, chunk, False, "deflection")
     return ray.status.reshape(shape), ray.dphi.reshape(shape)

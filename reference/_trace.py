@@ -79,9 +79,17 @@ def _solve(rhs, velocity, y0, args, cfg: ReferenceConfig):
         direction=(False, None, None),
     )
     return diffrax.diffeqsolve(
-        diffrax.ODETerm(rhs), solver, t0=0.0, t1=1e30, dt0=None, y0=y0, args=args,
+        diffrax.ODETerm(rhs),
+        solver,
+        t0=0.0,
+        t1=1e30,
+        dt0=None,
+        y0=y0,
+        args=args,
         stepsize_controller=diffrax.PIDController(rtol=cfg.rtol, atol=cfg.atol),
-        event=event, max_steps=cfg.max_steps, throw=False,
+        event=event,
+        max_steps=cfg.max_steps,
+        throw=False,
     )
 
 
@@ -89,10 +97,10 @@ def _binet_y0(ph: Photon, R):
     x = ph.x
     r = jnp.sqrt(jnp.sum(x * x))
     r_hat = x / r
-    Lm = jnp.sqrt(jnp.sum(ph.ang_mom ** 2))
+    Lm = jnp.sqrt(jnp.sum(ph.ang_mom**2))
     hr = 1.0 - R / r
     # Null condition in Schwarzschild r, phi: (dr/dl)^2 = E^2 - h L^2 / r^2, r dphi/dl = L/r.
-    vr = jnp.sqrt(jnp.maximum(ph.energy ** 2 - hr * Lm * Lm / (r * r), 0.0))
+    vr = jnp.sqrt(jnp.maximum(ph.energy**2 - hr * Lm * Lm / (r * r), 0.0))
     vr = jnp.where(ph.outward, vr, -vr)
     v = vr * r_hat + (Lm / r) * ph.tangent
     v = v / jnp.sqrt(jnp.sum(v * v))
@@ -111,8 +119,6 @@ def trace_ray(frame, x, direction, R, r_sphere, cfg: ReferenceConfig) -> Ray:
     b = ph.impact
     r_target, r_trig, r_esc = _radii(r_obs, r_sphere, b, R, cfg)
     trivial_hole = ~inside & (r_obs < r_trig) & ~ph.outward
-    E_abs = jnp.abs(ph.energy)
-    L0 = jnp.sqrt(jnp.sum(ph.ang_mom ** 2))
 
     if cfg.formulation == "elliptic":
         u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
@@ -142,9 +148,11 @@ def trace_ray(frame, x, direction, R, r_sphere, cfg: ReferenceConfig) -> Ray:
         yf = sol.ys[-1]
         reached, hole, esc = sol.event_mask
         maxed = sol.result == diffrax.RESULTS.max_steps_reached
-        status = jnp.select([reached, hole, esc, maxed],
-                            [Status.SPHERE, Status.HOLE, Status.ESCAPE, Status.MAX_STEPS],
-                            Status.MAX_STEPS).astype(jnp.int32)
+        status = jnp.select(
+            [reached, hole, esc, maxed],
+            [Status.SPHERE, Status.HOLE, Status.ESCAPE, Status.MAX_STEPS],
+            Status.MAX_STEPS,
+        ).astype(jnp.int32)
         xf = yf[0:3]
         rf_ = jnp.sqrt(jnp.sum(xf * xf))
         r_hat_f = xf / rf_
@@ -160,14 +168,16 @@ def trace_ray(frame, x, direction, R, r_sphere, cfg: ReferenceConfig) -> Ray:
             pf = yf[3:6]
             Lf = jnp.sqrt(jnp.sum(jnp.cross(xf, pf) ** 2))
             null_res = jnp.abs(2.0 * hamiltonian(xf, pf, ph_run.energy, R)) / (
-                ph_run.energy ** 2 + jnp.sum(pf * pf))
-            l_res = jnp.abs(Lf - jnp.sqrt(jnp.sum(ph_run.ang_mom ** 2))) / jnp.maximum(
-                jnp.sqrt(jnp.sum(ph_run.ang_mom ** 2)), jnp.abs(ph_run.energy) * R)
+                ph_run.energy**2 + jnp.sum(pf * pf)
+            )
+            l_res = jnp.abs(Lf - jnp.sqrt(jnp.sum(ph_run.ang_mom**2))) / jnp.maximum(
+                jnp.sqrt(jnp.sum(ph_run.ang_mom**2)), jnp.abs(ph_run.energy) * R
+            )
         else:
             v0, vf = y0[3:6], yf[3:6]
             L2 = args["L2"]
-            c0 = jnp.sum(v0 * v0) - R * L2 / r_obs ** 3
-            cf = jnp.sum(vf * vf) - R * L2 / rf_ ** 3
+            c0 = jnp.sum(v0 * v0) - R * L2 / r_obs**3
+            cf = jnp.sum(vf * vf) - R * L2 / rf_**3
             null_res = jnp.abs(cf - c0) / jnp.sum(v0 * v0)
             Lf = jnp.sqrt(jnp.sum(jnp.cross(xf, vf) ** 2))
             l_res = jnp.abs(Lf - jnp.sqrt(L2)) / jnp.maximum(jnp.sqrt(L2), 1e-300)
@@ -180,8 +190,16 @@ def trace_ray(frame, x, direction, R, r_sphere, cfg: ReferenceConfig) -> Ray:
     ok = status == Status.SPHERE
     landing = jnp.where(ok, landing, jnp.zeros(3))
     dphi = jnp.where(ok, dphi, 0.0)
-    return Ray(status=status, landing=landing, dphi=dphi, impact=b, energy=ph.energy,
-               steps=steps, null_residual=null_res, ang_mom_residual=l_res)
+    return Ray(
+        status=status,
+        landing=landing,
+        dphi=dphi,
+        impact=b,
+        energy=ph.energy,
+        steps=steps,
+        null_residual=null_res,
+        ang_mom_residual=l_res,
+    )
 
 
 def jax_tree_where(cond, a, b):

@@ -9,8 +9,8 @@ from ._observer import ef_inner as ef_inner
 from ._observer import fall as fall
 from ._observer import generic as generic
 from ._observer import orbit as orbit
-from ._observer import rain as rain
 from ._observer import radial_frame as radial_frame
+from ._observer import rain as rain
 from ._observer import tetrad as tetrad
 from ._observer import tetrad_at as tetrad_at
 from ._scene import DEFAULT_TOML as DEFAULT_TOML

@@ -35,8 +35,10 @@ class Camera(eqx.Module):
                 raise ValueError(f"camera.{name} must be an integer >= 1, got {v!r}.")
         fov = float(self.fov_deg)
         if not (math.isfinite(fov) and 0.0 < fov < 180.0):
-            raise ValueError(f"camera.fov_deg must lie in (0, 180) degrees (a pinhole camera "
-                             f"cannot see a half-space), got fov_deg={fov!r}.")
+            raise ValueError(
+                f"camera.fov_deg must lie in (0, 180) degrees (a pinhole camera "
+                f"cannot see a half-space), got fov_deg={fov!r}."
+            )
         for name in ("yaw_deg", "pitch_deg", "roll_deg"):
             v = float(getattr(self, name))
             if not math.isfinite(v):

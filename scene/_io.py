@@ -56,13 +56,16 @@ def write_image(path: str, pixels: np.ndarray) -> None:
             os.unlink(tmp)
 
 
-STATUS_COLOURS = np.array([
-    [0.0, 0.45, 0.70],   # SPHERE: blue
-    [0.0, 0.0, 0.0],     # HOLE: black
-    [0.80, 0.47, 0.65],  # OTHER_UNIVERSE: reddish purple
-    [0.94, 0.89, 0.26],  # ESCAPE: yellow
-    [0.84, 0.37, 0.0],   # MAX_STEPS: vermillion
-], dtype=np.float32)  # Okabe-Ito colours: distinguishable with colour-vision deficiency
+STATUS_COLOURS = np.array(
+    [
+        [0.0, 0.45, 0.70],  # SPHERE: blue
+        [0.0, 0.0, 0.0],  # HOLE: black
+        [0.80, 0.47, 0.65],  # OTHER_UNIVERSE: reddish purple
+        [0.94, 0.89, 0.26],  # ESCAPE: yellow
+        [0.84, 0.37, 0.0],  # MAX_STEPS: vermillion
+    ],
+    dtype=np.float32,
+)  # Okabe-Ito colours: distinguishable with colour-vision deficiency
 
 
 def status_image(status: np.ndarray) -> np.ndarray:

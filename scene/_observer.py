@@ -28,7 +28,7 @@ def _unit_vectors(theta, phi, xp=jnp):
 def ef_inner(a, b, h):
     """<a, b> for vectors given as (v, r, theta-hat, phi-hat) components; ds^2 = -h dv^2 +
     2 dv dr + r^2 dOmega^2, so g_vv = -h, g_vr = 1, g_rr = 0."""
-    return (-h * a[0] * b[0] + a[0] * b[1] + a[1] * b[0] + a[2] * b[2] + a[3] * b[3])
+    return -h * a[0] * b[0] + a[0] * b[1] + a[1] * b[0] + a[2] * b[2] + a[3] * b[3]
 
 
 class Observer(eqx.Module):
@@ -53,11 +53,14 @@ class Observer(eqx.Module):
         if self.kind not in _KINDS:
             raise ValueError(f"observer.kind must be one of {_KINDS}, got {self.kind!r}.")
         if not (math.isfinite(r) and r > 0):
-            raise ValueError(f"observer.r must be finite and > 0, got r={r!r} (r = 0 is the "
-                             "singularity, where nothing can be rendered).")
+            raise ValueError(
+                f"observer.r must be finite and > 0, got r={r!r} (r = 0 is the "
+                "singularity, where nothing can be rendered)."
+            )
         if not (math.isfinite(th) and -math.pi / 2 <= th <= math.pi / 2):
-            raise ValueError(f"observer.theta is a latitude and must lie in [-pi/2, pi/2], "
-                             f"got theta={th!r}.")
+            raise ValueError(
+                f"observer.theta is a latitude and must lie in [-pi/2, pi/2], got theta={th!r}."
+            )
         if not math.isfinite(ph):
             raise ValueError(f"observer.phi must be finite, got phi={ph!r}.")
         if u.shape != (4,) or not np.all(np.isfinite(u)):
@@ -70,22 +73,30 @@ class Observer(eqx.Module):
         # components are stored in float32, whose rounding (6e-8) sets the bound instead.
         tol = max(1e-9, 50 * float(np.finfo(np.asarray(self.u).dtype).eps))
         if abs(norm + 1.0) > tol * scale:
-            raise ValueError(f"observer 4-velocity must be unit timelike (<u,u> = -1), got "
-                             f"<u,u> = {norm!r} for u = {u.tolist()} at r = {r}.")
+            raise ValueError(
+                f"observer 4-velocity must be unit timelike (<u,u> = -1), got "
+                f"<u,u> = {norm!r} for u = {u.tolist()} at r = {r}."
+            )
         # Future-pointing: <u, T> < 0 with T the rain observer, future timelike for all r > 0.
         a = math.sqrt(R / r)
         rain = np.array([1.0 / (1.0 + a), -a, 0.0, 0.0])
         if not ef_inner(u, rain, hr) < 0:
-            raise ValueError(f"observer 4-velocity must be future-pointing, got u = "
-                             f"{u.tolist()} at r = {r} (<u, u_rain> must be < 0).")
+            raise ValueError(
+                f"observer 4-velocity must be future-pointing, got u = "
+                f"{u.tolist()} at r = {r} (<u, u_rain> must be < 0)."
+            )
         if self.kind == "canonic" and r == R:
-            raise ValueError(f"Canonic observer exactly on the horizon (r = R = {R}) is "
-                             "undefined because h(R) = 0. Use r = R*(1 + 1e-6) or "
-                             "R*(1 - 1e-6), or a falling observer, which is regular there.")
+            raise ValueError(
+                f"Canonic observer exactly on the horizon (r = R = {R}) is "
+                "undefined because h(R) = 0. Use r = R*(1 + 1e-6) or "
+                "R*(1 - 1e-6), or a falling observer, which is regular there."
+            )
         if not self.radial and r == R:
-            raise ValueError(f"An observer with angular motion exactly on the horizon (r = R "
-                             f"= {R}) has no frame in the thesis's construction (a boost from "
-                             "the canonic observer, undefined at r = R). Move it off r = R.")
+            raise ValueError(
+                f"An observer with angular motion exactly on the horizon (r = R "
+                f"= {R}) has no frame in the thesis's construction (a boost from "
+                "the canonic observer, undefined at r = R). Move it off r = R."
+            )
 
     @property
     def radial(self) -> bool:
@@ -126,9 +137,11 @@ def canonic(r, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
     if not (math.isfinite(r) and r > 0):
         raise ValueError(f"observer.r must be finite and > 0, got r={r!r}.")
     if r == R:
-        raise ValueError(f"Canonic observer exactly on the horizon (r = R = {R}) is undefined "
-                         "because h(R) = 0. Use r = R*(1 + 1e-6) or R*(1 - 1e-6), or a falling "
-                         "observer, which is regular there.")
+        raise ValueError(
+            f"Canonic observer exactly on the horizon (r = R = {R}) is undefined "
+            "because h(R) = 0. Use r = R*(1 + 1e-6) or R*(1 - 1e-6), or a falling "
+            "observer, which is regular there."
+        )
     hr = 1.0 - R / r
     if hr > 0:
         u = [1.0 / math.sqrt(hr), 0.0, 0.0, 0.0]
@@ -142,11 +155,15 @@ def fall(r, r_start, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
     R = _check_R(R)
     r, r_start = float(r), float(r_start)
     if not (math.isfinite(r_start) and r_start > R):
-        raise ValueError(f"observer.r_start must be finite and > R = {R} (free fall from rest "
-                         f"starts outside the horizon), got r_start={r_start!r}.")
+        raise ValueError(
+            f"observer.r_start must be finite and > R = {R} (free fall from rest "
+            f"starts outside the horizon), got r_start={r_start!r}."
+        )
     if not (math.isfinite(r) and 0 < r <= r_start):
-        raise ValueError(f"observer.r must lie in (0, r_start] for free fall from rest at "
-                         f"r_start={r_start}, got r={r!r} (the observer falls inward).")
+        raise ValueError(
+            f"observer.r must lie in (0, r_start] for free fall from rest at "
+            f"r_start={r_start}, got r={r!r} (the observer falls inward)."
+        )
     E = math.sqrt(1.0 - R / r_start)
     # E^2 - h(r) = R/r - R/r_start, written without cancellation.
     u_r = -math.sqrt(max(R / r - R / r_start, 0.0))
@@ -180,18 +197,24 @@ def orbit(r, psi, zeta, r_turn, L, *, outgoing=False, R=1.0) -> Observer:
         if not math.isfinite(val):
             raise ValueError(f"observer.{name} must be finite, got {val!r}.")
     if not r_turn > R:
-        raise ValueError(f"observer.r_turn must be > R = {R} (the orbit starts at rest in r "
-                         f"outside the horizon, thesis §6.4), got r_turn={r_turn}.")
+        raise ValueError(
+            f"observer.r_turn must be > R = {R} (the orbit starts at rest in r "
+            f"outside the horizon, thesis §6.4), got r_turn={r_turn}."
+        )
     if not r > 0:
         raise ValueError(f"observer.r must be > 0, got r={r}.")
     E2 = (1.0 - R / r_turn) * (1.0 + L * L / (r_turn * r_turn))
     V = (1.0 - R / r) * (1.0 + L * L / (r * r))
     if E2 - V < -1e-12 * max(1.0, E2):
-        raise ValueError(f"observer at r={r} is not reachable on the orbit with r_turn={r_turn}, "
-                         f"L={L}: E^2 = {E2} < V_eff(r) = {V} (the rule is E^2 >= h(r)(1+L^2/r^2)).")
+        raise ValueError(
+            f"observer at r={r} is not reachable on the orbit with r_turn={r_turn}, "
+            f"L={L}: E^2 = {E2} < V_eff(r) = {V} (the rule is E^2 >= h(r)(1+L^2/r^2))."
+        )
     if r < R and outgoing:
-        raise ValueError(f"observer.outgoing=True at r={r} < R: inside the horizon every "
-                         "observer moves to smaller r.")
+        raise ValueError(
+            f"observer.outgoing=True at r={r} < R: inside the horizon every "
+            "observer moves to smaller r."
+        )
     E = math.sqrt(E2)
     u_r = math.sqrt(max(E2 - V, 0.0)) * (1.0 if outgoing else -1.0)
     pos, vel = orbit_position(psi, zeta)
@@ -211,8 +234,9 @@ def orbit(r, psi, zeta, r_turn, L, *, outgoing=False, R=1.0) -> Observer:
 
 def generic(r, theta, phi, u, *, R=1.0) -> Observer:
     """Any observer from its 4-velocity components (v, r, theta-hat, phi-hat)."""
-    return Observer(float(r), float(theta), float(phi), [float(x) for x in u], _check_R(R),
-                    kind="generic")
+    return Observer(
+        float(r), float(theta), float(phi), [float(x) for x in u], _check_R(R), kind="generic"
+    )
 
 
 def _ef_to_ks(a, r_hat, th_hat, ph_hat):
@@ -257,8 +281,12 @@ def tetrad_at(r, theta, phi, u, R, radial: bool):
     else:
         s = jnp.sqrt(jnp.abs(hr))
         outside = hr > 0
-        O = jnp.where(outside, jnp.stack([1 / s, zero, zero, zero]), jnp.stack([1 / s, -s, zero, zero]))
-        N = jnp.where(outside, jnp.stack([1 / s, s, zero, zero]), jnp.stack([1 / s, zero, zero, zero]))
+        O = jnp.where(
+            outside, jnp.stack([1 / s, zero, zero, zero]), jnp.stack([1 / s, -s, zero, zero])
+        )
+        N = jnp.where(
+            outside, jnp.stack([1 / s, s, zero, zero]), jnp.stack([1 / s, zero, zero, zero])
+        )
         gamma = -ef_inner(u, O, hr)
 
         def boost(e):

@@ -28,15 +28,21 @@ class Scene(eqx.Module):
     def __check_init__(self):
         R = float(self.spacetime.R)
         if float(self.observer.R) != R:
-            raise ValueError(f"observer was built for R={float(self.observer.R)} but the "
-                             f"spacetime has R={R}; build both with the same R.")
+            raise ValueError(
+                f"observer was built for R={float(self.observer.R)} but the "
+                f"spacetime has R={R}; build both with the same R."
+            )
         rs = float(self.sky.r_sphere)
         if not rs > R:
-            raise ValueError(f"sky.r_sphere must be > R = {R} (a static sphere cannot exist at "
-                             f"or inside the horizon), got r_sphere={rs}.")
+            raise ValueError(
+                f"sky.r_sphere must be > R = {R} (a static sphere cannot exist at "
+                f"or inside the horizon), got r_sphere={rs}."
+            )
         if float(self.observer.r) == rs:
-            raise ValueError(f"observer.r = sky.r_sphere = {rs}: the observer must not sit on "
-                             "the sky sphere (which side it sees is undefined).")
+            raise ValueError(
+                f"observer.r = sky.r_sphere = {rs}: the observer must not sit on "
+                "the sky sphere (which side it sees is undefined)."
+            )
 
     @property
     def R(self):
@@ -51,8 +57,19 @@ _TOP = {"name", "spacetime", "sky", "observer", "camera"}
 _SECTIONS = {
     "spacetime": {"R"},
     "sky": {"r_sphere", "texture", "texture_width"},
-    "observer": {"kind", "r", "theta_deg", "phi_deg", "r_start", "psi_deg", "zeta_deg",
-                 "r_turn", "L", "outgoing", "u"},
+    "observer": {
+        "kind",
+        "r",
+        "theta_deg",
+        "phi_deg",
+        "r_start",
+        "psi_deg",
+        "zeta_deg",
+        "r_turn",
+        "L",
+        "outgoing",
+        "u",
+    },
     "camera": {"width", "height", "fov_deg", "yaw_deg", "pitch_deg", "roll_deg"},
 }
 _OBSERVER_FIELDS = {
@@ -67,12 +84,16 @@ _OBSERVER_FIELDS = {
 def _num(section, key, value, *, integer=False, allow_inf=False):
     """A TOML number, checked; errors name section.key, the value and the rule."""
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"{section}.{key} must be a number, got {value!r} ({type(value).__name__}).")
+        raise ValueError(
+            f"{section}.{key} must be a number, got {value!r} ({type(value).__name__})."
+        )
     if integer and not isinstance(value, int):
         raise ValueError(f"{section}.{key} must be an integer, got {value!r}.")
     v = float(value)
     if math.isnan(v) or (math.isinf(v) and not allow_inf):
-        raise ValueError(f"{section}.{key} must be finite{' or inf' if allow_inf else ''}, got {value!r}.")
+        raise ValueError(
+            f"{section}.{key} must be finite{' or inf' if allow_inf else ''}, got {value!r}."
+        )
     return int(value) if integer else v
 
 
@@ -98,8 +119,10 @@ def from_dict(data: dict, *, base_dir: str = ".", name: str | None = None) -> Sc
             raise ValueError(f"[{sec}] must be a table, got {s!r}.")
         bad = set(s) - keys
         if bad:
-            raise ValueError(f"unknown field(s) {sorted(f'{sec}.{k}' for k in bad)}; allowed in "
-                             f"[{sec}]: {sorted(keys)}.")
+            raise ValueError(
+                f"unknown field(s) {sorted(f'{sec}.{k}' for k in bad)}; allowed in "
+                f"[{sec}]: {sorted(keys)}."
+            )
     st = data.get("spacetime", {})
     R = _num("spacetime", "R", st.get("R", 1.0))
     if not R > 0:
@@ -127,8 +150,10 @@ def from_dict(data: dict, *, base_dir: str = ".", name: str | None = None) -> Sc
         raise ValueError(f"observer.kind must be one of {sorted(_OBSERVER_FIELDS)}, got {kind!r}.")
     extra = set(ob) - _OBSERVER_FIELDS[kind] - {"kind"}
     if extra:
-        raise ValueError(f"field(s) {sorted(f'observer.{k}' for k in extra)} do not apply to "
-                         f"observer.kind = {kind!r}; it takes {sorted(_OBSERVER_FIELDS[kind])}.")
+        raise ValueError(
+            f"field(s) {sorted(f'observer.{k}' for k in extra)} do not apply to "
+            f"observer.kind = {kind!r}; it takes {sorted(_OBSERVER_FIELDS[kind])}."
+        )
     if "r" not in ob and kind != "orbit":
         raise ValueError(f"observer.r is required for observer.kind = {kind!r}.")
 
@@ -151,9 +176,15 @@ def from_dict(data: dict, *, base_dir: str = ".", name: str | None = None) -> Sc
         outgoing = ob.get("outgoing", False)
         if not isinstance(outgoing, bool):
             raise ValueError(f"observer.outgoing must be true or false, got {outgoing!r}.")
-        observer = obs.orbit(get("r"), math.radians(get("psi_deg", 0.0)),
-                             math.radians(get("zeta_deg", 0.0)), get("r_turn"), get("L"),
-                             outgoing=outgoing, R=R)
+        observer = obs.orbit(
+            get("r"),
+            math.radians(get("psi_deg", 0.0)),
+            math.radians(get("zeta_deg", 0.0)),
+            get("r_turn"),
+            get("L"),
+            outgoing=outgoing,
+            R=R,
+        )
     else:
         u = ob.get("u")
         if not (isinstance(u, list) and len(u) == 4):

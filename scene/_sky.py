@@ -25,8 +25,9 @@ class Sky(eqx.Module):
             raise ValueError(f"sky.r_sphere must be > 0 or inf, got r_sphere={r!r}.")
         t = self.texture
         if t.ndim != 3 or t.shape[2] != 3 or t.shape[0] < 2 or t.shape[1] < 2:
-            raise ValueError(f"sky texture must have shape (height >= 2, width >= 2, 3), got "
-                             f"{tuple(t.shape)}.")
+            raise ValueError(
+                f"sky texture must have shape (height >= 2, width >= 2, 3), got {tuple(t.shape)}."
+            )
 
 
 def procedural_texture(width: int = 2048, height: int = 1024, seed: int = 7) -> np.ndarray:
@@ -38,10 +39,19 @@ def procedural_texture(width: int = 2048, height: int = 1024, seed: int = 7) -> 
     LON, LAT = np.meshgrid(lon, lat)
     x, y, z = np.cos(LAT) * np.cos(LON), np.cos(LAT) * np.sin(LON), np.sin(LAT)
     octant = (x > 0).astype(int) * 4 + (y > 0).astype(int) * 2 + (z > 0).astype(int)
-    palette = np.array([
-        [0.05, 0.05, 0.25], [0.25, 0.05, 0.05], [0.05, 0.20, 0.05], [0.20, 0.20, 0.02],
-        [0.18, 0.02, 0.20], [0.02, 0.18, 0.20], [0.22, 0.10, 0.02], [0.10, 0.10, 0.10],
-    ], dtype=np.float64)
+    palette = np.array(
+        [
+            [0.05, 0.05, 0.25],
+            [0.25, 0.05, 0.05],
+            [0.05, 0.20, 0.05],
+            [0.20, 0.20, 0.02],
+            [0.18, 0.02, 0.20],
+            [0.02, 0.18, 0.20],
+            [0.22, 0.10, 0.02],
+            [0.10, 0.10, 0.10],
+        ],
+        dtype=np.float64,
+    )
     img = palette[octant]
     step = np.deg2rad(15.0)
     lw = 1.5 * np.pi / height  # line half-width: 1.5 texels of latitude
@@ -49,8 +59,9 @@ def procedural_texture(width: int = 2048, height: int = 1024, seed: int = 7) -> 
     d_lon = np.abs((LON + step / 2) % step - step / 2) * np.maximum(np.cos(LAT), 1e-3)
     grid = (d_lat < lw) | (d_lon < lw)
     img = np.where(grid[..., None], 0.6, img)
-    major = (np.abs(LAT) < 2 * lw) | ((np.abs(LON) < 2 * lw / np.maximum(np.cos(LAT), 1e-3))
-                                      & (np.abs(LAT) < np.pi / 2 - 0.05))
+    major = (np.abs(LAT) < 2 * lw) | (
+        (np.abs(LON) < 2 * lw / np.maximum(np.cos(LAT), 1e-3)) & (np.abs(LAT) < np.pi / 2 - 0.05)
+    )
     img = np.where(major[..., None], np.array([1.0, 0.9, 0.3]), img)
     rng = np.random.default_rng(seed)
     n_stars = width * height // 400
@@ -90,8 +101,9 @@ def load_texture(path: str) -> np.ndarray:
     elif spec.nchannels >= 3:
         arr = arr[..., :3]
     if arr.shape[0] < 2 or arr.shape[1] < 2:
-        raise ValueError(f"sky.texture {path!r} is {arr.shape[1]}x{arr.shape[0]}; it needs at "
-                         "least 2x2 texels.")
+        raise ValueError(
+            f"sky.texture {path!r} is {arr.shape[1]}x{arr.shape[0]}; it needs at least 2x2 texels."
+        )
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"sky.texture {path!r} holds NaN or Inf texels.")
     if fmt in ("uint8", "uint16", "int8", "int16"):

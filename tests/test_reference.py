@@ -32,16 +32,17 @@ def test_roots_solve_the_cubic(b):
     (u1, u2, u3), real = reference.roots(jnp.asarray(b), 1.0)
     for u in (u1, u2, u3):
         u = complex(u)
-        P = u ** 3 - u * u + 1 / b ** 2
+        P = u**3 - u * u + 1 / b**2
         # Terms of P are <= max(|u|^3, |u|^2, 1/b^2); rounding ~ 1e-15 of the largest.
-        assert abs(P) <= 1e-13 * max(abs(u) ** 3, abs(u) ** 2, 1 / b ** 2)
+        assert abs(P) <= 1e-13 * max(abs(u) ** 3, abs(u) ** 2, 1 / b**2)
     assert bool(real) == (b > BC)
 
 
 def _full_pass(b):
     """Swept angle of a ray from infinity to infinity (elliptic), via an observer at u ~ 0."""
-    st_, d = reference.swept_angle(jnp.asarray(1e-300), jnp.asarray(0.0), jnp.asarray(b),
-                                   jnp.asarray(False), 1.0)
+    st_, d = reference.swept_angle(
+        jnp.asarray(1e-300), jnp.asarray(0.0), jnp.asarray(b), jnp.asarray(False), 1.0
+    )
     assert int(st_) == Status.SPHERE
     return float(d)
 
@@ -51,8 +52,14 @@ def test_weak_deflection_series(b):
     """Swept angle pi + deflection, series in m/b (m = R/2; Keeton & Petters 2005) through
     (m/b)^5; the omitted (m/b)^6 term is below 1e-17 at b >= 1e3."""
     e = 0.5 / b
-    series = (math.pi + 4 * e + 15 * math.pi / 4 * e ** 2 + 128 / 3 * e ** 3
-              + 3465 * math.pi / 64 * e ** 4 + 3584 / 5 * e ** 5)
+    series = (
+        math.pi
+        + 4 * e
+        + 15 * math.pi / 4 * e**2
+        + 128 / 3 * e**3
+        + 3465 * math.pi / 64 * e**4
+        + 3584 / 5 * e**5
+    )
     # float64 resolves pi to 4.4e-16; the elliptic evaluation rounds at ~1e-15: 4e-15 allowed.
     assert _full_pass(b) == pytest.approx(series, abs=4e-15)
 
@@ -119,13 +126,15 @@ def _tolerance(dphi):
 
 observers = st.sampled_from(["canonic", "fall", "rain"])
 radii = st.one_of(
-    st.floats(0.05, 0.99), st.floats(1.01, 1.49), st.floats(1.51, 1e4),
+    st.floats(0.05, 0.99),
+    st.floats(1.01, 1.49),
+    st.floats(1.51, 1e4),
     st.sampled_from([1 - 1e-6, 1 + 1e-6]),
 )
 spheres = st.one_of(st.just(math.inf), st.floats(1.05, 1e5))
 
 
-@given(observer=observers, r_obs=radii, r_sphere=spheres, seed=st.integers(0, 2 ** 31))
+@given(observer=observers, r_obs=radii, r_sphere=spheres, seed=st.integers(0, 2**31))
 def test_three_formulations_agree(observer, r_obs, r_sphere, seed):
     if abs(r_sphere - r_obs) < 1e-3 * r_obs:
         r_sphere = 3.0 * r_obs
@@ -134,9 +143,14 @@ def test_three_formulations_agree(observer, r_obs, r_sphere, seed):
     cfg = dict(rtol=1e-13, atol=1e-13)
     st_e, d_e = reference.deflection(alpha, r_obs, r_sphere, observer=observer, r_start=r_start)
     for f in ODE:
-        st_o, d_o = reference.deflection(alpha, r_obs, r_sphere, observer=observer,
-                                         r_start=r_start,
-                                         config=ReferenceConfig(formulation=f, **cfg))
+        st_o, d_o = reference.deflection(
+            alpha,
+            r_obs,
+            r_sphere,
+            observer=observer,
+            r_start=r_start,
+            config=ReferenceConfig(formulation=f, **cfg),
+        )
         np.testing.assert_array_equal(st_o, st_e, err_msg=f)
         ok = st_e == Status.SPHERE
         err = np.abs(d_o - d_e)[ok]
@@ -148,12 +162,15 @@ def _angle(a, b):
     return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
 
 
-@pytest.mark.parametrize("observer", [
-    sc.orbit(6.0, 0.7, 0.4, 8.0, 2.0),
-    sc.orbit(0.6, 2.0, 1.0, 3.0, 1.0),
-    sc.fall(1.0, 4.0, 0.3, -0.5),
-    sc.canonic(1 - 1e-6, -0.2, 0.1),
-])
+@pytest.mark.parametrize(
+    "observer",
+    [
+        sc.orbit(6.0, 0.7, 0.4, 8.0, 2.0),
+        sc.orbit(0.6, 2.0, 1.0, 3.0, 1.0),
+        sc.fall(1.0, 4.0, 0.3, -0.5),
+        sc.canonic(1 - 1e-6, -0.2, 0.1),
+    ],
+)
 def test_landing_directions_agree_in_3d(observer):
     """Full 3-D landing directions (non-equatorial, rolled camera, orbiting observers)."""
     cam = sc.Camera(12, 8, 120.0, yaw_deg=30.0, pitch_deg=-20.0, roll_deg=40.0)
@@ -184,14 +201,17 @@ def test_sphere_inside_observer_radius_escape():
     assert status.tolist() == [Status.SPHERE, Status.ESCAPE, Status.ESCAPE]
 
 
-@pytest.mark.parametrize("kw, message", [
-    ({"alpha": -0.1}, "alpha must lie in"),
-    ({"r_obs": 0.0}, "r_obs must be finite and > 0"),
-    ({"r_sphere": 0.5}, "r_sphere must be > R"),
-    ({"r_obs": 1.0}, "exactly on the horizon"),
-    ({"observer": "fall"}, "needs r_start"),
-    ({"observer": "warp"}, "observer must be one of"),
-])
+@pytest.mark.parametrize(
+    "kw, message",
+    [
+        ({"alpha": -0.1}, "alpha must lie in"),
+        ({"r_obs": 0.0}, "r_obs must be finite and > 0"),
+        ({"r_sphere": 0.5}, "r_sphere must be > R"),
+        ({"r_obs": 1.0}, "exactly on the horizon"),
+        ({"observer": "fall"}, "needs r_start"),
+        ({"observer": "warp"}, "observer must be one of"),
+    ],
+)
 def test_deflection_rejects_bad_input(kw, message):
     args = {"alpha": 0.3, "r_obs": 3.0, "r_sphere": 50.0}
     args.update(kw)
@@ -205,6 +225,10 @@ def test_require_x64_message():
     import sys
 
     code = "import reference, numpy as np; reference.deflection(0.1, 3.0, 10.0)"
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       env={"JAX_ENABLE_X64": "0", "PATH": "/usr/bin"})
+    p = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={"JAX_ENABLE_X64": "0", "PATH": "/usr/bin"},
+    )
     assert p.returncode != 0 and "reference/ needs float64" in p.stderr

@@ -14,8 +14,12 @@ from reference import Status
 
 def _small(observer, r_sphere=30.0, **cam):
     cam = {"width": 24, "height": 16, "fov_deg": 100.0, **cam}
-    return sc.Scene(sc.Schwarzschild(1.0), observer, sc.Sky(r_sphere, sc.procedural_texture(64, 32)),
-                    sc.Camera(**cam))
+    return sc.Scene(
+        sc.Schwarzschild(1.0),
+        observer,
+        sc.Sky(r_sphere, sc.procedural_texture(64, 32)),
+        sc.Camera(**cam),
+    )
 
 
 def test_render_fields_and_statuses():
@@ -26,8 +30,9 @@ def test_render_fields_and_statuses():
     assert c["SPHERE"] > 0 and c["HOLE"] > 0 and c["MAX_STEPS"] == 0
     ok = np.asarray(res.status) == Status.SPHERE
     # Landing directions are unit vectors to rounding (a few ulp).
-    np.testing.assert_allclose(np.linalg.norm(np.asarray(res.landing)[ok], axis=-1), 1.0,
-                               atol=1e-14)
+    np.testing.assert_allclose(
+        np.linalg.norm(np.asarray(res.landing)[ok], axis=-1), 1.0, atol=1e-14
+    )
     assert np.all(np.asarray(res.colour)[~ok] == 0)
 
 
@@ -52,9 +57,25 @@ def test_demo_command_writes_images(tmp_path):
 
     out = tmp_path / "demo"
     env = {**os.environ, "JAX_ENABLE_X64": "1"}
-    p = subprocess.run([sys.executable, "-m", "reference", "render", "--width", "32", "--height",
-                        "18", "--out", str(out), "--no-progress"], capture_output=True, text=True,
-                       env=env, cwd=os.path.dirname(os.path.dirname(__file__)))
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "reference",
+            "render",
+            "--width",
+            "32",
+            "--height",
+            "18",
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=os.path.dirname(os.path.dirname(__file__)),
+    )
     assert p.returncode == 0, p.stderr
     for name in ("image.exr", "image.png", "status.png", "status.exr"):
         inp = oiio.ImageInput.open(str(out / name))
@@ -70,8 +91,11 @@ def test_demo_command_writes_images(tmp_path):
 def test_demo_command_reports_bad_scene(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('[observer]\nkind = "canonic"\nr = 1.0\n')
-    p = subprocess.run([sys.executable, "-m", "reference", "render", str(bad), "--out",
-                        str(tmp_path / "o")], capture_output=True, text=True,
-                       env={**os.environ, "JAX_ENABLE_X64": "1"},
-                       cwd=os.path.dirname(os.path.dirname(__file__)))
+    p = subprocess.run(
+        [sys.executable, "-m", "reference", "render", str(bad), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "JAX_ENABLE_X64": "1"},
+        cwd=os.path.dirname(os.path.dirname(__file__)),
+    )
     assert p.returncode == 2 and "exactly on the horizon" in p.stderr

@@ -54,24 +54,30 @@ def test_bad_image_size_is_refused():
 
 
 def _scene_dict(**over):
-    d = {"sky": {"r_sphere": 20.0, "texture_width": 16}, "observer": {"kind": "canonic", "r": 4.0},
-         "camera": {"width": 4, "height": 3}}
+    d = {
+        "sky": {"r_sphere": 20.0, "texture_width": 16},
+        "observer": {"kind": "canonic", "r": 4.0},
+        "camera": {"width": 4, "height": 3},
+    }
     for k, v in over.items():
         d[k] = {**d.get(k, {}), **v} if isinstance(v, dict) else v
     return d
 
 
-@pytest.mark.parametrize("over, message", [
-    ({"sky": {"r_sphere": 1.0}}, "sky.r_sphere must be > R"),
-    ({"sky": {"r_sphere": 4.0}}, "must not sit on the sky sphere"),
-    ({"sky": {"r_sphere": "far"}}, "sky.r_sphere must be a number"),
-    ({"observer": {"kind": "warp"}}, "observer.kind must be one of"),
-    ({"observer": {"r_start": 9.0}}, r"observer.r_start'\] do not apply"),
-    ({"camera": {"zoom": 2}}, r"unknown field\(s\) \['camera.zoom'\]"),
-    ({"camera": {"width": 2.5}}, "camera.width must be an integer"),
-    ({"spacetime": {"R": -1.0}}, "spacetime.R must be > 0"),
-    ({"colour": {}}, "unknown scene field"),
-])
+@pytest.mark.parametrize(
+    "over, message",
+    [
+        ({"sky": {"r_sphere": 1.0}}, "sky.r_sphere must be > R"),
+        ({"sky": {"r_sphere": 4.0}}, "must not sit on the sky sphere"),
+        ({"sky": {"r_sphere": "far"}}, "sky.r_sphere must be a number"),
+        ({"observer": {"kind": "warp"}}, "observer.kind must be one of"),
+        ({"observer": {"r_start": 9.0}}, r"observer.r_start'\] do not apply"),
+        ({"camera": {"zoom": 2}}, r"unknown field\(s\) \['camera.zoom'\]"),
+        ({"camera": {"width": 2.5}}, "camera.width must be an integer"),
+        ({"spacetime": {"R": -1.0}}, "spacetime.R must be > 0"),
+        ({"colour": {}}, "unknown scene field"),
+    ],
+)
 def test_scene_fields_are_validated(over, message):
     with pytest.raises(ValueError, match=message):
         sc.from_dict(_scene_dict(**over))
@@ -113,13 +119,18 @@ def test_default_scene_loads_and_matches_embedded_toml(tmp_path):
 
 
 radii = st.one_of(
-    st.floats(0.01, 0.999), st.floats(1.001, 1e4),
+    st.floats(0.01, 0.999),
+    st.floats(1.001, 1e4),
     st.sampled_from([1 - 1e-6, 1 + 1e-6, 1 - 1e-12, 1 + 1e-12]),
 )
 
 
-@given(kind=st.sampled_from(["canonic", "fall", "rain", "orbit"]), r=radii,
-       th=st.floats(-1.5, 1.5), ph=st.floats(-3.0, 3.0))
+@given(
+    kind=st.sampled_from(["canonic", "fall", "rain", "orbit"]),
+    r=radii,
+    th=st.floats(-1.5, 1.5),
+    ph=st.floats(-3.0, 3.0),
+)
 def test_tetrad_is_orthonormal(kind, r, th, ph):
     if kind == "canonic":
         o = sc.canonic(r, th, ph)
@@ -157,22 +168,23 @@ def test_camera_hand_computed_pixels():
     d = np.asarray(sc.pixel_directions(cam, jnp.float64))
     # Centre pixel looks forward; top-left has NDC (-2/3, 2/3) times tan(45 deg) = 1.
     np.testing.assert_allclose(d[1, 1], [0, 0, 1], atol=1e-15)
-    np.testing.assert_allclose(d[0, 0], np.array([-2 / 3, 2 / 3, 1]) / math.sqrt(17 / 9),
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        d[0, 0], np.array([-2 / 3, 2 / 3, 1]) / math.sqrt(17 / 9), atol=1e-15
+    )
     # Aspect: 4x2 with 60 deg vertical fov; pixel (col 3, row 0) has NDC (0.75*2, 0.5).
     cam = sc.Camera(4, 2, 60.0)
     t = math.tan(math.radians(30))
     v = np.array([0.75 * 2 * t, 0.5 * t, 1.0])
-    np.testing.assert_allclose(np.asarray(sc.pixel_directions(cam, jnp.float64))[0, 3],
-                               v / np.linalg.norm(v), atol=1e-15)
+    np.testing.assert_allclose(
+        np.asarray(sc.pixel_directions(cam, jnp.float64))[0, 3], v / np.linalg.norm(v), atol=1e-15
+    )
     # Thesis §5.1 polar form: the angle from forward is arctan |(x, y)|.
     ang = math.acos(d[0, 0, 2])
     assert ang == pytest.approx(math.atan(math.hypot(2 / 3, 2 / 3)), abs=1e-15)
 
 
 def test_camera_rotations():
-    centre = lambda **kw: np.asarray(sc.pixel_directions(sc.Camera(3, 3, 90.0, **kw),
-                                                         jnp.float64))
+    centre = lambda **kw: np.asarray(sc.pixel_directions(sc.Camera(3, 3, 90.0, **kw), jnp.float64))
     np.testing.assert_allclose(centre(yaw_deg=90.0)[1, 1], [1, 0, 0], atol=1e-15)
     np.testing.assert_allclose(centre(pitch_deg=90.0)[1, 1], [0, 1, 0], atol=1e-15)
     # roll 90: the camera's right axis turns to up, so the pixel right of centre looks up.
@@ -190,5 +202,6 @@ def test_sky_sampling_hits_texel_centres():
     # Texel (row 1, col 2) centre: lon = (2.5/8) 2pi - pi, lat = pi/2 - 1.5/4 pi.
     lon, lat = (2.5 / 8) * 2 * np.pi - np.pi, np.pi / 2 - 1.5 / 4 * np.pi
     d = np.array([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)])
-    np.testing.assert_allclose(np.asarray(sc.sample(jnp.asarray(tex), jnp.asarray(d))),
-                               tex[1, 2], atol=1e-12)
+    np.testing.assert_allclose(
+        np.asarray(sc.sample(jnp.asarray(tex), jnp.asarray(d))), tex[1, 2], atol=1e-12
+    )
