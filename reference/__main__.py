@@ -4,7 +4,6 @@ status.png (colour-coded fates), status.exr (the Status codes as floats) and ren
 (status counts, timing, provenance). Every file is written atomically."""
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -12,45 +11,6 @@ import time
 import jax
 
 jax.config.update("jax_enable_x64", True)  # program entry: before any array exists
-
-
-def _provenance():
-    import importlib.metadata as md
-    import platform
-    import subprocess
-
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            check=False,
-            cwd=os.path.dirname(__file__),
-        ).stdout.strip()
-    except OSError:
-        commit = ""
-    versions = {}
-    for p in ("jax", "jaxlib", "diffrax", "equinox", "numpy", "OpenImageIO", "colour-science"):
-        try:
-            versions[p] = md.version(p)
-        except md.PackageNotFoundError:
-            versions[p] = None
-    return {
-        "commit": commit or None,
-        "versions": versions,
-        "python": platform.python_version(),
-        "device": str(jax.devices()[0]),
-        "device_kind": jax.devices()[0].device_kind,
-        "cpu_count": os.cpu_count(),
-    }
-
-
-def _write_json(path, obj):
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w") as f:
-        json.dump(obj, f, indent=2, sort_keys=True)
-        f.write("\n")
-    os.replace(tmp, path)
 
 
 def main(argv=None) -> int:
@@ -78,7 +38,7 @@ def main(argv=None) -> int:
 
     import reference
     import scene as sc
-    from scene._io import status_image, write_image
+    from scene._io import provenance, status_image, write_image, write_json
 
     try:
         s = sc.load(args.scene) if args.scene else sc.default()
@@ -111,9 +71,9 @@ def main(argv=None) -> int:
         "max_steps_per_ray": int(np.max(res.steps)),
         "max_null_residual": float(np.max(res.null_residual)),
         "max_ang_mom_residual": float(np.max(res.ang_mom_residual)),
-        "provenance": _provenance(),
+        "provenance": provenance(),
     }
-    _write_json(os.path.join(args.out, "render.json"), summary)
+    write_json(os.path.join(args.out, "render.json"), summary)
     print(
         f"{s.name}: {s.camera.width}x{s.camera.height} in {dt:.1f} s "
         f"({args.formulation}); {res.counts()}; wrote {args.out}/image.exr, image.png, "

@@ -1,6 +1,7 @@
 """Image output with OpenImageIO (all image I/O) and colour-science (sRGB encoding), written
 atomically: a temporary file in the same folder, then os.replace."""
 
+import json
 import os
 import tempfile
 
@@ -71,3 +72,50 @@ STATUS_COLOURS = np.array(
 def status_image(status: np.ndarray) -> np.ndarray:
     """Status map (h, w) -> display-ready RGB in [0, 1] (already sRGB-like, not linear)."""
     return STATUS_COLOURS[np.asarray(status)]
+
+
+def provenance() -> dict:
+    """Commit, package versions, device: recorded in every JSON result."""
+    import importlib.metadata as md
+    import platform
+    import subprocess
+
+    import jax
+
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=False,
+            cwd=os.path.dirname(__file__),
+        ).stdout.strip()
+    except OSError:
+        commit = ""
+    versions = {}
+    for p in ("jax", "jaxlib", "diffrax", "equinox", "numpy", "OpenImageIO", "colour-science"):
+        try:
+            versions[p] = md.version(p)
+        except md.PackageNotFoundError:
+            versions[p] = None
+    dev = jax.devices()[0]
+    return {
+        "commit": commit or None,
+        "versions": versions,
+        "python": platform.python_version(),
+        "device": str(dev),
+        "device_kind": dev.device_kind,
+        "platform": dev.platform,
+        "cpu_count": os.cpu_count(),
+        "compilation_cache": bool(jax.config.jax_compilation_cache_dir),
+    }
+
+
+def write_json(path: str, obj) -> None:
+    """Atomic JSON write: temporary file in the same folder, then rename."""
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w") as f:
+        json.dump(obj, f, indent=2, sort_keys=True, default=float)
+        f.write("\n")
+    os.replace(tmp, path)

@@ -205,3 +205,35 @@ def test_sky_sampling_hits_texel_centres():
     np.testing.assert_allclose(
         np.asarray(sc.sample(jnp.asarray(tex), jnp.asarray(d))), tex[1, 2], atol=1e-12
     )
+
+
+def test_png_texture_is_decoded_from_srgb(tmp_path):
+    """8-bit textures are sRGB: written with colour-science's encoding, read back linear."""
+    from scene._io import write_image
+
+    tex = np.linspace(0.0, 1.0, 6 * 4 * 3, dtype=np.float32).reshape(4, 6, 3)
+    write_image(str(tmp_path / "sky.png"), tex)
+    back = sc.load_texture(str(tmp_path / "sky.png"))
+    # Quantisation: half a step of 1/255 in encoded space times the largest slope of the sRGB
+    # decoding, 2.4/1.055 = 2.27 at V = 1: 0.5/255 * 2.27 = 4.5e-3.
+    np.testing.assert_allclose(back, tex, atol=4.5e-3)
+
+
+def test_scene_imports_without_diffrax_or_image_libraries():
+    """scene/ must import and build the default scene where only JAX is installed."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "class Block:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.split('.')[0] in ('diffrax', 'optimistix', 'OpenImageIO', 'colour'):\n"
+        "            raise ImportError('blocked ' + name)\n"
+        "sys.meta_path.insert(0, Block())\n"
+        "import scene\n"
+        "s = scene.default()\n"
+        "print(s.camera.width)\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
