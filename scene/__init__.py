@@ -10,9 +10,11 @@ from ._observer import fall as fall
 from ._observer import generic as generic
 from ._observer import orbit as orbit
 from ._observer import radial_frame as radial_frame
+from ._observer import radial_observer as radial_observer
 from ._observer import rain as rain
 from ._observer import tetrad as tetrad
 from ._observer import tetrad_at as tetrad_at
+from ._result import RenderResult as RenderResult
 from ._scene import DEFAULT_TOML as DEFAULT_TOML
 from ._scene import Scene as Scene
 from ._scene import default as default

@@ -179,6 +179,20 @@ def rain(r, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
     return Observer(r, theta, phi, _radial_u(1.0, -math.sqrt(R / r), r, R), R, kind="rain")
 
 
+def radial_observer(kind: str, r, r_start=None, *, R=1.0) -> Observer:
+    """A radial observer by name at (r, theta = 0, phi = 0): "canonic", "rain" or "fall"
+    (from rest at r_start) -- the observers of the per-ray deflection APIs."""
+    if kind == "canonic":
+        return canonic(r, R=R)
+    if kind == "rain":
+        return rain(r, R=R)
+    if kind == "fall":
+        if r_start is None or not math.isfinite(float(r_start)):
+            raise ValueError("observer='fall' needs r_start (the radius of rest).")
+        return fall(r, r_start, R=R)
+    raise ValueError(f"observer must be one of {_RADIAL_KINDS}, got {kind!r}.")
+
+
 def orbit_position(psi, zeta):
     """Unit position and unit direction of motion at orbital angle psi in the plane through
     the x axis inclined by zeta to the equator (thesis §5.3: node at phi = 0)."""

@@ -1,0 +1,75 @@
+"""Named fast-path configurations (static: each compiles its own program)."""
+
+import dataclasses
+import math
+
+SCHEMES = ("rk4", "rk2", "verlet")
+ROOTS = ("newton", "linear")
+DTYPES = ("float16", "float32", "float64")
+
+
+@dataclasses.dataclass(frozen=True)
+class FastConfig:
+    """table_size: N geodesics subdividing psi in [0, pi] uniformly (thesis §4: 2000).
+    step: integration step in phi (thesis: pi/100). scheme: rk4 (thesis), rk2, verlet.
+    root: crossing of u_sphere by Newton on a redone step (thesis) or linear interpolation
+    (thesis Fig. 4.3's artefact). newton_iters: thesis "about 5". max_phi: integration stops
+    there (rays still uncrossed get MAX_STEPS). dtype: precision of the per-pixel pipeline
+    (the table itself is built in float64 where x64 is on)."""
+
+    table_size: int = 2000
+    step: float = math.pi / 100
+    scheme: str = "rk4"
+    root: str = "newton"
+    newton_iters: int = 5
+    max_phi: float = 12 * math.pi
+    dtype: str = "float32"
+
+    def __post_init__(self):
+        if (
+            isinstance(self.table_size, bool)
+            or not isinstance(self.table_size, int)
+            or self.table_size < 2
+        ):
+            raise ValueError(f"table_size must be an integer >= 2, got {self.table_size!r}.")
+        if not (isinstance(self.step, float) and 0 < self.step <= math.pi / 4):
+            raise ValueError(f"step must be a float in (0, pi/4], got {self.step!r}.")
+        if self.scheme not in SCHEMES:
+            raise ValueError(f"scheme must be one of {SCHEMES}, got {self.scheme!r}.")
+        if self.root not in ROOTS:
+            raise ValueError(f"root must be one of {ROOTS}, got {self.root!r}.")
+        if not (isinstance(self.newton_iters, int) and 1 <= self.newton_iters <= 50):
+            raise ValueError(
+                f"newton_iters must be an integer in [1, 50], got {self.newton_iters!r}."
+            )
+        if not (isinstance(self.max_phi, float) and self.step < self.max_phi <= 100 * math.pi):
+            raise ValueError(f"max_phi must be a float in (step, 100 pi], got {self.max_phi!r}.")
+        if self.dtype not in DTYPES:
+            raise ValueError(f"dtype must be one of {DTYPES}, got {self.dtype!r}.")
+
+    @property
+    def n_steps(self) -> int:
+        return int(math.ceil(self.max_phi / self.step))
+
+
+_CONFIGS = {
+    "thesis": FastConfig(),
+    "thesis-linear": FastConfig(root="linear"),
+    "thesis-rk2": FastConfig(scheme="rk2"),
+    "thesis-verlet": FastConfig(scheme="verlet"),
+    "thesis-f16": FastConfig(dtype="float16"),
+    "thesis-f64": FastConfig(dtype="float64"),
+}
+
+
+def configurations() -> dict:
+    """Named configurations: name -> FastConfig. "thesis" is the faithful port (§4-§5)."""
+    return dict(_CONFIGS)
+
+
+def resolve(config) -> FastConfig:
+    if isinstance(config, FastConfig):
+        return config
+    if config not in _CONFIGS:
+        raise ValueError(f"unknown fast-path configuration {config!r}; known: {sorted(_CONFIGS)}.")
+    return _CONFIGS[config]

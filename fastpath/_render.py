@@ -1,0 +1,176 @@
+"""The thesis's per-pixel pipeline (§5.1-§5.2) and the per-ray API.
+
+Per pixel: rest-space direction of the moving observer (the shared camera model) -> aberration
+into the canonic observer's rest space (5.2.1, with beta from psi = <O_can, O_moving>^2,
+5.2.2-5.2.3; written as the boost of the direction, which is what the thesis's rotation to
+the direction of motion, aberration and rotation back compute) -> angle psi to C_can ->
+table lookup -> landing point rotated by dphi in the plane of the ray -> texture.
+Orbiting observers (5.3, with the tilt 5.3.7) are not ported yet.
+G = c = 1; lengths in units of R."""
+
+import functools as ft
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import scene as sc
+from scene import RenderResult, Status
+
+from ._config import FastConfig, resolve
+from ._table import Table, build_table
+
+_SUPPORTED = ("canonic", "fall", "rain")
+
+
+def relative_velocity(r, u, R):
+    """Velocity (right, up, forward components, the canonic standard frame) of an observer
+    with 4-velocity u ((v, r, th, ph) components) relative to the canonic observer at r.
+    gamma = -<u, O_can> (the thesis's psi = gamma^2); undefined at r = R."""
+    hr = 1.0 - R / r
+    s = jnp.sqrt(jnp.abs(hr))
+    z = jnp.zeros_like(s)
+    O = jnp.where(hr > 0, jnp.stack([1 / s, z, z, z]), jnp.stack([1 / s, -s, z, z]))
+    N = jnp.where(hr > 0, jnp.stack([1 / s, s, z, z]), jnp.stack([1 / s, z, z, z]))
+    gamma = -sc.ef_inner(u, O, hr)
+    return jnp.stack([u[3], u[2], -sc.ef_inner(u, N, hr)]) / gamma
+
+
+def aberrate(d, beta):
+    """Viewing direction d (..., 3) of an observer moving with velocity beta relative to the
+    canonic one -> the canonic observer's viewing direction of the same photon (5.2.1).
+    With n = -d the propagation direction: n_can = (n + ((gamma - 1) n.b_hat + gamma |beta|)
+    b_hat) / (gamma (1 + beta.n))."""
+    b2 = jnp.sum(beta * beta)
+    bm = jnp.sqrt(b2)
+    gamma = 1.0 / jnp.sqrt(1.0 - b2)
+    b_hat = jnp.where(bm > 0, beta / jnp.where(bm > 0, bm, 1.0), jnp.zeros_like(beta))
+    n = -d
+    nb = jnp.sum(n * b_hat, axis=-1, keepdims=True)
+    nbeta = jnp.sum(n * beta, axis=-1, keepdims=True)
+    n_can = (n + ((gamma - 1.0) * nb + gamma * bm) * b_hat) / (gamma * (1.0 + nbeta))
+    n_can = n_can / jnp.linalg.norm(n_can, axis=-1, keepdims=True)
+    return -n_can
+
+
+def lookup(table: Table, psi):
+    """Status and dphi at angles psi from the table: dphi interpolated linearly between the
+    two neighbouring samples where both reach the sphere; otherwise the nearest sample's
+    status (the thesis's ring "vibration" comes from this switch, §4)."""
+    N = table.psi.shape[0]
+    dpsi = math.pi / (N - 1)
+    x = jnp.clip(psi / dpsi, 0.0, N - 1.0)
+    i = jnp.clip(jnp.floor(x).astype(jnp.int32), 0, N - 2)
+    t = (x - i).astype(psi.dtype)
+    s0, s1 = table.status[i], table.status[i + 1]
+    d0, d1 = table.dphi[i].astype(psi.dtype), table.dphi[i + 1].astype(psi.dtype)
+    both = (s0 == Status.SPHERE) & (s1 == Status.SPHERE)
+    near0 = t < 0.5
+    status = jnp.where(both, Status.SPHERE, jnp.where(near0, s0, s1)).astype(jnp.int32)
+    dphi = jnp.where(both, d0 + t * (d1 - d0), jnp.where(near0, d0, d1))
+    return status, jnp.where(status == Status.SPHERE, dphi, 0.0)
+
+
+def _check_observer(observer):
+    if observer.kind not in _SUPPORTED and not observer.radial:
+        raise ValueError(
+            f"the fast path supports radial observers {_SUPPORTED} so far; "
+            f"observer.kind = {observer.kind!r} with angular motion is not ported "
+            "yet (thesis §5.3)."
+        )
+    if float(observer.r) == float(observer.R):
+        raise ValueError(
+            f"the thesis's pipeline goes through the canonic observer, undefined "
+            f"at r = R = {float(observer.R)}; move the observer to R(1 +- 1e-6)."
+        )
+
+
+@ft.partial(jax.jit, static_argnames=("cfg", "width", "height"))
+def _shade(table, frame3, r_hat, beta, dirs, texture, cfg: FastConfig, width, height):
+    dt = jnp.dtype(cfg.dtype)
+    d = aberrate(dirs.astype(dt), beta.astype(dt))
+    psi = jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0))
+    status, dphi = lookup(table, psi)
+    # Plane of the ray: its transverse direction in global coordinates (right = phi-hat,
+    # up = theta-hat of the canonic frame).
+    t = d[..., 0:1] * frame3[0].astype(dt) + d[..., 1:2] * frame3[1].astype(dt)
+    tn = jnp.linalg.norm(t, axis=-1, keepdims=True)
+    t = jnp.where(tn > 0, t / jnp.where(tn > 0, tn, 1.0), frame3[0].astype(dt))
+    dphi_ = dphi[..., None]
+    landing = jnp.cos(dphi_) * r_hat.astype(dt) + jnp.sin(dphi_) * t
+    ok = (status == Status.SPHERE)[..., None]
+    landing = jnp.where(ok, landing, 0.0)
+    colour = sc.sample(texture, landing.astype(jnp.float32))
+    colour = jnp.where(ok, colour, 0.0).astype(jnp.float32)
+    return status, landing, colour, dphi
+
+
+def render(scene: sc.Scene, config="thesis", *, table: Table | None = None) -> RenderResult:
+    """Fast-path render with a named configuration (or a FastConfig); returns the reference's
+    result type. Pass `table` to reuse one built for the same r_obs and r_sphere."""
+    cfg = resolve(config)
+    obs = scene.observer
+    _check_observer(obs)
+    R = float(scene.R)
+    if table is None:
+        table = build_table(float(obs.r), float(scene.r_sphere), R, cfg)
+    beta = relative_velocity(obs.r, obs.u, obs.R)
+    _, th_hat, ph_hat = sc._observer._unit_vectors(obs.theta, obs.phi)
+    r_hat = obs.position() / obs.r
+    cam = scene.camera
+    dirs = sc.pixel_directions(cam, jnp.dtype(cfg.dtype) if cfg.dtype != "float16" else jnp.float32)
+    status, landing, colour, dphi = _shade(
+        table,
+        jnp.stack([ph_hat, th_hat]),
+        r_hat,
+        beta,
+        dirs,
+        scene.sky.texture,
+        cfg,
+        cam.width,
+        cam.height,
+    )
+    z = np.zeros((cam.height, cam.width))
+    return RenderResult(
+        status=status,
+        landing=landing,
+        colour=colour,
+        dphi=dphi,
+        impact=z,
+        steps=np.zeros((cam.height, cam.width), np.int32),
+        null_residual=z,
+        ang_mom_residual=z,
+    )
+
+
+def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r_start=None, R=1.0):
+    """Per-ray fast path mirroring `reference.deflection`: (status, dphi) through the table.
+    One table is built per distinct (r_obs, r_sphere, r_start)."""
+    cfg = resolve(config)
+    if observer not in _SUPPORTED:
+        raise ValueError(f"observer must be one of {_SUPPORTED}, got {observer!r}.")
+    a, ro, rs = np.broadcast_arrays(
+        np.asarray(alpha, float), np.asarray(r_obs, float), np.asarray(r_sphere, float)
+    )
+    rst = np.broadcast_to(np.asarray(r_start if r_start is not None else np.nan, float), a.shape)
+    if np.any((a < 0) | (a > math.pi) | ~np.isfinite(a)):
+        raise ValueError("alpha must lie in [0, pi] rad.")
+    status = np.zeros(a.shape, np.int32)
+    dphi = np.zeros(a.shape)
+    keys = np.stack([ro.ravel(), rs.ravel(), rst.ravel()], axis=-1)
+    uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+    inv = inv.reshape(a.shape)
+    for j, (r0, r1, r2) in enumerate(uniq):
+        o = sc.radial_observer(observer, r0, r2 if observer == "fall" else None, R=R)
+        _check_observer(o)
+        if not (r1 > R) or r1 == r0:
+            raise ValueError(f"r_sphere must be > R = {R} and differ from r_obs, got {r1}.")
+        table = build_table(r0, r1, R, cfg)
+        m = inv == j
+        dt = jnp.dtype(cfg.dtype)
+        d = jnp.stack([jnp.sin(a[m]), jnp.zeros(m.sum()), jnp.cos(a[m])], axis=-1).astype(dt)
+        d = aberrate(d, relative_velocity(o.r, o.u, o.R).astype(dt))
+        st_, dp = lookup(table, jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0)))
+        status[m], dphi[m] = np.asarray(st_), np.asarray(dp, float)
+    return status, dphi

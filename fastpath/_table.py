@@ -1,0 +1,171 @@
+"""The thesis's deflection table (§4): N orbit ODEs u'' + u = (3/2) R u^2, one per angle psi
+to the direction of centre of the canonic observer at r_obs, integrated in phi with a fixed
+step until u crosses u_sphere; the crossing found by Newton's method on a redone step.
+
+Initial data for the canonic observer (docs/physics.md §8): outside, b = r sin(psi)/sqrt(h)
+and u'(0) = sqrt(h) cot(psi) / r (> 0: moving inward); inside, E = -sqrt(-h) cos(psi) (<= 0
+for psi <= pi/2: OTHER_UNIVERSE) and u'(0) = -sqrt(-h) / (r sin(psi)). Which rays reach the
+sphere is decided first by the turning-point analysis (thesis §4, the "analysis after (44)").
+G = c = 1; lengths in units of R."""
+
+import functools as ft
+import math
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from scene import Status
+
+from ._config import FastConfig
+
+
+class Table(eqx.Module):
+    """psi: (N,) sample angles; status: (N,) int32; dphi: (N,) swept angle (0 off SPHERE);
+    r_obs, r_sphere, R: what it was built for."""
+
+    psi: jnp.ndarray
+    status: jnp.ndarray
+    dphi: jnp.ndarray
+    r_obs: jnp.ndarray
+    r_sphere: jnp.ndarray
+    R: jnp.ndarray
+
+
+def capture_status(u_obs, u_sphere, b, outward, R):
+    """Fate of a backward ray from the turning-point analysis alone (no integration):
+    real roots for b > b_c with periapsis u2 < 2/(3R) < u3 (apoapsis); see docs/physics.md §5."""
+    bc = 1.5 * math.sqrt(3.0) * R
+    real = b > bc
+    # Turning points of u^2 (1 - R u) = 1/b^2 (thesis (4.1) with u' = 0), trigonometric form.
+    th = 2.0 * jnp.arcsin(jnp.minimum(bc / jnp.maximum(b, bc), 1.0))
+    u3 = (1.0 + 2.0 * jnp.cos(th / 3.0)) / (3.0 * R)
+    u2 = (1.0 + 2.0 * jnp.cos(th / 3.0 - 2.0 * math.pi / 3.0)) / (3.0 * R)
+    inner = real & (u_obs > 2.0 / (3.0 * R))
+    outer = real & ~inner
+    S, H, X = Status.SPHERE, Status.HOLE, Status.ESCAPE
+    st_c = jnp.where(outward, jnp.where(u_sphere < u_obs, S, X), jnp.where(u_obs < u_sphere, S, H))
+    st_o = jnp.where(outward, jnp.where(u_sphere < u_obs, S, X), jnp.where(u_sphere <= u2, S, X))
+    st_i = jnp.where(
+        outward,
+        jnp.where((u_sphere >= u3) | (u_sphere > u_obs), S, H),
+        jnp.where(u_obs < u_sphere, S, H),
+    )
+    return jnp.where(outer, st_o, jnp.where(inner, st_i, st_c)).astype(jnp.int32)
+
+
+def _f(u, R):
+    return -u + 1.5 * R * u * u
+
+
+def _step(u, v, h, R, scheme):
+    """One step of size h (any sign or size) of u' = v, v' = -u + (3/2) R u^2."""
+    if scheme == "rk4":
+        k1u, k1v = v, _f(u, R)
+        k2u, k2v = v + 0.5 * h * k1v, _f(u + 0.5 * h * k1u, R)
+        k3u, k3v = v + 0.5 * h * k2v, _f(u + 0.5 * h * k2u, R)
+        k4u, k4v = v + h * k3v, _f(u + h * k3u, R)
+        return (
+            u + h / 6 * (k1u + 2 * k2u + 2 * k3u + k4u),
+            v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v),
+        )
+    if scheme == "rk2":  # midpoint
+        um, vm = u + 0.5 * h * v, v + 0.5 * h * _f(u, R)
+        return u + h * vm, v + h * _f(um, R)
+    # velocity Verlet
+    a0 = _f(u, R)
+    u1 = u + h * v + 0.5 * h * h * a0
+    return u1, v + 0.5 * h * (a0 + _f(u1, R))
+
+
+def initial_data(psi, r_obs, R, inside: bool):
+    """(b, u'(0), outward, energy ok) for the canonic observer at r_obs, per psi; inside
+    (static) says whether r_obs < R."""
+    hr = 1.0 - R / r_obs
+    s = jnp.sin(psi)
+    c = jnp.cos(psi)
+    sq = jnp.sqrt(jnp.abs(hr))
+    s_safe = jnp.where(s > 0, s, 1.0)
+    if not inside:
+        b = r_obs * s / sq
+        v0 = sq * c / (r_obs * s_safe)
+        energy_ok = jnp.ones_like(psi, bool)
+    else:
+        b = r_obs * s / (sq * jnp.maximum(jnp.abs(c), 1e-300))
+        v0 = -sq / (r_obs * s_safe)
+        energy_ok = c < 0  # E = -sqrt(-h) cos(psi) > 0
+    outward = jnp.ones_like(psi, bool) if inside else jnp.where(s > 0, v0 < 0, c < 0)
+    return b, v0, outward, energy_ok
+
+
+def build_table(r_obs, r_sphere, R, cfg: FastConfig) -> Table:
+    """Table for the canonic observer at r_obs (r_sphere may be inf). Compiled once per
+    (cfg, inside/outside); r_obs, r_sphere and R are traced, so a moving observer reuses it."""
+    r_obs, R = float(r_obs), float(R)
+    if r_obs == R:
+        raise ValueError(
+            f"the thesis table is built for the canonic observer, undefined at "
+            f"r = R = {R}; use r = R(1 +- 1e-6)."
+        )
+    dt = jnp.zeros(()).dtype  # float64 under x64
+    return _build(
+        jnp.asarray(r_obs, dt), jnp.asarray(r_sphere, dt), jnp.asarray(R, dt), cfg, r_obs < R
+    )
+
+
+@ft.partial(jax.jit, static_argnames=("cfg", "inside"))
+def _build(r_obs, r_sphere, R, cfg: FastConfig, inside: bool) -> Table:
+    psi = jnp.linspace(0.0, math.pi, cfg.table_size, dtype=r_obs.dtype)
+    b, v0, outward, energy_ok = initial_data(psi, r_obs, R, inside)
+    u0 = jnp.full_like(psi, 1.0) / r_obs
+    us = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
+    status = capture_status(u0, us, b, outward, R)
+    status = jnp.where(energy_ok, status, Status.OTHER_UNIVERSE).astype(jnp.int32)
+    radial = jnp.sin(psi) == 0
+    run = (status == Status.SPHERE) & ~radial
+    dphi = _integrate(u0, jnp.where(run, v0, 0.0), us, run, R, cfg)
+    maxed = run & ~jnp.isfinite(dphi)
+    status = jnp.where(maxed, Status.MAX_STEPS, status).astype(jnp.int32)
+    dphi = jnp.where(run & ~maxed, dphi, 0.0)
+    return Table(psi=psi, status=status, dphi=dphi, r_obs=r_obs, r_sphere=r_sphere, R=R)
+
+
+def _integrate(u0, v0, us, run, R, cfg: FastConfig):
+    """Fixed-step integration of every ray at once until each has crossed u_sphere (or
+    max_phi); returns the crossing angle, inf where none was found. Stops when all cross."""
+    h = cfg.step
+    scheme = cfg.scheme
+
+    def crossing(u, v, u1, v1):
+        if cfg.root == "linear":
+            return h * (us - u) / (u1 - u)
+        # Newton on g(s) = U(s) - u_s, U(s) from one step of size s from (u, v); start at the
+        # endpoint with the larger |u'| (thesis §4).
+        s = jnp.where(jnp.abs(v) >= jnp.abs(v1), 0.0, h)
+        for _ in range(cfg.newton_iters):
+            U, V = _step(u, v, s, R, scheme)
+            s = s - (U - us) / jnp.where(V != 0, V, 1.0)
+            s = jnp.clip(s, 0.0, h)
+        return s
+
+    def cond(c):
+        return (c[0] < cfg.n_steps) & ~jnp.all(c[3])
+
+    def body(c):
+        k, u, v, done, kc, ua, va, ub, vb = c
+        u1, v1 = _step(u, v, h, R, scheme)
+        crossed = ~done & ((u - us) * (u1 - us) <= 0) & (u1 != u)
+        # Keep the bracketing step; the root is found once, after the loop.
+        kc = jnp.where(crossed, k, kc)
+        ua, va = jnp.where(crossed, u, ua), jnp.where(crossed, v, va)
+        ub, vb = jnp.where(crossed, u1, ub), jnp.where(crossed, v1, vb)
+        done = done | crossed
+        return k + 1, jnp.where(done, u, u1), jnp.where(done, v, v1), done, kc, ua, va, ub, vb
+
+    nan = jnp.full_like(u0, jnp.nan)
+    init = (0, u0, v0, ~run, jnp.full_like(u0, -1), nan, nan, nan, nan)
+    _, _, _, _, kc, ua, va, ub, vb = jax.lax.while_loop(cond, body, init)
+    found = kc >= 0
+    ua, va = jnp.where(found, ua, u0), jnp.where(found, va, v0)
+    ub, vb = jnp.where(found, ub, u0 + 1.0), jnp.where(found, vb, v0)
+    return jnp.where(found, kc * h + crossing(ua, va, ub, vb), jnp.inf)

@@ -1,0 +1,24 @@
+"""The per-pixel result type shared by both renderers (so the harness compares like with like)."""
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+from ._status import Status
+
+
+class RenderResult(eqx.Module):
+    """Per-pixel result, every field (height, width, ...). Shared by both renderers."""
+
+    status: jnp.ndarray  # int32 Status
+    landing: jnp.ndarray  # (h, w, 3) unit landing direction on the sphere, global Cartesian
+    colour: jnp.ndarray  # (h, w, 3) linear RGB, float32; 0 where status != SPHERE
+    dphi: jnp.ndarray  # swept orbital angle (windings included), 0 where not SPHERE
+    impact: jnp.ndarray  # b = |L|/|E| of each pixel's photon
+    steps: jnp.ndarray  # solver steps (0 for table or analytic lookups)
+    null_residual: jnp.ndarray
+    ang_mom_residual: jnp.ndarray
+
+    def counts(self) -> dict:
+        s = np.asarray(self.status)
+        return {st.name: int(np.sum(s == st)) for st in Status}

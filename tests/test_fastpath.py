@@ -1,0 +1,158 @@
+"""The thesis's table and pipeline against the reference, with bounds from step and spacing."""
+
+import dataclasses
+import math
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import fastpath
+import reference
+import scene as sc
+from reference import Status
+
+BC = 1.5 * math.sqrt(3.0)
+
+
+def _ordinary(table, r_obs, margin=0.1):
+    """Table rows on SPHERE rays with under half a turn, away from b_c by `margin` b_c."""
+    psi = np.asarray(table.psi)
+    h = 1 - 1 / r_obs
+    b = r_obs * np.sin(psi) / math.sqrt(h)
+    st, d = reference.deflection(psi, r_obs, float(table.r_sphere))
+    ok = (st == Status.SPHERE) & (np.asarray(table.status) == Status.SPHERE)
+    ok &= (np.abs(b - BC) > margin * BC) & (d < math.pi) & (np.sin(psi) > 0)
+    return ok, d
+
+
+def _err(name, r_obs=4.0, r_sphere=50.0, **over):
+    cfg = dataclasses.replace(fastpath.configurations()[name], **over)
+    t = fastpath.build_table(r_obs, r_sphere, 1.0, cfg)
+    ok, d = _ordinary(t, r_obs)
+    return (np.asarray(t.dphi) - d)[ok]
+
+
+def test_rk4_table_converges_at_fourth_order():
+    """RK4's global error is C h^4: halving the step divides the node errors by 2^4 = 16.
+    The Newton crossing, redone with the same RK4 step, adds error of the same order. Order
+    3.5-4.5 (ratio 11-23) is accepted for the maximum over ordinary rays."""
+    e1 = np.max(np.abs(_err("thesis")))
+    e2 = np.max(np.abs(_err("thesis", step=math.pi / 200)))
+    assert 11 < e1 / e2 < 23, (e1, e2)
+    # Absolute bound at the thesis step h = pi/100: global error <= (phi/h) h^5 |u^(5)|/120
+    # with phi < pi and |u^(5)| <~ |u| (1 + 3 R u)^(5/2) <= 0.25 * 1.75^2.5 = 1.0 at u <= 1/4
+    # (r >= 4), so |du| <= pi h^4/120 = 2.5e-8; converted to an angle by 1/|u'| at the
+    # sphere, |u'| >= sqrt(1/b^2 - u_s^2) >= 0.02 on these rays: |dphi| <= 1.3e-6.
+    assert e1 <= 1.3e-6
+
+
+def test_newton_crossing_is_unbiased_where_linear_is_not():
+    """Linear interpolation of a convex u(phi) is biased to one side (thesis Fig. 4.3);
+    Newton's redone step is not: its mean error is dominated by the RK4 error, 100x smaller."""
+    lin, newton = _err("thesis-linear"), _err("thesis")
+    assert abs(np.mean(lin)) > 100 * abs(np.mean(newton))
+    assert np.mean(np.sign(lin)) in (-1.0, 1.0) or abs(np.mean(np.sign(lin))) > 0.9
+
+
+@pytest.mark.parametrize(
+    "r_obs, r_sphere",
+    [(4.0, 50.0), (1.2, 50.0), (0.5, 50.0), (30.0, 10.0), (1 + 1e-6, 20.0), (1 - 1e-6, 20.0)],
+)
+def test_exclusion_rules_match_the_capture_criterion(r_obs, r_sphere):
+    """Table statuses against the reference's analytic fates at the nodes; MAX_STEPS (rays
+    winding beyond max_phi, within ~e^-12pi of b_c) is the table's only allowed difference."""
+    t = fastpath.build_table(r_obs, r_sphere, 1.0, fastpath.configurations()["thesis"])
+    st, _ = reference.deflection(np.asarray(t.psi), r_obs, r_sphere)
+    ts = np.asarray(t.status)
+    diff = ts != st
+    assert np.all(ts[diff] == Status.MAX_STEPS) and diff.sum() <= 2
+
+
+@pytest.mark.parametrize(
+    "observer", [sc.fall(3.0, 10.0), sc.rain(0.5), sc.rain(1 + 1e-3), sc.fall(0.9, 1.5)]
+)
+def test_aberration_matches_the_tetrad_construction(observer):
+    """The canonic viewing direction of each photon, from the reference's tetrads:
+    K = d - u_moving, E_can = <K, O_can>, d_can_j = <K, e_j^can> / E_can."""
+    rng = np.random.default_rng(1)
+    d = rng.normal(size=(64, 3))
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    r = float(observer.r)
+    T = np.asarray(sc.tetrad(observer))
+    C = np.asarray(sc.tetrad(sc.canonic(r, float(observer.theta), float(observer.phi))))
+    g, _ = reference.ks_metric(jnp.asarray(observer.position()), 1.0)
+    g = np.asarray(g)
+    K = d @ T[1:] - T[0]
+    E = K @ g @ C[0]
+    want = (K @ g @ C[1:].T) / E[:, None]
+    got = np.asarray(
+        fastpath.aberrate(
+            jnp.asarray(d), fastpath.relative_velocity(observer.r, observer.u, observer.R)
+        )
+    )
+    # Rounding grows with the boost gamma ~ 1/sqrt|h| (the thesis's horizon instability).
+    gamma = 1 / math.sqrt(abs(1 - 1 / r))
+    np.testing.assert_allclose(got, want, atol=1e-13 * gamma**2)
+
+
+@pytest.mark.parametrize(
+    "observer",
+    [
+        sc.canonic(4.0),
+        sc.canonic(0.3),
+        sc.fall(3.0, 10.0),
+        sc.rain(1 + 1e-6),
+        sc.rain(1 - 1e-6),
+        sc.canonic(1 + 1e-6),
+        sc.canonic(1 - 1e-6),
+        sc.rain(0.2),
+    ],
+)
+@pytest.mark.parametrize("config", ["thesis", "thesis-f16"])
+def test_renders_are_finite(observer, config):
+    s = sc.Scene(
+        sc.Schwarzschild(1.0),
+        observer,
+        sc.Sky(30.0, sc.procedural_texture(64, 32)),
+        sc.Camera(24, 16, 100.0, yaw_deg=15.0),
+    )
+    res = fastpath.render(s, config)
+    for f in ("landing", "colour", "dphi"):
+        assert np.all(np.isfinite(np.asarray(getattr(res, f), float))), f
+    assert res.status.shape == (16, 24)
+
+
+def test_default_scene_agrees_with_the_reference():
+    """Typical scene: most pixels within the table's error (median <= 1e-5 rad); the
+    misclassified pixels lie within a table spacing of the shadow edge, a few hundred."""
+    s = sc.default()
+    s = dataclasses.replace(s, camera=dataclasses.replace(s.camera, width=160, height=90))
+    ref, fp = reference.render(s), fastpath.render(s)
+    ok = (np.asarray(ref.status) == 0) & (np.asarray(fp.status) == 0)
+    a, b = np.asarray(ref.landing)[ok], np.asarray(fp.landing, float)[ok]
+    ang = np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
+    # float32 pipeline: directions carry ~6e-8 rounding; the table's linear interpolation
+    # error is dpsi^2/8 |f''| ~ 1e-7 |f''| away from the edge.
+    assert np.median(ang) <= 1e-5
+    assert np.sum(np.asarray(ref.status) != np.asarray(fp.status)) <= 0.02 * ref.status.size
+
+
+def test_fastpath_deflection_mirrors_the_reference():
+    alpha = np.linspace(0.05, 3.0, 40)
+    st_f, d_f = fastpath.deflection(alpha, 4.0, 50.0)
+    st_r, d_r = reference.deflection(alpha, 4.0, 50.0)
+    ok = (st_f == st_r) & (st_r == Status.SPHERE)
+    assert ok.sum() >= 30
+    assert np.median(np.abs(d_f - d_r)[ok]) <= 1e-5
+    assert "thesis" in fastpath.configurations()
+
+
+def test_fastpath_refuses_unported_and_singular_observers():
+    s = sc.default()
+    with pytest.raises(ValueError, match="not ported"):
+        fastpath.render(dataclasses.replace(s, observer=sc.orbit(6.0, 0.7, 0.4, 8.0, 2.0)))
+    with pytest.raises(ValueError, match="undefined at r = R"):
+        fastpath.render(dataclasses.replace(s, observer=sc.rain(1.0)))
+    with pytest.raises(ValueError, match="unknown fast-path configuration"):
+        fastpath.render(s, "nope")
