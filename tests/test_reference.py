@@ -138,11 +138,7 @@ def _kappa(impact, r_sphere):
 
 
 def _impacts(alpha, r_obs, observer, r_start):
-    o = {
-        "canonic": lambda: sc.canonic(r_obs),
-        "rain": lambda: sc.rain(r_obs),
-        "fall": lambda: sc.fall(r_obs, r_start),
-    }[observer]()
+    o = sc.radial_observer(observer, r_obs, r_start)
     F, x = sc.tetrad(o), o.position()
     d = jnp.stack([jnp.sin(alpha), jnp.zeros_like(alpha), jnp.cos(alpha)], axis=-1)
     return np.asarray(jax.vmap(lambda v: reference.photon(F, x, 1.0, v).impact)(d))
