@@ -30,6 +30,7 @@ test-all: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks.bench_reference --out reports/out/bench
+	$(BIN)/python -m benchmarks.bench_fastpath --out reports/out/bench
 
 lint: $(STAMP)
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
