@@ -22,10 +22,6 @@ from reference import ReferenceConfig, Status
 from ._timing import provenance, time_calls, write_json
 
 
-def _angle(a, b):
-    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_reference")
     ap.add_argument("--out", default="reports/out/bench")
@@ -79,7 +75,7 @@ def main(argv=None) -> int:
         ReferenceConfig(formulation="kerr_schild", rtol=1e-14, atol=1e-14),
     )
     ok = (ell.status == Status.SPHERE) & (tight.status == Status.SPHERE)
-    err_e = _angle(ell.landing[ok], tight.landing[ok])
+    err_e = sc.angle_between(ell.landing[ok], tight.landing[ok])
     result["frame"]["max_error_rad_vs_kerr_schild_1e-14"] = float(err_e.max())
     result["frame"]["status_mismatches_vs_kerr_schild_1e-14"] = int(
         np.sum(ell.status != tight.status)
@@ -106,7 +102,7 @@ def main(argv=None) -> int:
         )
         ray = reference.trace_directions(frame, x, sample, s.R, s.r_sphere, c)
         both = (ray.status == Status.SPHERE) & (tight.status == Status.SPHERE)
-        err = _angle(ray.landing[both], tight.landing[both])
+        err = sc.angle_between(ray.landing[both], tight.landing[both])
         key = form if rtol is None else f"{form}@{rtol:g}"
         result["formulations"][key] = {
             "rays": len(sample),

@@ -15,6 +15,7 @@ from ._observer import rain as rain
 from ._observer import tetrad as tetrad
 from ._observer import tetrad_at as tetrad_at
 from ._result import RenderResult as RenderResult
+from ._result import angle_between as angle_between
 from ._scene import DEFAULT_TOML as DEFAULT_TOML
 from ._scene import Scene as Scene
 from ._scene import default as default

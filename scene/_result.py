@@ -22,3 +22,10 @@ class RenderResult(eqx.Module):
     def counts(self) -> dict:
         s = np.asarray(self.status)
         return {st.name: int(np.sum(s == st)) for st in Status}
+
+
+def angle_between(a, b):
+    """Angle (rad) between unit vectors (..., 3), computed stably as atan2(|a x b|, a . b)
+    (arccos of the dot product loses half the digits near 0 and pi)."""
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))

@@ -131,7 +131,7 @@ def test_default_scene_agrees_with_the_reference():
     ref, fp = reference.render(s), fastpath.render(s)
     ok = (np.asarray(ref.status) == 0) & (np.asarray(fp.status) == 0)
     a, b = np.asarray(ref.landing)[ok], np.asarray(fp.landing, float)[ok]
-    ang = np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
+    ang = sc.angle_between(a, b)
     # float32 pipeline: directions carry ~6e-8 rounding; the table's linear interpolation
     # error is dpsi^2/8 |f''| ~ 1e-7 |f''| away from the edge.
     assert np.median(ang) <= 1e-5

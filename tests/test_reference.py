@@ -185,11 +185,6 @@ def test_three_formulations_agree(observer, r_obs, r_sphere, seed):
         assert np.all(err <= _tolerance(d_e[ok], kappa)), (f, err.max())
 
 
-def _angle(a, b):
-    """Stable angle between unit vectors: atan2(|a x b|, a . b)."""
-    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
-
-
 @pytest.mark.parametrize(
     "observer",
     [
@@ -209,7 +204,7 @@ def test_landing_directions_agree_in_3d(observer):
         o = reference.render(s, ReferenceConfig(formulation=f, rtol=tol, atol=tol))
         np.testing.assert_array_equal(o.status, e.status)
         ok = np.asarray(e.status) == Status.SPHERE
-        err = _angle(np.asarray(o.landing)[ok], np.asarray(e.landing)[ok])
+        err = sc.angle_between(np.asarray(o.landing)[ok], np.asarray(e.landing)[ok])
         kappa = _kappa(np.asarray(e.impact)[ok], 40.0)
         assert np.all(err <= _tolerance(np.asarray(e.dphi)[ok], kappa)), (f, err.max())
 
