@@ -17,3 +17,5 @@ from ._render import render as render
 from ._table import Table as Table
 from ._table import build_table as build_table
 from ._table import capture_status as capture_status
+from ._trajectory import fall_exact as fall_exact
+from ._trajectory import fall_verlet as fall_verlet

@@ -156,3 +156,23 @@ def test_fastpath_refuses_unported_and_singular_observers():
         fastpath.render(dataclasses.replace(s, observer=sc.rain(1.0)))
     with pytest.raises(ValueError, match="unknown fast-path configuration"):
         fastpath.render(s, "nope")
+
+
+def test_fall_verlet_against_the_cycloid():
+    """Velocity Verlet is second order: r errors scale as dtau^2, so halving dtau divides them
+    by 4 (3-5 accepted). Over the first 90 % of the fall (r >= 0.35 r0 here) the global error
+    is of order tau dtau^2 max|r'''|, r''' = R r'/r^3 <= 0.01: 60 * 1e-4 * 0.01 = 6e-5 at
+    dtau = 0.01 (measured 3.5e-7); asserted at 1e-4 r0 = 1e-3."""
+    r0 = 10.0
+    crunch = math.pi * math.sqrt(r0**3 / 4)
+    errs = []
+    for dtau in (0.02, 0.01):
+        n = int(0.9 * crunch / dtau)
+        r, _ = fastpath.fall_verlet(r0, dtau, n)
+        exact = fastpath.fall_exact(r0, dtau * np.arange(len(r)))
+        errs.append(np.max(np.abs(r - exact)))
+    assert 3 < errs[0] / errs[1] < 5, errs
+    assert errs[1] < 1e-4 * r0
+    # The exact solution itself: r(0) = r0 and r = 0 at the crunch.
+    assert fastpath.fall_exact(r0, 0.0) == pytest.approx(r0)
+    assert fastpath.fall_exact(r0, crunch) == pytest.approx(0.0, abs=1e-9)
