@@ -2,8 +2,9 @@
 pipeline. Imports and runs without diffrax. G = c = 1; lengths in units of R.
 
 Status of the port (issue 3): "thesis" (RK4, pi/100, Newton, N = 2000) and its study
-variants for canonic and radially moving observers; orbiting observers, trajectories and the
-improved variants are not written yet."""
+variants for canonic and radially moving observers, and the radial Verlet fall (§6.2) with
+the exact cycloid; orbiting observers, the other trajectories and the improved variants are
+not written yet."""
 
 from scene import Status as Status
 
