@@ -219,8 +219,9 @@ def test_png_texture_is_decoded_from_srgb(tmp_path):
     np.testing.assert_allclose(back, tex, atol=4.5e-3)
 
 
-def test_scene_imports_without_diffrax_or_image_libraries():
-    """scene/ must import and build the default scene where only JAX is installed."""
+def test_scene_and_fastpath_import_without_diffrax_or_image_libraries():
+    """scene/ and fastpath/ must import, and the fast path render, where only JAX is
+    installed (a GPU machine, for instance)."""
     import subprocess
     import sys
 
@@ -231,9 +232,10 @@ def test_scene_imports_without_diffrax_or_image_libraries():
         "        if name.split('.')[0] in ('diffrax', 'optimistix', 'OpenImageIO', 'colour'):\n"
         "            raise ImportError('blocked ' + name)\n"
         "sys.meta_path.insert(0, Block())\n"
-        "import scene\n"
+        "import scene, fastpath, dataclasses\n"
         "s = scene.default()\n"
-        "print(s.camera.width)\n"
+        "s = dataclasses.replace(s, camera=dataclasses.replace(s.camera, width=8, height=4))\n"
+        "print(fastpath.render(s).counts())\n"
     )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
