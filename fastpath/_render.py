@@ -86,8 +86,16 @@ def _check_observer(observer):
         )
 
 
-@ft.partial(jax.jit, static_argnames=("cfg", "width", "height"))
-def _shade(table, frame3, r_hat, beta, dirs, texture, cfg: FastConfig, width, height):
+@ft.partial(jax.jit, static_argnames=("cfg",))
+def _shade(table, obs, camera, texture, cfg: FastConfig):
+    """Everything per frame after the table, in one compiled program: pixel directions,
+    aberration, lookup, landing points, texture."""
+    beta = relative_velocity(obs.r, obs.u, obs.R)
+    _, th_hat, ph_hat = sc.unit_vectors(obs.theta, obs.phi)
+    frame3 = jnp.stack([ph_hat, th_hat])
+    r_hat = obs.position() / obs.r
+    # float16 directions are made in float32 and cast: the camera's trig stays accurate.
+    dirs = sc.pixel_directions(camera, jnp.float32 if cfg.dtype == "float16" else cfg.dtype)
     dt = jnp.dtype(cfg.dtype)
     d = aberrate(dirs.astype(dt), beta.astype(dt))
     psi = jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0))
@@ -112,25 +120,10 @@ def render(scene: sc.Scene, config="thesis", *, table: Table | None = None) -> R
     cfg = resolve(config)
     obs = scene.observer
     _check_observer(obs)
-    R = float(scene.R)
     if table is None:
-        table = build_table(float(obs.r), float(scene.r_sphere), R, cfg)
-    beta = relative_velocity(obs.r, obs.u, obs.R)
-    _, th_hat, ph_hat = sc._observer._unit_vectors(obs.theta, obs.phi)
-    r_hat = obs.position() / obs.r
+        table = build_table(float(obs.r), float(scene.r_sphere), float(scene.R), cfg)
     cam = scene.camera
-    dirs = sc.pixel_directions(cam, jnp.dtype(cfg.dtype) if cfg.dtype != "float16" else jnp.float32)
-    status, landing, colour, dphi = _shade(
-        table,
-        jnp.stack([ph_hat, th_hat]),
-        r_hat,
-        beta,
-        dirs,
-        scene.sky.texture,
-        cfg,
-        cam.width,
-        cam.height,
-    )
+    status, landing, colour, dphi = _shade(table, obs, cam, scene.sky.texture, cfg)
     z = np.zeros((cam.height, cam.width))
     return RenderResult(
         status=status,

@@ -12,12 +12,14 @@ class ReferenceConfig:
     """formulation: "elliptic" (default; exact up to float64 rounding and the Carlson
     series, fastest), "kerr_schild" (Hamiltonian null geodesics in Cartesian Kerr-Schild
     coordinates, no symmetry used), or "binet" (3-D x'' = -(3/2) R L^2 x / r^5).
-    rtol/atol: diffrax PID tolerances of the ODE formulations. The defaults (1e-12) keep their
-    landing directions within 1e-10 rad of the elliptic ones on ordinary rays (measured in
-    tests/test_reference.py). max_steps: per ray. chunk: rays per vmapped batch (memory
-    bound; under vmap a batch runs as long as its slowest ray, so rays are sorted by impact
-    parameter before batching). far_factor: for r_sphere = inf the ODE formulations stop at
-    r_far = far_factor * max(r_obs, b, 10 R) and add the analytic tail (docs/physics.md §6)."""
+    rtol/atol: diffrax PID tolerances of the ODE formulations. At the defaults (1e-12) their
+    landing directions are within 1.9e-10 (Kerr-Schild) and 3.5e-10 rad (Binet) of a 1e-14
+    Kerr-Schild solve on 4096 default-scene pixels (`make bench`); the tests' 1e-10 agreement
+    runs them at 1e-14 and 1e-15 (tests/test_reference.py). max_steps: per ray. chunk: rays
+    per vmapped batch (memory bound; under vmap a batch runs as long as its slowest ray, so
+    rays are sorted by impact parameter before batching). far_factor: for r_sphere = inf
+    the ODE formulations stop at r_far = far_factor * max(r_obs, b, 10 R) and add the
+    analytic tail (docs/physics.md §6)."""
 
     formulation: str = "elliptic"
     rtol: float = 1e-12

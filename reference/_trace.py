@@ -10,6 +10,7 @@ radial ray runs in their lane and their status is set directly. G = c = 1."""
 
 import diffrax
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import optimistix as optx
 
@@ -68,6 +69,10 @@ def _tail(u_far, b, R):
     w = 1.0 / jnp.maximum(b, 1e-300)
     corr = jnp.where(b > 0, 0.5 * R * w * (1.0 / jnp.cos(th) + jnp.cos(th) - 2.0), 0.0)
     return th - corr
+
+
+def _tree_where(cond, a, b):
+    return jax.tree.map(lambda u, v: jnp.where(cond, u, v), a, b)
 
 
 def _solve(rhs, velocity, y0, args, cfg: ReferenceConfig):
@@ -133,7 +138,7 @@ def trace_ray(frame, x, direction, R, r_sphere, cfg: ReferenceConfig) -> Ray:
         # Lanes whose fate is already known run a cheap outward radial ray instead.
         skip = other | trivial_hole
         dummy = photon(frame, x, R, jnp.array([0.0, 0.0, -1.0]))
-        ph_run = jax_tree_where(skip, dummy, ph)
+        ph_run = _tree_where(skip, dummy, ph)
         r_target, _, r_esc = _radii(r_obs, r_sphere, jnp.where(skip, 0.0, b), R, cfg)
         side = jnp.where(r_obs < r_target, 1.0, -1.0)
         args = {"R": R, "r_target": r_target, "r_trig": r_trig, "r_esc": r_esc, "side": side}
@@ -186,7 +191,6 @@ def trace_ray(frame, x, direction, R, r_sphere, cfg: ReferenceConfig) -> Ray:
         l_res = jnp.where(skip, 0.0, l_res)
 
     status = jnp.where(other, Status.OTHER_UNIVERSE, status).astype(jnp.int32)
-    status = jnp.where(trivial_hole & ~other, Status.HOLE, status).astype(jnp.int32)
     ok = status == Status.SPHERE
     landing = jnp.where(ok, landing, jnp.zeros(3))
     dphi = jnp.where(ok, dphi, 0.0)
@@ -200,9 +204,3 @@ def trace_ray(frame, x, direction, R, r_sphere, cfg: ReferenceConfig) -> Ray:
         null_residual=null_res,
         ang_mom_residual=l_res,
     )
-
-
-def jax_tree_where(cond, a, b):
-    import jax
-
-    return jax.tree.map(lambda u, v: jnp.where(cond, u, v), a, b)

@@ -14,6 +14,7 @@ from ._observer import radial_observer as radial_observer
 from ._observer import rain as rain
 from ._observer import tetrad as tetrad
 from ._observer import tetrad_at as tetrad_at
+from ._observer import unit_vectors as unit_vectors
 from ._result import RenderResult as RenderResult
 from ._result import angle_between as angle_between
 from ._scene import DEFAULT_TOML as DEFAULT_TOML

@@ -16,7 +16,7 @@ _RADIAL_KINDS = ("canonic", "fall", "rain")
 _KINDS = _RADIAL_KINDS + ("orbit", "generic")
 
 
-def _unit_vectors(theta, phi, xp=jnp):
+def unit_vectors(theta, phi, xp=jnp):
     """Euclidean r-hat, theta-hat (north), phi-hat (east) at latitude theta, longitude phi."""
     ct, st, cp, sp = xp.cos(theta), xp.sin(theta), xp.cos(phi), xp.sin(phi)
     r_hat = xp.stack([ct * cp, ct * sp, st])
@@ -113,7 +113,7 @@ class Observer(eqx.Module):
 
     def position(self):
         """Cartesian position r * r-hat (Kerr-Schild x, y, z)."""
-        r_hat, _, _ = _unit_vectors(self.theta, self.phi)
+        r_hat, _, _ = unit_vectors(self.theta, self.phi)
         return self.r * r_hat
 
 
@@ -124,7 +124,7 @@ def _check_R(R):
     return R
 
 
-def _radial_u(E, u_r, r, R):
+def _radial_u(E, u_r):
     """4-velocity (v, r, 0, 0) of a radial observer with energy E and dr/dtau = u_r.
     u^v = (E + u^r)/h rewritten as 1/(E - u^r), regular at h = 0 (docs/physics.md §2)."""
     return [1.0 / (E - u_r), u_r, 0.0, 0.0]
@@ -146,7 +146,7 @@ def canonic(r, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
     if hr > 0:
         u = [1.0 / math.sqrt(hr), 0.0, 0.0, 0.0]
     else:
-        u = _radial_u(0.0, -math.sqrt(-hr), r, R)
+        u = _radial_u(0.0, -math.sqrt(-hr))
     return Observer(r, theta, phi, u, R, kind="canonic")
 
 
@@ -167,7 +167,7 @@ def fall(r, r_start, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
     E = math.sqrt(1.0 - R / r_start)
     # E^2 - h(r) = R/r - R/r_start, written without cancellation.
     u_r = -math.sqrt(max(R / r - R / r_start, 0.0))
-    return Observer(r, theta, phi, _radial_u(E, u_r, r, R), R, kind="fall")
+    return Observer(r, theta, phi, _radial_u(E, u_r), R, kind="fall")
 
 
 def rain(r, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
@@ -176,7 +176,7 @@ def rain(r, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
     r = float(r)
     if not (math.isfinite(r) and r > 0):
         raise ValueError(f"observer.r must be finite and > 0, got r={r!r}.")
-    return Observer(r, theta, phi, _radial_u(1.0, -math.sqrt(R / r), r, R), R, kind="rain")
+    return Observer(r, theta, phi, _radial_u(1.0, -math.sqrt(R / r)), R, kind="rain")
 
 
 def radial_observer(kind: str, r, r_start=None, *, R=1.0) -> Observer:
@@ -234,7 +234,7 @@ def orbit(r, psi, zeta, r_turn, L, *, outgoing=False, R=1.0) -> Observer:
     pos, vel = orbit_position(psi, zeta)
     theta = math.asin(max(-1.0, min(1.0, pos[2])))
     phi = math.atan2(pos[1], pos[0])
-    _, th_hat, ph_hat = _unit_vectors(theta, phi, xp=np)
+    _, th_hat, ph_hat = unit_vectors(theta, phi, xp=np)
     u_tan = L / r
     # u^v from E = h u^v - u^r; for u^r < 0 use the form regular at h = 0.
     hr = 1.0 - R / r
@@ -285,7 +285,7 @@ def tetrad(observer: Observer, radial: bool | None = None):
 def tetrad_at(r, theta, phi, u, R, radial: bool):
     """`tetrad` from raw arrays (traceable, vmappable); radial is static."""
     hr = 1.0 - R / r
-    r_hat, th_hat, ph_hat = _unit_vectors(theta, phi)
+    r_hat, th_hat, ph_hat = unit_vectors(theta, phi)
     zero = jnp.zeros_like(r)
     one = jnp.ones_like(r)
     e_th = jnp.stack([zero, zero, one, zero])

@@ -52,7 +52,8 @@ def test_newton_crossing_is_unbiased_where_linear_is_not():
     Newton's redone step is not: its mean error is dominated by the RK4 error, 100x smaller."""
     lin, newton = _err("thesis-linear"), _err("thesis")
     assert abs(np.mean(lin)) > 100 * abs(np.mean(newton))
-    assert np.mean(np.sign(lin)) in (-1.0, 1.0) or abs(np.mean(np.sign(lin))) > 0.9
+    # The chord of a convex arc errs to one side: >90 % of the linear errors share a sign.
+    assert abs(np.mean(np.sign(lin))) > 0.9
 
 
 @pytest.mark.parametrize(
@@ -135,6 +136,8 @@ def test_default_scene_agrees_with_the_reference():
     # float32 pipeline: directions carry ~6e-8 rounding; the table's linear interpolation
     # error is dpsi^2/8 |f''| ~ 1e-7 |f''| away from the edge.
     assert np.median(ang) <= 1e-5
+    # dpsi = pi/1999 = 0.09 deg is below the 1 deg pixel, so misclassified pixels lie on the
+    # shadow's edge ring: 2 pi * 34 deg / 1 deg ~ 215 pixels, 1.5 % of 160 x 90; allow 2 %.
     assert np.sum(np.asarray(ref.status) != np.asarray(fp.status)) <= 0.02 * ref.status.size
 
 
