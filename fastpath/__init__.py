@@ -1,20 +1,32 @@
-"""The thesis's pseudo ray tracer (§4-§6) in JAX: a deflection table plus a per-pixel
-pipeline. Imports and runs without diffrax. G = c = 1; lengths in units of R.
+"""The thesis's pseudo ray tracer (§4-§6) in JAX, and variants beyond it: a deflection table
+plus a per-pixel pipeline. Imports and runs without diffrax. G = c = 1; lengths in units of R.
 
-Status of the port (issue 3): "thesis" (RK4, pi/100, Newton, N = 2000) and its study
-variants for canonic and radially moving observers, and the radial Verlet fall (§6.2) with
-the exact cycloid; orbiting observers, the other trajectories and the improved variants are
-not written yet."""
+Configurations (`configurations()`): "thesis" and its study variants read the thesis's psi
+table of the canonic observer through the aberration; "sigma*" read the observer-frame table
+(`_sigma`), regular through r = R and exact at the shadow edge; "exact" solves each pixel
+analytically. `render` returns the reference's `RenderResult`; `frame` is the real-time shader
+(RGBA8) of sigma configurations."""
 
 from scene import Status as Status
 
 from ._config import FastConfig as FastConfig
 from ._config import configurations as configurations
+from ._frame import PackedTexture as PackedTexture
+from ._frame import atan2_poly as atan2_poly
+from ._frame import frame as frame
+from ._frame import pack_texture as pack_texture
+from ._frame import rgba8 as rgba8
+from ._frame import srgb_encode as srgb_encode
 from ._render import aberrate as aberrate
 from ._render import deflection as deflection
 from ._render import lookup as lookup
+from ._render import make_table as make_table
 from ._render import relative_velocity as relative_velocity
 from ._render import render as render
+from ._render import sigma_rays as sigma_rays
+from ._sigma import SigmaTable as SigmaTable
+from ._sigma import build_sigma_table as build_sigma_table
+from ._sigma import sigma_status as sigma_status
 from ._table import Table as Table
 from ._table import build_table as build_table
 from ._table import capture_status as capture_status

@@ -6,6 +6,9 @@ import math
 SCHEMES = ("rk4", "rk2", "verlet")
 ROOTS = ("newton", "linear")
 DTYPES = ("float16", "float32", "float64")
+TABLES = ("psi", "sigma", "exact")
+INTERPS = ("linear", "cubic")
+GRADINGS = (1, 2, 4)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -15,7 +18,14 @@ class FastConfig:
     root: crossing of u_sphere by Newton on a redone step (thesis) or linear interpolation
     (thesis Fig. 4.3's artefact). newton_iters: thesis "about 5". max_phi: integration stops
     there (rays still uncrossed get MAX_STEPS). dtype: precision of the per-pixel pipeline
-    (the table itself is built in float64 where x64 is on)."""
+    (the table itself is built in float64 where x64 is on).
+
+    table: "psi" (the thesis: N angles of the canonic observer, integrated with scheme/step/
+    root, reached through the aberration), "sigma" (beyond the thesis: the observer-frame
+    table of `fastpath._sigma`, exact node values, graded toward the critical ray; scheme,
+    step and root do not apply) or "exact" (no table: the elliptic solution per pixel).
+    interp: how a sigma table is read (linear or Catmull-Rom cubic); grading: p of its node
+    map (1 = uniform in sigma)."""
 
     table_size: int = 2000
     step: float = math.pi / 100
@@ -24,6 +34,9 @@ class FastConfig:
     newton_iters: int = 5
     max_phi: float = 12 * math.pi
     dtype: str = "float32"
+    table: str = "psi"
+    interp: str = "linear"
+    grading: int = 4
 
     def __post_init__(self):
         if (
@@ -46,6 +59,17 @@ class FastConfig:
             raise ValueError(f"max_phi must be a float in (step, 100 pi], got {self.max_phi!r}.")
         if self.dtype not in DTYPES:
             raise ValueError(f"dtype must be one of {DTYPES}, got {self.dtype!r}.")
+        if self.table not in TABLES:
+            raise ValueError(f"table must be one of {TABLES}, got {self.table!r}.")
+        if self.interp not in INTERPS:
+            raise ValueError(f"interp must be one of {INTERPS}, got {self.interp!r}.")
+        if self.grading not in GRADINGS or isinstance(self.grading, bool):
+            raise ValueError(f"grading must be one of {GRADINGS}, got {self.grading!r}.")
+        if self.table == "psi" and self.interp != "linear":
+            raise ValueError(
+                f"interp={self.interp!r} applies to sigma tables; the thesis's psi table is "
+                "read linearly with the nearest sample's status."
+            )
 
     @property
     def n_steps(self) -> int:
@@ -59,6 +83,12 @@ _CONFIGS = {
     "thesis-verlet": FastConfig(scheme="verlet"),
     "thesis-f16": FastConfig(dtype="float16"),
     "thesis-f64": FastConfig(dtype="float64"),
+    "sigma": FastConfig(table="sigma", table_size=2048),
+    "sigma-cubic": FastConfig(table="sigma", table_size=2048, interp="cubic"),
+    "sigma-uniform": FastConfig(table="sigma", table_size=2048, grading=1),
+    "sigma-f16": FastConfig(table="sigma", table_size=2048, dtype="float16"),
+    "sigma-f64": FastConfig(table="sigma", table_size=8192, interp="cubic", dtype="float64"),
+    "exact": FastConfig(table="exact", dtype="float64"),
 }
 
 

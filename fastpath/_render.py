@@ -19,6 +19,7 @@ import scene as sc
 from scene import RenderResult, Status
 
 from ._config import FastConfig, resolve
+from ._sigma import SigmaTable, build_sigma_table, interpolate, sigma_coordinate, sigma_status
 from ._table import Table, build_table
 
 _SUPPORTED = ("canonic", "fall", "rain")
@@ -114,16 +115,119 @@ def _shade(table, obs, camera, texture, cfg: FastConfig):
     return status, landing, colour, dphi
 
 
+def pixel_momenta(obs, camera, dt, rows=None):
+    """Per pixel, from the observer's own tetrad (the reference's camera model): the spatial
+    Kerr-Schild components k (3 arrays, (height, width)) of n K, where K = d - u is the
+    backward tangent of the unit viewing direction d and n = |(x, y, 1)| its NDC length, and
+    n E (E = g(K, d/dt), the photon's energy). Linear in the NDC (x, y, 1, n) with per-frame
+    coefficients, so nothing here needs trig or a normalised direction. Also returns r_hat.
+    rows: optional NDC y values of a block of rows (a tile) instead of the whole image."""
+    frame = sc.tetrad(obs)
+    rot = sc.camera_rotation(camera)
+    C = rot.T @ frame[1:4]  # rows: coefficients of x, y and 1
+    u = frame[0]
+    x_pos = obs.position()
+    H = obs.R / obs.r
+    r_hat = x_pos / obs.r
+    g_t = jnp.concatenate([jnp.reshape(-1.0 + H, (1,)), H * r_hat])  # Kerr-Schild g_t mu
+    ce = C @ g_t
+    ue = g_t @ u
+    x1, y1 = sc.ndc_axes(camera, jnp.float32 if dt == jnp.float16 else dt)
+    y1 = y1 if rows is None else rows
+    X, Y = x1.astype(dt)[None, :], y1.astype(dt)[:, None]
+    C, u, ce, ue = C.astype(dt), u.astype(dt), ce.astype(dt), ue.astype(dt)
+    n = jnp.sqrt(X * X + Y * Y + 1.0)
+    k = [X * C[0, j] + Y * C[1, j] + C[2, j] - n * u[j] for j in (1, 2, 3)]
+    e = X * ce[0] + Y * ce[1] + ce[2] - n * ue
+    return k, e, r_hat.astype(dt)
+
+
+def sigma_rays(obs, camera, dt, rows=None):
+    """(sigma, k_hat, E > 0, r_hat) per pixel; see `fastpath._sigma`."""
+    k, e, r_hat = pixel_momenta(obs, camera, dt, rows)
+    inv = 1.0 / jnp.sqrt(k[0] * k[0] + k[1] * k[1] + k[2] * k[2])
+    sigma = -(k[0] * r_hat[0] + k[1] * r_hat[1] + k[2] * r_hat[2]) * inv
+    return sigma, [kj * inv for kj in k], e > 0, r_hat
+
+
+@ft.partial(jax.jit, static_argnames=("cfg",))
+def _shade_sigma(table: SigmaTable, obs, camera, texture, cfg: FastConfig):
+    dt = jnp.dtype(cfg.dtype)
+    sigma, kh, e_pos, r_hat = sigma_rays(obs, camera, dt)
+    status = sigma_status(sigma, e_pos, table)
+    x = sigma_coordinate(sigma, table)
+    A = interpolate(table.A, x, cfg.interp)
+    Q = interpolate(table.Q, x, cfg.interp)
+    dphi = interpolate(table.dphi, x, cfg.interp)
+    a = A + Q * sigma
+    landing = jnp.stack([a * r_hat[j] + Q * kh[j] for j in range(3)], axis=-1)
+    landing = landing / jnp.linalg.norm(landing, axis=-1, keepdims=True)
+    ok = (status == Status.SPHERE)[..., None]
+    landing = jnp.where(ok, landing, 0.0)
+    colour = sc.sample(texture, landing.astype(jnp.float32))
+    colour = jnp.where(ok, colour, 0.0).astype(jnp.float32)
+    return status, landing, colour, jnp.where(ok[..., 0], dphi, 0.0)
+
+
+@ft.partial(jax.jit, static_argnames=("cfg",))
+def _shade_exact(obs, camera, texture, r_sphere, cfg: FastConfig):
+    """The per-pixel analytic variant: b and the ray plane from the same momenta, the swept
+    angle from Carlson's R_F (float64), the landing point by cos/sin."""
+    k, e, r_hat = pixel_momenta(obs, camera, jnp.float64)
+    kr = k[0] * r_hat[0] + k[1] * r_hat[1] + k[2] * r_hat[2]
+    kp = [k[j] - kr * r_hat[j] for j in range(3)]
+    kpn = jnp.sqrt(kp[0] ** 2 + kp[1] ** 2 + kp[2] ** 2)
+    b = obs.r * kpn / jnp.abs(e)
+    u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
+    b = jnp.where(jnp.isfinite(b), b, 1e300)
+    status, dphi = sc.swept_angle(1.0 / obs.r, u_s, b, kr >= 0, obs.R)
+    status = jnp.where((obs.r < obs.R) & (e <= 0), int(Status.OTHER_UNIVERSE), status)
+    safe = jnp.where(kpn > 0, kpn, 1.0)
+    landing = jnp.stack(
+        [jnp.cos(dphi) * r_hat[j] + jnp.sin(dphi) * kp[j] / safe for j in range(3)], axis=-1
+    )
+    ok = (status == Status.SPHERE)[..., None]
+    landing = jnp.where(ok, landing, 0.0)
+    colour = jnp.where(ok, sc.sample(texture, landing.astype(jnp.float32)), 0.0)
+    return (
+        status.astype(jnp.int32),
+        landing,
+        colour.astype(jnp.float32),
+        jnp.where(ok[..., 0], dphi, 0.0),
+    )
+
+
+def make_table(scene_or_obs_r, r_sphere, R, config="thesis"):
+    """The table a configuration reads for (r_obs, r_sphere): a psi `Table`, a `SigmaTable`,
+    or None for "exact"."""
+    cfg = resolve(config)
+    if cfg.table == "psi":
+        return build_table(scene_or_obs_r, r_sphere, R, cfg)
+    if cfg.table == "sigma":
+        return build_sigma_table(
+            scene_or_obs_r, r_sphere, R, table_size=cfg.table_size, grading=cfg.grading
+        )
+    return None
+
+
 def render(scene: sc.Scene, config="thesis", *, table: Table | None = None) -> RenderResult:
     """Fast-path render with a named configuration (or a FastConfig); returns the reference's
     result type. Pass `table` to reuse one built for the same r_obs and r_sphere."""
     cfg = resolve(config)
     obs = scene.observer
-    _check_observer(obs)
-    if table is None:
-        table = build_table(float(obs.r), float(scene.r_sphere), float(scene.R), cfg)
     cam = scene.camera
-    status, landing, colour, dphi = _shade(table, obs, cam, scene.sky.texture, cfg)
+    if cfg.table == "psi":
+        _check_observer(obs)
+    if table is None:
+        table = make_table(float(obs.r), float(scene.r_sphere), float(scene.R), cfg)
+    if cfg.table == "psi":
+        status, landing, colour, dphi = _shade(table, obs, cam, scene.sky.texture, cfg)
+    elif cfg.table == "sigma":
+        status, landing, colour, dphi = _shade_sigma(table, obs, cam, scene.sky.texture, cfg)
+    else:
+        status, landing, colour, dphi = _shade_exact(
+            obs, cam, scene.sky.texture, scene.r_sphere, cfg
+        )
     z = np.zeros((cam.height, cam.width))
     return RenderResult(
         status=status,

@@ -5,12 +5,12 @@ Three formulations (ReferenceConfig.formulation): "elliptic" (Carlson R_F, exact
 x'' = -(3/2) R L^2 x / r^5, diffrax). G = c = 1; lengths in units of R."""
 
 from scene import Status as Status
+from scene import rf as rf
+from scene import roots as roots
+from scene import swept_angle as swept_angle
 
-from ._carlson import rf as rf
 from ._config import FORMULATIONS as FORMULATIONS
 from ._config import ReferenceConfig as ReferenceConfig
-from ._elliptic import roots as roots
-from ._elliptic import swept_angle as swept_angle
 from ._initial import Photon as Photon
 from ._initial import ks_metric as ks_metric
 from ._initial import photon as photon

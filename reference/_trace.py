@@ -14,9 +14,8 @@ import jax
 import jax.numpy as jnp
 import optimistix as optx
 
-from scene import Status
+from scene import Status, swept_angle
 
-from . import _elliptic
 from ._config import ReferenceConfig
 from ._geodesic import binet_rhs, binet_velocity, hamiltonian, ks_rhs, ks_velocity
 from ._initial import Photon, photon
@@ -128,7 +127,7 @@ def trace_ray(frame, x, direction, R, r_sphere, cfg: ReferenceConfig) -> Ray:
     if cfg.formulation == "elliptic":
         u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
         b_e = jnp.where(jnp.isfinite(b), b, 1e300)
-        status, dphi = _elliptic.swept_angle(1.0 / r_obs, u_s, b_e, ph.outward, R)
+        status, dphi = swept_angle(1.0 / r_obs, u_s, b_e, ph.outward, R)
         r_hat = x / r_obs
         landing = jnp.cos(dphi) * r_hat + jnp.sin(dphi) * ph.tangent
         steps = jnp.zeros((), jnp.int32)

@@ -2,7 +2,12 @@
 
 from ._camera import Camera as Camera
 from ._camera import ndc as ndc
+from ._camera import ndc_axes as ndc_axes
 from ._camera import pixel_directions as pixel_directions
+from ._camera import rotation as camera_rotation  # noqa: F401 (public alias)
+from ._carlson import rf as rf
+from ._elliptic import roots as roots
+from ._elliptic import swept_angle as swept_angle
 from ._observer import Observer as Observer
 from ._observer import canonic as canonic
 from ._observer import ef_inner as ef_inner

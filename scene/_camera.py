@@ -45,7 +45,7 @@ class Camera(eqx.Module):
                 raise ValueError(f"camera.{name} must be finite, got {v!r}.")
 
 
-def _rotation(camera: Camera):
+def rotation(camera: Camera):
     """Matrix taking camera (right, up, forward) components to standard-frame components."""
     y, p, r = (jnp.deg2rad(a) for a in (camera.yaw_deg, camera.pitch_deg, camera.roll_deg))
     cy, sy, cp, sp, cr, sr = jnp.cos(y), jnp.sin(y), jnp.cos(p), jnp.sin(p), jnp.cos(r), jnp.sin(r)
@@ -69,10 +69,21 @@ def ndc(camera: Camera, dtype=None):
     return X, Y
 
 
+def ndc_axes(camera: Camera, dtype=None):
+    """The separable form of `ndc`: x (width,) and y (height,), same values, so that a
+    per-pixel program can broadcast them instead of materialising two full grids."""
+    dtype = dtype or camera.fov_deg.dtype
+    W, H = camera.width, camera.height
+    x = (2.0 * (jnp.arange(W, dtype=dtype) + 0.5) / W - 1.0) * (W / H)
+    y = 1.0 - 2.0 * (jnp.arange(H, dtype=dtype) + 0.5) / H
+    t = jnp.tan(jnp.deg2rad(camera.fov_deg.astype(dtype)) / 2)
+    return x * t, y * t
+
+
 def pixel_directions(camera: Camera, dtype=None):
     """Unit rest-space viewing directions, (height, width, 3), as (right, up, forward)
     components of the observer's standard frame."""
     X, Y = ndc(camera, dtype)
     d = jnp.stack([X, Y, jnp.ones_like(X)], axis=-1)
     d = d / jnp.linalg.norm(d, axis=-1, keepdims=True)
-    return d @ _rotation(camera).astype(d.dtype).T
+    return d @ rotation(camera).astype(d.dtype).T

@@ -12,9 +12,8 @@ G = c = 1; lengths in units of R.
 
 import jax.numpy as jnp
 
-from scene import Status
-
 from ._carlson import rf
+from ._status import Status
 
 
 def roots(b, R):

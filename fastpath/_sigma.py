@@ -1,0 +1,189 @@
+"""The observer-frame table (beyond the thesis): one deflection table per (r_obs, r_sphere),
+shared by every observer at r_obs (canonic, falling, orbiting, inside or outside, at r = R),
+indexed by sigma = cos(psi~), a bounded signed form of the inverse impact parameter.
+
+Derivation (docs/physics.md §9). A backward ray leaves r_obs with u0 = 1/r_obs and
+v0 = du/dphi; its orbit u(phi) (thesis 4.1) depends on (u0, v0) alone. Define psi~ in [0, pi]
+by cot psi~ = v0 / u0 and sigma = cos psi~. From the backward tangent K = d - u built with the
+observer's own tetrad (Kerr-Schild Cartesian, regular at r = R):
+
+    sigma = -(k . r_hat) / |k|,   k = spatial part of K,   1/b^2 = u0^2 (1/(1 - sigma^2) - R u0)
+
+(|k|^2 = k_r^2 + |k_perp|^2 and v0/u0 = -k_r/|k_perp|). The landing point is
+cos(dphi) r_hat + sin(dphi) t_hat with t_hat = k_perp/|k_perp| and |k_perp|/|k| = sin psi~, so
+
+    landing = (A + Q sigma) r_hat + Q k_hat,   A = cos dphi,   Q = sin dphi / sin psi~,
+
+with A and Q smooth (even in psi~, hence analytic in sigma) at the radial rays sigma = +-1:
+no arccos, no normalisation of the ray plane, no sin/cos per pixel. The status is decided
+exactly per pixel from sigma^2 against per-frame thresholds (the turning-point analysis in
+terms of z = 1/b^2), so the shadow edge is where the analytic criterion puts it. Nodes are
+uniform in w = sign(s) |s|^(1/p), s = sigma - sigma*, graded toward the critical sigma*
+(b = b_c), where dphi diverges like -ln|sigma - sigma*|; node values are exact (Carlson R_F).
+G = c = 1; lengths in units of R."""
+
+import functools as ft
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from scene import Status, swept_angle
+
+
+class SigmaTable(eqx.Module):
+    """A (N,), Q (N,), dphi (N,) at the nodes (non-SPHERE nodes carry their nearest SPHERE
+    node's values so that interpolation next to a status edge stays continuous); node_status
+    (N,); w_lo, inv_dw, s_star: the node map; q_c, q_s: thresholds on sigma^2 (z = z_c and
+    z = f(u_sphere)); r_obs, r_sphere, R: what it was built for; grading: p (static)."""
+
+    A: jnp.ndarray
+    Q: jnp.ndarray
+    dphi: jnp.ndarray
+    node_status: jnp.ndarray
+    sigma: jnp.ndarray
+    w_lo: jnp.ndarray
+    inv_dw: jnp.ndarray
+    s_star: jnp.ndarray
+    q_c: jnp.ndarray
+    q_s: jnp.ndarray
+    r_obs: jnp.ndarray
+    r_sphere: jnp.ndarray
+    R: jnp.ndarray
+    grading: int = eqx.field(static=True, default=4)
+
+
+def _thresholds(r_obs, u_s, R):
+    """q_c = sigma^2 where z = z_c = 4/(27 R^2); q_s = sigma^2 where z = u_s^2 (1 - R u_s)."""
+    u0 = 1.0 / r_obs
+    zc = 4.0 / (27.0 * R * R)
+    q_c = 1.0 - 1.0 / (zc / (u0 * u0) + R * u0)
+    fs = u_s * u_s * (1.0 - R * u_s)
+    q_s = 1.0 - 1.0 / (fs / (u0 * u0) + R * u0)
+    return q_c, q_s
+
+
+def build_sigma_table(r_obs, r_sphere, R, *, table_size=4096, grading=4) -> SigmaTable:
+    """Exact node values (float64) of the observer-frame table for r_obs (any r > 0, r = R
+    included) and r_sphere (may be inf). Compiled once per (table_size, grading)."""
+    r_obs, R = float(r_obs), float(R)
+    dt = jnp.zeros(()).dtype
+    return _build(
+        jnp.asarray(r_obs, dt), jnp.asarray(r_sphere, dt), jnp.asarray(R, dt), table_size, grading
+    )
+
+
+@ft.partial(jax.jit, static_argnames=("n", "grading"))
+def _build(r_obs, r_sphere, R, n: int, grading: int) -> SigmaTable:
+    u0 = 1.0 / r_obs
+    u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
+    q_c, q_s = _thresholds(r_obs, u_s, R)
+    # The critical ray is inward (sigma > 0) from outside the photon sphere, outward inside.
+    s_star = jnp.where(r_obs > 1.5 * R, 1.0, -1.0) * jnp.sqrt(jnp.maximum(q_c, 0.0))
+    p = float(grading)
+    w_lo = -((s_star + 1.0) ** (1.0 / p))
+    w_hi = (1.0 - s_star) ** (1.0 / p)
+    w = jnp.linspace(0.0, 1.0, n, dtype=r_obs.dtype) * (w_hi - w_lo) + w_lo
+    sigma = jnp.clip(s_star + jnp.sign(w) * jnp.abs(w) ** p, -1.0 + 1e-12, 1.0 - 1e-12)
+    one_m = 1.0 - sigma * sigma
+    z = u0 * u0 * (1.0 / one_m - R * u0)
+    b = 1.0 / jnp.sqrt(jnp.maximum(z, 1e-300))
+    status, dphi = swept_angle(u0, u_s, b, sigma <= 0, R)
+    ok = (status == Status.SPHERE) & jnp.isfinite(dphi) & (dphi < 1e3)
+    A = jnp.cos(dphi)
+    Q = jnp.sin(dphi) / jnp.sqrt(one_m)
+    # Nearest SPHERE node's values for the others (continuity at status edges).
+    idx = jnp.arange(n)
+    prev = jax.lax.cummax(jnp.where(ok, idx, -1))
+    nxt = jax.lax.cummin(jnp.where(ok, idx, n), reverse=True)
+    use_prev = (prev >= 0) & ((nxt >= n) | (idx - prev <= nxt - idx))
+    src = jnp.clip(jnp.where(ok, idx, jnp.where(use_prev, prev, nxt)), 0, n - 1)
+    any_ok = jnp.any(ok)
+    A, Q, dphi_f = (jnp.where(any_ok, a[src], 0.0) for a in (A, Q, jnp.where(ok, dphi, 0.0)))
+    return SigmaTable(
+        A=A,
+        Q=Q,
+        dphi=dphi_f,
+        node_status=status.astype(jnp.int32),
+        sigma=sigma,
+        w_lo=w_lo,
+        inv_dw=(n - 1) / (w_hi - w_lo),
+        s_star=s_star,
+        q_c=q_c,
+        q_s=q_s,
+        r_obs=r_obs,
+        r_sphere=r_sphere,
+        R=R,
+        grading=grading,
+    )
+
+
+def sigma_status(sigma, e_pos, tab: SigmaTable):
+    """Exact per-pixel status from sigma (and the sign of the photon's energy, which only
+    matters inside the horizon: E <= 0 there is OTHER_UNIVERSE). The turning-point analysis
+    of `capture_status` with b replaced by z = 1/b^2, which is increasing in sigma^2:
+    b > b_c <=> q < q_c; u_s <= u2 (periapsis) <=> u_s <= 2/(3R) and q >= q_s; u_s >= u3
+    (apoapsis) <=> u_s >= 2/(3R) and q >= q_s."""
+    dt = sigma.dtype
+    R = tab.R
+    u0 = 1.0 / tab.r_obs
+    us = jnp.where(jnp.isfinite(tab.r_sphere), 1.0 / tab.r_sphere, 0.0)
+    q = sigma * sigma
+    real = q < tab.q_c.astype(dt)
+    beyond = q >= tab.q_s.astype(dt)
+    outward = sigma <= 0
+    inner_obs = u0 > 2.0 / (3.0 * R)
+    S, H, X = int(Status.SPHERE), int(Status.HOLE), int(Status.ESCAPE)
+    sphere_out = us < u0  # the sphere lies outside the observer
+    st_c = jnp.where(outward, jnp.where(sphere_out, S, X), jnp.where(sphere_out, H, S))
+    st_o = jnp.where(
+        outward, jnp.where(sphere_out, S, X), jnp.where((us <= 2.0 / (3.0 * R)) & beyond, S, X)
+    )
+    st_i = jnp.where(
+        outward,
+        jnp.where(((us >= 2.0 / (3.0 * R)) & beyond) | ~sphere_out, S, H),
+        jnp.where(sphere_out, H, S),
+    )
+    st = jnp.where(real, jnp.where(inner_obs, st_i, st_o), st_c)
+    inside = tab.r_obs < R
+    st = jnp.where(inside & ~e_pos, int(Status.OTHER_UNIVERSE), st)
+    return st.astype(jnp.int32)
+
+
+def sigma_coordinate(sigma, tab: SigmaTable):
+    """Fractional node coordinate x in [0, N - 1] of sigma."""
+    dt = sigma.dtype
+    s = sigma - tab.s_star.astype(dt)
+    a = jnp.abs(s)
+    if tab.grading == 4:
+        w = jnp.sqrt(jnp.sqrt(a))
+    elif tab.grading == 2:
+        w = jnp.sqrt(a)
+    elif tab.grading == 1:
+        w = a
+    else:
+        w = a ** (1.0 / tab.grading)
+    w = jnp.where(s < 0, -w, w)
+    n = tab.A.shape[0]
+    return jnp.clip((w - tab.w_lo.astype(dt)) * tab.inv_dw.astype(dt), 0.0, n - 1.0)
+
+
+def interpolate(values, x, interp: str):
+    """values (N,) at integer nodes, x fractional coordinates: linear, or Catmull-Rom cubic
+    (clamped at the ends)."""
+    n = values.shape[0]
+    dt = x.dtype
+    v = values.astype(dt)
+    i = jnp.clip(jnp.floor(x).astype(jnp.int32), 0, n - 2)
+    t = x - i.astype(dt)
+    v0, v1 = v[i], v[i + 1]
+    if interp == "linear":
+        return v0 + t * (v1 - v0)
+    vm = v[jnp.maximum(i - 1, 0)]
+    v2 = v[jnp.minimum(i + 2, n - 1)]
+    # Catmull-Rom (cubic Hermite with central-difference slopes): interpolation error
+    # O(h^3) per node spacing h, against O(h^2 f"/8) for linear.
+    c1 = v1 - vm
+    c2 = 2.0 * vm - 5.0 * v0 + 4.0 * v1 - v2
+    c3 = -vm + 3.0 * v0 - 3.0 * v1 + v2
+    return v0 + 0.5 * t * (c1 + t * (c2 + t * c3))
