@@ -25,7 +25,8 @@ class FastConfig:
     table of `fastpath._sigma`, exact node values, graded toward the critical ray; scheme,
     step and root do not apply) or "exact" (no table: the elliptic solution per pixel).
     interp: how a sigma table is read (linear or Catmull-Rom cubic); grading: p of its node
-    map (1 = uniform in sigma)."""
+    map (1 = uniform in sigma). tilt: for observers with angular motion on a psi table, the
+    thesis's tilt gamma = zeta cos(phi) (5.3.7), or the exact sin(gamma) = sin(zeta) cos(phi)."""
 
     table_size: int = 2000
     step: float = math.pi / 100
@@ -37,6 +38,7 @@ class FastConfig:
     table: str = "psi"
     interp: str = "linear"
     grading: int = 4
+    tilt: str = "thesis"
 
     def __post_init__(self):
         if (
@@ -65,6 +67,8 @@ class FastConfig:
             raise ValueError(f"interp must be one of {INTERPS}, got {self.interp!r}.")
         if self.grading not in GRADINGS or isinstance(self.grading, bool):
             raise ValueError(f"grading must be one of {GRADINGS}, got {self.grading!r}.")
+        if self.tilt not in ("thesis", "exact"):
+            raise ValueError(f"tilt must be 'thesis' or 'exact', got {self.tilt!r}.")
         if self.table == "psi" and self.interp != "linear":
             raise ValueError(
                 f"interp={self.interp!r} applies to sigma tables; the thesis's psi table is "
@@ -83,6 +87,7 @@ _CONFIGS = {
     "thesis-verlet": FastConfig(scheme="verlet"),
     "thesis-f16": FastConfig(dtype="float16"),
     "thesis-f64": FastConfig(dtype="float64"),
+    "thesis-tilt-exact": FastConfig(tilt="exact"),
     "sigma": FastConfig(table="sigma", table_size=2048),
     "sigma-cubic": FastConfig(table="sigma", table_size=2048, interp="cubic"),
     "sigma-uniform": FastConfig(table="sigma", table_size=2048, grading=1),

@@ -95,9 +95,9 @@ def _tile_rows(height, target=60):
     return max(d for d in range(1, min(height, target) + 1) if height % d == 0)
 
 
-def _shade_rows(table: SigmaTable, obs, camera, tex: PackedTexture, rows, cfg: FastConfig):
+def _shade_rows(table: SigmaTable, obs, camera, tex: PackedTexture, rows, cfg, radial):
     dt = jnp.dtype(cfg.dtype)
-    sigma, kh, e_pos, r_hat = sigma_rays(obs, camera, dt, rows)
+    sigma, kh, e_pos, r_hat = sigma_rays(obs, camera, dt, rows, radial)
     ok = sigma_status(sigma, e_pos, table) == Status.SPHERE
     x = sigma_coordinate(sigma, table)
     A = interpolate(table.A, x, cfg.interp)
@@ -131,12 +131,12 @@ def _shade_rows(table: SigmaTable, obs, camera, tex: PackedTexture, rows, cfg: F
     return jnp.where(ok, out | alpha, alpha).astype(jnp.uint32)
 
 
-@ft.partial(jax.jit, static_argnames=("cfg",))
-def _frame(table: SigmaTable, obs, camera, tex: PackedTexture, cfg: FastConfig):
+@ft.partial(jax.jit, static_argnames=("cfg", "radial"))
+def _frame(table: SigmaTable, obs, camera, tex: PackedTexture, cfg: FastConfig, radial: bool):
     _, y1 = sc.ndc_axes(camera, jnp.float32 if cfg.dtype == "float16" else jnp.dtype(cfg.dtype))
     rows = _tile_rows(camera.height)
     blocks = y1.reshape(-1, rows)
-    out = jax.lax.map(lambda yb: _shade_rows(table, obs, camera, tex, yb, cfg), blocks)
+    out = jax.lax.map(lambda yb: _shade_rows(table, obs, camera, tex, yb, cfg, radial), blocks)
     return out.reshape(camera.height, camera.width)
 
 
@@ -154,7 +154,7 @@ def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture
         table = make_table(float(scene.observer.r), float(scene.r_sphere), float(scene.R), cfg)
     if texture is None:
         texture = pack_texture(scene.sky.texture)
-    return _frame(table, scene.observer, scene.camera, texture, cfg)
+    return _frame(table, scene.observer, scene.camera, texture, cfg, scene.observer.radial)
 
 
 def rgba8(framebuffer):

@@ -25,6 +25,27 @@ from ._table import Table, build_table
 _SUPPORTED = ("canonic", "fall", "rain")
 
 
+def thesis_tilt(beta, obs):
+    """The thesis's tilt (5.3.7) applied to the velocity relative to the canonic observer
+    (right = phi-hat, up = theta-hat, forward): the pipeline orients the plane of motion with
+    gamma = zeta cos(phi), the small-zeta form of the exact sin(gamma) = sin(zeta) cos(phi)
+    (zeta: inclination of the orbit plane, phi: azimuth from its ascending node). The net
+    effect is the tangential velocity turned about the direction of centre by the difference;
+    docs/physics.md §9."""
+    r_hat, th_hat, ph_hat = sc.unit_vectors(obs.theta, obs.phi)
+    vt = beta[0] * ph_hat + beta[1] * th_hat
+    n = jnp.cross(r_hat, vt)
+    nn = jnp.sqrt(jnp.sum(n * n))
+    n = n / jnp.where(nn > 0, nn, 1.0)
+    zeta = jnp.arccos(jnp.clip(n[2], -1.0, 1.0))
+    phi_node = jnp.arctan2(n[0], -n[1])  # ascending node along z-hat x n
+    cphi = jnp.cos(obs.phi - phi_node)
+    delta = zeta * cphi - jnp.arcsin(jnp.clip(jnp.sin(zeta) * cphi, -1.0, 1.0))
+    delta = jnp.where(nn > 0, delta, 0.0)
+    c, s = jnp.cos(delta), jnp.sin(delta)
+    return jnp.stack([c * beta[0] - s * beta[1], s * beta[0] + c * beta[1], beta[2]])
+
+
 def relative_velocity(r, u, R):
     """Velocity (right, up, forward components, the canonic standard frame) of an observer
     with 4-velocity u ((v, r, th, ph) components) relative to the canonic observer at r.
@@ -74,12 +95,6 @@ def lookup(table: Table, psi):
 
 
 def _check_observer(observer):
-    if observer.kind not in _SUPPORTED and not observer.radial:
-        raise ValueError(
-            f"the fast path supports radial observers {_SUPPORTED} so far; "
-            f"observer.kind = {observer.kind!r} with angular motion is not ported "
-            "yet (thesis §5.3)."
-        )
     if float(observer.r) == float(observer.R):
         raise ValueError(
             f"the thesis's pipeline goes through the canonic observer, undefined "
@@ -92,6 +107,8 @@ def _shade(table, obs, camera, texture, cfg: FastConfig):
     """Everything per frame after the table, in one compiled program: pixel directions,
     aberration, lookup, landing points, texture."""
     beta = relative_velocity(obs.r, obs.u, obs.R)
+    if cfg.tilt == "thesis":
+        beta = thesis_tilt(beta, obs)
     _, th_hat, ph_hat = sc.unit_vectors(obs.theta, obs.phi)
     frame3 = jnp.stack([ph_hat, th_hat])
     r_hat = obs.position() / obs.r
@@ -115,14 +132,15 @@ def _shade(table, obs, camera, texture, cfg: FastConfig):
     return status, landing, colour, dphi
 
 
-def pixel_momenta(obs, camera, dt, rows=None):
+def pixel_momenta(obs, camera, dt, rows=None, radial=None):
     """Per pixel, from the observer's own tetrad (the reference's camera model): the spatial
     Kerr-Schild components k (3 arrays, (height, width)) of n K, where K = d - u is the
     backward tangent of the unit viewing direction d and n = |(x, y, 1)| its NDC length, and
     n E (E = g(K, d/dt), the photon's energy). Linear in the NDC (x, y, 1, n) with per-frame
     coefficients, so nothing here needs trig or a normalised direction. Also returns r_hat.
-    rows: optional NDC y values of a block of rows (a tile) instead of the whole image."""
-    frame = sc.tetrad(obs)
+    rows: optional NDC y values of a block of rows (a tile) instead of the whole image.
+    radial: static, as in `scene.tetrad` (decide it on the host: `observer.radial`)."""
+    frame = sc.tetrad(obs, radial)
     rot = sc.camera_rotation(camera)
     C = rot.T @ frame[1:4]  # rows: coefficients of x, y and 1
     u = frame[0]
@@ -142,18 +160,18 @@ def pixel_momenta(obs, camera, dt, rows=None):
     return k, e, r_hat.astype(dt)
 
 
-def sigma_rays(obs, camera, dt, rows=None):
+def sigma_rays(obs, camera, dt, rows=None, radial=None):
     """(sigma, k_hat, E > 0, r_hat) per pixel; see `fastpath._sigma`."""
-    k, e, r_hat = pixel_momenta(obs, camera, dt, rows)
+    k, e, r_hat = pixel_momenta(obs, camera, dt, rows, radial)
     inv = 1.0 / jnp.sqrt(k[0] * k[0] + k[1] * k[1] + k[2] * k[2])
     sigma = -(k[0] * r_hat[0] + k[1] * r_hat[1] + k[2] * r_hat[2]) * inv
     return sigma, [kj * inv for kj in k], e > 0, r_hat
 
 
-@ft.partial(jax.jit, static_argnames=("cfg",))
-def _shade_sigma(table: SigmaTable, obs, camera, texture, cfg: FastConfig):
+@ft.partial(jax.jit, static_argnames=("cfg", "radial"))
+def _shade_sigma(table: SigmaTable, obs, camera, texture, cfg: FastConfig, radial: bool):
     dt = jnp.dtype(cfg.dtype)
-    sigma, kh, e_pos, r_hat = sigma_rays(obs, camera, dt)
+    sigma, kh, e_pos, r_hat = sigma_rays(obs, camera, dt, radial=radial)
     status = sigma_status(sigma, e_pos, table)
     x = sigma_coordinate(sigma, table)
     A = interpolate(table.A, x, cfg.interp)
@@ -169,11 +187,11 @@ def _shade_sigma(table: SigmaTable, obs, camera, texture, cfg: FastConfig):
     return status, landing, colour, jnp.where(ok[..., 0], dphi, 0.0)
 
 
-@ft.partial(jax.jit, static_argnames=("cfg",))
-def _shade_exact(obs, camera, texture, r_sphere, cfg: FastConfig):
+@ft.partial(jax.jit, static_argnames=("cfg", "radial"))
+def _shade_exact(obs, camera, texture, r_sphere, cfg: FastConfig, radial: bool):
     """The per-pixel analytic variant: b and the ray plane from the same momenta, the swept
     angle from Carlson's R_F (float64), the landing point by cos/sin."""
-    k, e, r_hat = pixel_momenta(obs, camera, jnp.float64)
+    k, e, r_hat = pixel_momenta(obs, camera, jnp.float64, radial=radial)
     kr = k[0] * r_hat[0] + k[1] * r_hat[1] + k[2] * r_hat[2]
     kp = [k[j] - kr * r_hat[j] for j in range(3)]
     kpn = jnp.sqrt(kp[0] ** 2 + kp[1] ** 2 + kp[2] ** 2)
@@ -223,10 +241,12 @@ def render(scene: sc.Scene, config="thesis", *, table: Table | None = None) -> R
     if cfg.table == "psi":
         status, landing, colour, dphi = _shade(table, obs, cam, scene.sky.texture, cfg)
     elif cfg.table == "sigma":
-        status, landing, colour, dphi = _shade_sigma(table, obs, cam, scene.sky.texture, cfg)
+        status, landing, colour, dphi = _shade_sigma(
+            table, obs, cam, scene.sky.texture, cfg, obs.radial
+        )
     else:
         status, landing, colour, dphi = _shade_exact(
-            obs, cam, scene.sky.texture, scene.r_sphere, cfg
+            obs, cam, scene.sky.texture, scene.r_sphere, cfg, obs.radial
         )
     z = np.zeros((cam.height, cam.width))
     return RenderResult(
