@@ -1,6 +1,8 @@
-"""Observer trajectories (thesis §6.2): central free fall from rest at r_start, integrated as
-the thesis does with Verlet on r'' = -R / (2 r^2) in proper time, one state per frame; and
-the exact cycloid for the harness to measure the integrator's drift against.
+"""Observer trajectories (thesis §6): central free fall from rest at r_start, integrated as
+the thesis does with Verlet on r'' = -R / (2 r^2) in proper time, one state per frame, and
+the exact cycloid for the harness to measure the integrator's drift against (§6.2); the
+controlled fall (§6.3); free fall with angular momentum by the thesis's RK4 scheme (§6.4),
+whose exact worldline is `reference.orbit_exact`.
 G = c = 1; lengths in units of R; tau in units of R."""
 
 import math
@@ -44,3 +46,85 @@ def fall_exact(r_start, tau, *, R=1.0):
         f = eta + np.sin(eta) - x
         eta = np.clip(eta - f / np.maximum(1 + np.cos(eta), 1e-300), 0, math.pi)
     return 0.5 * r_start * (1 + np.cos(eta))
+
+
+def controlled_fall(radii, r_start, *, theta=0.0, phi=0.0, R=1.0):
+    """Thesis §6.3: the user moves freely; at each radius the observer is the one falling from
+    rest at r_start passing there (energy sqrt(h(r_start))), and the canonic observer above
+    r_start (a continuous transition: both are at rest at r_start). One observer per frame."""
+    import scene as sc
+
+    out = []
+    for r in np.atleast_1d(np.asarray(radii, float)):
+        if r >= r_start:
+            out.append(sc.canonic(float(r), theta, phi, R=R))
+        else:
+            out.append(sc.fall(float(r), r_start, theta, phi, R=R))
+    return out
+
+
+def _orbit_rhs(u, R, L):
+    """Thesis (6.4.2): u'' = -u + R/(2 L^2) + (3/2) R u^2 (timelike orbit, u = 1/r)."""
+    return -u + R / (2.0 * L * L) + 1.5 * R * u * u
+
+
+def _rk4(u, v, h, R, L):
+    k1u, k1v = v, _orbit_rhs(u, R, L)
+    k2u, k2v = v + 0.5 * h * k1v, _orbit_rhs(u + 0.5 * h * k1u, R, L)
+    k3u, k3v = v + 0.5 * h * k2v, _orbit_rhs(u + 0.5 * h * k2u, R, L)
+    k4u, k4v = v + h * k3v, _orbit_rhs(u + h * k3u, R, L)
+    return (
+        u + h / 6 * (k1u + 2 * k2u + 2 * k3u + k4u),
+        v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v),
+    )
+
+
+def orbit_rk4(r_turn, L, dtau, n_frames, *, R=1.0):
+    """Thesis §6.4: free fall with angular momentum L from rest in r at r_turn, one state per
+    proper-time step dtau. Per frame: dphi0 = L u^2 dtau (Euler, from r^2 phi' = L), one RK4
+    step of (6.4.2) of size dphi0 gives u_trial, dphi1 = L dtau (u^2 + u_trial^2)/2
+    (trapezoid), and the RK4 step of size dphi1 is kept. Returns (r, phi, dr/dtau) arrays,
+    phi the orbital angle from the start; cut before r would reach 0 (the thesis's end)."""
+    r_turn, L, dtau, R = float(r_turn), float(L), float(dtau), float(R)
+    if not (math.isfinite(r_turn) and r_turn > R):
+        raise ValueError(f"r_turn must be finite and > R = {R}, got {r_turn!r}.")
+    if not (math.isfinite(L) and L > 0):
+        raise ValueError(f"L must be finite and > 0, got {L!r}.")
+    if not (math.isfinite(dtau) and dtau > 0):
+        raise ValueError(f"dtau must be finite and > 0, got {dtau!r}.")
+    if isinstance(n_frames, bool) or not isinstance(n_frames, int) or n_frames < 1:
+        raise ValueError(f"n_frames must be an integer >= 1, got {n_frames!r}.")
+    u, v, ph = 1.0 / r_turn, 0.0, 0.0
+    rs, phis, vrs = [r_turn], [0.0], [0.0]
+    for _ in range(n_frames - 1):
+        d0 = L * u * u * dtau
+        ut, _ = _rk4(u, v, d0, R, L)
+        d1 = 0.5 * L * dtau * (u * u + ut * ut)
+        u1, v1 = _rk4(u, v, d1, R, L)
+        if not (u1 > 0 and math.isfinite(u1)) or u1 > 1e6 / R:
+            break
+        u, v, ph = u1, v1, ph + d1
+        rs.append(1.0 / u)
+        phis.append(ph)
+        vrs.append(-L * v)  # dr/dtau = -(1/u^2) u' dphi/dtau = -L u'
+    return np.array(rs), np.array(phis), np.array(vrs)
+
+
+def orbit_observer(r, phi, dr_dtau, L, zeta, *, R=1.0):
+    """The observer of one `orbit_rk4` (or exact) state in the plane through the x axis
+    inclined by zeta: position at orbital angle phi, u^r = dr/dtau, tangential L/r, and u^v
+    from the state's own energy E^2 = (u^r)^2 + h (1 + L^2/r^2), so a drifted integrator state
+    is still a valid (unit, future-pointing) observer. Accepted by both renderers."""
+    import scene as sc
+
+    r, phi, ur, L, zeta = map(float, (r, phi, dr_dtau, L, zeta))
+    hr = 1.0 - R / r
+    E = math.sqrt(ur * ur + hr * (1.0 + L * L / (r * r)))
+    pos, vel = sc._observer.orbit_position(phi, zeta)
+    theta = math.asin(max(-1.0, min(1.0, pos[2])))
+    az = math.atan2(pos[1], pos[0])
+    _, th_hat, ph_hat = sc.unit_vectors(theta, az, xp=np)
+    u_v = (1.0 + L * L / (r * r)) / (E - ur) if (ur < 0 or hr == 0) else (E + ur) / hr
+    u_tan = L / r
+    u = [u_v, ur, u_tan * float(vel @ th_hat), u_tan * float(vel @ ph_hat)]
+    return sc.generic(r, theta, az, u, R=R)

@@ -151,10 +151,8 @@ def test_fastpath_deflection_mirrors_the_reference():
     assert "thesis" in fastpath.configurations()
 
 
-def test_fastpath_refuses_unported_and_singular_observers():
+def test_fastpath_refuses_singular_observers_and_unknown_configs():
     s = sc.default()
-    with pytest.raises(ValueError, match="not ported"):
-        fastpath.render(dataclasses.replace(s, observer=sc.orbit(6.0, 0.7, 0.4, 8.0, 2.0)))
     with pytest.raises(ValueError, match="undefined at r = R"):
         fastpath.render(dataclasses.replace(s, observer=sc.rain(1.0)))
     with pytest.raises(ValueError, match="unknown fast-path configuration"):

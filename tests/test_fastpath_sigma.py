@@ -1,0 +1,282 @@
+"""Beyond the thesis: the observer-frame sigma table, the per-pixel analytic variant, the
+real-time shader, the thesis's tilt for orbiting observers and the §6.3-6.4 trajectories."""
+
+import dataclasses
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import fastpath
+import reference
+import scene as sc
+from scene import Status
+
+F32_EPS = 2.0**-24  # float32 unit roundoff
+
+
+def _scene(observer, w=96, h=54, r_sphere=50.0, **cam):
+    s = sc.default()
+    camera = sc.Camera(
+        width=w,
+        height=h,
+        fov_deg=cam.get("fov", 90.0),
+        yaw_deg=cam.get("yaw", 20.0),
+        pitch_deg=cam.get("pitch", 5.0),
+    )
+    sky = sc.Sky(r_sphere=r_sphere, texture=s.sky.texture)
+    return dataclasses.replace(s, observer=observer, camera=camera, sky=sky)
+
+
+def _errors(scene_, config):
+    ref = reference.render(scene_)
+    fp = fastpath.render(scene_, config)
+    st_r, st_f = np.asarray(ref.status), np.asarray(fp.status)
+    both = (st_r == Status.SPHERE) & (st_f == Status.SPHERE)
+    e = sc.angle_between(np.asarray(fp.landing)[both], np.asarray(ref.landing)[both])
+    assert np.all(np.isfinite(np.asarray(fp.landing)))
+    return e, int(np.sum(st_r != st_f)), int(both.sum())
+
+
+CASES = {
+    "canonic outside": sc.canonic(4.0),
+    "fall through r = R exactly": sc.fall(1.0, 4.0),
+    "rain at R(1 + 1e-6)": sc.rain(1.0 + 1e-6),
+    "rain at R(1 - 1e-6)": sc.rain(1.0 - 1e-6),
+    "canonic inside": sc.canonic(0.5),
+    "orbit, inclined": sc.orbit(4.0, 0.7, 0.5, 6.0, 1.5),
+    "orbit inside the photon sphere": sc.orbit(1.2, 0.3, 1.0, 6.0, 1.5),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_sigma_matches_the_reference_everywhere_even_at_the_horizon(name):
+    """Status: decided exactly per pixel, so only pixels whose float32 sigma lies within
+    rounding (~1e-7) of a threshold can differ: none expected among 5184 pixels spaced ~2e-2
+    in sigma; allow 1. Angles: float32 sigma carries ~F32_EPS error, amplified by
+    |d dphi/d sigma| <~ 1/|sigma - sigma*| (the log singularity), ~1e3 for pixels a
+    thousandth away (99 % of them are further): 6e-5, plus linear interpolation on the graded
+    nodes (~1e-6 measured); p99 <= 1e-4 rad. The median pixel sees F32_EPS times O(10):
+    <= 1e-5."""
+    e, mis, n = _errors(_scene(CASES[name], fov=120.0 if "inside" in name else 90.0), "sigma")
+    assert mis <= 1, mis
+    if n:
+        assert np.quantile(e, 0.99) <= 1e-4
+        assert np.median(e) <= 1e-5
+
+
+def test_thesis_artifact_at_the_horizon_vanishes_with_sigma():
+    """The thesis's detour through the canonic observer (§5.2) fails near r = R: a rain
+    observer at R(1 + 1e-6) gets errors of order 1 rad there, while sigma stays at float32
+    level (the previous test). This is the artefact the issue asks to remove by construction."""
+    s = _scene(sc.rain(1.0 + 1e-6))
+    e_t, mis_t, _ = _errors(s, "thesis")
+    e_s, mis_s, _ = _errors(s, "sigma")
+    assert np.median(e_t) > 1e3 * np.median(e_s)
+    assert mis_t > 10 * max(mis_s, 1)
+
+
+def test_exact_variant_agrees_with_the_reference_to_rounding():
+    """Same elliptic solution, same momenta, float64: the difference is rounding in the
+    momenta (1e-16 relative) amplified by the windings (e^(dphi - 2 pi) <~ 1e4 at the ring
+    pixels): 1e-10 rad max (docs/physics.md §7)."""
+    e, mis, _ = _errors(_scene(sc.orbit(4.0, 0.7, 0.5, 6.0, 1.5)), "exact")
+    assert mis == 0
+    assert e.max() <= 1e-9
+
+
+def _interp_case(r_obs, r_sphere, interp):
+    tab = fastpath.build_sigma_table(r_obs, r_sphere, 1.0, table_size=512, grading=4)
+    n = tab.A.shape[0]
+    x = np.linspace(5.5, n - 6.5, 997)  # off-node points, away from the clamped ends
+    from fastpath._sigma import interpolate
+
+    A = np.asarray(interpolate(tab.A, jnp.asarray(x), interp))
+    # Exact values at those points: the node map inverted, then the elliptic solution.
+    w = float(tab.w_lo) + x / float(tab.inv_dw)
+    sig = float(tab.s_star) + np.sign(w) * np.abs(w) ** 4
+    u0 = 1.0 / r_obs
+    z = u0 * u0 * (1.0 / (1.0 - sig * sig) - u0)
+    st, d = sc.swept_angle(
+        u0,
+        1.0 / r_sphere,
+        jnp.asarray(1.0 / np.sqrt(np.maximum(z, 1e-300))),
+        jnp.asarray(sig <= 0),
+        1.0,
+    )
+    st, d = np.asarray(st), np.asarray(d)
+    i = np.floor(x).astype(int)
+    node_ok = np.asarray(tab.node_status)
+    ok = (
+        (st == Status.SPHERE)
+        & (node_ok[i - 1] == 0)
+        & (node_ok[i + 2] == 0)
+        & (node_ok[i] == 0)
+        & (node_ok[i + 1] == 0)
+    )
+    # Interpolation error bounds from the table's own differences: linear h^2 max|f2|/8
+    # (f2: second derivative), estimated by |second difference|/8 of the neighbouring nodes.
+    # Catmull-Rom reproduces quadratics; its error is t(1-t)(1-2t)/6 |third difference|
+    # <= 0.016 |third difference|; the largest of the three neighbouring third differences,
+    # over 8, is used. A 2x margin covers the variation of the derivative across a cell.
+    Av = np.asarray(tab.A)
+    d2 = np.abs(Av[i + 1] - 2 * Av[i] + Av[i - 1])
+    d2b = np.abs(Av[i + 2] - 2 * Av[i + 1] + Av[i])
+
+    def d3(j):
+        return np.abs(Av[j + 2] - 3 * Av[j + 1] + 3 * Av[j] - Av[j - 1])
+
+    j0, j1 = np.maximum(i - 1, 1), np.minimum(i + 1, len(Av) - 3)
+    d3m = np.maximum(np.maximum(d3(i), d3(j0)), d3(j1))
+    bound = np.maximum(d2, d2b) / 8 if interp == "linear" else d3m / 8
+    # The difference estimates hold where the Taylor expansion converges over the stencil:
+    # cells where A changes by well under 1 across it (|second difference| < 1e-2). The few
+    # cells nearest sigma* (within ~(5 dw)^4 of it), where dphi winds once per cell, are
+    # unresolved by any table; the render tests cover the pixels that fall there.
+    ok &= (np.maximum(d2, d2b) < 1e-2) & (z > 0)
+    err = np.abs(A - np.cos(d))
+    return err[ok], 2 * bound[ok] + 1e-13
+
+
+@pytest.mark.parametrize("interp", ["linear", "cubic"])
+@pytest.mark.parametrize("r_obs, r_sphere", [(4.0, 50.0), (1.2, 50.0), (0.5, 50.0), (8.0, 3.0)])
+def test_sigma_table_interpolation_within_the_derived_bound(interp, r_obs, r_sphere):
+    err, bound = _interp_case(r_obs, r_sphere, interp)
+    assert err.size > 100
+    assert np.all(err <= bound), (err / bound).max()
+
+
+@pytest.mark.parametrize(
+    "r_obs, r_sphere", [(4.0, 50.0), (1.3, 50.0), (0.4, 50.0), (8.0, 3.0), (2.0, 1.2)]
+)
+def test_sigma_status_equals_the_analytic_capture_criterion(r_obs, r_sphere):
+    """Per-pixel status from sigma^2 thresholds against swept_angle's case analysis with b."""
+    sig = np.linspace(-0.999, 0.999, 4001)
+    if r_obs < 1.0:  # inside, |sigma| >= sqrt(1 - r/R): z = 1/b^2 >= 0 for real photons
+        sig = sig[np.abs(sig) > np.sqrt(1.0 - r_obs) + 1e-9]
+    tab = fastpath.build_sigma_table(r_obs, r_sphere, 1.0, table_size=64)
+    e_pos = jnp.ones(sig.shape, bool)
+    ours = np.asarray(fastpath.sigma_status(jnp.asarray(sig), e_pos, tab))
+    u0 = 1.0 / r_obs
+    z = u0 * u0 * (1.0 / (1.0 - sig * sig) - u0)
+    theirs, _ = sc.swept_angle(
+        u0,
+        1.0 / r_sphere,
+        jnp.asarray(1.0 / np.sqrt(np.maximum(z, 1e-300))),
+        jnp.asarray(sig <= 0),
+        1.0,
+    )
+    theirs = np.asarray(theirs)
+    if r_obs < 1.0:
+        ours_neg = np.asarray(fastpath.sigma_status(jnp.asarray(sig), ~e_pos, tab))
+        assert np.all(ours_neg == Status.OTHER_UNIVERSE)
+    assert np.array_equal(ours, theirs), np.flatnonzero(ours != theirs)[:5]
+
+
+def test_atan2_poly_error_bound():
+    """Fit error 8.7e-8 (float64); float32 evaluation rounds the result near pi, whose ulp
+    is 2.4e-7, plus a few ulp of t: bound 5e-7 rad, 2e-4 texel of a 2048-wide texture."""
+    t = np.linspace(-np.pi, np.pi, 20001)
+    for rad in (1e-3, 1.0, 1e3):
+        x, y = (rad * np.cos(t)).astype(np.float32), (rad * np.sin(t)).astype(np.float32)
+        ours = np.asarray(fastpath.atan2_poly(jnp.asarray(y), jnp.asarray(x)))
+        d = np.angle(np.exp(1j * (ours - np.arctan2(y.astype(float), x.astype(float)))))
+        assert np.abs(d).max() <= 5e-7
+
+
+def test_srgb_encoding_is_colour_sciences():
+    colour = pytest.importorskip("colour")  # dev extra; fastpath itself runs without it
+    v = np.linspace(0.0, 1.0, 1001)
+    assert np.allclose(
+        fastpath.srgb_encode(v), colour.cctf_encoding(v, function="sRGB"), atol=1e-12
+    )
+
+
+def test_frame_equals_the_render_it_displays():
+    """frame() on a smooth LDR texture against render()'s linear colour encoded to sRGB8.
+    Budget per channel, in 8-bit levels: texel quantisation 0.5, output rounding 0.5, the
+    8-bit bilinear weights 1/256 of a neighbour difference (<= 2 levels on this texture: <0.01),
+    filtering in sRGB rather than linear space (second order in the texel difference, < 0.1),
+    landing-point differences (1e-5 rad ~ 0.003 texel): 1.2 levels; asserted <= 2."""
+    colour = pytest.importorskip("colour")
+    th, tw = 256, 512
+    lon = (np.arange(tw) + 0.5) / tw * 2 * np.pi
+    lat = (np.arange(th) + 0.5) / th * np.pi
+    tex = np.stack(
+        [
+            0.5 + 0.4 * np.sin(lon)[None, :] * np.sin(lat)[:, None],
+            0.5 + 0.4 * np.cos(lat)[:, None] * np.ones((1, tw)),
+            0.5 + 0.4 * np.cos(lon)[None, :] * np.sin(lat)[:, None],
+        ],
+        axis=-1,
+    ).astype(np.float32)
+    s = _scene(sc.fall(2.0, 6.0), w=80, h=45)
+    s = dataclasses.replace(s, sky=sc.Sky(r_sphere=50.0, texture=tex))
+    fb = fastpath.rgba8(fastpath.frame(s, "sigma"))
+    ref = fastpath.render(s, "sigma")
+    want = np.round(
+        colour.cctf_encoding(np.clip(np.asarray(ref.colour), 0, 1), function="sRGB") * 255
+    )
+    ok = np.asarray(ref.status) == Status.SPHERE
+    assert ok.sum() > 1000
+    assert np.abs(fb[..., :3].astype(float) - want)[ok].max() <= 2
+    assert np.all(fb[~ok][:, :3] == 0) and np.all(fb[..., 3] == 255)
+
+
+def test_frame_is_only_for_sigma_tables_and_configs_validate():
+    s = _scene(sc.canonic(4.0), w=8, h=4)
+    with pytest.raises(ValueError, match="real-time shader of sigma"):
+        fastpath.frame(s, "thesis")
+    with pytest.raises(ValueError, match="interp must be"):
+        fastpath.FastConfig(table="sigma", interp="quintic")
+    with pytest.raises(ValueError, match="grading must be"):
+        fastpath.FastConfig(table="sigma", grading=3)
+    with pytest.raises(ValueError, match="applies to sigma tables"):
+        fastpath.FastConfig(interp="cubic")
+    with pytest.raises(ValueError, match="tilt must be"):
+        fastpath.FastConfig(tilt="none")
+
+
+def test_thesis_tilt_is_measurable_and_vanishes_for_equatorial_orbits():
+    """gamma = zeta cos(phi) against sin(gamma) = sin(zeta) cos(phi): equal at zeta = 0, and
+    off by zeta - asin(sin zeta) ~ zeta^3/6 at the node, 0.021 rad at zeta = 0.5; the exact
+    tilt gives the sigma-level agreement with the reference of the radial observers
+    (median <= 1e-5, the thesis table's RK4 node error), the thesis's is visibly off."""
+    eq = _scene(sc.orbit(4.0, 0.7, 0.0, 6.0, 1.5))
+    a = fastpath.render(eq, "thesis").landing
+    b = fastpath.render(eq, "thesis-tilt-exact").landing
+    assert np.array_equal(np.asarray(a), np.asarray(b))
+    inc = _scene(sc.orbit(4.0, 0.7, 0.5, 6.0, 1.5))
+    e_t, _, _ = _errors(inc, "thesis")
+    e_x, _, _ = _errors(inc, "thesis-tilt-exact")
+    assert np.median(e_x) <= 1e-5
+    assert np.median(e_t) > 30 * np.median(e_x)
+
+
+def test_orbit_rk4_converges_at_second_order_to_the_exact_worldline():
+    """The Euler/trapezoid time step is second order in dtau (trapezoid), RK4 in phi being
+    higher: halving dtau divides the r error by ~4 (3-5 accepted). Cases: a bound orbit from
+    periapsis (L = 3 at r = 8) and a plunge from apoapsis (L = 1.5 from r = 6, radial
+    acceleration -0.006 there), stopped at tau = 15 before the crunch."""
+    for r0, L, T in ((8.0, 3.0, 150.0), (6.0, 1.5, 15.0)):
+        errs = []
+        for dtau in (0.1, 0.05):
+            r, ph, vr = fastpath.orbit_rk4(r0, L, dtau, int(T / dtau))
+            tau = dtau * np.arange(len(r))
+            re, pe, _ = reference.orbit_exact(r0, L, tau)
+            errs.append(np.abs(r - re).max())
+        assert 3 < errs[0] / errs[1] < 5, errs
+    o = fastpath.orbit_observer(r[5], ph[5], vr[5], 1.5, 0.4)
+    u = np.asarray(o.u)
+    hr = 1 - 1 / float(o.r)
+    norm = -hr * u[0] ** 2 + 2 * u[0] * u[1] + u[2] ** 2 + u[3] ** 2
+    assert norm == pytest.approx(-1.0, abs=1e-12)
+    fastpath.render(_scene(o, w=16, h=9), "sigma")  # both renderers accept it
+    reference.render(_scene(o, w=16, h=9))
+
+
+def test_controlled_fall_is_canonic_above_the_start_and_continuous_there():
+    obs = fastpath.controlled_fall([12.0, 10.0, 9.999999, 1.0, 0.5], 10.0)
+    assert [o.kind for o in obs] == ["canonic", "canonic", "fall", "fall", "fall"]
+    # At r_start both observers are at rest: their 4-velocities agree to O(sqrt(dr)).
+    assert np.allclose(np.asarray(obs[1].u), np.asarray(obs[2].u), atol=1e-3)
