@@ -1,6 +1,9 @@
 """Fast-path benchmark (`make bench`): per named configuration, the table build and the
-per-pixel shading timed apart (warm medians; first calls apart), at 1920x1080 and 640x360,
-and the error of each against the reference on the default scene. Writes
+per-pixel work timed apart (warm medians; first calls apart), at 1920x1080 and 640x360:
+`render` (the full RenderResult) for all, and for sigma configurations also the real-time
+shader `frame` (RGBA8). frame_ms = table build + shader (sigma) or + render (others), the
+number to hold against the 16 ms budget. Errors against the reference on the default scene
+(640x360) and near the horizon (rain observer at R(1 + 1e-6), 320x180). Writes
 <out>/fastpath.json."""
 
 import argparse
@@ -34,47 +37,79 @@ def main(argv=None) -> int:
         for k, (w, h) in sizes.items()
     }
     ref = reference.render(scenes["640x360"])
-    rs, rl = np.asarray(ref.status), np.asarray(ref.landing)
     out = {"provenance": provenance(), "scene": base.name, "budget_ms": 16.0, "configs": {}}
     obs = base.observer
+    horizon = dataclasses.replace(
+        base,
+        observer=sc.rain(1.0 + 1e-6),
+        camera=dataclasses.replace(base.camera, width=320, height=180),
+    )
+    href = reference.render(horizon)
     for name, cfg in fastpath.configurations().items():
-        tb = time_calls(
-            lambda cfg=cfg: fastpath.build_table(float(obs.r), float(base.r_sphere), 1.0, cfg).dphi,
-            args.repeats,
-        )
-        table = fastpath.build_table(float(obs.r), float(base.r_sphere), 1.0, cfg)
+
+        def build(cfg=cfg):
+            t = fastpath.make_table(float(obs.r), float(base.r_sphere), 1.0, cfg)
+            return None if t is None else (t.dphi if hasattr(t, "psi") else t.A)
+
+        tb = time_calls(build, args.repeats) if cfg.table != "exact" else None
+        t_build = 0.0 if tb is None else tb["warm_median_s"]
+        table = fastpath.make_table(float(obs.r), float(base.r_sphere), 1.0, cfg)
         row = {
-            "table_build_ms": 1e3 * tb["warm_median_s"],
-            "table_first_call_s": tb["first_call_s"],
+            "table": cfg.table,
+            "table_build_ms": 1e3 * t_build,
+            "table_first_call_s": None if tb is None else tb["first_call_s"],
         }
+        reps = max(2, args.repeats // 2) if cfg.table == "exact" else args.repeats
         for key, s in scenes.items():
             t = time_calls(
-                lambda s=s, cfg=cfg, table=table: fastpath.render(s, cfg, table=table).colour,
-                args.repeats,
+                lambda s=s, cfg=cfg, table=table: fastpath.render(s, cfg, table=table).colour, reps
             )
-            row[f"shade_ms_{key}"] = 1e3 * t["warm_median_s"]
-            row[f"frame_ms_{key}"] = 1e3 * (t["warm_median_s"] + tb["warm_median_s"])
-            row[f"shade_first_call_s_{key}"] = t["first_call_s"]
-        fp = fastpath.render(scenes["640x360"], cfg, table=table)
-        fs = np.asarray(fp.status)
-        ok = (rs == Status.SPHERE) & (fs == Status.SPHERE)
-        ang = sc.angle_between(rl[ok], np.asarray(fp.landing, np.float64)[ok])
-        row.update(
-            {
-                "error_median_rad": float(np.median(ang)),
-                "error_p99_rad": float(np.percentile(ang, 99)),
-                "error_max_rad": float(np.max(ang)),
-                "misclassified": int(np.sum(rs != fs)),
-                "pixels": int(rs.size),
-            }
-        )
+            row[f"render_ms_{key}"] = 1e3 * t["warm_median_s"]
+            row[f"render_first_call_s_{key}"] = t["first_call_s"]
+            shade = t["warm_median_s"]
+            if cfg.table == "sigma":  # the real-time shader (RGBA8), what a frame displays
+                tex = fastpath.pack_texture(s.sky.texture)
+                tf = time_calls(
+                    lambda s=s, cfg=cfg, table=table, tex=tex: fastpath.frame(
+                        s, cfg, table=table, texture=tex
+                    ),
+                    args.repeats,
+                )
+                row[f"shader_ms_{key}"] = 1e3 * tf["warm_median_s"]
+                row[f"shader_first_call_s_{key}"] = tf["first_call_s"]
+                shade = tf["warm_median_s"]
+            row[f"frame_ms_{key}"] = 1e3 * (shade + t_build)
+        for tag, sc_, rref in (("", scenes["640x360"], ref), ("horizon_", horizon, href)):
+            try:
+                fp = fastpath.render(sc_, cfg)
+            except ValueError as e:  # the thesis's pipeline refuses r = R only; keep the reason
+                row[tag + "refused"] = str(e)
+                continue
+            rs_, rl_ = np.asarray(rref.status), np.asarray(rref.landing)
+            fs = np.asarray(fp.status)
+            ok = (rs_ == Status.SPHERE) & (fs == Status.SPHERE)
+            ang = sc.angle_between(rl_[ok], np.asarray(fp.landing, np.float64)[ok])
+            if ang.size == 0:  # no pixel reaches the sphere in both: only the counts mean anything
+                ang = np.array([np.nan])
+            row.update(
+                {
+                    tag + "error_median_rad": float(np.median(ang)),
+                    tag + "error_p99_rad": float(np.percentile(ang, 99)),
+                    tag + "error_max_rad": float(np.max(ang)),
+                    tag + "misclassified": int(np.sum(rs_ != fs)),
+                    tag + "pixels": int(rs_.size),
+                }
+            )
         row["within_budget_1080p"] = row["frame_ms_1920x1080"] <= 16.0
         out["configs"][name] = row
         print(
-            f"{name:14s} table {row['table_build_ms']:6.1f} ms  shade 1080p "
-            f"{row['shade_ms_1920x1080']:7.1f} ms  360p {row['shade_ms_640x360']:6.1f} ms  "
+            f"{name:18s} table {row['table_build_ms']:6.1f} ms  frame 1080p "
+            f"{row['frame_ms_1920x1080']:8.1f} ms  360p {row['frame_ms_640x360']:7.1f} ms  "
             f"err median {row['error_median_rad']:.1e} p99 {row['error_p99_rad']:.1e} max "
-            f"{row['error_max_rad']:.2f}  misclassified {row['misclassified']}"
+            f"{row['error_max_rad']:.2e}  misclassified {row['misclassified']}  horizon median "
+            f"{row.get('horizon_error_median_rad', float('nan')):.1e} misclassified "
+            f"{row.get('horizon_misclassified', -1)}",
+            flush=True,
         )
     path = os.path.join(args.out, "fastpath.json")
     write_json(path, out)
