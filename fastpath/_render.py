@@ -261,6 +261,34 @@ def render(scene: sc.Scene, config="thesis", *, table: Table | None = None) -> R
     )
 
 
+def _deflection_momenta(o, d, r_sphere, cfg: FastConfig):
+    """(status, dphi) of unit rest-space directions d (n, 3) for the sigma and exact
+    configurations: the same momenta as `pixel_momenta`, for given directions."""
+    frame = sc.tetrad(o)
+    K = d @ frame[1:4] - frame[0]
+    k = K[:, 1:]
+    r_hat = o.position() / o.r
+    H = o.R / o.r
+    g_t = jnp.concatenate([jnp.reshape(-1.0 + H, (1,)), H * r_hat])
+    e = K @ g_t
+    kr = k @ r_hat
+    if cfg.table == "exact":
+        kp = jnp.sqrt(jnp.maximum(jnp.sum(k * k, axis=-1) - kr * kr, 0.0))
+        b = jnp.where(jnp.abs(e) > 0, o.r * kp / jnp.abs(e), 1e300)
+        u_s = 1.0 / r_sphere if math.isfinite(r_sphere) else 0.0
+        st_, dp = sc.swept_angle(1.0 / o.r, u_s, b, kr >= 0, o.R)
+        st_ = jnp.where((o.r < o.R) & (e <= 0), int(Status.OTHER_UNIVERSE), st_)
+        return st_, jnp.where(st_ == Status.SPHERE, dp, 0.0)
+    dt = jnp.dtype(cfg.dtype)
+    table = build_sigma_table(
+        float(o.r), r_sphere, float(o.R), table_size=cfg.table_size, grading=cfg.grading
+    )
+    sigma = (-kr / jnp.sqrt(jnp.sum(k * k, axis=-1))).astype(dt)
+    st_ = sigma_status(sigma, e > 0, table)
+    dp = interpolate(table.dphi, sigma_coordinate(sigma, table), cfg.interp)
+    return st_, jnp.where(st_ == Status.SPHERE, dp, 0.0)
+
+
 def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r_start=None, R=1.0):
     """Per-ray fast path mirroring `reference.deflection`: (status, dphi) through the table.
     One table is built per distinct (r_obs, r_sphere, r_start)."""
@@ -280,14 +308,18 @@ def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r
     inv = inv.reshape(a.shape)
     for j, (r0, r1, r2) in enumerate(uniq):
         o = sc.radial_observer(observer, r0, r2 if observer == "fall" else None, R=R)
-        _check_observer(o)
+        if cfg.table == "psi":
+            _check_observer(o)
         if not (r1 > R) or r1 == r0:
             raise ValueError(f"r_sphere must be > R = {R} and differ from r_obs, got {r1}.")
-        table = build_table(r0, r1, R, cfg)
         m = inv == j
         dt = jnp.dtype(cfg.dtype)
-        d = jnp.stack([jnp.sin(a[m]), jnp.zeros(m.sum()), jnp.cos(a[m])], axis=-1).astype(dt)
-        d = aberrate(d, relative_velocity(o.r, o.u, o.R).astype(dt))
-        st_, dp = lookup(table, jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0)))
+        d = jnp.stack([jnp.sin(a[m]), jnp.zeros(m.sum()), jnp.cos(a[m])], axis=-1)
+        if cfg.table == "psi":
+            table = build_table(r0, r1, R, cfg)
+            d = aberrate(d.astype(dt), relative_velocity(o.r, o.u, o.R).astype(dt))
+            st_, dp = lookup(table, jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0)))
+        else:
+            st_, dp = _deflection_momenta(o, d, r1, cfg)
         status[m], dphi[m] = np.asarray(st_), np.asarray(dp, float)
     return status, dphi

@@ -280,3 +280,29 @@ def test_controlled_fall_is_canonic_above_the_start_and_continuous_there():
     assert [o.kind for o in obs] == ["canonic", "canonic", "fall", "fall", "fall"]
     # At r_start both observers are at rest: their 4-velocities agree to O(sqrt(dr)).
     assert np.allclose(np.asarray(obs[1].u), np.asarray(obs[2].u), atol=1e-3)
+
+
+@pytest.mark.parametrize("config", ["sigma", "exact"])
+@pytest.mark.parametrize(
+    "observer, r_obs, r_start", [("canonic", 4.0, None), ("fall", 1.0, 4.0), ("rain", 0.5, None)]
+)
+def test_deflection_api_for_sigma_and_exact_configs(config, observer, r_obs, r_start):
+    """Same per-ray contract as the reference. Statuses: exact thresholds in both, so equal
+    away from rounding (none of these 60 angles sits within 1e-7 of an edge). dphi: float32
+    sigma rounding (6e-8) times |d dphi/d sigma| plus the graded table's interpolation
+    error, both growing like e^dphi toward the critical ray (measured up to 8e-4 rad at
+    dphi ~ 5 for sigma): the median ray is asserted at 1e-5 for sigma; exact is float64
+    rounding, <= 1e-10 for every ray."""
+    alpha = np.linspace(0.05, 3.05, 60)
+    st_f, d_f = fastpath.deflection(
+        alpha, r_obs, 50.0, config=config, observer=observer, r_start=r_start
+    )
+    st_r, d_r = reference.deflection(alpha, r_obs, 50.0, observer=observer, r_start=r_start)
+    assert np.array_equal(st_f, st_r)
+    ok = st_r == Status.SPHERE
+    assert ok.sum() >= 10
+    err = np.abs(d_f - d_r)[ok]
+    if config == "exact":
+        assert err.max() <= 1e-10
+    else:  # the median ray: float32 sigma rounding times O(10), as in the render tests
+        assert np.median(err) <= 1e-5, err
