@@ -49,7 +49,7 @@ def main(argv=None) -> int:
 
         def build(cfg=cfg):
             t = fastpath.make_table(float(obs.r), float(base.r_sphere), 1.0, cfg)
-            return None if t is None else (t.dphi if hasattr(t, "psi") else t.A)
+            return None if t is None else (t.dphi if isinstance(t, fastpath.Table) else t.A)
 
         tb = time_calls(build, args.repeats) if cfg.table != "exact" else None
         t_build = 0.0 if tb is None else tb["warm_median_s"]

@@ -23,7 +23,9 @@ from ._render import lookup as lookup
 from ._render import make_table as make_table
 from ._render import relative_velocity as relative_velocity
 from ._render import render as render
+from ._render import sigma_landing as sigma_landing
 from ._render import sigma_rays as sigma_rays
+from ._render import thesis_tilt as thesis_tilt
 from ._sigma import SigmaTable as SigmaTable
 from ._sigma import build_sigma_table as build_sigma_table
 from ._sigma import sigma_status as sigma_status

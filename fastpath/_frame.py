@@ -28,8 +28,8 @@ import scene as sc
 from scene import Status
 
 from ._config import FastConfig, resolve
-from ._render import make_table, sigma_rays
-from ._sigma import SigmaTable, interpolate, sigma_coordinate, sigma_status
+from ._render import make_table, sigma_landing, sigma_rays
+from ._sigma import SigmaTable
 
 
 def _fit_atan(degree=7):
@@ -98,12 +98,9 @@ def _tile_rows(height, target=60):
 def _shade_rows(table: SigmaTable, obs, camera, tex: PackedTexture, rows, cfg, radial):
     dt = jnp.dtype(cfg.dtype)
     sigma, kh, e_pos, r_hat = sigma_rays(obs, camera, dt, rows, radial)
-    ok = sigma_status(sigma, e_pos, table) == Status.SPHERE
-    x = sigma_coordinate(sigma, table)
-    A = interpolate(table.A, x, cfg.interp)
-    Q = interpolate(table.Q, x, cfg.interp)
-    a = A + Q * sigma
-    L = [(a * r_hat[j] + Q * kh[j]).astype(jnp.float32) for j in range(3)]
+    status, _, L = sigma_landing(table, sigma, kh, e_pos, r_hat, cfg.interp)
+    ok = status == Status.SPHERE
+    L = [c.astype(jnp.float32) for c in L]
     lon = atan2_poly(L[1], L[0])
     lat = atan2_poly(L[2], jnp.sqrt(L[0] * L[0] + L[1] * L[1]))
     TH, TW = tex.height, tex.width

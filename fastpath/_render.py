@@ -132,6 +132,14 @@ def _shade(table, obs, camera, texture, cfg: FastConfig):
     return status, landing, colour, dphi
 
 
+def _energy_row(obs):
+    """Kerr-Schild covariant g_t mu = eta_t mu + H l_t l_mu (l = (1, x/r), H = R/r) at the
+    observer, so that E = g_t mu K^mu; and r_hat."""
+    H = obs.R / obs.r
+    r_hat = obs.position() / obs.r
+    return jnp.concatenate([jnp.reshape(-1.0 + H, (1,)), H * r_hat]), r_hat
+
+
 def pixel_momenta(obs, camera, dt, rows=None, radial=None):
     """Per pixel, from the observer's own tetrad (the reference's camera model): the spatial
     Kerr-Schild components k (3 arrays, (height, width)) of n K, where K = d - u is the
@@ -144,10 +152,7 @@ def pixel_momenta(obs, camera, dt, rows=None, radial=None):
     rot = sc.camera_rotation(camera)
     C = rot.T @ frame[1:4]  # rows: coefficients of x, y and 1
     u = frame[0]
-    x_pos = obs.position()
-    H = obs.R / obs.r
-    r_hat = x_pos / obs.r
-    g_t = jnp.concatenate([jnp.reshape(-1.0 + H, (1,)), H * r_hat])  # Kerr-Schild g_t mu
+    g_t, r_hat = _energy_row(obs)
     ce = C @ g_t
     ue = g_t @ u
     x1, y1 = sc.ndc_axes(camera, jnp.float32 if dt == jnp.float16 else dt)
@@ -160,25 +165,52 @@ def pixel_momenta(obs, camera, dt, rows=None, radial=None):
     return k, e, r_hat.astype(dt)
 
 
+def _sigma_of(k, r_hat):
+    """sigma = -k.r_hat/|k| and 1/|k| for k given as 3 component arrays."""
+    inv = 1.0 / jnp.sqrt(k[0] * k[0] + k[1] * k[1] + k[2] * k[2])
+    return -(k[0] * r_hat[0] + k[1] * r_hat[1] + k[2] * r_hat[2]) * inv, inv
+
+
 def sigma_rays(obs, camera, dt, rows=None, radial=None):
     """(sigma, k_hat, E > 0, r_hat) per pixel; see `fastpath._sigma`."""
     k, e, r_hat = pixel_momenta(obs, camera, dt, rows, radial)
-    inv = 1.0 / jnp.sqrt(k[0] * k[0] + k[1] * k[1] + k[2] * k[2])
-    sigma = -(k[0] * r_hat[0] + k[1] * r_hat[1] + k[2] * r_hat[2]) * inv
+    sigma, inv = _sigma_of(k, r_hat)
     return sigma, [kj * inv for kj in k], e > 0, r_hat
+
+
+def sigma_landing(table: SigmaTable, sigma, k_hat, e_pos, r_hat, interp):
+    """Status, node coordinate x, and the landing direction's 3 components
+    (A + Q sigma) r_hat + Q k_hat (unit up to the interpolation error), read from the table.
+    Shared by `render` and the real-time shader, so both land on the same points."""
+    status = sigma_status(sigma, e_pos, table)
+    x = sigma_coordinate(sigma, table)
+    A = interpolate(table.A, x, interp)
+    Q = interpolate(table.Q, x, interp)
+    a = A + Q * sigma
+    return status, x, [a * r_hat[j] + Q * k_hat[j] for j in range(3)]
+
+
+def _exact_fates(k, e, r_hat, obs, r_sphere):
+    """Per-ray (status, dphi, k_perp, |k_perp|) by the elliptic solution from the momenta:
+    b = r |k_perp| / |E|, outward <=> k_r >= 0, E <= 0 inside the horizon: OTHER_UNIVERSE."""
+    kr = k[0] * r_hat[0] + k[1] * r_hat[1] + k[2] * r_hat[2]
+    kp = [k[j] - kr * r_hat[j] for j in range(3)]
+    kpn = jnp.sqrt(kp[0] ** 2 + kp[1] ** 2 + kp[2] ** 2)
+    b = obs.r * kpn / jnp.abs(e)
+    b = jnp.where(jnp.isfinite(b), b, 1e300)
+    u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
+    status, dphi = sc.swept_angle(1.0 / obs.r, u_s, b, kr >= 0, obs.R)
+    status = jnp.where((obs.r < obs.R) & (e <= 0), int(Status.OTHER_UNIVERSE), status)
+    return status.astype(jnp.int32), dphi, kp, kpn
 
 
 @ft.partial(jax.jit, static_argnames=("cfg", "radial"))
 def _shade_sigma(table: SigmaTable, obs, camera, texture, cfg: FastConfig, radial: bool):
     dt = jnp.dtype(cfg.dtype)
     sigma, kh, e_pos, r_hat = sigma_rays(obs, camera, dt, radial=radial)
-    status = sigma_status(sigma, e_pos, table)
-    x = sigma_coordinate(sigma, table)
-    A = interpolate(table.A, x, cfg.interp)
-    Q = interpolate(table.Q, x, cfg.interp)
+    status, x, L = sigma_landing(table, sigma, kh, e_pos, r_hat, cfg.interp)
     dphi = interpolate(table.dphi, x, cfg.interp)
-    a = A + Q * sigma
-    landing = jnp.stack([a * r_hat[j] + Q * kh[j] for j in range(3)], axis=-1)
+    landing = jnp.stack(L, axis=-1)
     landing = landing / jnp.linalg.norm(landing, axis=-1, keepdims=True)
     ok = (status == Status.SPHERE)[..., None]
     landing = jnp.where(ok, landing, 0.0)
@@ -192,14 +224,7 @@ def _shade_exact(obs, camera, texture, r_sphere, cfg: FastConfig, radial: bool):
     """The per-pixel analytic variant: b and the ray plane from the same momenta, the swept
     angle from Carlson's R_F (float64), the landing point by cos/sin."""
     k, e, r_hat = pixel_momenta(obs, camera, jnp.float64, radial=radial)
-    kr = k[0] * r_hat[0] + k[1] * r_hat[1] + k[2] * r_hat[2]
-    kp = [k[j] - kr * r_hat[j] for j in range(3)]
-    kpn = jnp.sqrt(kp[0] ** 2 + kp[1] ** 2 + kp[2] ** 2)
-    b = obs.r * kpn / jnp.abs(e)
-    u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
-    b = jnp.where(jnp.isfinite(b), b, 1e300)
-    status, dphi = sc.swept_angle(1.0 / obs.r, u_s, b, kr >= 0, obs.R)
-    status = jnp.where((obs.r < obs.R) & (e <= 0), int(Status.OTHER_UNIVERSE), status)
+    status, dphi, kp, kpn = _exact_fates(k, e, r_hat, obs, r_sphere)
     safe = jnp.where(kpn > 0, kpn, 1.0)
     landing = jnp.stack(
         [jnp.cos(dphi) * r_hat[j] + jnp.sin(dphi) * kp[j] / safe for j in range(3)], axis=-1
@@ -208,29 +233,30 @@ def _shade_exact(obs, camera, texture, r_sphere, cfg: FastConfig, radial: bool):
     landing = jnp.where(ok, landing, 0.0)
     colour = jnp.where(ok, sc.sample(texture, landing.astype(jnp.float32)), 0.0)
     return (
-        status.astype(jnp.int32),
+        status,
         landing,
         colour.astype(jnp.float32),
         jnp.where(ok[..., 0], dphi, 0.0),
     )
 
 
-def make_table(scene_or_obs_r, r_sphere, R, config="thesis"):
+def make_table(r_obs, r_sphere, R, config="thesis"):
     """The table a configuration reads for (r_obs, r_sphere): a psi `Table`, a `SigmaTable`,
     or None for "exact"."""
     cfg = resolve(config)
     if cfg.table == "psi":
-        return build_table(scene_or_obs_r, r_sphere, R, cfg)
+        return build_table(r_obs, r_sphere, R, cfg)
     if cfg.table == "sigma":
-        return build_sigma_table(
-            scene_or_obs_r, r_sphere, R, table_size=cfg.table_size, grading=cfg.grading
-        )
+        return build_sigma_table(r_obs, r_sphere, R, table_size=cfg.table_size, grading=cfg.grading)
     return None
 
 
-def render(scene: sc.Scene, config="thesis", *, table: Table | None = None) -> RenderResult:
+def render(
+    scene: sc.Scene, config="thesis", *, table: Table | SigmaTable | None = None
+) -> RenderResult:
     """Fast-path render with a named configuration (or a FastConfig); returns the reference's
-    result type. Pass `table` to reuse one built for the same r_obs and r_sphere."""
+    result type. Pass `table` (from `make_table`, for the same configuration, r_obs and
+    r_sphere) to reuse it."""
     cfg = resolve(config)
     obs = scene.observer
     cam = scene.camera
@@ -266,24 +292,14 @@ def _deflection_momenta(o, d, r_sphere, cfg: FastConfig):
     configurations: the same momenta as `pixel_momenta`, for given directions."""
     frame = sc.tetrad(o)
     K = d @ frame[1:4] - frame[0]
-    k = K[:, 1:]
-    r_hat = o.position() / o.r
-    H = o.R / o.r
-    g_t = jnp.concatenate([jnp.reshape(-1.0 + H, (1,)), H * r_hat])
+    k = [K[:, 1], K[:, 2], K[:, 3]]
+    g_t, r_hat = _energy_row(o)
     e = K @ g_t
-    kr = k @ r_hat
     if cfg.table == "exact":
-        kp = jnp.sqrt(jnp.maximum(jnp.sum(k * k, axis=-1) - kr * kr, 0.0))
-        b = jnp.where(jnp.abs(e) > 0, o.r * kp / jnp.abs(e), 1e300)
-        u_s = 1.0 / r_sphere if math.isfinite(r_sphere) else 0.0
-        st_, dp = sc.swept_angle(1.0 / o.r, u_s, b, kr >= 0, o.R)
-        st_ = jnp.where((o.r < o.R) & (e <= 0), int(Status.OTHER_UNIVERSE), st_)
+        st_, dp, _, _ = _exact_fates(k, e, r_hat, o, jnp.asarray(r_sphere))
         return st_, jnp.where(st_ == Status.SPHERE, dp, 0.0)
-    dt = jnp.dtype(cfg.dtype)
-    table = build_sigma_table(
-        float(o.r), r_sphere, float(o.R), table_size=cfg.table_size, grading=cfg.grading
-    )
-    sigma = (-kr / jnp.sqrt(jnp.sum(k * k, axis=-1))).astype(dt)
+    table = make_table(float(o.r), r_sphere, float(o.R), cfg)
+    sigma = _sigma_of(k, r_hat)[0].astype(jnp.dtype(cfg.dtype))
     st_ = sigma_status(sigma, e > 0, table)
     dp = interpolate(table.dphi, sigma_coordinate(sigma, table), cfg.interp)
     return st_, jnp.where(st_ == Status.SPHERE, dp, 0.0)

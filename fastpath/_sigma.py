@@ -41,7 +41,6 @@ class SigmaTable(eqx.Module):
     Q: jnp.ndarray
     dphi: jnp.ndarray
     node_status: jnp.ndarray
-    sigma: jnp.ndarray
     w_lo: jnp.ndarray
     inv_dw: jnp.ndarray
     s_star: jnp.ndarray
@@ -51,6 +50,13 @@ class SigmaTable(eqx.Module):
     r_sphere: jnp.ndarray
     R: jnp.ndarray
     grading: int = eqx.field(static=True, default=4)
+
+
+def inverse_impact_sq(sigma, r_obs, R):
+    """z = 1/b^2 = u0^2 (1/(1 - sigma^2) - R u0) of the backward ray with coordinate sigma
+    at r_obs (docs/physics.md §9); negative z marks sigma no photon can have (inside R)."""
+    u0 = 1.0 / r_obs
+    return u0 * u0 * (1.0 / (1.0 - sigma * sigma) - R * u0)
 
 
 def _thresholds(r_obs, u_s, R):
@@ -86,7 +92,7 @@ def _build(r_obs, r_sphere, R, n: int, grading: int) -> SigmaTable:
     w = jnp.linspace(0.0, 1.0, n, dtype=r_obs.dtype) * (w_hi - w_lo) + w_lo
     sigma = jnp.clip(s_star + jnp.sign(w) * jnp.abs(w) ** p, -1.0 + 1e-12, 1.0 - 1e-12)
     one_m = 1.0 - sigma * sigma
-    z = u0 * u0 * (1.0 / one_m - R * u0)
+    z = inverse_impact_sq(sigma, r_obs, R)
     b = 1.0 / jnp.sqrt(jnp.maximum(z, 1e-300))
     status, dphi = swept_angle(u0, u_s, b, sigma <= 0, R)
     ok = (status == Status.SPHERE) & jnp.isfinite(dphi) & (dphi < 1e3)
@@ -105,7 +111,6 @@ def _build(r_obs, r_sphere, R, n: int, grading: int) -> SigmaTable:
         Q=Q,
         dphi=dphi_f,
         node_status=status.astype(jnp.int32),
-        sigma=sigma,
         w_lo=w_lo,
         inv_dw=(n - 1) / (w_hi - w_lo),
         s_star=s_star,

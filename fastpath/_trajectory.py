@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 
+import scene as sc
+
 
 def fall_verlet(r_start, dtau, n_frames, *, R=1.0):
     """Radii and dr/dtau at tau = k dtau, k = 0..n_frames-1 (velocity Verlet, thesis §6.2).
@@ -52,8 +54,6 @@ def controlled_fall(radii, r_start, *, theta=0.0, phi=0.0, R=1.0):
     """Thesis §6.3: the user moves freely; at each radius the observer is the one falling from
     rest at r_start passing there (energy sqrt(h(r_start))), and the canonic observer above
     r_start (a continuous transition: both are at rest at r_start). One observer per frame."""
-    import scene as sc
-
     out = []
     for r in np.atleast_1d(np.asarray(radii, float)):
         if r >= r_start:
@@ -112,19 +112,6 @@ def orbit_rk4(r_turn, L, dtau, n_frames, *, R=1.0):
 
 def orbit_observer(r, phi, dr_dtau, L, zeta, *, R=1.0):
     """The observer of one `orbit_rk4` (or exact) state in the plane through the x axis
-    inclined by zeta: position at orbital angle phi, u^r = dr/dtau, tangential L/r, and u^v
-    from the state's own energy E^2 = (u^r)^2 + h (1 + L^2/r^2), so a drifted integrator state
-    is still a valid (unit, future-pointing) observer. Accepted by both renderers."""
-    import scene as sc
-
-    r, phi, ur, L, zeta = map(float, (r, phi, dr_dtau, L, zeta))
-    hr = 1.0 - R / r
-    E = math.sqrt(ur * ur + hr * (1.0 + L * L / (r * r)))
-    pos, vel = sc._observer.orbit_position(phi, zeta)
-    theta = math.asin(max(-1.0, min(1.0, pos[2])))
-    az = math.atan2(pos[1], pos[0])
-    _, th_hat, ph_hat = sc.unit_vectors(theta, az, xp=np)
-    u_v = (1.0 + L * L / (r * r)) / (E - ur) if (ur < 0 or hr == 0) else (E + ur) / hr
-    u_tan = L / r
-    u = [u_v, ur, u_tan * float(vel @ th_hat), u_tan * float(vel @ ph_hat)]
-    return sc.generic(r, theta, az, u, R=R)
+    inclined by zeta (`scene.orbit_state`: u^v from the state's own energy, so a drifted
+    integrator state is still a valid observer). Accepted by both renderers."""
+    return sc.orbit_state(r, phi, zeta, dr_dtau, L, R=R)

@@ -14,6 +14,7 @@ from ._observer import ef_inner as ef_inner
 from ._observer import fall as fall
 from ._observer import generic as generic
 from ._observer import orbit as orbit
+from ._observer import orbit_state as orbit_state
 from ._observer import radial_frame as radial_frame
 from ._observer import radial_observer as radial_observer
 from ._observer import rain as rain

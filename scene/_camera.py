@@ -60,13 +60,7 @@ def rotation(camera: Camera):
 def ndc(camera: Camera, dtype=None):
     """Normalised device coordinates of the pixel centres, scaled by aspect and tan(fov/2):
     returns (x, y), each (height, width)."""
-    dtype = dtype or camera.fov_deg.dtype
-    W, H = camera.width, camera.height
-    x = (2.0 * (jnp.arange(W, dtype=dtype) + 0.5) / W - 1.0) * (W / H)
-    y = 1.0 - 2.0 * (jnp.arange(H, dtype=dtype) + 0.5) / H
-    t = jnp.tan(jnp.deg2rad(camera.fov_deg.astype(dtype)) / 2)
-    X, Y = jnp.meshgrid(x * t, y * t)
-    return X, Y
+    return jnp.meshgrid(*ndc_axes(camera, dtype))
 
 
 def ndc_axes(camera: Camera, dtype=None):

@@ -229,15 +229,36 @@ def orbit(r, psi, zeta, r_turn, L, *, outgoing=False, R=1.0) -> Observer:
             f"observer.outgoing=True at r={r} < R: inside the horizon every "
             "observer moves to smaller r."
         )
-    E = math.sqrt(E2)
     u_r = math.sqrt(max(E2 - V, 0.0)) * (1.0 if outgoing else -1.0)
+    return orbit_state(r, psi, zeta, u_r, L, R=R)
+
+
+def orbit_state(r, psi, zeta, u_r, L, *, R=1.0) -> Observer:
+    """The geodesic observer at radius r and orbital angle psi of the plane through the x axis
+    inclined by zeta, with dr/dtau = u_r and specific angular momentum L; its energy follows
+    from the state, E^2 = u_r^2 + h (1 + L^2/r^2), so any state of an orbit integrator
+    (thesis §6.4) gives a unit, future-pointing 4-velocity."""
+    R = _check_R(R)
+    r, psi, zeta, u_r, L = map(float, (r, psi, zeta, u_r, L))
+    for name, val in (("r", r), ("psi", psi), ("zeta", zeta), ("u_r", u_r), ("L", L)):
+        if not math.isfinite(val):
+            raise ValueError(f"observer.{name} must be finite, got {val!r}.")
+    if not r > 0:
+        raise ValueError(f"observer.r must be > 0, got r={r}.")
+    hr = 1.0 - R / r
+    E2 = u_r * u_r + hr * (1.0 + L * L / (r * r))
+    if r < R and u_r >= 0 or E2 < 0:
+        raise ValueError(
+            f"observer at r={r} < R with u_r={u_r}: inside the horizon every observer moves "
+            "to smaller r (u_r < 0) with u_r^2 >= -h (1 + L^2/r^2)."
+        )
+    E = math.sqrt(E2)
     pos, vel = orbit_position(psi, zeta)
     theta = math.asin(max(-1.0, min(1.0, pos[2])))
     phi = math.atan2(pos[1], pos[0])
     _, th_hat, ph_hat = unit_vectors(theta, phi, xp=np)
     u_tan = L / r
     # u^v from E = h u^v - u^r; for u^r < 0 use the form regular at h = 0.
-    hr = 1.0 - R / r
     if u_r < 0 or hr == 0:
         u_v = (1.0 + L * L / (r * r)) / (E - u_r)
     else:

@@ -10,6 +10,7 @@ import pytest
 import fastpath
 import reference
 import scene as sc
+from fastpath._sigma import interpolate
 from scene import Status
 
 F32_EPS = 2.0**-24  # float32 unit roundoff
@@ -85,26 +86,25 @@ def test_exact_variant_agrees_with_the_reference_to_rounding():
     assert e.max() <= 1e-9
 
 
+def _swept_at(sig, r_obs, r_sphere):
+    """(z, status, dphi) at coordinates sig from the analytic solution, with z = 1/b^2 =
+    u0^2 (1/(1 - sigma^2) - R u0) written out here independently of fastpath (R = 1)."""
+    u0 = 1.0 / r_obs
+    z = u0 * u0 * (1.0 / (1.0 - sig * sig) - u0)
+    b = jnp.asarray(1.0 / np.sqrt(np.maximum(z, 1e-300)))
+    st, d = sc.swept_angle(u0, 1.0 / r_sphere, b, jnp.asarray(sig <= 0), 1.0)
+    return z, np.asarray(st), np.asarray(d)
+
+
 def _interp_case(r_obs, r_sphere, interp):
     tab = fastpath.build_sigma_table(r_obs, r_sphere, 1.0, table_size=512, grading=4)
     n = tab.A.shape[0]
     x = np.linspace(5.5, n - 6.5, 997)  # off-node points, away from the clamped ends
-    from fastpath._sigma import interpolate
-
     A = np.asarray(interpolate(tab.A, jnp.asarray(x), interp))
     # Exact values at those points: the node map inverted, then the elliptic solution.
     w = float(tab.w_lo) + x / float(tab.inv_dw)
     sig = float(tab.s_star) + np.sign(w) * np.abs(w) ** 4
-    u0 = 1.0 / r_obs
-    z = u0 * u0 * (1.0 / (1.0 - sig * sig) - u0)
-    st, d = sc.swept_angle(
-        u0,
-        1.0 / r_sphere,
-        jnp.asarray(1.0 / np.sqrt(np.maximum(z, 1e-300))),
-        jnp.asarray(sig <= 0),
-        1.0,
-    )
-    st, d = np.asarray(st), np.asarray(d)
+    z, st, d = _swept_at(sig, r_obs, r_sphere)
     i = np.floor(x).astype(int)
     node_ok = np.asarray(tab.node_status)
     ok = (
@@ -157,16 +157,7 @@ def test_sigma_status_equals_the_analytic_capture_criterion(r_obs, r_sphere):
     tab = fastpath.build_sigma_table(r_obs, r_sphere, 1.0, table_size=64)
     e_pos = jnp.ones(sig.shape, bool)
     ours = np.asarray(fastpath.sigma_status(jnp.asarray(sig), e_pos, tab))
-    u0 = 1.0 / r_obs
-    z = u0 * u0 * (1.0 / (1.0 - sig * sig) - u0)
-    theirs, _ = sc.swept_angle(
-        u0,
-        1.0 / r_sphere,
-        jnp.asarray(1.0 / np.sqrt(np.maximum(z, 1e-300))),
-        jnp.asarray(sig <= 0),
-        1.0,
-    )
-    theirs = np.asarray(theirs)
+    _, theirs, _ = _swept_at(sig, r_obs, r_sphere)
     if r_obs < 1.0:
         ours_neg = np.asarray(fastpath.sigma_status(jnp.asarray(sig), ~e_pos, tab))
         assert np.all(ours_neg == Status.OTHER_UNIVERSE)
