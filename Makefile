@@ -9,7 +9,7 @@ export PYTHONHASHSEED := 0
 SCENE ?=
 OUT ?= reports/out/demo
 
-.PHONY: install demo test test-all bench lint format clean
+.PHONY: install demo test test-all bench regress lint format clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -22,8 +22,13 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/python -m reference render $(SCENE) --out $(OUT)
 
+# The tests, then the regression gate against benchmarks/baselines/ (CI runs both).
 test: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow and not gpu" -q
+	$(BIN)/python -m benchmarks regress --no-progress
+
+regress: $(STAMP)
+	$(BIN)/python -m benchmarks regress
 
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q
@@ -31,6 +36,7 @@ test-all: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks.bench_reference --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench_fastpath --out reports/out/bench
+	$(BIN)/python -m benchmarks timing --out reports/out/bench/timing
 
 lint: $(STAMP)
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .

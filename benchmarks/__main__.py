@@ -1,8 +1,8 @@
-"""`python -m benchmarks`: the harness CLI is issue 4; for now it runs the reference benchmark."""
+"""`python -m benchmarks <command>`: the harness CLI (see benchmarks/_cli.py, README)."""
 
 import sys
 
-from .bench_reference import main
+from ._cli import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -22,7 +22,7 @@ import reference
 import scene as sc
 from reference import Status
 
-from ._timing import provenance, time_calls, write_json
+from ._timing import provenance, time_frame, write_json
 
 
 def main(argv=None) -> int:
@@ -38,7 +38,6 @@ def main(argv=None) -> int:
     }
     ref = reference.render(scenes["640x360"])
     out = {"provenance": provenance(), "scene": base.name, "budget_ms": 16.0, "configs": {}}
-    obs = base.observer
     horizon = dataclasses.replace(
         base,
         observer=sc.rain(1.0 + 1e-6),
@@ -46,39 +45,15 @@ def main(argv=None) -> int:
     )
     href = reference.render(horizon)
     for name, cfg in fastpath.configurations().items():
-
-        def build(cfg=cfg):
-            t = fastpath.make_table(float(obs.r), float(base.r_sphere), 1.0, cfg)
-            return None if t is None else (t.dphi if isinstance(t, fastpath.Table) else t.A)
-
-        tb = time_calls(build, args.repeats) if cfg.table != "exact" else None
-        t_build = 0.0 if tb is None else tb["warm_median_s"]
-        table = fastpath.make_table(float(obs.r), float(base.r_sphere), 1.0, cfg)
-        row = {
-            "table": cfg.table,
-            "table_build_ms": 1e3 * t_build,
-            "table_first_call_s": None if tb is None else tb["first_call_s"],
-        }
+        row = {"table": cfg.table}
         reps = max(2, args.repeats // 2) if cfg.table == "exact" else args.repeats
         for key, s in scenes.items():
-            t = time_calls(
-                lambda s=s, cfg=cfg, table=table: fastpath.render(s, cfg, table=table).colour, reps
-            )
-            row[f"render_ms_{key}"] = 1e3 * t["warm_median_s"]
-            row[f"render_first_call_s_{key}"] = t["first_call_s"]
-            shade = t["warm_median_s"]
-            if cfg.table == "sigma":  # the real-time shader (RGBA8), what a frame displays
-                tex = fastpath.pack_texture(s.sky.texture)
-                tf = time_calls(
-                    lambda s=s, cfg=cfg, table=table, tex=tex: fastpath.frame(
-                        s, cfg, table=table, texture=tex
-                    ),
-                    args.repeats,
-                )
-                row[f"shader_ms_{key}"] = 1e3 * tf["warm_median_s"]
-                row[f"shader_first_call_s_{key}"] = tf["first_call_s"]
-                shade = tf["warm_median_s"]
-            row[f"frame_ms_{key}"] = 1e3 * (shade + t_build)
+            t = time_frame(s, cfg, reps)
+            row["table_build_ms"] = t["table_build_ms"]
+            row["table_first_call_s"] = t["table_first_call_s"]
+            row[f"{'shader' if cfg.table == 'sigma' else 'render'}_ms_{key}"] = t["shade_ms"]
+            row[f"first_call_s_{key}"] = t["shade_first_call_s"]
+            row[f"frame_ms_{key}"] = t["frame_ms"]
         for tag, sc_, rref in (("", scenes["640x360"], ref), ("horizon_", horizon, href)):
             try:
                 fp = fastpath.render(sc_, cfg)

@@ -25,6 +25,7 @@ from ._render import relative_velocity as relative_velocity
 from ._render import render as render
 from ._render import sigma_landing as sigma_landing
 from ._render import sigma_rays as sigma_rays
+from ._render import table_coordinate as table_coordinate
 from ._render import thesis_tilt as thesis_tilt
 from ._sigma import SigmaTable as SigmaTable
 from ._sigma import build_sigma_table as build_sigma_table

@@ -5,7 +5,7 @@ into the canonic observer's rest space (5.2.1, with beta from psi = <O_can, O_mo
 5.2.2-5.2.3; written as the boost of the direction, which is what the thesis's rotation to
 the direction of motion, aberration and rotation back compute) -> angle psi to C_can ->
 table lookup -> landing point rotated by dphi in the plane of the ray -> texture.
-Orbiting observers (5.3, with the tilt 5.3.7) are not ported yet.
+Orbiting observers: the tilt (5.3.7), `thesis_tilt`.
 G = c = 1; lengths in units of R."""
 
 import functools as ft
@@ -102,20 +102,60 @@ def _check_observer(observer):
         )
 
 
+def _canonic_directions(obs, camera, cfg: FastConfig):
+    """Per pixel, the canonic observer's viewing direction (right, up, forward = C_can) of the
+    photon the moving observer sees: the thesis's aberration (5.2.1) and tilt (5.3.7)."""
+    beta = relative_velocity(obs.r, obs.u, obs.R)
+    if cfg.tilt == "thesis":
+        beta = thesis_tilt(beta, obs)
+    # float16 directions are made in float32 and cast: the camera's trig stays accurate.
+    dirs = sc.pixel_directions(camera, jnp.float32 if cfg.dtype == "float16" else cfg.dtype)
+    dt = jnp.dtype(cfg.dtype)
+    return aberrate(dirs.astype(dt), beta.astype(dt))
+
+
+@ft.partial(jax.jit, static_argnames=("cfg",))
+def _psi_coordinate(table: Table, obs, camera, cfg: FastConfig):
+    d = _canonic_directions(obs, camera, cfg)
+    psi = jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0))
+    return psi.astype(jnp.float64 if jax.config.jax_enable_x64 else jnp.float32) * (
+        (table.psi.shape[0] - 1) / math.pi
+    )
+
+
+@ft.partial(jax.jit, static_argnames=("cfg", "radial"))
+def _sigma_coordinate(table: SigmaTable, obs, camera, cfg: FastConfig, radial: bool):
+    sigma, _, _, _ = sigma_rays(obs, camera, jnp.dtype(cfg.dtype), radial=radial)
+    return sigma_coordinate(sigma, table)
+
+
+def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
+    """Per pixel (height, width), the continuous table coordinate the configuration reads:
+    psi/dpsi (psi tables) or the graded node coordinate x (sigma tables), in units of one
+    table interval. Its pixel-to-pixel differences say how many table samples cover a pixel
+    (the thesis's blockiness where few samples cover many pixels, §5.2)."""
+    cfg = resolve(config)
+    obs = scene.observer
+    if cfg.table == "exact":
+        raise ValueError("config table='exact' reads no table; it has no table coordinate.")
+    if cfg.table == "psi":
+        _check_observer(obs)
+    if table is None:
+        table = make_table(float(obs.r), float(scene.r_sphere), float(scene.R), cfg)
+    if cfg.table == "psi":
+        return _psi_coordinate(table, obs, scene.camera, cfg)
+    return _sigma_coordinate(table, obs, scene.camera, cfg, obs.radial)
+
+
 @ft.partial(jax.jit, static_argnames=("cfg",))
 def _shade(table, obs, camera, texture, cfg: FastConfig):
     """Everything per frame after the table, in one compiled program: pixel directions,
     aberration, lookup, landing points, texture."""
-    beta = relative_velocity(obs.r, obs.u, obs.R)
-    if cfg.tilt == "thesis":
-        beta = thesis_tilt(beta, obs)
+    d = _canonic_directions(obs, camera, cfg)
+    dt = d.dtype
     _, th_hat, ph_hat = sc.unit_vectors(obs.theta, obs.phi)
     frame3 = jnp.stack([ph_hat, th_hat])
     r_hat = obs.position() / obs.r
-    # float16 directions are made in float32 and cast: the camera's trig stays accurate.
-    dirs = sc.pixel_directions(camera, jnp.float32 if cfg.dtype == "float16" else cfg.dtype)
-    dt = jnp.dtype(cfg.dtype)
-    d = aberrate(dirs.astype(dt), beta.astype(dt))
     psi = jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0))
     status, dphi = lookup(table, psi)
     # Plane of the ray: its transverse direction in global coordinates (right = phi-hat,

@@ -17,10 +17,11 @@ def _atomic_path(path):
     return tmp
 
 
-def write_image(path: str, pixels: np.ndarray) -> None:
+def write_image(path: str, pixels: np.ndarray, *, channels=None, metadata=None) -> None:
     """Write (h, w) or (h, w, c) pixels. EXR/HDR get float32 as given (linear); PNG, JPEG and
     TIFF get 8-bit sRGB (colour-science's sRGB encoding of the clipped linear values), except
-    integer arrays, which are written as they are (uint8/uint16)."""
+    integer arrays, which are written as they are (uint8/uint16). channels: names of the c
+    channels (EXR keeps them, e.g. "error_rad"); metadata: string attributes for the header."""
     import OpenImageIO as oiio
 
     arr = np.asarray(pixels)
@@ -44,6 +45,12 @@ def write_image(path: str, pixels: np.ndarray) -> None:
         if out is None:
             raise ValueError(f"OpenImageIO cannot write {path!r}: {oiio.geterror()}")
         spec = oiio.ImageSpec(w, h, c, fmt)
+        if channels is not None:
+            if len(channels) != c:
+                raise ValueError(f"{len(channels)} channel names for {c} channels: {channels!r}.")
+            spec.channelnames = tuple(channels)
+        for k, v in (metadata or {}).items():
+            spec.attribute(k, str(v))
         if not out.open(tmp, spec):
             raise OSError(f"cannot open {tmp!r} for writing: {out.geterror()}")
         ok = out.write_image(data)
@@ -90,8 +97,17 @@ def provenance() -> dict:
             check=False,
             cwd=os.path.dirname(__file__),
         ).stdout.strip()
+        dirty = bool(
+            subprocess.run(
+                ["git", "status", "--porcelain", "--untracked-files=no"],
+                capture_output=True,
+                text=True,
+                check=False,
+                cwd=os.path.dirname(__file__),
+            ).stdout.strip()
+        )
     except OSError:
-        commit = ""
+        commit, dirty = "", None
     versions = {}
     for p in ("jax", "jaxlib", "diffrax", "equinox", "numpy", "OpenImageIO", "colour-science"):
         try:
@@ -101,6 +117,7 @@ def provenance() -> dict:
     dev = jax.devices()[0]
     return {
         "commit": commit or None,
+        "uncommitted_changes": dirty if commit else None,
         "versions": versions,
         "python": platform.python_version(),
         "device": str(dev),

@@ -1,0 +1,123 @@
+"""The scene catalogue: named TOML scenes in `benchmarks/scenes/` (README, "Scene catalogue").
+
+A catalogue file is a scene file (README, "Scene files") plus an optional `[sequence]` table,
+`field = "section.key"` and `values = [...]`, which makes it a frame sequence: one scene per
+value. Sizes are overridden per run (`width`, `height`), so the same catalogue serves CI (tiny)
+and papers (full size)."""
+
+import copy
+import dataclasses
+import hashlib
+import json
+import os
+import tomllib
+
+import numpy as np
+
+import scene as sc
+
+SCENE_DIR = os.path.join(os.path.dirname(__file__), "scenes")
+
+
+@dataclasses.dataclass(frozen=True)
+class Entry:
+    """One catalogue scene: its frames (one Scene, or one per sequence value), the values of
+    the sequence field (None for a single scene), and a hash per frame of everything that
+    defines it (parameters, size, texture bytes)."""
+
+    name: str
+    description: str
+    frames: tuple
+    field: str | None
+    values: tuple | None
+    hashes: tuple
+
+    @property
+    def is_sequence(self) -> bool:
+        return self.field is not None
+
+
+def names() -> list:
+    """Catalogue scene names, sorted."""
+    return sorted(f[:-5] for f in os.listdir(SCENE_DIR) if f.endswith(".toml"))
+
+
+def _description(path):
+    lines = []
+    with open(path) as f:
+        for line in f:
+            if not line.startswith("#"):
+                break
+            lines.append(line[1:].strip())
+    return " ".join(lines)
+
+
+def scene_hash(data: dict, texture) -> str:
+    """sha256 of the scene's parsed TOML (canonical JSON) and its texture's bytes."""
+    h = hashlib.sha256(json.dumps(data, sort_keys=True, default=repr).encode())
+    t = np.ascontiguousarray(np.asarray(texture))
+    h.update(str(t.shape).encode() + str(t.dtype).encode())
+    h.update(t.tobytes())
+    return h.hexdigest()[:16]
+
+
+def _set(data, field, value):
+    sec, _, key = field.partition(".")
+    if not key or sec not in ("observer", "camera", "sky", "spacetime"):
+        raise ValueError(
+            f"sequence.field must be 'section.key' with section one of observer, camera, sky, "
+            f"spacetime; got {field!r}."
+        )
+    data.setdefault(sec, {})[key] = value
+
+
+def load(name_or_path: str, *, width: int | None = None, height: int | None = None) -> Entry:
+    """A catalogue scene by name (see `names()`) or a TOML file path, at the given size."""
+    if os.path.isfile(name_or_path):
+        path = name_or_path
+    else:
+        path = os.path.join(SCENE_DIR, f"{name_or_path}.toml")
+        if not os.path.isfile(path):
+            raise ValueError(
+                f"unknown scene {name_or_path!r}: neither a file nor a catalogue name; "
+                f"catalogue: {', '.join(names())}."
+            )
+    name = os.path.splitext(os.path.basename(path))[0]
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"scene file {path!r} is not valid TOML: {e}") from None
+    seq = data.pop("sequence", None)
+    for key, val in (("width", width), ("height", height)):
+        if val is not None:
+            if isinstance(val, bool) or not isinstance(val, int) or val < 1:
+                raise ValueError(f"{key} must be an integer >= 1, got {val!r}.")
+            data.setdefault("camera", {})[key] = val
+    field = values = None
+    variants = [data]
+    if seq is not None:
+        if not isinstance(seq, dict) or set(seq) != {"field", "values"}:
+            raise ValueError(
+                f"[sequence] in {path!r} must have exactly 'field' and 'values', got {seq!r}."
+            )
+        field, values = seq["field"], seq["values"]
+        if not isinstance(values, list) or not values:
+            raise ValueError(f"sequence.values in {path!r} must be a non-empty list.")
+        variants = []
+        for v in values:
+            d = copy.deepcopy(data)
+            _set(d, field, v)
+            variants.append(d)
+        values = tuple(values)
+    base = os.path.dirname(os.path.abspath(path))
+    frames, hashes = [], []
+    for i, d in enumerate(variants):
+        frame_name = name if field is None else f"{name}[{i}]"
+        try:
+            s = sc.from_dict(d, base_dir=base, name=frame_name)
+        except ValueError as e:
+            raise ValueError(f"scene {frame_name!r} ({path}): {e}") from None
+        frames.append(s)
+        hashes.append(scene_hash(d, s.sky.texture))
+    return Entry(name, _description(path), tuple(frames), field, values, tuple(hashes))

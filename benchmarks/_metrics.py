@@ -1,0 +1,208 @@
+"""Per-pixel comparison of two renders of the same scene (the fast path against the reference):
+angular error of the landing points, the status confusion matrix, error statistics overall and
+in bands near status edges, and the CIEDE2000 colour difference. Pure numpy/scipy/colour: no
+physics here, only the comparison of two RenderResults."""
+
+import numpy as np
+import scipy.ndimage as ndi
+
+import scene as sc
+from scene import Status
+
+QUANTILES = {"median": 50.0, "p90": 90.0, "p99": 99.0, "p99.9": 99.9}
+STATUS_NAMES = [s.name for s in Status]
+
+
+def stats(values) -> dict:
+    """count, median, p90, p99, p99.9 and max of a 1-D sample (None when it is empty).
+    Quantiles use numpy's default linear interpolation between order statistics."""
+    v = np.asarray(values, np.float64).ravel()
+    out = {"count": int(v.size)}
+    for k, q in QUANTILES.items():
+        out[k] = float(np.percentile(v, q)) if v.size else None
+    out["max"] = float(np.max(v)) if v.size else None
+    out["mean"] = float(np.mean(v)) if v.size else None
+    return out
+
+
+def angular_error(landing_a, landing_b, mask) -> np.ndarray:
+    """Angle (rad) between two landing-direction maps (h, w, 3), stably as
+    atan2(|a x b|, a . b) (scene.angle_between); NaN outside mask."""
+    a = np.asarray(landing_a, np.float64)
+    b = np.asarray(landing_b, np.float64)
+    err = np.full(a.shape[:2], np.nan)
+    err[mask] = sc.angle_between(a[mask], b[mask])
+    return err
+
+
+def confusion(status_ref, status_fast) -> np.ndarray:
+    """Status confusion matrix (n, n): rows the reference's status, columns the fast path's,
+    in Status order."""
+    n = len(Status)
+    r = np.asarray(status_ref, np.int64).ravel()
+    f = np.asarray(status_fast, np.int64).ravel()
+    for name, s in (("reference", r), ("fast path", f)):
+        if s.size and (s.min() < 0 or s.max() >= n):
+            raise ValueError(
+                f"{name} status values must lie in [0, {n}), got {s.min()}..{s.max()}."
+            )
+    return np.bincount(r * n + f, minlength=n * n).reshape(n, n)
+
+
+def status_edges(status) -> np.ndarray:
+    """Pixels with a 4-neighbour of another status (both sides of every edge)."""
+    s = np.asarray(status)
+    e = np.zeros(s.shape, bool)
+    dv = s[1:, :] != s[:-1, :]
+    dh = s[:, 1:] != s[:, :-1]
+    e[1:, :] |= dv
+    e[:-1, :] |= dv
+    e[:, 1:] |= dh
+    e[:, :-1] |= dh
+    return e
+
+
+def edge_band(status_ref, status_fast, k: int) -> np.ndarray:
+    """Pixels within k pixels (Chebyshev distance) of a status edge of either map; k = 0 gives
+    the edge pixels themselves."""
+    if isinstance(k, bool) or not isinstance(k, int) or k < 0:
+        raise ValueError(f"band width k must be an integer >= 0 pixels, got {k!r}.")
+    e = status_edges(status_ref) | status_edges(status_fast)
+    if k == 0 or not e.any():
+        return e
+    return ndi.binary_dilation(e, structure=np.ones((3, 3), bool), iterations=k)
+
+
+def linear_srgb_to_lab(rgb) -> np.ndarray:
+    """Linear sRGB (..., 3) -> CIE L*a*b* (D65), by colour-science."""
+    import colour
+
+    xyz = colour.RGB_to_XYZ(np.asarray(rgb, np.float64), "sRGB", apply_cctf_decoding=False)
+    return colour.XYZ_to_Lab(xyz, colour.RGB_COLOURSPACES["sRGB"].whitepoint)
+
+
+def delta_e_2000(rgb_a, rgb_b) -> np.ndarray:
+    """CIEDE2000 difference of two linear-sRGB images, per pixel (colour-science)."""
+    import colour
+
+    return colour.delta_E(linear_srgb_to_lab(rgb_a), linear_srgb_to_lab(rgb_b), method="CIE 2000")
+
+
+def compare(ref, fast, *, band: int = 2) -> tuple:
+    """ref, fast: RenderResults of the same scene. Returns (summary dict, maps dict).
+
+    summary: pixels; status counts of each; the confusion matrix; misclassified; error
+    statistics (rad) of the landing angle over pixels that reach the sphere in both, "all",
+    "edge" (within `band` pixels of a status edge) and "interior" (the rest); CIEDE2000
+    statistics over all pixels. maps: error_rad (NaN where not both SPHERE), misclassified
+    (bool), delta_e, edge (bool)."""
+    rs, fs = np.asarray(ref.status), np.asarray(fast.status)
+    if rs.shape != fs.shape:
+        raise ValueError(f"status maps differ in shape: {rs.shape} vs {fs.shape}.")
+    both = (rs == Status.SPHERE) & (fs == Status.SPHERE)
+    err = angular_error(ref.landing, fast.landing, both)
+    edge = edge_band(rs, fs, band)
+    cm = confusion(rs, fs)
+    de = delta_e_2000(ref.colour, fast.colour)
+    summary = {
+        "pixels": int(rs.size),
+        "width": int(rs.shape[1]),
+        "height": int(rs.shape[0]),
+        "status_names": STATUS_NAMES,
+        "status_counts_reference": {
+            n: int(v) for n, v in zip(STATUS_NAMES, cm.sum(1), strict=True)
+        },
+        "status_counts_fast": {n: int(v) for n, v in zip(STATUS_NAMES, cm.sum(0), strict=True)},
+        "confusion": cm.tolist(),
+        "misclassified": int(cm.sum() - np.trace(cm)),
+        "band_px": band,
+        "error_rad": {
+            "all": stats(err[both]),
+            "edge": stats(err[both & edge]),
+            "interior": stats(err[both & ~edge]),
+        },
+        "delta_e_2000": stats(de),
+    }
+    maps = {"error_rad": err, "misclassified": rs != fs, "delta_e": de, "edge": edge}
+    return summary, maps
+
+
+def error_image(maps) -> tuple:
+    """The EXR error map: (h, w, 4) float32 channels and their names. error_rad is 0 where
+    it is undefined (not SPHERE in both); misclassified and edge are 0/1."""
+    err = np.nan_to_num(maps["error_rad"], nan=0.0)
+    img = np.stack([err, maps["misclassified"], maps["delta_e"], maps["edge"]], axis=-1).astype(
+        np.float32
+    )
+    return img, ("error_rad", "misclassified", "delta_e_2000", "edge_band")
+
+
+def pareto_front(times, errors) -> np.ndarray:
+    """Boolean mask of the points not dominated in (time, error), both minimised: no other
+    point is at least as good in both and better in one. NaN errors are never on the front."""
+    t = np.asarray(times, np.float64)
+    e = np.asarray(errors, np.float64)
+    ok = np.isfinite(t) & np.isfinite(e)
+    front = np.zeros(t.shape, bool)
+    for i in np.flatnonzero(ok):
+        better_eq = ok & (t <= t[i]) & (e <= e[i])
+        strictly = better_eq & ((t < t[i]) | (e < e[i]))
+        front[i] = not strictly.any()
+    return front
+
+
+def blockiness(coord, mask) -> dict:
+    """How many table samples cover a pixel: s = the larger |difference| of the table
+    coordinate (in table intervals) to the right and lower neighbours, over pixels in mask
+    with such a neighbour in mask. s < 1: several pixels share one table interval, so
+    the linear reading is visibly piecewise (the thesis's blockiness, §5.2).
+    Returns the median s, the fraction of pixels with s < 1, and the pixels one interval
+    covers at the 99th percentile, 1 / (1st percentile of s) (a minimum would be 0 where
+    neighbours sit symmetrically about the axis to the centre and read the same value)."""
+    c = np.asarray(coord, np.float64)
+    m = np.asarray(mask, bool)
+    # pixels with both a right and a lower neighbour (the last row and column have one
+    # direction only, which would read s = 0 along a ramp in the other direction)
+    dx = np.where(m[:-1, 1:] & m[:-1, :-1], np.abs(np.diff(c, axis=1))[:-1, :], np.nan)
+    dy = np.where(m[1:, :-1] & m[:-1, :-1], np.abs(np.diff(c, axis=0))[:, :-1], np.nan)
+    s = np.fmax(dx, dy)
+    v = s[np.isfinite(s)]
+    if v.size == 0:
+        return {
+            "pixels": 0,
+            "samples_per_pixel_median": None,
+            "undersampled_fraction": None,
+            "pixels_per_sample_p99": None,
+        }
+    p1 = float(np.percentile(v, 1.0))
+    return {
+        "pixels": int(v.size),
+        "samples_per_pixel_median": float(np.median(v)),
+        "undersampled_fraction": float(np.mean(v < 1.0)),
+        "pixels_per_sample_p99": float(1.0 / p1) if p1 > 0 else float("inf"),
+    }
+
+
+def shadow_radius_px(status) -> float:
+    """Apparent shadow size of a centred shadow: the radius (pixels) of the disc with the
+    area of the pixels that do not reach the sphere."""
+    s = np.asarray(status)
+    return float(np.sqrt(np.sum(s != Status.SPHERE) / np.pi))
+
+
+def jitter(fast_series, ref_series) -> dict:
+    """The fast path's shadow-size series against the reference's along a trajectory: the
+    difference (rms, max |.|) and the roughness (rms second difference) of each; the ring
+    "vibration" (thesis §4) is roughness of the fast series beyond the reference's."""
+    f = np.asarray(fast_series, np.float64)
+    r = np.asarray(ref_series, np.float64)
+    d = f - r
+    out = {
+        "frames": int(f.size),
+        "diff_rms_px": float(np.sqrt(np.mean(d * d))),
+        "diff_max_px": float(np.max(np.abs(d))),
+    }
+    if f.size >= 3:
+        out["roughness_fast_px"] = float(np.sqrt(np.mean(np.diff(f, 2) ** 2)))
+        out["roughness_reference_px"] = float(np.sqrt(np.mean(np.diff(r, 2) ** 2)))
+    return out

@@ -1,0 +1,188 @@
+"""The CI regression gate for integrator changes (README, "Regression gate").
+
+Baselines, one JSON per fast-path configuration under `benchmarks/baselines/`, hold for
+every catalogue frame at CI size: the scene hash, the reference's status counts, the
+fast path's confusion matrix against the reference, and the landing-error statistics. The gate
+recomputes them and fails, naming scene and metric, when
+
+- a status changes: the confusion matrix, or the reference's own status counts, differ at
+  all (statuses are integers; at fixed versions a pixel's status is deterministic);
+- an error statistic s grows beyond base * (1 + rel) + abs, where
+  abs = 1e-6 rad: float32 landing points carry ~20 rounded operations, each <= 6e-8 rad
+  (half an ulp of a unit vector's component), so a platform's different fusion or FMA choice
+  moves a pixel's error by up to ~20 * 6e-8 = 1.2e-6 in the worst case, ~3e-7 typically;
+  rel = 0.02 for median and p90 (averages over hundreds of pixels at CI size) and 0.10 for
+  p99, p99.9 and max (a handful of pixels near the shadow edge, where the logarithmic
+  divergence of dphi amplifies the same rounding by up to 1/|sigma - sigma*|);
+- a scene's definition changed (hash), or a frame is missing: rerun with --update.
+
+`--update` is the only way baselines are written."""
+
+import json
+import os
+
+from . import _harness as hz
+
+CI_SIZE = (48, 27)
+TOLERANCES = {  # metric: (rel, abs rad); derivation in the module docstring
+    "median": (0.02, 1e-6),
+    "p90": (0.02, 1e-6),
+    "p99": (0.10, 1e-6),
+    "p99.9": (0.10, 1e-6),
+    "max": (0.10, 1e-6),
+}
+
+
+def _baseline_path(baselines, name):
+    return os.path.join(baselines, f"{name}.json")
+
+
+def load_baseline(path) -> dict:
+    """A baseline file, checked for the format this harness writes."""
+    try:
+        with open(path) as f:
+            b = json.load(f)
+    except FileNotFoundError:
+        raise ValueError(
+            f"no baseline {path!r}: create it with `python -m benchmarks regress --update`."
+        ) from None
+    except (OSError, json.JSONDecodeError) as e:
+        raise ValueError(f"baseline {path!r} is unreadable or not JSON: {e}") from None
+    v = b.get("format_version") if isinstance(b, dict) else None
+    if v != hz.FORMAT_VERSION:
+        raise ValueError(
+            f"baseline {path!r} has format_version {v!r}; this harness reads "
+            f"{hz.FORMAT_VERSION}: it was written by an incompatible version, regenerate it "
+            "with `python -m benchmarks regress --update`."
+        )
+    for k in ("config", "size", "frames"):
+        if k not in b:
+            raise ValueError(f"baseline {path!r} lacks the field {k!r}; regenerate it.")
+    return b
+
+
+def check_frame(scene, name, base, new) -> list:
+    """Failure messages (empty when it passes) for one frame of one configuration."""
+    fails = []
+    where = f"scene {scene!r}, config {name!r}"
+    if base["scene_hash"] != new["scene_hash"]:
+        return [
+            f"{where}: the scene changed (hash {base['scene_hash']} -> {new['scene_hash']}); "
+            "its baseline no longer applies: rerun with --update"
+        ]
+    if base["refused"] != new["refused"]:
+        return [f"{where}: refused changed: {base['refused']!r} -> {new['refused']!r}"]
+    if new["summary"] is None:
+        return fails
+    b, n = base["summary"], new["summary"]
+    if b["status_counts_reference"] != n["status_counts_reference"]:
+        fails.append(
+            f"{where}: metric reference status counts changed: "
+            f"{b['status_counts_reference']} -> {n['status_counts_reference']}"
+        )
+    if b["confusion"] != n["confusion"]:
+        fails.append(
+            f"{where}: metric status confusion changed (misclassified "
+            f"{b['misclassified']} -> {n['misclassified']}): {b['confusion']} -> "
+            f"{n['confusion']}"
+        )
+    for metric, (rel, ab) in TOLERANCES.items():
+        bv = b["error_rad"]["all"][metric]
+        nv = n["error_rad"]["all"][metric]
+        if bv is None or nv is None:
+            if (bv is None) != (nv is None):
+                fails.append(f"{where}: metric error {metric} defined-ness changed: {bv} -> {nv}")
+            continue
+        lim = bv * (1 + rel) + ab
+        if nv > lim:
+            fails.append(
+                f"{where}: metric error {metric} grew from {bv:.3e} to {nv:.3e} rad "
+                f"(tolerance {lim:.3e} = base * {1 + rel:g} + {ab:g})"
+            )
+    return fails
+
+
+def regress(
+    cfgs: dict,
+    *,
+    baselines,
+    size=None,
+    update=False,
+    out="reports/out/regress",
+    scenes=None,
+    progress=False,
+):
+    """Recompute every catalogue frame (or `scenes`) for each configuration in cfgs
+    (name -> FastConfig) at the baselines' size, and check them against the baseline of the
+    same name, or write the baselines (update=True). Returns (failures, report)."""
+    from . import _catalogue as cat
+    from . import _cli
+
+    bases = {}
+    if not update:
+        for name in cfgs:
+            bases[name] = load_baseline(_baseline_path(baselines, name))
+        sizes = {tuple(b["size"]) for b in bases.values()}
+        if size is None:
+            size = sizes.pop() if len(sizes) == 1 else CI_SIZE
+    size = tuple(size or CI_SIZE)
+    store = hz.Store(out, fresh=True)  # the gate always recomputes
+    cache = os.path.join(out, "reference-cache")
+    entries = [cat.load(n, width=size[0], height=size[1]) for n in (scenes or cat.names())]
+    failures, frames, checked = [], [], 0
+    new = {name: {} for name in cfgs}
+    units = [(e, s, h, n, c) for e, _, s, h in _cli._frames(entries) for n, c in cfgs.items()]
+    for _e, s, h, name, cfg in _cli._progress(units, progress, "regress", len(units)):
+        r = _cli.compare_frame(store, s, h, name, cfg, 2, cache)
+        rec = {"scene_hash": h, "refused": r["refused"], "summary": r["summary"]}
+        new[name][s.name] = rec
+        frames.append((s.name, name))
+        if update:
+            continue
+        base = bases[name]
+        if [int(x) for x in base["size"]] != list(size):
+            failures.append(f"config {name!r}: baseline size {base['size']} != run size {size}")
+            continue
+        if dict(base["config"]) != hz.config_dict(cfg):
+            diff = {
+                k: (base["config"].get(k), v)
+                for k, v in hz.config_dict(cfg).items()
+                if base["config"].get(k) != v
+            }
+            failures.append(
+                f"config {name!r}: differs from its baseline's configuration "
+                f"(field: baseline, now) {diff}"
+            )
+        if s.name not in base["frames"]:
+            failures.append(f"scene {s.name!r}, config {name!r}: no baseline (run --update)")
+            continue
+        f = check_frame(s.name, name, base["frames"][s.name], rec)
+        checked += 1
+        failures += f
+    report = {
+        "provenance": _cli.hz_provenance(),
+        "format_version": hz.FORMAT_VERSION,
+        "size": list(size),
+        "tolerances": TOLERANCES,
+        "failures": failures,
+        "checked": checked,
+        "frames": frames,
+        "results": new,
+    }
+    if update:
+        prov = report["provenance"]
+        for name, cfg in cfgs.items():
+            hz.write_json(
+                _baseline_path(baselines, name),
+                {
+                    "format_version": hz.FORMAT_VERSION,
+                    "provenance": prov,
+                    "config_name": name,
+                    "config": hz.config_dict(cfg),
+                    "size": list(size),
+                    "tolerances": TOLERANCES,
+                    "frames": new[name],
+                },
+            )
+    hz.write_json(os.path.join(out, "regress.json"), report)
+    return failures, report

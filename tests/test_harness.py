@@ -1,0 +1,448 @@
+"""The benchmark harness (issue 4): metrics on synthetic cases with known answers, the scene
+catalogue, every CLI command on the catalogue at a reduced size, resume after an interrupt,
+and the regression gate failing on a degraded configuration."""
+
+import csv
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from benchmarks import _catalogue as cat
+from benchmarks import _cli, _metrics
+from benchmarks import _regress as rg
+from scene import RenderResult, Status
+
+SIZE = "16x9"  # one size for every CLI test: the compiled programs are shared
+
+
+def _run(capsys, *argv):
+    rc = _cli.main([*argv, "--no-progress"])
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+# ---------------------------------------------------------------------------- metrics
+def _rotated(n, theta):
+    """Unit vectors a and b = a turned by theta (rad) about an axis normal to a."""
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=(n, 3))
+    a /= np.linalg.norm(a, axis=1, keepdims=True)
+    p = np.cross(a, rng.normal(size=(n, 3)))
+    p /= np.linalg.norm(p, axis=1, keepdims=True)
+    b = np.cos(theta)[:, None] * a + np.sin(theta)[:, None] * p
+    return a, b
+
+
+def test_angular_error_and_stats_known_angles():
+    theta = np.concatenate([np.geomspace(1e-9, 1e-3, 50), np.linspace(0.1, math.pi - 1e-6, 50)])
+    a, b = _rotated(theta.size, theta)
+    err = _metrics.angular_error(a[None], b[None], np.ones((1, theta.size), bool))[0]
+    # atan2(|a x b|, a.b) is accurate to a few ulp of 1 absolute at every angle (the vectors'
+    # own rounding, 1.1e-16 per component): 1e-15 rad. arccos(a.b) would give 0 for 1e-9.
+    np.testing.assert_allclose(err, theta, rtol=0, atol=1e-15)
+    st = _metrics.stats(theta)
+    assert st["count"] == theta.size
+    assert st["median"] == np.percentile(theta, 50) and st["max"] == theta.max()
+    assert st["p99.9"] == np.percentile(theta, 99.9)
+    assert _metrics.stats([])["median"] is None
+
+
+def test_confusion_and_edge_band():
+    ref = np.zeros((6, 10), np.int32)
+    ref[:, 5:] = Status.HOLE
+    fast = ref.copy()
+    fast[0, 5] = Status.SPHERE  # one HOLE pixel read as SPHERE
+    fast[5, 9] = Status.ESCAPE
+    cm = _metrics.confusion(ref, fast)
+    assert cm[Status.SPHERE, Status.SPHERE] == 30
+    assert cm[Status.HOLE, Status.SPHERE] == 1 and cm[Status.HOLE, Status.ESCAPE] == 1
+    assert cm.sum() == 60 and cm[Status.HOLE, Status.HOLE] == 28
+    ref2 = np.zeros((4, 10), np.int32)
+    ref2[:, 5:] = Status.HOLE
+    for k in (0, 1, 3):
+        band = _metrics.edge_band(ref2, ref2, k)
+        cols = np.flatnonzero(band.any(axis=0))
+        # edge pixels are columns 4 and 5; k pixels of Chebyshev distance widen both sides
+        assert list(cols) == list(range(4 - k, 6 + k)) and band[:, cols].all()
+    with pytest.raises(ValueError, match="band width"):
+        _metrics.edge_band(ref2, ref2, -1)
+    with pytest.raises(ValueError, match="status values"):
+        _metrics.confusion(ref2, ref2 + 7)
+
+
+def test_ciede2000_known_pair():
+    import colour
+
+    # Sharma, Wu & Dalal (2005), table 1, pair 1: Delta E00 = 2.0425 (4 decimals given).
+    lab = np.array([[50.0, 2.6772, -79.7751], [50.0, 0.0, -82.7485]])
+    wp = colour.RGB_COLOURSPACES["sRGB"].whitepoint
+    # Invert colour-science's own RGB -> XYZ matrix (its XYZ -> RGB matrix is the published,
+    # rounded inverse, a round trip through which moves L*a*b* by 4e-3).
+    m = colour.RGB_COLOURSPACES["sRGB"].matrix_RGB_to_XYZ
+    rgb = colour.Lab_to_XYZ(lab, wp) @ np.linalg.inv(m).T
+    np.testing.assert_allclose(_metrics.linear_srgb_to_lab(rgb), lab, atol=1e-10)
+    de = _metrics.delta_e_2000(rgb[:1], rgb[1:])
+    assert abs(de[0] - 2.0425) < 6e-5  # the table's rounding to 4 decimals (5e-5)
+    assert np.all(_metrics.delta_e_2000(rgb, rgb) == 0.0)
+
+
+def test_compare_on_a_synthetic_pair():
+    h, w = 5, 8
+    theta = np.linspace(1e-6, 1e-2, h * w)
+    a, b = _rotated(h * w, theta)
+    status = np.zeros((h, w), np.int32)
+    status[:, -1] = Status.HOLE
+    z = np.zeros((h, w))
+    col = np.full((h, w, 3), 0.5, np.float32)
+
+    def result(land, st):
+        return RenderResult(st, land.reshape(h, w, 3), col, z, z, z.astype(np.int32), z, z)
+
+    fast_status = status.copy()
+    fast_status[0, 0] = Status.HOLE
+    summary, maps = _metrics.compare(result(a, status), result(b, fast_status), band=1)
+    both = (status == 0) & (fast_status == 0)
+    t = theta.reshape(h, w)
+    assert summary["misclassified"] == 1
+    assert summary["error_rad"]["all"]["count"] == both.sum()
+    assert abs(summary["error_rad"]["all"]["max"] - t[both].max()) < 1e-15
+    edge = maps["edge"]
+    assert summary["error_rad"]["edge"]["count"] + summary["error_rad"]["interior"]["count"] == (
+        both.sum()
+    )
+    assert abs(summary["error_rad"]["interior"]["max"] - t[both & ~edge].max()) < 1e-15
+    assert summary["delta_e_2000"]["max"] == 0.0
+    img, chans = _metrics.error_image(maps)
+    assert img.shape == (h, w, 4) and chans[0] == "error_rad" and img[0, 0, 1] == 1.0
+
+
+def test_pareto_blockiness_shadow_jitter():
+    t = [1.0, 2.0, 3.0, 2.5, 4.0, np.nan]
+    e = [5.0, 3.0, 1.0, 3.5, 1.0, 0.1]
+    assert list(_metrics.pareto_front(t, e)) == [True, True, True, False, False, False]
+    yy, xx = np.mgrid[0:20, 0:30]
+    b = _metrics.blockiness(0.25 * xx, np.ones((20, 30), bool))
+    # a ramp of 0.25 table intervals per pixel: every pixel reads s = 0.25, so one interval
+    # covers 4 pixels and all are undersampled
+    assert b["samples_per_pixel_median"] == 0.25 and b["undersampled_fraction"] == 1.0
+    assert b["pixels_per_sample_p99"] == 4.0
+    disc = np.where((yy - 9.5) ** 2 + (xx - 14.5) ** 2 < 36.0, Status.HOLE, Status.SPHERE)
+    r = _metrics.shadow_radius_px(disc)
+    assert abs(r - math.sqrt(np.sum(disc == Status.HOLE) / math.pi)) < 1e-12
+    j = _metrics.jitter([1.0, 2.5, 3.0, 4.5], [1.0, 2.0, 3.0, 4.0])
+    assert j["diff_max_px"] == 0.5 and abs(j["diff_rms_px"] - math.sqrt(0.125)) < 1e-15
+    assert j["roughness_reference_px"] == 0.0 and j["roughness_fast_px"] > 0.9
+
+
+# ---------------------------------------------------------------------------- catalogue
+def test_catalogue_covers_the_required_scenes():
+    names = cat.names()
+    for needed in (
+        "typical",
+        "far-1e4",
+        "far-1e6",
+        "photon-sphere",
+        "horizon-out-1e-2",
+        "horizon-out-1e-6",
+        "horizon-in-1e-2",
+        "horizon-in-1e-6",
+        "interior-0.1",
+        "fall-crossing",
+        "orbit",
+        "grazing-edge",
+        "sphere-inside",
+        "asymptotic",
+    ):
+        assert needed in names
+    rs = {n: float(cat.load(n).frames[0].observer.r) for n in names}
+    assert rs["far-1e6"] == 1e6 and rs["photon-sphere"] == 1.5 and rs["interior-0.1"] == 0.1
+    assert rs["horizon-in-1e-6"] == 1 - 1e-6 and rs["horizon-out-1e-2"] == 1 + 1e-2
+    assert math.isinf(float(cat.load("asymptotic").frames[0].r_sphere))
+    s = cat.load("sphere-inside").frames[0]
+    assert float(s.r_sphere) < float(s.observer.r)
+    fall = cat.load("fall-crossing", width=8, height=4)
+    frs = [float(f.observer.r) for f in fall.frames]
+    assert fall.is_sequence and max(frs) > 1.0 > min(frs) and 1.0 in frs
+    assert all(f.camera.width == 8 for f in fall.frames) and len(set(fall.hashes)) == len(frs)
+    assert cat.load("typical", width=8).hashes != cat.load("typical", width=9).hashes
+    assert cat.load("orbit").frames[0].observer.kind == "orbit"
+
+
+def test_catalogue_bad_input(tmp_path):
+    with pytest.raises(ValueError, match="unknown scene 'nope'.*catalogue: asymptotic"):
+        cat.load("nope")
+    p = tmp_path / "s.toml"
+    p.write_text('[observer]\nkind = "canonic"\nr = 4.0\n[sequence]\nfield = "observer.r"\n')
+    with pytest.raises(ValueError, match="exactly 'field' and 'values'"):
+        cat.load(str(p))
+    p.write_text('[sequence]\nfield = "bogus"\nvalues = [1.0]\n')
+    with pytest.raises(ValueError, match="section.key"):
+        cat.load(str(p))
+    p.write_text('[observer]\nkind = "canonic"\nr = -4.0\n')
+    with pytest.raises(ValueError, match=r"scene 's'.*observer"):
+        cat.load(str(p))
+    with pytest.raises(ValueError, match="width must be an integer"):
+        cat.load("typical", width=0)
+
+
+# ---------------------------------------------------------------------------- CLI
+def test_compare_whole_catalogue_and_resume(tmp_path, capsys):
+    out = str(tmp_path / "cmp")
+    rc, text, _ = _run(capsys, "compare", "--size", SIZE, "--out", out)
+    n_frames = sum(len(cat.load(n).frames) for n in cat.names())
+    assert rc == 0 and f"{2 * n_frames} computed, 0 reused" in text
+    with open(os.path.join(out, "compare.json")) as f:
+        doc = json.load(f)
+    prov = doc["provenance"]
+    for k in ("commit", "versions", "device", "platform"):
+        assert k in prov
+    assert len(doc["results"]) == 2 * n_frames
+    refused = [r for r in doc["results"] if r["refused"]]
+    # only the thesis at r = R exactly (fall-crossing's frame at r = 1.0) is refused
+    assert [(r["frame"], r["config_name"]) for r in refused] == [("fall-crossing[4]", "thesis")]
+    typ = next(r for r in doc["results"] if r["frame"] == "typical" and r["config_name"] == "sigma")
+    s = typ["summary"]
+    for band in ("all", "edge", "interior"):
+        assert set(s["error_rad"][band]) >= {"count", "median", "p90", "p99", "p99.9", "max"}
+    assert len(s["confusion"]) == len(Status) and s["pixels"] == 144
+    assert typ["scene_hash"] == cat.load("typical", width=16, height=9).hashes[0]
+    with open(os.path.join(out, "compare.csv")) as f:
+        rows = list(csv.DictReader(f))
+    row = next(r for r in rows if r["frame"] == "typical" and r["config"] == "sigma")
+    assert float(row["err_all_max"]) == s["error_rad"]["all"]["max"]
+    assert int(row["misclassified"]) == s["misclassified"]
+    import OpenImageIO as oiio
+
+    inp = oiio.ImageInput.open(os.path.join(out, "maps", "sigma", "typical.exr"))
+    spec = inp.spec()
+    px = np.asarray(inp.read_image("float")).reshape(9, 16, spec.nchannels)
+    inp.close()
+    # OpenEXR stores channels sorted by name: look them up by name
+    assert sorted(spec.channelnames) == ["delta_e_2000", "edge_band", "error_rad", "misclassified"]
+    assert spec.getattribute("scene_hash") == typ["scene_hash"]
+    err = px[..., spec.channelindex("error_rad")]
+    # float32 EXR of the float64 maximum: equal to float32 rounding (relative 6e-8)
+    assert abs(err.max() - s["error_rad"]["all"]["max"]) <= 1e-7 * err.max()
+    assert px[..., spec.channelindex("misclassified")].sum() == s["misclassified"]
+    rc, text, _ = _run(capsys, "compare", "--size", SIZE, "--out", out)
+    assert rc == 0 and f"0 computed, {2 * n_frames} reused" in text
+
+
+def test_interrupted_compare_resumes(tmp_path, capsys, monkeypatch):
+    out = str(tmp_path / "cmp")
+    real = _cli.compare_frame
+    calls = []
+
+    def flaky(*a, **k):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(*a, **k)
+
+    monkeypatch.setattr(_cli, "compare_frame", flaky)
+    rc, _, err = _run(capsys, "compare", "typical", "orbit", "--size", SIZE, "--out", out)
+    assert rc == 130 and "rerun the same command to resume" in err
+    assert len(os.listdir(os.path.join(out, "results"))) == 2
+    monkeypatch.setattr(_cli, "compare_frame", real)
+    rc, text, _ = _run(capsys, "compare", "typical", "orbit", "--size", SIZE, "--out", out)
+    assert rc == 0 and "2 computed, 2 reused" in text
+
+
+def test_render_command(tmp_path, capsys):
+    out = str(tmp_path / "r")
+    rc, _, _ = _run(capsys, "render", "typical", "--size", SIZE, "--out", out)
+    assert rc == 0
+    for f in ("image.exr", "image.png", "status.png", "render.json"):
+        assert os.path.isfile(os.path.join(out, "typical", f))
+    rc, _, _ = _run(
+        capsys,
+        "render",
+        "fall-crossing",
+        "--renderer",
+        "fast",
+        "--config",
+        "thesis",
+        "--size",
+        SIZE,
+        "--out",
+        out,
+    )
+    assert rc == 0
+    with open(os.path.join(out, "fall-crossing-4", "render.json")) as f:
+        info = json.load(f)
+    assert "canonic observer" in info["refused"]  # r = R: refused with the reason, not lost
+    assert os.path.isfile(os.path.join(out, "fall-crossing-3", "image.exr"))
+
+
+def test_sweep_command(tmp_path, capsys):
+    out = str(tmp_path / "sw")
+    rc, text, _ = _run(
+        capsys,
+        "sweep",
+        "--size",
+        SIZE,
+        "--factors",
+        "root,scheme,exact",
+        "--repeats",
+        "1",
+        "--out",
+        out,
+    )
+    assert rc == 0
+    with open(os.path.join(out, "sweep.json")) as f:
+        doc = json.load(f)
+    labels = [p["label"] for p in doc["points"]]
+    assert labels == [
+        "thesis",
+        "sigma",
+        "thesis-root=linear",
+        "thesis-scheme=rk2",
+        "thesis-scheme=verlet",
+        "exact",
+    ]
+    for p in doc["points"]:
+        assert p["timing"]["frame_ms"] > 0 and "p99" in p["summary"]["error_rad"]["all"]
+    # "exact" has the smallest p99 of all points, so it is on the front whatever its time
+    assert "exact" in doc["pareto_p99"]
+    t = [p["timing"]["frame_ms"] for p in doc["points"]]
+    e = [p["summary"]["error_rad"]["all"]["p99"] for p in doc["points"]]
+    assert [p["pareto_p99"] for p in doc["points"]] == list(_metrics.pareto_front(t, e))
+    with open(os.path.join(out, "sweep.csv")) as f:
+        assert len(list(csv.DictReader(f))) == len(labels)
+    rc, _, err = _run(capsys, "sweep", "--factors", "bogus", "--out", out)
+    assert rc == 2 and "unknown sweep factor" in err
+
+
+def test_horizon_command(tmp_path, capsys):
+    out = str(tmp_path / "hz")
+    rc, _, _ = _run(
+        capsys, "horizon", "--size", SIZE, "--max-k", "1", "--frames", "3", "--out", out
+    )
+    assert rc == 0
+    with open(os.path.join(out, "horizon.json")) as f:
+        doc = json.load(f)
+    pts = {(p["observer"], p["r_over_R_minus_1"], p["config_name"]): p for p in doc["points"]}
+    for obs in ("canonic", "rain"):
+        for x in (0.1, -0.1):
+            for c in ("thesis", "sigma"):
+                assert pts[(obs, x, c)]["summary"]["pixels"] == 144
+                assert "undersampled_fraction" in pts[(obs, x, c)]["blockiness"]
+    assert pts[("rain", 0.0, "thesis")]["refused"] and pts[("rain", 0.0, "sigma")]["summary"]
+    traj = doc["shadow_trajectory"]
+    assert len(traj["frames"]) == 3 and set(traj["jitter"]) == {"thesis", "sigma"}
+    assert all(f["shadow_radius_px_reference"] > 0 for f in traj["frames"])
+    for f in ("horizon.csv", "shadow.csv"):
+        assert os.path.isfile(os.path.join(out, f))
+
+
+def test_timing_command(tmp_path, capsys):
+    out = str(tmp_path / "t")
+    rc, text, _ = _run(
+        capsys,
+        "timing",
+        "--size",
+        SIZE,
+        "--repeats",
+        "2",
+        "--config",
+        "thesis",
+        "--config",
+        "sigma",
+        "--out",
+        out,
+    )
+    assert rc == 0 and "fps" in text
+    with open(os.path.join(out, "timing.json")) as f:
+        doc = json.load(f)
+    assert doc["budget_ms"] == 16.0 and doc["provenance"]["device"]
+    for c in ("thesis", "sigma"):
+        t = doc["configs"][c]
+        assert len(t["shade_runs_ms"]) == 2 and t["shade_first_call_s"] > 0
+        assert abs(t["frame_ms"] - t["table_build_ms"] - t["shade_ms"]) < 1e-9
+        assert t["within_budget"] == (t["frame_ms"] <= 16.0)
+    assert doc["configs"]["sigma"]["per_pixel"].startswith("frame")
+
+
+def test_cli_bad_input(capsys):
+    rc, _, err = _run(capsys, "compare", "typical", "--config", "nope")
+    assert rc == 2 and "unknown fast-path configuration 'nope'" in err
+    rc, _, err = _run(capsys, "compare", "typical", "--set", "thesis.bogus=1")
+    assert rc == 2 and "no field 'bogus'" in err
+    rc, _, err = _run(capsys, "compare", "typical", "--set", "thesis.table_size=abc")
+    assert rc == 2 and "not a valid int" in err
+    with pytest.raises(SystemExit):
+        _cli.main(["compare", "--size", "16by9"])
+    assert "WIDTHxHEIGHT" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------- gate
+def test_regress_gate(tmp_path, capsys):
+    base = str(tmp_path / "baselines")
+    common = [
+        "typical",
+        "orbit",
+        "--size",
+        SIZE,
+        "--baselines",
+        base,
+        "--out",
+        str(tmp_path / "rg"),
+    ]
+    rc, _, err = _run(capsys, "regress", *common)
+    assert rc == 2 and "--update" in err  # no baseline yet: a clear error, nothing written
+    assert not os.path.exists(base)
+    rc, _, _ = _run(capsys, "regress", *common, "--update")
+    assert rc == 0
+    with open(os.path.join(base, "thesis.json")) as f:
+        written = f.read()
+    doc = json.loads(written)
+    assert doc["provenance"]["versions"]["jax"] and set(doc["frames"]) == {"typical", "orbit"}
+    rc, text, _ = _run(capsys, "regress", *common)
+    assert rc == 0 and "0 failure(s)" in text
+    # A deliberately degraded thesis configuration (N = 250 table samples instead of 2000):
+    # the table spacing grows 8x, the linear-interpolation error 64x; the gate must fail and
+    # name the scene and the metric.
+    rc, _, err = _run(capsys, "regress", *common, "--set", "thesis.table_size=250")
+    assert rc == 1
+    assert "scene 'typical', config 'thesis': metric error" in err
+    with open(os.path.join(base, "thesis.json")) as f:
+        assert f.read() == written  # never overwritten without --update
+    failures, _ = rg.regress(
+        {"sigma": _cli._configs(["sigma"], ["sigma.grading=1"])["sigma"]},
+        baselines=base,
+        scenes=["typical"],
+        out=str(tmp_path / "rg2"),
+    )
+    assert any("metric error" in f and "'typical'" in f for f in failures)
+    doc["format_version"] = 0
+    with open(os.path.join(base, "thesis.json"), "w") as f:
+        json.dump(doc, f)
+    rc, _, err = _run(capsys, "regress", *common)
+    assert rc == 2 and "incompatible version" in err
+
+
+def test_check_frame_rules():
+    st = {"count": 10, "median": 1e-6, "p90": 2e-6, "p99": 1e-5, "p99.9": 1e-4, "max": 1e-3}
+    summ = {
+        "status_counts_reference": {"SPHERE": 9},
+        "confusion": [[9]],
+        "misclassified": 0,
+        "error_rad": {"all": st},
+    }
+    base = {"scene_hash": "a", "refused": None, "summary": summ}
+    assert rg.check_frame("s", "c", base, base) == []
+    within = json.loads(json.dumps(base))
+    within["summary"]["error_rad"]["all"]["max"] = 1e-3 * 1.1  # exactly at base*(1+rel)
+    assert rg.check_frame("s", "c", base, within) == []
+    grown = json.loads(json.dumps(base))
+    grown["summary"]["error_rad"]["all"]["median"] = 1e-6 * 1.02 + 1e-6 + 1e-9
+    (msg,) = rg.check_frame("s", "c", base, grown)
+    assert "scene 's'" in msg and "metric error median" in msg
+    flipped = json.loads(json.dumps(base))
+    flipped["summary"]["confusion"] = [[8]]
+    assert "status confusion changed" in rg.check_frame("s", "c", base, flipped)[0]
+    moved = dict(base, scene_hash="b")
+    assert "scene changed" in rg.check_frame("s", "c", base, moved)[0]
