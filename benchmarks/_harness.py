@@ -175,6 +175,7 @@ def flat_row(prefix: dict, summary: dict) -> dict:
         return row
     row["pixels"] = summary["pixels"]
     row["misclassified"] = summary["misclassified"]
+    row["reference_ill_conditioned"] = summary["reference_ill_conditioned"]
     for band, st in summary["error_rad"].items():
         for k in ("count", *metrics.QUANTILES, "max"):
             row[f"err_{band}_{k}"] = st[k]

@@ -88,12 +88,28 @@ def delta_e_2000(rgb_a, rgb_b) -> np.ndarray:
     return colour.delta_E(linear_srgb_to_lab(rgb_a), linear_srgb_to_lab(rgb_b), method="CIE 2000")
 
 
+# The reference's landing point is itself ill-conditioned on rays that wind many times: near
+# the critical impact b_c, dphi = -ln|b/b_c - 1| + c (c ~ 2), so a relative error e_b in b
+# moves dphi by e_b exp(dphi - c). With e_b ~ 1e-15 (a few float64 ulp through the tetrad
+# and the photon's constants) this is the reference's own uncertainty (docs/physics.md §10).
+REFERENCE_B_RTOL = 1e-15
+CONDITIONED_RAD = 1e-6  # pixels whose reference uncertainty exceeds this are set apart
+
+
+def reference_uncertainty(dphi) -> np.ndarray:
+    """Estimated landing uncertainty (rad) of the reference from float64 rounding of b alone,
+    REFERENCE_B_RTOL * exp(dphi - 2): 1e-15 rad at dphi = 2, 1e-6 at 22.7, 0.1 at 34.2."""
+    return REFERENCE_B_RTOL * np.exp(np.minimum(np.abs(np.asarray(dphi, np.float64)), 700.0) - 2.0)
+
+
 def compare(ref, fast, *, band: int = 2) -> tuple:
     """ref, fast: RenderResults of the same scene. Returns (summary dict, maps dict).
 
     summary: pixels; status counts of each; the confusion matrix; misclassified; error
     statistics (rad) of the landing angle over pixels that reach the sphere in both, "all",
-    "edge" (within `band` pixels of a status edge) and "interior" (the rest); CIEDE2000
+    "edge" (within `band` pixels of a status edge) and "interior" (the rest), and
+    "conditioned" (pixels whose reference uncertainty, `reference_uncertainty`, is at most
+    CONDITIONED_RAD; the others are counted as reference_ill_conditioned); CIEDE2000
     statistics over all pixels. maps: error_rad (NaN where not both SPHERE), misclassified
     (bool), delta_e, edge (bool)."""
     rs, fs = np.asarray(ref.status), np.asarray(fast.status)
@@ -102,6 +118,7 @@ def compare(ref, fast, *, band: int = 2) -> tuple:
     both = (rs == Status.SPHERE) & (fs == Status.SPHERE)
     err = angular_error(ref.landing, fast.landing, both)
     edge = edge_band(rs, fs, band)
+    ill = (rs == Status.SPHERE) & (reference_uncertainty(ref.dphi) > CONDITIONED_RAD)
     cm = confusion(rs, fs)
     de = delta_e_2000(ref.colour, fast.colour)
     summary = {
@@ -120,7 +137,12 @@ def compare(ref, fast, *, band: int = 2) -> tuple:
             "all": stats(err[both]),
             "edge": stats(err[both & edge]),
             "interior": stats(err[both & ~edge]),
+            "conditioned": stats(err[both & ~ill]),
         },
+        "reference_ill_conditioned": int(ill.sum()),
+        "reference_uncertainty_max_rad": float(
+            reference_uncertainty(np.where(rs == Status.SPHERE, ref.dphi, 0.0)).max()
+        ),
         "delta_e_2000": stats(de),
     }
     maps = {"error_rad": err, "misclassified": rs != fs, "delta_e": de, "edge": edge}

@@ -119,6 +119,25 @@ def test_compare_on_a_synthetic_pair():
     assert img.shape == (h, w, 4) and chans[0] == "error_rad" and img[0, 0, 1] == 1.0
 
 
+def test_reference_uncertainty_predicts_the_sensitivity_of_dphi():
+    import jax.numpy as jnp
+
+    import scene as sc
+
+    bc = sc.critical_impact(1.0)
+    for r_obs, rel in ((4.0, 1e-8), (4.0, 1e-12), (10.0, 1e-10)):
+        b = jnp.asarray(bc * (1 + rel))
+        args = (jnp.asarray(1 / r_obs), jnp.asarray(1 / 50.0))
+        _, d0 = sc.swept_angle(*args, b, jnp.asarray(False), 1.0)
+        _, d1 = sc.swept_angle(*args, b * (1 + _metrics.REFERENCE_B_RTOL), jnp.asarray(False), 1.0)
+        measured = abs(float(d1 - d0))
+        predicted = float(_metrics.reference_uncertainty(float(d0)))
+        # dphi = -ln|b/b_c - 1| + c with c in [1.6, 2.4] over the geometries of
+        # docs/physics.md §10, against the estimate's c = 2: a factor e^0.4 = 1.5 either way,
+        # and the perturbation's own rounding (1e-16 of 1e-15) adds 10%: bound 2x.
+        assert predicted / 2 < measured < 2 * predicted, (r_obs, rel, measured, predicted)
+
+
 def test_pareto_blockiness_shadow_jitter():
     t = [1.0, 2.0, 3.0, 2.5, 4.0, np.nan]
     e = [5.0, 3.0, 1.0, 3.5, 1.0, 0.1]
@@ -205,7 +224,8 @@ def test_compare_whole_catalogue_and_resume(tmp_path, capsys):
     assert [(r["frame"], r["config_name"]) for r in refused] == [("fall-crossing[4]", "thesis")]
     typ = next(r for r in doc["results"] if r["frame"] == "typical" and r["config_name"] == "sigma")
     s = typ["summary"]
-    for band in ("all", "edge", "interior"):
+    assert s["reference_ill_conditioned"] >= 0
+    for band in ("all", "edge", "interior", "conditioned"):
         assert set(s["error_rad"][band]) >= {"count", "median", "p90", "p99", "p99.9", "max"}
     assert len(s["confusion"]) == len(Status) and s["pixels"] == 144
     assert typ["scene_hash"] == cat.load("typical", width=16, height=9).hashes[0]
