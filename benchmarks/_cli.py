@@ -544,7 +544,7 @@ def _shadow_trajectory(cfgs, args, store, cache):
     r0, r1, n = 6.0, 1.6, args.frames
     eta = np.linspace(0.0, np.arccos(2 * r1 / r0 - 1), n)  # r = r0 (1 + cos eta) / 2
     rs = r0 * (1 + np.cos(eta)) / 2
-    w, h = args.size
+    w, h = args.trajectory_size or args.size
     frames = []
     series = {"reference": []} | {k: [] for k in cfgs}
     for i, r in enumerate(rs):
@@ -576,7 +576,15 @@ def _shadow_trajectory(cfgs, args, store, cache):
             row[f"shadow_radius_px_{k}"] = v
         frames.append(row)
     jit = {k: metrics.jitter(series[k], series["reference"]) for k in cfgs}
-    return {"r_start": r0, "r_end": r1, "frames": frames, "jitter": jit}
+    return {
+        "r_start": r0,
+        "r_end": r1,
+        "width": w,
+        "height": h,
+        "fov_deg": 120.0,
+        "frames": frames,
+        "jitter": jit,
+    }
 
 
 # ---------------------------------------------------------------------------------------
@@ -704,6 +712,7 @@ def parser():
     common(p, "horizon", size=(160, 90))
     p.add_argument("--max-k", type=_positive_int, default=6, help="eps = 10^-1 .. 10^-k")
     p.add_argument("--frames", type=_positive_int, default=41, help="trajectory frames")
+    p.add_argument("--trajectory-size", type=_size, help="WxH of the trajectory (default --size)")
     p.add_argument("--band", type=int, default=2)
     p.add_argument("--fresh", action="store_true")
     p.set_defaults(fn=cmd_horizon)

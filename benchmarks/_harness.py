@@ -38,7 +38,8 @@ def _atomic_bytes(path, data: bytes):
 
 def write_json(path, obj):
     """Atomic JSON (temporary file in the same folder, then rename)."""
-    text = json.dumps(obj, indent=2, sort_keys=True, default=_jsonable) + "\n"
+    # allow_nan=False: strict JSON only (a NaN or inf is a bug to surface, not to write)
+    text = json.dumps(obj, indent=2, sort_keys=True, default=_jsonable, allow_nan=False) + "\n"
     _atomic_bytes(path, text.encode())
 
 

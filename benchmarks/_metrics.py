@@ -27,11 +27,14 @@ def stats(values) -> dict:
 
 def angular_error(landing_a, landing_b, mask) -> np.ndarray:
     """Angle (rad) between two landing-direction maps (h, w, 3), stably as
-    atan2(|a x b|, a . b) (scene.angle_between); NaN outside mask."""
+    atan2(|a x b|, a . b) (scene.angle_between); NaN outside mask. A non-finite landing
+    inside mask counts as the worst error, pi (it must show in the statistics, not vanish)."""
     a = np.asarray(landing_a, np.float64)
     b = np.asarray(landing_b, np.float64)
     err = np.full(a.shape[:2], np.nan)
-    err[mask] = sc.angle_between(a[mask], b[mask])
+    with np.errstate(invalid="ignore"):
+        e = sc.angle_between(a[mask], b[mask])
+    err[mask] = np.where(np.isfinite(e), e, np.pi)
     return err
 
 
@@ -132,6 +135,7 @@ def compare(ref, fast, *, band: int = 2) -> tuple:
         "status_counts_fast": {n: int(v) for n, v in zip(STATUS_NAMES, cm.sum(0), strict=True)},
         "confusion": cm.tolist(),
         "misclassified": int(cm.sum() - np.trace(cm)),
+        "nonfinite_landing": int(np.sum(both & ~np.all(np.isfinite(fast.landing), axis=-1))),
         "band_px": band,
         "error_rad": {
             "all": stats(err[both]),
@@ -178,9 +182,11 @@ def blockiness(coord, mask) -> dict:
     coordinate (in table intervals) to the right and lower neighbours, over pixels in mask
     with such a neighbour in mask. s < 1: several pixels share one table interval, so
     the linear reading is visibly piecewise (the thesis's blockiness, §5.2).
-    Returns the median s, the fraction of pixels with s < 1, and the pixels one interval
-    covers at the 99th percentile, 1 / (1st percentile of s) (a minimum would be 0 where
-    neighbours sit symmetrically about the axis to the centre and read the same value)."""
+    Returns the median s, the fraction of pixels with s < 1, the pixels one interval covers
+    at the 99th percentile, 1 / (1st percentile of s) (None when that percentile is 0: over
+    1% of neighbours read the same value; a minimum would be 0 anyway where neighbours sit
+    symmetrically about the axis to the centre), and the table intervals the masked pixels
+    span altogether (max - min of the coordinate)."""
     c = np.asarray(coord, np.float64)
     m = np.asarray(mask, bool)
     # pixels with both a right and a lower neighbour (the last row and column have one
@@ -195,13 +201,15 @@ def blockiness(coord, mask) -> dict:
             "samples_per_pixel_median": None,
             "undersampled_fraction": None,
             "pixels_per_sample_p99": None,
+            "intervals_spanned": None,
         }
     p1 = float(np.percentile(v, 1.0))
     return {
         "pixels": int(v.size),
         "samples_per_pixel_median": float(np.median(v)),
         "undersampled_fraction": float(np.mean(v < 1.0)),
-        "pixels_per_sample_p99": float(1.0 / p1) if p1 > 0 else float("inf"),
+        "pixels_per_sample_p99": float(1.0 / p1) if p1 > 0 else None,
+        "intervals_spanned": float(np.ptp(c[m])),
     }
 
 

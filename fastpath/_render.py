@@ -330,15 +330,20 @@ def render(
 def _deflection_momenta(o, d, r_sphere, cfg: FastConfig):
     """(status, dphi) of unit rest-space directions d (n, 3) for the sigma and exact
     configurations: the same momenta as `pixel_momenta`, for given directions."""
+    table = None if cfg.table == "exact" else make_table(float(o.r), r_sphere, float(o.R), cfg)
+    return _deflection_rays(o, d, jnp.asarray(r_sphere), table, cfg)
+
+
+@ft.partial(jax.jit, static_argnames=("cfg",))
+def _deflection_rays(o, d, r_sphere, table, cfg: FastConfig):
     frame = sc.tetrad(o)
     K = d @ frame[1:4] - frame[0]
     k = [K[:, 1], K[:, 2], K[:, 3]]
     g_t, r_hat = _energy_row(o)
     e = K @ g_t
     if cfg.table == "exact":
-        st_, dp, _, _ = _exact_fates(k, e, r_hat, o, jnp.asarray(r_sphere))
+        st_, dp, _, _ = _exact_fates(k, e, r_hat, o, r_sphere)
         return st_, jnp.where(st_ == Status.SPHERE, dp, 0.0)
-    table = make_table(float(o.r), r_sphere, float(o.R), cfg)
     sigma = _sigma_of(k, r_hat)[0].astype(jnp.dtype(cfg.dtype))
     st_ = sigma_status(sigma, e > 0, table)
     dp = interpolate(table.dphi, sigma_coordinate(sigma, table), cfg.interp)

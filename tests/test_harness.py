@@ -43,6 +43,9 @@ def test_angular_error_and_stats_known_angles():
     # atan2(|a x b|, a.b) is accurate to a few ulp of 1 absolute at every angle (the vectors'
     # own rounding, 1.1e-16 per component): 1e-15 rad. arccos(a.b) would give 0 for 1e-9.
     np.testing.assert_allclose(err, theta, rtol=0, atol=1e-15)
+    b[3] = np.nan
+    err = _metrics.angular_error(a[None], b[None], np.ones((1, theta.size), bool))[0]
+    assert err[3] == math.pi and np.isfinite(err).all()
     st = _metrics.stats(theta)
     assert st["count"] == theta.size
     assert st["median"] == np.percentile(theta, 50) and st["max"] == theta.max()
@@ -147,7 +150,9 @@ def test_pareto_blockiness_shadow_jitter():
     # a ramp of 0.25 table intervals per pixel: every pixel reads s = 0.25, so one interval
     # covers 4 pixels and all are undersampled
     assert b["samples_per_pixel_median"] == 0.25 and b["undersampled_fraction"] == 1.0
-    assert b["pixels_per_sample_p99"] == 4.0
+    assert b["pixels_per_sample_p99"] == 4.0 and b["intervals_spanned"] == 0.25 * 29
+    flat = _metrics.blockiness(np.zeros((4, 4)), np.ones((4, 4), bool))
+    assert flat["pixels_per_sample_p99"] is None and flat["intervals_spanned"] == 0.0
     disc = np.where((yy - 9.5) ** 2 + (xx - 14.5) ** 2 < 36.0, Status.HOLE, Status.SPHERE)
     r = _metrics.shadow_radius_px(disc)
     assert abs(r - math.sqrt(np.sum(disc == Status.HOLE) / math.pi)) < 1e-12
