@@ -1,6 +1,6 @@
 """`python -m benchmarks <command>`: the harness (README, "Benchmark harness").
 
-Commands: scenes, render, compare, sweep, horizon, timing, regress. Every command writes
+Commands: scenes, render, compare, sweep, horizon, geodesics, timing, regress. Every command writes
 JSON (with provenance) and CSV under --out; every finished unit of work is stored atomically
 under <out>/results/ and reused by a rerun (resume; --fresh recomputes). Ctrl-C keeps what
 is finished. Exit codes: 0 done, 1 regression found, 2 bad input, 130 interrupted."""
@@ -165,8 +165,24 @@ def hz_provenance():
     return provenance()
 
 
-def compare_frame(store, s, hsh, name, cfg, band, cache, maps_dir=None):
-    """One (frame, configuration) comparison against the reference, stored (or reused)."""
+def _write_render(d, fn, res):
+    """A render's linear colour (EXR) and status codes (EXR, float) under d."""
+    import numpy as np
+
+    from scene._io import write_image
+
+    write_image(os.path.join(d, f"{fn}.exr"), np.asarray(res.colour))
+    write_image(
+        os.path.join(d, f"{fn}.status.exr"),
+        np.asarray(res.status, np.float32),
+        channels=("status",),
+    )
+
+
+def compare_frame(store, s, hsh, name, cfg, band, cache, maps_dir=None, images_dir=None):
+    """One (frame, configuration) comparison against the reference, stored (or reused).
+    maps_dir: write the EXR error map; images_dir: also both renders (linear EXR) and their
+    status maps, for figures."""
     from . import _harness as hz
     from . import _metrics as metrics
 
@@ -177,11 +193,19 @@ def compare_frame(store, s, hsh, name, cfg, band, cache, maps_dir=None):
         "config": hz.config_dict(cfg),
         "band": band,
     }
+    fn = s.name.replace("[", "-").replace("]", "")
     got = store.get(f"{name}-{s.name}", key)
-    if got is not None:
+    want = images_dir and not os.path.isfile(os.path.join(images_dir, "reference", f"{fn}.exr"))
+    if got is not None and not want:
         return got
     ref = hz.reference_result(s, hsh, cache_dir=cache)
     fast, refused = hz.fast_result(s, cfg)
+    if images_dir:
+        _write_render(os.path.join(images_dir, "reference"), fn, ref)
+        if fast is not None:
+            _write_render(os.path.join(images_dir, name), fn, fast)
+    if got is not None:
+        return got
     summary = None
     if fast is not None:
         summary, maps = metrics.compare(ref, fast, band=band)
@@ -189,7 +213,6 @@ def compare_frame(store, s, hsh, name, cfg, band, cache, maps_dir=None):
             from scene._io import write_image
 
             img, chans = metrics.error_image(maps)
-            fn = s.name.replace("[", "-").replace("]", "")
             write_image(
                 os.path.join(maps_dir, name, f"{fn}.exr"),
                 img,
@@ -203,6 +226,9 @@ def compare_frame(store, s, hsh, name, cfg, band, cache, maps_dir=None):
         "config": hz.config_dict(cfg),
         "refused": refused,
         "summary": summary,
+        "file_stem": fn,
+        # angle per pixel at the image centre (vertical): converts rad to pixels in figures
+        "pixel_rad": 2 * math.tan(math.radians(float(s.camera.fov_deg)) / 2) / s.camera.height,
     }
     return store.put(f"{name}-{s.name}", key, obj)
 
@@ -217,7 +243,17 @@ def cmd_compare(args):
     units = [(e, s, h, n, c) for e, _, s, h in _frames(entries) for n, c in cfgs.items()]
     results = []
     for e, s, h, n, c in _progress(units, args.progress, "compare", len(units)):
-        r = compare_frame(store, s, h, n, c, args.band, cache, os.path.join(args.out, "maps"))
+        r = compare_frame(
+            store,
+            s,
+            h,
+            n,
+            c,
+            args.band,
+            cache,
+            os.path.join(args.out, "maps"),
+            os.path.join(args.out, "images") if args.images else None,
+        )
         results.append(dict(r, scene=e.name))
     rows = [
         hz.flat_row(
@@ -588,6 +624,93 @@ def _shadow_trajectory(cfgs, args, store, cache):
 
 
 # ---------------------------------------------------------------------------------------
+GEODESIC_SCHEMES = (  # (label, scheme, steps per pi): the thesis's three at pi/100, and finer
+    ("verlet pi/100", "verlet", 100),
+    ("rk2 pi/100", "rk2", 100),
+    ("rk4 pi/100", "rk4", 100),
+    ("rk4 pi/400", "rk4", 400),
+)
+
+
+def cmd_geodesics(args):
+    """The thesis's Fig. 4.2: |u_scheme - u_exact| along typical geodesics of the canonic
+    observer at r_obs, from phi = 0 until the exact ray leaves [1/r_sphere, 1/R]."""
+    import jax.numpy as jnp
+    import numpy as np
+
+    import fastpath
+    import reference
+    from fastpath._table import initial_data
+
+    from . import _harness as hz
+
+    if not args.r_obs > 1.0:
+        raise ValueError(
+            f"--r-obs must be > R = 1 (the canonic table's observer), got {args.r_obs}."
+        )
+    try:
+        psis = [float(x) for x in args.psi_deg.split(",")]
+    except ValueError:
+        raise ValueError(
+            f"--psi-deg must be comma-separated degrees, got {args.psi_deg!r}."
+        ) from None
+    if any(not 0 < p < 180 for p in psis):
+        raise ValueError(f"--psi-deg values must lie in (0, 180), got {psis}.")
+    u0, u_lo = 1.0 / args.r_obs, 1.0 / args.r_sphere
+    fine = 400  # common grid: pi/400 (every scheme's nodes are a subset)
+    rays, rows = [], []
+    for psi in psis:
+        _, v0, _, _ = initial_data(jnp.asarray(math.radians(psi)), args.r_obs, 1.0, False)
+        n = int(args.max_phi_pi * fine)
+        phi = np.arange(n + 1) * math.pi / fine
+        truth = reference.orbit_u(phi, u0, float(v0), u_min=u_lo, u_max=1.0)
+        ray = {"psi_deg": psi, "du0": float(v0), "phi": [], "u_exact": [], "error": {}}
+        end = int(np.argmax(np.isnan(truth))) if np.isnan(truth).any() else n + 1
+        for label, scheme, per_pi in GEODESIC_SCHEMES:
+            stride = fine // per_pi
+            m = (end - 1) // stride
+            u = np.asarray(fastpath.orbit_path(u0, float(v0), math.pi / per_pi, m, scheme))
+            err = np.abs(u - truth[: m * stride + 1 : stride])
+            ray["error"][label] = {
+                "phi": phi[: m * stride + 1 : stride].tolist(),
+                "abs_error_u": err.tolist(),
+                "max": float(err.max()),
+            }
+            rows.append(
+                {
+                    "psi_deg": psi,
+                    "scheme": label,
+                    "steps": m,
+                    "max_abs_error_u": float(err.max()),
+                    "final_abs_error_u": float(err[-1]),
+                }
+            )
+        ray["phi"] = phi[:end].tolist()
+        ray["u_exact"] = truth[:end].tolist()
+        ray["ends"] = (
+            "horizon" if end <= n and truth[end - 1] > 0.5 else "sphere" if end <= n else "max_phi"
+        )
+        rays.append(ray)
+        print(
+            f"psi {psi:6.2f} deg ({ray['ends']}): "
+            + ", ".join(f"{k} max |du| {v['max']:.1e}" for k, v in ray["error"].items())
+        )
+    out = {
+        "provenance": hz_provenance(),
+        "format_version": hz.FORMAT_VERSION,
+        "r_obs": args.r_obs,
+        "r_sphere": args.r_sphere,
+        "R": 1.0,
+        "truth": "reference.orbit_u (diffrax Dopri8, rtol 1e-13)",
+        "rays": rays,
+    }
+    hz.write_json(os.path.join(args.out, "geodesics.json"), out)
+    hz.write_csv(os.path.join(args.out, "geodesics.csv"), rows)
+    print(f"wrote {args.out}/geodesics.json, geodesics.csv")
+    return 0
+
+
+# ---------------------------------------------------------------------------------------
 def cmd_timing(args):
     import fastpath
 
@@ -697,6 +820,11 @@ def parser():
     common(p, "compare")
     p.add_argument("--band", type=int, default=2, help="edge band width, pixels")
     p.add_argument("--fresh", action="store_true", help="recompute stored results")
+    p.add_argument(
+        "--images",
+        action="store_true",
+        help="also write both renders and status maps (EXR) under images/",
+    )
     p.set_defaults(fn=cmd_compare)
 
     p = sub.add_parser("sweep", help="work-precision sweep and its Pareto front")
@@ -716,6 +844,19 @@ def parser():
     p.add_argument("--band", type=int, default=2)
     p.add_argument("--fresh", action="store_true")
     p.set_defaults(fn=cmd_horizon)
+
+    p = sub.add_parser("geodesics", help="scheme errors along typical geodesics (Fig. 4.2)")
+    p.add_argument("--out", default="reports/out/geodesics")
+    p.add_argument("--r-obs", type=float, default=4.0)
+    p.add_argument("--r-sphere", type=float, default=50.0)
+    p.add_argument(
+        "--psi-deg",
+        default="30,34.5,60,120",
+        help="angles to the direction of centre (deg); 34.5 winds near the edge",
+    )
+    p.add_argument("--max-phi-pi", type=float, default=6.0, help="phi range in units of pi")
+    p.add_argument("--no-progress", dest="progress", action="store_false")
+    p.set_defaults(fn=cmd_geodesics)
 
     p = sub.add_parser("timing", help="ms and fps per frame against the 16 ms budget")
     p.add_argument("--scene", default="typical")

@@ -19,7 +19,7 @@ from scene import RenderResult
 
 from . import _metrics as metrics
 
-FORMAT_VERSION = 1  # of every JSON the harness writes; bumped when fields change meaning
+FORMAT_VERSION = 2  # of every JSON the harness writes; bumped when fields change meaning
 
 
 def _atomic_bytes(path, data: bytes):
@@ -102,6 +102,8 @@ class Store:
                 obj = json.load(f)
         except (OSError, json.JSONDecodeError):
             return None  # a damaged unit is recomputed (atomic writes make this rare)
+        if obj.get("format_version") != FORMAT_VERSION:
+            return None  # written by another version of the harness: recompute
         if obj.get("key") != json.loads(json.dumps(key, default=repr)):
             return None
         self.reused += 1

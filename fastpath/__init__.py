@@ -33,6 +33,7 @@ from ._sigma import sigma_status as sigma_status
 from ._table import Table as Table
 from ._table import build_table as build_table
 from ._table import capture_status as capture_status
+from ._table import orbit_path as orbit_path
 from ._trajectory import controlled_fall as controlled_fall
 from ._trajectory import fall_exact as fall_exact
 from ._trajectory import fall_verlet as fall_verlet

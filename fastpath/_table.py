@@ -169,3 +169,28 @@ def _integrate(u0, v0, us, run, R, cfg: FastConfig):
     ua, va = jnp.where(found, ua, u0), jnp.where(found, va, v0)
     ub, vb = jnp.where(found, ub, u0 + 1.0), jnp.where(found, vb, v0)
     return jnp.where(found, kc * h + crossing(ua, va, ub, vb), jnp.inf)
+
+
+def orbit_path(u0, du0, step, n_steps, scheme="rk4", R=1.0):
+    """u at phi = 0, step, ..., n_steps * step of the orbit equation (4.1) integrated with a
+    fixed step by one of the table's schemes (rk4, rk2, verlet): the table's integrator
+    along a whole geodesic, for the thesis's Fig. 4.2. Returns a (n_steps + 1,) array."""
+    from ._config import SCHEMES
+
+    if scheme not in SCHEMES:
+        raise ValueError(f"scheme must be one of {SCHEMES}, got {scheme!r}.")
+    if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 1:
+        raise ValueError(f"n_steps must be an integer >= 1, got {n_steps!r}.")
+    if not (math.isfinite(step) and step > 0):
+        raise ValueError(f"step must be a finite number > 0, got {step!r}.")
+    return _orbit_path(jnp.asarray(u0, float), jnp.asarray(du0, float), step, n_steps, scheme, R)
+
+
+@ft.partial(jax.jit, static_argnames=("step", "n_steps", "scheme", "R"))
+def _orbit_path(u0, v0, step, n_steps, scheme, R):
+    def body(c, _):
+        u, v = _step(c[0], c[1], step, R, scheme)
+        return (u, v), u
+
+    _, us = jax.lax.scan(body, (u0, v0), None, length=n_steps)
+    return jnp.concatenate([u0[None], us])

@@ -23,3 +23,4 @@ from ._render import trace_directions as trace_directions
 from ._trace import Ray as Ray
 from ._trace import trace_ray as trace_ray
 from ._worldline import orbit_exact as orbit_exact
+from ._worldline import orbit_u as orbit_u

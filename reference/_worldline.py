@@ -36,3 +36,41 @@ def orbit_exact(r_turn, L, tau, *, R=1.0, rtol=1e-12):
     )
     ys = np.asarray(sol.ys)
     return ys[:, 0], ys[:, 2], ys[:, 1]
+
+
+def orbit_u(phi, u0, du0, *, R=1.0, rtol=1e-13, u_min=0.0, u_max=None):
+    """Exact photon orbit u(phi) = 1/r of the thesis's orbit equation (4.1),
+    u'' + u = (3/2) R u^2, from u(0) = u0, u'(0) = du0, at the angles phi (1-D, increasing,
+    from 0): diffrax Dopri8 at rtol = atol = 1e-13, the truth the thesis's fixed-step
+    schemes are measured against (Fig. 4.2). The solve stops where u leaves [u_min, u_max]
+    (default u_max = 2/R: past the horizon u diverges in finite phi); angles beyond are NaN."""
+    require_x64()
+    phi = np.asarray(phi, float)
+    if phi.ndim != 1 or phi.size < 1 or phi[0] < 0 or np.any(np.diff(phi) <= 0):
+        raise ValueError("phi must be a 1-D increasing array starting at >= 0.")
+    for name, v in (("u0", u0), ("du0", du0), ("R", R)):
+        if not np.isfinite(v):
+            raise ValueError(f"{name} must be finite, got {v!r}.")
+
+    u_max = 2.0 / R if u_max is None else float(u_max)
+
+    def rhs(t, y, args):
+        return jnp.stack([y[1], -y[0] + 1.5 * R * y[0] ** 2])
+
+    def leave(t, y, args, **kwargs):
+        return (y[0] > u_max) | (y[0] < u_min)
+
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(rhs),
+        diffrax.Dopri8(),
+        t0=0.0,
+        t1=float(phi[-1]),
+        dt0=None,
+        y0=jnp.array([float(u0), float(du0)]),
+        saveat=diffrax.SaveAt(ts=jnp.asarray(phi)),
+        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=rtol),
+        event=diffrax.Event(leave),
+        max_steps=1_000_000,
+    )
+    u = np.asarray(sol.ys[:, 0])
+    return np.where(np.isfinite(u), u, np.nan)  # diffrax fills angles after the stop with inf
