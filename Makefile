@@ -9,7 +9,7 @@ export PYTHONHASHSEED := 0
 SCENE ?=
 OUT ?= reports/out/demo
 
-.PHONY: install demo test test-all bench regress lint format clean
+.PHONY: install demo test test-all bench regress report lint format clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -37,6 +37,23 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks.bench_reference --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench_fastpath --out reports/out/bench
 	$(BIN)/python -m benchmarks timing --out reports/out/bench/timing
+
+# Figures and tables for papers (reports/out/$(RUN)/): the harness at a reduced size, then
+# the report. REPORT_SIZE and the harness folders can be overridden.
+RUN ?= report
+REPORT_DATA ?= reports/out/report-data
+REPORT_SIZE ?= 160x90
+REPORT_CONFIGS := --config thesis --config thesis-linear --config thesis-f16 --config thesis-f64 \
+	--config sigma --config sigma-f16 --config sigma-f64
+report: $(STAMP)
+	$(BIN)/python -m benchmarks compare --images --size $(REPORT_SIZE) $(REPORT_CONFIGS) \
+		--out $(REPORT_DATA)/compare
+	$(BIN)/python -m benchmarks sweep --size 96x54 --repeats 2 --out $(REPORT_DATA)/sweep
+	$(BIN)/python -m benchmarks horizon --size 64x36 --trajectory-size $(REPORT_SIZE) \
+		--frames 21 --out $(REPORT_DATA)/horizon
+	$(BIN)/python -m benchmarks geodesics --out $(REPORT_DATA)/geodesics
+	$(BIN)/python -m benchmarks timing --size 640x360 --repeats 3 --out $(REPORT_DATA)/timing
+	$(BIN)/python -m reports --data $(REPORT_DATA) --run $(RUN)
 
 lint: $(STAMP)
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .

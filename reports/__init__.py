@@ -1,1 +1,4 @@
-"""Figures and tables for papers from the harness's results: not implemented yet, see issue 5."""
+"""Figures and tables for papers from the harness's results (`python -m reports`,
+`make report`). Plots and tabulates only; physics stays in the renderers."""
+
+from ._build import build as build

@@ -1,0 +1,156 @@
+"""The report (issue 5): from a reduced harness run, every figure (PDF and PNG) and table
+(CSV and LaTeX) is produced, and the tables hold the numbers of the JSON they came from."""
+
+import csv
+import json
+import os
+
+import pytest
+
+from benchmarks import _catalogue as cat
+from benchmarks import _cli
+
+SIZE = "16x9"  # the harness tests' size: compiled programs are shared
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    data = str(tmp_path_factory.mktemp("data"))
+    configs = []
+    for c in (
+        "thesis",
+        "thesis-linear",
+        "thesis-f16",
+        "thesis-f64",
+        "sigma",
+        "sigma-f16",
+        "sigma-f64",
+    ):
+        configs += ["--config", c]
+    runs = [
+        ["compare", "--images", "--size", SIZE, *configs, "--out", f"{data}/compare"],
+        [
+            "sweep",
+            "--size",
+            SIZE,
+            "--repeats",
+            "1",
+            "--factors",
+            "root,scheme",
+            "--out",
+            f"{data}/sweep",
+        ],
+        ["horizon", "--size", SIZE, "--max-k", "1", "--frames", "3", "--out", f"{data}/horizon"],
+        ["geodesics", "--psi-deg", "30,120", "--max-phi-pi", "1", "--out", f"{data}/geodesics"],
+        [
+            "timing",
+            "--size",
+            SIZE,
+            "--repeats",
+            "1",
+            "--config",
+            "thesis",
+            "--config",
+            "sigma",
+            "--out",
+            f"{data}/timing",
+        ],
+    ]
+    for argv in runs:
+        assert _cli.main([*argv, "--no-progress"]) == 0, argv
+    import reports
+
+    out = str(tmp_path_factory.mktemp("report"))
+    manifest = reports.build(data, out)
+    return data, out, manifest
+
+
+def test_every_figure_and_table_is_produced(report):
+    data, out, manifest = report
+    figs = os.path.join(out, "figures")
+    stems = [
+        "fig1_geodesics",
+        "fig2_crossing",
+        "fig4_cdf",
+        "fig5_pareto",
+        "fig6_horizon",
+        "fig7_precision",
+        "fig8_fall",
+    ]
+    for name in cat.names():
+        e = cat.load(name)
+        stems += [f"fig3_{f.name.replace('[', '-').replace(']', '')}" for f in e.frames]
+    for stem in stems:
+        for ext in ("pdf", "png"):
+            p = os.path.join(figs, f"{stem}.{ext}")
+            assert os.path.getsize(p) > 1000, p
+        assert os.path.isfile(os.path.join(out, "data", f"{stem}.json"))  # data beside it
+    assert os.path.getsize(os.path.join(figs, "fig8_fall.gif")) > 1000
+    for t in ("catalogue", "sweep", "horizon", "geodesics", "timing"):
+        for ext in ("csv", "tex"):
+            assert os.path.isfile(os.path.join(out, "tables", f"{t}.{ext}"))
+    md = _read(os.path.join(out, "index.md"))
+    html = _read(os.path.join(out, "index.html"))
+    assert md.splitlines()[2] == manifest["summary"]
+    for stem in ("fig1_geodesics", "fig5_pareto", "fig8_fall"):
+        assert f"figures/{stem}.png" in md and f"figures/{stem}.png" in html
+    assert "(data/compare.json)" in manifest["summary"] and "href='data/sweep.json'" in html
+
+
+def _read(path):
+    with open(path) as f:
+        return f.read()
+
+
+def _num(cell):
+    """A CSV cell back to the JSON value: empty is None (no pixel to measure)."""
+    return None if cell == "" else float(cell)
+
+
+def _csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_tables_hold_the_numbers_of_their_json(report):
+    data, out, _ = report
+    with open(os.path.join(data, "compare", "compare.json")) as f:
+        cmp = json.load(f)
+    rows = {
+        (r["frame"], r["config"]): r for r in _csv(os.path.join(out, "tables", "catalogue.csv"))
+    }
+    assert len(rows) == len(cmp["results"])
+    for r in cmp["results"]:
+        row = rows[(r["frame"], r["config_name"])]
+        if r["summary"] is None:
+            assert row["note"] == "refused"
+            continue
+        a = r["summary"]["error_rad"]["all"]
+        assert _num(row["p99 (rad)"]) == a["p99"] and _num(row["max (rad)"]) == a["max"]
+        assert int(row["misclassified"]) == r["summary"]["misclassified"]
+    with open(os.path.join(data, "sweep", "sweep.json")) as f:
+        sweep = json.load(f)
+    srows = _csv(os.path.join(out, "tables", "sweep.csv"))
+    assert [r["point"] for r in srows] == [p["label"] for p in sweep["points"]]
+    for r, p in zip(srows, sweep["points"], strict=True):
+        assert float(r["frame ms"]) == p["timing"]["frame_ms"]
+        assert _num(r["p99 (rad)"]) == p["summary"]["error_rad"]["all"]["p99"]
+    with open(os.path.join(data, "timing", "timing.json")) as f:
+        timing = json.load(f)
+    for r in _csv(os.path.join(out, "tables", "timing.csv")):
+        assert float(r["frame ms"]) == timing["configs"][r["config"]]["frame_ms"]
+    with open(os.path.join(data, "geodesics", "geodesics.json")) as f:
+        geo = json.load(f)
+    grows = _csv(os.path.join(out, "tables", "geodesics.csv"))
+    want = [e["max"] for ray in geo["rays"] for e in ray["error"].values()]
+    assert [float(r["max |du| (1/R)"]) for r in grows] == want
+    tex = _read(os.path.join(out, "tables", "catalogue.tex"))
+    assert r"\begin{tabular}" in tex and r"\toprule" in tex
+
+
+def test_missing_results_are_a_clear_error(tmp_path, capsys):
+    from reports._build import main
+
+    assert main(["--data", str(tmp_path), "--out-root", str(tmp_path / "o")]) == 2
+    assert "missing harness result" in capsys.readouterr().err
+    assert main(["--run", "../x", "--data", str(tmp_path)]) == 2
