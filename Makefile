@@ -48,7 +48,8 @@ REPORT_CONFIGS := --config thesis --config thesis-linear --config thesis-f16 --c
 report: $(STAMP)
 	$(BIN)/python -m benchmarks compare --images --size $(REPORT_SIZE) $(REPORT_CONFIGS) \
 		--out $(REPORT_DATA)/compare
-	$(BIN)/python -m benchmarks sweep --size 96x54 --repeats 2 --out $(REPORT_DATA)/sweep
+	$(BIN)/python -m benchmarks sweep --size 96x54 --timing-size 1920x1080 --repeats 2 \
+		--out $(REPORT_DATA)/sweep
 	$(BIN)/python -m benchmarks horizon --size 64x36 --trajectory-size $(REPORT_SIZE) \
 		--frames 21 --out $(REPORT_DATA)/horizon
 	$(BIN)/python -m benchmarks geodesics --out $(REPORT_DATA)/geodesics

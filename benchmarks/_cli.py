@@ -172,6 +172,7 @@ def _write_render(d, fn, res):
     from scene._io import write_image
 
     write_image(os.path.join(d, f"{fn}.exr"), np.asarray(res.colour))
+    write_image(os.path.join(d, f"{fn}.png"), np.asarray(res.colour))  # sRGB by colour-science
     write_image(
         os.path.join(d, f"{fn}.status.exr"),
         np.asarray(res.status, np.float32),
@@ -374,6 +375,10 @@ def cmd_sweep(args):
     if entry.is_sequence:
         raise ValueError(f"sweep needs a single-frame scene; {entry.name!r} is a sequence.")
     s, hsh = entry.frames[0], entry.hashes[0]
+    s_t = s
+    if args.timing_size:  # fast-path frames timed at this size (the budget's 1920x1080)
+        (te,) = _entries([args.scene], args.timing_size)
+        s_t = te.frames[0]
     store = hz.Store(args.out, fresh=args.fresh)
     cache = os.path.join(args.out, "reference-cache")
     points = sweep_points(factors)
@@ -384,6 +389,7 @@ def cmd_sweep(args):
             "scene_hash": hsh,
             "config": hz.config_dict(cfg),
             "repeats": args.repeats,
+            "timing_size": args.timing_size,
         }
         got = store.get(f"sweep-{label}", key)
         if got is None:
@@ -391,9 +397,14 @@ def cmd_sweep(args):
             if fam == "reference":
                 t = time_calls(lambda cfg=cfg: reference.render(s, cfg), max(1, args.repeats // 2))
                 res = t["result"]
-                timing = {"frame_ms": 1e3 * t["warm_median_s"], "first_call_s": t["first_call_s"]}
+                timing = {
+                    "frame_ms": 1e3 * t["warm_median_s"],
+                    "first_call_s": t["first_call_s"],
+                    "size": [s.camera.width, s.camera.height],
+                }
             else:
-                timing = time_frame(s, cfg, args.repeats)
+                timing = time_frame(s_t, cfg, args.repeats)
+                timing["size"] = [s_t.camera.width, s_t.camera.height]
                 res, _ = hz.fast_result(s, cfg)
             summary, _ = metrics.compare(truth, res, band=args.band)
             got = store.put(
@@ -439,6 +450,8 @@ def cmd_sweep(args):
         "scene_hash": hsh,
         "width": s.camera.width,
         "height": s.camera.height,
+        "timing_width": s_t.camera.width,
+        "timing_height": s_t.camera.height,
         "points": results,
         "pareto_p99": [r["label"] for r in results if r["pareto_p99"]],
         "pareto_max": [r["label"] for r in results if r["pareto_max"]],
@@ -831,6 +844,12 @@ def parser():
     p.add_argument("--scene", default="typical")
     common(p, "sweep", size=(320, 180), configs=False)
     p.add_argument("--factors", help=f"comma-separated subset of {','.join(SWEEP_FACTORS)}")
+    p.add_argument(
+        "--timing-size",
+        type=_size,
+        help="WxH at which fast-path frames are timed (default --size); the "
+        "reference's points are timed at --size",
+    )
     p.add_argument("--repeats", type=_positive_int, default=3)
     p.add_argument("--band", type=int, default=2)
     p.add_argument("--fresh", action="store_true")

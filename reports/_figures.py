@@ -146,7 +146,9 @@ def scene_figure(out_dir, stem, frame, rows, images, pixel_rad):
 def geodesics_figure(out_dir, doc):
     """Fig. 1 (thesis Fig. 4.2): |u_scheme - u_exact| along each ray."""
     rays = doc["rays"]
-    fig, axes = plt.subplots(1, len(rays), figsize=(3.0 * len(rays), 2.8), squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(rays), figsize=(3.0 * len(rays), 2.8), squeeze=False, sharey=True
+    )
     for ax, ray in zip(axes[0], rays, strict=True):
         for k, (label, e) in enumerate(ray["error"].items()):
             err = np.maximum(np.asarray(e["abs_error_u"]), 1e-17)
@@ -237,7 +239,11 @@ def pareto_figure(out_dir, doc, budget_ms):
         if front:
             ax.loglog(*zip(*front, strict=True), "-", color="0.3", lw=1, label="Pareto front")
         ax.axvline(budget_ms, color=OKABE_ITO[3], ls="--", lw=1, label=f"{budget_ms:g} ms budget")
-        ax.set_xlabel(f"frame time (ms) at {doc['width']}x{doc['height']}, median of warm runs")
+        tw, th = doc.get("timing_width", doc["width"]), doc.get("timing_height", doc["height"])
+        ax.set_xlabel(
+            f"frame time (ms): fast path at {tw}x{th}, reference at "
+            f"{doc['width']}x{doc['height']}; median of warm runs"
+        )
         ax.set_ylabel(f"{stat} landing error (rad)")
         ax.grid(alpha=0.3, which="both")
     axes[0].legend(fontsize=7)

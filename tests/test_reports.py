@@ -148,6 +148,23 @@ def test_tables_hold_the_numbers_of_their_json(report):
     assert r"\begin{tabular}" in tex and r"\toprule" in tex
 
 
+def test_figures_are_deterministic(report, tmp_path):
+    """The same data gives byte-identical PNG and PDF (no timestamps, fixed backend)."""
+    from reports import _figures as F
+
+    data, out, _ = report
+    with open(os.path.join(data, "geodesics", "geodesics.json")) as f:
+        geo = json.load(f)
+    with open(os.path.join(data, "sweep", "sweep.json")) as f:
+        sweep = json.load(f)
+    for d in ("a", "b"):
+        os.makedirs(tmp_path / d)
+        F.geodesics_figure(str(tmp_path / d), geo)
+        F.pareto_figure(str(tmp_path / d), sweep, 16.0)
+    for name in ("fig1_geodesics.png", "fig1_geodesics.pdf", "fig5_pareto.png", "fig5_pareto.pdf"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+
+
 def test_missing_results_are_a_clear_error(tmp_path, capsys):
     from reports._build import main
 
