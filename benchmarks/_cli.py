@@ -403,7 +403,8 @@ def cmd_sweep(args):
                     "size": [s.camera.width, s.camera.height],
                 }
             else:
-                timing = time_frame(s_t, cfg, args.repeats)
+                reps = 1 if cfg.table == "exact" else args.repeats  # 23 s a 1080p frame
+                timing = time_frame(s_t, cfg, reps)
                 timing["size"] = [s_t.camera.width, s_t.camera.height]
                 res, _ = hz.fast_result(s, cfg)
             summary, _ = metrics.compare(truth, res, band=args.band)
@@ -421,7 +422,13 @@ def cmd_sweep(args):
                 },
             )
         results.append(got)
-    t = [r["timing"]["frame_ms"] for r in results]
+    # Fronts only among points timed at the same size (with --timing-size the reference's
+    # points are timed at --size, so their times are not comparable and stay off the front).
+    size_t = [s_t.camera.width, s_t.camera.height]
+    t = [
+        r["timing"]["frame_ms"] if r["timing"].get("size", size_t) == size_t else np.nan
+        for r in results
+    ]
     for stat in ("p99", "max"):
         e = [r["summary"]["error_rad"]["all"][stat] for r in results]
         e = [np.nan if v is None else v for v in e]

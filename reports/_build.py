@@ -14,7 +14,9 @@ import numpy as np
 
 PRECISION_FAMILIES = (("thesis-f16", "thesis", "thesis-f64"), ("sigma-f16", "sigma", "sigma-f64"))
 SCENE_ROWS = ("thesis", "sigma")  # configurations drawn per catalogue frame (Fig. 3)
-CDF_CONFIGS = (
+# the configurations the report expects in compare/ (`make report` runs exactly these); the
+# CDF figure draws all of them
+REPORT_CONFIGS = (
     "thesis",
     "thesis-linear",
     "thesis-f16",
@@ -208,7 +210,7 @@ def build(data: str, out: str) -> dict:
     # Fig. 4: CDFs on the typical scene, from the EXR maps and status maps
     ref_st = F.channel(os.path.join(images, "reference", "typical.status.exr"), "status")
     curves = {}
-    for c in CDF_CONFIGS:
+    for c in REPORT_CONFIGS:
         if c not in typ or typ[c]["summary"] is None:
             continue
         fst = F.channel(os.path.join(images, c, "typical.status.exr"), "status")

@@ -123,16 +123,18 @@ def test_compare_on_a_synthetic_pair():
 
 
 def test_reference_uncertainty_predicts_the_sensitivity_of_dphi():
+    import jax
     import jax.numpy as jnp
 
     import scene as sc
 
+    swept = jax.jit(sc.swept_angle, static_argnums=4)  # eager Carlson loops take 16 s
     bc = sc.critical_impact(1.0)
     for r_obs, rel in ((4.0, 1e-8), (4.0, 1e-12), (10.0, 1e-10)):
         b = jnp.asarray(bc * (1 + rel))
         args = (jnp.asarray(1 / r_obs), jnp.asarray(1 / 50.0))
-        _, d0 = sc.swept_angle(*args, b, jnp.asarray(False), 1.0)
-        _, d1 = sc.swept_angle(*args, b * (1 + _metrics.REFERENCE_B_RTOL), jnp.asarray(False), 1.0)
+        _, d0 = swept(*args, b, jnp.asarray(False), 1.0)
+        _, d1 = swept(*args, b * (1 + _metrics.REFERENCE_B_RTOL), jnp.asarray(False), 1.0)
         measured = abs(float(d1 - d0))
         predicted = float(_metrics.reference_uncertainty(float(d0)))
         # dphi = -ln|b/b_c - 1| + c with c in [1.6, 2.4] over the geometries of

@@ -16,17 +16,9 @@ SIZE = "16x9"  # the harness tests' size: compiled programs are shared
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     data = str(tmp_path_factory.mktemp("data"))
-    configs = []
-    for c in (
-        "thesis",
-        "thesis-linear",
-        "thesis-f16",
-        "thesis-f64",
-        "sigma",
-        "sigma-f16",
-        "sigma-f64",
-    ):
-        configs += ["--config", c]
+    from reports._build import REPORT_CONFIGS
+
+    configs = [a for c in REPORT_CONFIGS for a in ("--config", c)]
     runs = [
         ["compare", "--images", "--size", SIZE, *configs, "--out", f"{data}/compare"],
         [
@@ -171,3 +163,15 @@ def test_missing_results_are_a_clear_error(tmp_path, capsys):
     assert main(["--data", str(tmp_path), "--out-root", str(tmp_path / "o")]) == 2
     assert "missing harness result" in capsys.readouterr().err
     assert main(["--run", "../x", "--data", str(tmp_path)]) == 2
+
+
+def test_make_report_runs_the_configurations_the_report_draws():
+    import re
+
+    from reports._build import REPORT_CONFIGS
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    with open(os.path.join(root, "Makefile")) as f:
+        text = f.read()
+    block = text.split("REPORT_CONFIGS :=", 1)[1].split("\nreport:", 1)[0]
+    assert tuple(re.findall(r"--config (\S+)", block)) == REPORT_CONFIGS
