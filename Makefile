@@ -9,7 +9,7 @@ export PYTHONHASHSEED := 0
 SCENE ?=
 OUT ?= reports/out/demo
 
-.PHONY: install demo test test-all bench regress report lint format clean
+.PHONY: install demo test test-all bench regress report stress lint format clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -26,6 +26,12 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow and not gpu" -q
 	$(BIN)/python -m benchmarks regress --no-progress
+
+# Property-based fuzzing of both renderers at 10,000 examples per property (CI runs 12);
+# hypothesis prints the examples tried per test.
+stress: $(STAMP)
+	HYPOTHESIS_PROFILE=stress $(BIN)/python -m pytest tests/test_fuzz.py -q \
+		--hypothesis-show-statistics -p no:cacheprovider
 
 regress: $(STAMP)
 	$(BIN)/python -m benchmarks regress
