@@ -120,13 +120,6 @@ def config_dict(cfg) -> dict:
     return dataclasses.asdict(cfg)
 
 
-def resolve_fast(name_or_cfg):
-    """(name, FastConfig) from a configuration name or a FastConfig."""
-    if isinstance(name_or_cfg, fastpath.FastConfig):
-        return "custom", name_or_cfg
-    return name_or_cfg, fastpath._config.resolve(name_or_cfg)
-
-
 _ref_mem: dict = {}
 
 
