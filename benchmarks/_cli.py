@@ -117,6 +117,11 @@ def cmd_scenes(args):
     return 0
 
 
+def file_stem(frame_name: str) -> str:
+    """A frame's name as a file stem: "fall-crossing[4]" -> "fall-crossing-4"."""
+    return frame_name.replace("[", "-").replace("]", "")
+
+
 def cmd_render(args):
     import numpy as np
 
@@ -137,7 +142,7 @@ def cmd_render(args):
             label, cfg = next(iter(cfgs.items()))
             res, refused = hz.fast_result(s, cfg)
         dt = time.perf_counter() - t0
-        d = os.path.join(args.out, s.name.replace("[", "-").replace("]", ""))
+        d = os.path.join(args.out, file_stem(s.name))
         info = {
             "scene": e.name,
             "frame": s.name,
@@ -194,7 +199,7 @@ def compare_frame(store, s, hsh, name, cfg, band, cache, maps_dir=None, images_d
         "config": hz.config_dict(cfg),
         "band": band,
     }
-    fn = s.name.replace("[", "-").replace("]", "")
+    fn = file_stem(s.name)
     got = store.get(f"{name}-{s.name}", key)
     want = images_dir and not os.path.isfile(os.path.join(images_dir, "reference", f"{fn}.exr"))
     if got is not None and not want:

@@ -89,11 +89,9 @@ def table(tables_dir, stem, header, rows, caption):
 
 
 def _write(path, text):
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
+    from benchmarks._harness import _atomic_bytes  # the harness's atomic writer
+
+    _atomic_bytes(path, text.encode())
 
 
 def _data(data_dir, stem, obj):

@@ -71,7 +71,7 @@ def test_every_figure_and_table_is_produced(report):
     ]
     for name in cat.names():
         e = cat.load(name)
-        stems += [f"fig3_{f.name.replace('[', '-').replace(']', '')}" for f in e.frames]
+        stems += [f"fig3_{_cli.file_stem(f.name)}" for f in e.frames]
     for stem in stems:
         for ext in ("pdf", "png"):
             p = os.path.join(figs, f"{stem}.{ext}")
