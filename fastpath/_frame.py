@@ -28,7 +28,7 @@ import scene as sc
 from scene import Status
 
 from ._config import FastConfig, resolve
-from ._render import make_table, sigma_landing, sigma_rays
+from ._render import check_precision, make_table, sigma_landing, sigma_rays
 from ._sigma import SigmaTable
 
 
@@ -97,8 +97,7 @@ def _tile_rows(height, target=60):
 
 def _shade_rows(table: SigmaTable, obs, camera, tex: PackedTexture, rows, cfg, radial):
     dt = jnp.dtype(cfg.dtype)
-    sigma, kh, e_pos, r_hat = sigma_rays(obs, camera, dt, rows, radial)
-    status, _, L = sigma_landing(table, sigma, kh, e_pos, r_hat, cfg.interp)
+    status, _, L = sigma_landing(table, *sigma_rays(obs, camera, dt, rows, radial), cfg.interp)
     ok = status == Status.SPHERE
     L = [c.astype(jnp.float32) for c in L]
     lon = atan2_poly(L[1], L[0])
@@ -149,6 +148,7 @@ def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture
         )
     if table is None:
         table = make_table(float(scene.observer.r), float(scene.r_sphere), float(scene.R), cfg)
+    check_precision(table, cfg, scene.observer)
     if texture is None:
         texture = pack_texture(scene.sky.texture)
     return _frame(table, scene.observer, scene.camera, texture, cfg, scene.observer.radial)

@@ -125,8 +125,8 @@ def _psi_coordinate(table: Table, obs, camera, cfg: FastConfig):
 
 @ft.partial(jax.jit, static_argnames=("cfg", "radial"))
 def _sigma_coordinate(table: SigmaTable, obs, camera, cfg: FastConfig, radial: bool):
-    sigma, _, _, _ = sigma_rays(obs, camera, jnp.dtype(cfg.dtype), radial=radial)
-    return sigma_coordinate(sigma, table)
+    sigma, omega, _, _, _ = sigma_rays(obs, camera, jnp.dtype(cfg.dtype), radial=radial)
+    return sigma_coordinate(sigma, table, omega)
 
 
 def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
@@ -142,6 +142,7 @@ def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
         _check_observer(obs)
     if table is None:
         table = make_table(float(obs.r), float(scene.r_sphere), float(scene.R), cfg)
+    check_precision(table, cfg, obs)
     if cfg.table == "psi":
         return _psi_coordinate(table, obs, scene.camera, cfg)
     return _sigma_coordinate(table, obs, scene.camera, cfg, obs.radial)
@@ -182,73 +183,88 @@ def _energy_row(obs):
 
 def pixel_momenta(obs, camera, dt, rows=None, radial=None):
     """Per pixel, from the observer's own tetrad (the reference's camera model): the spatial
-    Kerr-Schild components k (3 arrays, (height, width)) of n K, where K = d - u is the
-    backward tangent of the unit viewing direction d and n = |(x, y, 1)| its NDC length, and
-    n E (E = g(K, d/dt), the photon's energy). Linear in the NDC (x, y, 1, n) with per-frame
-    coefficients, so nothing here needs trig or a normalised direction. Also returns r_hat.
+    Kerr-Schild components of n K, where K = d - u is the backward tangent of the unit viewing
+    direction d and n = |(x, y, 1)| its NDC length, in the local basis (r_hat, theta_hat,
+    phi_hat): k = [k_r, k_theta, k_phi] (3 arrays, (height, width)); and n E (E = g(K, d/dt),
+    the photon's energy). Linear in the NDC (x, y, 1, n) with per-frame coefficients, so
+    nothing here needs trig or a normalised direction; and the local basis makes k_perp =
+    (k_theta, k_phi) free of cancellation where it is tiny against |k| (far observers looking
+    at the hole: docs/physics.md §11). Also returns the basis (r_hat, theta_hat, phi_hat) as
+    dt vectors.
     rows: optional NDC y values of a block of rows (a tile) instead of the whole image.
     radial: static, as in `scene.tetrad` (decide it on the host: `observer.radial`)."""
     frame = sc.tetrad(obs, radial)
     rot = sc.camera_rotation(camera)
     C = rot.T @ frame[1:4]  # rows: coefficients of x, y and 1
     u = frame[0]
-    g_t, r_hat = _energy_row(obs)
+    g_t, _ = _energy_row(obs)
+    basis = jnp.stack(sc.unit_vectors(obs.theta, obs.phi))  # rows r_hat, theta_hat, phi_hat
     ce = C @ g_t
     ue = g_t @ u
+    Cl = C[:, 1:4] @ basis.T  # (3 NDC terms, 3 local components), float64 per frame
+    ul = basis @ u[1:4]
     x1, y1 = sc.ndc_axes(camera, jnp.float32 if dt == jnp.float16 else dt)
     y1 = y1 if rows is None else rows
     X, Y = x1.astype(dt)[None, :], y1.astype(dt)[:, None]
-    C, u, ce, ue = C.astype(dt), u.astype(dt), ce.astype(dt), ue.astype(dt)
-    n = jnp.sqrt(X * X + Y * Y + 1.0)
-    k = [X * C[0, j] + Y * C[1, j] + C[2, j] - n * u[j] for j in (1, 2, 3)]
-    e = X * ce[0] + Y * ce[1] + ce[2] - n * ue
-    return k, e, r_hat.astype(dt)
+    # -n u + C_1 = (C_1 - u) - (n - 1) u: for fast observers C_1 and u are O(gamma) and
+    # their difference, formed here in float64, is O(1/gamma); n - 1 = (X^2 + Y^2)/(n + 1)
+    # has no cancellation either (docs/physics.md §11).
+    c1, e1 = (Cl[2] - ul).astype(dt), (ce[2] - ue).astype(dt)
+    Cl, ul, ce, ue = Cl.astype(dt), ul.astype(dt), ce.astype(dt), ue.astype(dt)
+    q = X * X + Y * Y
+    m = q / (jnp.sqrt(q + 1.0) + 1.0)
+    k = [X * Cl[0, j] + Y * Cl[1, j] + c1[j] - m * ul[j] for j in (0, 1, 2)]
+    e = X * ce[0] + Y * ce[1] + e1 - m * ue
+    return k, e, basis.astype(dt)
 
 
-def _sigma_of(k, r_hat):
-    """sigma = -k.r_hat/|k| and 1/|k| for k given as 3 component arrays."""
+def _sigma_of(k):
+    """(sigma, omega, p): sigma = -k_r/|k|, omega = |k_perp|^2/|k|^2 = 1 - sigma^2 without
+    cancellation, p = k_perp/|k| (2 arrays), for k = [k_r, k_theta, k_phi] local components."""
     inv = 1.0 / jnp.sqrt(k[0] * k[0] + k[1] * k[1] + k[2] * k[2])
-    return -(k[0] * r_hat[0] + k[1] * r_hat[1] + k[2] * r_hat[2]) * inv, inv
+    p = [k[1] * inv, k[2] * inv]
+    return -k[0] * inv, p[0] * p[0] + p[1] * p[1], p
 
 
 def sigma_rays(obs, camera, dt, rows=None, radial=None):
-    """(sigma, k_hat, E > 0, r_hat) per pixel; see `fastpath._sigma`."""
-    k, e, r_hat = pixel_momenta(obs, camera, dt, rows, radial)
-    sigma, inv = _sigma_of(k, r_hat)
-    return sigma, [kj * inv for kj in k], e > 0, r_hat
+    """(sigma, omega, p, E > 0, basis) per pixel; see `_sigma_of` and `fastpath._sigma`."""
+    k, e, basis = pixel_momenta(obs, camera, dt, rows, radial)
+    sigma, omega, p = _sigma_of(k)
+    return sigma, omega, p, e > 0, basis
 
 
-def sigma_landing(table: SigmaTable, sigma, k_hat, e_pos, r_hat, interp):
-    """Status, node coordinate x, and the landing direction's 3 components
-    (A + Q sigma) r_hat + Q k_hat (unit up to the interpolation error), read from the table.
-    Shared by `render` and the real-time shader, so both land on the same points."""
-    status = sigma_status(sigma, e_pos, table)
-    x = sigma_coordinate(sigma, table)
+def sigma_landing(table: SigmaTable, sigma, omega, p, e_pos, basis, interp):
+    """Status, node coordinate x, and the landing direction's 3 Cartesian components
+    A r_hat + Q (p_theta theta_hat + p_phi phi_hat) (unit up to the interpolation error),
+    read from the table. Shared by `render` and the real-time shader, so both land on the
+    same points."""
+    status = sigma_status(sigma, e_pos, table, omega)
+    x = sigma_coordinate(sigma, table, omega)
     A = interpolate(table.A, x, interp)
     Q = interpolate(table.Q, x, interp)
-    a = A + Q * sigma
-    return status, x, [a * r_hat[j] + Q * k_hat[j] for j in range(3)]
+    q1, q2 = Q * p[0], Q * p[1]
+    return status, x, [A * basis[0, j] + q1 * basis[1, j] + q2 * basis[2, j] for j in range(3)]
 
 
-def _exact_fates(k, e, r_hat, obs, r_sphere):
-    """Per-ray (status, dphi, k_perp, |k_perp|) by the elliptic solution from the momenta:
-    b = r |k_perp| / |E|, outward <=> k_r >= 0, E <= 0 inside the horizon: OTHER_UNIVERSE."""
-    kr = k[0] * r_hat[0] + k[1] * r_hat[1] + k[2] * r_hat[2]
-    kp = [k[j] - kr * r_hat[j] for j in range(3)]
-    kpn = jnp.sqrt(kp[0] ** 2 + kp[1] ** 2 + kp[2] ** 2)
+def _exact_fates(k, e, basis, obs, r_sphere):
+    """Per-ray (status, dphi, t_hat) by the elliptic solution from the local momenta
+    k = [k_r, k_theta, k_phi]: b = r |k_perp| / |E|, outward <=> k_r >= 0, E <= 0 inside the
+    horizon: OTHER_UNIVERSE; t_hat = k_perp/|k_perp| in Cartesian components (3 arrays)."""
+    kpn = jnp.sqrt(k[1] * k[1] + k[2] * k[2])
     b = obs.r * kpn / jnp.abs(e)
     b = jnp.where(jnp.isfinite(b), b, 1e300)
     u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
-    status, dphi = sc.swept_angle(1.0 / obs.r, u_s, b, kr >= 0, obs.R)
+    status, dphi = sc.swept_angle(1.0 / obs.r, u_s, b, k[0] >= 0, obs.R)
     status = jnp.where((obs.r < obs.R) & (e <= 0), int(Status.OTHER_UNIVERSE), status)
-    return status.astype(jnp.int32), dphi, kp, kpn
+    safe = jnp.where(kpn > 0, kpn, 1.0)
+    t_hat = [(k[1] * basis[1, j] + k[2] * basis[2, j]) / safe for j in range(3)]
+    return status.astype(jnp.int32), dphi, t_hat
 
 
 @ft.partial(jax.jit, static_argnames=("cfg", "radial"))
 def _shade_sigma(table: SigmaTable, obs, camera, texture, cfg: FastConfig, radial: bool):
     dt = jnp.dtype(cfg.dtype)
-    sigma, kh, e_pos, r_hat = sigma_rays(obs, camera, dt, radial=radial)
-    status, x, L = sigma_landing(table, sigma, kh, e_pos, r_hat, cfg.interp)
+    status, x, L = sigma_landing(table, *sigma_rays(obs, camera, dt, radial=radial), cfg.interp)
     dphi = interpolate(table.dphi, x, cfg.interp)
     landing = jnp.stack(L, axis=-1)
     landing = landing / jnp.linalg.norm(landing, axis=-1, keepdims=True)
@@ -263,11 +279,10 @@ def _shade_sigma(table: SigmaTable, obs, camera, texture, cfg: FastConfig, radia
 def _shade_exact(obs, camera, texture, r_sphere, cfg: FastConfig, radial: bool):
     """The per-pixel analytic variant: b and the ray plane from the same momenta, the swept
     angle from Carlson's R_F (float64), the landing point by cos/sin."""
-    k, e, r_hat = pixel_momenta(obs, camera, jnp.float64, radial=radial)
-    status, dphi, kp, kpn = _exact_fates(k, e, r_hat, obs, r_sphere)
-    safe = jnp.where(kpn > 0, kpn, 1.0)
+    k, e, basis = pixel_momenta(obs, camera, jnp.float64, radial=radial)
+    status, dphi, t_hat = _exact_fates(k, e, basis, obs, r_sphere)
     landing = jnp.stack(
-        [jnp.cos(dphi) * r_hat[j] + jnp.sin(dphi) * kp[j] / safe for j in range(3)], axis=-1
+        [jnp.cos(dphi) * basis[0, j] + jnp.sin(dphi) * t_hat[j] for j in range(3)], axis=-1
     )
     ok = (status == Status.SPHERE)[..., None]
     landing = jnp.where(ok, landing, 0.0)
@@ -278,6 +293,34 @@ def _shade_exact(obs, camera, texture, r_sphere, cfg: FastConfig, radial: bool):
         colour.astype(jnp.float32),
         jnp.where(ok[..., 0], dphi, 0.0),
     )
+
+
+def check_precision(table, cfg: FastConfig, observer):
+    """Where float16 cannot give a sigma table's statuses, refuse with a ValueError naming
+    the values and the rule (docs/physics.md §11):
+    - omega* (the critical ray's sin^2 psi~, about 27 R^2 / 4 r_obs^2 far away) must be a
+      normal float16 (>= 6.1e-5, r_obs below about 330 R); below, float16 has fewer than 11
+      significant bits and then none;
+    - the observer's 4-velocity in Kerr-Schild components must stay below 32: the per-pixel
+      momenta cancel terms of size |u| down to results of size 1/|u|, a relative rounding of
+      eps |u|^2, which reaches 1 at |u| = 32 in float16 (eps = 9.8e-4)."""
+    if cfg.table != "sigma" or cfg.dtype != "float16":
+        return
+    om_c, tiny = float(table.om_c), float(np.finfo(np.float16).tiny)
+    if om_c < tiny:
+        raise ValueError(
+            f"dtype float16 cannot resolve the shadow seen from r_obs = {float(table.r_obs):g}: "
+            f"its critical omega* = sin^2(psi~_c) = {om_c:.3g} is below float16's smallest "
+            f"normal number {tiny:.3g} (r_obs must be below about 330 R); use float32 or "
+            "float64."
+        )
+    u = float(np.max(np.abs(np.asarray(sc.tetrad(observer)[0]))))
+    if u > 32.0:
+        raise ValueError(
+            f"dtype float16 cannot represent the pixel momenta of an observer whose "
+            f"Kerr-Schild 4-velocity reaches {u:.3g}: it must stay <= 32 (float16 rounding "
+            "times |u|^2 below 1); use float32 or float64."
+        )
 
 
 def make_table(r_obs, r_sphere, R, config="thesis"):
@@ -304,6 +347,7 @@ def render(
         _check_observer(obs)
     if table is None:
         table = make_table(float(obs.r), float(scene.r_sphere), float(scene.R), cfg)
+    check_precision(table, cfg, obs)
     if cfg.table == "psi":
         status, landing, colour, dphi = _shade(table, obs, cam, scene.sky.texture, cfg)
     elif cfg.table == "sigma":
@@ -331,6 +375,8 @@ def _deflection_momenta(o, d, r_sphere, cfg: FastConfig):
     """(status, dphi) of unit rest-space directions d (n, 3) for the sigma and exact
     configurations: the same momenta as `pixel_momenta`, for given directions."""
     table = None if cfg.table == "exact" else make_table(float(o.r), r_sphere, float(o.R), cfg)
+    if table is not None:
+        check_precision(table, cfg, o)
     return _deflection_rays(o, d, jnp.asarray(r_sphere), table, cfg)
 
 
@@ -338,15 +384,18 @@ def _deflection_momenta(o, d, r_sphere, cfg: FastConfig):
 def _deflection_rays(o, d, r_sphere, table, cfg: FastConfig):
     frame = sc.tetrad(o)
     K = d @ frame[1:4] - frame[0]
-    k = [K[:, 1], K[:, 2], K[:, 3]]
-    g_t, r_hat = _energy_row(o)
+    basis = jnp.stack(sc.unit_vectors(o.theta, o.phi))
+    kl = K[:, 1:4] @ basis.T
+    k = [kl[:, 0], kl[:, 1], kl[:, 2]]
+    g_t, _ = _energy_row(o)
     e = K @ g_t
     if cfg.table == "exact":
-        st_, dp, _, _ = _exact_fates(k, e, r_hat, o, r_sphere)
+        st_, dp, _ = _exact_fates(k, e, basis, o, r_sphere)
         return st_, jnp.where(st_ == Status.SPHERE, dp, 0.0)
-    sigma = _sigma_of(k, r_hat)[0].astype(jnp.dtype(cfg.dtype))
-    st_ = sigma_status(sigma, e > 0, table)
-    dp = interpolate(table.dphi, sigma_coordinate(sigma, table), cfg.interp)
+    dt = jnp.dtype(cfg.dtype)
+    sigma, omega, _ = _sigma_of([c.astype(dt) for c in k])
+    st_ = sigma_status(sigma, e > 0, table, omega)
+    dp = interpolate(table.dphi, sigma_coordinate(sigma, table, omega), cfg.interp)
     return st_, jnp.where(st_ == Status.SPHERE, dp, 0.0)
 
 

@@ -7,19 +7,26 @@ v0 = du/dphi; its orbit u(phi) (thesis 4.1) depends on (u0, v0) alone. Define ps
 by cot psi~ = v0 / u0 and sigma = cos psi~. From the backward tangent K = d - u built with the
 observer's own tetrad (Kerr-Schild Cartesian, regular at r = R):
 
-    sigma = -(k . r_hat) / |k|,   k = spatial part of K,   1/b^2 = u0^2 (1/(1 - sigma^2) - R u0)
+    sigma = -(k . r_hat) / |k|,   k = spatial part of K,   1/b^2 = u0^2 (1/omega - R u0)
 
-(|k|^2 = k_r^2 + |k_perp|^2 and v0/u0 = -k_r/|k_perp|). The landing point is
-cos(dphi) r_hat + sin(dphi) t_hat with t_hat = k_perp/|k_perp| and |k_perp|/|k| = sin psi~, so
+with omega = 1 - sigma^2 = sin^2 psi~ = |k_perp|^2/|k|^2 (|k|^2 = k_r^2 + |k_perp|^2 and
+v0/u0 = -k_r/|k_perp|). The landing point is cos(dphi) r_hat + sin(dphi) t_hat with
+t_hat = k_perp/|k_perp| and |k_perp|/|k| = sin psi~, so
 
-    landing = (A + Q sigma) r_hat + Q k_hat,   A = cos dphi,   Q = sin dphi / sin psi~,
+    landing = A r_hat + Q k_perp/|k|,   A = cos dphi,   Q = sin dphi / sin psi~,
 
 with A and Q smooth (even in psi~, hence analytic in sigma) at the radial rays sigma = +-1:
 no arccos, no normalisation of the ray plane, no sin/cos per pixel. The status is decided
-exactly per pixel from sigma^2 against per-frame thresholds (the turning-point analysis in
+exactly per pixel from omega against per-frame thresholds (the turning-point analysis in
 terms of z = 1/b^2), so the shadow edge is where the analytic criterion puts it. Nodes are
 uniform in w = sign(s) |s|^(1/p), s = sigma - sigma*, graded toward the critical sigma*
 (b = b_c), where dphi diverges like -ln|sigma - sigma*|; node values are exact (Carlson R_F).
+
+Stable forms (far observers, docs/physics.md §11): k is taken in the local basis (r_hat,
+theta_hat, phi_hat), so k_perp carries no cancellation even when it is 1e-7 of |k|; omega
+comes from k_perp, never from 1 - sigma^2; and sigma - sigma* = (omega* - omega)/(sigma +
+sigma*) where the two have the same sign. At 1e7 R sigma* = 1 - 3e-14, which float32 (and
+nearly float64) rounds to 1, while omega* = 6.7e-14 is exact to working precision.
 G = c = 1; lengths in units of R."""
 
 import functools as ft
@@ -34,8 +41,9 @@ from scene import Status, swept_angle
 class SigmaTable(eqx.Module):
     """A (N,), Q (N,), dphi (N,) at the nodes (non-SPHERE nodes carry their nearest SPHERE
     node's values so that interpolation next to a status edge stays continuous); node_status
-    (N,); w_lo, inv_dw, s_star: the node map; q_c, q_s: thresholds on sigma^2 (z = z_c and
-    z = f(u_sphere)); r_obs, r_sphere, R: what it was built for; grading: p (static)."""
+    (N,); w_lo, inv_dw, s_star: the node map; om_c, om_s: thresholds on omega = 1 - sigma^2
+    (z = z_c and z = f(u_sphere)), om_c = omega* of the critical ray; r_obs, r_sphere, R: what
+    it was built for; grading: p (static)."""
 
     A: jnp.ndarray
     Q: jnp.ndarray
@@ -44,29 +52,43 @@ class SigmaTable(eqx.Module):
     w_lo: jnp.ndarray
     inv_dw: jnp.ndarray
     s_star: jnp.ndarray
-    q_c: jnp.ndarray
-    q_s: jnp.ndarray
+    om_c: jnp.ndarray
+    om_s: jnp.ndarray
     r_obs: jnp.ndarray
     r_sphere: jnp.ndarray
     R: jnp.ndarray
     grading: int = eqx.field(static=True, default=4)
 
 
-def inverse_impact_sq(sigma, r_obs, R):
-    """z = 1/b^2 = u0^2 (1/(1 - sigma^2) - R u0) of the backward ray with coordinate sigma
-    at r_obs (docs/physics.md §9); negative z marks sigma no photon can have (inside R)."""
+def inverse_impact_sq(sigma, r_obs, R, omega=None):
+    """z = 1/b^2 = u0^2 (1/omega - R u0), omega = 1 - sigma^2 (pass it where it is known
+    more accurately than 1 - sigma^2), of the backward ray with coordinate sigma at r_obs
+    (docs/physics.md §9); negative z marks sigma no photon can have (inside R)."""
     u0 = 1.0 / r_obs
-    return u0 * u0 * (1.0 / (1.0 - sigma * sigma) - R * u0)
+    om = 1.0 - sigma * sigma if omega is None else omega
+    return u0 * u0 * (1.0 / om - R * u0)
 
 
 def _thresholds(r_obs, u_s, R):
-    """q_c = sigma^2 where z = z_c = 4/(27 R^2); q_s = sigma^2 where z = u_s^2 (1 - R u_s)."""
+    """omega = 1 - sigma^2 where z = z_c = 4/(27 R^2) (om_c) and where z = u_s^2 (1 - R u_s)
+    (om_s): omega = 1/(z/u0^2 + R u0), with no cancellation at any r_obs."""
     u0 = 1.0 / r_obs
     zc = 4.0 / (27.0 * R * R)
-    q_c = 1.0 - 1.0 / (zc / (u0 * u0) + R * u0)
+    om_c = 1.0 / (zc / (u0 * u0) + R * u0)
     fs = u_s * u_s * (1.0 - R * u_s)
-    q_s = 1.0 - 1.0 / (fs / (u0 * u0) + R * u0)
-    return q_c, q_s
+    om_s = 1.0 / (fs / (u0 * u0) + R * u0)
+    return om_c, om_s
+
+
+def sigma_offset(sigma, omega, s_star, om_star):
+    """s = sigma - sigma*, stable: (omega* - omega)/(sigma + sigma*) where sigma and sigma*
+    have the same sign (then |sigma + sigma*| >= |sigma|) and sigma^2 > 1/2 (then omega, from
+    k_perp, is more accurate than sigma near +-1); the plain difference otherwise, where
+    sigma itself is the accurate one (using the quotient there made p90 of "sigma" 50% worse
+    on the catalogue)."""
+    same = (sigma * s_star > 0) & (omega < 0.0625)
+    den = jnp.where(same, sigma + s_star, 1.0)
+    return jnp.where(same, (om_star - omega) / den, sigma - s_star)
 
 
 def build_sigma_table(r_obs, r_sphere, R, *, table_size=4096, grading=4) -> SigmaTable:
@@ -83,16 +105,26 @@ def build_sigma_table(r_obs, r_sphere, R, *, table_size=4096, grading=4) -> Sigm
 def _build(r_obs, r_sphere, R, n: int, grading: int) -> SigmaTable:
     u0 = 1.0 / r_obs
     u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
-    q_c, q_s = _thresholds(r_obs, u_s, R)
+    om_c, om_s = _thresholds(r_obs, u_s, R)
     # The critical ray is inward (sigma > 0) from outside the photon sphere, outward inside.
-    s_star = jnp.where(r_obs > 1.5 * R, 1.0, -1.0) * jnp.sqrt(jnp.maximum(q_c, 0.0))
+    sgn = jnp.where(r_obs > 1.5 * R, 1.0, -1.0)
+    s_star = sgn * jnp.sqrt(jnp.maximum(1.0 - om_c, 0.0))
+    # 1 -+ sigma*, stable when |sigma*| is near 1 (1 - sigma*^2 = om_c).
+    one_m_star = jnp.where(s_star > 0, om_c / (1.0 + s_star), 1.0 - s_star)
+    one_p_star = jnp.where(s_star < 0, om_c / (1.0 - s_star), 1.0 + s_star)
     p = float(grading)
-    w_lo = -((s_star + 1.0) ** (1.0 / p))
-    w_hi = (1.0 - s_star) ** (1.0 / p)
+    w_lo = -(one_p_star ** (1.0 / p))
+    w_hi = one_m_star ** (1.0 / p)
     w = jnp.linspace(0.0, 1.0, n, dtype=r_obs.dtype) * (w_hi - w_lo) + w_lo
-    sigma = jnp.clip(s_star + jnp.sign(w) * jnp.abs(w) ** p, -1.0 + 1e-12, 1.0 - 1e-12)
-    one_m = 1.0 - sigma * sigma
-    z = inverse_impact_sq(sigma, r_obs, R)
+    s = jnp.sign(w) * jnp.abs(w) ** p
+    sigma = jnp.clip(s_star + s, -1.0, 1.0)
+    # omega = 1 - sigma^2 = om_c - s (2 sigma* + s) on sigma*'s side; floored away from the
+    # radial rays sigma = +-1 (b = 0), whose limits the nodes next to them carry: a relative
+    # floor of 1e-6 om_c keeps every node's b distinct and Q = sin(dphi)/sin(psi~) finite.
+    same = sigma * s_star > 0
+    om = jnp.where(same, om_c - s * (2.0 * s_star + s), 1.0 - sigma * sigma)
+    one_m = jnp.maximum(om, jnp.minimum(1e-6 * om_c, 1e-12))
+    z = inverse_impact_sq(sigma, r_obs, R, one_m)
     b = 1.0 / jnp.sqrt(jnp.maximum(z, 1e-300))
     status, dphi = swept_angle(u0, u_s, b, sigma <= 0, R)
     ok = (status == Status.SPHERE) & jnp.isfinite(dphi) & (dphi < 1e3)
@@ -114,8 +146,8 @@ def _build(r_obs, r_sphere, R, n: int, grading: int) -> SigmaTable:
         w_lo=w_lo,
         inv_dw=(n - 1) / (w_hi - w_lo),
         s_star=s_star,
-        q_c=q_c,
-        q_s=q_s,
+        om_c=om_c,
+        om_s=om_s,
         r_obs=r_obs,
         r_sphere=r_sphere,
         R=R,
@@ -123,19 +155,20 @@ def _build(r_obs, r_sphere, R, n: int, grading: int) -> SigmaTable:
     )
 
 
-def sigma_status(sigma, e_pos, tab: SigmaTable):
-    """Exact per-pixel status from sigma (and the sign of the photon's energy, which only
-    matters inside the horizon: E <= 0 there is OTHER_UNIVERSE). The turning-point analysis
-    of `capture_status` with b replaced by z = 1/b^2, which is increasing in sigma^2:
-    b > b_c <=> q < q_c; u_s <= u2 (periapsis) <=> u_s <= 2/(3R) and q >= q_s; u_s >= u3
-    (apoapsis) <=> u_s >= 2/(3R) and q >= q_s."""
+def sigma_status(sigma, e_pos, tab: SigmaTable, omega=None):
+    """Exact per-pixel status from sigma and omega = 1 - sigma^2 (computed from sigma when
+    not given), and the sign of the photon's energy, which only matters inside the horizon:
+    E <= 0 there is OTHER_UNIVERSE. The turning-point analysis of `capture_status` with b
+    replaced by z = 1/b^2, which is decreasing in omega: b > b_c <=> omega > om_c;
+    u_s <= u2 (periapsis) <=> u_s <= 2/(3R) and omega <= om_s; u_s >= u3 (apoapsis) <=>
+    u_s >= 2/(3R) and omega <= om_s."""
     dt = sigma.dtype
     R = tab.R
     u0 = 1.0 / tab.r_obs
     us = jnp.where(jnp.isfinite(tab.r_sphere), 1.0 / tab.r_sphere, 0.0)
-    q = sigma * sigma
-    real = q < tab.q_c.astype(dt)
-    beyond = q >= tab.q_s.astype(dt)
+    om = 1.0 - sigma * sigma if omega is None else omega
+    real = om > tab.om_c.astype(dt)
+    beyond = om <= tab.om_s.astype(dt)
     outward = sigma <= 0
     inner_obs = u0 > 2.0 / (3.0 * R)
     S, H, X = int(Status.SPHERE), int(Status.HOLE), int(Status.ESCAPE)
@@ -155,10 +188,14 @@ def sigma_status(sigma, e_pos, tab: SigmaTable):
     return st.astype(jnp.int32)
 
 
-def sigma_coordinate(sigma, tab: SigmaTable):
-    """Fractional node coordinate x in [0, N - 1] of sigma."""
+def sigma_coordinate(sigma, tab: SigmaTable, omega=None):
+    """Fractional node coordinate x in [0, N - 1] of sigma (and omega = 1 - sigma^2 when
+    known more accurately; see `sigma_offset`)."""
     dt = sigma.dtype
-    s = sigma - tab.s_star.astype(dt)
+    if omega is None:
+        s = sigma - tab.s_star.astype(dt)
+    else:
+        s = sigma_offset(sigma, omega, tab.s_star.astype(dt), tab.om_c.astype(dt))
     a = jnp.abs(s)
     if tab.grading == 4:
         w = jnp.sqrt(jnp.sqrt(a))
