@@ -681,6 +681,12 @@ def cmd_geodesics(args):
         ) from None
     if any(not 0 < p < 180 for p in psis):
         raise ValueError(f"--psi-deg values must lie in (0, 180), got {psis}.")
+    if not (args.r_sphere > 1.0 and args.r_sphere != args.r_obs):
+        raise ValueError(
+            f"--r-sphere must be > R = 1 and differ from --r-obs, got {args.r_sphere}."
+        )
+    if not (math.isfinite(args.max_phi_pi) and 0 < args.max_phi_pi <= 100):
+        raise ValueError(f"--max-phi-pi must lie in (0, 100], got {args.max_phi_pi}.")
     u0, u_lo = 1.0 / args.r_obs, 1.0 / args.r_sphere
     fine = 400  # common grid: pi/400 (every scheme's nodes are a subset)
     rays, rows = [], []

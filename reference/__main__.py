@@ -43,8 +43,11 @@ def main(argv=None) -> int:
     try:
         s = sc.load(args.scene) if args.scene else sc.default()
         if args.width is not None or args.height is not None:
+            # `is None`, not `or`: --width 0 must reach the camera's own check, not mean "keep".
             cam = dataclasses.replace(
-                s.camera, width=args.width or s.camera.width, height=args.height or s.camera.height
+                s.camera,
+                width=s.camera.width if args.width is None else args.width,
+                height=s.camera.height if args.height is None else args.height,
             )
             s = dataclasses.replace(s, camera=cam)
         cfg = reference.ReferenceConfig(
