@@ -27,11 +27,12 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow and not gpu" -q
 	$(BIN)/python -m benchmarks regress --no-progress
 
-# Property-based fuzzing of both renderers at 10,000 examples per property (CI runs 12);
-# hypothesis prints the examples tried per test.
+# Property-based fuzzing of both renderers at 10,000 examples per property (CI runs 12),
+# and the full numerical stress grid (CI runs a subset): hypothesis prints the examples tried
+# per test, the grid what each case measured (also reports/out/stress/stress.json).
 stress: $(STAMP)
-	HYPOTHESIS_PROFILE=stress $(BIN)/python -m pytest tests/test_fuzz.py -q \
-		--hypothesis-show-statistics -p no:cacheprovider
+	HYPOTHESIS_PROFILE=stress $(BIN)/python -m pytest tests/test_fuzz.py tests/test_stress.py \
+		-q --hypothesis-show-statistics -p no:cacheprovider
 
 regress: $(STAMP)
 	$(BIN)/python -m benchmarks regress
