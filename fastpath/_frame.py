@@ -28,7 +28,7 @@ import scene as sc
 from scene import Status
 
 from ._config import FastConfig, resolve
-from ._render import check_precision, make_table, sigma_landing, sigma_rays
+from ._render import _checked_table, sigma_landing, sigma_rays
 from ._sigma import SigmaTable
 
 
@@ -146,9 +146,7 @@ def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture
             f"frame() is the real-time shader of sigma-table configurations; config "
             f"{config!r} has table={cfg.table!r}: use fastpath.render for it."
         )
-    if table is None:
-        table = make_table(float(scene.observer.r), float(scene.r_sphere), float(scene.R), cfg)
-    check_precision(table, cfg, scene.observer)
+    table = _checked_table(scene, cfg, table)
     if texture is None:
         texture = pack_texture(scene.sky.texture)
     return _frame(table, scene.observer, scene.camera, texture, cfg, scene.observer.radial)

@@ -138,11 +138,7 @@ def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
     obs = scene.observer
     if cfg.table == "exact":
         raise ValueError("config table='exact' reads no table; it has no table coordinate.")
-    if cfg.table == "psi":
-        _check_observer(obs)
-    if table is None:
-        table = make_table(float(obs.r), float(scene.r_sphere), float(scene.R), cfg)
-    check_precision(table, cfg, obs)
+    table = _checked_table(scene, cfg, table)
     if cfg.table == "psi":
         return _psi_coordinate(table, obs, scene.camera, cfg)
     return _sigma_coordinate(table, obs, scene.camera, cfg, obs.radial)
@@ -323,6 +319,18 @@ def check_precision(table, cfg: FastConfig, observer):
         )
 
 
+def _checked_table(scene: sc.Scene, cfg: FastConfig, table):
+    """The scene's checks before any per-pixel work (the psi pipeline's r = R refusal, the
+    float16 limits), and its table: the one passed in, or a new one."""
+    obs = scene.observer
+    if cfg.table == "psi":
+        _check_observer(obs)
+    if table is None:
+        table = make_table(float(obs.r), float(scene.r_sphere), float(scene.R), cfg)
+    check_precision(table, cfg, obs)
+    return table
+
+
 def make_table(r_obs, r_sphere, R, config="thesis"):
     """The table a configuration reads for (r_obs, r_sphere): a psi `Table`, a `SigmaTable`,
     or None for "exact"."""
@@ -343,11 +351,7 @@ def render(
     cfg = resolve(config)
     obs = scene.observer
     cam = scene.camera
-    if cfg.table == "psi":
-        _check_observer(obs)
-    if table is None:
-        table = make_table(float(obs.r), float(scene.r_sphere), float(scene.R), cfg)
-    check_precision(table, cfg, obs)
+    table = _checked_table(scene, cfg, table)
     if cfg.table == "psi":
         status, landing, colour, dphi = _shade(table, obs, cam, scene.sky.texture, cfg)
     elif cfg.table == "sigma":
