@@ -38,9 +38,11 @@ def main(argv=None) -> int:
 
     import reference
     import scene as sc
+    from reference import _shard
     from scene._io import provenance, status_image, write_image, write_json
 
     try:
+        _shard.initialize_from_env()  # jax.distributed when BH_COORDINATOR etc. are set
         s = sc.load(args.scene) if args.scene else sc.default()
         if args.width is not None or args.height is not None:
             # `is None`, not `or`: --width 0 must reach the camera's own check, not mean "keep".
@@ -60,6 +62,8 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     res = reference.render(s, cfg, progress=not args.no_progress)
     dt = time.perf_counter() - t0
+    if jax.process_index() != 0:  # every process holds the whole frame; one writes it
+        return 0
     write_image(os.path.join(args.out, "image.exr"), np.asarray(res.colour))
     write_image(os.path.join(args.out, "image.png"), np.asarray(res.colour))
     write_image(os.path.join(args.out, "status.png"), status_image(np.asarray(res.status)))

@@ -1,7 +1,8 @@
 """render(scene, config): one backward ray per pixel; and the per-ray `deflection` API.
 
 Rays are traced in fixed-size chunks by one compiled, vmapped program (a Python loop over
-chunks gives bounded memory, a progress bar and a uniform compile). Under vmap a chunk costs
+chunks gives bounded memory, a progress bar and a uniform compile); each chunk is split over
+the local devices and the chunks over the processes (`reference._shard`). Under vmap a chunk costs
 as much as its slowest ray, so ODE formulations sort rays by |b - b_c| first: the slow
 near-critical rays share chunks. G = c = 1; lengths in units of R."""
 
@@ -15,6 +16,7 @@ import numpy as np
 import scene as sc
 from scene import RenderResult, Status
 
+from . import _shard
 from ._config import ReferenceConfig
 from ._initial import photon
 from ._precision import require_x64
@@ -23,6 +25,8 @@ from ._trace import Ray, trace_ray
 
 @ft.partial(jax.jit, static_argnames=("cfg",))
 def _trace_chunk(frame, x, dirs, R, r_sphere, cfg):
+    """One chunk of rays; called on `_shard.place`d arguments it runs split over the local
+    devices."""
     return jax.vmap(lambda d: trace_ray(frame, x, d, R, r_sphere, cfg))(dirs)
 
 
@@ -37,15 +41,23 @@ def _impacts(frame, x, dirs, R):
 
 
 def _chunked(fn, n, chunk, progress, desc):
-    """Run fn(start, stop) -> Ray over [0, n) in padded chunks; concatenate."""
-    parts = []
-    starts = range(0, n, chunk)
+    """Run fn(start, stop) -> Ray over [0, n) in padded chunks; concatenate. With several
+    processes (`jax.distributed`), each traces every P-th chunk and the chunks are then
+    exchanged (`reference._shard`); one process traces them all."""
+    n_chunks = math.ceil(n / chunk)
+    mine = _shard.my_chunks(n_chunks)
+    it = mine
     if progress:
         from tqdm.auto import tqdm
 
-        starts = tqdm(starts, desc=desc, unit="chunk", total=math.ceil(n / chunk))
-    for s in starts:
-        parts.append(jax.device_get(fn(s, min(s + chunk, n))))
+        it = tqdm(mine, desc=desc, unit="chunk", total=len(mine))
+    parts = {i: jax.device_get(fn(i * chunk, min((i + 1) * chunk, n))) for i in it}
+    if _shard.processes()[1] > 1:
+        template = jax.device_get(jax.eval_shape(lambda: fn(0, min(chunk, n))))
+        template = jax.tree.map(lambda a: np.zeros(a.shape, a.dtype), template)
+        parts = _shard.gather_chunks(parts, n_chunks, template)
+    else:
+        parts = [parts[i] for i in range(n_chunks)]
     return jax.tree.map(lambda *a: np.concatenate(a)[:n], *parts)
 
 
@@ -56,7 +68,7 @@ def trace_directions(
     require_x64()
     dirs = jnp.asarray(dirs, jnp.float64)
     n = dirs.shape[0]
-    chunk = min(config.chunk, max(n, 1))
+    chunk = _shard.chunk_multiple(min(config.chunk, max(n, 1)))
     order = None
     if config.formulation != "elliptic" and n > chunk:
         b = np.asarray(_impacts(frame, x, dirs, R))
@@ -67,7 +79,8 @@ def trace_directions(
     dirs_p = jnp.concatenate([dirs, jnp.broadcast_to(dirs[:1], (pad, 3))]) if pad else dirs
 
     def fn(s, e):
-        return _trace_chunk(frame, x, dirs_p[s : s + chunk], R, r_sphere, config)
+        (fr, xx, rr, rs), (d,) = _shard.place([frame, x, R, r_sphere], [dirs_p[s : s + chunk]])
+        return _trace_chunk(fr, xx, d, rr, rs, config)
 
     ray = _chunked(fn, n, chunk, progress, desc)
     if order is not None:
@@ -208,7 +221,7 @@ def deflection(
     xs = np.stack([ro, zeros, zeros], axis=-1)
     dirs = np.stack([np.sin(a), zeros, np.cos(a)], axis=-1)  # right = +phi-hat, forward = centre
     n = a.size
-    chunk = min(cfg.chunk, n)
+    chunk = _shard.chunk_multiple(min(cfg.chunk, n))
     pad = (-n) % chunk
 
     def padded(v):
@@ -218,9 +231,10 @@ def deflection(
     F, X, D, S = padded(frames), padded(xs), padded(dirs), padded(rs)
 
     def fn(s, e):
-        return _trace_chunk_frames(
-            F[s : s + chunk], X[s : s + chunk], D[s : s + chunk], R, S[s : s + chunk], cfg
+        (rr,), (f, xx, d, rs) = _shard.place(
+            [jnp.asarray(R)], [a[s : s + chunk] for a in (F, X, D, S)]
         )
+        return _trace_chunk_frames(f, xx, d, rr, rs, cfg)
 
     ray = _chunked(fn, n, chunk, False, "deflection")
     return ray.status.reshape(shape), ray.dphi.reshape(shape)
