@@ -6,6 +6,7 @@ under <out>/results/ and reused by a rerun (resume; --fresh recomputes). Ctrl-C 
 is finished. Exit codes: 0 done, 1 regression found, 2 bad input, 130 interrupted."""
 
 import argparse
+import contextlib
 import dataclasses
 import math
 import os
@@ -363,14 +364,65 @@ SWEEP_FACTORS = (
 )
 
 
-def cmd_sweep(args):
-    import numpy as np
+def _sweep_key(hsh, cfg, args) -> dict:
+    from . import _harness as hz
 
+    return {
+        "cmd": "sweep",
+        "scene_hash": hsh,
+        "config": hz.config_dict(cfg),
+        "repeats": args.repeats,
+        "timing_size": args.timing_size,
+    }
+
+
+def _sweep_point(store, key, point, s, s_t, hsh, args) -> dict:
+    """One sweep point measured (timing and errors against the reference) and stored."""
     import reference
 
     from . import _harness as hz
     from . import _metrics as metrics
     from ._timing import time_calls, time_frame
+
+    label, fam, factor, value, cfg = point
+    truth = hz.reference_result(s, hsh, cache_dir=os.path.join(args.out, "reference-cache"))
+    if fam == "reference":
+        t = time_calls(lambda cfg=cfg: reference.render(s, cfg), max(1, args.repeats // 2))
+        res = t["result"]
+        timing = {
+            "frame_ms": 1e3 * t["warm_median_s"],
+            "first_call_s": t["first_call_s"],
+            "size": [s.camera.width, s.camera.height],
+        }
+    else:
+        reps = 1 if cfg.table == "exact" else args.repeats  # 23 s a 1080p frame
+        timing = time_frame(s_t, cfg, reps)
+        timing["size"] = [s_t.camera.width, s_t.camera.height]
+        res, _ = hz.fast_result(s, cfg)
+    summary, _ = metrics.compare(truth, res, band=args.band)
+    return store.put(
+        f"sweep-{label}",
+        key,
+        {
+            "label": label,
+            "family": fam,
+            "factor": factor,
+            "value": value,
+            "config": hz.config_dict(cfg),
+            "timing": timing,
+            "summary": summary,
+        },
+    )
+
+
+def cmd_sweep(args):
+    import jax
+    import numpy as np
+
+    from reference import _shard
+
+    from . import _harness as hz
+    from . import _metrics as metrics
 
     factors = args.factors.split(",") if args.factors else list(SWEEP_FACTORS)
     bad = [f for f in factors if f not in SWEEP_FACTORS]
@@ -385,48 +437,25 @@ def cmd_sweep(args):
         (te,) = _entries([args.scene], args.timing_size)
         s_t = te.frames[0]
     store = hz.Store(args.out, fresh=args.fresh)
-    cache = os.path.join(args.out, "reference-cache")
     points = sweep_points(factors)
+    # Over processes (jax.distributed): point i is computed by process i mod P, each render
+    # kept in its process; the units meet in the store (a shared folder), and process 0
+    # writes the outputs once every process has passed the barrier.
+    me, n_proc = jax.process_index(), jax.process_count()
+    mine = [p for i, p in enumerate(points) if i % n_proc == me]
     results = []
-    for label, fam, factor, value, cfg in _progress(points, args.progress, "sweep", len(points)):
-        key = {
-            "cmd": "sweep",
-            "scene_hash": hsh,
-            "config": hz.config_dict(cfg),
-            "repeats": args.repeats,
-            "timing_size": args.timing_size,
-        }
+    for label, fam, factor, value, cfg in _progress(mine, args.progress, "sweep", len(mine)):
+        key = _sweep_key(hsh, cfg, args)
         got = store.get(f"sweep-{label}", key)
         if got is None:
-            truth = hz.reference_result(s, hsh, cache_dir=cache)
-            if fam == "reference":
-                t = time_calls(lambda cfg=cfg: reference.render(s, cfg), max(1, args.repeats // 2))
-                res = t["result"]
-                timing = {
-                    "frame_ms": 1e3 * t["warm_median_s"],
-                    "first_call_s": t["first_call_s"],
-                    "size": [s.camera.width, s.camera.height],
-                }
-            else:
-                reps = 1 if cfg.table == "exact" else args.repeats  # 23 s a 1080p frame
-                timing = time_frame(s_t, cfg, reps)
-                timing["size"] = [s_t.camera.width, s_t.camera.height]
-                res, _ = hz.fast_result(s, cfg)
-            summary, _ = metrics.compare(truth, res, band=args.band)
-            got = store.put(
-                f"sweep-{label}",
-                key,
-                {
-                    "label": label,
-                    "family": fam,
-                    "factor": factor,
-                    "value": value,
-                    "config": hz.config_dict(cfg),
-                    "timing": timing,
-                    "summary": summary,
-                },
-            )
+            with _shard.process_local() if n_proc > 1 else contextlib.nullcontext():
+                got = _sweep_point(store, key, (label, fam, factor, value, cfg), s, s_t, hsh, args)
         results.append(got)
+    if n_proc > 1:
+        _shard.barrier("sweep")
+        results = [store.get(f"sweep-{p[0]}", _sweep_key(hsh, p[4], args)) for p in points]
+        if me != 0:
+            return 0
     # Fronts only among points timed at the same size (with --timing-size the reference's
     # points are timed at --size, so their times are not comparable and stay off the front).
     size_t = [s_t.camera.width, s_t.camera.height]
@@ -916,6 +945,9 @@ def main(argv=None) -> int:
 
     jax.config.update("jax_enable_x64", True)  # program entry: before any array exists
     try:
+        from reference import _shard
+
+        _shard.initialize_from_env()  # jax.distributed when BH_COORDINATOR etc. are set
         return args.fn(args)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
