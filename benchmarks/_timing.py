@@ -9,18 +9,23 @@ import jax
 from scene._io import provenance as provenance
 from scene._io import write_json as write_json
 
+from ._memory import Peak
+
 
 def time_calls(fn, repeats: int = 3) -> dict:
-    """fn() -> result (blocked). Returns first-call seconds and warm min/median/all."""
-    t0 = time.perf_counter()
-    out = jax.block_until_ready(fn())
-    first = time.perf_counter() - t0
-    runs = []
-    for _ in range(repeats):
+    """fn() -> result (blocked). Returns first-call seconds and warm min/median/all, and the
+    peak host (and device) memory over all the calls (`benchmarks._memory`)."""
+    with Peak() as peak:
         t0 = time.perf_counter()
         out = jax.block_until_ready(fn())
-        runs.append(time.perf_counter() - t0)
+        first = time.perf_counter() - t0
+        runs = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            out = jax.block_until_ready(fn())
+            runs.append(time.perf_counter() - t0)
     return {
+        **peak.report(),
         "first_call_s": first,
         "warm_median_s": statistics.median(runs),
         "warm_min_s": min(runs),
@@ -66,4 +71,7 @@ def time_frame(s, cfg, repeats: int = 5) -> dict:
         "frame_ms": frame_ms,
         "fps": 1e3 / frame_ms,
         "repeats": repeats,
+        "host_peak_mib": max(ts["host_peak_mib"], 0.0 if tb is None else tb["host_peak_mib"]),
+        "host_peak_scope": ts["host_peak_scope"],
+        "device_peak_mib": ts["device_peak_mib"],
     }

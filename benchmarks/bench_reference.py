@@ -8,6 +8,7 @@ import argparse
 import dataclasses
 import os
 import sys
+import time
 
 import jax
 
@@ -19,6 +20,7 @@ import reference
 import scene as sc
 from reference import ReferenceConfig, Status
 
+from ._memory import Peak
 from ._timing import provenance, time_calls, write_json
 
 
@@ -29,6 +31,12 @@ def main(argv=None) -> int:
     ap.add_argument("--height", type=int, default=1080)
     ap.add_argument("--sample", type=int, default=4096, help="rays for the ODE formulations")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument(
+        "--uhd",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="also render a 3840x2160 frame in chunks and report its peak host memory",
+    )
     args = ap.parse_args(argv)
 
     s = sc.default()
@@ -58,11 +66,37 @@ def main(argv=None) -> int:
         "warm_runs_s": t["warm_runs_s"],
         "budget_s": 60.0,
         "within_budget": t["warm_median_s"] <= 60.0,
+        "host_peak_mib": t["host_peak_mib"],
+        "host_peak_scope": t["host_peak_scope"],
+        "device_peak_mib": t["device_peak_mib"],
     }
     print(
         f"frame {args.width}x{args.height} elliptic: first {t['first_call_s']:.1f} s, "
         f"warm median {t['warm_median_s']:.1f} s"
     )
+
+    # 1b. A 3840x2160 frame in chunks (issue 7: within 8 GiB of host memory), one run.
+    if args.uhd:
+        uhd = dataclasses.replace(s, camera=dataclasses.replace(s.camera, width=3840, height=2160))
+        t0 = time.perf_counter()
+        with Peak() as peak:
+            res = reference.render(uhd, cfg)
+        secs = time.perf_counter() - t0
+        rep = peak.report()
+        result["frame_3840x2160"] = {
+            "formulation": cfg.formulation,
+            "chunk": cfg.chunk,
+            "seconds_including_compile": secs,
+            **rep,
+            "host_budget_mib": 8192.0,
+            "within_host_budget": rep["host_peak_mib"] <= 8192.0,
+            "status_counts": res.counts(),
+        }
+        del res
+        print(
+            f"frame 3840x2160 elliptic in chunks of {cfg.chunk}: {secs:.0f} s, host peak "
+            f"{rep['host_peak_mib']:.0f} MiB ({rep['host_peak_scope']}; budget 8192 MiB)"
+        )
 
     # 2. Each formulation on the sample: rays/s, steps per ray, error against the elliptic.
     ell = reference.trace_directions(frame, x, sample, s.R, s.r_sphere, cfg)
