@@ -9,7 +9,7 @@ export PYTHONHASHSEED := 0
 SCENE ?=
 OUT ?= reports/out/demo
 
-.PHONY: install demo test test-all bench regress report stress lint format clean
+.PHONY: install demo test test-all bench bench-gpu regress report stress lint format clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -44,6 +44,11 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks.bench_reference --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench_fastpath --out reports/out/bench
 	$(BIN)/python -m benchmarks timing --out reports/out/bench/timing
+
+# The GPU benchmark: runs with the machine's own python (jax with CUDA, diffrax, equinox,
+# numpy, scipy), installs nothing and needs no .venv; < 5 min on one GPU.
+bench-gpu:
+	PYTHONPATH=. $(PY) -m benchmarks.bench_gpu --out reports/out/bench-gpu
 
 # Figures and tables for papers (reports/out/$(RUN)/): the harness at a reduced size, then
 # the report. REPORT_SIZE and the harness folders can be overridden.

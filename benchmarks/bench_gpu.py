@@ -1,0 +1,149 @@
+"""GPU benchmark (`make bench-gpu`, issue 7): one script that needs only what a GPU machine
+with jax, diffrax, equinox, numpy and scipy has (no OpenImageIO, no colour-science, no
+tqdm, nothing installed), finishes in under 5 minutes on one GPU, and writes
+<out>/bench_gpu.json:
+
+- fast path: ms per frame at --size (default 1920x1080) for each named configuration,
+  table rebuild included (frame_ms = table build + per-pixel work, warm medians, first
+  calls apart; the goal is <= 1 ms on an H100), with peak device memory;
+- reference: rays/s of the elliptic formulation on a full frame, and of Kerr-Schild on a
+  sample of rays;
+- accuracy of both on the same scene at --accuracy-size (default 640x360): every fast
+  configuration and Kerr-Schild (rtol 1e-10) against the elliptic reference, median / p99 /
+  max landing error (rad) and misclassified pixels.
+
+The same script runs on a CPU (smaller sizes: `--size 320x180`), so a CPU and a GPU run can be
+compared scene for scene; the JSON names the device and versions."""
+
+import argparse
+import dataclasses
+import os
+import sys
+import time
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import numpy as np
+
+import fastpath
+import reference
+import scene as sc
+from reference import Status
+
+from ._cli import _size
+from ._memory import Peak
+from ._timing import provenance, time_calls, time_frame, write_json
+
+
+def _sized(s, wh):
+    return dataclasses.replace(s, camera=dataclasses.replace(s.camera, width=wh[0], height=wh[1]))
+
+
+def _errors(ref, res) -> dict:
+    st_r, st_f = np.asarray(ref.status), np.asarray(res.status)
+    ok = (st_r == Status.SPHERE) & (st_f == Status.SPHERE)
+    a = np.asarray(ref.landing, np.float64)[ok]
+    b = np.asarray(res.landing, np.float64)[ok]
+    e = sc.angle_between(a, b)
+    e = np.where(np.isfinite(e), e, np.pi)
+    stats = (
+        {"median": None, "p99": None, "max": None}
+        if e.size == 0
+        else {
+            "median": float(np.median(e)),
+            "p99": float(np.quantile(e, 0.99)),
+            "max": float(e.max()),
+        }
+    )
+    return {"error_rad": stats, "misclassified": int(np.sum(st_r != st_f)), "pixels": st_r.size}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_gpu")
+    ap.add_argument("--out", default="reports/out/bench-gpu")
+    ap.add_argument("--size", type=_size, default=(1920, 1080), help="WIDTHxHEIGHT timed")
+    ap.add_argument("--accuracy-size", type=_size, default=(640, 360))
+    ap.add_argument("--repeats", type=int, default=10)
+    ap.add_argument("--sample", type=int, default=16384, help="Kerr-Schild rays timed")
+    args = ap.parse_args(argv)
+    t_start = time.perf_counter()
+    base = sc.default()
+    s_t, s_a = _sized(base, args.size), _sized(base, args.accuracy_size)
+    out = {
+        "provenance": provenance(),
+        "device": str(jax.devices()[0]),
+        "platform": jax.devices()[0].platform,
+        "scene": base.name,
+        "size": list(args.size),
+        "accuracy_size": list(args.accuracy_size),
+        "goal_ms": 1.0,
+        "fast": {},
+        "reference": {},
+    }
+
+    ref = reference.render(s_a)  # elliptic: the accuracy truth
+    for name, cfg in fastpath.configurations().items():
+        reps = 2 if cfg.table == "exact" else args.repeats
+        t = time_frame(s_t, cfg, reps)
+        row = {k: t[k] for k in ("table_build_ms", "shade_ms", "frame_ms", "per_pixel")}
+        row.update(
+            table_first_call_s=t["table_first_call_s"],
+            shade_first_call_s=t["shade_first_call_s"],
+            device_peak_mib=t["device_peak_mib"],
+            host_peak_mib=t["host_peak_mib"],
+            within_goal=t["frame_ms"] <= 1.0,
+        )
+        row.update(_errors(ref, fastpath.render(s_a, cfg)))
+        out["fast"][name] = row
+        print(f"{name:18s} {row['frame_ms']:9.3f} ms/frame  p99 {row['error_rad']['p99']}")
+
+    cfg = reference.ReferenceConfig()
+    n = args.size[0] * args.size[1]
+    t = time_calls(lambda: reference.render(s_t, cfg).status, max(1, args.repeats // 5))
+    out["reference"]["elliptic"] = {
+        "rays": n,
+        "rays_per_s": n / t["warm_median_s"],
+        "first_call_s": t["first_call_s"],
+        "warm_median_s": t["warm_median_s"],
+        "device_peak_mib": t["device_peak_mib"],
+        "error": "the truth",
+    }
+    dirs = np.asarray(sc.pixel_directions(s_a.camera, np.float64)).reshape(-1, 3)
+    pick = np.random.default_rng(0).choice(dirs.shape[0], min(args.sample, dirs.shape[0]), False)
+    frame, x = sc.tetrad(s_a.observer), s_a.observer.position()
+    ks = reference.ReferenceConfig(formulation="kerr_schild", rtol=1e-10, atol=1e-10)
+    with Peak() as peak:
+        t = time_calls(
+            lambda: (
+                reference.trace_directions(frame, x, dirs[pick], s_a.R, s_a.r_sphere, ks).status
+            ),
+            1,
+        )
+    ray = reference.trace_directions(frame, x, dirs[pick], s_a.R, s_a.r_sphere, ks)
+    truth = reference.trace_directions(frame, x, dirs[pick], s_a.R, s_a.r_sphere, cfg)
+    ok = (ray.status == Status.SPHERE) & (truth.status == Status.SPHERE)
+    e = sc.angle_between(np.asarray(ray.landing)[ok], np.asarray(truth.landing)[ok])
+    out["reference"]["kerr_schild@1e-10"] = {
+        "rays": int(pick.size),
+        "rays_per_s": pick.size / t["warm_median_s"],
+        "first_call_s": t["first_call_s"],
+        "warm_median_s": t["warm_median_s"],
+        **peak.report(),
+        "error_rad_vs_elliptic": {
+            "median": float(np.median(e)),
+            "p99": float(np.quantile(e, 0.99)),
+            "max": float(e.max()),
+        },
+        "misclassified_vs_elliptic": int(np.sum(ray.status != truth.status)),
+    }
+    out["total_s"] = time.perf_counter() - t_start
+    os.makedirs(args.out, exist_ok=True)
+    write_json(os.path.join(args.out, "bench_gpu.json"), out)
+    print(f"wrote {args.out}/bench_gpu.json in {out['total_s']:.0f} s on {out['device']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

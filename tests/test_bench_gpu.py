@@ -1,0 +1,40 @@
+"""`make bench-gpu` (issue 7) must run where OpenImageIO, colour-science and tqdm are absent:
+here it runs on the CPU at a small size in a process where importing them fails, and its
+JSON is checked for every configuration and the reference's rows."""
+
+import json
+import os
+import subprocess
+import sys
+
+import fastpath
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+BLOCK = (
+    "import sys\n"
+    "for m in ('OpenImageIO', 'colour', 'tqdm'):\n"
+    "    sys.modules[m] = None  # import raises ImportError\n"
+    "from benchmarks.bench_gpu import main\n"
+    "sys.exit(main(sys.argv[1:]))\n"
+)
+
+
+def test_bench_gpu_runs_without_image_colour_or_progress_libraries(tmp_path):
+    env = {**os.environ, "JAX_ENABLE_X64": "1", "PYTHONPATH": ROOT}
+    argv = ["--out", str(tmp_path), "--size", "32x18", "--accuracy-size", "32x18"]
+    argv += ["--repeats", "1", "--sample", "64"]
+    subprocess.run([sys.executable, "-c", BLOCK, *argv], env=env, check=True, cwd=ROOT)
+    with open(tmp_path / "bench_gpu.json") as f:
+        out = json.load(f)
+    assert set(out["fast"]) == set(fastpath.configurations())
+    for name, row in out["fast"].items():
+        assert row["frame_ms"] > 0 and row["pixels"] == 32 * 18, name
+    # The per-pixel elliptic variant against the elliptic reference: the same float64
+    # formula through two camera paths, a few ulp (measured ~1e-16); 1e-10 is the suite's
+    # formulation-agreement bound.
+    assert out["fast"]["exact"]["error_rad"]["max"] <= 1e-10
+    assert out["fast"]["exact"]["misclassified"] == 0
+    assert out["reference"]["elliptic"]["rays_per_s"] > 0
+    ks = out["reference"]["kerr_schild@1e-10"]
+    assert ks["rays"] == 64 and ks["error_rad_vs_elliptic"]["max"] <= 1e-6  # rtol 1e-10 x windings
