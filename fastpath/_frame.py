@@ -12,7 +12,8 @@ instead of the float texture lookup of `scene.sample`:
   clamp row appended, so the bilinear footprint is two gathers; filtering in sRGB space with
   8-bit weights, as fixed-function GPU samplers do without sRGB decode;
 - rows processed in tiles (`lax.map`), so that each intermediate XLA materialises stays in
-  cache: on XLA CPU every 2 M-element intermediate otherwise costs 2-5 ms of memory traffic.
+  cache: on XLA CPU every 2 M-element intermediate otherwise costs 2-5 ms of memory traffic;
+- two programs, texel indices then gathers and blending (see `_frame`).
 
 Pixels off the sphere are opaque black. G = c = 1; lengths in units of R."""
 
@@ -95,24 +96,32 @@ def _tile_rows(height, target=60):
     return max(d for d in range(1, min(height, target) + 1) if height % d == 0)
 
 
-def _shade_rows(table: SigmaTable, obs, camera, tex: PackedTexture, rows, cfg, radial):
+def _texel_rows(table: SigmaTable, obs, camera, th, tw, rows, cfg, radial):
+    """Per pixel of a tile: the packed texel index k (bilinear footprint k, k+1, k+W, k+W+1)
+    and one word w = tx | ty << 9 | on_sphere << 18 (8-bit weights in 256ths, 0..256)."""
     dt = jnp.dtype(cfg.dtype)
     status, _, L = sigma_landing(table, *sigma_rays(obs, camera, dt, rows, radial), cfg.interp)
     ok = status == Status.SPHERE
     L = [c.astype(jnp.float32) for c in L]
     lon = atan2_poly(L[1], L[0])
     lat = atan2_poly(L[2], jnp.sqrt(L[0] * L[0] + L[1] * L[1]))
-    TH, TW = tex.height, tex.width
     # Texel centres as in scene._sky: column i at longitude (i + 1/2)/W 2 pi - pi.
-    fx = (lon + math.pi) * (TW / (2 * math.pi)) - 0.5
-    fy = (math.pi / 2 - lat) * (TH / math.pi) - 0.5
-    fx = jnp.where(fx < 0, fx + TW, fx)
-    x0 = jnp.minimum(jnp.floor(fx), TW - 1)
-    y0 = jnp.clip(jnp.floor(fy), 0, TH - 1)
-    tx = jnp.floor(jnp.clip(fx - x0, 0.0, 1.0) * 256.0) * (1.0 / 256.0)
-    ty = jnp.floor(jnp.clip(fy - y0, 0.0, 1.0) * 256.0) * (1.0 / 256.0)
-    k = y0.astype(jnp.int32) * TW + x0.astype(jnp.int32)
-    pa, pb = tex.texels[k], tex.texels[k + TW]
+    fx = (lon + math.pi) * (tw / (2 * math.pi)) - 0.5
+    fy = (math.pi / 2 - lat) * (th / math.pi) - 0.5
+    fx = jnp.where(fx < 0, fx + tw, fx)
+    x0 = jnp.minimum(jnp.floor(fx), tw - 1)
+    y0 = jnp.clip(jnp.floor(fy), 0, th - 1)
+    tx = jnp.floor(jnp.clip(fx - x0, 0.0, 1.0) * 256.0).astype(jnp.uint32)
+    ty = jnp.floor(jnp.clip(fy - y0, 0.0, 1.0) * 256.0).astype(jnp.uint32)
+    k = y0.astype(jnp.int32) * tw + x0.astype(jnp.int32)
+    return k, tx | (ty << 9) | (ok.astype(jnp.uint32) << 18)
+
+
+def _blend_rows(texels, tw, k, w):
+    """Two gathers (the footprint's top and bottom pairs), bilinear in sRGB8, RGBA8 out."""
+    pa, pb = texels[k], texels[k + tw]
+    tx = (w & 511).astype(jnp.float32) * (1.0 / 256.0)
+    ty = ((w >> 9) & 511).astype(jnp.float32) * (1.0 / 256.0)
     out = jnp.zeros(k.shape, jnp.uint64)
     m = np.uint64(255)
     for ch in range(3):
@@ -124,16 +133,30 @@ def _shade_rows(table: SigmaTable, obs, camera, tex: PackedTexture, rows, cfg, r
         v = (top + (bot - top) * ty + 0.5).astype(jnp.uint64)
         out = out | (v << np.uint64(8 * ch))
     alpha = np.uint64(255 << 24)
-    return jnp.where(ok, out | alpha, alpha).astype(jnp.uint32)
+    return jnp.where((w >> 18) == 1, out | alpha, alpha).astype(jnp.uint32)
 
 
-@ft.partial(jax.jit, static_argnames=("cfg", "radial"))
-def _frame(table: SigmaTable, obs, camera, tex: PackedTexture, cfg: FastConfig, radial: bool):
+@ft.partial(jax.jit, static_argnames=("th", "tw", "cfg", "radial"))
+def _texel_program(table: SigmaTable, obs, camera, th, tw, cfg: FastConfig, radial: bool):
     _, y1 = sc.ndc_axes(camera, jnp.float32 if cfg.dtype == "float16" else jnp.dtype(cfg.dtype))
-    rows = _tile_rows(camera.height)
-    blocks = y1.reshape(-1, rows)
-    out = jax.lax.map(lambda yb: _shade_rows(table, obs, camera, tex, yb, cfg, radial), blocks)
-    return out.reshape(camera.height, camera.width)
+    blocks = y1.reshape(-1, _tile_rows(camera.height))
+    return jax.lax.map(lambda yb: _texel_rows(table, obs, camera, th, tw, yb, cfg, radial), blocks)
+
+
+@ft.partial(jax.jit, static_argnames=("tw",))
+def _blend_program(texels, tw, k, w):
+    out = jax.lax.map(lambda kw: _blend_rows(texels, tw, *kw), (k, w))
+    return out.reshape(-1, k.shape[-1])
+
+
+def _frame(table: SigmaTable, obs, camera, tex: PackedTexture, cfg: FastConfig, radial: bool):
+    """Two compiled programs, per tile of rows: landing points to texel indices and weights,
+    then gathers and blending. The program boundary materialises k and w (8 bytes a pixel);
+    fused into one program, XLA CPU ran the gathers behind the whole index computation and
+    the frame took 10-30% longer (1920x1080, three alternating runs on the 2-core CPU:
+    54-64 ms split against 67-77 ms fused; the pixels are bit-identical)."""
+    k, w = _texel_program(table, obs, camera, tex.height, tex.width, cfg, radial)
+    return _blend_program(tex.texels, tex.width, k, w)
 
 
 def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture | None = None):
