@@ -77,26 +77,31 @@ def _free_port():
         return s.getsockname()[1]
 
 
-def test_two_processes_on_localhost_give_the_single_process_result(tmp_path, single):
-    """jax.distributed with 2 CPU processes (gloo collectives): chunks spread over the
-    processes and exchanged; each process ends with the whole frame."""
-    prefix = str(tmp_path / "mp")
+def _run_two_processes(args) -> list:
+    """`python *args` as processes 0 and 1 of a jax.distributed job on localhost; exit codes."""
     port = _free_port()
     procs = [
         subprocess.Popen(
-            [sys.executable, os.path.join(HERE, "scale_worker.py"), prefix],
+            [sys.executable, *args],
             env=_env(
                 BH_COORDINATOR=f"localhost:{port}", BH_NUM_PROCESSES="2", BH_PROCESS_ID=str(i)
             ),
+            cwd=ROOT,
         )
         for i in range(2)
     ]
     try:
-        codes = [p.wait(timeout=600) for p in procs]
+        return [p.wait(timeout=600) for p in procs]
     finally:
         for p in procs:
             p.kill()
-    assert codes == [0, 0]
+
+
+def test_two_processes_on_localhost_give_the_single_process_result(tmp_path, single):
+    """jax.distributed with 2 CPU processes (gloo collectives): chunks spread over the
+    processes and exchanged; each process ends with the whole frame."""
+    prefix = str(tmp_path / "mp")
+    assert _run_two_processes([os.path.join(HERE, "scale_worker.py"), prefix]) == [0, 0]
     for i in range(2):
         got = _load(prefix, i)
         assert got["devices"].tolist() == [1, 2]
@@ -113,24 +118,8 @@ def test_a_sweep_spread_over_two_processes_gives_the_single_process_points(tmp_p
     argv = ["sweep", "--size", "16x9", "--factors", "root", "--repeats", "1", "--no-progress"]
     assert _cli.main([*argv, "--out", str(tmp_path / "one")]) == 0
     capsys.readouterr()
-    port = _free_port()
     shared = str(tmp_path / "two")
-    procs = [
-        subprocess.Popen(
-            [sys.executable, "-m", "benchmarks", *argv, "--out", shared],
-            env=_env(
-                BH_COORDINATOR=f"localhost:{port}", BH_NUM_PROCESSES="2", BH_PROCESS_ID=str(i)
-            ),
-            cwd=ROOT,
-        )
-        for i in range(2)
-    ]
-    try:
-        codes = [p.wait(timeout=600) for p in procs]
-    finally:
-        for p in procs:
-            p.kill()
-    assert codes == [0, 0]
+    assert _run_two_processes(["-m", "benchmarks", *argv, "--out", shared]) == [0, 0]
     docs = []
     for d in ("one", "two"):
         with open(tmp_path / d / "sweep.json") as f:
