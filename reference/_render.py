@@ -53,8 +53,8 @@ def _chunked(fn, n, chunk, progress, desc):
         it = tqdm(mine, desc=desc, unit="chunk", total=len(mine))
     parts = {i: jax.device_get(fn(i * chunk, min((i + 1) * chunk, n))) for i in it}
     if _shard.processes()[1] > 1:
-        template = jax.device_get(jax.eval_shape(lambda: fn(0, min(chunk, n))))
-        template = jax.tree.map(lambda a: np.zeros(a.shape, a.dtype), template)
+        shapes = jax.eval_shape(lambda: fn(0, min(chunk, n)))
+        template = jax.tree.map(lambda a: np.zeros(a.shape, a.dtype), shapes)
         parts = _shard.gather_chunks(parts, n_chunks, template)
     else:
         parts = [parts[i] for i in range(n_chunks)]

@@ -9,8 +9,11 @@ over processes started with `jax.distributed`.
   exchanged with `multihost_utils.process_allgather` (CPU: JAX's gloo collectives), so every
   process ends with the whole frame. Launch: README, "Many devices, many hosts".
 
-Results do not depend on the device count: each ray's solve is the same scalar program
-whatever the batch it shares (tested with 1 and 2 virtual CPU devices, bit for bit)."""
+Results agree with one device but are not bit-identical: XLA compiles the vmapped solve
+differently per batch shape (the same happens on one device between chunk sizes 128 and
+256), so elliptic landing points move by the reference's own float64 uncertainty (measured
+1.1e-14 rad) and Kerr-Schild by ~1e-12; statuses are identical (tests/test_scale.py). Two
+processes with one device each run the same chunks and match one process bit for bit."""
 
 import contextlib
 import functools as ft

@@ -12,9 +12,10 @@ What is asserted, per case and renderer:
   of one of its status edges. Derivation: a pixel can change sides only if its omega lies
   within the working precision's rounding of a threshold; the threshold's image in the
   pixel grid then lies inside that pixel or next to it whenever omega changes across one
-  pixel by more than its rounding, which holds at every case of the grid (the narrowest
-  field, 1.2e-4 degrees at 1e7 R, still changes omega by 1e-3 of omega* per pixel, 1e4
-  float32 ulp);
+  pixel by more than its rounding, which holds at every case of the grid (the far cases
+  are the tightest: a field 8 shadow radii high over at most 18 rows gives at least 0.4
+  shadow radii per pixel, so omega changes across a pixel by a sizeable fraction of omega*,
+  against float32's relative rounding of 6e-8);
 - the reference (float64): the same rule, with MAX_STEPS allowed only in that band too;
 - the thesis's pipeline (psi table, `docs/physics.md` §11) is held to the rule only where its
   table resolves the scene (canonic observers up to 1e3 R, float32 and float64): near the
