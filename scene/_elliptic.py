@@ -12,7 +12,7 @@ G = c = 1; lengths in units of R.
 
 import jax.numpy as jnp
 
-from ._carlson import rf
+from ._carlson import rf_pair
 from ._status import Status
 
 
@@ -60,7 +60,8 @@ def _leg(y, x, rts, signs, R):
     U12 = (X[0] * X[1] * Y[2] + Y[0] * Y[1] * X[2]) / dx
     U13 = (X[0] * X[2] * Y[1] + Y[0] * Y[2] * X[1]) / dx
     U23 = (X[1] * X[2] * Y[0] + Y[1] * Y[2] * X[0]) / dx
-    val = 2.0 * jnp.real(rf(U12 * U12, U13 * U13, U23 * U23)) / jnp.sqrt(R)
+    # U12, U13 are conjugates (complex pair) or real, U23 is real: rf_pair's real form.
+    val = 2.0 * rf_pair(U12 * U12, U13 * U13, U23 * U23) / jnp.sqrt(R)
     return jnp.where(same, 0.0, val)
 
 
@@ -111,14 +112,10 @@ def swept_angle(u_obs, u_sphere, b, outward, R):
 
     rts = (u1, u2, u3)
     # Factor signs: outer legs lie in [u1, u2] where (u - u2), (u - u3) < 0; inner legs and
-    # the complex case have every factor positive.
-    signs_outer = (1.0, -1.0, -1.0)
-    signs_other = (1.0, 1.0, 1.0)
-
-    def leg(y, x):
-        return jnp.where(outer, _leg(y, x, rts, signs_outer, R), _leg(y, x, rts, signs_other, R))
-
-    dphi = leg(y1, x1) + leg(y2, x2)
+    # the complex case have every factor positive. Both legs in one call (one loop).
+    s23 = jnp.where(outer, -1.0, 1.0)
+    legs = _leg(jnp.stack([y1, y2]), jnp.stack([x1, x2]), rts, (1.0, s23, s23), R)
+    dphi = legs[0] + legs[1]
     # b -> 0 (radial rays): dphi = int b du / sqrt(1 - b^2 u^2 + R b^2 u^3)
     #                           = b |du| (1 + O(b^2 u^2)).
     small = b < 1e-6 * R

@@ -28,6 +28,27 @@ def test_rf_matches_scipy():
         np.testing.assert_allclose(ours, sps.elliprf(*args), rtol=3e-14)
 
 
+def test_rf_pair_matches_scipy():
+    """The real form for the orbit integrals' arguments: conjugate pairs (arguments anywhere
+    off the negative real axis, up to 1e-3 rad from it), real triples spread over 1e-40 ..
+    1e40, and zeros (R_F(0, y, z) is finite)."""
+    from scene._carlson import rf_pair
+
+    rng = np.random.default_rng(1)
+    n = 400
+    x = rng.uniform(1e-3, 1e3, n) * np.exp(1j * rng.uniform(-np.pi + 1e-3, np.pi - 1e-3, n))
+    z = np.concatenate([rng.uniform(0.0, 1e3, n - 1), [0.0]])
+    triples = np.exp(rng.uniform(-40, 40, (3, n)))
+    triples[0, :5] = 0.0
+    cases = [(x, np.conj(x), z + 0j), tuple(triples + 0j)]
+    for args in cases:
+        ours = np.asarray(rf_pair(*(jnp.asarray(a) for a in args)))
+        want = sps.elliprf(*(np.asarray(a) for a in args)).real
+        # As rf (30 steps of a few flops: 3e-14), plus one complex step near the negative
+        # axis: |x| + Re x loses nothing there because sqrt(x) is taken in complex form.
+        np.testing.assert_allclose(ours, want, rtol=3e-14)
+
+
 @pytest.mark.parametrize("b", [0.01, 1.0, 2.5, BC * (1 - 1e-9), BC * (1 + 1e-9), 3.0, 50.0, 1e7])
 def test_roots_solve_the_cubic(b):
     (u1, u2, u3), real = reference.roots(jnp.asarray(b), 1.0)
