@@ -809,7 +809,8 @@ def cmd_timing(args):
     hz.write_json(os.path.join(args.out, "timing.json"), out)
     hz.write_csv(os.path.join(args.out, "timing.csv"), rows)
     print(
-        f"device {prov['device']} ({prov['device_kind']}); wrote {args.out}/timing.json, timing.csv"
+        f"device {prov['device']} ({prov['device_kind']}, {prov['local_devices']} local "
+        f"device(s)); wrote {args.out}/timing.json, timing.csv"
     )
     return 0
 
@@ -928,6 +929,13 @@ def parser():
     p.add_argument("--scene", default="typical")
     common(p, "timing", size=(1920, 1080))
     p.add_argument("--repeats", type=_positive_int, default=5)
+    p.add_argument(
+        "--cpu-devices",
+        type=_positive_int,
+        default=os.cpu_count() or 1,
+        help="XLA CPU devices, one core each, over which fastpath.frame splits the rows "
+        "(default: one per core; applies when this command starts JAX)",
+    )
     p.set_defaults(fn=cmd_timing)
 
     p = sub.add_parser("regress", help="CI gate: recompute the baselines, fail on regressions")
@@ -939,8 +947,20 @@ def parser():
     return ap
 
 
+def _cpu_devices(n):
+    """Ask XLA CPU for n devices (it runs one device's program on one core; fastpath.frame
+    splits its rows over the local devices). XLA reads the flag when JAX starts, so it is
+    set only in a process that has not imported JAX yet (`python -m benchmarks timing`; not
+    a caller's process); XLA_FLAGS already naming a count wins."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    if n > 1 and "jax" not in sys.modules and "xla_force_host_platform_device_count" not in flags:
+        os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={n}".strip()
+
+
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
+    if getattr(args, "cpu_devices", None):
+        _cpu_devices(args.cpu_devices)
     import jax
 
     jax.config.update("jax_enable_x64", True)  # program entry: before any array exists

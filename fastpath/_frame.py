@@ -13,7 +13,11 @@ instead of the float texture lookup of `scene.sample`:
   8-bit weights, as fixed-function GPU samplers do without sRGB decode;
 - rows processed in tiles (`lax.map`), so that each intermediate XLA materialises stays in
   cache: on XLA CPU every 2 M-element intermediate otherwise costs 2-5 ms of memory traffic;
-- two programs, texel indices then gathers and blending (see `_frame`).
+- two programs, texel indices then gathers and blending (see `_frame`);
+- rows split over the local devices (`jax.shard_map` on `scene._devices.local_mesh`) when
+  there are several and they divide the height: on XLA CPU one device runs on one core, so
+  with XLA_FLAGS=--xla_force_host_platform_device_count=2 both cores of this machine shade
+  (bit-identical pixels, tests/test_scale.py).
 
 Pixels off the sphere are opaque black. G = c = 1; lengths in units of R."""
 
@@ -24,9 +28,12 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.sharding import NamedSharding
+from jax.sharding import PartitionSpec as P
 
 import scene as sc
 from scene import Status
+from scene._devices import AXIS, local_mesh
 
 from ._config import FastConfig, resolve
 from ._render import _checked_table, sigma_landing, sigma_rays
@@ -88,7 +95,21 @@ def pack_texture(texture) -> PackedTexture:
     u = np.concatenate([u, u[:, :1]], axis=1)
     u = np.concatenate([u, u[-1:]], axis=0)
     pair = u[:, :-1] | (u[:, 1:] << np.uint64(32))
-    return PackedTexture(texels=jnp.asarray(pair.reshape(-1)), height=t.shape[0], width=t.shape[1])
+    return PackedTexture(
+        texels=_replicated(jnp.asarray(pair.reshape(-1))), height=t.shape[0], width=t.shape[1]
+    )
+
+
+def _replicated(tree):
+    """tree copied to every local device (a no-op with one device, or when it already is)."""
+    mesh = local_mesh()
+    return tree if mesh.size == 1 else jax.device_put(tree, NamedSharding(mesh, P()))
+
+
+def _row_mesh(height):
+    """The local mesh when there are several devices and they divide the rows, else None."""
+    mesh = local_mesh()
+    return mesh if mesh.size > 1 and height % mesh.size == 0 else None
 
 
 def _tile_rows(height, target=60):
@@ -136,17 +157,35 @@ def _blend_rows(texels, tw, k, w):
     return jnp.where((w >> 18) == 1, out | alpha, alpha).astype(jnp.uint32)
 
 
-@ft.partial(jax.jit, static_argnames=("th", "tw", "cfg", "radial"))
-def _texel_program(table: SigmaTable, obs, camera, th, tw, cfg: FastConfig, radial: bool):
+def _over_rows(mesh, body, replicated, per_row):
+    """body(*replicated, *per_row) on this device's share of the leading axis of per_row
+    (jax.shard_map over mesh), or on all of it when mesh is None."""
+    if mesh is None:
+        return body(*replicated, *per_row)
+    specs = (P(),) * len(replicated) + (P(AXIS),) * len(per_row)
+    return jax.shard_map(body, mesh=mesh, in_specs=specs, out_specs=P(AXIS))(*replicated, *per_row)
+
+
+@ft.partial(jax.jit, static_argnames=("th", "tw", "cfg", "radial", "mesh"))
+def _texel_program(table: SigmaTable, obs, camera, th, tw, cfg: FastConfig, radial: bool, mesh):
     _, y1 = sc.ndc_axes(camera, jnp.float32 if cfg.dtype == "float16" else jnp.dtype(cfg.dtype))
-    blocks = y1.reshape(-1, _tile_rows(camera.height))
-    return jax.lax.map(lambda yb: _texel_rows(table, obs, camera, th, tw, yb, cfg, radial), blocks)
+    tile = _tile_rows(camera.height // (1 if mesh is None else mesh.size))
+
+    def body(table, obs, camera, y):
+        return jax.lax.map(
+            lambda yb: _texel_rows(table, obs, camera, th, tw, yb, cfg, radial),
+            y.reshape(-1, tile),
+        )
+
+    return _over_rows(mesh, body, (table, obs, camera), (y1,))
 
 
-@ft.partial(jax.jit, static_argnames=("tw",))
-def _blend_program(texels, tw, k, w):
-    out = jax.lax.map(lambda kw: _blend_rows(texels, tw, *kw), (k, w))
-    return out.reshape(-1, k.shape[-1])
+@ft.partial(jax.jit, static_argnames=("tw", "mesh"))
+def _blend_program(texels, tw, k, w, mesh):
+    def body(texels, k, w):
+        return jax.lax.map(lambda kw: _blend_rows(texels, tw, *kw), (k, w))
+
+    return _over_rows(mesh, body, (texels,), (k, w)).reshape(-1, k.shape[-1])
 
 
 def _frame(table: SigmaTable, obs, camera, tex: PackedTexture, cfg: FastConfig, radial: bool):
@@ -154,9 +193,13 @@ def _frame(table: SigmaTable, obs, camera, tex: PackedTexture, cfg: FastConfig, 
     then gathers and blending. The program boundary materialises k and w (8 bytes a pixel);
     fused into one program, XLA CPU ran the gathers behind the whole index computation and
     the frame took 10-30% longer (1920x1080, three alternating runs on the 2-core CPU:
-    54-64 ms split against 67-77 ms fused; the pixels are bit-identical)."""
-    k, w = _texel_program(table, obs, camera, tex.height, tex.width, cfg, radial)
-    return _blend_program(tex.texels, tex.width, k, w)
+    54-64 ms split against 67-77 ms fused; the pixels are bit-identical). With several
+    local devices each program runs on every device's share of the rows (`_row_mesh`)."""
+    mesh = _row_mesh(camera.height)
+    if mesh is not None:
+        table, obs, camera = _replicated((table, obs, camera))
+    k, w = _texel_program(table, obs, camera, tex.height, tex.width, cfg, radial, mesh)
+    return _blend_program(_replicated(tex.texels), tex.width, k, w, mesh)
 
 
 def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture | None = None):

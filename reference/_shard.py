@@ -16,20 +16,14 @@ differently per batch shape (the same happens on one device between chunk sizes 
 processes with one device each run the same chunks and match one process bit for bit."""
 
 import contextlib
-import functools as ft
 import os
 
 import jax
 import numpy as np
-from jax.sharding import Mesh, NamedSharding, PartitionSpec
+from jax.sharding import NamedSharding, PartitionSpec
 
-AXIS = "rays"
-
-
-@ft.cache
-def local_mesh() -> Mesh:
-    """One-axis mesh over this process's devices."""
-    return Mesh(np.asarray(jax.local_devices()), (AXIS,))
+from scene._devices import AXIS as AXIS
+from scene._devices import local_mesh as local_mesh
 
 
 def device_count() -> int:

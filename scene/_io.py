@@ -123,6 +123,7 @@ def provenance() -> dict:
         "device": str(dev),
         "device_kind": dev.device_kind,
         "platform": dev.platform,
+        "local_devices": len(jax.local_devices()),
         "cpu_count": os.cpu_count(),
         "compilation_cache": bool(jax.config.jax_compilation_cache_dir),
     }

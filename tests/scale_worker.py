@@ -1,5 +1,5 @@
 """Worker for tests/test_scale.py (not collected): renders a small scene with the reference
-(elliptic and Kerr-Schild) and per-ray deflections, in a process whose devices or
+(elliptic and Kerr-Schild), per-ray deflections and a real-time frame, in a process whose devices or
 distributed setup the test chose, and saves the results.
 
     python tests/scale_worker.py OUT.npz                 # devices from XLA_FLAGS
@@ -20,6 +20,7 @@ import dataclasses  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+import fastpath  # noqa: E402
 import reference  # noqa: E402
 import scene as sc  # noqa: E402
 
@@ -35,6 +36,8 @@ def results() -> dict:
         out[f"{form}_dphi"] = np.asarray(r.dphi)
     st, d = reference.deflection(np.linspace(0.1, 3.0, 37), 4.0, 50.0, formulation="kerr_schild")
     out["deflection_status"], out["deflection_dphi"] = np.asarray(st), np.asarray(d)
+    # The real-time shader splits rows over the local devices (height 14: 7 rows each).
+    out["frame"] = np.asarray(fastpath.frame(s, "sigma"))
     out["devices"] = np.asarray([len(jax.local_devices()), jax.process_count()])
     return out
 

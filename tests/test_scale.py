@@ -58,6 +58,9 @@ def _compare(a, b, exact_elliptic):
         assert np.all(d <= tol), (form, d.max())
     np.testing.assert_array_equal(a["deflection_status"], b["deflection_status"])
     assert np.max(np.abs(a["deflection_dphi"] - b["deflection_dphi"])) <= 1e-10
+    # fastpath.frame on each device's rows runs the same per-row program (rows are
+    # independent): bit-identical pixels.
+    np.testing.assert_array_equal(a["frame"], b["frame"])
 
 
 def test_two_virtual_devices_give_the_single_device_result(tmp_path, single):
@@ -69,6 +72,26 @@ def test_two_virtual_devices_give_the_single_device_result(tmp_path, single):
     two = _load(prefix)
     assert two["devices"].tolist() == [2, 1]  # really two devices, one process
     _compare(single, two, exact_elliptic=False)
+
+
+def test_timing_uses_one_cpu_device_per_core(tmp_path):
+    """`python -m benchmarks timing --cpu-devices 2` starts JAX with two CPU devices (one
+    core each), over which fastpath.frame splits the rows, and records the count."""
+    out = tmp_path / "t"
+    env = _env()
+    env.pop("XLA_FLAGS", None)
+    argv = ["timing", "--size", "16x8", "--config", "sigma", "--repeats", "1"]
+    subprocess.run(
+        [sys.executable, "-m", "benchmarks", *argv, "--cpu-devices", "2", "--out", str(out)],
+        env=env,
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+    )
+    with open(out / "timing.json") as f:
+        doc = json.load(f)
+    assert doc["provenance"]["local_devices"] == 2
+    assert doc["configs"]["sigma"]["frame_ms"] > 0
 
 
 def _free_port():
