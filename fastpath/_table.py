@@ -82,7 +82,10 @@ def initial_data(psi, r_obs, R, inside: bool):
     """(b, u'(0), outward, energy ok) for the canonic observer at r_obs, per psi; inside
     (static) says whether r_obs < R."""
     hr = 1.0 - R / r_obs
-    s = jnp.sin(psi)
+    # sin(pi) rounds to 1.2e-16, not 0: the radial ray psi = pi would otherwise start with
+    # u'(0) ~ 1e16 and be integrated (RK2 and Verlet then placed its crossing a whole step
+    # late: Newton's derivative u'(s) is then far from dU/ds of the low-order step).
+    s = jnp.where(psi == math.pi, 0.0, jnp.sin(psi))
     c = jnp.cos(psi)
     sq = jnp.sqrt(jnp.abs(hr))
     s_safe = jnp.where(s > 0, s, 1.0)
@@ -121,7 +124,7 @@ def _build(r_obs, r_sphere, R, cfg: FastConfig, inside: bool) -> Table:
     us = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
     status = capture_status(u0, us, b, outward, R)
     status = jnp.where(energy_ok, status, Status.OTHER_UNIVERSE).astype(jnp.int32)
-    radial = jnp.sin(psi) == 0
+    radial = (psi == 0) | (psi == math.pi)  # dphi = 0 exactly
     run = (status == Status.SPHERE) & ~radial
     dphi = _integrate(u0, jnp.where(run, v0, 0.0), us, run, R, cfg)
     maxed = run & ~jnp.isfinite(dphi)

@@ -56,6 +56,54 @@ def test_newton_crossing_is_unbiased_where_linear_is_not():
     assert abs(np.mean(np.sign(lin))) > 0.9
 
 
+@pytest.mark.parametrize("name", ["thesis", "thesis-rk2", "thesis-verlet"])
+def test_table_crossing_is_the_schemes_own_crossing(name):
+    """Every SPHERE row's dphi is where the scheme's own discrete orbit crosses u_sphere:
+    the first step k whose ends bracket u_s, then the root of U(s) = u_s for one step of
+    size s from (u_k, u'_k), here by 60 bisections (to h/2^60). What is left is the
+    table's Newton: 5 iterations with the scheme's u'(s) as derivative contract by
+    |1 - (dU/ds)/u'(s)| = O(h^2) (1e-4 measured on a near-critical RK2 row) per iteration,
+    to below 1e-15 from an initial error <= h; and rounding of the same float64 steps taken
+    in a different order (XLA may fuse them differently): ~1e-16 per step in u over at most
+    n_steps = 1200 steps, divided by |u'| >= 1e-3 at a crossing, <= 1e-10. The radial rows
+    psi = 0, pi have dphi = 0 exactly (psi = pi was integrated from sin(pi) = 1.2e-16 and
+    RK2/Verlet put it a whole step late)."""
+    import jax
+
+    from fastpath._table import _step, initial_data
+
+    cfg = fastpath.configurations()[name]
+    r_obs, r_s = 10.0, 50.0
+    t = fastpath.build_table(r_obs, r_s, 1.0, cfg)
+    psi, st, dphi = (np.asarray(a) for a in (t.psi, t.status, t.dphi))
+    assert dphi[0] == 0.0 and dphi[-1] == 0.0
+    sph = (st == Status.SPHERE) & (psi > 0) & (psi < math.pi)
+    _, v0, _, _ = initial_data(jnp.asarray(psi[sph]), r_obs, 1.0, False)
+    h, us = cfg.step, 1.0 / r_s
+
+    def body(c, _):
+        u1, v1 = _step(c[0], c[1], h, 1.0, cfg.scheme)
+        return (u1, v1), c
+
+    _, (u, v) = jax.lax.scan(body, (jnp.full_like(v0, 1.0 / r_obs), v0), None, cfg.n_steps)
+    u, v = np.asarray(u), np.asarray(v)
+    with np.errstate(over="ignore", invalid="ignore"):  # orbits run on past their crossing
+        br = ((u[:-1] - us) * (u[1:] - us) <= 0) & (u[1:] != u[:-1])
+    k = np.argmax(br, axis=0)
+    assert br.any(axis=0).all()
+    cols = np.arange(u.shape[1])
+    uk, vk = jnp.asarray(u[k, cols]), jnp.asarray(v[k, cols])
+    lo, hi = np.zeros(len(k)), np.full(len(k), h)
+    g_lo = np.asarray(_step(uk, vk, jnp.asarray(lo), 1.0, cfg.scheme)[0]) - us
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        g = np.asarray(_step(uk, vk, jnp.asarray(mid), 1.0, cfg.scheme)[0]) - us
+        left = np.sign(g) == np.sign(g_lo)
+        lo, hi = np.where(left, mid, lo), np.where(left, hi, mid)
+    want = k * h + 0.5 * (lo + hi)
+    assert np.max(np.abs(dphi[sph] - want)) <= 1e-10
+
+
 @pytest.mark.parametrize(
     "r_obs, r_sphere",
     [(4.0, 50.0), (1.2, 50.0), (0.5, 50.0), (30.0, 10.0), (1 + 1e-6, 20.0), (1 - 1e-6, 20.0)],
