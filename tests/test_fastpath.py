@@ -109,13 +109,14 @@ def test_table_crossing_is_the_schemes_own_crossing(name):
     [(4.0, 50.0), (1.2, 50.0), (0.5, 50.0), (30.0, 10.0), (1 + 1e-6, 20.0), (1 - 1e-6, 20.0)],
 )
 def test_exclusion_rules_match_the_capture_criterion(r_obs, r_sphere):
-    """Table statuses against the reference's analytic fates at the nodes; MAX_STEPS (rays
-    winding beyond max_phi, within ~e^-12pi of b_c) is the table's only allowed difference."""
+    """Table statuses against the reference's analytic fates at the nodes: identical. The
+    table's one legitimate difference, MAX_STEPS for a ray winding beyond max_phi = 12 pi,
+    needs a node within ~e^(-12 pi) = 4e-17 (relative) of b_c, which none of these radii
+    has (node spacing 1.6e-3 rad). An earlier allowance of two MAX_STEPS rows hid the
+    psi = pi row, which the table integrated from sin(pi) = 1.2e-16 and never saw cross."""
     t = fastpath.build_table(r_obs, r_sphere, 1.0, fastpath.configurations()["thesis"])
     st, _ = reference.deflection(np.asarray(t.psi), r_obs, r_sphere)
-    ts = np.asarray(t.status)
-    diff = ts != st
-    assert np.all(ts[diff] == Status.MAX_STEPS) and diff.sum() <= 2
+    np.testing.assert_array_equal(np.asarray(t.status), np.asarray(st))
 
 
 @pytest.mark.parametrize(
