@@ -11,11 +11,17 @@ import dataclasses
 import os
 import sys
 
-import jax
+from ._cli import _cpu_devices
+
+# One XLA CPU device per core, so that fastpath.frame shades on all of them (as `benchmarks
+# timing` does); XLA_FLAGS=--xla_force_host_platform_device_count=1 keeps one.
+_cpu_devices(os.cpu_count() or 1)
+
+import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 
-import numpy as np
+import numpy as np  # noqa: E402
 
 import fastpath
 import reference

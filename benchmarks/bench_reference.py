@@ -10,11 +10,17 @@ import os
 import sys
 import time
 
-import jax
+from ._cli import _cpu_devices
+
+# One XLA CPU device per core: the reference splits each chunk of rays over the local
+# devices; XLA_FLAGS=--xla_force_host_platform_device_count=1 keeps one.
+_cpu_devices(os.cpu_count() or 1)
+
+import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 
-import numpy as np
+import numpy as np  # noqa: E402
 
 import reference
 import scene as sc
