@@ -9,7 +9,12 @@ import hypothesis
 hypothesis.settings.register_profile(
     "ci", derandomize=True, deadline=None, max_examples=12, print_blob=True
 )
-hypothesis.settings.register_profile("stress", deadline=None, max_examples=10_000)
+# `make stress`: 10,000 examples per property (HYPOTHESIS_STRESS_EXAMPLES=N for a shorter run).
+hypothesis.settings.register_profile(
+    "stress",
+    deadline=None,
+    max_examples=int(os.environ.get("HYPOTHESIS_STRESS_EXAMPLES", "10000")),
+)
 hypothesis.settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 import pytest  # noqa: E402
