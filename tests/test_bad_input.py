@@ -206,6 +206,7 @@ def _cli_err(capsys, *argv):
         (["horizon", "--frames", "x"], "--frames: must be an integer >= 1, got 'x'"),
         (["horizon", "--trajectory-size", "1x"], "WIDTHxHEIGHT"),
         (["timing", "--repeats", "0"], "--repeats: must be an integer >= 1, got '0'"),
+        (["timing", "--cpu-devices", "0"], "--cpu-devices: must be an integer >= 1, got '0'"),
         (["geodesics", "--r-obs", "four"], "invalid float"),
         (["render", "typical", "--renderer", "gpu"], "invalid choice"),
         (["frobnicate"], "invalid choice"),
