@@ -58,6 +58,10 @@ class SigmaTable(eqx.Module):
     r_sphere: jnp.ndarray
     R: jnp.ndarray
     grading: int = eqx.field(static=True, default=4)
+    # Far observers (`split_scale`): nodes [0, n_far] cover s in [s_lo, -c] graded toward
+    # -c, nodes [n_far, N - 1] cover [-c, s_hi] with the map above scaled by c.
+    c: jnp.ndarray | None = None
+    n_far: int = eqx.field(static=True, default=0)
 
 
 def inverse_impact_sq(sigma, r_obs, R, omega=None):
@@ -91,18 +95,41 @@ def sigma_offset(sigma, omega, s_star, om_star):
     return jnp.where(same, (om_star - omega) / den, sigma - s_star)
 
 
+# Far observers: the critical scale omega* ~ 27 R^2 / 4 r^2 shrinks, and a field of view a few
+# shadow radii wide spans |s| <~ 100 omega*, which the map above, spread over s in [-2, 0],
+# reaches with a handful of nodes (5 of 2048 at 1e6 R). Where SPLIT_K omega* < 1 (r_obs >~
+# 260 R) the table splits: a quarter of the nodes for s < -c, c = SPLIT_K omega* (angles
+# beyond ~100 shadow radii: weak, smooth deflection), three quarters for [-c, s_hi].
+SPLIT_K = 1e4
+
+
+def split_scale(r_obs, R) -> float | None:
+    """c = SPLIT_K omega* where it is below 1 (the table splits there), else None."""
+    u0 = 1.0 / r_obs
+    om_c = 1.0 / (4.0 / (27.0 * R * R) / (u0 * u0) + R * u0)
+    c = SPLIT_K * om_c
+    return c if c < 1.0 else None
+
+
 def build_sigma_table(r_obs, r_sphere, R, *, table_size=4096, grading=4) -> SigmaTable:
     """Exact node values (float64) of the observer-frame table for r_obs (any r > 0, r = R
-    included) and r_sphere (may be inf). Compiled once per (table_size, grading)."""
+    included) and r_sphere (may be inf). Compiled once per (table_size, grading) and per
+    whether the observer is far enough for the split node map (`split_scale`)."""
     r_obs, R = float(r_obs), float(R)
     dt = jnp.zeros(()).dtype
+    n_far = table_size // 4 if split_scale(r_obs, R) is not None and table_size >= 16 else 0
     return _build(
-        jnp.asarray(r_obs, dt), jnp.asarray(r_sphere, dt), jnp.asarray(R, dt), table_size, grading
+        jnp.asarray(r_obs, dt),
+        jnp.asarray(r_sphere, dt),
+        jnp.asarray(R, dt),
+        table_size,
+        grading,
+        n_far,
     )
 
 
-@ft.partial(jax.jit, static_argnames=("n", "grading"))
-def _build(r_obs, r_sphere, R, n: int, grading: int) -> SigmaTable:
+@ft.partial(jax.jit, static_argnames=("n", "grading", "n_far"))
+def _build(r_obs, r_sphere, R, n: int, grading: int, n_far: int = 0) -> SigmaTable:
     u0 = 1.0 / r_obs
     u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
     om_c, om_s = _thresholds(r_obs, u_s, R)
@@ -113,10 +140,20 @@ def _build(r_obs, r_sphere, R, n: int, grading: int) -> SigmaTable:
     one_m_star = jnp.where(s_star > 0, om_c / (1.0 + s_star), 1.0 - s_star)
     one_p_star = jnp.where(s_star < 0, om_c / (1.0 - s_star), 1.0 + s_star)
     p = float(grading)
-    w_lo = -(one_p_star ** (1.0 / p))
-    w_hi = one_m_star ** (1.0 / p)
-    w = jnp.linspace(0.0, 1.0, n, dtype=r_obs.dtype) * (w_hi - w_lo) + w_lo
-    s = jnp.sign(w) * jnp.abs(w) ** p
+    dt = r_obs.dtype
+    c = SPLIT_K * om_c if n_far else jnp.ones_like(om_c)
+    # Near map (all nodes without the split): w = sign(s) (|s|/c)^(1/p) on [-c, s_hi], or on
+    # [s_lo, s_hi] with c = 1.
+    w_lo = -1.0 if n_far else -(one_p_star ** (1.0 / p))
+    w_lo = jnp.asarray(w_lo, dt)
+    w_hi = (one_m_star / c) ** (1.0 / p)
+    w = jnp.linspace(0.0, 1.0, n - n_far, dtype=dt) * (w_hi - w_lo) + w_lo
+    s = c * jnp.sign(w) * jnp.abs(w) ** p
+    if n_far:
+        # Far map: v = ((|s| - c)/(|s_lo| - c))^(1/p) from 1 at s_lo down to 0 at -c (the
+        # near map's first node, shared).
+        v = jnp.linspace(1.0, 0.0, n_far + 1, dtype=dt)[:-1]
+        s = jnp.concatenate([-(c + (one_p_star - c) * v**p), s])
     sigma = jnp.clip(s_star + s, -1.0, 1.0)
     # omega = 1 - sigma^2 = om_c - s (2 sigma* + s) on sigma*'s side; floored away from the
     # radial rays sigma = +-1 (b = 0), whose limits the nodes next to them carry: a relative
@@ -144,7 +181,7 @@ def _build(r_obs, r_sphere, R, n: int, grading: int) -> SigmaTable:
         dphi=dphi_f,
         node_status=status.astype(jnp.int32),
         w_lo=w_lo,
-        inv_dw=(n - 1) / (w_hi - w_lo),
+        inv_dw=(n - n_far - 1) / (w_hi - w_lo),
         s_star=s_star,
         om_c=om_c,
         om_s=om_s,
@@ -152,6 +189,8 @@ def _build(r_obs, r_sphere, R, n: int, grading: int) -> SigmaTable:
         r_sphere=r_sphere,
         R=R,
         grading=grading,
+        c=c if n_far else None,
+        n_far=n_far,
     )
 
 
@@ -196,18 +235,50 @@ def sigma_coordinate(sigma, tab: SigmaTable, omega=None):
         s = sigma - tab.s_star.astype(dt)
     else:
         s = sigma_offset(sigma, omega, tab.s_star.astype(dt), tab.om_c.astype(dt))
-    a = jnp.abs(s)
-    if tab.grading == 4:
-        w = jnp.sqrt(jnp.sqrt(a))
-    elif tab.grading == 2:
-        w = jnp.sqrt(a)
-    elif tab.grading == 1:
-        w = a
-    else:
-        w = a ** (1.0 / tab.grading)
-    w = jnp.where(s < 0, -w, w)
+    return offset_coordinate(s, tab)
+
+
+def offset_coordinate(s, tab: SigmaTable):
+    """Fractional node coordinate x in [0, N - 1] of the offset s = sigma - sigma*."""
+    dt = s.dtype
     n = tab.A.shape[0]
-    return jnp.clip((w - tab.w_lo.astype(dt)) * tab.inv_dw.astype(dt), 0.0, n - 1.0)
+    if not tab.n_far:
+        w = jnp.where(s < 0, -_root(jnp.abs(s), tab.grading), _root(jnp.abs(s), tab.grading))
+        return jnp.clip((w - tab.w_lo.astype(dt)) * tab.inv_dw.astype(dt), 0.0, n - 1.0)
+    c = tab.c.astype(dt)
+    a = jnp.abs(s) / c
+    w = jnp.where(s < 0, -_root(a, tab.grading), _root(a, tab.grading))
+    x_near = tab.n_far + (w + 1.0) * tab.inv_dw.astype(dt)
+    # Far map: |s| = c (1 + (a_lo - 1) v^p), a_lo = |s_lo|/c = (1 + sigma*)/c.
+    a_lo = (1.0 + tab.s_star.astype(dt)) / c
+    v = _root(jnp.maximum(a - 1.0, 0.0) / (a_lo - 1.0), tab.grading)
+    x_far = tab.n_far * (1.0 - v)
+    return jnp.clip(jnp.where(s < -c, x_far, x_near), 0.0, n - 1.0)
+
+
+def node_offset(tab: SigmaTable, x):
+    """s = sigma - sigma* at fractional node coordinates x: the inverse of
+    `offset_coordinate` (float64; for tests and plots)."""
+    x = jnp.asarray(x, tab.w_lo.dtype)
+    p = tab.grading
+    if not tab.n_far:
+        w = tab.w_lo + x / tab.inv_dw
+        return jnp.sign(w) * jnp.abs(w) ** p
+    w = -1.0 + (x - tab.n_far) / tab.inv_dw
+    v = 1.0 - x / tab.n_far
+    far = -(tab.c + (1.0 + tab.s_star - tab.c) * jnp.abs(v) ** p)
+    return jnp.where(x >= tab.n_far, tab.c * jnp.sign(w) * jnp.abs(w) ** p, far)
+
+
+def _root(a, p: int):
+    """a^(1/p) for a >= 0, by square roots where p allows."""
+    if p == 4:
+        return jnp.sqrt(jnp.sqrt(a))
+    if p == 2:
+        return jnp.sqrt(a)
+    if p == 1:
+        return a
+    return a ** (1.0 / p)
 
 
 def interpolate(values, x, interp: str):

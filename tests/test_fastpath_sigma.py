@@ -10,7 +10,7 @@ import pytest
 import fastpath
 import reference
 import scene as sc
-from fastpath._sigma import interpolate
+from fastpath._sigma import interpolate, node_offset
 from scene import Status
 
 F32_EPS = 2.0**-24  # float32 unit roundoff
@@ -102,8 +102,7 @@ def _interp_case(r_obs, r_sphere, interp):
     x = np.linspace(5.5, n - 6.5, 997)  # off-node points, away from the clamped ends
     A = np.asarray(interpolate(tab.A, jnp.asarray(x), interp))
     # Exact values at those points: the node map inverted, then the elliptic solution.
-    w = float(tab.w_lo) + x / float(tab.inv_dw)
-    sig = float(tab.s_star) + np.sign(w) * np.abs(w) ** 4
+    sig = float(tab.s_star) + np.asarray(node_offset(tab, x))
     z, st, d = _swept_at(sig, r_obs, r_sphere)
     i = np.floor(x).astype(int)
     node_ok = np.asarray(tab.node_status)
@@ -139,11 +138,68 @@ def _interp_case(r_obs, r_sphere, interp):
 
 
 @pytest.mark.parametrize("interp", ["linear", "cubic"])
-@pytest.mark.parametrize("r_obs, r_sphere", [(4.0, 50.0), (1.2, 50.0), (0.5, 50.0), (8.0, 3.0)])
+@pytest.mark.parametrize(
+    "r_obs, r_sphere", [(4.0, 50.0), (1.2, 50.0), (0.5, 50.0), (8.0, 3.0), (400.0, 1e4)]
+)
 def test_sigma_table_interpolation_within_the_derived_bound(interp, r_obs, r_sphere):
+    """(400 R: the split node map of far observers.)"""
     err, bound = _interp_case(r_obs, r_sphere, interp)
     assert err.size > 100
     assert np.all(err <= bound), (err / bound).max()
+
+
+@pytest.mark.parametrize("r_obs", [4.0, 0.5, 400.0, 1e6])
+def test_node_map_round_trip(r_obs):
+    """offset_coordinate inverts node_offset (float64), with and without the far split
+    (r_obs > ~260 R). Rounding of s (relative 1e-16) moves x by 1e-16 |s dx/ds|. Near map:
+    |s dx/ds| = (N/p)/(|w| inv_dw^-1) <= N^2 ~ 4e6 (|w| >= one spacing). Far map, graded
+    toward the junction s = -c: v = ((|s| - c)/(|s_lo| - c))^(1/4), |s dx/ds| = n_far v
+    |s| / (4 (|s| - c)); at node k = 2 from the junction v = 2/n_far and |s| - c =
+    (2/n_far)^4 (|s_lo| - c), so for c up to 1 and |s_lo| = 2 it is 0.5 * 4.3e9 = 2.1e9:
+    x within 2e-7 (measured 6e-8 at 400 R, where c = 0.42); asserted 5e-7."""
+    from fastpath._sigma import offset_coordinate, split_scale
+
+    tab = fastpath.build_sigma_table(r_obs, np.inf, 1.0, table_size=2048)
+    assert (tab.n_far > 0) == (split_scale(r_obs, 1.0) is not None) == (r_obs > 260)
+    x = np.arange(2048.0)
+    if tab.n_far:
+        x = x[np.abs(x - tab.n_far) >= 2]
+    back = np.asarray(offset_coordinate(node_offset(tab, x), tab))
+    np.testing.assert_allclose(back, x, rtol=0, atol=5e-7)
+
+
+def _far_errors(n_far):
+    """dphi of the 1e6 R table (2048 nodes, float64, linear) against the elliptic solution
+    on inward rays with omega = t omega*, t in [1.1, 64] (a field of 8 shadow radii), and
+    the derived bound; n_far = 0 forces the map without the split."""
+    from fastpath._sigma import _build, offset_coordinate
+
+    r_obs, u0 = 1e6, 1e-6
+    f = jnp.asarray
+    tab = _build(f(r_obs), f(np.inf), f(1.0), 2048, 4, n_far)
+    om = np.linspace(1.1, 64.0, 2000) * float(tab.om_c)
+    sig = np.sqrt(1.0 - om)
+    s = fastpath._sigma.sigma_offset(f(sig), f(om), tab.s_star, tab.om_c)
+    dphi = np.asarray(interpolate(tab.dphi, offset_coordinate(s, tab), "linear"))
+    b = 1.0 / np.sqrt(u0 * u0 * (1.0 / om - u0))
+    st, want = sc.swept_angle(u0, 0.0, f(b), f(False), 1.0)
+    assert np.all(np.asarray(st) == Status.SPHERE)
+    # Near the critical ray dphi = -ln|s| + C + O(s): in the near map's w = (|s|/c)^(1/4)
+    # that is -4 ln|w| + C', second derivative 4/w^2, so linear interpolation errs by at
+    # most dw^2/8 * 4/w^2 = dw^2/(2 w^2); a factor 2 covers the O(s) terms up to t = 64.
+    c = float(tab.c) if n_far else 1.0
+    w = (np.abs(np.asarray(s)) / c) ** 0.25
+    return np.abs(dphi - np.asarray(want)), (1.0 / float(tab.inv_dw)) ** 2 / w**2
+
+
+def test_far_observer_resolves_the_shadow():
+    """At 1e6 R the field around the shadow spans |s| <~ 32 omega*: the split map puts ~450
+    of 2048 nodes there, the unsplit one 9 (docs/physics.md §9); measured here: median
+    dphi error 1e-6 rad against 3e-3 unsplit, max 2e-4 against 0.47."""
+    err, bound = _far_errors(512)
+    assert np.all(err <= bound), (err / bound).max()
+    err0, _ = _far_errors(0)
+    assert np.median(err) < 1e-3 * np.median(err0)
 
 
 @pytest.mark.parametrize(
