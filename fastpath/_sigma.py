@@ -97,17 +97,17 @@ def sigma_offset(sigma, omega, s_star, om_star):
 
 # Far observers: the critical scale omega* ~ 27 R^2 / 4 r^2 shrinks, and a field of view a few
 # shadow radii wide spans |s| <~ 100 omega*, which the map above, spread over s in [-2, 0],
-# reaches with a handful of nodes (5 of 2048 at 1e6 R). Where SPLIT_K omega* < 1 (r_obs >~
-# 260 R) the table splits: a quarter of the nodes for s < -c, c = SPLIT_K omega* (angles
-# beyond ~100 shadow radii: weak, smooth deflection), three quarters for [-c, s_hi].
+# reaches with a handful of nodes (9 of 2048 for 8 shadow radii at 1e6 R). Where SPLIT_K
+# omega* < 1 (r_obs >~ 260 R) the table splits: a quarter of the nodes for s < -c, c =
+# SPLIT_K omega* (angles beyond ~100 shadow radii: weak, smooth deflection), three quarters
+# for [-c, s_hi].
 SPLIT_K = 1e4
 
 
 def split_scale(r_obs, R) -> float | None:
-    """c = SPLIT_K omega* where it is below 1 (the table splits there), else None."""
-    u0 = 1.0 / r_obs
-    om_c = 1.0 / (4.0 / (27.0 * R * R) / (u0 * u0) + R * u0)
-    c = SPLIT_K * om_c
+    """c = SPLIT_K omega* where it is below 1 (the table splits there), else None (host
+    floats)."""
+    c = SPLIT_K * _thresholds(r_obs, 0.0, R)[0]
     return c if c < 1.0 else None
 
 
@@ -243,11 +243,13 @@ def offset_coordinate(s, tab: SigmaTable):
     dt = s.dtype
     n = tab.A.shape[0]
     if not tab.n_far:
-        w = jnp.where(s < 0, -_root(jnp.abs(s), tab.grading), _root(jnp.abs(s), tab.grading))
+        r = _root(jnp.abs(s), tab.grading)
+        w = jnp.where(s < 0, -r, r)
         return jnp.clip((w - tab.w_lo.astype(dt)) * tab.inv_dw.astype(dt), 0.0, n - 1.0)
     c = tab.c.astype(dt)
     a = jnp.abs(s) / c
-    w = jnp.where(s < 0, -_root(a, tab.grading), _root(a, tab.grading))
+    r = _root(a, tab.grading)
+    w = jnp.where(s < 0, -r, r)
     x_near = tab.n_far + (w + 1.0) * tab.inv_dw.astype(dt)
     # Far map: |s| = c (1 + (a_lo - 1) v^p), a_lo = |s_lo|/c = (1 + sigma*)/c.
     a_lo = (1.0 + tab.s_star.astype(dt)) / c

@@ -195,7 +195,7 @@ def _far_errors(n_far):
 def test_far_observer_resolves_the_shadow():
     """At 1e6 R the field around the shadow spans |s| <~ 32 omega*: the split map puts ~450
     of 2048 nodes there, the unsplit one 9 (docs/physics.md §9); measured here: median
-    dphi error 1e-6 rad against 3e-3 unsplit, max 2e-4 against 0.47."""
+    dphi error 1.1e-6 rad against 2.7e-3 unsplit, max 9.4e-5 against 0.40."""
     err, bound = _far_errors(512)
     assert np.all(err <= bound), (err / bound).max()
     err0, _ = _far_errors(0)
