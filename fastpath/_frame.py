@@ -2,8 +2,8 @@
 
 `render` returns the full `RenderResult` (float landing points, linear colour) that the harness
 compares; `frame` is what a real-time loop would display, and what the 16 ms budget is about.
-It computes the same landing points (the same `sigma_rays`, table and interpolation) and then,
-instead of the float texture lookup of `scene.sample`:
+It computes the same landing points (the same per-frame constants, `sigma_geometry`, table
+columns and interpolation) and then, instead of the float texture lookup of `scene.sample`:
 
 - longitude and latitude by a polynomial atan2 (|error| <= 1e-7 rad, fitted below and tested;
   XLA's arctan2 costs ~20 ms per 2 M float32 elements on this CPU);
@@ -11,13 +11,17 @@ instead of the float texture lookup of `scene.sample`:
   in the tests), two horizontally adjacent texels per 64-bit word with the wrap column and the
   clamp row appended, so the bilinear footprint is two gathers; filtering in sRGB space with
   8-bit weights, as fixed-function GPU samplers do without sRGB decode;
-- rows processed in tiles (`lax.map`), so that each intermediate XLA materialises stays in
-  cache: on XLA CPU every 2 M-element intermediate otherwise costs 2-5 ms of memory traffic;
-- two programs, texel indices then gathers and blending (see `_frame`);
+- seven small programs instead of one (see `_frame`): the per-frame constants
+  (`render`'s `sigma_frame`), then per pixel the geometry, the table lookup, the angles, the
+  texel words, the texel gathers and the blend, each boundary materialising a few arrays on
+  purpose, because XLA CPU's fusion otherwise repeats work per pixel (measured in `_frame`);
+- the bilinear blend in integer arithmetic (exact, so the same bytes as the float form);
 - rows split over the local devices (`jax.shard_map` on `scene._devices.local_mesh`) when
-  there are several and they divide the height: on XLA CPU one device runs on one core, so
-  with XLA_FLAGS=--xla_force_host_platform_device_count=2 both cores of this machine shade
-  (bit-identical pixels, tests/test_scale.py).
+  there are several and they divide the height (bit-identical pixels, tests/test_scale.py).
+  XLA CPU already spreads one device's large loops over the cores, so on this 2-core machine
+  two devices are no faster than one for this pipeline (alternating runs of `benchmarks
+  timing` at 1920x1080: 1 device 40.1 and 46.8 ms, 2 devices 41.5 and 42.1 ms); the split
+  remains for machines with more cores than XLA's per-loop partitioning uses.
 
 Pixels off the sphere are opaque black. G = c = 1; lengths in units of R."""
 
@@ -36,8 +40,8 @@ from scene import Status
 from scene._devices import AXIS, local_mesh
 
 from ._config import FastConfig, resolve
-from ._render import _checked_table, sigma_landing, sigma_rays
-from ._sigma import SigmaTable
+from ._render import SigmaFrame, _checked_table, landing_direction, sigma_frame, sigma_geometry
+from ._sigma import SigmaTable, interpolate_columns
 
 
 def _fit_atan(degree=7):
@@ -112,49 +116,66 @@ def _row_mesh(height):
     return mesh if mesh.size > 1 and height % mesh.size == 0 else None
 
 
-def _tile_rows(height, target=60):
-    """Largest divisor of height not above target (tiles must cover the image exactly)."""
-    return max(d for d in range(1, min(height, target) + 1) if height % d == 0)
+def _geometry_rows(sf: SigmaFrame, y):
+    """Rows at NDC y: the node coordinate x with the status folded into its sign (x >= 0
+    for SPHERE, -1 - x otherwise) and p = k_perp/|k| (`sigma_geometry`)."""
+    status, x, p = sigma_geometry(sf, y)
+    return jnp.where(status == Status.SPHERE, x, -1.0 - x), p[0], p[1]
 
 
-def _texel_rows(table: SigmaTable, obs, camera, th, tw, rows, cfg, radial):
-    """Per pixel of a tile: the packed texel index k (bilinear footprint k, k+1, k+W, k+W+1)
-    and one word w = tx | ty << 9 | on_sphere << 18 (8-bit weights in 256ths, 0..256)."""
-    dt = jnp.dtype(cfg.dtype)
-    status, _, L = sigma_landing(table, *sigma_rays(obs, camera, dt, rows, radial), cfg.interp)
-    ok = status == Status.SPHERE
-    L = [c.astype(jnp.float32) for c in L]
+def _lookup_rows(sf: SigmaFrame, xs, interp):
+    """A and Q interpolated at x = |folded x| (one index, 2 or 4 gathers each)."""
+    x = jnp.where(xs >= 0, xs, -1.0 - xs)
+    return interpolate_columns(sf.A, x, interp), interpolate_columns(sf.Q, x, interp)
+
+
+def _angles_rows(basis, A, Q, p0, p1):
+    """The landing direction A r_hat + Q (p_theta theta_hat + p_phi phi_hat) (as in
+    `render`) to longitude and latitude (float32, polynomial atan2)."""
+    L = [c.astype(jnp.float32) for c in landing_direction(basis, A, Q, p0, p1)]
     lon = atan2_poly(L[1], L[0])
-    lat = atan2_poly(L[2], jnp.sqrt(L[0] * L[0] + L[1] * L[1]))
+    return lon, atan2_poly(L[2], jnp.sqrt(L[0] * L[0] + L[1] * L[1]))
+
+
+def _texel_rows(lon, lat, xs, th, tw):
+    """Per pixel the packed texel index k (bilinear footprint k, k+1, k+W, k+W+1) and one
+    word w = tx | ty << 9 | on_sphere << 18 (8-bit weights in 256ths, 0..256), int32."""
     # Texel centres as in scene._sky: column i at longitude (i + 1/2)/W 2 pi - pi.
     fx = (lon + math.pi) * (tw / (2 * math.pi)) - 0.5
     fy = (math.pi / 2 - lat) * (th / math.pi) - 0.5
     fx = jnp.where(fx < 0, fx + tw, fx)
     x0 = jnp.minimum(jnp.floor(fx), tw - 1)
     y0 = jnp.clip(jnp.floor(fy), 0, th - 1)
-    tx = jnp.floor(jnp.clip(fx - x0, 0.0, 1.0) * 256.0).astype(jnp.uint32)
-    ty = jnp.floor(jnp.clip(fy - y0, 0.0, 1.0) * 256.0).astype(jnp.uint32)
+    tx = jnp.floor(jnp.clip(fx - x0, 0.0, 1.0) * 256.0).astype(jnp.int32)
+    ty = jnp.floor(jnp.clip(fy - y0, 0.0, 1.0) * 256.0).astype(jnp.int32)
     k = y0.astype(jnp.int32) * tw + x0.astype(jnp.int32)
-    return k, tx | (ty << 9) | (ok.astype(jnp.uint32) << 18)
+    return k, tx | (ty << 9) | ((xs >= 0).astype(jnp.int32) << 18)
 
 
-def _blend_rows(texels, tw, k, w):
-    """Two gathers (the footprint's top and bottom pairs), bilinear in sRGB8, RGBA8 out."""
-    pa, pb = texels[k], texels[k + tw]
-    tx = (w & 511).astype(jnp.float32) * (1.0 / 256.0)
-    ty = ((w >> 9) & 511).astype(jnp.float32) * (1.0 / 256.0)
-    out = jnp.zeros(k.shape, jnp.uint64)
+def _gather_rows(texels, tw, k):
+    """The footprint's top and bottom texel pairs (two gathers from a materialised index)."""
+    return texels.at[k].get(mode="clip"), texels.at[k + tw].get(mode="clip")
+
+
+def _blend_rows(pa, pb, w):
+    """Bilinear in sRGB8, in integers, RGBA8 out. Per channel top = 256 c00 + (c01 - c00) tx
+    and bottom likewise are exact; the result (256 top + (bottom - top) ty + 2^15) >> 16 is
+    the float form c00 + (c01 - c00) tx/256 ... rounded half up, which is exact in float32
+    too (at most 24 significant bits), so both give the same bytes."""
+    tx = w & 511
+    ty = (w >> 9) & 511
+    out = jnp.zeros(w.shape, jnp.uint32)
     m = np.uint64(255)
     for ch in range(3):
         s0, s1 = np.uint64(8 * ch), np.uint64(32 + 8 * ch)
-        c00, c01 = ((pa >> s0) & m).astype(jnp.float32), ((pa >> s1) & m).astype(jnp.float32)
-        c10, c11 = ((pb >> s0) & m).astype(jnp.float32), ((pb >> s1) & m).astype(jnp.float32)
-        top = c00 + (c01 - c00) * tx
-        bot = c10 + (c11 - c10) * tx
-        v = (top + (bot - top) * ty + 0.5).astype(jnp.uint64)
-        out = out | (v << np.uint64(8 * ch))
-    alpha = np.uint64(255 << 24)
-    return jnp.where((w >> 18) == 1, out | alpha, alpha).astype(jnp.uint32)
+        c00, c01 = ((pa >> s0) & m).astype(jnp.int32), ((pa >> s1) & m).astype(jnp.int32)
+        c10, c11 = ((pb >> s0) & m).astype(jnp.int32), ((pb >> s1) & m).astype(jnp.int32)
+        top = c00 * 256 + (c01 - c00) * tx
+        bot = c10 * 256 + (c11 - c10) * tx
+        v = (top * 256 + (bot - top) * ty + 32768) >> 16
+        out = out | (v.astype(jnp.uint32) << (8 * ch))
+    alpha = np.uint32(255 << 24)
+    return jnp.where((w >> 18) == 1, out | alpha, alpha)
 
 
 def _over_rows(mesh, body, replicated, per_row):
@@ -166,40 +187,61 @@ def _over_rows(mesh, body, replicated, per_row):
     return jax.shard_map(body, mesh=mesh, in_specs=specs, out_specs=P(AXIS))(*replicated, *per_row)
 
 
-@ft.partial(jax.jit, static_argnames=("th", "tw", "cfg", "radial", "mesh"))
-def _texel_program(table: SigmaTable, obs, camera, th, tw, cfg: FastConfig, radial: bool, mesh):
-    _, y1 = sc.ndc_axes(camera, jnp.float32 if cfg.dtype == "float16" else jnp.dtype(cfg.dtype))
-    tile = _tile_rows(camera.height // (1 if mesh is None else mesh.size))
+@ft.partial(jax.jit, static_argnames=("mesh",))
+def _geometry_program(sf, y, mesh):
+    return _over_rows(mesh, _geometry_rows, (sf,), (y,))
 
-    def body(table, obs, camera, y):
-        return jax.lax.map(
-            lambda yb: _texel_rows(table, obs, camera, th, tw, yb, cfg, radial),
-            y.reshape(-1, tile),
-        )
 
-    return _over_rows(mesh, body, (table, obs, camera), (y1,))
+@ft.partial(jax.jit, static_argnames=("interp", "mesh"))
+def _lookup_program(sf, xs, interp, mesh):
+    return _over_rows(mesh, lambda sf, xs: _lookup_rows(sf, xs, interp), (sf,), (xs,))
+
+
+@ft.partial(jax.jit, static_argnames=("mesh",))
+def _angles_program(basis, A, Q, p0, p1, mesh):
+    return _over_rows(mesh, _angles_rows, (basis,), (A, Q, p0, p1))
+
+
+@ft.partial(jax.jit, static_argnames=("th", "tw", "mesh"))
+def _texel_program(lon, lat, xs, th, tw, mesh):
+    return _over_rows(mesh, ft.partial(_texel_rows, th=th, tw=tw), (), (lon, lat, xs))
 
 
 @ft.partial(jax.jit, static_argnames=("tw", "mesh"))
-def _blend_program(texels, tw, k, w, mesh):
-    def body(texels, k, w):
-        return jax.lax.map(lambda kw: _blend_rows(texels, tw, *kw), (k, w))
+def _gather_program(texels, k, tw, mesh):
+    return _over_rows(mesh, lambda t, k: _gather_rows(t, tw, k), (texels,), (k,))
 
-    return _over_rows(mesh, body, (texels,), (k, w)).reshape(-1, k.shape[-1])
+
+@ft.partial(jax.jit, static_argnames=("mesh",))
+def _blend_program(pa, pb, w, mesh):
+    return _over_rows(mesh, _blend_rows, (), (pa, pb, w))
 
 
 def _frame(table: SigmaTable, obs, camera, tex: PackedTexture, cfg: FastConfig, radial: bool):
-    """Two compiled programs, per tile of rows: landing points to texel indices and weights,
-    then gathers and blending. The program boundary materialises k and w (8 bytes a pixel);
-    fused into one program, XLA CPU ran the gathers behind the whole index computation and
-    the frame took 10-30% longer (1920x1080, three alternating runs on the 2-core CPU:
-    54-64 ms split against 67-77 ms fused; the pixels are bit-identical). With several
-    local devices each program runs on every device's share of the rows (`_row_mesh`)."""
+    """Seven compiled programs: the per-frame constants (`sigma_frame`), then per pixel the
+    geometry (node coordinate with the status in its sign, p), the table lookup (A, Q), the
+    angles (lon, lat), the texel words (k, w), the gathers and the blend. Each boundary
+    materialises a few arrays on purpose. Fused, XLA CPU evaluated per-frame scalar work
+    (tan of the field of view, casts, 1/r_obs) inside every per-pixel loop, recomputed shared
+    per-pixel values in each of up to 14 loops (one per output, or per "expensive" operand
+    with several uses), and emitted gathers with their index computation inside a scalar
+    loop. Measured on the 2-core CPU at 1920x1080 (one device; XLA uses both cores), same
+    bytes out: the landing-to-texel part took 85 ms in one program against 7 + 5 + 10 ms in
+    three; the gathers and blend 18 ms fused against 6 + 2.5 ms split (with the integer
+    blend); the whole frame 60-61 ms before against 32-34 ms (`benchmarks timing`, 2 devices,
+    alternating runs). With several local devices every per-pixel program runs on each
+    device's share of the rows (`_row_mesh`)."""
     mesh = _row_mesh(camera.height)
+    sf = sigma_frame(table, obs, camera, cfg, radial)
+    texels = tex.texels
     if mesh is not None:
-        table, obs, camera = _replicated((table, obs, camera))
-    k, w = _texel_program(table, obs, camera, tex.height, tex.width, cfg, radial, mesh)
-    return _blend_program(_replicated(tex.texels), tex.width, k, w, mesh)
+        sf, texels = _replicated((sf, texels))
+    xs, p0, p1 = _geometry_program(sf, sf.co.y1, mesh)
+    A, Q = _lookup_program(sf, xs, cfg.interp, mesh)
+    lon, lat = _angles_program(sf.co.basis, A, Q, p0, p1, mesh)
+    k, w = _texel_program(lon, lat, xs, tex.height, tex.width, mesh)
+    pa, pb = _gather_program(texels, k, tex.width, mesh)
+    return _blend_program(pa, pb, w, mesh)
 
 
 def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture | None = None):

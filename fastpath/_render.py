@@ -11,6 +11,7 @@ G = c = 1; lengths in units of R."""
 import functools as ft
 import math
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -19,7 +20,19 @@ import scene as sc
 from scene import RenderResult, Status
 
 from ._config import FastConfig, resolve
-from ._sigma import SigmaTable, build_sigma_table, interpolate, sigma_coordinate, sigma_status
+from ._sigma import (
+    SigmaConstants,
+    SigmaTable,
+    build_sigma_table,
+    coordinate_of,
+    interpolate,
+    interpolate_columns,
+    node_columns,
+    sigma_constants,
+    sigma_coordinate,
+    sigma_status,
+    status_of,
+)
 from ._table import Table, build_table
 
 _SUPPORTED = ("canonic", "fall", "rain")
@@ -123,10 +136,9 @@ def _psi_coordinate(table: Table, obs, camera, cfg: FastConfig):
     )
 
 
-@ft.partial(jax.jit, static_argnames=("cfg", "radial"))
-def _sigma_coordinate(table: SigmaTable, obs, camera, cfg: FastConfig, radial: bool):
-    sigma, omega, _, _, _ = sigma_rays(obs, camera, jnp.dtype(cfg.dtype), radial=radial)
-    return sigma_coordinate(sigma, table, omega)
+@jax.jit
+def _sigma_coordinate(sf):
+    return sigma_geometry(sf, sf.co.y1)[1]
 
 
 def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
@@ -141,7 +153,7 @@ def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
     table = _checked_table(scene, cfg, table)
     if cfg.table == "psi":
         return _psi_coordinate(table, obs, scene.camera, cfg)
-    return _sigma_coordinate(table, obs, scene.camera, cfg, obs.radial)
+    return _sigma_coordinate(sigma_frame(table, obs, scene.camera, cfg, obs.radial))
 
 
 @ft.partial(jax.jit, static_argnames=("cfg",))
@@ -177,18 +189,25 @@ def _energy_row(obs):
     return jnp.concatenate([jnp.reshape(-1.0 + H, (1,)), H * r_hat]), r_hat
 
 
-def pixel_momenta(obs, camera, dt, rows=None, radial=None):
-    """Per pixel, from the observer's own tetrad (the reference's camera model): the spatial
-    Kerr-Schild components of n K, where K = d - u is the backward tangent of the unit viewing
-    direction d and n = |(x, y, 1)| its NDC length, in the local basis (r_hat, theta_hat,
-    phi_hat): k = [k_r, k_theta, k_phi] (3 arrays, (height, width)); and n E (E = g(K, d/dt),
-    the photon's energy). Linear in the NDC (x, y, 1, n) with per-frame coefficients, so
-    nothing here needs trig or a normalised direction; and the local basis makes k_perp =
-    (k_theta, k_phi) free of cancellation where it is tiny against |k| (far observers looking
-    at the hole: docs/physics.md §11). Also returns the basis (r_hat, theta_hat, phi_hat) as
-    dt vectors.
-    rows: optional NDC y values of a block of rows (a tile) instead of the whole image.
-    radial: static, as in `scene.tetrad` (decide it on the host: `observer.radial`)."""
+class MomentumCoefficients(eqx.Module):
+    """The per-frame part of `pixel_momenta`, in the pixel dtype: NDC axes x1 (width,) and
+    y1 (height,), the coefficients of k = [k_r, k_theta, k_phi] and n E in (x, y, 1, n - 1),
+    and the local basis (rows r_hat, theta_hat, phi_hat)."""
+
+    x1: jnp.ndarray
+    y1: jnp.ndarray
+    Cl: jnp.ndarray
+    c1: jnp.ndarray
+    ul: jnp.ndarray
+    ce: jnp.ndarray
+    e1: jnp.ndarray
+    ue: jnp.ndarray
+    basis: jnp.ndarray
+
+
+def momentum_coefficients(obs, camera, dt, radial=None) -> MomentumCoefficients:
+    """Per frame, from the observer's own tetrad (the reference's camera model): see
+    `pixel_momenta`. radial: static, as in `scene.tetrad`."""
     frame = sc.tetrad(obs, radial)
     rot = sc.camera_rotation(camera)
     C = rot.T @ frame[1:4]  # rows: coefficients of x, y and 1
@@ -200,18 +219,48 @@ def pixel_momenta(obs, camera, dt, rows=None, radial=None):
     Cl = C[:, 1:4] @ basis.T  # (3 NDC terms, 3 local components), float64 per frame
     ul = basis @ u[1:4]
     x1, y1 = sc.ndc_axes(camera, jnp.float32 if dt == jnp.float16 else dt)
-    y1 = y1 if rows is None else rows
-    X, Y = x1.astype(dt)[None, :], y1.astype(dt)[:, None]
     # -n u + C_1 = (C_1 - u) - (n - 1) u: for fast observers C_1 and u are O(gamma) and
     # their difference, formed here in float64, is O(1/gamma); n - 1 = (X^2 + Y^2)/(n + 1)
     # has no cancellation either (docs/physics.md §11).
-    c1, e1 = (Cl[2] - ul).astype(dt), (ce[2] - ue).astype(dt)
-    Cl, ul, ce, ue = Cl.astype(dt), ul.astype(dt), ce.astype(dt), ue.astype(dt)
+    return MomentumCoefficients(
+        x1=x1.astype(dt),
+        y1=y1.astype(dt),
+        Cl=Cl.astype(dt),
+        c1=(Cl[2] - ul).astype(dt),
+        ul=ul.astype(dt),
+        ce=ce.astype(dt),
+        e1=(ce[2] - ue).astype(dt),
+        ue=ue.astype(dt),
+        basis=basis.astype(dt),
+    )
+
+
+def momenta(co: MomentumCoefficients, X, Y):
+    """Per pixel: k (3 arrays) and n E at NDC (X, Y) (broadcasting arrays in the dtype of
+    co), linear in (X, Y, 1, n - 1)."""
     q = X * X + Y * Y
     m = q / (jnp.sqrt(q + 1.0) + 1.0)
-    k = [X * Cl[0, j] + Y * Cl[1, j] + c1[j] - m * ul[j] for j in (0, 1, 2)]
-    e = X * ce[0] + Y * ce[1] + e1 - m * ue
-    return k, e, basis.astype(dt)
+    k = [X * co.Cl[0, j] + Y * co.Cl[1, j] + co.c1[j] - m * co.ul[j] for j in (0, 1, 2)]
+    e = X * co.ce[0] + Y * co.ce[1] + co.e1 - m * co.ue
+    return k, e
+
+
+def pixel_momenta(obs, camera, dt, rows=None, radial=None):
+    """Per pixel, from the observer's own tetrad (the reference's camera model): the spatial
+    Kerr-Schild components of n K, where K = d - u is the backward tangent of the unit viewing
+    direction d and n = |(x, y, 1)| its NDC length, in the local basis (r_hat, theta_hat,
+    phi_hat): k = [k_r, k_theta, k_phi] (3 arrays, (height, width)); and n E (E = g(K, d/dt),
+    the photon's energy). Linear in the NDC (x, y, 1, n) with per-frame coefficients
+    (`momentum_coefficients`), so nothing here needs trig or a normalised direction; and the
+    local basis makes k_perp = (k_theta, k_phi) free of cancellation where it is tiny against
+    |k| (far observers looking at the hole: docs/physics.md §11). Also returns the basis
+    (r_hat, theta_hat, phi_hat) as dt vectors.
+    rows: optional NDC y values of a block of rows (a tile) instead of the whole image.
+    radial: static, as in `scene.tetrad` (decide it on the host: `observer.radial`)."""
+    co = momentum_coefficients(obs, camera, dt, radial)
+    y1 = co.y1 if rows is None else rows.astype(dt)
+    k, e = momenta(co, co.x1[None, :], y1[:, None])
+    return k, e, co.basis
 
 
 def _sigma_of(k):
@@ -232,14 +281,57 @@ def sigma_rays(obs, camera, dt, rows=None, radial=None):
 def sigma_landing(table: SigmaTable, sigma, omega, p, e_pos, basis, interp):
     """Status, node coordinate x, and the landing direction's 3 Cartesian components
     A r_hat + Q (p_theta theta_hat + p_phi phi_hat) (unit up to the interpolation error),
-    read from the table. Shared by `render` and the real-time shader, so both land on the
-    same points."""
+    read from the table, for rays given by `sigma_rays` (one program; `render` and the
+    real-time shader use the same arithmetic from per-frame constants, `sigma_frame`)."""
     status = sigma_status(sigma, e_pos, table, omega)
     x = sigma_coordinate(sigma, table, omega)
     A = interpolate(table.A, x, interp)
     Q = interpolate(table.Q, x, interp)
-    q1, q2 = Q * p[0], Q * p[1]
-    return status, x, [A * basis[0, j] + q1 * basis[1, j] + q2 * basis[2, j] for j in range(3)]
+    return status, x, landing_direction(basis, A, Q, p[0], p[1])
+
+
+def landing_direction(basis, A, Q, p0, p1):
+    """A r_hat + Q (p_theta theta_hat + p_phi phi_hat), 3 Cartesian components."""
+    q1, q2 = Q * p0, Q * p1
+    return [A * basis[0, j] + q1 * basis[1, j] + q2 * basis[2, j] for j in range(3)]
+
+
+class SigmaFrame(eqx.Module):
+    """Per frame, in the pixel dtype, everything the per-pixel sigma pipeline reads: the
+    momenta's coefficients, the table's scalars and its interpolation columns
+    (`_sigma.node_columns`) for A, Q and dphi. Built by its own program (`sigma_frame`) and
+    passed to the per-pixel ones, which `render` and `fastpath.frame` share: fused into a
+    per-pixel program, XLA CPU evaluates such scalar work (tan of the field of view, casts,
+    1/r_obs) inside every per-pixel loop, at a cost and with results that depend on the
+    fusion (1-2 float32 ulp in k)."""
+
+    co: MomentumCoefficients
+    sk: SigmaConstants
+    A: tuple
+    Q: tuple
+    dphi: tuple
+
+
+@ft.partial(jax.jit, static_argnames=("cfg", "radial"))
+def sigma_frame(table: SigmaTable, obs, camera, cfg: FastConfig, radial: bool) -> SigmaFrame:
+    """`SigmaFrame` of (table, observer, camera) for configuration cfg (static radial: as in
+    `scene.tetrad`)."""
+    dt = jnp.dtype(cfg.dtype)
+    return SigmaFrame(
+        co=momentum_coefficients(obs, camera, dt, radial),
+        sk=sigma_constants(table, dt),
+        A=node_columns(table.A, cfg.interp, dt),
+        Q=node_columns(table.Q, cfg.interp, dt),
+        dphi=node_columns(table.dphi, cfg.interp, dt),
+    )
+
+
+def sigma_geometry(sf: SigmaFrame, y):
+    """Rows at NDC y (the pixel dtype): status, node coordinate x, and p = k_perp/|k|
+    (2 arrays)."""
+    k, e = momenta(sf.co, sf.co.x1[None, :], y[:, None])
+    sigma, omega, p = _sigma_of(k)
+    return status_of(sf.sk, sigma, omega, e > 0), coordinate_of(sf.sk, sigma, omega), p
 
 
 def _exact_fates(k, e, basis, obs, r_sphere):
@@ -257,12 +349,13 @@ def _exact_fates(k, e, basis, obs, r_sphere):
     return status.astype(jnp.int32), dphi, t_hat
 
 
-@ft.partial(jax.jit, static_argnames=("cfg", "radial"))
-def _shade_sigma(table: SigmaTable, obs, camera, texture, cfg: FastConfig, radial: bool):
-    dt = jnp.dtype(cfg.dtype)
-    status, x, L = sigma_landing(table, *sigma_rays(obs, camera, dt, radial=radial), cfg.interp)
-    dphi = interpolate(table.dphi, x, cfg.interp)
-    landing = jnp.stack(L, axis=-1)
+@ft.partial(jax.jit, static_argnames=("interp",))
+def _shade_sigma(sf: SigmaFrame, texture, interp: str):
+    status, x, p = sigma_geometry(sf, sf.co.y1)
+    A = interpolate_columns(sf.A, x, interp)
+    Q = interpolate_columns(sf.Q, x, interp)
+    dphi = interpolate_columns(sf.dphi, x, interp)
+    landing = jnp.stack(landing_direction(sf.co.basis, A, Q, p[0], p[1]), axis=-1)
     landing = landing / jnp.linalg.norm(landing, axis=-1, keepdims=True)
     ok = (status == Status.SPHERE)[..., None]
     landing = jnp.where(ok, landing, 0.0)
@@ -355,9 +448,8 @@ def render(
     if cfg.table == "psi":
         status, landing, colour, dphi = _shade(table, obs, cam, scene.sky.texture, cfg)
     elif cfg.table == "sigma":
-        status, landing, colour, dphi = _shade_sigma(
-            table, obs, cam, scene.sky.texture, cfg, obs.radial
-        )
+        sf = sigma_frame(table, obs, cam, cfg, obs.radial)
+        status, landing, colour, dphi = _shade_sigma(sf, scene.sky.texture, cfg.interp)
     else:
         status, landing, colour, dphi = _shade_exact(
             obs, cam, scene.sky.texture, scene.r_sphere, cfg, obs.radial

@@ -194,6 +194,53 @@ def _build(r_obs, r_sphere, R, n: int, grading: int, n_far: int = 0) -> SigmaTab
     )
 
 
+class SigmaConstants(eqx.Module):
+    """Everything per frame that the per-pixel status and node coordinate need, in the pixel
+    dtype (`sigma_constants`). Computed once outside the per-pixel program: XLA CPU
+    otherwise evaluates scalar work (casts, 1/r_obs, comparisons) inside every per-pixel loop
+    it fuses them into (fastpath._frame)."""
+
+    s_star: jnp.ndarray
+    om_c: jnp.ndarray
+    om_s: jnp.ndarray
+    w_lo: jnp.ndarray
+    inv_dw: jnp.ndarray
+    c: jnp.ndarray  # split scale (far tables), else 1
+    a_lo1: jnp.ndarray  # a_lo - 1, a_lo = (1 + sigma*)/c (far tables), else 1
+    # inner observer, sphere outside it, u_s <= 2/(3R), u_s >= 2/(3R), observer inside R
+    flags: jnp.ndarray
+    n: int = eqx.field(static=True)
+    n_far: int = eqx.field(static=True)
+    grading: int = eqx.field(static=True)
+
+
+def sigma_constants(tab: SigmaTable, dt) -> SigmaConstants:
+    """`SigmaConstants` of tab in dtype dt (the same casts and the same arithmetic that
+    `sigma_status` and `sigma_coordinate` apply, so results are identical)."""
+    R = tab.R
+    u0 = 1.0 / tab.r_obs
+    us = jnp.where(jnp.isfinite(tab.r_sphere), 1.0 / tab.r_sphere, 0.0)
+    flags = jnp.stack(
+        [u0 > 2.0 / (3.0 * R), us < u0, us <= 2.0 / (3.0 * R), us >= 2.0 / (3.0 * R), tab.r_obs < R]
+    )
+    s_star = tab.s_star.astype(dt)
+    one = jnp.ones((), dt)
+    c = tab.c.astype(dt) if tab.n_far else one
+    return SigmaConstants(
+        s_star=s_star,
+        om_c=tab.om_c.astype(dt),
+        om_s=tab.om_s.astype(dt),
+        w_lo=tab.w_lo.astype(dt),
+        inv_dw=tab.inv_dw.astype(dt),
+        c=c,
+        a_lo1=(1.0 + s_star) / c - 1.0 if tab.n_far else one,
+        flags=flags,
+        n=tab.A.shape[0],
+        n_far=tab.n_far,
+        grading=tab.grading,
+    )
+
+
 def sigma_status(sigma, e_pos, tab: SigmaTable, omega=None):
     """Exact per-pixel status from sigma and omega = 1 - sigma^2 (computed from sigma when
     not given), and the sign of the photon's energy, which only matters inside the horizon:
@@ -201,28 +248,25 @@ def sigma_status(sigma, e_pos, tab: SigmaTable, omega=None):
     replaced by z = 1/b^2, which is decreasing in omega: b > b_c <=> omega > om_c;
     u_s <= u2 (periapsis) <=> u_s <= 2/(3R) and omega <= om_s; u_s >= u3 (apoapsis) <=>
     u_s >= 2/(3R) and omega <= om_s."""
-    dt = sigma.dtype
-    R = tab.R
-    u0 = 1.0 / tab.r_obs
-    us = jnp.where(jnp.isfinite(tab.r_sphere), 1.0 / tab.r_sphere, 0.0)
     om = 1.0 - sigma * sigma if omega is None else omega
-    real = om > tab.om_c.astype(dt)
-    beyond = om <= tab.om_s.astype(dt)
+    return status_of(sigma_constants(tab, sigma.dtype), sigma, om, e_pos)
+
+
+def status_of(k: SigmaConstants, sigma, omega, e_pos):
+    """`sigma_status` from precomputed `SigmaConstants` (omega given)."""
+    inner_obs, sphere_out, us_low, us_high, inside = (k.flags[i] for i in range(5))
+    real = omega > k.om_c
+    beyond = omega <= k.om_s
     outward = sigma <= 0
-    inner_obs = u0 > 2.0 / (3.0 * R)
     S, H, X = int(Status.SPHERE), int(Status.HOLE), int(Status.ESCAPE)
-    sphere_out = us < u0  # the sphere lies outside the observer
     st_c = jnp.where(outward, jnp.where(sphere_out, S, X), jnp.where(sphere_out, H, S))
-    st_o = jnp.where(
-        outward, jnp.where(sphere_out, S, X), jnp.where((us <= 2.0 / (3.0 * R)) & beyond, S, X)
-    )
+    st_o = jnp.where(outward, jnp.where(sphere_out, S, X), jnp.where(us_low & beyond, S, X))
     st_i = jnp.where(
         outward,
-        jnp.where(((us >= 2.0 / (3.0 * R)) & beyond) | ~sphere_out, S, H),
+        jnp.where((us_high & beyond) | ~sphere_out, S, H),
         jnp.where(sphere_out, H, S),
     )
     st = jnp.where(real, jnp.where(inner_obs, st_i, st_o), st_c)
-    inside = tab.r_obs < R
     st = jnp.where(inside & ~e_pos, int(Status.OTHER_UNIVERSE), st)
     return st.astype(jnp.int32)
 
@@ -230,32 +274,37 @@ def sigma_status(sigma, e_pos, tab: SigmaTable, omega=None):
 def sigma_coordinate(sigma, tab: SigmaTable, omega=None):
     """Fractional node coordinate x in [0, N - 1] of sigma (and omega = 1 - sigma^2 when
     known more accurately; see `sigma_offset`)."""
-    dt = sigma.dtype
+    return coordinate_of(sigma_constants(tab, sigma.dtype), sigma, omega)
+
+
+def coordinate_of(k: SigmaConstants, sigma, omega=None):
+    """`sigma_coordinate` from precomputed `SigmaConstants`."""
     if omega is None:
-        s = sigma - tab.s_star.astype(dt)
+        s = sigma - k.s_star
     else:
-        s = sigma_offset(sigma, omega, tab.s_star.astype(dt), tab.om_c.astype(dt))
-    return offset_coordinate(s, tab)
+        s = sigma_offset(sigma, omega, k.s_star, k.om_c)
+    return _offset_x(k, s)
 
 
 def offset_coordinate(s, tab: SigmaTable):
     """Fractional node coordinate x in [0, N - 1] of the offset s = sigma - sigma*."""
-    dt = s.dtype
-    n = tab.A.shape[0]
-    if not tab.n_far:
-        r = _root(jnp.abs(s), tab.grading)
+    return _offset_x(sigma_constants(tab, s.dtype), s)
+
+
+def _offset_x(k: SigmaConstants, s):
+    n = k.n
+    if not k.n_far:
+        r = _root(jnp.abs(s), k.grading)
         w = jnp.where(s < 0, -r, r)
-        return jnp.clip((w - tab.w_lo.astype(dt)) * tab.inv_dw.astype(dt), 0.0, n - 1.0)
-    c = tab.c.astype(dt)
-    a = jnp.abs(s) / c
-    r = _root(a, tab.grading)
+        return jnp.clip((w - k.w_lo) * k.inv_dw, 0.0, n - 1.0)
+    a = jnp.abs(s) / k.c
+    r = _root(a, k.grading)
     w = jnp.where(s < 0, -r, r)
-    x_near = tab.n_far + (w + 1.0) * tab.inv_dw.astype(dt)
+    x_near = k.n_far + (w + 1.0) * k.inv_dw
     # Far map: |s| = c (1 + (a_lo - 1) v^p), a_lo = |s_lo|/c = (1 + sigma*)/c.
-    a_lo = (1.0 + tab.s_star.astype(dt)) / c
-    v = _root(jnp.maximum(a - 1.0, 0.0) / (a_lo - 1.0), tab.grading)
-    x_far = tab.n_far * (1.0 - v)
-    return jnp.clip(jnp.where(s < -c, x_far, x_near), 0.0, n - 1.0)
+    v = _root(jnp.maximum(a - 1.0, 0.0) / k.a_lo1, k.grading)
+    x_far = k.n_far * (1.0 - v)
+    return jnp.clip(jnp.where(s < -k.c, x_far, x_near), 0.0, n - 1.0)
 
 
 def node_offset(tab: SigmaTable, x):
@@ -281,6 +330,34 @@ def _root(a, p: int):
     if p == 1:
         return a
     return a ** (1.0 / p)
+
+
+def node_columns(values, interp: str, dt):
+    """The per-interval coefficients of `interpolate` as columns ((N - 1,) arrays in dt), so
+    that a per-pixel program gathers finished numbers with one index: linear (v_i,
+    v_i+1 - v_i); cubic (v_i, c1, c2, c3) with the clamped neighbours of `interpolate`. The
+    same arithmetic in the same dtype, so `interpolate_columns` equals `interpolate`."""
+    v = values.astype(dt)
+    v0, v1 = v[:-1], v[1:]
+    if interp == "linear":
+        return (v0, v1 - v0)
+    vm = jnp.concatenate([v[:1], v[:-2]])
+    v2 = jnp.concatenate([v[2:], v[-1:]])
+    c1 = v1 - vm
+    c2 = 2.0 * vm - 5.0 * v0 + 4.0 * v1 - v2
+    c3 = -vm + 3.0 * v0 - 3.0 * v1 + v2
+    return (v0, c1, c2, c3)
+
+
+def interpolate_columns(columns, x, interp: str):
+    """`interpolate` from `node_columns`: one index, 2 (linear) or 4 (cubic) gathers."""
+    dt = x.dtype
+    i = jnp.clip(jnp.floor(x).astype(jnp.int32), 0, columns[0].shape[0] - 1)
+    t = x - i.astype(dt)
+    g = [c.at[i].get(mode="clip") for c in columns]
+    if interp == "linear":
+        return g[0] + t * g[1]
+    return g[0] + 0.5 * t * (g[1] + t * (g[2] + t * g[3]))
 
 
 def interpolate(values, x, interp: str):

@@ -10,7 +10,8 @@ import pytest
 import fastpath
 import reference
 import scene as sc
-from fastpath._sigma import interpolate, node_offset
+from fastpath._frame import _blend_rows
+from fastpath._sigma import interpolate, interpolate_columns, node_columns, node_offset
 from scene import Status
 
 F32_EPS = 2.0**-24  # float32 unit roundoff
@@ -268,6 +269,48 @@ def test_frame_equals_the_render_it_displays():
     assert ok.sum() > 1000
     assert np.abs(fb[..., :3].astype(float) - want)[ok].max() <= 2
     assert np.all(fb[~ok][:, :3] == 0) and np.all(fb[..., 3] == 255)
+
+
+@pytest.mark.parametrize("interp", ["linear", "cubic"])
+@pytest.mark.parametrize("dtype", [jnp.float32, jnp.float64])
+def test_interpolation_columns_equal_interpolate_bit_for_bit(interp, dtype):
+    """The shader's precomputed per-interval columns do the same operations in the same
+    dtype as `interpolate`, so the results must be identical (no tolerance), over the whole
+    node range including both clamped ends and exact nodes."""
+    tab = fastpath.make_table(4.0, 50.0, 1.0, fastpath.FastConfig(table="sigma"))
+    n = tab.A.shape[0]
+    x = np.concatenate([np.linspace(0.0, n - 1.0, 10007), np.arange(n, dtype=float)])
+    x = jnp.asarray(x, dtype)
+    for values in (tab.A, tab.Q, tab.dphi):
+        want = np.asarray(interpolate(values, x, interp))
+        got = np.asarray(interpolate_columns(node_columns(values, interp, dtype), x, interp))
+        assert got.dtype == want.dtype and np.array_equal(got, want)
+
+
+def test_integer_blend_equals_the_float_bilinear_form_exactly():
+    """`_blend_rows` (integers) against the float form it replaced, c00 + (c01 - c00) tx/256
+    per row, then between rows, + 1/2, truncated, evaluated here in float64, for all 257 x 257
+    weight pairs on random texels. Every intermediate of that form has at most 8 + 16 bits
+    (denominator 2^16, value < 256), so it is exact in float64 and float32 alike and the bytes
+    must agree exactly."""
+    rng = np.random.default_rng(7)
+    tx, ty = (a.ravel() for a in np.meshgrid(np.arange(257), np.arange(257)))
+    n = tx.size
+    c = rng.integers(0, 256, size=(4, 3, n)).astype(np.uint64)  # c00, c01, c10, c11; RGB
+    c[:, :, :3] = [[[0], [0], [0]], [[255], [255], [255]], [[255], [0], [128]], [[0], [255], [1]]]
+    word = lambda a: a[0] | (a[1] << np.uint64(8)) | (a[2] << np.uint64(16))
+    pa = word(c[0]) | (word(c[1]) << np.uint64(32))
+    pb = word(c[2]) | (word(c[3]) << np.uint64(32))
+    on = rng.integers(0, 2, n)
+    w = (tx | (ty << 9) | (on << 18)).astype(np.int32)
+    got = fastpath.rgba8(_blend_rows(jnp.asarray(pa), jnp.asarray(pb), jnp.asarray(w)))
+    f = c.astype(np.float64)
+    top = f[0] + (f[1] - f[0]) * (tx / 256.0)
+    bot = f[2] + (f[3] - f[2]) * (tx / 256.0)
+    want = np.floor(top + (bot - top) * (ty / 256.0) + 0.5).T
+    want = np.where(on[:, None] == 1, want, 0.0)
+    assert np.array_equal(got[:, :3], want.astype(np.uint8))
+    assert np.all(got[:, 3] == 255)
 
 
 def test_frame_is_only_for_sigma_tables_and_configs_validate():
