@@ -14,14 +14,33 @@ recomputes them and fails, naming scene and metric, when
   rel = 0.02 for median and p90 (averages over hundreds of pixels at CI size) and 0.10 for
   p99, p99.9 and max (a handful of pixels near the shadow edge, where the logarithmic
   divergence of dphi amplifies the same rounding by up to 1/|sigma - sigma*|);
+  plus, for a configuration below float64, 2 r, where r is the same statistic of the
+  configuration's own rounding error on the machine that runs the gate: per pixel the angle
+  between its landing point and that of the same configuration in float64 (same table, same
+  interpolation; `rounding_error`). Rounding differs between machines (XLA CPU's vector
+  width and FMA contraction follow the CPU), and near the critical ray the sigma table's
+  graded map and the thesis's arccos amplify a few ulp into 1e-6..1e-3 rad, so a pixel's
+  error may move by up to r_base + r_new between the machine that wrote the baseline and
+  the one checking it; 2 r stands for that sum (the same sensitivity on both). For max the
+  bound is rigorous per pixel; for the quantiles it assumes the largest rounding errors sit
+  where the largest errors do (both at the critical ray). Measured: the unchanged gate
+  failed 8 sigma checks when baselines written on an AVX-512 machine were checked on an
+  AVX2 one (p90 of horizon-in-1e-2 5.1e-6 -> 7.7e-6 rad, tails +14..16%); with the 2 r
+  term they pass, as do AVX2 baselines checked under --xla_cpu_max_isa=SSE4_2;
 - a scene's definition changed (hash), or a frame is missing: rerun with --update.
 
 `--update` is the only way baselines are written."""
 
+import dataclasses
 import json
 import os
 
+import numpy as np
+
+from scene import Status
+
 from . import _harness as hz
+from . import _metrics as metrics
 
 CI_SIZE = (48, 27)
 TOLERANCES = {  # metric: (rel, abs rad); derivation in the module docstring
@@ -61,8 +80,27 @@ def load_baseline(path) -> dict:
     return b
 
 
+def rounding_error(s, cfg) -> dict | None:
+    """Statistics (`_metrics.stats`) of the configuration's own rounding error on frame s:
+    per pixel, the angle between the landing points of cfg and of cfg in float64 (the same
+    table and interpolation), over pixels SPHERE in both. None for float64 configurations
+    (their rounding is far below the gate's 1e-6 rad) and where either refuses the scene."""
+    if cfg.dtype == "float64" or cfg.table == "exact":
+        return None
+    fast, _ = hz.fast_result(s, cfg)
+    f64, _ = hz.fast_result(s, dataclasses.replace(cfg, dtype="float64"))
+    if fast is None or f64 is None:
+        return None
+    S = int(Status.SPHERE)
+    both = (np.asarray(fast.status) == S) & (np.asarray(f64.status) == S)
+    r = metrics.angular_error(fast.landing, f64.landing, both)
+    return metrics.stats(r[both])
+
+
 def check_frame(scene, name, base, new) -> list:
-    """Failure messages (empty when it passes) for one frame of one configuration."""
+    """Failure messages (empty when it passes) for one frame of one configuration. The
+    tolerance of each error statistic includes 2 r from new["rounding_rad"] when present
+    (module docstring)."""
     fails = []
     where = f"scene {scene!r}, config {name!r}"
     if base["scene_hash"] != new["scene_hash"]:
@@ -93,11 +131,13 @@ def check_frame(scene, name, base, new) -> list:
             if (bv is None) != (nv is None):
                 fails.append(f"{where}: metric error {metric} defined-ness changed: {bv} -> {nv}")
             continue
-        lim = bv * (1 + rel) + ab
+        rounding = (new.get("rounding_rad") or {}).get(metric) or 0.0
+        lim = bv * (1 + rel) + ab + 2.0 * rounding
         if nv > lim:
             fails.append(
                 f"{where}: metric error {metric} grew from {bv:.3e} to {nv:.3e} rad "
-                f"(tolerance {lim:.3e} = base * {1 + rel:g} + {ab:g})"
+                f"(tolerance {lim:.3e} = base * {1 + rel:g} + {ab:g} + 2 x rounding "
+                f"{rounding:.3e})"
             )
     return fails
 
@@ -135,6 +175,8 @@ def regress(
     for _e, s, h, name, cfg in _cli._progress(units, progress, "regress", len(units)):
         r = _cli.compare_frame(store, s, h, name, cfg, 2, cache)
         rec = {"scene_hash": h, "refused": r["refused"], "summary": r["summary"]}
+        if r["summary"] is not None:
+            rec["rounding_rad"] = rounding_error(s, cfg)
         new[name][s.name] = rec
         frames.append((s.name, name))
         if update:

@@ -81,8 +81,31 @@ def status_image(status: np.ndarray) -> np.ndarray:
     return STATUS_COLOURS[np.asarray(status)]
 
 
+def cpu_description() -> dict:
+    """The host CPU as Linux reports it (model name, family/model numbers, and which of the
+    vector extensions that change XLA CPU's code and float32 rounding it has); empty
+    fields where /proc/cpuinfo is unavailable. Timings and float32 results depend on it."""
+    info = {}
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if not line.strip():
+                    break  # the first processor's block is enough
+                k, _, v = line.partition(":")
+                info[k.strip()] = v.strip()
+    except OSError:
+        pass
+    flags = set(info.get("flags", "").split())
+    return {
+        "model_name": info.get("model name"),
+        "family": info.get("cpu family"),
+        "model": info.get("model"),
+        "extensions": [x for x in ("avx2", "fma", "avx512f") if x in flags],
+    }
+
+
 def provenance() -> dict:
-    """Commit, package versions, device: recorded in every JSON result."""
+    """Commit, package versions, device, host CPU: recorded in every JSON result."""
     import importlib.metadata as md
     import platform
     import subprocess
@@ -125,6 +148,7 @@ def provenance() -> dict:
         "platform": dev.platform,
         "local_devices": len(jax.local_devices()),
         "cpu_count": os.cpu_count(),
+        "cpu": cpu_description(),
         "compilation_cache": bool(jax.config.jax_compilation_cache_dir),
     }
 

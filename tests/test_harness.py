@@ -3,6 +3,7 @@ catalogue, every CLI command on the catalogue at a reduced size, resume after an
 and the regression gate failing on a degraded configuration."""
 
 import csv
+import dataclasses
 import json
 import math
 import os
@@ -10,6 +11,8 @@ import os
 import numpy as np
 import pytest
 
+import fastpath
+import scene as sc
 from benchmarks import _catalogue as cat
 from benchmarks import _cli, _metrics
 from benchmarks import _regress as rg
@@ -223,8 +226,9 @@ def test_compare_whole_catalogue_and_resume(tmp_path, capsys):
     with open(os.path.join(out, "compare.json")) as f:
         doc = json.load(f)
     prov = doc["provenance"]
-    for k in ("commit", "versions", "device", "platform"):
+    for k in ("commit", "versions", "device", "platform", "cpu"):
         assert k in prov
+    assert set(prov["cpu"]) == {"model_name", "family", "model", "extensions"}
     assert len(doc["results"]) == 2 * n_frames
     refused = [r for r in doc["results"] if r["refused"]]
     # only the thesis at r = R exactly (fall-crossing's frame at r = 1.0) is refused
@@ -451,6 +455,18 @@ def test_regress_gate(tmp_path, capsys):
     assert rc == 2 and "incompatible version" in err
 
 
+def test_rounding_error_is_the_configurations_own_float32_rounding():
+    """sigma's float32 landing points against the same table read in float64: the median
+    over pixels is a few float32 ulp of a unit vector (~20 rounded operations of <= 6e-8 rad:
+    1.2e-6 worst case, amplified near the critical ray only), so it lies in (0, 1e-5]; a
+    float64 configuration has none to report."""
+    d = sc.default()
+    s = dataclasses.replace(d, camera=dataclasses.replace(d.camera, width=24, height=14))
+    r = rg.rounding_error(s, fastpath.FastConfig(table="sigma"))
+    assert r["count"] > 100 and 0.0 < r["median"] <= 1e-5 and r["max"] >= r["median"]
+    assert rg.rounding_error(s, fastpath.FastConfig(table="sigma", dtype="float64")) is None
+
+
 def test_check_frame_rules():
     st = {"count": 10, "median": 1e-6, "p90": 2e-6, "p99": 1e-5, "p99.9": 1e-4, "max": 1e-3}
     summ = {
@@ -473,3 +489,11 @@ def test_check_frame_rules():
     assert "status confusion changed" in rg.check_frame("s", "c", base, flipped)[0]
     moved = dict(base, scene_hash="b")
     assert "scene changed" in rg.check_frame("s", "c", base, moved)[0]
+    # The configuration's own rounding widens each statistic's tolerance by 2 r (the
+    # baseline's machine and this one each round by about r).
+    rounded = json.loads(json.dumps(grown))
+    rounded["rounding_rad"] = dict(st, median=1e-9)
+    assert rg.check_frame("s", "c", base, rounded) == []
+    rounded["rounding_rad"]["median"] = 0.4e-9  # 2 r = 0.8e-9 < the 1e-9 of growth
+    (msg,) = rg.check_frame("s", "c", base, rounded)
+    assert "2 x rounding" in msg
