@@ -34,6 +34,7 @@ import functools as ft
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from scene import Status, swept_angle
 
@@ -116,16 +117,12 @@ def build_sigma_table(r_obs, r_sphere, R, *, table_size=4096, grading=4) -> Sigm
     included) and r_sphere (may be inf). Compiled once per (table_size, grading) and per
     whether the observer is far enough for the split node map (`split_scale`)."""
     r_obs, R = float(r_obs), float(R)
-    dt = jnp.zeros(()).dtype
+    # numpy scalars, not jnp arrays: each jnp.asarray is a dispatch of its own, and these
+    # were a third of the table's 3.5 ms on the 2-core CPU.
+    dt = np.float64 if jax.config.jax_enable_x64 else np.float32
     n_far = table_size // 4 if split_scale(r_obs, R) is not None and table_size >= 16 else 0
-    return _build(
-        jnp.asarray(r_obs, dt),
-        jnp.asarray(r_sphere, dt),
-        jnp.asarray(R, dt),
-        table_size,
-        grading,
-        n_far,
-    )
+    args = (np.asarray(r_obs, dt), np.asarray(r_sphere, dt), np.asarray(R, dt))
+    return _build(*args, table_size, grading, n_far)
 
 
 @ft.partial(jax.jit, static_argnames=("n", "grading", "n_far"))
