@@ -240,7 +240,8 @@ def test_srgb_encoding_is_colour_sciences():
     )
 
 
-def test_frame_equals_the_render_it_displays():
+@pytest.mark.parametrize("config", ["sigma", "sigma-cubic", "sigma-f64"])
+def test_frame_equals_the_render_it_displays(config):
     """frame() on a smooth LDR texture against render()'s linear colour encoded to sRGB8.
     Budget per channel, in 8-bit levels: texel quantisation 0.5, output rounding 0.5, the
     8-bit bilinear weights 1/256 of a neighbour difference (<= 2 levels on this texture: <0.01),
@@ -260,8 +261,8 @@ def test_frame_equals_the_render_it_displays():
     ).astype(np.float32)
     s = _scene(sc.fall(2.0, 6.0), w=80, h=45)
     s = dataclasses.replace(s, sky=sc.Sky(r_sphere=50.0, texture=tex))
-    fb = fastpath.rgba8(fastpath.frame(s, "sigma"))
-    ref = fastpath.render(s, "sigma")
+    fb = fastpath.rgba8(fastpath.frame(s, config))
+    ref = fastpath.render(s, config)
     want = np.round(
         colour.cctf_encoding(np.clip(np.asarray(ref.colour), 0, 1), function="sRGB") * 255
     )
