@@ -77,16 +77,24 @@ def aberrate(d, beta):
     canonic one -> the canonic observer's viewing direction of the same photon (5.2.1).
     With n = -d the propagation direction: n_can = (n + ((gamma - 1) n.b_hat + gamma |beta|)
     b_hat) / (gamma (1 + beta.n))."""
+    return jnp.stack(aberrate_components([d[..., k] for k in range(3)], beta), axis=-1)
+
+
+def aberrate_components(d, beta):
+    """`aberrate` on directions given as 3 arrays (the per-pixel form, see
+    `scene.pixel_direction_components`); returns 3 arrays."""
     b2 = jnp.sum(beta * beta)
     bm = jnp.sqrt(b2)
     gamma = 1.0 / jnp.sqrt(1.0 - b2)
     b_hat = jnp.where(bm > 0, beta / jnp.where(bm > 0, bm, 1.0), jnp.zeros_like(beta))
-    n = -d
-    nb = jnp.sum(n * b_hat, axis=-1, keepdims=True)
-    nbeta = jnp.sum(n * beta, axis=-1, keepdims=True)
-    n_can = (n + ((gamma - 1.0) * nb + gamma * bm) * b_hat) / (gamma * (1.0 + nbeta))
-    n_can = n_can / jnp.linalg.norm(n_can, axis=-1, keepdims=True)
-    return -n_can
+    n = [-c for c in d]
+    nb = n[0] * b_hat[0] + n[1] * b_hat[1] + n[2] * b_hat[2]
+    nbeta = n[0] * beta[0] + n[1] * beta[1] + n[2] * beta[2]
+    f = (gamma - 1.0) * nb + gamma * bm
+    den = gamma * (1.0 + nbeta)
+    n_can = [(n[k] + f * b_hat[k]) / den for k in range(3)]
+    inv = 1.0 / jnp.sqrt(n_can[0] * n_can[0] + n_can[1] * n_can[1] + n_can[2] * n_can[2])
+    return [-c * inv for c in n_can]
 
 
 def lookup(table: Table, psi):
@@ -117,20 +125,23 @@ def _check_observer(observer):
 
 def _canonic_directions(obs, camera, cfg: FastConfig):
     """Per pixel, the canonic observer's viewing direction (right, up, forward = C_can) of the
-    photon the moving observer sees: the thesis's aberration (5.2.1) and tilt (5.3.7)."""
+    photon the moving observer sees: the thesis's aberration (5.2.1) and tilt (5.3.7); three
+    (height, width) arrays."""
     beta = relative_velocity(obs.r, obs.u, obs.R)
     if cfg.tilt == "thesis":
         beta = thesis_tilt(beta, obs)
     # float16 directions are made in float32 and cast: the camera's trig stays accurate.
-    dirs = sc.pixel_directions(camera, jnp.float32 if cfg.dtype == "float16" else cfg.dtype)
+    dirs = sc.pixel_direction_components(
+        camera, jnp.float32 if cfg.dtype == "float16" else cfg.dtype
+    )
     dt = jnp.dtype(cfg.dtype)
-    return aberrate(dirs.astype(dt), beta.astype(dt))
+    return aberrate_components([c.astype(dt) for c in dirs], beta.astype(dt))
 
 
 @ft.partial(jax.jit, static_argnames=("cfg",))
 def _psi_coordinate(table: Table, obs, camera, cfg: FastConfig):
     d = _canonic_directions(obs, camera, cfg)
-    psi = jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0))
+    psi = jnp.arccos(jnp.clip(d[2], -1.0, 1.0))
     return psi.astype(jnp.float64 if jax.config.jax_enable_x64 else jnp.float32) * (
         (table.psi.shape[0] - 1) / math.pi
     )
@@ -157,27 +168,45 @@ def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
 
 
 @ft.partial(jax.jit, static_argnames=("cfg",))
-def _shade(table, obs, camera, texture, cfg: FastConfig):
-    """Everything per frame after the table, in one compiled program: pixel directions,
-    aberration, lookup, landing points, texture."""
+def _shade_geometry(table, obs, camera, cfg: FastConfig):
+    """Per pixel after the table: directions, aberration, lookup, landing points (status,
+    3 landing components, dphi)."""
     d = _canonic_directions(obs, camera, cfg)
-    dt = d.dtype
+    dt = d[0].dtype
     _, th_hat, ph_hat = sc.unit_vectors(obs.theta, obs.phi)
-    frame3 = jnp.stack([ph_hat, th_hat])
-    r_hat = obs.position() / obs.r
-    psi = jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0))
+    frame3 = jnp.stack([ph_hat, th_hat]).astype(dt)
+    r_hat = (obs.position() / obs.r).astype(dt)
+    psi = jnp.arccos(jnp.clip(d[2], -1.0, 1.0))
     status, dphi = lookup(table, psi)
     # Plane of the ray: its transverse direction in global coordinates (right = phi-hat,
     # up = theta-hat of the canonic frame).
-    t = d[..., 0:1] * frame3[0].astype(dt) + d[..., 1:2] * frame3[1].astype(dt)
-    tn = jnp.linalg.norm(t, axis=-1, keepdims=True)
-    t = jnp.where(tn > 0, t / jnp.where(tn > 0, tn, 1.0), frame3[0].astype(dt))
-    dphi_ = dphi[..., None]
-    landing = jnp.cos(dphi_) * r_hat.astype(dt) + jnp.sin(dphi_) * t
-    ok = (status == Status.SPHERE)[..., None]
-    landing = jnp.where(ok, landing, 0.0)
+    t = [d[0] * frame3[0, j] + d[1] * frame3[1, j] for j in range(3)]
+    tn = jnp.sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2])
+    safe = jnp.where(tn > 0, tn, 1.0)
+    t = [jnp.where(tn > 0, t[j] / safe, frame3[0, j]) for j in range(3)]
+    cd, sd = jnp.cos(dphi), jnp.sin(dphi)
+    ok = status == Status.SPHERE
+    return status, [jnp.where(ok, cd * r_hat[j] + sd * t[j], 0.0) for j in range(3)], dphi
+
+
+@jax.jit
+def _shade_colour(texture, status, landing):
+    """The landing components stacked and the shared sky sampled there (black off the
+    sphere)."""
+    landing = jnp.stack(landing, axis=-1)
     colour = sc.sample(texture, landing.astype(jnp.float32))
-    colour = jnp.where(ok, colour, 0.0).astype(jnp.float32)
+    ok = (status == Status.SPHERE)[..., None]
+    return landing, jnp.where(ok, colour, 0.0).astype(jnp.float32)
+
+
+def _shade(table, obs, camera, texture, cfg: FastConfig):
+    """Everything per frame after the table, in two compiled programs: pixel directions,
+    aberration, lookup, landing points; then the texture. In one program XLA CPU evaluated
+    each landing component's whole chain (arccos, lookup, cos, sin) again for the (..., 3)
+    array the texture reads: 1920x1080 float32, 2-core CPU, with the component-wise
+    directions of `scene.pixel_direction_components`: 120 ms in one program."""
+    status, landing, dphi = _shade_geometry(table, obs, camera, cfg)
+    landing, colour = _shade_colour(texture, status, landing)
     return status, landing, colour, dphi
 
 
@@ -355,13 +384,13 @@ def _shade_sigma(sf: SigmaFrame, texture, interp: str):
     A = interpolate_columns(sf.A, x, interp)
     Q = interpolate_columns(sf.Q, x, interp)
     dphi = interpolate_columns(sf.dphi, x, interp)
-    landing = jnp.stack(landing_direction(sf.co.basis, A, Q, p[0], p[1]), axis=-1)
-    landing = landing / jnp.linalg.norm(landing, axis=-1, keepdims=True)
-    ok = (status == Status.SPHERE)[..., None]
-    landing = jnp.where(ok, landing, 0.0)
+    L = landing_direction(sf.co.basis, A, Q, p[0], p[1])
+    inv = 1.0 / jnp.sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2])
+    ok = status == Status.SPHERE
+    landing = jnp.stack([jnp.where(ok, c * inv, 0.0) for c in L], axis=-1)
     colour = sc.sample(texture, landing.astype(jnp.float32))
-    colour = jnp.where(ok, colour, 0.0).astype(jnp.float32)
-    return status, landing, colour, jnp.where(ok[..., 0], dphi, 0.0)
+    colour = jnp.where(ok[..., None], colour, 0.0).astype(jnp.float32)
+    return status, landing, colour, jnp.where(ok, dphi, 0.0)
 
 
 @ft.partial(jax.jit, static_argnames=("cfg", "radial"))

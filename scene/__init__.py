@@ -3,6 +3,7 @@
 from ._camera import Camera as Camera
 from ._camera import ndc as ndc
 from ._camera import ndc_axes as ndc_axes
+from ._camera import pixel_direction_components as pixel_direction_components
 from ._camera import pixel_directions as pixel_directions
 from ._camera import rotation as camera_rotation  # noqa: F401 (public alias)
 from ._carlson import rf as rf

@@ -77,7 +77,19 @@ def ndc_axes(camera: Camera, dtype=None):
 def pixel_directions(camera: Camera, dtype=None):
     """Unit rest-space viewing directions, (height, width, 3), as (right, up, forward)
     components of the observer's standard frame."""
+    return jnp.stack(pixel_direction_components(camera, dtype), axis=-1)
+
+
+def pixel_direction_components(camera: Camera, dtype=None):
+    """`pixel_directions` as three (height, width) arrays (right, up, forward components).
+    Per-pixel programs should carry vectors this way: on XLA CPU a trailing axis of 3 defeats
+    vectorisation, small-axis reductions (norms, dot products) and (pixels x 3) @ (3 x 3)
+    products go to YNNPACK fusions, and building the (..., 3) array evaluates each
+    component's whole chain separately. With the thesis's aberration, 1920x1080 in float32
+    on the 2-core CPU: 107 ms as (..., 3) arrays with norm and matmul, 44 ms with explicit
+    sums but a stacked result."""
     X, Y = ndc(camera, dtype)
-    d = jnp.stack([X, Y, jnp.ones_like(X)], axis=-1)
-    d = d / jnp.linalg.norm(d, axis=-1, keepdims=True)
-    return d @ rotation(camera).astype(d.dtype).T
+    inv = 1.0 / jnp.sqrt(X * X + Y * Y + 1.0)
+    c = [X * inv, Y * inv, inv]
+    rot = rotation(camera).astype(c[0].dtype)
+    return [c[0] * rot[j, 0] + c[1] * rot[j, 1] + c[2] * rot[j, 2] for j in range(3)]
