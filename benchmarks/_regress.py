@@ -5,8 +5,12 @@ every catalogue frame at CI size: the scene hash, the reference's status counts,
 fast path's confusion matrix against the reference, and the landing-error statistics. The gate
 recomputes them and fails, naming scene and metric, when
 
-- a status changes: the confusion matrix, or the reference's own status counts, differ at
-  all (statuses are integers; at fixed versions a pixel's status is deterministic);
+- a status changes: the reference's own status counts differ at all (float64: a pixel's
+  status is deterministic at fixed versions), or the confusion matrix moves by more than
+  2 n (the sum of its entries' absolute changes), n the pixels whose status differs between
+  the configuration and the same configuration in float64 (`rounding_statuses`): those are
+  decided by rounding, which differs between machines; n = 0 for sigma, so there any change
+  fails; the thesis at 1e4 R has hundreds (float32 arccos near the direction of centre);
 - an error statistic s grows beyond base * (1 + rel) + abs, where
   abs = 1e-6 rad: float32 landing points carry ~20 rounded operations, each <= 6e-8 rad
   (half an ulp of a unit vector's component), so a platform's different fusion or FMA choice
@@ -97,6 +101,20 @@ def rounding_error(s, cfg) -> dict | None:
     return metrics.stats(r[both])
 
 
+def rounding_statuses(s, cfg) -> int:
+    """Pixels of frame s whose status differs between cfg and cfg in float64 (the same
+    table): statuses decided by the configuration's own rounding (the thesis's float32
+    arccos near the direction of centre far away, psi quantised in steps of ~3e-4 rad,
+    decides hundreds at 1e4 R). 0 for float64 configurations and refusals."""
+    if cfg.dtype == "float64" or cfg.table == "exact":
+        return 0
+    fast, _ = hz.fast_result(s, cfg)
+    f64, _ = hz.fast_result(s, dataclasses.replace(cfg, dtype="float64"))
+    if fast is None or f64 is None:
+        return 0
+    return int(np.sum(np.asarray(fast.status) != np.asarray(f64.status)))
+
+
 def check_frame(scene, name, base, new) -> list:
     """Failure messages (empty when it passes) for one frame of one configuration. The
     tolerance of each error statistic includes 2 r from new["rounding_rad"] when present
@@ -118,10 +136,13 @@ def check_frame(scene, name, base, new) -> list:
             f"{where}: metric reference status counts changed: "
             f"{b['status_counts_reference']} -> {n['status_counts_reference']}"
         )
-    if b["confusion"] != n["confusion"]:
+    moved = int(np.abs(np.asarray(b["confusion"]) - np.asarray(n["confusion"])).sum())
+    allowed = 2 * int(new.get("rounding_statuses") or 0)
+    if moved > allowed:
         fails.append(
             f"{where}: metric status confusion changed (misclassified "
-            f"{b['misclassified']} -> {n['misclassified']}): {b['confusion']} -> "
+            f"{b['misclassified']} -> {n['misclassified']}; {moved} entries moved, "
+            f"{allowed} allowed = 2 x rounding-decided statuses): {b['confusion']} -> "
             f"{n['confusion']}"
         )
     for metric, (rel, ab) in TOLERANCES.items():
@@ -177,6 +198,7 @@ def regress(
         rec = {"scene_hash": h, "refused": r["refused"], "summary": r["summary"]}
         if r["summary"] is not None:
             rec["rounding_rad"] = rounding_error(s, cfg)
+            rec["rounding_statuses"] = rounding_statuses(s, cfg)
         new[name][s.name] = rec
         frames.append((s.name, name))
         if update:

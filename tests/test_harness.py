@@ -467,6 +467,15 @@ def test_rounding_error_is_the_configurations_own_float32_rounding():
     assert rg.rounding_error(s, fastpath.FastConfig(table="sigma", dtype="float64")) is None
 
 
+def test_rounding_statuses_finds_the_thesis_float32_arccos_far_away():
+    """At 1e4 R the shadow is ~2.6e-4 rad across, the size of float32 arccos's step near
+    psi = 0 (sqrt(2 * 2^-24) = 3.5e-4 rad), so the thesis's float32 and float64 pipelines
+    must disagree on some statuses there; a float64 configuration has none by definition."""
+    (s,) = cat.load("far-1e4", width=48, height=27).frames
+    assert rg.rounding_statuses(s, fastpath.configurations()["thesis"]) > 0
+    assert rg.rounding_statuses(s, fastpath.configurations()["thesis-f64"]) == 0
+
+
 def test_check_frame_rules():
     st = {"count": 10, "median": 1e-6, "p90": 2e-6, "p99": 1e-5, "p99.9": 1e-4, "max": 1e-3}
     summ = {
@@ -487,6 +496,12 @@ def test_check_frame_rules():
     flipped = json.loads(json.dumps(base))
     flipped["summary"]["confusion"] = [[8]]
     assert "status confusion changed" in rg.check_frame("s", "c", base, flipped)[0]
+    # Statuses the configuration's own rounding decides (it and its float64 twin disagree
+    # there) may move between machines: 2 per such pixel (one entry down, one up).
+    flipped["rounding_statuses"] = 1
+    assert rg.check_frame("s", "c", base, flipped) == []
+    flipped["summary"]["confusion"] = [[6]]  # 3 moved > 2 allowed
+    assert "3 entries moved, 2 allowed" in rg.check_frame("s", "c", base, flipped)[0]
     moved = dict(base, scene_hash="b")
     assert "scene changed" in rg.check_frame("s", "c", base, moved)[0]
     # The configuration's own rounding widens each statistic's tolerance by 2 r (the
