@@ -8,7 +8,7 @@ recomputes them and fails, naming scene and metric, when
 - a status changes: the reference's own status counts differ at all (float64: a pixel's
   status is deterministic at fixed versions), or the confusion matrix moves by more than
   2 n (the sum of its entries' absolute changes), n the pixels whose status differs between
-  the configuration and the same configuration in float64 (`rounding_statuses`): those are
+  the configuration and the same configuration in float64 (`own_rounding`): those are
   decided by rounding, which differs between machines; n = 0 for sigma, so there any change
   fails; the thesis at 1e4 R has hundreds (float32 arccos near the direction of centre);
 - an error statistic s grows beyond base * (1 + rel) + abs, where
@@ -21,7 +21,7 @@ recomputes them and fails, naming scene and metric, when
   plus, for a configuration below float64, 2 r, where r is the same statistic of the
   configuration's own rounding error on the machine that runs the gate: per pixel the angle
   between its landing point and that of the same configuration in float64 (same table, same
-  interpolation; `rounding_error`). Rounding differs between machines (XLA CPU's vector
+  interpolation; `own_rounding`). Rounding differs between machines (XLA CPU's vector
   width and FMA contraction follow the CPU), and near the critical ray the sigma table's
   graded map and the thesis's arccos amplify a few ulp into 1e-6..1e-3 rad, so a pixel's
   error may move by up to r_base + r_new between the machine that wrote the baseline and
@@ -84,35 +84,30 @@ def load_baseline(path) -> dict:
     return b
 
 
-def rounding_error(s, cfg) -> dict | None:
-    """Statistics (`_metrics.stats`) of the configuration's own rounding error on frame s:
-    per pixel, the angle between the landing points of cfg and of cfg in float64 (the same
-    table and interpolation), over pixels SPHERE in both. None for float64 configurations
-    (their rounding is far below the gate's 1e-6 rad) and where either refuses the scene."""
+def own_rounding(s, cfg) -> dict:
+    """The configuration's own rounding on frame s, from one render of cfg and one of cfg in
+    float64 (the same table and interpolation):
+
+    - rounding_rad: statistics (`_metrics.stats`) over pixels SPHERE in both of the angle
+      between their landing points;
+    - rounding_statuses: pixels whose status differs between the two, statuses decided by
+      rounding (the thesis's float32 arccos near the direction of centre far away, psi
+      quantised in steps of ~3.5e-4 rad, decides dozens at 1e4 R and 48x27).
+
+    None and 0 for float64 configurations (their rounding is far below the gate's 1e-6 rad)
+    and where either refuses the scene."""
+    none = {"rounding_rad": None, "rounding_statuses": 0}
     if cfg.dtype == "float64" or cfg.table == "exact":
-        return None
+        return none
     fast, _ = hz.fast_result(s, cfg)
     f64, _ = hz.fast_result(s, dataclasses.replace(cfg, dtype="float64"))
     if fast is None or f64 is None:
-        return None
+        return none
     S = int(Status.SPHERE)
-    both = (np.asarray(fast.status) == S) & (np.asarray(f64.status) == S)
+    st, st64 = np.asarray(fast.status), np.asarray(f64.status)
+    both = (st == S) & (st64 == S)
     r = metrics.angular_error(fast.landing, f64.landing, both)
-    return metrics.stats(r[both])
-
-
-def rounding_statuses(s, cfg) -> int:
-    """Pixels of frame s whose status differs between cfg and cfg in float64 (the same
-    table): statuses decided by the configuration's own rounding (the thesis's float32
-    arccos near the direction of centre far away, psi quantised in steps of ~3e-4 rad,
-    decides hundreds at 1e4 R). 0 for float64 configurations and refusals."""
-    if cfg.dtype == "float64" or cfg.table == "exact":
-        return 0
-    fast, _ = hz.fast_result(s, cfg)
-    f64, _ = hz.fast_result(s, dataclasses.replace(cfg, dtype="float64"))
-    if fast is None or f64 is None:
-        return 0
-    return int(np.sum(np.asarray(fast.status) != np.asarray(f64.status)))
+    return {"rounding_rad": metrics.stats(r[both]), "rounding_statuses": int(np.sum(st != st64))}
 
 
 def check_frame(scene, name, base, new) -> list:
@@ -197,8 +192,7 @@ def regress(
         r = _cli.compare_frame(store, s, h, name, cfg, 2, cache)
         rec = {"scene_hash": h, "refused": r["refused"], "summary": r["summary"]}
         if r["summary"] is not None:
-            rec["rounding_rad"] = rounding_error(s, cfg)
-            rec["rounding_statuses"] = rounding_statuses(s, cfg)
+            rec.update(own_rounding(s, cfg))
         new[name][s.name] = rec
         frames.append((s.name, name))
         if update:

@@ -124,7 +124,7 @@ def _geometry_rows(sf: SigmaFrame, y):
 
 
 def _lookup_rows(sf: SigmaFrame, xs, interp):
-    """A and Q interpolated at x = |folded x| (one index, 2 or 4 gathers each)."""
+    """A and Q interpolated at the node coordinate unfolded from xs (2 or 4 gathers each)."""
     x = jnp.where(xs >= 0, xs, -1.0 - xs)
     return interpolate_columns(sf.A, x, interp), interpolate_columns(sf.Q, x, interp)
 

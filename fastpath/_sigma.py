@@ -117,8 +117,9 @@ def build_sigma_table(r_obs, r_sphere, R, *, table_size=4096, grading=4) -> Sigm
     included) and r_sphere (may be inf). Compiled once per (table_size, grading) and per
     whether the observer is far enough for the split node map (`split_scale`)."""
     r_obs, R = float(r_obs), float(R)
-    # numpy scalars, not jnp arrays: each jnp.asarray is a dispatch of its own, and these
-    # were a third of the table's 3.5 ms on the 2-core CPU.
+    # numpy scalars, not jnp arrays: each jnp.asarray (and jnp.zeros for the dtype) is a
+    # dispatch of its own; without them a build took 2.8-3.2 ms instead of 3.4 on the 2-core
+    # CPU.
     dt = np.float64 if jax.config.jax_enable_x64 else np.float32
     n_far = table_size // 4 if split_scale(r_obs, R) is not None and table_size >= 16 else 0
     args = (np.asarray(r_obs, dt), np.asarray(r_sphere, dt), np.asarray(R, dt))

@@ -455,25 +455,26 @@ def test_regress_gate(tmp_path, capsys):
     assert rc == 2 and "incompatible version" in err
 
 
-def test_rounding_error_is_the_configurations_own_float32_rounding():
+def test_own_rounding_is_the_configurations_float32_rounding():
     """sigma's float32 landing points against the same table read in float64: the median
     over pixels is a few float32 ulp of a unit vector (~20 rounded operations of <= 6e-8 rad:
     1.2e-6 worst case, amplified near the critical ray only), so it lies in (0, 1e-5]; a
     float64 configuration has none to report."""
     d = sc.default()
     s = dataclasses.replace(d, camera=dataclasses.replace(d.camera, width=24, height=14))
-    r = rg.rounding_error(s, fastpath.FastConfig(table="sigma"))
+    r = rg.own_rounding(s, fastpath.FastConfig(table="sigma"))["rounding_rad"]
     assert r["count"] > 100 and 0.0 < r["median"] <= 1e-5 and r["max"] >= r["median"]
-    assert rg.rounding_error(s, fastpath.FastConfig(table="sigma", dtype="float64")) is None
+    f64 = rg.own_rounding(s, fastpath.FastConfig(table="sigma", dtype="float64"))
+    assert f64 == {"rounding_rad": None, "rounding_statuses": 0}
 
 
-def test_rounding_statuses_finds_the_thesis_float32_arccos_far_away():
+def test_own_rounding_finds_the_statuses_the_thesis_float32_arccos_decides():
     """At 1e4 R the shadow is ~2.6e-4 rad across, the size of float32 arccos's step near
     psi = 0 (sqrt(2 * 2^-24) = 3.5e-4 rad), so the thesis's float32 and float64 pipelines
     must disagree on some statuses there; a float64 configuration has none by definition."""
     (s,) = cat.load("far-1e4", width=48, height=27).frames
-    assert rg.rounding_statuses(s, fastpath.configurations()["thesis"]) > 0
-    assert rg.rounding_statuses(s, fastpath.configurations()["thesis-f64"]) == 0
+    assert rg.own_rounding(s, fastpath.configurations()["thesis"])["rounding_statuses"] > 0
+    assert rg.own_rounding(s, fastpath.configurations()["thesis-f64"])["rounding_statuses"] == 0
 
 
 def test_check_frame_rules():
