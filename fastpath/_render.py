@@ -284,7 +284,8 @@ def pixel_momenta(obs, camera, dt, rows=None, radial=None):
     local basis makes k_perp = (k_theta, k_phi) free of cancellation where it is tiny against
     |k| (far observers looking at the hole: docs/physics.md §11). Also returns the basis
     (r_hat, theta_hat, phi_hat) as dt vectors.
-    rows: optional NDC y values of a block of rows (a tile) instead of the whole image.
+    rows: optional NDC y values of some rows instead of the whole image (no caller in this
+    repository passes it since the shader stopped tiling; kept for the exported API).
     radial: static, as in `scene.tetrad` (decide it on the host: `observer.radial`)."""
     co = momentum_coefficients(obs, camera, dt, radial)
     y1 = co.y1 if rows is None else rows.astype(dt)
