@@ -792,7 +792,8 @@ def cmd_timing(args):
         rows.append({"config": name, **{k: v for k, v in t.items() if not k.endswith("runs_ms")}})
         print(
             f"{name:18s} table {t['table_build_ms']:7.2f} ms  per-pixel {t['shade_ms']:8.2f} ms"
-            f"  frame {t['frame_ms']:8.2f} ms = {t['fps']:6.1f} fps "
+            f"  frame {t['frame_ms']:8.2f} ms [p10 {t['frame_p10_ms']:.1f}, p90 "
+            f"{t['frame_p90_ms']:.1f}] = {t['fps']:6.1f} fps "
             f"{'within' if t['within_budget'] else 'over'} {BUDGET_MS:g} ms "
             f"(first calls {t['shade_first_call_s']:.1f} s)"
         )
@@ -928,7 +929,7 @@ def parser():
     p = sub.add_parser("timing", help="ms and fps per frame against the 16 ms budget")
     p.add_argument("--scene", default="typical")
     common(p, "timing", size=(1920, 1080))
-    p.add_argument("--repeats", type=_positive_int, default=5)
+    p.add_argument("--repeats", type=_positive_int, default=15)
     p.add_argument(
         "--cpu-devices",
         type=_positive_int,

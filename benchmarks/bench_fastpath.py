@@ -1,8 +1,9 @@
 """Fast-path benchmark (`make bench`): per named configuration, the table build and the
 per-pixel work timed apart (warm medians; first calls apart), at 1920x1080 and 640x360:
 `render` (the full RenderResult) for all, and for sigma configurations also the real-time
-shader `frame` (RGBA8). frame_ms = table build + shader (sigma) or + render (others), the
-number to hold against the 16 ms budget. Errors against the reference on the default scene
+shader `frame` (RGBA8). frame_ms: table build then shader (sigma) or render (others), timed as
+one (`benchmarks._timing.time_frame`; median, with p10 and p90), the number to hold against the
+16 ms budget. Errors against the reference on the default scene
 (640x360) and near the horizon (rain observer at R(1 + 1e-6), 320x180). Writes
 <out>/fastpath.json."""
 
@@ -34,7 +35,7 @@ from ._timing import provenance, time_frame, write_json
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_fastpath")
     ap.add_argument("--out", default="reports/out/bench")
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=15)
     args = ap.parse_args(argv)
     base = sc.default()
     sizes = {"1920x1080": (1920, 1080), "640x360": (640, 360)}
@@ -52,7 +53,8 @@ def main(argv=None) -> int:
     href = reference.render(horizon)
     for name, cfg in fastpath.configurations().items():
         row = {"table": cfg.table}
-        reps = max(2, args.repeats // 2) if cfg.table == "exact" else args.repeats
+        # "exact" takes 2.4 s a 1080p frame: fewer runs (its frame is its per-pixel work).
+        reps = max(2, args.repeats // 5) if cfg.table == "exact" else args.repeats
         for key, s in scenes.items():
             t = time_frame(s, cfg, reps)
             row["table_build_ms"] = t["table_build_ms"]
@@ -60,6 +62,8 @@ def main(argv=None) -> int:
             row[f"{'shader' if cfg.table == 'sigma' else 'render'}_ms_{key}"] = t["shade_ms"]
             row[f"first_call_s_{key}"] = t["shade_first_call_s"]
             row[f"frame_ms_{key}"] = t["frame_ms"]
+            row[f"frame_p10_ms_{key}"] = t["frame_p10_ms"]
+            row[f"frame_p90_ms_{key}"] = t["frame_p90_ms"]
         for tag, sc_, rref in (("", scenes["640x360"], ref), ("horizon_", horizon, href)):
             try:
                 fp = fastpath.render(sc_, cfg)
@@ -85,7 +89,8 @@ def main(argv=None) -> int:
         out["configs"][name] = row
         print(
             f"{name:18s} table {row['table_build_ms']:6.1f} ms  frame 1080p "
-            f"{row['frame_ms_1920x1080']:8.1f} ms  360p {row['frame_ms_640x360']:7.1f} ms  "
+            f"{row['frame_ms_1920x1080']:8.1f} ms [p10 {row['frame_p10_ms_1920x1080']:.1f}, p90 "
+            f"{row['frame_p90_ms_1920x1080']:.1f}]  360p {row['frame_ms_640x360']:7.1f} ms  "
             f"err median {row['error_median_rad']:.1e} p99 {row['error_p99_rad']:.1e} max "
             f"{row['error_max_rad']:.2e}  misclassified {row['misclassified']}  horizon median "
             f"{row.get('horizon_error_median_rad', float('nan')):.1e} misclassified "

@@ -4,8 +4,8 @@ tqdm, nothing installed), finishes in under 5 minutes on one GPU, and writes
 <out>/bench_gpu.json:
 
 - fast path: ms per frame at --size (default 1920x1080) for each named configuration,
-  table rebuild included (frame_ms = table build + per-pixel work, warm medians, first
-  calls apart; the goal is <= 1 ms on an H100), with peak device memory;
+  table rebuild included (frame_ms: table build then per-pixel work timed as one, warm
+  median, first calls apart; the goal is <= 1 ms on an H100), with peak device memory;
 - reference: rays/s of the elliptic formulation on a full frame, and of Kerr-Schild on a
   sample of rays;
 - accuracy of both on the same scene at --accuracy-size (default 640x360): every fast

@@ -7,6 +7,7 @@ import dataclasses
 import json
 import math
 import os
+import statistics
 
 import numpy as np
 import pytest
@@ -392,7 +393,13 @@ def test_timing_command(tmp_path, capsys):
     for c in ("thesis", "sigma"):
         t = doc["configs"][c]
         assert len(t["shade_runs_ms"]) == 2 and t["shade_first_call_s"] > 0
-        assert abs(t["frame_ms"] - t["table_build_ms"] - t["shade_ms"]) < 1e-9
+        # The whole frame (table build then per-pixel work) is timed as one: its median is
+        # frame_ms, the parts' medians add up to parts_ms.
+        assert len(t["frame_runs_ms"]) == 2
+        assert t["frame_ms"] == statistics.median(t["frame_runs_ms"])
+        assert t["frame_p10_ms"] <= t["frame_ms"] <= t["frame_p90_ms"]
+        assert t["frame_min_ms"] == min(t["frame_runs_ms"])
+        assert abs(t["parts_ms"] - t["table_build_ms"] - t["shade_ms"]) < 1e-9
         assert t["within_budget"] == (t["frame_ms"] <= 16.0)
     assert doc["configs"]["sigma"]["per_pixel"].startswith("frame")
 
