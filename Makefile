@@ -44,6 +44,7 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks.bench_reference --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench_fastpath --out reports/out/bench
 	$(BIN)/python -m benchmarks timing --out reports/out/bench/timing
+	$(BIN)/python -m benchmarks.bench_xla_costs --out reports/out/bench
 
 # The GPU benchmark: runs with the machine's own python (jax with CUDA, diffrax, equinox,
 # numpy, scipy), installs nothing and needs no .venv; < 5 min on one GPU.

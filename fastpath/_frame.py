@@ -23,6 +23,9 @@ columns and interpolation) and then, instead of the float texture lookup of `sce
   timing` at 1920x1080: 1 device 40.1 and 46.8 ms, 2 devices 41.5 and 42.1 ms); the split
   remains for machines with more cores than XLA's per-loop partitioning uses.
 
+XLA CPU's unit costs behind this design, the profile of a frame, its floor on the 2-core CPU
+(23-25 ms against the 16 ms budget) and the alternatives measured: docs/performance.md.
+
 Pixels off the sphere are opaque black. G = c = 1; lengths in units of R."""
 
 import functools as ft

@@ -404,6 +404,26 @@ def test_timing_command(tmp_path, capsys):
     assert doc["configs"]["sigma"]["per_pixel"].startswith("frame")
 
 
+def test_xla_costs_benchmark_records_every_unit_cost(tmp_path):
+    """`benchmarks.bench_xla_costs` (the unit costs behind docs/performance.md) at a small
+    size: every operation and gather is present with how it was measured, and the directly
+    timed quantities (a copy, the gathers, a dispatch) are positive; chain differences may
+    come out at or below zero at this size (noise against a few microseconds), so they are
+    only required to be finite."""
+    from benchmarks import bench_xla_costs as bx
+
+    argv = ["--out", str(tmp_path), "--width", "64", "--height", "36", "--repeats", "2"]
+    assert bx.main(argv) == 0
+    with open(tmp_path / "xla_costs.json") as f:
+        doc = json.load(f)
+    assert doc["elements"] == 64 * 36 and doc["provenance"]["device"]
+    costs = doc["costs_ms"]
+    assert set(bx._OPS) <= set(costs) and set(bx._OPS) == set(doc["methods"])
+    assert all(math.isfinite(v) for v in costs.values())
+    direct = [k for k in costs if k.startswith(("gather", "read", "dispatch"))]
+    assert len(direct) == 6 and all(costs[k] > 0 for k in direct)
+
+
 def test_cli_bad_input(capsys):
     rc, _, err = _run(capsys, "compare", "typical", "--config", "nope")
     assert rc == 2 and "unknown fast-path configuration 'nope'" in err
