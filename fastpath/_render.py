@@ -168,9 +168,9 @@ def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
 
 
 @ft.partial(jax.jit, static_argnames=("cfg",))
-def _shade_geometry(table, obs, camera, cfg: FastConfig):
-    """Per pixel after the table: directions, aberration, lookup, landing points (status,
-    3 landing components, dphi)."""
+def _psi_rays(table, obs, camera, cfg: FastConfig):
+    """Per pixel before the landing point: directions, aberration, psi, lookup (status,
+    dphi), the unit transverse direction t of the ray's plane (3 arrays), and r_hat."""
     d = _canonic_directions(obs, camera, cfg)
     dt = d[0].dtype
     _, th_hat, ph_hat = sc.unit_vectors(obs.theta, obs.phi)
@@ -184,9 +184,33 @@ def _shade_geometry(table, obs, camera, cfg: FastConfig):
     tn = jnp.sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2])
     safe = jnp.where(tn > 0, tn, 1.0)
     t = [jnp.where(tn > 0, t[j] / safe, frame3[0, j]) for j in range(3)]
-    cd, sd = jnp.cos(dphi), jnp.sin(dphi)
+    return status, dphi, t, r_hat
+
+
+@jax.jit
+def _cos_sin(dphi):
+    """cos and sin of dphi in a program of their own: in one with the landing components,
+    XLA CPU (no multi-output fusion; an optimization_barrier does not survive its pipeline)
+    evaluates both again in each component's loop (1920x1080 float32, 2-core CPU: three
+    loops of 6.3-7.0 ms)."""
+    return jnp.cos(dphi), jnp.sin(dphi)
+
+
+def _psi_landing(status, cd, sd, t, r_hat):
+    """cos(dphi) r_hat + sin(dphi) t (3 arrays), 0 off the sphere."""
     ok = status == Status.SPHERE
-    return status, [jnp.where(ok, cd * r_hat[j] + sd * t[j], 0.0) for j in range(3)], dphi
+    return [jnp.where(ok, cd * r_hat[j] + sd * t[j], 0.0) for j in range(3)]
+
+
+_psi_landing_program = jax.jit(_psi_landing)
+
+
+def _shade_geometry(table, obs, camera, cfg: FastConfig):
+    """Per pixel after the table: directions, aberration, lookup, landing points (status,
+    3 landing components, dphi), in three programs (`_psi_rays`, `_cos_sin`, the landing)."""
+    status, dphi, t, r_hat = _psi_rays(table, obs, camera, cfg)
+    cd, sd = _cos_sin(dphi)
+    return status, _psi_landing_program(status, cd, sd, t, r_hat), dphi
 
 
 @jax.jit
