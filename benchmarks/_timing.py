@@ -42,8 +42,8 @@ def time_calls(fn, repeats: int = 3) -> dict:
 def time_frame(s, cfg, repeats: int = 15) -> dict:
     """A fast-path frame of scene s, each timing a warm median with its first call (trace +
     compile + run) apart: the table build for (r_obs, r_sphere) alone, the per-pixel work
-    alone (the RGBA8 shader `fastpath.frame` for sigma tables, what a real-time frame
-    displays, or `fastpath.render` otherwise), and the whole frame as a moving observer's
+    alone (the RGBA8 shader `fastpath.frame` for table configurations, what a real-time
+    frame displays, or `fastpath.render` for "exact"), and the whole frame as a moving observer's
     loop runs it, table build then per-pixel work, timed as one: frame_ms is that median
     (with p10, p90 and min), parts_ms the sum of the two parts' medians. Without a table
     ("exact") the frame is the per-pixel work."""
@@ -58,7 +58,7 @@ def time_frame(s, cfg, repeats: int = 15) -> dict:
 
     tb = time_calls(build, repeats) if cfg.table != "exact" else None
     table = fastpath.make_table(r_obs, r_sphere, R, cfg)
-    if cfg.table == "sigma":
+    if cfg.table in ("sigma", "psi"):
         tex = fastpath.pack_texture(s.sky.texture)
 
         def shade(t):

@@ -1,11 +1,11 @@
 """Fast-path benchmark (`make bench`): per named configuration, the table build and the
-per-pixel work timed apart (warm medians; first calls apart), at 1920x1080 and 640x360:
-`render` (the full RenderResult) for all, and for sigma configurations also the real-time
-shader `frame` (RGBA8). frame_ms: table build then shader (sigma) or render (others), timed as
-one (`benchmarks._timing.time_frame`; median, with p10 and p90), the number to hold against the
-16 ms budget. Errors against the reference on the default scene
-(640x360) and near the horizon (rain observer at R(1 + 1e-6), 320x180). Writes
-<out>/fastpath.json."""
+per-pixel work timed apart and the whole frame timed as one (warm medians; first calls apart),
+at 1920x1080 and 640x360. The per-pixel work is the real-time shader `frame` (RGBA8) for the
+table configurations (sigma and psi) and `render` (the full RenderResult) for "exact".
+frame_ms: table build then per-pixel work, timed as one (`benchmarks._timing.time_frame`;
+median, with p10 and p90), the number to hold against the 16 ms budget. Errors against the
+reference on the default scene (640x360) and near the horizon (rain observer at R(1 + 1e-6),
+320x180), from `render`. Writes <out>/fastpath.json."""
 
 import argparse
 import dataclasses
@@ -59,7 +59,7 @@ def main(argv=None) -> int:
             t = time_frame(s, cfg, reps)
             row["table_build_ms"] = t["table_build_ms"]
             row["table_first_call_s"] = t["table_first_call_s"]
-            row[f"{'shader' if cfg.table == 'sigma' else 'render'}_ms_{key}"] = t["shade_ms"]
+            row[f"{'render' if cfg.table == 'exact' else 'shader'}_ms_{key}"] = t["shade_ms"]
             row[f"first_call_s_{key}"] = t["shade_first_call_s"]
             row[f"frame_ms_{key}"] = t["frame_ms"]
             row[f"frame_p10_ms_{key}"] = t["frame_p10_ms"]

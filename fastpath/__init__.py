@@ -5,7 +5,7 @@ Configurations (`configurations()`): "thesis" and its study variants read the th
 table of the canonic observer through the aberration; "sigma*" read the observer-frame table
 (`_sigma`), regular through r = R and exact at the shadow edge; "exact" solves each pixel
 analytically. `render` returns the reference's `RenderResult`; `frame` is the real-time shader
-(RGBA8) of sigma configurations."""
+(RGBA8) of the table configurations (sigma and psi)."""
 
 from scene import Status as Status
 

@@ -1,4 +1,6 @@
-"""The real-time shader: one displayable frame (RGBA8, sRGB) per call, for sigma tables.
+"""The real-time shader: one displayable frame (RGBA8, sRGB) per call, for sigma tables (below)
+and for the thesis's psi tables (`_psi_frame`: `render`'s own geometry, then the same texture
+path).
 
 `render` returns the full `RenderResult` (float landing points, linear colour) that the harness
 compares; `frame` is what a real-time loop would display, and what the 16 ms budget is about.
@@ -43,7 +45,16 @@ from scene import Status
 from scene._devices import AXIS, local_mesh
 
 from ._config import FastConfig, resolve
-from ._render import SigmaFrame, _checked_table, landing_direction, sigma_frame, sigma_geometry
+from ._render import (
+    SigmaFrame,
+    _checked_table,
+    _cos_sin,
+    _psi_landing,
+    _psi_rays,
+    landing_direction,
+    sigma_frame,
+    sigma_geometry,
+)
 from ._sigma import SigmaTable, interpolate_columns
 
 
@@ -132,12 +143,25 @@ def _lookup_rows(sf: SigmaFrame, xs, interp):
     return interpolate_columns(sf.A, x, interp), interpolate_columns(sf.Q, x, interp)
 
 
+def _lon_lat(L):
+    """Longitude and latitude of a direction's 3 components (float32, polynomial atan2)."""
+    L = [c.astype(jnp.float32) for c in L]
+    lon = atan2_poly(L[1], L[0])
+    return lon, atan2_poly(L[2], jnp.sqrt(L[0] * L[0] + L[1] * L[1]))
+
+
 def _angles_rows(basis, A, Q, p0, p1):
     """The landing direction A r_hat + Q (p_theta theta_hat + p_phi phi_hat) (as in
     `render`) to longitude and latitude (float32, polynomial atan2)."""
-    L = [c.astype(jnp.float32) for c in landing_direction(basis, A, Q, p0, p1)]
-    lon = atan2_poly(L[1], L[0])
-    return lon, atan2_poly(L[2], jnp.sqrt(L[0] * L[0] + L[1] * L[1]))
+    return _lon_lat(landing_direction(basis, A, Q, p0, p1))
+
+
+def _psi_angles_rows(status, cd, sd, t, r_hat):
+    """A psi table's landing point (`render`'s `_psi_landing`, from its `_psi_rays` and
+    `_cos_sin`) to longitude, latitude and the sign marker `_texel_rows` reads (0 on the
+    sphere, -1 off it)."""
+    lon, lat = _lon_lat(_psi_landing(status, cd, sd, t, r_hat))
+    return lon, lat, jnp.where(status == Status.SPHERE, 0.0, -1.0).astype(jnp.float32)
 
 
 def _texel_rows(lon, lat, xs, th, tw):
@@ -205,6 +229,9 @@ def _angles_program(basis, A, Q, p0, p1, mesh):
     return _over_rows(mesh, _angles_rows, (basis,), (A, Q, p0, p1))
 
 
+_psi_angles_program = jax.jit(_psi_angles_rows)
+
+
 @ft.partial(jax.jit, static_argnames=("th", "tw", "mesh"))
 def _texel_program(lon, lat, xs, th, tw, mesh):
     return _over_rows(mesh, ft.partial(_texel_rows, th=th, tw=tw), (), (lon, lat, xs))
@@ -247,19 +274,38 @@ def _frame(table: SigmaTable, obs, camera, tex: PackedTexture, cfg: FastConfig, 
     return _blend_program(pa, pb, w, mesh)
 
 
+def _psi_frame(table, obs, camera, tex: PackedTexture, cfg: FastConfig):
+    """The thesis's pipeline (psi tables) as a displayable frame: `render`'s own programs for
+    directions, aberration, tilt, psi, table lookup, cos and sin of dphi (`_psi_rays`,
+    `_cos_sin`), its landing point arithmetic in the angles program (so statuses and
+    landing points are `render`'s), then the real-time texture path of sigma frames
+    (polynomial angles, texel words, gathers, integer blend) instead of `scene.sample`,
+    whose two XLA arctan2 cost ~20 ms each at 1920x1080 on the 2-core CPU. One device:
+    `_psi_rays` is not split over rows."""
+    status, dphi, t, r_hat = _psi_rays(table, obs, camera, cfg)
+    cd, sd = _cos_sin(dphi)
+    lon, lat, on = _psi_angles_program(status, cd, sd, t, r_hat)
+    k, w = _texel_program(lon, lat, on, tex.height, tex.width, None)
+    pa, pb = _gather_program(tex.texels, k, tex.width, None)
+    return _blend_program(pa, pb, w, None)
+
+
 def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture | None = None):
     """One displayable frame: (height, width) uint32 RGBA8 (R in the low byte), sRGB. Pass the
     `table` (rebuilt only when r_obs or r_sphere change) and the `pack_texture` result to skip
-    that work between frames. Only sigma configurations have a real-time shader."""
+    that work between frames. Sigma and psi (thesis) tables have a real-time shader; the
+    per-pixel analytic variant ("exact", seconds a frame) has none."""
     cfg = resolve(config)
-    if cfg.table != "sigma":
+    if cfg.table not in ("sigma", "psi"):
         raise ValueError(
-            f"frame() is the real-time shader of sigma-table configurations; config "
+            f"frame() is the real-time shader of table configurations (sigma or psi); config "
             f"{config!r} has table={cfg.table!r}: use fastpath.render for it."
         )
     table = _checked_table(scene, cfg, table)
     if texture is None:
         texture = pack_texture(scene.sky.texture)
+    if cfg.table == "psi":
+        return _psi_frame(table, scene.observer, scene.camera, texture, cfg)
     return _frame(table, scene.observer, scene.camera, texture, cfg, scene.observer.radial)
 
 

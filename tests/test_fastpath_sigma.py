@@ -240,7 +240,9 @@ def test_srgb_encoding_is_colour_sciences():
     )
 
 
-@pytest.mark.parametrize("config", ["sigma", "sigma-cubic", "sigma-f64"])
+@pytest.mark.parametrize(
+    "config", ["sigma", "sigma-cubic", "sigma-f64", "thesis", "thesis-f16", "thesis-f64"]
+)
 def test_frame_equals_the_render_it_displays(config):
     """frame() on a smooth LDR texture against render()'s linear colour encoded to sRGB8.
     Budget per channel, in 8-bit levels: texel quantisation 0.5, output rounding 0.5, the
@@ -314,10 +316,13 @@ def test_integer_blend_equals_the_float_bilinear_form_exactly():
     assert np.all(got[:, 3] == 255)
 
 
-def test_frame_is_only_for_sigma_tables_and_configs_validate():
+def test_frame_is_only_for_table_configs_and_configs_validate():
     s = _scene(sc.canonic(4.0), w=8, h=4)
-    with pytest.raises(ValueError, match="real-time shader of sigma"):
-        fastpath.frame(s, "thesis")
+    with pytest.raises(ValueError, match="real-time shader of table configurations"):
+        fastpath.frame(s, "exact")
+    # The thesis's frame refuses what its render refuses (the canonic observer at r = R).
+    with pytest.raises(ValueError, match="undefined at r = R"):
+        fastpath.frame(_scene(sc.rain(1.0), w=8, h=4), "thesis")
     with pytest.raises(ValueError, match="interp must be"):
         fastpath.FastConfig(table="sigma", interp="quintic")
     with pytest.raises(ValueError, match="grading must be"):
