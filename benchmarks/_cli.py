@@ -933,9 +933,11 @@ def parser():
     p.add_argument(
         "--cpu-devices",
         type=_positive_int,
-        default=os.cpu_count() or 1,
-        help="XLA CPU devices, one core each, over which fastpath.frame splits the rows "
-        "(default: one per core; applies when this command starts JAX)",
+        default=1,
+        help="XLA CPU devices over which fastpath.frame splits a sigma frame's rows "
+        "(default 1: XLA already spreads one device's loops over the cores, and a program "
+        "that is not split, such as the thesis's frame, ran 25%% slower with 2 devices on "
+        "the 2-core CPU; applies when this command starts JAX)",
     )
     p.set_defaults(fn=cmd_timing)
 

@@ -12,12 +12,11 @@ import dataclasses
 import os
 import sys
 
-from ._cli import _cpu_devices
-
-# One XLA CPU device per core, so that fastpath.frame shades on all of them (as `benchmarks
-# timing` does); XLA_FLAGS=--xla_force_host_platform_device_count=1 keeps one.
-_cpu_devices(os.cpu_count() or 1)
-
+# One XLA CPU device (as `benchmarks timing` by default): XLA spreads a device's loops over
+# the cores itself. On the 2-core CPU (2026-12-16, alternating runs at 1920x1080) the sigma
+# frame took 32-39 ms on one device and 32-35 ms on two (rows split), while the thesis's
+# frame, one program not split over rows, took 70 ms on one and 87-96 ms on two.
+# XLA_FLAGS=--xla_force_host_platform_device_count=N starts N.
 import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
