@@ -277,8 +277,8 @@ def _frame(table: SigmaTable, obs, camera, tex: PackedTexture, cfg: FastConfig, 
 def _psi_frame(table, obs, camera, tex: PackedTexture, cfg: FastConfig):
     """The thesis's pipeline (psi tables) as a displayable frame: `render`'s own programs for
     directions, aberration, tilt, psi, table lookup, cos and sin of dphi (`_psi_rays`,
-    `_cos_sin`), its landing point arithmetic in the angles program (so statuses and
-    landing points are `render`'s), then the real-time texture path of sigma frames
+    `_cos_sin`; so the statuses are `render`'s, bit for bit), its landing point arithmetic
+    (`_psi_landing`) in the angles program, then the real-time texture path of sigma frames
     (polynomial angles, texel words, gathers, integer blend) instead of `scene.sample`,
     whose two XLA arctan2 cost ~20 ms each at 1920x1080 on the 2-core CPU. One device:
     `_psi_rays` is not split over rows."""

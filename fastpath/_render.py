@@ -224,11 +224,12 @@ def _shade_colour(texture, status, landing):
 
 
 def _shade(table, obs, camera, texture, cfg: FastConfig):
-    """Everything per frame after the table, in two compiled programs: pixel directions,
-    aberration, lookup, landing points; then the texture. In one program XLA CPU evaluated
-    each landing component's whole chain (arccos, lookup, cos, sin) again for the (..., 3)
-    array the texture reads: 1920x1080 float32, 2-core CPU, with the component-wise
-    directions of `scene.pixel_direction_components`: 120 ms in one program."""
+    """Everything per frame after the table, in four compiled programs: pixel directions,
+    aberration, lookup (`_psi_rays`); cos and sin of dphi; landing points; then the texture
+    (`_shade_colour`). In one program XLA CPU evaluated each landing component's whole chain
+    (arccos, lookup, cos, sin) again for the (..., 3) array the texture reads: 1920x1080
+    float32, 2-core CPU, with the component-wise directions of
+    `scene.pixel_direction_components`: 120 ms in one program."""
     status, landing, dphi = _shade_geometry(table, obs, camera, cfg)
     landing, colour = _shade_colour(texture, status, landing)
     return status, landing, colour, dphi
