@@ -95,10 +95,7 @@ def _frame_indices(width, height):
     table = fastpath.make_table(float(s.observer.r), float(s.r_sphere), float(s.R), cfg)
     tex = fastpath.pack_texture(s.sky.texture)
     sf = Rr.sigma_frame(table, s.observer, cam, cfg, s.observer.radial)
-    xs, p0, p1 = F._geometry_program(sf, sf.co.y1, None)
-    A, Q = F._lookup_program(sf, xs, cfg.interp, None)
-    lon, lat = F._angles_program(sf.co.basis, A, Q, p0, p1, None)
-    k, _ = F._texel_program(lon, lat, xs, tex.height, tex.width, None)
+    k, _ = F._texel_words(sf, tex, cfg, None)
     return tex, k
 
 

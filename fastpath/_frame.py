@@ -266,12 +266,18 @@ def _frame(table: SigmaTable, obs, camera, tex: PackedTexture, cfg: FastConfig, 
     texels = tex.texels
     if mesh is not None:
         sf, texels = _replicated((sf, texels))
+    k, w = _texel_words(sf, tex, cfg, mesh)
+    pa, pb = _gather_program(texels, k, tex.width, mesh)
+    return _blend_program(pa, pb, w, mesh)
+
+
+def _texel_words(sf: SigmaFrame, tex: PackedTexture, cfg: FastConfig, mesh):
+    """A sigma frame's per-pixel texel index and weights word (`_texel_rows`): the
+    geometry, lookup, angles and texel programs."""
     xs, p0, p1 = _geometry_program(sf, sf.co.y1, mesh)
     A, Q = _lookup_program(sf, xs, cfg.interp, mesh)
     lon, lat = _angles_program(sf.co.basis, A, Q, p0, p1, mesh)
-    k, w = _texel_program(lon, lat, xs, tex.height, tex.width, mesh)
-    pa, pb = _gather_program(texels, k, tex.width, mesh)
-    return _blend_program(pa, pb, w, mesh)
+    return _texel_program(lon, lat, xs, tex.height, tex.width, mesh)
 
 
 def _psi_frame(table, obs, camera, tex: PackedTexture, cfg: FastConfig):
