@@ -32,6 +32,9 @@ from ._timing import provenance, write_json  # noqa: E402
 
 
 def _median_ms(fn, args, repeats):
+    """Warm median of fn(*args) in ms, first call apart. Not `_timing.time_calls`: its memory
+    sampler shares the 2 cores and, measured, inflated the copy 0.2 -> 1.0 ms and the cheap
+    operations 0.04 -> 0.14 ms, which are the costs this benchmark is for."""
     jax.block_until_ready(fn(*args))
     runs = []
     for _ in range(repeats):
