@@ -7,6 +7,7 @@ docs/physics.md §5. G = c = 1; lengths in units of R."""
 from ._carlson import rf as rf
 from ._carlson import rf_pair as rf_pair
 from ._elliptic import swept_angle as swept_angle
+from ._fate import B_MIN as B_MIN
 from ._fate import capture_status as capture_status
 from ._fate import fate as fate
 from ._fate import turning_points as turning_points

@@ -12,25 +12,58 @@ G = c = 1; lengths in units of R.
 
 import jax.numpy as jnp
 
+from scene import critical_impact, exact_rounding
+
 from ._carlson import rf_pair
-from ._fate import fate, turning_points
+from ._fate import B_MIN, fate, turning_points
+
+_EPS = 2.220446049250313e-16  # float64's machine epsilon
+C_RF = 8.0  # R_F's own relative rounding, in eps (`_leg`)
 
 
-def _leg(y, x, rts, signs, R):
-    """int_y^x du / sqrt(P(u)) for y <= x, factors s_i (u - u_i) taken positive on [y, x]."""
+def _factor_sqrt(z):
+    """sqrt(z), with a zero derivative where z == 0: there a leg ends at a turning point, whose
+    factor vanishes identically as the root moves with the end (without this the derivatives
+    of `reference.uncertainty` would be 0 * inf)."""
+    zero = z == 0
+    return jnp.where(zero, 0.0j, jnp.sqrt(jnp.where(zero, 1.0 + 0j, z)))
+
+
+def _leg(y, x, rts, signs, R, rnd):
+    """int_y^x du / sqrt(P(u)) for y <= x, factors s_i (u - u_i) taken positive on [y, x].
+    Rounding sites (c in eps): the differences x - u_i (1/2 on the real parts), their complex
+    square roots (1.5), the U's (two complex triple products, a sum and a quotient: 5), their
+    squares (1.5), R_F (C_RF: Carlson's duplication is stable, each step's rounding damped by
+    the next's averaging; 30 steps and the series, taken as 8) and the quotient by sqrt R (1)."""
+    a = jnp.abs
     same = x <= y
-    dx = jnp.where(same, 1.0, x - y)
-    X = [jnp.sqrt(s * (x - ri) + 0j) for s, ri in zip(signs, rts, strict=True)]
-    Y = [jnp.sqrt(s * (y - ri) + 0j) for s, ri in zip(signs, rts, strict=True)]
-    U12 = (X[0] * X[1] * Y[2] + Y[0] * Y[1] * X[2]) / dx
-    U13 = (X[0] * X[2] * Y[1] + Y[0] * Y[2] * X[1]) / dx
-    U23 = (X[1] * X[2] * Y[0] + Y[1] * Y[2] * X[0]) / dx
+    dx = rnd("dx", jnp.where(same, 1.0, x - y), 0.5, lambda: a(x) + a(y))
+    X, Y = [], []
+    for i, (s, ri) in enumerate(zip(signs, rts, strict=True)):
+        for end, out, tag in ((x, X, "x"), (y, Y, "y")):
+            diff = rnd(f"diff{i}{tag}", s * (end - ri) + 0j, 0.5,
+                       lambda end=end, ri=ri: a(end) + a(jnp.real(ri)))  # fmt: skip
+            f = _factor_sqrt(diff)
+            out.append(rnd(f"fac{i}{tag}", f, 1.5, lambda f=f: a(f)))
+    U = []
+    for k, (i, j, m) in enumerate(((0, 1, 2), (0, 2, 1), (1, 2, 0))):
+        num = X[i] * X[j] * Y[m] + Y[i] * Y[j] * X[m]
+
+        def mag(i=i, j=j, m=m):
+            return (a(X[i] * X[j] * Y[m]) + a(Y[i] * Y[j] * X[m])) / a(dx)
+
+        Uk = rnd(f"U{k}", num / dx, 5.0, mag)
+        # an empty leg's value is unused: R_F(1, 1, 1) keeps its derivatives finite
+        U.append(jnp.where(same, 1.0, rnd(f"U{k}sq", Uk * Uk, 1.5, lambda Uk=Uk: a(Uk * Uk))))
     # U12, U13 are conjugates (complex pair) or real, U23 is real: rf_pair's real form.
-    val = 2.0 * rf_pair(U12 * U12, U13 * U13, U23 * U23) / jnp.sqrt(R)
+    val = rf_pair(U[0], U[1], U[2])
+    val = rnd("rf", val, C_RF, lambda: a(val))
+    val = 2.0 * val / jnp.sqrt(R)
+    val = rnd("leg", val, 1.0, lambda: a(val))
     return jnp.where(same, 0.0, val)
 
 
-def swept_angle(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None):
+def swept_angle(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, rounding=None):
     """Status and total swept orbital angle (windings included) of the backward ray.
 
     u_obs, u_sphere: 1/r of observer and sphere (u_sphere = 0 for r_sphere = inf); b >= 0:
@@ -41,11 +74,27 @@ def swept_angle(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None):
     caller has it exactly, for the cubic's linear coefficient (`local_coefficients`). Everything is
     computed relative to the observer, x = u - u_obs: the roots, the sphere x_s = u_sphere -
     u_obs and the legs' ends. Rays with E <= 0 inside the horizon (OTHER_UNIVERSE) are the
-    caller's to flag. Returns (status, dphi)."""
-    rts, real, inner = turning_points(u_obs, b, R, v2, r_obs)
+    caller's to flag. rounding: the hook at each rounding site (`scene.exact_rounding`; the
+    sites of `analytic.roots`, `_leg` and the sums here). Returns (status, dphi)."""
+    rnd = exact_rounding if rounding is None else rounding
+    # b -> 0 (nearly radial rays, b < b_c/2: no turning point at u > 0, so the leg runs
+    # monotonically between u_obs and u_sphere): dphi = int b du / sqrt(1 - b^2 u^2 + R b^2 u^3)
+    # = b |du| (1 + e), |e| <= b^2 u_m^2 (1 + R u_m) / 2 over the leg (u_m: its largest u),
+    # below eps/2 where this form is taken; elsewhere the legs, whatever b (an observer at
+    # 1e-3 R looking 0.03 rad off radially has b u_m ~ 0.03: the b |du| form was 1e-4 wrong).
+    # Such rays take their roots from b_c/2 instead: the same fate (complex roots, decided by
+    # the direction and the sphere alone), and finite derivatives in the legs not taken.
+    u_m = jnp.maximum(u_obs, u_sphere)
+    small = (b < B_MIN * R) | (
+        (b < 0.5 * critical_impact(R)) & (b * b * u_m * u_m * (1.0 + R * u_m) < _EPS)
+    )
+    b_t = jnp.where(small, 0.5 * critical_impact(R), b)
+    if v2 is not None:
+        v2 = jnp.where(small, 1.0 / (b_t * b_t) - u_obs * u_obs * (1.0 - R * u_obs), v2)
+    rts, real, inner = turning_points(u_obs, b_t, R, v2, r_obs, rounding)
     x2, x3 = jnp.real(rts[1]), jnp.real(rts[2])
     outer = real & ~inner
-    xs = u_sphere - u_obs
+    xs = rnd("xs", u_sphere - u_obs, 0.5, lambda: jnp.abs(u_sphere) + jnp.abs(u_obs))
     zero = jnp.zeros_like(xs * x2)
     sphere_out, sphere_in = xs < 0, xs > 0
     status = fate(outward, real, inner, sphere_out, sphere_in, xs <= x2, xs >= x3)
@@ -80,10 +129,8 @@ def swept_angle(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None):
     # Factor signs: outer legs lie in [x1, x2] where (x - x2), (x - x3) < 0; inner legs and
     # the complex case have every factor positive. Both legs in one call (one loop).
     s23 = jnp.where(outer, -1.0, 1.0)
-    legs = _leg(jnp.stack([y1, y2]), jnp.stack([x1, x2_]), rts, (1.0, s23, s23), R)
-    dphi = legs[0] + legs[1]
-    # b -> 0 (radial rays): dphi = int b du / sqrt(1 - b^2 u^2 + R b^2 u^3)
-    #                           = b |du| (1 + O(b^2 u^2)).
-    small = b < 1e-6 * R
-    dphi = jnp.where(small, b * jnp.abs(x1 - y1), dphi)
+    legs = _leg(jnp.stack([y1, y2]), jnp.stack([x1, x2_]), rts, (1.0, s23, s23), R, rnd)
+    dphi = rnd("legs", legs[0] + legs[1], 0.5, lambda: jnp.abs(legs[0]) + jnp.abs(legs[1]))
+    radial = rnd("radial", b * jnp.abs(x1 - y1), 1.5, lambda: jnp.abs(b * (x1 - y1)))
+    dphi = jnp.where(small, radial, dphi)
     return status, dphi

@@ -26,7 +26,7 @@ G = c = 1; lengths in units of R."""
 
 import jax.numpy as jnp
 
-from scene import Status
+from scene import Status, exact_rounding
 
 from ._roots import local_roots
 
@@ -47,19 +47,27 @@ def fate(outward, real, inner, sphere_out, sphere_in, below_periapsis, beyond_ap
     return st.astype(jnp.int32)
 
 
-def turning_points(u_obs, b, R, v2=None, r_obs=None):
+B_MIN = 1e-60  # impact parameters below B_MIN R are radial rays (turning_points, swept_angle)
+
+
+def turning_points(u_obs, b, R, v2=None, r_obs=None, rounding=None):
     """(roots, real, inner): the orbit's turning points relative to the observer
     (`local_roots`: x_i = u_i - u_obs, complex arrays), whether they are real (b > b_c), and
     whether the observer is in the inner region (beyond the apoapsis: x3 <= 0). v2 = (du/dphi)^2
     at the observer, from the photon's radial momentum where the caller has it (the stable
     form); by default 1/b^2 - u_obs^2 (1 - R u_obs), floored at 0 (an impact parameter no ray
-    at u_obs can have puts the observer at its turning point). Radial rays (b < 1e-6 R) take
-    the roots of b = 1e-6 R: they have no turning point at u > 0 either way. r_obs (= 1/u_obs,
-    when the caller has it exactly): see `local_coefficients`."""
-    b_safe = jnp.maximum(b, 1e-6 * R)
-    v2_b = jnp.maximum(1.0 / (b_safe * b_safe) - u_obs * u_obs * (1.0 - R * u_obs), 0.0)
-    v2 = v2_b if v2 is None else jnp.where(b < 1e-6 * R, v2_b, v2)
-    rts, real = local_roots(u_obs, v2, b_safe, R, r_obs)
+    at u_obs can have puts the observer at its turning point). Radial rays (b < B_MIN R) take
+    the roots of b = B_MIN R (whose 1/b^4 still does not overflow in the cubic's Cardano form):
+    they have no turning point at u > 0 either way. r_obs (= 1/u_obs, when the caller has it
+    exactly): see `local_coefficients`; rounding: as `roots`."""
+    rnd = exact_rounding if rounding is None else rounding
+    b_safe = jnp.maximum(b, B_MIN * R)
+    v2_b = 1.0 / (b_safe * b_safe) - u_obs * u_obs * (1.0 - R * u_obs)
+    v2_b = rnd("v2_b", v2_b, 2.5, lambda: 1.0 / (b_safe * b_safe) +
+               jnp.abs(u_obs * u_obs * (1.0 - R * u_obs)))  # fmt: skip
+    v2_b = jnp.maximum(v2_b, 0.0)
+    v2 = v2_b if v2 is None else jnp.where(b < B_MIN * R, v2_b, v2)
+    rts, real = local_roots(u_obs, v2, b_safe, R, r_obs, rounding)
     inner = real & (jnp.real(rts[2]) <= 0)
     return rts, real, inner
 

@@ -11,9 +11,11 @@ from scene import Status as Status  # the Status enum of issue 2's contract
 from ._config import FORMULATIONS as FORMULATIONS
 from ._config import ReferenceConfig as ReferenceConfig
 from ._deflection import deflection as deflection
+from ._deflection import uncertainty as uncertainty
 from ._initial import Photon as Photon
 from ._initial import ks_metric as ks_metric
 from ._initial import photon as photon
+from ._mpmath import pixels_mpmath as pixels_mpmath
 from ._precision import require_x64 as require_x64
 from ._render import render as render
 from ._render import result_from_rays as result_from_rays

@@ -16,32 +16,14 @@ from ._config import ReferenceConfig
 from ._mpmath import DIGITS, deflection_mp
 from ._precision import require_x64
 from ._render import chunked, trace_chunk_observers
+from ._uncertainty import trace_uncertainty_observers, velocity_rounding
 
 _OBSERVERS = ("canonic", "fall", "rain")
 
 
-def deflection(
-    alpha,
-    r_obs,
-    r_sphere,
-    *,
-    observer="canonic",
-    r_start=None,
-    R=1.0,
-    formulation="elliptic",
-    config: ReferenceConfig | None = None,
-    digits: int = DIGITS,
-):
-    """Per-ray reference: (status, dphi), arrays broadcast over the inputs.
-
-    alpha: angle (rad) between the viewing direction and the direction of the centre in the
-    observer's rest space; r_obs, r_sphere: radii (r_sphere may be inf); observer: "canonic",
-    "fall" (from rest at r_start) or "rain". dphi: total orbital angle swept from the observer
-    to the landing point, windings included, not reduced mod 2 pi; meaningful where status ==
-    Status.SPHERE (0 elsewhere). formulation selects the integrator (see ReferenceConfig), or
-    "mpmath": the same orbit integrals in mpmath at `digits` significant digits, the float
-    inputs converted exactly (`reference._mpmath`; slow, for spot checks of any ray)."""
-    require_x64()
+def _validated(alpha, r_obs, r_sphere, observer, r_start, R):
+    """The per-ray APIs' inputs, checked (errors name the value and the rule) and flattened:
+    (shape, alpha, r_obs, r_sphere, r_start or None, R)."""
     if observer not in _OBSERVERS:
         raise ValueError(f"observer must be one of {_OBSERVERS}, got {observer!r}.")
     R = float(R)
@@ -90,6 +72,66 @@ def deflection(
             )
     elif r_start is not None:
         raise ValueError("r_start applies only to observer='fall'.")
+    return shape, a, ro, rs, rst, R
+
+
+def _per_ray(program, a, ro, rs, rst, observer, R, chunk):
+    """program(tetrads, xs, dirs, R, r_spheres, energies) over the flat rays in padded chunks
+    (split over the local devices and the processes, `reference._shard`): each ray's radial
+    observer at (r_obs, 0, 0), looking at alpha from the direction of the centre in the
+    (right = +phi-hat, forward = centre) plane; energies: the tetrads' Killing energies."""
+    u = sc.radial_velocity(observer, ro, rst, R=R)
+    zeros = np.zeros_like(ro)
+    tetrads = jax.vmap(lambda r, uu: sc.tetrad_at(r, 0.0, 0.0, uu, R, True))(
+        jnp.asarray(ro), jnp.asarray(u)
+    )
+    energies = jax.vmap(lambda r, uu: sc.tetrad_energies_at(r, 0.0, 0.0, uu, R, True))(
+        jnp.asarray(ro), jnp.asarray(u)
+    )
+    xs = np.stack([ro, zeros, zeros], axis=-1)
+    dirs = np.stack([np.sin(a), zeros, np.cos(a)], axis=-1)
+    n = a.size
+    chunk = _shard.chunk_multiple(min(chunk, n))
+    pad = (-n) % chunk
+
+    def padded(v):
+        v = jnp.asarray(v)
+        return jnp.concatenate([v, jnp.broadcast_to(v[:1], (pad, *v.shape[1:]))]) if pad else v
+
+    F, X, D, S, En = padded(tetrads), padded(xs), padded(dirs), padded(rs), padded(energies)
+
+    def fn(s, e):
+        (rr,), (f, xx, d, r_s, en) = _shard.place(
+            [jnp.asarray(R)], [v[s : s + chunk] for v in (F, X, D, S, En)]
+        )
+        return program(f, xx, d, rr, r_s, en)
+
+    return chunked(fn, n, chunk, False, "per ray")
+
+
+def deflection(
+    alpha,
+    r_obs,
+    r_sphere,
+    *,
+    observer="canonic",
+    r_start=None,
+    R=1.0,
+    formulation="elliptic",
+    config: ReferenceConfig | None = None,
+    digits: int = DIGITS,
+):
+    """Per-ray reference: (status, dphi), arrays broadcast over the inputs.
+
+    alpha: angle (rad) between the viewing direction and the direction of the centre in the
+    observer's rest space; r_obs, r_sphere: radii (r_sphere may be inf); observer: "canonic",
+    "fall" (from rest at r_start) or "rain". dphi: total orbital angle swept from the observer
+    to the landing point, windings included, not reduced mod 2 pi; meaningful where status ==
+    Status.SPHERE (0 elsewhere). formulation selects the integrator (see ReferenceConfig), or
+    "mpmath": the same orbit integrals in mpmath at `digits` significant digits, the float
+    inputs converted exactly (`reference._mpmath`; slow, for spot checks of any ray)."""
+    require_x64()
+    shape, a, ro, rs, rst, R = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
     if formulation == "mpmath":
         if config is not None:
             raise ValueError("formulation='mpmath' takes no config (it has no solver).")
@@ -102,28 +144,44 @@ def deflection(
         raise ValueError("pass the formulation either in formulation= or in config, not both.")
     if a.size == 0:
         return np.zeros(shape, np.int32), np.zeros(shape)
-    u = sc.radial_velocity(observer, ro, rst, R=R)
-    zeros = np.zeros_like(ro)
-    tetrads = jax.vmap(lambda r, uu: sc.tetrad_at(r, 0.0, 0.0, uu, R, True))(
-        jnp.asarray(ro), jnp.asarray(u)
+    ray = _per_ray(
+        lambda f, xx, d, rr, r_s, en: trace_chunk_observers(f, xx, d, rr, r_s, cfg, en),
+        a,
+        ro,
+        rs,
+        rst,
+        observer,
+        R,
+        cfg.chunk,
     )
-    xs = np.stack([ro, zeros, zeros], axis=-1)
-    dirs = np.stack([np.sin(a), zeros, np.cos(a)], axis=-1)  # right = +phi-hat, forward = centre
+    return ray.status.reshape(shape), ray.dphi.reshape(shape)
+
+
+def uncertainty(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
+    """Per-ray bound (rad, float64, broadcast over the inputs) on |dphi - exact| of the
+    elliptic formulation's `deflection`, exact meaning the result for the float inputs taken
+    exactly: first-order propagation of the rounding of every float64 quantity the elliptic
+    path uses, by forward-mode autodiff, plus a floor for its internal rounding
+    (`reference._uncertainty`, docs/physics.md §13). 0 where the ray does not reach the
+    sphere. Arguments as `deflection`."""
+    require_x64()
+    shape, a, ro, rs, rst, R = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
+    if a.size == 0:
+        return np.zeros(shape)
+    rst_ = np.ones_like(ro) if rst is None else rst
+    du = velocity_rounding(observer, ro, rst_, R)
+    dirs = np.stack([np.sin(a), np.zeros_like(a), np.cos(a)], axis=-1)
     n = a.size
-    chunk = _shard.chunk_multiple(min(cfg.chunk, n))
+    chunk = _shard.chunk_multiple(min(4096, n))
     pad = (-n) % chunk
-
-    def padded(v):
-        v = jnp.asarray(v)
-        return jnp.concatenate([v, jnp.broadcast_to(v[:1], (pad, *v.shape[1:]))]) if pad else v
-
-    F, X, D, S = padded(tetrads), padded(xs), padded(dirs), padded(rs)
+    arrays = [np.concatenate([v, np.broadcast_to(v[:1], (pad, *v.shape[1:]))]) for v in
+              (ro, rst_, du, dirs, rs)]  # fmt: skip
 
     def fn(s, e):
-        (rr,), (f, xx, d, rs) = _shard.place(
-            [jnp.asarray(R)], [a[s : s + chunk] for a in (F, X, D, S)]
+        (rr,), chunks = _shard.place(
+            [jnp.asarray(R)], [jnp.asarray(v[s : s + chunk]) for v in arrays]
         )
-        return trace_chunk_observers(f, xx, d, rr, rs, cfg)
+        return trace_uncertainty_observers(*chunks[:4], rr, chunks[4], observer)[0]
 
-    ray = chunked(fn, n, chunk, False, "deflection")
-    return ray.status.reshape(shape), ray.dphi.reshape(shape)
+    bound = chunked(fn, n, chunk, False, "uncertainty")
+    return np.asarray(bound).reshape(shape)

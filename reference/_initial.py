@@ -8,7 +8,10 @@ symmetry; the Binet and elliptic formulations use it afterwards (b = |L|/|E|).
 G = c = 1; lengths in units of R."""
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
+
+import scene as sc
 
 
 def ks_metric(x, R):
@@ -37,21 +40,79 @@ class Photon(eqx.Module):
     k_perp: jnp.ndarray  # |k - k_r r_hat| = r dphi/dlambda, >= 0
 
 
-def photon(tetrad, x, R, direction):
+@jax.custom_jvp
+def _norm(v):
+    """|v|, whose derivative at v = 0 (a radial ray's L) is taken as sum(dv), linear and with
+    |d|v|/dv_i| = 1 there, the largest the norm's change can be per component: what
+    `reference.uncertainty`'s first-order bound needs (the true derivative does not exist;
+    sqrt's is inf, and inf * 0 is NaN)."""
+    return jnp.sqrt(jnp.sum(v * v))
+
+
+@_norm.defjvp
+def _norm_jvp(primals, tangents):
+    (v,), (dv,) = primals, tangents
+    n = _norm(v)
+    pos = n > 0
+    return n, jnp.where(pos, jnp.sum(v * dv) / jnp.where(pos, n, 1.0), jnp.sum(dv))
+
+
+def photon(tetrad, x, R, direction, rounding=None, energies=None):
     """tetrad: (4, 4) rows (u, e_right, e_up, e_forward) (`scene.tetrad`); direction: (3,)
-    unit (right, up, forward) components. Returns the `Photon`."""
+    unit (right, up, forward) components. Returns the `Photon`.
+
+    energies: the rows' Killing energies (`scene.tetrad_energies`), from which E = p_t is
+    formed without the cancellation of g K's Kerr-Schild components (without them, from p =
+    g K: 4.6e6 eps relative for an observer falling from 2 R at r = 1e-3 R, where both terms
+    of p_t are ~30 and E = 0.007; docs/physics.md §13).
+
+    rounding (static; None in every render): the hook at each rounding site
+    (`scene.exact_rounding`), with c counted as in `scene.tetrad_at`: a sum of n nonzero
+    products gamma_n = n eps/2 on the terms' magnitudes (K and E by their nonzero terms, k_r
+    1.5, L 1), p = g K 5 (the
+    4-term sum 2 and g's entries eta + (R/r) l l 3), a norm sqrt(sum v^2) 1.25 (3/4 from the
+    squares' sum, halved by the root, and the root's 1/2), a quotient 1/2, r_hat 1.75 (|x|
+    and the quotient; exact when x has one nonzero component, sqrt(fl(x^2)) = |x|), t 1."""
+    rnd = sc.exact_rounding if rounding is None else rounding
+    a = jnp.abs
     k = direction[0] * tetrad[1] + direction[1] * tetrad[2] + direction[2] * tetrad[3] - tetrad[0]
+    # gamma_n = n eps/2 over the n nonzero terms (zero terms round nothing)
+    terms = jnp.concatenate([direction[:, None] * tetrad[1:], tetrad[:1]])
+    k = rnd("K", k, 0.5 * jnp.sum(terms != 0, axis=0), lambda: jnp.sum(a(terms), axis=0))
     g, _ = ks_metric(x, R)
     p = g @ k
+    eta = jnp.diag(jnp.array([-1.0, 1.0, 1.0, 1.0], dtype=x.dtype))
+    p = rnd("p", p, 5.0, lambda: (a(eta) + a(g - eta)) @ a(k))
+    if energies is not None:
+        E = energies[0] - jnp.dot(direction, energies[1:])
+        e_terms = jnp.concatenate([energies[:1], direction * energies[1:]])
+        E = rnd("E", E, 0.5 * jnp.sum(e_terms != 0), lambda: jnp.sum(a(e_terms)))
+        p = p.at[0].set(E)
     E = p[0]
     L = jnp.cross(x, p[1:])
-    Lmag = jnp.sqrt(jnp.sum(L * L))
+    L = rnd(
+        "L",
+        L,
+        1.0,
+        lambda: (
+            jnp.roll(a(x), -1) * jnp.roll(a(p[1:]), -2)
+            + jnp.roll(a(x), -2) * jnp.roll(a(p[1:]), -1)
+        ),
+    )
+    Lmag = _norm(L)
+    Lmag = rnd("Lmag", Lmag, 1.25, lambda: Lmag)
     b = Lmag / jnp.abs(E)
+    b = rnd("b", b, 0.5, lambda: b)
     r = jnp.sqrt(jnp.sum(x * x))
     r_hat = x / r
+    exact_r = jnp.sum(x != 0) <= 1
+    r_hat = rnd("r_hat", r_hat, jnp.where(exact_r, 0.0, 1.75), lambda: a(r_hat))
     kr = jnp.dot(r_hat, k[1:])
+    kr = rnd("kr", kr, 1.5, lambda: a(r_hat) @ a(k[1:]))
     t = k[1:] - kr * r_hat
-    tn = jnp.sqrt(jnp.sum(t * t))
+    t = rnd("t", t, 1.0, lambda: a(k[1:]) + a(kr * r_hat))
+    tn = _norm(t)
+    tn = rnd("tn", tn, 1.25, lambda: tn)
     # Radial rays (L = 0) have no plane; any perpendicular unit vector serves (dphi = 0).
     alt = jnp.cross(
         r_hat, jnp.where(jnp.abs(r_hat[2]) < 0.9, jnp.array([0.0, 0, 1]), jnp.array([1.0, 0, 0]))

@@ -12,16 +12,18 @@ written around the observer, x = u - u0:
 
     Q(x) = v0^2 + (3 R u0^2 - 2 u0) x + (3 R u0 - 1) x^2 + R x^3,
 
-its roots found by mpmath.polyroots with extra precision, real or complex by the sign of the
-discriminant, the fate decided case by case (the table of docs/physics.md §5, written out
-here independently of `analytic.fate`), and each leg int dx / sqrt(Q) = (2/sqrt R) R_F(U12^2,
-U13^2, U23^2) by mpmath.elliprf (DLMF 19.29.4 with a unit fourth factor)."""
+its roots by Cardano's form polished by Newton's method (`_cubic_roots`), real or complex by
+the sign of the discriminant, the fate decided case by case (the table of docs/physics.md §5,
+written out here independently of `analytic.fate`), and each leg int dx / sqrt(Q) = (2/sqrt
+R) R_F(U12^2, U13^2, U23^2) by mpmath.elliprf (DLMF 19.29.4 with a unit fourth factor).
+`pixel_mp` does the same for any pixel of a frame, the observer's tetrad built in mpmath."""
 
 import math
 
 import mpmath as mp
 import numpy as np
 
+import scene as sc
 from scene import Status
 
 S, H, X, O = (int(s) for s in (Status.SPHERE, Status.HOLE, Status.ESCAPE, Status.OTHER_UNIVERSE))
@@ -66,6 +68,36 @@ def _leg(lo, hi, roots, signs, R):
     return mp.re(2 * mp.elliprf(U12**2, U13**2, U23**2) / mp.sqrt(R))
 
 
+def _cubic_roots(a, b, c, d):
+    """The three roots (mp complex) of a x^3 + b x^2 + c x + d: Cardano's form (the cube root
+    of the larger-magnitude branch, so nothing cancels there) polished by Newton's method on
+    the cubic itself until the steps stop shrinking (quadratic convergence from ~the working
+    precision: a few steps, also at a nearly double root once the error is below the
+    roots' separation). mpmath.polyroots gives the same roots, ~5x slower."""
+    p = (3 * a * c - b * b) / (3 * a * a)
+    q = (2 * b**3 - 9 * a * b * c + 27 * a * a * d) / (27 * a**3)
+    shift = -b / (3 * a)
+    w = mp.sqrt(mp.mpc(q * q / 4 + p**3 / 27))
+    s = -q / 2 + (w if mp.re(mp.conj(w) * q) <= 0 else -w)  # |s| >= |q|/2
+    C = mp.cbrt(s) if s != 0 else mp.mpc(0)
+    roots = []
+    for k in range(3):
+        Ck = C * mp.expjpi(mp.mpf(2 * k) / 3)
+        t = Ck - p / (3 * Ck) if Ck != 0 else mp.cbrt(mp.mpc(-q))
+        x = t + shift
+        for _ in range(8):
+            f = ((a * x + b) * x + c) * x + d
+            df = (3 * a * x + 2 * b) * x + c
+            if df == 0:
+                break
+            step = f / df
+            x -= step
+            if abs(step) <= mp.eps * max(abs(x), mp.eps):
+                break
+        roots.append(x)
+    return roots
+
+
 def orbit_mp(u0, v2, u_s, outward, R):
     """(status, dphi) of the backward ray from u0 = 1/r_obs with (du/dphi)^2 = v2 >= 0 there,
     moving outward (dr >= 0) or not, to the sphere at u_s (0: infinity), mp numbers in and out
@@ -76,7 +108,7 @@ def orbit_mp(u0, v2, u_s, outward, R):
     a, b, c, d = R, c2, c1, v2
     disc = 18 * a * b * c * d - 4 * b**3 * d + b**2 * c**2 - 4 * a * c**3 - 27 * a**2 * d**2
     real = disc > 0  # three distinct real roots (b > b_c); a double root counts as not real
-    roots = mp.polyroots([d, c, b, a], maxsteps=400, extraprec=4 * mp.mp.prec, asc=True)
+    roots = _cubic_roots(a, b, c, d)
     x_s = u_s - u0
     if real:
         x1, x2, x3 = sorted(mp.re(r) for r in roots)
@@ -152,3 +184,100 @@ def deflection_mp(a, ro, rs, observer, rst, R, digits):
             float(a[i]), float(ro[i]), float(rs[i]), observer, r_start, float(R), digits
         )
     return status, dphi
+
+
+def _unit_mp(theta, phi):
+    """r-hat, theta-hat, phi-hat at latitude theta, longitude phi (`scene.unit_vectors`)."""
+    ct, st, cp, sp = mp.cos(theta), mp.sin(theta), mp.cos(phi), mp.sin(phi)
+    return [ct * cp, ct * sp, st], [-st * cp, -st * sp, ct], [-sp, cp, mp.mpf(0)]
+
+
+def _tetrad_ef_mp(r, u, R, radial):
+    """The tetrad's rows (u, e_right, e_up, e_forward) in (v, r, th-hat, ph-hat) components,
+    mp numbers (docs/physics.md §2-3: the radial closed form, or the boost of the canonic
+    tetrad), from the observer's stored 4-velocity taken exactly."""
+    h = (r - R) / r
+    z, o = mp.mpf(0), mp.mpf(1)
+    e_th, e_ph = [z, z, o, z], [z, z, z, o]
+
+    def inner(a, b):
+        return -h * a[0] * b[0] + a[0] * b[1] + a[1] * b[0] + a[2] * b[2] + a[3] * b[3]
+
+    if radial:
+        E = h * u[0] - u[1]
+        w = 1 / (E - u[1])
+        uu, e_out = [w, u[1], z, z], [w, E, z, z]
+    else:
+        s = mp.sqrt(abs(h))
+        O, N = (
+            ([1 / s, z, z, z], [1 / s, s, z, z]) if h > 0 else ([1 / s, -s, z, z], [1 / s, z, z, z])
+        )
+        gamma = -inner(u, O)
+
+        def boost(e):
+            c = inner(u, e) / (1 + gamma)
+            return [e[i] + c * (u[i] + O[i]) for i in range(4)]
+
+        uu, e_out, e_th, e_ph = list(u), boost(N), boost(e_th), boost(e_ph)
+    return [uu, e_ph, e_th, [-x for x in e_out]]
+
+
+def pixel_mp(r, theta, phi, u, radial, direction, r_sphere, R, digits=DIGITS):
+    """(status, dphi, landing (3,) float64) of one pixel's backward ray in mpmath: the observer
+    (r, latitude theta, longitude phi, stored 4-velocity u as (v, r, th, ph) components,
+    `scene.Observer`) and the unit rest-space direction (right, up, forward), all float inputs
+    taken exactly. The backward tangent K = sum d_i e_i - u in (v, r, th-hat, ph-hat)
+    components gives E = -h K^v + K^r (its Killing energy p_t), dr/dlambda = K^r and r
+    dphi/dlambda = |(K^th, K^ph)|, then the orbit as `ray_mp`; the landing direction is
+    cos(dphi) r_hat + sin(dphi) t_hat, t_hat the unit transverse part of K."""
+    with mp.workdps(digits):
+        r, Rm = mp.mpf(float(r)), mp.mpf(float(R))
+        u = [mp.mpf(float(x)) for x in u]
+        d = [mp.mpf(float(x)) for x in direction]
+        norm = mp.sqrt(sum(x * x for x in d))
+        d = [x / norm for x in d]
+        rows = _tetrad_ef_mp(r, u, Rm, radial)
+        K = [sum(d[i] * rows[i + 1][k] for i in range(3)) - rows[0][k] for k in range(4)]
+        h = (r - Rm) / r
+        E = -h * K[0] + K[1]
+        zero3 = np.zeros(3)
+        if r < Rm and E <= 0:
+            return O, 0.0, zero3
+        u0 = 1 / r
+        u_s = mp.mpf(0) if math.isinf(r_sphere) else 1 / mp.mpf(float(r_sphere))
+        k_r, k_perp = K[1], mp.sqrt(K[2] ** 2 + K[3] ** 2)
+        r_hat, th_hat, ph_hat = _unit_mp(mp.mpf(float(theta)), mp.mpf(float(phi)))
+        if k_perp == 0:  # radial: no turning point, dphi = 0
+            if k_r == 0:
+                return H, 0.0, zero3
+            st = _fate(k_r >= 0, False, False, u_s - u0, None, None)
+            return st, 0.0, np.array([float(x) for x in r_hat]) if st == S else zero3
+        v0 = -u0 * k_r / k_perp
+        st, dphi = orbit_mp(u0, v0 * v0, u_s, k_r >= 0, Rm)
+        if st != S:
+            return st, 0.0, zero3
+        t = [(K[2] * th_hat[j] + K[3] * ph_hat[j]) / k_perp for j in range(3)]
+        land = [mp.cos(dphi) * r_hat[j] + mp.sin(dphi) * t[j] for j in range(3)]
+        return st, float(dphi), np.array([float(x) for x in land])
+
+
+def pixels_mpmath(scene, index, digits=DIGITS):
+    """`pixel_mp` for the flat pixel indices (row-major) of a scene's frame: (status (n,)
+    int32, dphi (n,), landing (n, 3)) as float64 arrays."""
+    dirs = np.asarray(sc.pixel_directions(scene.camera, np.float64)).reshape(-1, 3)
+    index = np.asarray(index)
+    if index.ndim != 1 or not np.issubdtype(index.dtype, np.integer):
+        raise ValueError(f"index must be a 1-D integer array of pixels, got {index!r}.")
+    if index.size and (index.min() < 0 or index.max() >= dirs.shape[0]):
+        raise ValueError(f"pixel indices must lie in [0, {dirs.shape[0]}), got {index[:3]}...")
+    o = scene.observer
+    u = np.asarray(o.u, np.float64)
+    status = np.zeros(index.size, np.int32)
+    dphi = np.zeros(index.size)
+    landing = np.zeros((index.size, 3))
+    for k, i in enumerate(index):
+        status[k], dphi[k], landing[k] = pixel_mp(
+            float(o.r), float(o.theta), float(o.phi), u, bool(o.radial), dirs[i],
+            float(scene.r_sphere), float(scene.R), digits,
+        )  # fmt: skip
+    return status, dphi, landing

@@ -21,26 +21,32 @@ from ._config import ReferenceConfig
 from ._initial import photon
 from ._precision import require_x64
 from ._trace import Ray, trace_ray
+from ._uncertainty import trace_uncertainty
 
 
 @ft.partial(jax.jit, static_argnames=("cfg",))
-def _trace_chunk(tetrad, x, dirs, R, r_sphere, cfg):
+def _trace_chunk(tetrad, x, dirs, R, r_sphere, cfg, energies=None):
     """One chunk of rays from one observer; called on `_shard.place`d arguments it runs split
     over the local devices."""
-    return jax.vmap(lambda d: trace_ray(tetrad, x, d, R, r_sphere, cfg))(dirs)
+    return jax.vmap(lambda d: trace_ray(tetrad, x, d, R, r_sphere, cfg, energies))(dirs)
 
 
 @ft.partial(jax.jit, static_argnames=("cfg",))
-def trace_chunk_observers(tetrads, xs, dirs, R, r_spheres, cfg):
-    """One chunk of rays, each from its own observer (tetrad, position) and sphere."""
-    return jax.vmap(lambda f, x, d, rs: trace_ray(f, x, d, R, rs, cfg))(
-        tetrads, xs, dirs, r_spheres
+def trace_chunk_observers(tetrads, xs, dirs, R, r_spheres, cfg, energies=None):
+    """One chunk of rays, each from its own observer (tetrad, position, the tetrad's Killing
+    energies) and sphere."""
+    if energies is None:
+        return jax.vmap(lambda f, x, d, rs: trace_ray(f, x, d, R, rs, cfg))(
+            tetrads, xs, dirs, r_spheres
+        )
+    return jax.vmap(lambda f, x, d, rs, en: trace_ray(f, x, d, R, rs, cfg, en))(
+        tetrads, xs, dirs, r_spheres, energies
     )
 
 
 @jax.jit
-def _impacts(tetrad, x, dirs, R):
-    return jax.vmap(lambda d: photon(tetrad, x, R, d).impact)(dirs)
+def _impacts(tetrad, x, dirs, R, energies=None):
+    return jax.vmap(lambda d: photon(tetrad, x, R, d, energies=energies).impact)(dirs)
 
 
 def chunked(fn, n, chunk, progress, desc):
@@ -65,17 +71,28 @@ def chunked(fn, n, chunk, progress, desc):
 
 
 def trace_directions(
-    tetrad, x, dirs, R, r_sphere, config: ReferenceConfig, *, progress=False, desc="reference"
+    tetrad,
+    x,
+    dirs,
+    R,
+    r_sphere,
+    config: ReferenceConfig,
+    *,
+    progress=False,
+    desc="reference",
+    energies=None,
 ):
     """Trace (n, 3) rest-space directions (right, up, forward components) from one observer,
-    given by its tetrad (`scene.tetrad`) and position x; returns a Ray of numpy arrays."""
+    given by its tetrad (`scene.tetrad`), position x and the tetrad's Killing energies
+    (`scene.tetrad_energies`; without them E = p_t comes from g K, which cancels deep inside
+    the horizon: `reference.photon`); returns a Ray of numpy arrays."""
     require_x64()
     dirs = jnp.asarray(dirs, jnp.float64)
     n = dirs.shape[0]
     chunk = _shard.chunk_multiple(min(config.chunk, max(n, 1)))
     order = None
     if config.integrates and n > chunk:
-        b = np.asarray(_impacts(tetrad, x, dirs, R))
+        b = np.asarray(_impacts(tetrad, x, dirs, R, energies))
         key = np.where(np.isfinite(b), np.abs(b - sc.critical_impact(float(R))), np.inf)
         order = np.argsort(key, kind="stable")
         dirs = dirs[order]
@@ -83,8 +100,10 @@ def trace_directions(
     dirs_p = jnp.concatenate([dirs, jnp.broadcast_to(dirs[:1], (pad, 3))]) if pad else dirs
 
     def fn(s, e):
-        (te, xx, rr, rs), (d,) = _shard.place([tetrad, x, R, r_sphere], [dirs_p[s : s + chunk]])
-        return _trace_chunk(te, xx, d, rr, rs, config)
+        (te, xx, rr, rs, en), (d,) = _shard.place(
+            [tetrad, x, R, r_sphere, energies], [dirs_p[s : s + chunk]]
+        )
+        return _trace_chunk(te, xx, d, rr, rs, config, en)
 
     ray = chunked(fn, n, chunk, progress, desc)
     if order is not None:
@@ -95,21 +114,53 @@ def trace_directions(
 
 
 def render(
-    scene: sc.Scene, config: ReferenceConfig | None = None, *, progress: bool = False
+    scene: sc.Scene,
+    config: ReferenceConfig | None = None,
+    *,
+    progress: bool = False,
+    uncertainty: bool = False,
 ) -> RenderResult:
     """Reference render of a scene: one backward null geodesic per pixel, float64.
-    config defaults to ReferenceConfig() (elliptic)."""
+    config defaults to ReferenceConfig() (elliptic). uncertainty: also bound each pixel's
+    landing error (`RenderResult.uncertainty`, `reference._uncertainty`; elliptic only: it
+    costs about as much again as the render)."""
     require_x64()
     config = config or ReferenceConfig()
+    if uncertainty and config.integrates:
+        raise ValueError(
+            f"uncertainty=True bounds the elliptic formulation's error; formulation "
+            f"{config.formulation!r} has no such bound (compare it with the elliptic one)."
+        )
     cam = scene.camera
     dirs = sc.pixel_directions(cam, jnp.float64).reshape(-1, 3)
     tetrad = sc.tetrad(scene.observer)
+    energies = sc.tetrad_energies(scene.observer)
     x = scene.observer.position()
-    ray = trace_directions(tetrad, x, dirs, scene.R, scene.r_sphere, config, progress=progress)
-    return result_from_rays(ray, scene)
+    ray = trace_directions(
+        tetrad, x, dirs, scene.R, scene.r_sphere, config, progress=progress, energies=energies
+    )
+    bound = None
+    if uncertainty:
+        chunk = _shard.chunk_multiple(min(config.chunk, max(dirs.shape[0], 1)))
+        n = dirs.shape[0]
+        pad = (-n) % chunk
+        dirs_p = jnp.concatenate([dirs, jnp.broadcast_to(dirs[:1], (pad, 3))]) if pad else dirs
+
+        o = scene.observer
+        radial = o.radial
+
+        def fn(s, e):
+            (r, th, ph, u, xx, rr, rs), (d,) = _shard.place(
+                [o.r, o.theta, o.phi, o.u, x, scene.R, scene.r_sphere], [dirs_p[s : s + chunk]]
+            )
+            return trace_uncertainty(r, th, ph, u, xx, d, rr, rs, radial)[1]
+
+        bound = chunked(fn, n, chunk, False, "uncertainty")
+    return result_from_rays(ray, scene, bound)
 
 
-def result_from_rays(ray: Ray, scene: sc.Scene) -> RenderResult:
+def result_from_rays(ray: Ray, scene: sc.Scene, uncertainty=None) -> RenderResult:
+    """The (height, width) RenderResult of a frame's rays (and their uncertainty bounds)."""
     H, W = scene.camera.height, scene.camera.width
     shaped = jax.tree.map(lambda a: np.asarray(a).reshape(H, W, *np.shape(a)[1:]), ray)
     colour = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(shaped.landing)))
@@ -123,4 +174,5 @@ def result_from_rays(ray: Ray, scene: sc.Scene) -> RenderResult:
         steps=shaped.steps,
         null_residual=shaped.null_residual,
         ang_mom_residual=shaped.ang_mom_residual,
+        uncertainty=None if uncertainty is None else np.asarray(uncertainty).reshape(H, W),
     )

@@ -187,12 +187,13 @@ def _elliptic(ph: Photon, tetrad, r_obs, b, r_sphere, R, cfg, skip):
     return status, landing, dphi, jnp.zeros((), jnp.int32), jnp.zeros(()), jnp.zeros(())
 
 
-def _integrated(form: OdeFormulation, ph: Photon, tetrad, r_obs, b, r_sphere, R, cfg, skip):
+def _integrated(form: OdeFormulation, ph: Photon, tetrad, r_obs, b, r_sphere, R, cfg, skip,
+                ph_energies=None):  # fmt: skip
     """Status, landing, dphi, steps and residuals by integrating `form` with diffrax. Lanes
     whose fate is already known (skip) run a cheap outward radial ray instead."""
     x = ph.x
     _, r_trig, _ = _radii(r_obs, r_sphere, b, R, cfg)
-    dummy = photon(tetrad, x, R, jnp.array([0.0, 0.0, -1.0]))
+    dummy = photon(tetrad, x, R, jnp.array([0.0, 0.0, -1.0]), energies=ph_energies)
     ph_run = _tree_where(skip, dummy, ph)
     r_target, _, r_esc = _radii(r_obs, r_sphere, jnp.where(skip, 0.0, b), R, cfg)
     side = jnp.where(r_obs < r_target, 1.0, -1.0)
@@ -226,12 +227,14 @@ def _integrated(form: OdeFormulation, ph: Photon, tetrad, r_obs, b, r_sphere, R,
     return status, landing, dphi, steps, null_res, l_res
 
 
-def trace_ray(tetrad, x, direction, R, r_sphere, cfg: ReferenceConfig) -> Ray:
+def trace_ray(tetrad, x, direction, R, r_sphere, cfg: ReferenceConfig, energies=None) -> Ray:
     """Trace the backward ray of one rest-space direction (right, up, forward components).
 
     tetrad: (4, 4) rows (u, e_right, e_up, e_forward) in Kerr-Schild components
-    (`scene.tetrad`); x: (3,) observer position; R, r_sphere: scalars (r_sphere may be inf)."""
-    ph = photon(tetrad, x, R, direction)
+    (`scene.tetrad`); x: (3,) observer position; R, r_sphere: scalars (r_sphere may be inf);
+    energies: the rows' Killing energies (`scene.tetrad_energies`; `photon`), which every
+    render passes."""
+    ph = photon(tetrad, x, R, direction, energies=energies)
     r_obs = jnp.sqrt(jnp.sum(x * x))
     inside = r_obs < R
     other = inside & (ph.energy <= 0)
@@ -242,7 +245,7 @@ def trace_ray(tetrad, x, direction, R, r_sphere, cfg: ReferenceConfig) -> Ray:
     if form is None:  # "elliptic"
         out = _elliptic(ph, tetrad, r_obs, b, r_sphere, R, cfg, skip)
     else:
-        out = _integrated(form, ph, tetrad, r_obs, b, r_sphere, R, cfg, skip)
+        out = _integrated(form, ph, tetrad, r_obs, b, r_sphere, R, cfg, skip, energies)
     status, landing, dphi, steps, null_res, l_res = out
     status = jnp.where(other, Status.OTHER_UNIVERSE, status).astype(jnp.int32)
     ok = status == Status.SPHERE

@@ -24,6 +24,8 @@ from ._observer import radial_velocity as radial_velocity
 from ._observer import rain as rain
 from ._observer import tetrad as tetrad
 from ._observer import tetrad_at as tetrad_at
+from ._observer import tetrad_energies as tetrad_energies
+from ._observer import tetrad_energies_at as tetrad_energies_at
 from ._observer import unit_vectors as unit_vectors
 from ._result import RenderResult as RenderResult
 from ._result import angle_between as angle_between
@@ -39,6 +41,7 @@ from ._sky import procedural_texture as procedural_texture
 from ._sky import sample as sample
 from ._spacetime import Schwarzschild as Schwarzschild
 from ._spacetime import critical_impact as critical_impact
+from ._spacetime import exact_rounding as exact_rounding
 from ._spacetime import h as h
 from ._spacetime import photon_sphere as photon_sphere
 from ._status import Status as Status

@@ -12,7 +12,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from ._spacetime import h
+from ._spacetime import exact_rounding, h
 
 _RADIAL_KINDS = ("canonic", "fall", "rain")
 _KINDS = _RADIAL_KINDS + ("orbit", "generic")
@@ -126,30 +126,31 @@ def _check_R(R):
     return R
 
 
-def radial_velocity(kind: str, r, r_start=None, *, R=1.0) -> np.ndarray:
+def radial_velocity(kind: str, r, r_start=None, *, R=1.0, xp=np, hr=None) -> np.ndarray:
     """4-velocities (..., 4), (v, r, theta-hat, phi-hat) components, of the radial observers
     at radii r (numpy float64, broadcasting; validated by the caller): "canonic" (thesis Def.
     10: at rest outside, E = sqrt(h); E = 0 and dr/dtau = -sqrt(-h) inside), "rain" (from rest
     at infinity: E = 1, dr/dtau = -sqrt(R/r)) or "fall" (from rest at r_start: E =
     sqrt(h(r_start)), dr/dtau = -sqrt(R/r - R/r_start), written without cancellation). With
     energy E and u_r = dr/dtau, u^v = (E + u^r)/h is rewritten as 1/(E - u^r), regular at
-    h = 0 (docs/physics.md §2)."""
-    r = np.asarray(r, np.float64)
-    hr = h(r, R)
+    h = 0 (docs/physics.md §2). xp: numpy, or jax.numpy to trace it; hr: h(r) as the caller
+    has it (`reference.uncertainty` perturbs it), by default 1 - R/r."""
+    r = xp.asarray(r, np.float64)
+    hr = h(r, R) if hr is None else hr
     if kind == "canonic":
-        E = np.where(hr > 0, np.sqrt(np.abs(hr)), 0.0)
-        u_r = np.where(hr > 0, 0.0, -np.sqrt(np.abs(hr)))
+        E = xp.where(hr > 0, xp.sqrt(xp.abs(hr)), 0.0)
+        u_r = xp.where(hr > 0, 0.0, -xp.sqrt(xp.abs(hr)))
     elif kind == "rain":
-        E = np.ones_like(r)
-        u_r = -np.sqrt(R / r)
+        E = xp.ones_like(r)
+        u_r = -xp.sqrt(R / r)
     elif kind == "fall":
-        E = np.sqrt(h(np.asarray(r_start, np.float64), R))
-        u_r = -np.sqrt(np.maximum(R / r - R / r_start, 0.0))
+        E = xp.sqrt(h(xp.asarray(r_start, np.float64), R))
+        u_r = -xp.sqrt(xp.maximum(R / r - R / r_start, 0.0))
     else:
         raise ValueError(f"observer must be one of {_RADIAL_KINDS}, got {kind!r}.")
     w = 1.0 / (E - u_r)
-    zero = np.zeros_like(w)
-    return np.stack(np.broadcast_arrays(w, u_r, zero, zero), axis=-1)
+    zero = xp.zeros_like(w)
+    return xp.stack(xp.broadcast_arrays(w, u_r, zero, zero), axis=-1)
 
 
 def canonic(r, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
@@ -332,24 +333,98 @@ def tetrad(observer: Observer, radial: bool | None = None):
     return tetrad_at(observer.r, observer.theta, observer.phi, observer.u, observer.R, radial)
 
 
-def tetrad_at(r, theta, phi, u, R, radial: bool):
-    """`tetrad` from raw arrays (traceable, vmappable); radial is static."""
-    hr = h(r, R)
+def tetrad_at(r, theta, phi, u, R, radial: bool, hr=None, rounding=None):
+    """`tetrad` from raw arrays (traceable, vmappable); radial is static. hr: h(r) as the
+    caller has it, by default `h`; rounding: a hook at each rounding site (`exact_rounding`;
+    `reference.uncertainty` perturbs hr and the sites)."""
+    rows, _, hats = _ef_tetrad(r, theta, phi, u, R, radial, hr, rounding)
+    ks = [_ef_to_ks(v, *hats) for v in rows]
+    if rounding is not None:
+        # t = a^v - a^r (1/2 on |a^v| + |a^r|); spatial: up to three products with the unit
+        # vectors, each entry of which is a product of trigonometric values good to 1 ulp
+        # (2.5), summed (1.5): 4 on the terms' magnitudes (an exact 0 stays 0), or exact when
+        # the unit vectors are the coordinate axes (theta = phi = 0: one term per entry, x 1).
+        axes = jnp.all(jnp.isin(jnp.stack(hats), jnp.array([-1.0, 0.0, 1.0])))
+        c = jnp.concatenate([jnp.array([0.5]), jnp.where(axes, 0.0, 4.0) * jnp.ones(3)])
+        ks = [
+            rounding(f"ks{k}", v, c, lambda e=e: _ef_to_ks_magnitude(e, *hats))  # fmt: skip
+            for k, (v, e) in enumerate(zip(ks, rows, strict=True))
+        ]
+    return jnp.stack(ks)
+
+
+def _ef_to_ks_magnitude(a, r_hat, th_hat, ph_hat):
+    """The magnitudes the rounding of `_ef_to_ks` scales with, per component."""
+    b = jnp.abs
+    spatial = b(a[1]) * b(r_hat) + b(a[2]) * b(th_hat) + b(a[3]) * b(ph_hat)
+    return jnp.concatenate([jnp.reshape(b(a[0]) + b(a[1]), (1,)), spatial])
+
+
+def tetrad_energies(observer: Observer, radial: bool | None = None):
+    """The Killing energies -g(d/dt, e) of the rows e of `tetrad` (u, e_right, e_up,
+    e_forward), shape (4,), in closed form: a photon's E = p_t with backward tangent K = sum
+    d_i e_i - u is then E(u) - sum d_i E(e_i), with no cancellation of Kerr-Schild components
+    (which from an observer falling at r = 1e-3 R costs 5e6 eps in p_t; docs/physics.md §13).
+    Radial observers: E(u) = E, E(e_forward) = -E(e_out) = -u^r, 0 across; boosted ones:
+    linear in the boost, from E(O) and E(N) of the canonic vectors."""
+    if radial is None:
+        radial = observer.radial
+    o = observer
+    return tetrad_energies_at(o.r, o.theta, o.phi, o.u, o.R, radial)
+
+
+def tetrad_energies_at(r, theta, phi, u, R, radial: bool, hr=None, rounding=None):
+    """`tetrad_energies` from raw arrays (traceable, vmappable), as `tetrad_at`."""
+    _, energies, _ = _ef_tetrad(r, theta, phi, u, R, radial, hr, rounding)
+    return jnp.stack(energies)
+
+
+def _ef_tetrad(r, theta, phi, u, R, radial, hr, rounding):
+    """The tetrad's rows in (v, r, th-hat, ph-hat) components, their Killing energies
+    -g(d/dv, a) = h a^v - a^r in closed form, and the unit vectors. Rounding sites (c in eps,
+    on the magnitude given): E = h u^v - u^r (1: two roundings of eps/2), w = 1/(E - u^r)
+    (1, a sum of non-negative terms and a division); boosted: gamma = -<u, O> (2.5: five
+    terms), each row's coefficient <u, e>/(1 + gamma) (3.5) and the row and energy it forms
+    (1)."""
+    rnd = exact_rounding if rounding is None else rounding
+    a = jnp.abs
+    hr = h(r, R) if hr is None else hr
     r_hat, th_hat, ph_hat = unit_vectors(theta, phi)
     zero = jnp.zeros_like(r)
     one = jnp.ones_like(r)
     e_th = jnp.stack([zero, zero, one, zero])
     e_ph = jnp.stack([zero, zero, zero, one])
     if radial:
-        uu, e_out = radial_vectors(hr * u[0] - u[1], u[1])
+        E = rnd("E_obs", hr * u[0] - u[1], 1.0, lambda: a(hr * u[0]) + a(u[1]))
+        w = rnd("w", 1.0 / (E - u[1]), 1.0, lambda: a(1.0 / (E - u[1])))
+        uu, e_out = jnp.stack([w, u[1], zero, zero]), jnp.stack([w, E, zero, zero])
+        # h w - u_r = E and, with h w = E + u_r (normalisation), h w - E = u_r.
+        en_u, en_out, en_th, en_ph = E, u[1], zero, zero
     else:
         O, N = canonic_vectors(hr)
-        gamma = -ef_inner(u, O, hr)
 
-        def boost(e):
-            return e + ef_inner(u, e, hr) / (1.0 + gamma) * (u + O)
+        def inner_terms(x, y):  # |terms| of ef_inner(x, y)
+            return (a(hr * x[0] * y[0]) + a(x[0] * y[1]) + a(x[1] * y[0]) + a(x[2] * y[2])
+                    + a(x[3] * y[3]))  # fmt: skip
 
-        e_out, e_th, e_ph = boost(N), boost(e_th), boost(e_ph)
+        gamma = rnd("gamma", -ef_inner(u, O, hr), 2.5, lambda: inner_terms(u, O))
+        s = jnp.sqrt(jnp.abs(hr))
+        outside = hr > 0
+        en_O, en_N = jnp.where(outside, s, zero), jnp.where(outside, zero, -s)
+        en_u = rnd("E_obs", hr * u[0] - u[1], 1.0, lambda: a(hr * u[0]) + a(u[1]))
+
+        def boost(k, e, en_e):
+            c = ef_inner(u, e, hr) / (1.0 + gamma)
+            c = rnd(f"coef{k}", c, 3.5, lambda: inner_terms(u, e) / a(1.0 + gamma))
+            row = rnd(f"row{k}", e + c * (u + O), 1.0, lambda: a(e) + a(c) * (a(u) + a(O)))
+            en = rnd(f"en{k}", en_e + c * (en_u + en_O), 1.0,
+                     lambda: a(en_e) + a(c) * (a(en_u) + a(en_O)))  # fmt: skip
+            return row, en
+
+        (e_out, en_out), (e_th, en_th), (e_ph, en_ph) = (
+            boost(0, N, en_N), boost(1, e_th, zero), boost(2, e_ph, zero)
+        )  # fmt: skip
         uu = u
-    rows = [_ef_to_ks(v, r_hat, th_hat, ph_hat) for v in (uu, e_ph, e_th, -e_out)]
-    return jnp.stack(rows)
+    rows = (uu, e_ph, e_th, -e_out)
+    energies = (en_u, en_ph, en_th, -en_out)
+    return rows, energies, (r_hat, th_hat, ph_hat)

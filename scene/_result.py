@@ -18,6 +18,10 @@ class RenderResult(eqx.Module):
     steps: jnp.ndarray  # solver steps (0 for table or analytic lookups)
     null_residual: jnp.ndarray
     ang_mom_residual: jnp.ndarray
+    # (h, w) rad: a bound on the landing direction's own error (the reference's elliptic
+    # formulation with uncertainty=True; docs/physics.md §13), 0 off the sphere; None when
+    # not computed (the fast path, the ODE formulations, a render without it)
+    uncertainty: jnp.ndarray | None = None
 
     def counts(self) -> dict:
         s = np.asarray(self.status)

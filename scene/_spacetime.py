@@ -9,8 +9,11 @@ import jax.numpy as jnp
 
 
 def h(r, R):
-    """h(r) = 1 - R/r (thesis Def. 1). Positive outside, negative inside the horizon."""
-    return 1.0 - R / r
+    """h(r) = 1 - R/r (thesis Def. 1). Positive outside, negative inside the horizon. Formed
+    as (r - R)/r, good to EPS relative (r - R is exact for r in [R/2, 2R], Sterbenz), where
+    1 - R/r is good to EPS/2 absolute only: 1e-4 relative at r = R (1 + 1e-12), which a static
+    observer's tetrad there amplifies into the ray (docs/physics.md §13). r finite."""
+    return (r - R) / r
 
 
 def critical_impact(R):
@@ -35,3 +38,14 @@ class Schwarzschild(eqx.Module):
                 f"spacetime.R must be a finite number > 0, got R={R!r} "
                 "(R is the Schwarzschild radius 2M in units G = c = 1)."
             )
+
+
+def exact_rounding(site, value, c, magnitude):
+    """The default rounding hook of the functions that take `rounding=` (`tetrad_at`,
+    `analytic.swept_angle`, `reference.photon`): the value as computed. A hook is called at
+    each rounding site with the site's name, its value, the roundings c (in units of float64's
+    eps) the value took and a thunk of the magnitude they scale with (the sum of the absolute
+    values of the terms that formed it); `reference.uncertainty` adds a perturbation there to
+    propagate each rounding by autodiff (docs/physics.md §13). Nothing else calls the thunk,
+    so without a hook the computation is the plain one."""
+    return value

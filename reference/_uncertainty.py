@@ -1,0 +1,199 @@
+"""A per-ray bound on the elliptic formulation's own error (issue 17; docs/physics.md §13):
+first-order propagation of the rounding of every float64 quantity the elliptic path computes,
+by autodiff. Derived from counted operations, not fitted; tests/test_certify.py certifies it
+against the mpmath formulation on >= 10^4 rays.
+
+"Exact" means the result for the float inputs taken exactly (r_obs, r_sphere, alpha or the
+camera's direction, the observer's stored 4-velocity). Each value v the path computes from
+terms t_i is a *rounding site*: fl(v) = v + delta c eps m with |delta| <= 1, m = sum |t_i| (so
+that cancellation is counted) and c the roundings it takes in units of eps (a correctly
+rounded operation 1/2; a sum of n products gamma_n = n/2; XLA's sqrt, sin, cos, arcsin and
+cbrt taken as <= 1 ulp). The functions along the path take a `rounding` hook
+(`scene.exact_rounding`: the identity) and name their sites:
+
+- `scene.h` (r - R)/r, the 4-velocity's components (`velocity_rounding`, per-ray API only:
+  a render's stored u is its input), the tetrad's closed form (E, w, the boost's gamma and
+  coefficients, the conversion to Kerr-Schild components) and its rows' Killing energies
+  (`scene.tetrad_at`, `scene.tetrad_energies_at`);
+- the viewing direction (per-ray API: sin, cos, 1 ulp each; a camera's: 6 eps absolute, the
+  NDC normalised and rotated) and the photon (`reference.photon`: K, E, p, L, |L|, b, r_hat,
+  k_r, t, k_perp);
+- u0 = 1/r_obs, u_s, v0 = u0 k_r / k_perp, v2 = v0^2, r_obs - 1.5 R (exact by Sterbenz in
+  [0.75, 3] R) here;
+- the swept angle (`analytic.swept_angle` and what it calls): the roots' trigonometric and
+  Cardano forms, the local coefficients, the Newton polish (Q's Horner noise over Q'), Vieta's
+  pair, the legs' differences, square roots and U's, R_F (C_RF = 8 eps relative: Carlson's
+  duplication is stable; the one constant not counted operation by operation) and the sums.
+
+With delta the vector of all perturbations (a complex site takes two), |dphi - exact| <=
+sum_i |d dphi / d delta_i| at delta = 0 to first order: one reverse-mode gradient per ray. The
+landing direction cos(dphi) r_hat + sin(dphi) t_hat adds |sin(dphi)| times t_hat's first-order
+change over the same sites (forward mode through the photon alone) and 4 eps for the
+rotation. Rays that do not reach the sphere get 0; a bound that is not finite (a derivative
+through a singular point, e.g. b within an ulp of b_c) is inf, "unknown". The bound is first
+order: it holds while the perturbations stay in the linear regime, i.e. away from a status
+edge (where the fate itself is decided by rounding; the harness counts those pixels apart)
+and from the square-root singularity of a ray that starts within ~eps of its turning point."""
+
+import functools as ft
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import scene as sc
+from analytic import B_MIN, swept_angle
+from scene import Status
+
+from ._initial import photon
+
+EPS = float(np.finfo(np.float64).eps)
+
+
+def _perturbing(delta):
+    """The rounding hook that adds delta[site] * c * eps * magnitude at each site (a complex
+    value takes two perturbations, of its real and imaginary parts). The magnitude is a
+    constant of the perturbation (stop_gradient: no 0 * inf where it is |0|)."""
+
+    def rnd(name, value, c, magnitude):
+        d = delta[name]
+        m = jax.lax.stop_gradient(magnitude()) * (c * EPS)
+        if jnp.iscomplexobj(value):
+            return value + (d[..., 0] + 1j * d[..., 1]) * m
+        return value + d * m
+
+    return rnd
+
+
+def _recording(shapes):
+    """The rounding hook that records each site's perturbation shape (a site met twice, as E
+    in the tetrad and its energies, is one rounding and takes one perturbation)."""
+
+    def rnd(name, value, c, magnitude):
+        shape = tuple(jnp.shape(value)) + ((2,) if jnp.iscomplexobj(value) else ())
+        if shapes.setdefault(name, shape) != shape:
+            raise ValueError(f"rounding site {name!r} met with shapes {shapes[name]} and {shape}")
+        return value
+
+    return rnd
+
+
+def velocity_rounding(kind, r, r_start, R):
+    """Relative rounding bound (..., 4) of each component of `scene.radial_velocity`'s (w,
+    u_r, 0, 0) given h(r) (whose own rounding is a site of its own), per docs/physics.md §13:
+    canonic w = 1/sqrt|h| (EPS), u_r = -sqrt(-h) (EPS/2); rain u_r = -sqrt(R/r) (EPS), w =
+    1/(1 - u_r) (2 EPS); fall E = sqrt(h(r_start)) (EPS: h to EPS, halved by the root, and
+    the root's EPS/2) and u_r = -sqrt(R/r - R/r_start), the difference's rounding relative to
+    its value, w = 1/(E - u_r) the larger plus EPS."""
+    r = np.asarray(r, np.float64)
+    zero = np.zeros_like(r)
+    if kind == "canonic":
+        w, ur = zero + EPS, zero + 0.5 * EPS
+    elif kind == "rain":
+        w, ur = zero + 2.0 * EPS, zero + EPS
+    else:
+        rs = np.asarray(r_start, np.float64)
+        e_E = EPS
+        D = R / r - R / rs
+        with np.errstate(divide="ignore", invalid="ignore"):
+            e_ur = np.where(D > 0, 0.25 * EPS * (R / r + R / rs + D) / D + 0.5 * EPS, 0.0)
+        w, ur = np.maximum(e_E, e_ur) + EPS, e_ur
+    return np.stack(np.broadcast_arrays(w, ur, zero, zero), axis=-1)
+
+
+def ray_uncertainty(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, *, kind, r_start,
+                    radial, per_site=False):  # fmt: skip
+    """(bound on |dphi - exact|, bound on the landing direction's angle to the exact one),
+    rad, of one elliptic ray (module docstring); 0 off the sphere. The observer: r, theta,
+    phi, u (its 4-velocity, (v, r, th, ph)) and du (the relative rounding of u's components);
+    kind (static): a radial kind to recompute u from the perturbed h (the per-ray API), or
+    None to take u as given (a render). direction: unit (right, up, forward); d_err: its
+    components' absolute rounding bound. radial (static): the tetrad's form
+    (`scene.tetrad_at`). per_site (static): instead, {site: its share of the dphi bound}."""
+    a = jnp.abs
+    hr0 = sc.h(r, R)
+    finite = jnp.isfinite(r_sphere)
+
+    def observed(rnd):
+        """The photon, as the elliptic path forms it (`reference._trace.trace_ray`)."""
+        hr = rnd("h", hr0, 1.0, lambda: a(hr0))
+        uu = u if kind is None else sc.radial_velocity(kind, r, r_start, R=R, xp=jnp, hr=hr)
+        uu = rnd("u", uu, 1.0, lambda: a(uu) * du / EPS)
+        T = sc.tetrad_at(r, theta, phi, uu, R, radial, hr=hr, rounding=rnd)
+        en = sc.tetrad_energies_at(r, theta, phi, uu, R, radial, hr=hr, rounding=rnd)
+        d = rnd("dir", direction, 1.0, lambda: d_err / EPS)
+        return photon(T, x, R, d, rnd, energies=en)
+
+    def ray(rnd):
+        ph = observed(rnd)
+        r_obs = jnp.sqrt(jnp.sum(x * x))
+        exact_r = jnp.sum(x != 0) <= 1
+        r_obs = rnd("r", r_obs, jnp.where(exact_r, 0.0, 1.25), lambda: r_obs)
+        u0 = rnd("u0", 1.0 / r_obs, 0.5, lambda: 1.0 / r_obs)
+        u_s = jnp.where(finite, 1.0 / jnp.where(finite, r_sphere, 1.0), 0.0)
+        u_s = rnd("us", u_s, 0.5, lambda: u_s)
+        b = ph.impact
+        b_e = jnp.where(jnp.isfinite(b), b, 1e300)
+        # As reference._trace._elliptic: v2 from the radial momentum where it is defined.
+        kp = jnp.where(ph.k_perp > 0, ph.k_perp, 1.0)
+        v0 = rnd("v0", u0 * ph.k_r / kp, 1.0, lambda: a(u0 * ph.k_r / kp))
+        b_s = jnp.maximum(b_e, B_MIN * R)  # (b = 0: a finite v2_b, for finite derivatives)
+        v2_b = 1.0 / (b_s * b_s) - u0 * u0 * (1.0 - R * u0)
+        v2_b = jnp.maximum(rnd("v2_b_ray", v2_b, 2.5, lambda: 1.0 / (b_s * b_s)
+                               + a(u0 * u0 * (1.0 - R * u0))), 0.0)  # fmt: skip
+        v2 = jnp.where(jnp.isfinite(b) & (ph.k_perp > 0), v0 * v0, v2_b)
+        v2 = rnd("v2", v2, 0.5, lambda: a(v2))
+        # c1 = -2 u0^2 (r_obs - 1.5 R): the difference exact for r_obs in [0.75, 3] R
+        # (Sterbenz), else EPS/2 relative to itself (the product is c1's own site).
+        sterbenz = (r_obs >= 0.75 * R) & (r_obs <= 3.0 * R)
+        r_c = r_obs + rnd("r15", jnp.zeros_like(r_obs), jnp.where(sterbenz, 0.0, 0.5),
+                          lambda: a(r_obs - 1.5 * R))  # fmt: skip
+        status, dphi = swept_angle(u0, u_s, b_e, ph.outward, R, v2, r_c, rounding=rnd)
+        inside = r < R
+        ok = (status == Status.SPHERE) & ~(inside & (ph.energy <= 0))
+        return dphi, (ok, dphi)
+
+    shapes = {}
+    ray(_recording(shapes))
+    zero = {k: jnp.zeros(v) for k, v in shapes.items()}
+    grad, (ok, dphi) = jax.grad(lambda dl: ray(_perturbing(dl)), has_aux=True)(zero)
+    if per_site:
+        return {k: jnp.sum(jnp.abs(g)) for k, g in grad.items()}
+    bound = sum(jnp.sum(jnp.abs(g)) for g in jax.tree.leaves(grad))
+    # t_hat's angular error: the norm of its first-order change over the same sites.
+    dt = jax.jacfwd(lambda dl: observed(_perturbing(dl)).tangent)(zero)
+    changes = [jnp.sum(jnp.abs(g), axis=tuple(range(1, g.ndim))) for g in jax.tree.leaves(dt)]
+    plane = jnp.sqrt(jnp.sum(sum(changes) ** 2))
+    landing = bound + jnp.abs(jnp.sin(dphi)) * (plane + 4.0 * EPS) + 4.0 * EPS
+    # A bound that is not finite (a derivative through a singular point) says "unknown": inf.
+    bound = jnp.where(jnp.isfinite(bound), bound, jnp.inf)
+    landing = jnp.where(jnp.isfinite(landing), landing, jnp.inf)
+    return jnp.where(ok, bound, 0.0), jnp.where(ok, landing, 0.0)
+
+
+@ft.partial(jax.jit, static_argnames=("radial",))
+def trace_uncertainty(r, theta, phi, u, x, dirs, R, r_sphere, radial):
+    """`ray_uncertainty` over (n, 3) camera directions from one observer (a render's)."""
+    d_err = jnp.full(3, 6.0 * EPS)
+    du = jnp.zeros(4)
+
+    def one(d):
+        return ray_uncertainty(r, theta, phi, u, du, x, d, d_err, R, r_sphere, kind=None,
+                               r_start=None, radial=radial)  # fmt: skip
+
+    return jax.vmap(one)(dirs)
+
+
+@ft.partial(jax.jit, static_argnames=("kind",))
+def trace_uncertainty_observers(r, r_start, du, dirs, R, r_spheres, kind):
+    """`ray_uncertainty` per ray, each from its own radial observer of the given kind at
+    (r, 0, 0) (the per-ray API), looking along dirs (sin alpha, 0, cos alpha)."""
+
+    def one(r, rst, du, d, rs):
+        x = jnp.stack([r, 0.0 * r, 0.0 * r])
+        u = sc.radial_velocity(kind, r, rst, R=R, xp=jnp)
+        d_err = EPS * jnp.abs(d)
+        return ray_uncertainty(r, 0.0, 0.0, u, du, x, d, d_err, R, rs, kind=kind, r_start=rst,
+                               radial=True)  # fmt: skip
+
+    return jax.vmap(one)(r, r_start, du, dirs, r_spheres)
