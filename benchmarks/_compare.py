@@ -1,6 +1,8 @@
 """`compare [SCENE...] [--config C]... [--band K] [--images]`: the fast path against the
 reference per pixel (`_harness.compare_frame`), on the whole catalogue by default, configs
-"thesis" and "sigma" by default; compare.json, compare.csv, maps/<config>/<frame>.exr."""
+"thesis" and "sigma" by default; compare.json, compare.csv, maps/<config>/<frame>.exr. Each
+row also says how well its truth is known: the reference's actual error on sampled pixels
+checked through mpmath (`_truth.reference_check`, ref_check_*)."""
 
 import os
 
@@ -28,6 +30,7 @@ def _print_table(rows):
         "err_edge_p99",
         "misclassified",
         "dE2000_p99",
+        "ref_check_max_rad",
     )
     print("  ".join(f"{c:>14s}" for c in cols))
     for r in rows:

@@ -21,6 +21,7 @@ from scene import RenderResult
 
 from . import _catalogue as cat
 from . import _metrics as metrics
+from . import _truth
 
 FORMAT_VERSION = 2  # of every JSON the harness writes; bumped when fields change meaning
 DEFAULT_CONFIGS = ("thesis", "sigma")
@@ -75,11 +76,13 @@ _ref_mem: dict = {}
 
 
 def reference_result(s: sc.Scene, scene_hash: str, cfg=None, cache_dir=None) -> RenderResult:
-    """The reference render of a frame, cached in memory and (when cache_dir is given) as an
-    .npz keyed by the scene hash and the reference configuration, so that compare, sweep,
-    horizon and regress share it and a rerun does not redo it."""
+    """The reference render of a frame with its per-pixel uncertainty bound (elliptic), cached
+    in memory and (when cache_dir is given) as an .npz keyed by the scene hash and the
+    reference configuration, so that compare, sweep, horizon and regress share it and a rerun
+    does not redo it."""
     cfg = cfg or reference.ReferenceConfig()
-    key = key_id({"scene": scene_hash, "reference": config_dict(cfg)})
+    bound = not cfg.integrates  # the uncertainty bound is the elliptic formulation's
+    key = key_id({"scene": scene_hash, "reference": config_dict(cfg), "uncertainty": bound})
     if key in _ref_mem:
         return _ref_mem[key]
     path = os.path.join(cache_dir, f"{key}.npz") if cache_dir else None
@@ -91,7 +94,7 @@ def reference_result(s: sc.Scene, scene_hash: str, cfg=None, cache_dir=None) -> 
             return res
         except (OSError, ValueError, KeyError):
             pass  # damaged cache entry: recompute
-    res = reference.render(s, cfg)
+    res = reference.render(s, cfg, uncertainty=bound)
     res = RenderResult(**{k: np.asarray(v) for k, v in _fields(res).items()})
     if path:
         buf = io.BytesIO()
@@ -102,7 +105,9 @@ def reference_result(s: sc.Scene, scene_hash: str, cfg=None, cache_dir=None) -> 
 
 
 def _fields(res):
-    return {f.name: getattr(res, f.name) for f in dataclasses.fields(res)}
+    """The result's arrays by name (fields that were not computed, None, left out)."""
+    fields = ((f.name, getattr(res, f.name)) for f in dataclasses.fields(res))
+    return {k: v for k, v in fields if v is not None}
 
 
 def fast_result(s: sc.Scene, cfg, table=None):
@@ -129,6 +134,10 @@ def flat_row(prefix: dict, summary: dict) -> dict:
             row[f"err_{band}_{k}"] = st[k]
     for k in ("median", "p99", "max", "mean"):
         row[f"dE2000_{k}"] = summary["delta_e_2000"][k]
+    check = summary.get("reference_check", {}).get("all")
+    if check:  # the reference's actual error on pixels checked through mpmath
+        for k in ("pixels", "status_mismatches", "median_rad", "max_rad", "over_bound"):
+            row[f"ref_check_{k}"] = check.get(k)
     for n, v in summary["status_counts_reference"].items():
         row[f"ref_{n}"] = v
     for n, v in summary["status_counts_fast"].items():
@@ -226,6 +235,7 @@ def compare_frame(store, s, hsh, name, cfg, band, cache, maps_dir=None, images_d
         "frame": s.name,
         "config": config_dict(cfg),
         "band": band,
+        "reference_check": _truth.SAMPLE,
     }
     fn = file_stem(s.name)
     got = store.get(f"{name}-{s.name}", key)
@@ -243,8 +253,11 @@ def compare_frame(store, s, hsh, name, cfg, band, cache, maps_dir=None, images_d
     if got is not None:
         return got
     summary = None
+    # how well the truth itself is known here: sampled pixels through mpmath (issue 17)
+    check = _truth.reference_check(s, ref, seed=int(hsh[:8], 16), band=band)
     if fast is not None:
         summary, maps = metrics.compare(ref, fast, band=band)
+        summary["reference_check"] = check
         if maps_dir:
             img, chans = metrics.error_image(maps)
             diskio.write_image(
@@ -260,6 +273,7 @@ def compare_frame(store, s, hsh, name, cfg, band, cache, maps_dir=None, images_d
         "config": config_dict(cfg),
         "refused": refused,
         "summary": summary,
+        "reference_check": check,
         "file_stem": fn,
         "pixel_rad": pixel_rad(s),
     }

@@ -101,8 +101,20 @@ CONDITIONED_RAD = 1e-6  # pixels whose reference uncertainty exceeds this are se
 
 def reference_uncertainty(dphi) -> np.ndarray:
     """Estimated landing uncertainty (rad) of the reference from float64 rounding of b alone,
-    REFERENCE_B_RTOL * exp(dphi - 2): 1e-15 rad at dphi = 2, 1e-6 at 22.7, 0.1 at 34.2."""
+    REFERENCE_B_RTOL * exp(dphi - 2): 1e-15 rad at dphi = 2, 1e-6 at 22.7, 0.1 at 34.2. The
+    estimate used where a reference render carries no bound of its own
+    (`RenderResult.uncertainty`, which `compare` prefers)."""
     return REFERENCE_B_RTOL * np.exp(np.minimum(np.abs(np.asarray(dphi, np.float64)), 700.0) - 2.0)
+
+
+def reference_bound(ref) -> np.ndarray:
+    """The reference's per-pixel landing uncertainty (rad): its certified bound
+    (`reference.render(..., uncertainty=True)`, docs/physics.md §13) where it carries one,
+    else the estimate `reference_uncertainty` from dphi; 0 off the sphere."""
+    on = np.asarray(ref.status) == Status.SPHERE
+    u = getattr(ref, "uncertainty", None)
+    u = reference_uncertainty(ref.dphi) if u is None else np.asarray(u, np.float64)
+    return np.where(on, u, 0.0)
 
 
 def compare(ref, fast, *, band: int = 2) -> tuple:
@@ -111,7 +123,7 @@ def compare(ref, fast, *, band: int = 2) -> tuple:
     summary: pixels; status counts of each; the confusion matrix; misclassified; error
     statistics (rad) of the landing angle over pixels that reach the sphere in both, "all",
     "edge" (within `band` pixels of a status edge) and "interior" (the rest), and
-    "conditioned" (pixels whose reference uncertainty, `reference_uncertainty`, is at most
+    "conditioned" (pixels whose reference uncertainty, `reference_bound`, is at most
     CONDITIONED_RAD; the others are counted as reference_ill_conditioned); CIEDE2000
     statistics over all pixels. maps: error_rad (NaN where not both SPHERE), misclassified
     (bool), delta_e, edge (bool)."""
@@ -121,7 +133,8 @@ def compare(ref, fast, *, band: int = 2) -> tuple:
     both = (rs == Status.SPHERE) & (fs == Status.SPHERE)
     err = angular_error(ref.landing, fast.landing, both)
     edge = edge_band(rs, fs, band)
-    ill = (rs == Status.SPHERE) & (reference_uncertainty(ref.dphi) > CONDITIONED_RAD)
+    unc = reference_bound(ref)
+    ill = (rs == Status.SPHERE) & ~(unc <= CONDITIONED_RAD)  # inf (no bound) counts as ill
     cm = confusion(rs, fs)
     de = delta_e_2000(ref.colour, fast.colour)
     summary = {
@@ -144,9 +157,9 @@ def compare(ref, fast, *, band: int = 2) -> tuple:
             "conditioned": stats(err[both & ~ill]),
         },
         "reference_ill_conditioned": int(ill.sum()),
-        "reference_uncertainty_max_rad": float(
-            reference_uncertainty(np.where(rs == Status.SPHERE, ref.dphi, 0.0)).max()
-        ),
+        "reference_uncertainty_max_rad": float(np.max(unc[np.isfinite(unc)], initial=0.0)),
+        "reference_uncertainty_unbounded": int(np.sum(~np.isfinite(unc))),
+        "reference_uncertainty_certified": getattr(ref, "uncertainty", None) is not None,
         "delta_e_2000": stats(de),
     }
     maps = {"error_rad": err, "misclassified": rs != fs, "delta_e": de, "edge": edge}
