@@ -28,10 +28,12 @@ test: $(STAMP)
 	$(BIN)/python -m benchmarks regress --no-progress
 
 # Property-based fuzzing of both renderers at 10,000 examples per property (CI runs 12),
-# and the full numerical stress grid (CI runs a subset): hypothesis prints the examples tried
-# per test, the grid what each case measured (also reports/out/stress/stress.json).
+# the full numerical stress grid (CI runs a subset) and the certification of the reference's
+# error bound on 5.5e4 rays (CI: 1.1e4): hypothesis prints the examples tried per test, the
+# grid and the certification what each case measured (also reports/out/stress/stress.json).
 stress: $(STAMP)
 	HYPOTHESIS_PROFILE=stress $(BIN)/python -m pytest tests/test_fuzz.py tests/test_stress.py \
+		tests/test_certify.py \
 		-q --hypothesis-show-statistics -p no:cacheprovider
 
 regress: $(STAMP)

@@ -181,13 +181,17 @@ def _conditioning(alpha, r_obs, r_sphere):
 def test_elliptic_is_right_at_the_photon_sphere():
     """Canonic observer at r = 1.5 R, sphere at 100 R, alpha = pi/2 + d (issue 17's table):
     the elliptic formulation within 10x the problem's conditioning or 1e-12 rad, whichever is
-    larger. (Before its stable form it erred by 1.5e-4 at d = 1e-6 and 0.66 rad at 1e-8.)"""
+    larger, and within its own reported bound (`reference.uncertainty`). (Before its stable
+    form it erred by 1.5e-4 at d = 1e-6 and 0.66 rad at 1e-8.)"""
     a = math.pi / 2 + np.array(PHOTON_SPHERE_D)
     st_m, d_m = reference.deflection(a, 1.5, 100.0, formulation="mpmath")
     st_e, d_e = reference.deflection(a, 1.5, 100.0)
+    reported = reference.uncertainty(a, 1.5, 100.0)
     np.testing.assert_array_equal(st_e, st_m)
     for i, alpha in enumerate(a):
         if st_m[i] != Status.SPHERE:
             continue
         bound = max(10 * _conditioning(alpha, 1.5, 100.0), 1e-12)  # the issue's criterion
-        assert abs(d_e[i] - d_m[i]) <= bound, (PHOTON_SPHERE_D[i], d_e[i] - d_m[i], bound)
+        err = abs(d_e[i] - d_m[i])
+        assert err <= bound, (PHOTON_SPHERE_D[i], d_e[i] - d_m[i], bound)
+        assert err <= reported[i], (PHOTON_SPHERE_D[i], d_e[i] - d_m[i], reported[i])
