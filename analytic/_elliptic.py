@@ -29,12 +29,14 @@ def _factor_sqrt(z):
     return jnp.where(zero, 0.0j, jnp.sqrt(jnp.where(zero, 1.0 + 0j, z)))
 
 
-def _leg(y, x, rts, signs, R, rnd):
+def _leg(y, x, rts, signs, R, rnd, safe):
     """int_y^x du / sqrt(P(u)) for y <= x, factors s_i (u - u_i) taken positive on [y, x].
     Rounding sites (c in eps): the differences x - u_i (1/2 on the real parts), their complex
     square roots (1.5), the U's (two complex triple products, a sum and a quotient: 5), their
     squares (1.5), R_F (C_RF: Carlson's duplication is stable, each step's rounding damped by
-    the next's averaging; 30 steps and the series, taken as 8) and the quotient by sqrt R (1)."""
+    the next's averaging; 30 steps and the series, taken as 8) and the quotient by sqrt R (1).
+    safe (the differentiated path): square roots with a zero derivative at 0 and empty legs
+    fed R_F(1, 1, 1), so that the derivatives of what is not used stay finite."""
     a = jnp.abs
     same = x <= y
     dx = rnd("dx", jnp.where(same, 1.0, x - y), 0.5, lambda: a(x) + a(y))
@@ -43,7 +45,7 @@ def _leg(y, x, rts, signs, R, rnd):
         for end, out, tag in ((x, X, "x"), (y, Y, "y")):
             diff = rnd(f"diff{i}{tag}", s * (end - ri) + 0j, 0.5,
                        lambda end=end, ri=ri: a(end) + a(jnp.real(ri)))  # fmt: skip
-            f = _factor_sqrt(diff)
+            f = _factor_sqrt(diff) if safe else jnp.sqrt(diff)
             out.append(rnd(f"fac{i}{tag}", f, 1.5, lambda f=f: a(f)))
     U = []
     for k, (i, j, m) in enumerate(((0, 1, 2), (0, 2, 1), (1, 2, 0))):
@@ -53,8 +55,8 @@ def _leg(y, x, rts, signs, R, rnd):
             return (a(X[i] * X[j] * Y[m]) + a(Y[i] * Y[j] * X[m])) / a(dx)
 
         Uk = rnd(f"U{k}", num / dx, 5.0, mag)
-        # an empty leg's value is unused: R_F(1, 1, 1) keeps its derivatives finite
-        U.append(jnp.where(same, 1.0, rnd(f"U{k}sq", Uk * Uk, 1.5, lambda Uk=Uk: a(Uk * Uk))))
+        Uk = rnd(f"U{k}sq", Uk * Uk, 1.5, lambda Uk=Uk: a(Uk * Uk))
+        U.append(jnp.where(same, 1.0, Uk) if safe else Uk)
     # U12, U13 are conjugates (complex pair) or real, U23 is real: rf_pair's real form.
     val = rf_pair(U[0], U[1], U[2])
     val = rnd("rf", val, C_RF, lambda: a(val))
@@ -82,15 +84,18 @@ def swept_angle(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, rounding=No
     # = b |du| (1 + e), |e| <= b^2 u_m^2 (1 + R u_m) / 2 over the leg (u_m: its largest u),
     # below eps/2 where this form is taken; elsewhere the legs, whatever b (an observer at
     # 1e-3 R looking 0.03 rad off radially has b u_m ~ 0.03: the b |du| form was 1e-4 wrong).
-    # Such rays take their roots from b_c/2 instead: the same fate (complex roots, decided by
-    # the direction and the sphere alone), and finite derivatives in the legs not taken.
+    # Differentiated (a rounding hook given), such rays take their roots from b_c/2 instead:
+    # the same fate (complex roots, decided by the direction and the sphere alone), and
+    # finite derivatives in the legs not taken.
     u_m = jnp.maximum(u_obs, u_sphere)
     small = (b < B_MIN * R) | (
         (b < 0.5 * critical_impact(R)) & (b * b * u_m * u_m * (1.0 + R * u_m) < _EPS)
     )
-    b_t = jnp.where(small, 0.5 * critical_impact(R), b)
-    if v2 is not None:
-        v2 = jnp.where(small, 1.0 / (b_t * b_t) - u_obs * u_obs * (1.0 - R * u_obs), v2)
+    b_t = b
+    if rounding is not None:  # (the substitution matters only to the derivatives)
+        b_t = jnp.where(small, 0.5 * critical_impact(R), b)
+        if v2 is not None:
+            v2 = jnp.where(small, 1.0 / (b_t * b_t) - u_obs * u_obs * (1.0 - R * u_obs), v2)
     rts, real, inner = turning_points(u_obs, b_t, R, v2, r_obs, rounding)
     x2, x3 = jnp.real(rts[1]), jnp.real(rts[2])
     outer = real & ~inner
@@ -129,7 +134,8 @@ def swept_angle(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, rounding=No
     # Factor signs: outer legs lie in [x1, x2] where (x - x2), (x - x3) < 0; inner legs and
     # the complex case have every factor positive. Both legs in one call (one loop).
     s23 = jnp.where(outer, -1.0, 1.0)
-    legs = _leg(jnp.stack([y1, y2]), jnp.stack([x1, x2_]), rts, (1.0, s23, s23), R, rnd)
+    ys, xs_ = jnp.stack([y1, y2]), jnp.stack([x1, x2_])
+    legs = _leg(ys, xs_, rts, (1.0, s23, s23), R, rnd, rounding is not None)
     dphi = rnd("legs", legs[0] + legs[1], 0.5, lambda: jnp.abs(legs[0]) + jnp.abs(legs[1]))
     radial = rnd("radial", b * jnp.abs(x1 - y1), 1.5, lambda: jnp.abs(b * (x1 - y1)))
     dphi = jnp.where(small, radial, dphi)

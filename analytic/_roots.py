@@ -11,10 +11,13 @@ _EPS = 2.220446049250313e-16  # float64's machine epsilon
 _POLISH_LIMIT = 8.0 * _EPS  # `_polished`'s step limit, relative to |u_root| + u0
 
 
-def _sqrt0(x):
-    """sqrt(x) for x >= 0, with a zero derivative at x == 0 (not inf, which times the zero
-    derivative of a branch not taken is NaN in `reference.uncertainty`'s autodiff); the
-    same value."""
+def _sqrt0(x, safe=True):
+    """sqrt(x) for x >= 0; safe: with a zero derivative at x == 0 (not inf, which times the
+    zero derivative of a branch not taken is NaN in `reference.uncertainty`'s autodiff), the
+    same value. Only the differentiated path (a rounding hook given) asks for it: its selects
+    cost XLA's CPU fusion more than their arithmetic."""
+    if not safe:
+        return jnp.sqrt(x)
     pos = x > 0
     return jnp.where(pos, jnp.sqrt(jnp.where(pos, x, 1.0)), 0.0)
 
@@ -47,7 +50,7 @@ def roots(b, R, rounding=None):
     disc = q * q / 4.0 + p * p * p / 27.0
     disc = jnp.maximum(rnd("disc", disc, 2.0, lambda: q * q / 4.0 + a(p * p * p) / 27.0), 0.0)
     sgn = jnp.where(q >= 0, 1.0, -1.0)
-    A = -sgn * jnp.cbrt(jnp.abs(q) / 2.0 + _sqrt0(disc))
+    A = -sgn * jnp.cbrt(jnp.abs(q) / 2.0 + _sqrt0(disc, rounding is not None))
     A = rnd("A", A, 2.0, lambda: a(A))  # the root, the sum of non-negative terms, cbrt
     A = jnp.where(A == 0, -1e-300, A)
     u1_cplx = A - p / (3.0 * A) + 1.0 / (3.0 * R)
@@ -57,7 +60,7 @@ def roots(b, R, rounding=None):
     S = jnp.where(real, s_real, S_c)  # sum of the other two
     Pr = rnd("Pr", -w2 / (R * ur), 1.0, lambda: a(w2 / (R * ur)))  # product of the other two
     d = rnd("d_pair", S * S - 4.0 * Pr, 1.5, lambda: S * S + 4.0 * a(Pr))
-    sq = _sqrt0(jnp.abs(d))
+    sq = _sqrt0(jnp.abs(d), rounding is not None)
     sq = rnd("sq", sq, 0.5, lambda: sq)
     u2_real = rnd("u2", (S + sq) / 2.0, 0.5, lambda: (a(S) + sq) / 2.0)  # both terms >= 0
     # b so large that 1/b^2 underflows (b = 1e300 stands for E = 0): u1 = u2 = 0, not 0/0
@@ -160,7 +163,7 @@ def local_roots(u0, v2, b, R, r_obs=None, rounding=None):
     s = rnd("s_loc", s, 2.5, lambda: (a(c1 * xf_s) + a(v2)) / a(R * xf_s * xf_s))
     disc = rnd("disc_loc", s * s - 4.0 * p, 1.5, lambda: s * s + 4.0 * a(p))
     disc = jnp.where(iso3, jnp.maximum(disc, 0.0), disc)  # u1, u2 are real with u3
-    sq = _sqrt0(jnp.abs(disc))
+    sq = _sqrt0(jnp.abs(disc), rounding is not None)
     sq = rnd("sq_loc", sq, 0.5, lambda: sq)
     big = 0.5 * (s + jnp.where(s >= 0, sq, -sq))  # no cancellation
     big = rnd("big", big, 0.5, lambda: a(big))

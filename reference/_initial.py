@@ -83,12 +83,11 @@ def photon(tetrad, x, R, direction, rounding=None, energies=None):
     p = g @ k
     eta = jnp.diag(jnp.array([-1.0, 1.0, 1.0, 1.0], dtype=x.dtype))
     p = rnd("p", p, 5.0, lambda: (a(eta) + a(g - eta)) @ a(k))
-    if energies is not None:
+    E = p[0]
+    if energies is not None:  # (p keeps g K: the ODE formulations' start, which E hardly moves)
         E = energies[0] - jnp.dot(direction, energies[1:])
         e_terms = jnp.concatenate([energies[:1], direction * energies[1:]])
         E = rnd("E", E, 0.5 * jnp.sum(e_terms != 0), lambda: jnp.sum(a(e_terms)))
-        p = p.at[0].set(E)
-    E = p[0]
     L = jnp.cross(x, p[1:])
     L = rnd(
         "L",
