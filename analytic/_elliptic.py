@@ -16,17 +16,9 @@ from scene import critical_impact, exact_rounding
 
 from ._carlson import rf_pair
 from ._fate import B_MIN, fate, turning_points
+from ._roots import _EPS, _sqrt0
 
-_EPS = 2.220446049250313e-16  # float64's machine epsilon
 C_RF = 8.0  # R_F's own relative rounding, in eps (`_leg`)
-
-
-def _factor_sqrt(z):
-    """sqrt(z), with a zero derivative where z == 0: there a leg ends at a turning point, whose
-    factor vanishes identically as the root moves with the end (without this the derivatives
-    of `reference.uncertainty` would be 0 * inf)."""
-    zero = z == 0
-    return jnp.where(zero, 0.0j, jnp.sqrt(jnp.where(zero, 1.0 + 0j, z)))
 
 
 def _leg(y, x, rts, signs, R, rnd, safe):
@@ -45,7 +37,7 @@ def _leg(y, x, rts, signs, R, rnd, safe):
         for end, out, tag in ((x, X, "x"), (y, Y, "y")):
             diff = rnd(f"diff{i}{tag}", s * (end - ri) + 0j, 0.5,
                        lambda end=end, ri=ri: a(end) + a(jnp.real(ri)))  # fmt: skip
-            f = _factor_sqrt(diff) if safe else jnp.sqrt(diff)
+            f = _sqrt0(diff, safe)  # 0 where a leg ends at a turning point
             out.append(rnd(f"fac{i}{tag}", f, 1.5, lambda f=f: a(f)))
     U = []
     for k, (i, j, m) in enumerate(((0, 1, 2), (0, 2, 1), (1, 2, 0))):

@@ -11,15 +11,16 @@ _EPS = 2.220446049250313e-16  # float64's machine epsilon
 _POLISH_LIMIT = 8.0 * _EPS  # `_polished`'s step limit, relative to |u_root| + u0
 
 
-def _sqrt0(x, safe=True):
-    """sqrt(x) for x >= 0; safe: with a zero derivative at x == 0 (not inf, which times the
-    zero derivative of a branch not taken is NaN in `reference.uncertainty`'s autodiff), the
-    same value. Only the differentiated path (a rounding hook given) asks for it: its selects
-    cost XLA's CPU fusion more than their arithmetic."""
+def _sqrt0(z, safe=True):
+    """sqrt(z) (z >= 0, or complex); safe: with a zero derivative at z == 0 (not inf, which
+    times the zero derivative of a branch not taken, or of a leg's end that moves with its
+    root, is NaN in `reference.uncertainty`'s autodiff), the same value. Only the
+    differentiated path (a rounding hook given) asks for it: its selects cost XLA's CPU fusion
+    more than their arithmetic."""
     if not safe:
-        return jnp.sqrt(x)
-    pos = x > 0
-    return jnp.where(pos, jnp.sqrt(jnp.where(pos, x, 1.0)), 0.0)
+        return jnp.sqrt(z)
+    zero = z == 0
+    return jnp.where(zero, jnp.zeros_like(z), jnp.sqrt(jnp.where(zero, jnp.ones_like(z), z)))
 
 
 def roots(b, R, rounding=None):

@@ -6,6 +6,7 @@ beside its certified bound (`RenderResult.uncertainty`, docs/physics.md §13).""
 import numpy as np
 
 import reference
+import scene as sc
 from scene import Status
 
 from . import _metrics as metrics
@@ -46,9 +47,7 @@ def reference_check(s, ref, seed: int, band: int = 2, sample=None) -> dict:
     unc = getattr(ref, "uncertainty", None)
     bound = None if unc is None else np.asarray(unc).reshape(-1)[idx]
     both = (st_m == Status.SPHERE) & (st_r == Status.SPHERE)
-    # the angle between unit vectors, accurate for small angles: |a x b| (a . b > 0 here)
-    err = np.linalg.norm(np.cross(land_m, land_r), axis=-1)
-    err = np.where(np.sum(land_m * land_r, axis=-1) < 0, np.pi - err, err)
+    err = np.where(both, sc.angle_between(land_m, land_r), np.nan)
 
     def stats(sel):
         e = err[sel & both]

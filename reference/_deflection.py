@@ -15,7 +15,7 @@ from . import _shard
 from ._config import ReferenceConfig
 from ._mpmath import DIGITS, deflection_mp
 from ._precision import require_x64
-from ._render import chunked, trace_chunk_observers
+from ._render import run_chunks, trace_chunk_observers
 from ._uncertainty import trace_uncertainty_observers, velocity_rounding
 
 _OBSERVERS = ("canonic", "fall", "rain")
@@ -89,24 +89,19 @@ def _per_ray(program, a, ro, rs, rst, observer, R, chunk):
         jnp.asarray(ro), jnp.asarray(u)
     )
     xs = np.stack([ro, zeros, zeros], axis=-1)
-    dirs = np.stack([np.sin(a), zeros, np.cos(a)], axis=-1)
-    n = a.size
-    chunk = _shard.chunk_multiple(min(chunk, n))
-    pad = (-n) % chunk
+    chunk = _shard.chunk_multiple(min(chunk, a.size))
 
-    def padded(v):
-        v = jnp.asarray(v)
-        return jnp.concatenate([v, jnp.broadcast_to(v[:1], (pad, *v.shape[1:]))]) if pad else v
-
-    F, X, D, S, En = padded(tetrads), padded(xs), padded(dirs), padded(rs), padded(energies)
-
-    def fn(s, e):
-        (rr,), (f, xx, d, r_s, en) = _shard.place(
-            [jnp.asarray(R)], [v[s : s + chunk] for v in (F, X, D, S, En)]
-        )
+    def run(rr, f, xx, d, r_s, en):
         return program(f, xx, d, rr, r_s, en)
 
-    return chunked(fn, n, chunk, False, "per ray")
+    per_ray = [tetrads, xs, _directions(a), rs, energies]
+    return run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="per ray")
+
+
+def _directions(a):
+    """The per-ray API's unit directions at alpha from the centre: (sin, 0, cos) in (right =
+    +phi-hat, up, forward = centre)."""
+    return np.stack([np.sin(a), np.zeros_like(a), np.cos(a)], axis=-1)
 
 
 def deflection(
@@ -161,27 +156,20 @@ def uncertainty(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1
     """Per-ray bound (rad, float64, broadcast over the inputs) on |dphi - exact| of the
     elliptic formulation's `deflection`, exact meaning the result for the float inputs taken
     exactly: first-order propagation of the rounding of every float64 quantity the elliptic
-    path uses, by forward-mode autodiff, plus a floor for its internal rounding
-    (`reference._uncertainty`, docs/physics.md §13). 0 where the ray does not reach the
-    sphere. Arguments as `deflection`."""
+    path computes, by reverse-mode autodiff over its rounding sites (`reference._uncertainty`,
+    docs/physics.md §13). 0 where the ray does not reach the sphere; inf where it cannot be
+    bounded (a singular derivative). Arguments as `deflection`."""
     require_x64()
     shape, a, ro, rs, rst, R = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
     if a.size == 0:
         return np.zeros(shape)
     rst_ = np.ones_like(ro) if rst is None else rst
     du = velocity_rounding(observer, ro, rst_, R)
-    dirs = np.stack([np.sin(a), np.zeros_like(a), np.cos(a)], axis=-1)
-    n = a.size
-    chunk = _shard.chunk_multiple(min(4096, n))
-    pad = (-n) % chunk
-    arrays = [np.concatenate([v, np.broadcast_to(v[:1], (pad, *v.shape[1:]))]) for v in
-              (ro, rst_, du, dirs, rs)]  # fmt: skip
+    chunk = _shard.chunk_multiple(min(4096, a.size))
 
-    def fn(s, e):
-        (rr,), chunks = _shard.place(
-            [jnp.asarray(R)], [jnp.asarray(v[s : s + chunk]) for v in arrays]
-        )
-        return trace_uncertainty_observers(*chunks[:4], rr, chunks[4], observer)[0]
+    def run(rr, r, r_st, d_u, d, r_s):
+        return trace_uncertainty_observers(r, r_st, d_u, d, rr, r_s, observer)[0]
 
-    bound = chunked(fn, n, chunk, False, "uncertainty")
+    per_ray = [ro, rst_, du, _directions(a), rs]
+    bound = run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="uncertainty")
     return np.asarray(bound).reshape(shape)

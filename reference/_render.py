@@ -35,10 +35,6 @@ def _trace_chunk(tetrad, x, dirs, R, r_sphere, cfg, energies=None):
 def trace_chunk_observers(tetrads, xs, dirs, R, r_spheres, cfg, energies=None):
     """One chunk of rays, each from its own observer (tetrad, position, the tetrad's Killing
     energies) and sphere."""
-    if energies is None:
-        return jax.vmap(lambda f, x, d, rs: trace_ray(f, x, d, R, rs, cfg))(
-            tetrads, xs, dirs, r_spheres
-        )
     return jax.vmap(lambda f, x, d, rs, en: trace_ray(f, x, d, R, rs, cfg, en))(
         tetrads, xs, dirs, r_spheres, energies
     )
@@ -70,6 +66,25 @@ def chunked(fn, n, chunk, progress, desc):
     return jax.tree.map(lambda *a: np.concatenate(a)[:n], *parts)
 
 
+def run_chunks(program, replicated, per_ray, n, chunk, progress=False, desc="reference"):
+    """program(*replicated, *per_ray chunks) over n rays in chunks of `chunk` (a multiple of
+    the local device count), the per-ray arrays padded with copies of their first row and each
+    chunk `_shard.place`d; concatenated by `chunked`."""
+    pad = (-n) % chunk
+
+    def padded(v):
+        v = jnp.asarray(v)
+        return jnp.concatenate([v, jnp.broadcast_to(v[:1], (pad, *v.shape[1:]))]) if pad else v
+
+    per_ray = [padded(v) for v in per_ray]
+
+    def fn(s, e):
+        rep, chunks = _shard.place(list(replicated), [v[s : s + chunk] for v in per_ray])
+        return program(*rep, *chunks)
+
+    return chunked(fn, n, chunk, progress, desc)
+
+
 def trace_directions(
     tetrad,
     x,
@@ -96,16 +111,11 @@ def trace_directions(
         key = np.where(np.isfinite(b), np.abs(b - sc.critical_impact(float(R))), np.inf)
         order = np.argsort(key, kind="stable")
         dirs = dirs[order]
-    pad = (-n) % chunk
-    dirs_p = jnp.concatenate([dirs, jnp.broadcast_to(dirs[:1], (pad, 3))]) if pad else dirs
 
-    def fn(s, e):
-        (te, xx, rr, rs, en), (d,) = _shard.place(
-            [tetrad, x, R, r_sphere, energies], [dirs_p[s : s + chunk]]
-        )
+    def program(te, xx, rr, rs, en, d):
         return _trace_chunk(te, xx, d, rr, rs, config, en)
 
-    ray = chunked(fn, n, chunk, progress, desc)
+    ray = run_chunks(program, [tetrad, x, R, r_sphere, energies], [dirs], n, chunk, progress, desc)
     if order is not None:
         inv = np.empty_like(order)
         inv[order] = np.arange(n)
@@ -141,21 +151,15 @@ def render(
     )
     bound = None
     if uncertainty:
-        chunk = _shard.chunk_multiple(min(config.chunk, max(dirs.shape[0], 1)))
         n = dirs.shape[0]
-        pad = (-n) % chunk
-        dirs_p = jnp.concatenate([dirs, jnp.broadcast_to(dirs[:1], (pad, 3))]) if pad else dirs
-
+        chunk = _shard.chunk_multiple(min(config.chunk, max(n, 1)))
         o = scene.observer
-        radial = o.radial
 
-        def fn(s, e):
-            (r, th, ph, u, xx, rr, rs), (d,) = _shard.place(
-                [o.r, o.theta, o.phi, o.u, x, scene.R, scene.r_sphere], [dirs_p[s : s + chunk]]
-            )
-            return trace_uncertainty(r, th, ph, u, xx, d, rr, rs, radial)[1]
+        def program(r, th, ph, u, xx, rr, rs, d):
+            return trace_uncertainty(r, th, ph, u, xx, d, rr, rs, o.radial)[1]
 
-        bound = chunked(fn, n, chunk, False, "uncertainty")
+        rep = [o.r, o.theta, o.phi, o.u, x, scene.R, scene.r_sphere]
+        bound = run_chunks(program, rep, [dirs], n, chunk, desc="uncertainty")
     return result_from_rays(ray, scene, bound)
 
 

@@ -182,9 +182,9 @@ def _elliptic(ph: Photon, tetrad, r_obs, b, r_sphere, R, cfg, skip):
     v2_b = jnp.maximum(1.0 / (b_e * b_e) - u0 * u0 * (1.0 - R * u0), 0.0)
     v2 = jnp.where(jnp.isfinite(b) & (ph.k_perp > 0), v0 * v0, v2_b)
     status, dphi = swept_angle(u0, u_s, b_e, ph.outward, R, v2, r_obs)
-    # b = b_c to the last bit (seen: a canonic observer at 0.9 R, where E from the tetrad's
-    # energies puts b exactly on fl(b_c)): the ray asymptotes to the circular orbit, the leg
-    # across the double root diverges and it never lands: counted with the shadow, HOLE.
+    # A leg that is not finite (a double root on the path: b exactly at b_c, the ray
+    # asymptotic to the circular orbit; docs/physics.md §13) never lands: counted with the
+    # shadow, HOLE, never a NaN angle.
     lost = (status == Status.SPHERE) & ~jnp.isfinite(dphi)
     status = jnp.where(lost, Status.HOLE, status).astype(jnp.int32)
     dphi = jnp.where(lost, 0.0, dphi)

@@ -102,14 +102,14 @@ def velocity_rounding(kind, r, r_start, R):
 
 
 def ray_uncertainty(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, *, kind, r_start,
-                    radial, per_site=False):  # fmt: skip
+                    radial):  # fmt: skip
     """(bound on |dphi - exact|, bound on the landing direction's angle to the exact one),
     rad, of one elliptic ray (module docstring); 0 off the sphere. The observer: r, theta,
     phi, u (its 4-velocity, (v, r, th, ph)) and du (the relative rounding of u's components);
     kind (static): a radial kind to recompute u from the perturbed h (the per-ray API), or
     None to take u as given (a render). direction: unit (right, up, forward); d_err: its
     components' absolute rounding bound. radial (static): the tetrad's form
-    (`scene.tetrad_at`). per_site (static): instead, {site: its share of the dphi bound}."""
+    (`scene.tetrad_at`)."""
     a = jnp.abs
     hr0 = sc.h(r, R)
     finite = jnp.isfinite(r_sphere)
@@ -154,11 +154,9 @@ def ray_uncertainty(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, *, k
         return dphi, (ok, dphi)
 
     shapes = {}
-    ray(_recording(shapes))
+    jax.eval_shape(lambda: ray(_recording(shapes)))  # the sites and their shapes, nothing run
     zero = {k: jnp.zeros(v) for k, v in shapes.items()}
     grad, (ok, dphi) = jax.grad(lambda dl: ray(_perturbing(dl)), has_aux=True)(zero)
-    if per_site:
-        return {k: jnp.sum(jnp.abs(g)) for k, g in grad.items()}
     bound = sum(jnp.sum(jnp.abs(g)) for g in jax.tree.leaves(grad))
     # t_hat's angular error: the norm of its first-order change over the same sites.
     dt = jax.jacfwd(lambda dl: observed(_perturbing(dl)).tangent)(zero)

@@ -134,7 +134,7 @@ def radial_velocity(kind: str, r, r_start=None, *, R=1.0, xp=np, hr=None) -> np.
     sqrt(h(r_start)), dr/dtau = -sqrt(R/r - R/r_start), written without cancellation). With
     energy E and u_r = dr/dtau, u^v = (E + u^r)/h is rewritten as 1/(E - u^r), regular at
     h = 0 (docs/physics.md §2). xp: numpy, or jax.numpy to trace it; hr: h(r) as the caller
-    has it (`reference.uncertainty` perturbs it), by default 1 - R/r."""
+    has it (`reference.uncertainty` perturbs it), by default `h`."""
     r = xp.asarray(r, np.float64)
     hr = h(r, R) if hr is None else hr
     if kind == "canonic":
@@ -396,8 +396,10 @@ def _ef_tetrad(r, theta, phi, u, R, radial, hr, rounding):
     e_ph = jnp.stack([zero, zero, zero, one])
     if radial:
         E = rnd("E_obs", hr * u[0] - u[1], 1.0, lambda: a(hr * u[0]) + a(u[1]))
-        w = rnd("w", 1.0 / (E - u[1]), 1.0, lambda: a(1.0 / (E - u[1])))
-        uu, e_out = jnp.stack([w, u[1], zero, zero]), jnp.stack([w, E, zero, zero])
+        uu, e_out = radial_vectors(E, u[1])
+        if rounding is not None:  # w = 1/(E - u^r), shared by both rows
+            w = rnd("w", uu[0], 1.0, lambda: a(uu[0]))
+            uu, e_out = uu.at[0].set(w), e_out.at[0].set(w)
         # h w - u_r = E and, with h w = E + u_r (normalisation), h w - E = u_r.
         en_u, en_out, en_th, en_ph = E, u[1], zero, zero
     else:
