@@ -6,7 +6,10 @@ docs/physics.md §5. G = c = 1; lengths in units of R."""
 
 from ._carlson import rf as rf
 from ._carlson import rf_pair as rf_pair
+from ._elliptic import SweptPlan as SweptPlan
 from ._elliptic import swept_angle as swept_angle
+from ._elliptic import swept_legs as swept_legs
+from ._elliptic import swept_plan as swept_plan
 from ._fate import B_MIN as B_MIN
 from ._fate import capture_status as capture_status
 from ._fate import fate as fate

@@ -10,6 +10,8 @@ holds by continuation (U12 and U13 are conjugates, R_F is real). docs/physics.md
 G = c = 1; lengths in units of R.
 """
 
+from typing import NamedTuple
+
 import jax.numpy as jnp
 
 from scene import critical_impact, exact_rounding
@@ -57,8 +59,33 @@ def _leg(y, x, rts, signs, R, rnd, safe):
     return jnp.where(same, 0.0, val)
 
 
+class SweptPlan(NamedTuple):
+    """What `swept_plan` decides for a batch of rays and `swept_legs` integrates: the status,
+    the two legs' ends (y, x), each (2, ...), relative to the observer, the turning points
+    relative to it (complex), the sign of the (x - x2), (x - x3) factors, the nearly radial
+    rays' mask and b."""
+
+    status: jnp.ndarray
+    ys: jnp.ndarray
+    xs: jnp.ndarray
+    roots: tuple
+    s23: jnp.ndarray
+    small: jnp.ndarray
+    b: jnp.ndarray
+
+
 def swept_angle(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, rounding=None):
-    """Status and total swept orbital angle (windings included) of the backward ray.
+    """Status and total swept orbital angle (windings included) of the backward ray:
+    `swept_legs(swept_plan(...))` in one program. Arguments: as `swept_plan`. Returns
+    (status, dphi)."""
+    plan = swept_plan(u_obs, u_sphere, b, outward, R, v2, r_obs, rounding)
+    return plan.status, swept_legs(plan, R, rounding)
+
+
+def swept_plan(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, rounding=None) -> SweptPlan:
+    """The status of the backward ray and the legs of its swept orbital angle (`SweptPlan`;
+    `swept_legs` integrates them). Two programs, plan then legs, run the swept angle ~25 %
+    faster on XLA CPU than one that fuses them (docs/performance.md): renders call them so.
 
     u_obs, u_sphere: 1/r of observer and sphere (u_sphere = 0 for r_sphere = inf); b >= 0:
     impact parameter |L|/|E|; outward: the backward ray starts with dr >= 0; v2: (du/dphi)^2
@@ -69,7 +96,7 @@ def swept_angle(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, rounding=No
     computed relative to the observer, x = u - u_obs: the roots, the sphere x_s = u_sphere -
     u_obs and the legs' ends. Rays with E <= 0 inside the horizon (OTHER_UNIVERSE) are the
     caller's to flag. rounding: the hook at each rounding site (`scene.exact_rounding`; the
-    sites of `analytic.roots`, `_leg` and the sums here). Returns (status, dphi)."""
+    sites of `analytic.roots`, `_leg` and the sums here)."""
     rnd = exact_rounding if rounding is None else rounding
     # b -> 0 (nearly radial rays, b < b_c/2: no turning point at u > 0, so the leg runs
     # monotonically between u_obs and u_sphere): dphi = int b du / sqrt(1 - b^2 u^2 + R b^2 u^3)
@@ -127,8 +154,15 @@ def swept_angle(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, rounding=No
     # the complex case have every factor positive. Both legs in one call (one loop).
     s23 = jnp.where(outer, -1.0, 1.0)
     ys, xs_ = jnp.stack([y1, y2]), jnp.stack([x1, x2_])
-    legs = _leg(ys, xs_, rts, (1.0, s23, s23), R, rnd, rounding is not None)
+    return SweptPlan(status, ys, xs_, rts, s23, small, b)
+
+
+def swept_legs(plan: SweptPlan, R, rounding=None):
+    """The total swept angle of a `swept_plan`: its two legs (one R_F loop), or b |dx| for
+    the nearly radial rays. rounding: as `swept_angle`."""
+    rnd = exact_rounding if rounding is None else rounding
+    ys, xs, s23, b = plan.ys, plan.xs, plan.s23, plan.b
+    legs = _leg(ys, xs, plan.roots, (1.0, s23, s23), R, rnd, rounding is not None)
     dphi = rnd("legs", legs[0] + legs[1], 0.5, lambda: jnp.abs(legs[0]) + jnp.abs(legs[1]))
-    radial = rnd("radial", b * jnp.abs(x1 - y1), 1.5, lambda: jnp.abs(b * (x1 - y1)))
-    dphi = jnp.where(small, radial, dphi)
-    return status, dphi
+    radial = rnd("radial", b * jnp.abs(xs[0] - ys[0]), 1.5, lambda: jnp.abs(b * (xs[0] - ys[0])))
+    return jnp.where(plan.small, radial, dphi)

@@ -20,24 +20,56 @@ from . import _shard
 from ._config import ReferenceConfig
 from ._initial import photon
 from ._precision import require_x64
-from ._trace import Ray, trace_ray
+from ._trace import Ray, trace_finish, trace_plan, trace_ray
 from ._uncertainty import trace_uncertainty
 
 
 @ft.partial(jax.jit, static_argnames=("cfg",))
-def _trace_chunk(tetrad, x, dirs, R, r_sphere, cfg, energies=None):
-    """One chunk of rays from one observer; called on `_shard.place`d arguments it runs split
-    over the local devices."""
+def _trace_chunk_ode(tetrad, x, dirs, R, r_sphere, cfg, energies=None):
     return jax.vmap(lambda d: trace_ray(tetrad, x, d, R, r_sphere, cfg, energies))(dirs)
 
 
+@jax.jit
+def _plan_chunk(tetrad, x, dirs, R, r_sphere, energies=None):
+    return jax.vmap(lambda d: trace_plan(tetrad, x, d, R, r_sphere, energies))(dirs)
+
+
+@jax.jit
+def _plan_chunk_observers(tetrads, xs, dirs, R, r_spheres, energies=None):
+    return jax.vmap(lambda f, x, d, rs, en: trace_plan(f, x, d, R, rs, en))(
+        tetrads, xs, dirs, r_spheres, energies
+    )
+
+
+@jax.jit
+def _finish_chunk(plans, R):
+    return jax.vmap(lambda p: trace_finish(p, R))(plans)
+
+
+def _trace_chunk(tetrad, x, dirs, R, r_sphere, cfg, energies=None):
+    """One chunk of rays from one observer; called on `_shard.place`d arguments it runs split
+    over the local devices. The elliptic formulation runs as two programs, plan and legs
+    (`reference._trace.trace_plan`: XLA CPU's fusion of the two costs ~25 % of the swept
+    angle), the ODE formulations as one."""
+    if cfg.integrates:
+        return _trace_chunk_ode(tetrad, x, dirs, R, r_sphere, cfg, energies)
+    return _finish_chunk(_plan_chunk(tetrad, x, dirs, R, r_sphere, energies), R)
+
+
 @ft.partial(jax.jit, static_argnames=("cfg",))
-def trace_chunk_observers(tetrads, xs, dirs, R, r_spheres, cfg, energies=None):
-    """One chunk of rays, each from its own observer (tetrad, position, the tetrad's Killing
-    energies) and sphere."""
+def _trace_chunk_observers_ode(tetrads, xs, dirs, R, r_spheres, cfg, energies=None):
     return jax.vmap(lambda f, x, d, rs, en: trace_ray(f, x, d, R, rs, cfg, en))(
         tetrads, xs, dirs, r_spheres, energies
     )
+
+
+def trace_chunk_observers(tetrads, xs, dirs, R, r_spheres, cfg, energies=None):
+    """One chunk of rays, each from its own observer (tetrad, position, the tetrad's Killing
+    energies) and sphere; programs as `_trace_chunk`."""
+    if cfg.integrates:
+        return _trace_chunk_observers_ode(tetrads, xs, dirs, R, r_spheres, cfg, energies)
+    plans = _plan_chunk_observers(tetrads, xs, dirs, R, r_spheres, energies)
+    return _finish_chunk(plans, R)
 
 
 @jax.jit

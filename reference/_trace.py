@@ -17,7 +17,7 @@ import jax
 import jax.numpy as jnp
 import optimistix as optx
 
-from analytic import swept_angle
+from analytic import SweptPlan, swept_legs, swept_plan
 from scene import Status
 
 from ._config import ReferenceConfig
@@ -168,9 +168,8 @@ ODE_FORMULATIONS = {  # ReferenceConfig.formulation -> its ODE
 }
 
 
-def _elliptic(ph: Photon, tetrad, r_obs, b, r_sphere, R, cfg, skip):
-    """Status, landing, dphi, steps and residuals from the elliptic solution."""
-    x = ph.x
+def _elliptic_plan(ph: Photon, r_obs, b, r_sphere, R):
+    """The elliptic solution's first program (`analytic.swept_plan`): fate and legs."""
     u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
     b_e = jnp.where(jnp.isfinite(b), b, 1e300)
     u0 = 1.0 / r_obs
@@ -181,14 +180,20 @@ def _elliptic(ph: Photon, tetrad, r_obs, b, r_sphere, R, cfg, skip):
     v0 = u0 * ph.k_r / jnp.where(ph.k_perp > 0, ph.k_perp, 1.0)
     v2_b = jnp.maximum(1.0 / (b_e * b_e) - u0 * u0 * (1.0 - R * u0), 0.0)
     v2 = jnp.where(jnp.isfinite(b) & (ph.k_perp > 0), v0 * v0, v2_b)
-    status, dphi = swept_angle(u0, u_s, b_e, ph.outward, R, v2, r_obs)
+    return swept_plan(u0, u_s, b_e, ph.outward, R, v2, r_obs)
+
+
+def _elliptic_finish(ph: Photon, r_obs, plan, R):
+    """The elliptic solution's second program (`analytic.swept_legs`): status, landing, dphi,
+    steps and residuals."""
+    status, dphi = plan.status, swept_legs(plan, R)
     # A leg that is not finite (a double root on the path: b exactly at b_c, the ray
     # asymptotic to the circular orbit; docs/physics.md §13) never lands: counted with the
     # shadow, HOLE, never a NaN angle.
     lost = (status == Status.SPHERE) & ~jnp.isfinite(dphi)
     status = jnp.where(lost, Status.HOLE, status).astype(jnp.int32)
     dphi = jnp.where(lost, 0.0, dphi)
-    r_hat = x / r_obs
+    r_hat = ph.x / r_obs
     landing = jnp.cos(dphi) * r_hat + jnp.sin(dphi) * ph.tangent
     return status, landing, dphi, jnp.zeros((), jnp.int32), jnp.zeros(()), jnp.zeros(())
 
@@ -239,20 +244,49 @@ def trace_ray(tetrad, x, direction, R, r_sphere, cfg: ReferenceConfig, energies=
     tetrad: (4, 4) rows (u, e_right, e_up, e_forward) in Kerr-Schild components
     (`scene.tetrad`); x: (3,) observer position; R, r_sphere: scalars (r_sphere may be inf);
     energies: the rows' Killing energies (`scene.tetrad_energies`; `photon`), which every
-    render passes."""
+    render passes. The elliptic formulation is `trace_finish(trace_plan(...))`, which renders
+    run as two programs (`analytic.swept_plan`: faster on XLA CPU than one)."""
+    form = ODE_FORMULATIONS.get(cfg.formulation)
+    if form is None:  # "elliptic"
+        return trace_finish(trace_plan(tetrad, x, direction, R, r_sphere, energies), R)
+    ph, r_obs, other, skip = _start(tetrad, x, direction, R, r_sphere, cfg, energies)
+    out = _integrated(form, ph, tetrad, r_obs, ph.impact, r_sphere, R, cfg, skip, energies)
+    return _ray(ph, other, *out)
+
+
+def _start(tetrad, x, direction, R, r_sphere, cfg, energies):
     ph = photon(tetrad, x, R, direction, energies=energies)
     r_obs = jnp.sqrt(jnp.sum(x * x))
     inside = r_obs < R
     other = inside & (ph.energy <= 0)
-    b = ph.impact
-    _, r_trig, _ = _radii(r_obs, r_sphere, b, R, cfg)
+    _, r_trig, _ = _radii(r_obs, r_sphere, ph.impact, R, cfg)
     skip = other | (~inside & (r_obs < r_trig) & ~ph.outward)  # fates known at the start
-    form = ODE_FORMULATIONS.get(cfg.formulation)
-    if form is None:  # "elliptic"
-        out = _elliptic(ph, tetrad, r_obs, b, r_sphere, R, cfg, skip)
-    else:
-        out = _integrated(form, ph, tetrad, r_obs, b, r_sphere, R, cfg, skip, energies)
-    status, landing, dphi, steps, null_res, l_res = out
+    return ph, r_obs, other, skip
+
+
+class EllipticPlan(NamedTuple):
+    """The elliptic formulation's state between its two programs (`trace_plan`)."""
+
+    photon: Photon
+    r_obs: jnp.ndarray
+    other: jnp.ndarray  # OTHER_UNIVERSE: E <= 0 inside the horizon
+    swept: SweptPlan
+
+
+def trace_plan(tetrad, x, direction, R, r_sphere, energies=None) -> EllipticPlan:
+    """The elliptic formulation's first program for one ray: the photon, its fate and the
+    legs of its swept angle (arguments as `trace_ray`)."""
+    ph, r_obs, other, _ = _start(tetrad, x, direction, R, r_sphere, ReferenceConfig(), energies)
+    return EllipticPlan(ph, r_obs, other, _elliptic_plan(ph, r_obs, ph.impact, r_sphere, R))
+
+
+def trace_finish(plan: EllipticPlan, R) -> Ray:
+    """The elliptic formulation's second program: the legs integrated, the landing point."""
+    out = _elliptic_finish(plan.photon, plan.r_obs, plan.swept, R)
+    return _ray(plan.photon, plan.other, *out)
+
+
+def _ray(ph, other, status, landing, dphi, steps, null_res, l_res) -> Ray:
     status = jnp.where(other, Status.OTHER_UNIVERSE, status).astype(jnp.int32)
     ok = status == Status.SPHERE
     landing = jnp.where(ok, landing, jnp.zeros(3))
@@ -261,7 +295,7 @@ def trace_ray(tetrad, x, direction, R, r_sphere, cfg: ReferenceConfig, energies=
         status=status,
         landing=landing,
         dphi=dphi,
-        impact=b,
+        impact=ph.impact,
         energy=ph.energy,
         steps=steps,
         null_residual=null_res,

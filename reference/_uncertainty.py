@@ -134,7 +134,7 @@ def ray_uncertainty(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, *, k
         u_s = rnd("us", u_s, 0.5, lambda: u_s)
         b = ph.impact
         b_e = jnp.where(jnp.isfinite(b), b, 1e300)
-        # As reference._trace._elliptic: v2 from the radial momentum where it is defined.
+        # As reference._trace._elliptic_plan: v2 from the radial momentum where it is defined.
         kp = jnp.where(ph.k_perp > 0, ph.k_perp, 1.0)
         v0 = rnd("v0", u0 * ph.k_r / kp, 1.0, lambda: a(u0 * ph.k_r / kp))
         b_s = jnp.maximum(b_e, B_MIN * R)  # (b = 0: a finite v2_b, for finite derivatives)
