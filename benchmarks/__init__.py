@@ -6,11 +6,20 @@ tests.
 Public API, imported on first use (this package imports nothing at import, so that a bench
 script can set XLA's CPU device count before JAX starts):
 
-- `catalogue(name_or_path, *, width=None, height=None)`: a catalogue scene (or TOML file)
-  as an `Entry` (its frames, sequence values and hashes);
-- `catalogue_names()`: the catalogue's scene names."""
+- `catalogue(name_or_path=None, *, size=None, width=None, height=None)`: a catalogue scene
+  (or TOML file) as an `Entry` (its frames, sequence values and hashes), the whole
+  catalogue as a list without a name;
+- `catalogue_names()`: the catalogue's scene names;
+- `compare(reference, candidate, *, band=2, scene=None, maps=False)`: the per-pixel
+  comparison of two renders, partial results (status + landing) included;
+- `benchmarks.renderers`: the renderer interface (`load`, `check_result`, `render_frame`,
+  `RendererError`)."""
 
-_LAZY = {"catalogue": ("_catalogue", "load"), "catalogue_names": ("_catalogue", "names")}
+_LAZY = {
+    "catalogue": ("_api", "catalogue"),
+    "catalogue_names": ("_catalogue", "names"),
+    "compare": ("_api", "compare"),
+}
 
 
 def __getattr__(name):

@@ -23,7 +23,7 @@ SCENE_DIR = os.path.join(os.path.dirname(__file__), "scenes")
 class Entry:
     """One catalogue scene: its frames (one Scene, or one per sequence value), the values of
     the sequence field (None for a single scene), and a hash per frame of everything that
-    defines it (parameters, size, texture bytes)."""
+    defines it (parameters, size, texture bytes), and each frame's parsed scene data."""
 
     name: str
     description: str
@@ -31,6 +31,7 @@ class Entry:
     field: str | None
     values: tuple | None
     hashes: tuple
+    data: tuple = ()  # each frame's scene as parsed TOML (a dict), what its hash covers
 
     @property
     def is_sequence(self) -> bool:
@@ -120,7 +121,8 @@ def load(name_or_path: str, *, width: int | None = None, height: int | None = No
             raise ValueError(f"scene {frame_name!r} ({path}): {e}") from None
         frames.append(s)
         hashes.append(scene_hash(d, s.sky.texture))
-    return Entry(name, _description(path), tuple(frames), field, values, tuple(hashes))
+    data = tuple(copy.deepcopy(d) for d in variants)
+    return Entry(name, _description(path), tuple(frames), field, values, tuple(hashes), data)
 
 
 def run(args) -> int:

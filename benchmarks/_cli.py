@@ -2,14 +2,15 @@
 `main` only. Each command is a module with `run(args) -> int` (`COMMANDS`), imported after the
 arguments are parsed and XLA's CPU device count is set, since JAX reads that when it starts.
 
-Commands: scenes, render, compare, sweep, horizon, geodesics, timing, regress. Every command writes
-JSON (with provenance) and CSV under --out; every finished unit of work is stored atomically
-under <out>/results/ and reused by a rerun (resume; --fresh recomputes). Ctrl-C keeps what
-is finished. Exit codes: 0 done, 1 regression found, 2 bad input, 130 interrupted."""
+Commands: scenes, render, compare, sweep, horizon, geodesics, timing, regress, export, score,
+conformance.
+Every command writes JSON (with provenance) and CSV under --out; every finished unit of work
+is stored atomically under <out>/results/ and reused by a rerun (resume; --fresh
+recomputes). Ctrl-C keeps what is finished. Exit codes: 0 done, 1 regression found, 2 bad
+input, 130 interrupted."""
 
 import argparse
 import importlib
-import os
 import sys
 
 from ._args import SWEEP_FACTORS, cpu_devices, parse_size, positive_int
@@ -23,7 +24,11 @@ COMMANDS = {  # command -> the module of benchmarks that runs it
     "geodesics": "_geodesics",
     "timing": "_timing",
     "regress": "_regress",
+    "export": "_files",
+    "score": "_files",
+    "conformance": "_conformance",
 }
+RUNNERS = {"export": "run_export", "score": "run_score"}  # commands whose function is not run
 
 
 def parser():
@@ -44,11 +49,21 @@ def parser():
         )
         p.add_argument("--no-progress", dest="progress", action="store_false")
         if configs:
-            p.add_argument("--config", action="append", help="fast-path configuration (repeatable)")
+            p.add_argument(
+                "--config", action="append", help="built-in renderer by name (repeatable)"
+            )
+            p.add_argument(
+                "--renderer",
+                action="append",
+                metavar="M:O",
+                help="renderer as package.module:object, file.py:object or a name registered "
+                "in the entry-point group bh_validation.renderers (repeatable; "
+                "README, 'Validating your renderer')",
+            )
             p.add_argument(
                 "--set",
                 action="append",
-                metavar="CONFIG.FIELD=VALUE",
+                metavar="NAME.FIELD=VALUE",
                 help="override one field of a configuration (repeatable)",
             )
 
@@ -56,10 +71,15 @@ def parser():
 
     p = sub.add_parser("render", help="render one scene (catalogue name or TOML file)")
     p.add_argument("scene")
-    p.add_argument("--renderer", choices=("reference", "fast"), default="reference")
+    p.add_argument(
+        "--renderer",
+        default="reference",
+        help="'reference' (default), 'fast' (the --config), or a renderer: "
+        "package.module:object, file.py:object or a registered name",
+    )
     common(p, "render", configs=False)
-    p.add_argument("--config", default="sigma", help="fast-path configuration")
-    p.add_argument("--set", action="append", metavar="CONFIG.FIELD=VALUE")
+    p.add_argument("--config", default="sigma", help="built-in renderer for --renderer fast")
+    p.add_argument("--set", action="append", metavar="NAME.FIELD=VALUE")
 
     p = sub.add_parser("compare", help="fast path against the reference, per pixel")
     p.add_argument("scene", nargs="*", help="catalogue names or TOML files (default: all)")
@@ -75,6 +95,12 @@ def parser():
     p = sub.add_parser("sweep", help="work-precision sweep and its Pareto front")
     p.add_argument("--scene", default="typical")
     common(p, "sweep", size=(320, 180), configs=False)
+    p.add_argument(
+        "--renderer",
+        action="append",
+        metavar="M:O",
+        help="also sweep this renderer: its base point and each value of its `knobs` (repeatable)",
+    )
     p.add_argument("--factors", help=f"comma-separated subset of {','.join(SWEEP_FACTORS)}")
     p.add_argument(
         "--timing-size",
@@ -125,8 +151,36 @@ def parser():
     p = sub.add_parser("regress", help="CI gate: recompute the baselines, fail on regressions")
     p.add_argument("scene", nargs="*", help="subset of the catalogue (default: all)")
     common(p, "regress")
-    p.add_argument("--baselines", default=os.path.join(os.path.dirname(__file__), "baselines"))
+    p.add_argument(
+        "--baselines",
+        help="folder of the baselines, <renderer name>.json (default: the suite's own, which "
+        "hold the built-in renderers only: a renderer of yours names its own folder)",
+    )
     p.add_argument("--update", action="store_true", help="rewrite the baselines")
+    p = sub.add_parser("conformance", help="a renderer's deflection on the committed ray set")
+    p.add_argument("--out", default="reports/out/conformance", help="output folder")
+    p.add_argument("--config", action="append", help="built-in renderer by name (repeatable)")
+    p.add_argument("--renderer", action="append", metavar="M:O", help="renderer (repeatable)")
+    p.add_argument("--set", action="append", metavar="NAME.FIELD=VALUE")
+    p.add_argument("--require", metavar="TIER", help="exit 1 unless every regime taken meets it")
+    p.add_argument("--write-set", action="store_true", help="regenerate the ray set (maintainers)")
+    p.add_argument("--no-progress", dest="progress", action="store_false")
+
+    p = sub.add_parser(
+        "export", help="the frames' rays and conventions, for renderers outside Python"
+    )
+    p.add_argument("folder", help="folder to write (one subfolder per frame)")
+    p.add_argument("scene", nargs="*", help="catalogue names or TOML files (default: all)")
+    p.add_argument("--size", type=parse_size, help="WIDTHxHEIGHT, overrides the scenes' size")
+    p.add_argument("--no-progress", dest="progress", action="store_false")
+
+    p = sub.add_parser("score", help="score the answers written into an exported folder")
+    p.add_argument("folder", help="a folder written by export, with the renderer's answers")
+    p.add_argument("--name", required=True, help="the renderer's name (names results)")
+    p.add_argument("--version", default="files", help="the renderer's version")
+    p.add_argument("--out", default="reports/out/score", help="output folder")
+    p.add_argument("--band", type=int, default=2, help="edge band width, pixels")
+    p.add_argument("--no-progress", dest="progress", action="store_false")
     return ap
 
 
@@ -141,8 +195,14 @@ def main(argv=None) -> int:
         import reference
 
         reference.initialize_from_env()  # jax.distributed when BH_COORDINATOR etc. are set
+        import diskio
+
+        if getattr(args, "out", None) is not None:
+            diskio.check_out_dir(args.out)  # before any work: exit 2 naming path and reason
+        if args.cmd == "export":
+            diskio.check_out_dir(args.folder, "export folder")
         command = importlib.import_module(f"{__package__}.{COMMANDS[args.cmd]}")
-        return command.run(args)
+        return getattr(command, RUNNERS.get(args.cmd, "run"))(args)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

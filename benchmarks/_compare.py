@@ -1,8 +1,9 @@
-"""`compare [SCENE...] [--config C]... [--band K] [--images]`: the fast path against the
-reference per pixel (`_harness.compare_frame`), on the whole catalogue by default, configs
-"thesis" and "sigma" by default; compare.json, compare.csv, maps/<config>/<frame>.exr. Each
-row also says how well its truth is known: the reference's actual error on sampled pixels
-checked through mpmath (`_truth.reference_check`, ref_check_*)."""
+"""`compare [SCENE...] [--config C]... [--renderer M:O]... [--band K] [--images]`: renderers
+against the reference per pixel (`_harness.compare_frame`), on the whole catalogue by
+default, the built-in "thesis" and "sigma" by default (`benchmarks.renderers`);
+compare.json, compare.csv, maps/<renderer>/<frame>.exr. Each row also says how well its
+truth is known: the reference's actual error on sampled pixels checked through mpmath
+(`_truth.reference_check`, ref_check_*)."""
 
 import os
 
@@ -35,13 +36,16 @@ def _print_table(rows):
     print("  ".join(f"{c:>14s}" for c in cols))
     for r in rows:
         if r.get("refused"):
-            print(f"{r['frame']:>14s}  {r['config']:>14s}  refused: {r['refused'][:60]}")
+            print(f"{r['frame']:>14s}  {r['config']:>14s}  not supported, {r['refused'][:60]}")
+            continue
+        if r.get("error"):
+            print(f"{r['frame']:>14s}  {r['config']:>14s}  ERROR {r['error'][:70]}")
             continue
         print("  ".join(f"{fmt(r.get(c)):>14s}" for c in cols))
 
 
 def run(args) -> int:
-    cfgs = hz.resolve_configs(args.config or hz.DEFAULT_CONFIGS, args.set)
+    cfgs = hz.resolve_renderers(args)
     entries = hz.catalogue_entries(args.scene, args.size)
     store = hz.Store(args.out, fresh=args.fresh)
     cache = os.path.join(args.out, "reference-cache")
@@ -60,28 +64,38 @@ def run(args) -> int:
             os.path.join(args.out, "images") if args.images else None,
         )
         results.append(dict(r, scene=e.name))
+    return report(args.out, results, store, "compare")
+
+
+def report(out_dir, results, store, cmd) -> int:
+    """<cmd>.json, <cmd>.csv and the printed table of compared frames (compare, score)."""
     rows = [
         hz.flat_row(
             {
                 "scene": r["scene"],
                 "frame": r["frame"],
                 "config": r["config_name"],
+                "renderer_version": r["renderer"]["version"],
                 "refused": r["refused"],
+                "error": r["error"],
             },
             r["summary"],
         )
         for r in results
     ]
-    out = {
+    doc = {
         "provenance": diskio.provenance(),
         "format_version": hz.FORMAT_VERSION,
         "results": results,
     }
-    diskio.write_json(os.path.join(args.out, "compare.json"), out)
-    diskio.write_csv(os.path.join(args.out, "compare.csv"), rows)
+    diskio.write_json(os.path.join(out_dir, f"{cmd}.json"), doc)
+    diskio.write_csv(os.path.join(out_dir, f"{cmd}.csv"), rows)
     _print_table(rows)
+    errors = sum(1 for r in results if r["error"])
     print(
-        f"{store.computed} computed, {store.reused} reused; wrote {args.out}/compare.json, "
-        "compare.csv, maps/"
+        f"{store.computed} computed, {store.reused} reused"
+        + (f", {errors} frame(s) with a renderer error (listed above)" if errors else "")
+        + f"; wrote {out_dir}/{cmd}.json, {cmd}.csv"
+        + (", maps/" if cmd == "compare" else "")
     )
     return 0

@@ -21,7 +21,7 @@ from scene import RenderResult
 
 from . import _catalogue as cat
 from . import _metrics as metrics
-from . import _truth
+from . import _truth, renderers
 
 FORMAT_VERSION = 2  # of every JSON the harness writes; bumped when fields change meaning
 DEFAULT_CONFIGS = ("thesis", "sigma")
@@ -133,7 +133,10 @@ def flat_row(prefix: dict, summary: dict) -> dict:
         for k in ("count", *metrics.QUANTILES, "max"):
             row[f"err_{band}_{k}"] = st[k]
     for k in ("median", "p99", "max", "mean"):
-        row[f"dE2000_{k}"] = summary["delta_e_2000"][k]
+        row[f"dE2000_{k}"] = (summary.get("delta_e_2000") or {}).get(k)
+    for metric in ("nmse", "dssim"):
+        for ch, v in ((summary.get("image") or {}).get(metric) or {}).items():
+            row[f"{metric}_{ch}"] = v
     check = summary.get("reference_check", {}).get("all")
     if check:  # the reference's actual error on pixels checked through mpmath
         for k in ("pixels", "status_mismatches", "median_rad", "max_rad", "over_bound"):
@@ -154,49 +157,12 @@ def progress(it, enabled, desc, total=None):
     return tqdm(it, desc=desc, total=total, unit="unit", leave=False)
 
 
-def resolve_configs(names, overrides):
-    """Configuration names -> {name: FastConfig}, checked before any work, with the --set
-    overrides CONFIG.FIELD=VALUE applied (ints, floats, "pi/K", strings)."""
-    known = fastpath.configurations()
-    out = {}
-    for n in names:
-        if n not in known:
-            raise ValueError(f"unknown fast-path configuration {n!r}; known: {sorted(known)}.")
-        out[n] = known[n]
-    for item in overrides or ():
-        name, _, rest = item.partition(".")
-        field, eq, value = rest.partition("=")
-        if not eq or name not in out:
-            raise ValueError(
-                f"--set takes CONFIG.FIELD=VALUE for a configuration being run "
-                f"({sorted(out)}), got {item!r}."
-            )
-        fields = {f.name: f for f in dataclasses.fields(fastpath.FastConfig)}
-        if field not in fields:
-            raise ValueError(
-                f"--set {item!r}: FastConfig has no field {field!r}; {sorted(fields)}."
-            )
-        cur = getattr(out[name], field)
-        out[name] = dataclasses.replace(out[name], **{field: _parse_value(item, value, cur)})
-    return out
-
-
-def _parse_value(item, value, current):
-    try:
-        if isinstance(current, bool):
-            raise ValueError
-        if isinstance(current, int):
-            return int(value)
-        if isinstance(current, float):
-            v = value.replace(" ", "")
-            if v.startswith("pi/"):
-                return math.pi / float(v[3:])
-            return float(v)
-        return value
-    except ValueError:
-        raise ValueError(
-            f"--set {item!r}: {value!r} is not a valid {type(current).__name__}."
-        ) from None
+def resolve_renderers(args, default=DEFAULT_CONFIGS) -> dict:
+    """The renderers a command runs, {name: renderer}: its --config and --renderer values
+    (one lookup, `benchmarks.renderers.resolve`; `default` when neither is given), with the
+    --set overrides applied, checked before any work."""
+    names = list(getattr(args, "config", None) or []) + list(getattr(args, "renderer", None) or [])
+    return renderers.resolve(names or list(default), getattr(args, "set", None))
 
 
 def catalogue_entries(scene_args, size) -> list:
@@ -225,15 +191,18 @@ def pixel_rad(s: sc.Scene) -> float:
     return 2 * math.tan(math.radians(float(s.camera.fov_deg)) / 2) / s.camera.height
 
 
-def compare_frame(store, s, hsh, name, cfg, band, cache, maps_dir=None, images_dir=None):
-    """One (frame, configuration) comparison against the reference, stored (or reused).
+def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, images_dir=None):
+    """One (frame, renderer) comparison against the reference, stored (or reused).
     maps_dir: write the EXR error map; images_dir: also both renders, each as the files of a
-    render (`diskio.write_render`) in <images_dir>/<renderer>/<file stem>/, for figures."""
+    render (`diskio.write_render`) in <images_dir>/<renderer>/<file stem>/, for figures.
+    A renderer that declines the frame is recorded with its reason ("refused"), one that
+    raises or returns what the interface does not allow with the error ("error")."""
+    ident = renderers.identity(renderer)
     key = {
         "cmd": "compare",
         "scene_hash": hsh,
         "frame": s.name,
-        "config": config_dict(cfg),
+        "renderer": ident,
         "band": band,
         "reference_check": _truth.SAMPLE,
     }
@@ -244,11 +213,11 @@ def compare_frame(store, s, hsh, name, cfg, band, cache, maps_dir=None, images_d
     if got is not None and not want:
         return got
     ref = reference_result(s, hsh, cache_dir=cache)
-    fast, refused = fast_result(s, cfg)
+    fast, refused, error = renderers.render_frame(renderer, s)
     if images_dir:
         info = {"scene": s.name, "scene_hash": hsh, "format_version": FORMAT_VERSION}
         diskio.write_render(ref_dir, ref, dict(info, renderer="reference"))
-        fast_info = dict(info, renderer="fast", config_name=name, refused=refused)
+        fast_info = dict(info, renderer=ident, config_name=name, refused=refused, error=error)
         diskio.write_render(os.path.join(images_dir, name, fn), fast, fast_info)
     if got is not None:
         return got
@@ -270,8 +239,10 @@ def compare_frame(store, s, hsh, name, cfg, band, cache, maps_dir=None, images_d
         "frame": s.name,
         "scene_hash": hsh,
         "config_name": name,
-        "config": config_dict(cfg),
+        "renderer": ident,
+        "config": ident["config"],
         "refused": refused,
+        "error": error,
         "summary": summary,
         "reference_check": check,
         "file_stem": fn,

@@ -9,12 +9,12 @@ import os
 import numpy as np
 
 import diskio
-import fastpath
 import scene as sc
 
 from . import _catalogue as cat
 from . import _harness as hz
 from . import _metrics as metrics
+from . import renderers
 from ._compare import fmt
 
 
@@ -40,7 +40,7 @@ def horizon_scene(kind, r, size, R=1.0):
 
 
 def run(args) -> int:
-    cfgs = hz.resolve_configs(args.config or hz.DEFAULT_CONFIGS, args.set)
+    cfgs = hz.resolve_renderers(args)
     eps = [10.0**-k for k in range(1, args.max_k + 1)]
     store = hz.Store(args.out, fresh=args.fresh)
     cache = os.path.join(args.out, "reference-cache")
@@ -56,16 +56,13 @@ def run(args) -> int:
         hsh = cat.scene_hash(data, s.sky.texture)
         for name, cfg in cfgs.items():
             r = hz.compare_frame(store, s, hsh, name, cfg, args.band, cache)
-            blk_key = {"cmd": "blockiness", "scene_hash": hsh, "config": hz.config_dict(cfg)}
+            ident = renderers.identity(cfg)
+            blk_key = {"cmd": "blockiness", "scene_hash": hsh, "renderer": ident}
             blk = store.get(f"blockiness-{name}-{s.name}", blk_key)
             if blk is None:
-                try:
-                    coord = np.asarray(fastpath.table_coordinate(s, cfg))
-                    fast, _ = hz.fast_result(s, cfg)
-                    b = metrics.blockiness(coord, np.asarray(fast.status) == 0)
-                except ValueError as err:
-                    b = {"refused": str(err)}
-                blk = store.put(f"blockiness-{name}-{s.name}", blk_key, {"blockiness": b})
+                blk = store.put(
+                    f"blockiness-{name}-{s.name}", blk_key, {"blockiness": _blockiness(cfg, s)}
+                )
             results.append(dict(r, observer=kind, r_over_R_minus_1=x, blockiness=blk["blockiness"]))
     traj = _shadow_trajectory(cfgs, args, store, cache)
     rows = []
@@ -76,7 +73,9 @@ def run(args) -> int:
                 "observer": r["observer"],
                 "r_over_R_minus_1": r["r_over_R_minus_1"],
                 "config": r["config_name"],
+                "renderer_version": r["renderer"]["version"],
                 "refused": r["refused"],
+                "error": r["error"],
             },
             summ,
         )
@@ -100,8 +99,10 @@ def run(args) -> int:
         print(
             f"{row['observer']:8s} r/R-1 = {row['r_over_R_minus_1']:+.0e} {row['config']:8s} "
             + (
-                f"refused: {row['refused'][:50]}"
+                f"not supported, {row['refused'][:50]}"
                 if row.get("refused")
+                else f"ERROR {row['error'][:60]}"
+                if row.get("error")
                 else f"median {fmt(row.get('err_all_median'))} p99 {fmt(row.get('err_all_p99'))} "
                 f"misclassified {row.get('misclassified')}  blockiness "
                 f"{fmt(row.get('block_pixels_per_sample_p99'))} px/sample"
@@ -122,6 +123,7 @@ def _shadow_trajectory(cfgs, args, store, cache):
     rs = r0 * (1 + np.cos(eta)) / 2
     w, h = args.trajectory_size or args.size
     frames = []
+    notes = {}  # renderer -> why its series has gaps (first frame that failed)
     series = {"reference": []} | {k: [] for k in cfgs}
     for i, r in enumerate(rs):
         data = {
@@ -135,7 +137,7 @@ def _shadow_trajectory(cfgs, args, store, cache):
         key = {
             "cmd": "shadow",
             "scene_hash": hsh,
-            "configs": {k: hz.config_dict(c) for k, c in cfgs.items()},
+            "renderers": {k: renderers.identity(c) for k, c in cfgs.items()},
         }
         got = store.get(f"shadow-{i}", key)
         if got is None:
@@ -144,14 +146,23 @@ def _shadow_trajectory(cfgs, args, store, cache):
                     hz.reference_result(s, hsh, cache_dir=cache).status
                 )
             }
-            for name, cfg in cfgs.items():
-                vals[name] = metrics.shadow_radius_px(np.asarray(fastpath.render(s, cfg).status))
+            for name, rend in cfgs.items():
+                res, refused, error = renderers.render_frame(rend, s)
+                vals[name] = None if res is None else metrics.shadow_radius_px(res.status)
+                if res is None:
+                    notes.setdefault(name, f"frame {i}: " + (refused or f"ERROR {error}"))
             got = store.put(f"shadow-{i}", key, {"radius_px": vals})
         for k, v in got["radius_px"].items():
             series[k].append(v)
             row[f"shadow_radius_px_{k}"] = v
         frames.append(row)
-    jit = {k: metrics.jitter(series[k], series["reference"]) for k in cfgs}
+    jit = {}
+    for k in cfgs:
+        ok = [i for i, v in enumerate(series[k]) if v is not None]
+        if len(ok) == len(series[k]):
+            jit[k] = metrics.jitter(series[k], series["reference"])
+        else:
+            jit[k] = {"frames": len(ok), "not_measured": notes.get(k, "frames missing")}
     return {
         "r_start": r0,
         "r_end": r1,
@@ -161,3 +172,19 @@ def _shadow_trajectory(cfgs, args, store, cache):
         "frames": frames,
         "jitter": jit,
     }
+
+
+def _blockiness(rend, s) -> dict:
+    """The renderer's blockiness on frame s (`metrics.blockiness`) from its
+    `table_coordinate(scene)`; "not_measured" with the reason when it has none or fails."""
+    coord_of = getattr(rend, "table_coordinate", None)
+    if not callable(coord_of):
+        return {"not_measured": "the renderer exposes no table_coordinate(scene)"}
+    res, refused, error = renderers.render_frame(rend, s)
+    if res is None:
+        return {"refused": refused} if refused else {"not_measured": f"ERROR {error}"}
+    try:
+        coord = np.asarray(coord_of(s))
+    except ValueError as err:
+        return {"refused": str(err)}
+    return metrics.blockiness(coord, np.asarray(res.status) == 0)

@@ -110,10 +110,13 @@ def reference_uncertainty(dphi) -> np.ndarray:
 def reference_bound(ref) -> np.ndarray:
     """The reference's per-pixel landing uncertainty (rad): its certified bound
     (`reference.render(..., uncertainty=True)`, docs/physics.md §13) where it carries one,
-    else the estimate `reference_uncertainty` from dphi; 0 off the sphere."""
+    else the estimate `reference_uncertainty` from dphi, else inf (unknown); 0 off the
+    sphere."""
     on = np.asarray(ref.status) == Status.SPHERE
-    u = getattr(ref, "uncertainty", None)
-    u = reference_uncertainty(ref.dphi) if u is None else np.asarray(u, np.float64)
+    u, dphi = getattr(ref, "uncertainty", None), getattr(ref, "dphi", None)
+    if u is None:  # no bound: estimated from dphi, else unknown (inf)
+        u = np.full(on.shape, np.inf) if dphi is None else reference_uncertainty(dphi)
+    u = np.asarray(u, np.float64)
     return np.where(on, u, 0.0)
 
 
@@ -125,8 +128,10 @@ def compare(ref, fast, *, band: int = 2) -> tuple:
     "edge" (within `band` pixels of a status edge) and "interior" (the rest), and
     "conditioned" (pixels whose reference uncertainty, `reference_bound`, is at most
     CONDITIONED_RAD; the others are counted as reference_ill_conditioned); CIEDE2000
-    statistics over all pixels. maps: error_rad (NaN where not both SPHERE), misclassified
-    (bool), delta_e, edge (bool)."""
+    statistics over all pixels and the image metrics (`image_metrics`: NMSE, DSSIM), both
+    None when either result has no colour (a partial result: status and landing). maps:
+    error_rad (NaN where not both SPHERE), misclassified (bool), delta_e (0 without colours),
+    edge (bool)."""
     rs, fs = np.asarray(ref.status), np.asarray(fast.status)
     if rs.shape != fs.shape:
         raise ValueError(f"status maps differ in shape: {rs.shape} vs {fs.shape}.")
@@ -136,7 +141,8 @@ def compare(ref, fast, *, band: int = 2) -> tuple:
     unc = reference_bound(ref)
     ill = (rs == Status.SPHERE) & ~(unc <= CONDITIONED_RAD)  # inf (no bound) counts as ill
     cm = confusion(rs, fs)
-    de = delta_e_2000(ref.colour, fast.colour)
+    colours = getattr(ref, "colour", None) is not None and getattr(fast, "colour", None) is not None
+    de = delta_e_2000(ref.colour, fast.colour) if colours else np.zeros(rs.shape)
     summary = {
         "pixels": int(rs.size),
         "width": int(rs.shape[1]),
@@ -160,10 +166,59 @@ def compare(ref, fast, *, band: int = 2) -> tuple:
         "reference_uncertainty_max_rad": float(np.max(unc[np.isfinite(unc)], initial=0.0)),
         "reference_uncertainty_unbounded": int(np.sum(~np.isfinite(unc))),
         "reference_uncertainty_certified": getattr(ref, "uncertainty", None) is not None,
-        "delta_e_2000": stats(de),
+        "delta_e_2000": stats(de) if colours else None,
+        "image": image_metrics(ref.colour, fast.colour) if colours else None,
     }
     maps = {"error_rad": err, "misclassified": rs != fs, "delta_e": de, "edge": edge}
     return summary, maps
+
+
+# SSIM's constants (Wang, Bovik, Sheikh & Simoncelli 2004): a Gaussian window of sigma 1.5 px
+# truncated at 3.5 sigma (their 11 x 11), K1 = 0.01, K2 = 0.03 of the data range L. The
+# renders are linear and unbounded (HDR), so L is the reference channel's own maximum.
+SSIM_SIGMA, SSIM_K1, SSIM_K2 = 1.5, 0.01, 0.03
+
+
+def nmse(ref, img) -> np.ndarray:
+    """Normalised mean squared error per channel, sum |I_ref - I|^2 / sum |I_ref|^2, the
+    image metric of the EHT code comparisons (Gold et al. 2020), of linear renders (h, w, c);
+    inf where the reference channel is all zero and img is not (0 where both are)."""
+    a, b = np.asarray(ref, np.float64), np.asarray(img, np.float64)
+    num = np.sum((a - b) ** 2, axis=(0, 1))
+    den = np.sum(a * a, axis=(0, 1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0, num / den, np.where(num > 0, np.inf, 0.0))
+
+
+def dssim(ref, img) -> np.ndarray:
+    """Structural dissimilarity (1 - SSIM) / 2 per channel of linear renders (h, w, c): the
+    mean SSIM over the image with `SSIM_SIGMA`, `SSIM_K1`, `SSIM_K2` and L the reference
+    channel's maximum (0 for identical images, up to 1)."""
+    a, b = np.asarray(ref, np.float64), np.asarray(img, np.float64)
+    out = []
+    for k in range(a.shape[-1]):
+        x, y = a[..., k], b[..., k]
+        L = float(np.max(x)) if np.max(x) > 0 else 1.0
+        c1, c2 = (SSIM_K1 * L) ** 2, (SSIM_K2 * L) ** 2
+
+        def g(v):
+            return ndi.gaussian_filter(v, SSIM_SIGMA, truncate=3.5, mode="reflect")
+
+        mx, my = g(x), g(y)
+        vx, vy, cxy = g(x * x) - mx * mx, g(y * y) - my * my, g(x * y) - mx * my
+        s = ((2 * mx * my + c1) * (2 * cxy + c2)) / ((mx * mx + my * my + c1) * (vx + vy + c2))
+        out.append((1.0 - float(np.mean(s))) / 2.0)
+    return np.asarray(out)
+
+
+def image_metrics(ref_colour, colour) -> dict:
+    """The field's image metrics of two linear-sRGB renders, per channel R, G, B: NMSE
+    (`nmse`) and DSSIM (`dssim`)."""
+    n, d = nmse(ref_colour, colour), dssim(ref_colour, colour)
+    return {
+        "nmse": dict(zip("RGB", map(float, n), strict=True)),
+        "dssim": dict(zip("RGB", map(float, d), strict=True)),
+    }
 
 
 def error_image(maps) -> tuple:

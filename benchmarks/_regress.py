@@ -49,8 +49,10 @@ from scene import Status
 from . import _catalogue as cat
 from . import _harness as hz
 from . import _metrics as metrics
+from . import renderers
 
 CI_SIZE = (48, 27)
+DEFAULT_BASELINES = os.path.join(os.path.dirname(__file__), "baselines")  # package data
 TOLERANCES = {  # metric: (rel, abs rad); derivation in the module docstring
     "median": (0.02, 1e-6),
     "p90": (0.02, 1e-6),
@@ -89,8 +91,8 @@ def load_baseline(path) -> dict:
 
 
 def own_rounding(s, cfg) -> dict:
-    """The configuration's own rounding on frame s, from one render of cfg and one of cfg in
-    float64 (the same table and interpolation):
+    """A built-in renderer's (or a FastConfig's) own rounding on frame s, from one render of
+    its configuration and one of it in float64 (the same table and interpolation):
 
     - rounding_rad: statistics (`_metrics.stats`) over pixels SPHERE in both of the angle
       between their landing points;
@@ -98,9 +100,14 @@ def own_rounding(s, cfg) -> dict:
       rounding (the thesis's float32 arccos near the direction of centre far away, psi
       quantised in steps of ~3.5e-4 rad, decides dozens at 1e4 R and 48x27).
 
-    None and 0 for float64 configurations (their rounding is far below the gate's 1e-6 rad)
-    and where either refuses the scene."""
+    None and 0 for float64 configurations (their rounding is far below the gate's 1e-6 rad),
+    where either refuses the scene, and for renderers other than the built-ins (the gate
+    knows no float64 twin of theirs)."""
     none = {"rounding_rad": None, "rounding_statuses": 0}
+    if isinstance(cfg, renderers.FastRenderer):
+        cfg = cfg.config
+    if not isinstance(cfg, fastpath.FastConfig):  # no float64 twin known: no 2 r term
+        return none
     if cfg.dtype == "float64" or not fastpath.reads_table(cfg):  # "exact" computes in float64
         return none
     fast, _ = hz.fast_result(s, cfg)
@@ -125,6 +132,8 @@ def check_frame(scene, name, base, new) -> list:
             f"{where}: the scene changed (hash {base['scene_hash']} -> {new['scene_hash']}); "
             "its baseline no longer applies: rerun with --update"
         ]
+    if new.get("error"):
+        return [f"{where}: the renderer failed: {new['error']}"]
     if base["refused"] != new["refused"]:
         return [f"{where}: refused changed: {base['refused']!r} -> {new['refused']!r}"]
     if new["summary"] is None:
@@ -172,9 +181,12 @@ def regress(
     scenes=None,
     progress=False,
 ):
-    """Recompute every catalogue frame (or `scenes`) for each configuration in cfgs
-    (name -> FastConfig) at the baselines' size, and check them against the baseline of the
-    same name, or write the baselines (update=True). Returns (failures, report)."""
+    """Recompute every catalogue frame (or `scenes`) for each renderer in cfgs (name ->
+    renderer, `benchmarks.renderers`) at the baselines' size, and check them against the
+    baseline of the same name, <baselines>/<name>.json, or write the baselines
+    (update=True). A baseline records the renderer's name, version and settings; a changed
+    version is reported in the report's "notes" (the numbers are what the gate checks, so a
+    release does not lose its gate), changed settings fail. Returns (failures, report)."""
     bases = {}
     if not update:
         for name in cfgs:
@@ -186,12 +198,18 @@ def regress(
     store = hz.Store(out, fresh=True)  # the gate always recomputes
     cache = os.path.join(out, "reference-cache")
     entries = [cat.load(n, width=size[0], height=size[1]) for n in (scenes or cat.names())]
-    failures, frames, checked = [], [], 0
+    failures, frames, checked, notes = [], [], 0, []
+    for name, rend in cfgs.items():
+        was = (bases.get(name) or {}).get("renderer", {}).get("version")
+        if was is not None and was != rend.version:
+            notes.append(f"renderer {name!r}: version {was} in the baseline, {rend.version} now")
     new = {name: {} for name in cfgs}
     units = [(e, s, h, n, c) for e, _, s, h in hz.frames(entries) for n, c in cfgs.items()]
     for _e, s, h, name, cfg in hz.progress(units, progress, "regress", len(units)):
         r = hz.compare_frame(store, s, h, name, cfg, 2, cache)
         rec = {"scene_hash": h, "refused": r["refused"], "summary": r["summary"]}
+        if r["error"]:
+            rec["error"] = r["error"]
         if r["summary"] is not None:
             rec.update(own_rounding(s, cfg))
         new[name][s.name] = rec
@@ -202,11 +220,13 @@ def regress(
         if [int(x) for x in base["size"]] != list(size):
             failures.append(f"config {name!r}: baseline size {base['size']} != run size {size}")
             continue
-        if dict(base["config"]) != hz.config_dict(cfg):
+        now = renderers.config_of(cfg)
+        if base["config"] != now:
+            b_cfg, n_cfg = base["config"] or {}, now or {}
             diff = {
-                k: (base["config"].get(k), v)
-                for k, v in hz.config_dict(cfg).items()
-                if base["config"].get(k) != v
+                k: (b_cfg.get(k), n_cfg.get(k))
+                for k in sorted(set(b_cfg) | set(n_cfg))
+                if b_cfg.get(k) != n_cfg.get(k)
             }
             failures.append(
                 f"config {name!r}: differs from its baseline's configuration "
@@ -224,6 +244,7 @@ def regress(
         "size": list(size),
         "tolerances": TOLERANCES,
         "failures": failures,
+        "notes": notes,
         "checked": checked,
         "frames": frames,
         "results": new,
@@ -237,7 +258,8 @@ def regress(
                     "format_version": hz.FORMAT_VERSION,
                     "provenance": prov,
                     "config_name": name,
-                    "config": hz.config_dict(cfg),
+                    "renderer": renderers.identity(cfg),
+                    "config": renderers.config_of(cfg),
                     "size": list(size),
                     "tolerances": TOLERANCES,
                     "frames": new[name],
@@ -249,10 +271,19 @@ def regress(
 
 def run(args) -> int:
     """`regress [SCENE...] [--update]`: the gate; exit 1 on a regression."""
-    cfgs = hz.resolve_configs(args.config or hz.DEFAULT_CONFIGS, args.set)
+    cfgs = hz.resolve_renderers(args)
+    baselines = args.baselines
+    if baselines is None:
+        foreign = [n for n, r in cfgs.items() if not isinstance(r, renderers.FastRenderer)]
+        if foreign:
+            raise ValueError(
+                f"renderer(s) {foreign} are not built in: name the folder of their baselines "
+                "with --baselines DIR (create them there with --update)."
+            )
+        baselines = DEFAULT_BASELINES
     failures, report = regress(
         cfgs,
-        baselines=args.baselines,
+        baselines=baselines,
         size=args.size,
         update=args.update,
         out=args.out,
@@ -260,8 +291,10 @@ def run(args) -> int:
         progress=args.progress,
     )
     if args.update:
-        print(f"baselines written to {args.baselines} ({len(report['frames'])} frames)")
+        print(f"baselines written to {baselines} ({len(report['frames'])} frames)")
         return 0
+    for n in report["notes"]:
+        print(f"note: {n}")
     for f in failures:
         print(f"REGRESSION {f}", file=sys.stderr)
     print(

@@ -21,9 +21,10 @@ from reference import ReferenceConfig
 
 from . import _harness as hz
 from . import _metrics as metrics
+from . import renderers
 from ._args import SWEEP_FACTORS
 from ._compare import fmt
-from ._timing import time_calls, time_frame
+from ._timing import time_calls, time_frame, time_renderer
 
 
 class SweepPoint(typing.NamedTuple):
@@ -36,13 +37,14 @@ class SweepPoint(typing.NamedTuple):
     family: str
     factor: str
     value: object
-    config: object
+    config: object  # a FastConfig, a ReferenceConfig, or a renderer (`benchmarks.renderers`)
 
 
-def sweep_points(factors):
+def sweep_points(factors, extra=()):
     """The work-precision points: one factor at a time around "thesis" and around "sigma",
-    the per-pixel "exact" variant, and the reference's ODE formulation against rtol.
-    Returns a list of `SweepPoint`."""
+    the per-pixel "exact" variant, the reference's ODE formulation against rtol, and for
+    each renderer in `extra` its base point and one point per value of each of its `knobs`
+    ({config field: [values]}, set through `with_config`). Returns a list of `SweepPoint`."""
     th = fastpath.configurations()["thesis"]
     sg = fastpath.configurations()["sigma"]
     pts = [
@@ -61,6 +63,19 @@ def sweep_points(factors):
         "grading": [("sigma", sg, [1, 2])],
         "dtype": [("thesis", th, ["float16", "float64"]), ("sigma", sg, ["float16", "float64"])],
     }
+    for rend in extra:
+        cfg = renderers.config_of(rend)
+        pts.append(SweepPoint(rend.name, rend.name, "base", "", rend))
+        for f, values in (getattr(rend, "knobs", None) or {}).items():
+            if cfg is None or f not in cfg or not callable(getattr(rend, "with_config", None)):
+                raise ValueError(
+                    f"renderer {rend.name!r}: knob {f!r} must be a field of its config, which "
+                    "with_config(**fields) changes."
+                )
+            for v in values:
+                shown = f"{v:.4g}" if isinstance(v, float) else f"{v}"
+                label = f"{rend.name}-{f}={shown}"
+                pts.append(SweepPoint(label, rend.name, f, v, rend.with_config(**{f: v})))
     for f in factors:
         if f == "exact":
             pts.append(
@@ -79,11 +94,18 @@ def sweep_points(factors):
     return pts
 
 
+def _describe(cfg) -> dict:
+    """A point's configuration as recorded: a dataclass's fields, or a renderer's identity."""
+    if hasattr(cfg, "name") and hasattr(cfg, "version"):
+        return renderers.identity(cfg)
+    return hz.config_dict(cfg)
+
+
 def _sweep_key(hsh, cfg, args) -> dict:
     return {
         "cmd": "sweep",
         "scene_hash": hsh,
-        "config": hz.config_dict(cfg),
+        "config": _describe(cfg),
         "repeats": args.repeats,
         "timing_size": args.timing_size,
     }
@@ -101,6 +123,15 @@ def _sweep_point(store, key, point: SweepPoint, s, s_t, hsh, args) -> dict:
             "first_call_s": t["first_call_s"],
             "size": [s.camera.width, s.camera.height],
         }
+    elif not isinstance(cfg, fastpath.FastConfig):  # a renderer of the interface
+        ok = cfg.supports(s) if callable(getattr(cfg, "supports", None)) else True
+        if ok is not True:
+            raise ValueError(f"sweep: renderer {cfg.name!r} declines scene {s.name!r}: {ok}")
+        timing = time_renderer(cfg, s_t, args.repeats)
+        timing["size"] = [s_t.camera.width, s_t.camera.height]
+        res, refused, error = renderers.render_frame(cfg, s)
+        if res is None:
+            raise ValueError(f"sweep: renderer {cfg.name!r} on {s.name!r}: {refused or error}")
     else:
         # the per-pixel analytic variant (no table) takes seconds a 1080p frame: one run
         reps = args.repeats if fastpath.reads_table(cfg) else 1
@@ -116,7 +147,7 @@ def _sweep_point(store, key, point: SweepPoint, s, s_t, hsh, args) -> dict:
             "family": point.family,
             "factor": point.factor,
             "value": point.value,
-            "config": hz.config_dict(cfg),
+            "config": _describe(cfg),
             "timing": timing,
             "summary": summary,
         },
@@ -137,7 +168,8 @@ def run(args) -> int:
         (te,) = hz.catalogue_entries([args.scene], args.timing_size)
         s_t = te.frames[0]
     store = hz.Store(args.out, fresh=args.fresh)
-    points = sweep_points(factors)
+    extra = renderers.resolve(args.renderer or []).values()
+    points = sweep_points(factors, extra)
     # Over processes (jax.distributed): point i is computed by process i mod P, each render
     # kept in its process; the units meet in the store (a shared folder), and process 0
     # writes the outputs once every process has passed the barrier.

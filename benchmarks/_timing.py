@@ -14,6 +14,7 @@ import diskio
 import fastpath
 
 from . import _harness as hz
+from . import renderers
 from ._memory import Peak
 
 BUDGET_MS = 16.0  # the thesis's real-time frame budget (60 fps)
@@ -106,25 +107,77 @@ def time_frame(s, cfg, repeats: int = 15) -> dict:
     }
 
 
+def time_renderer(renderer, s, repeats: int = 15) -> dict:
+    """A renderer's frame of scene s: a built-in table configuration by `time_frame` (table
+    build, the RGBA8 shader and the whole frame apart), any other renderer by its
+    `render(scene)` (first call apart, warm median, p10, p90, min)."""
+    if isinstance(renderer, renderers.FastRenderer):
+        return time_frame(s, renderer.config, repeats)
+    t = time_calls(lambda: _blocked(renderer.render(s)), repeats)
+    ms = [1e3 * x for x in t["warm_runs_s"]]
+    return {
+        "table_build_ms": 0.0,
+        "table_first_call_s": None,
+        "table_runs_ms": None,
+        "per_pixel": "render(scene)",
+        "shade_ms": 1e3 * t["warm_median_s"],
+        "shade_first_call_s": t["first_call_s"],
+        "shade_runs_ms": ms,
+        "frame_ms": 1e3 * t["warm_median_s"],
+        "frame_p10_ms": 1e3 * t["warm_p10_s"],
+        "frame_p90_ms": 1e3 * t["warm_p90_s"],
+        "frame_min_ms": 1e3 * t["warm_min_s"],
+        "frame_runs_ms": ms,
+        "parts_ms": 1e3 * t["warm_median_s"],
+        "fps": 1e3 / (1e3 * t["warm_median_s"]),
+        "repeats": repeats,
+        "host_peak_mib": t["host_peak_mib"],
+        "host_peak_scope": t["host_peak_scope"],
+        "device_peak_mib": t["device_peak_mib"],
+    }
+
+
+def _blocked(res):
+    """A render's status and landing, finished (a JAX renderer's work is asynchronous)."""
+    get = res.get if isinstance(res, dict) else lambda k: getattr(res, k, None)
+    return jax.block_until_ready([get("status"), get("landing")])
+
+
 def run(args) -> int:
-    """`timing [--scene S] [--config C]...`: `time_frame` per configuration; a configuration
-    that declines the scene (`fastpath.supports`) is listed under "refused" with its reason."""
-    names = args.config or list(fastpath.configurations())
-    cfgs = hz.resolve_configs(names, args.set)
+    """`timing [--scene S] [--config C]... [--renderer M:O]...`: `time_renderer` per renderer
+    (every built-in by default); one that declines the scene is listed under "refused" with
+    its reason, one that fails under "errors"."""
+    cfgs = hz.resolve_renderers(args, default=list(fastpath.configurations()))
     (entry,) = hz.catalogue_entries([args.scene], args.size)
     s = entry.frames[0]
     prov = diskio.provenance()
-    rows, results, refused = [], {}, {}
-    for name, cfg in hz.progress(list(cfgs.items()), args.progress, "timing", len(cfgs)):
-        ok = fastpath.supports(s, cfg)
+    rows, results, refused, errors = [], {}, {}, {}
+    for name, rend in hz.progress(list(cfgs.items()), args.progress, "timing", len(cfgs)):
+        ok = rend.supports(s) if callable(getattr(rend, "supports", None)) else True
         if ok is not True:
             refused[name] = ok
-            print(f"{name:18s} refused: {ok}")
+            print(f"{name:18s} not supported, {ok}")
             continue
-        t = time_frame(s, cfg, args.repeats)
+        if not callable(getattr(rend, "render", None)):
+            refused[name] = "the renderer has no render(scene) (deflection only)"
+            print(f"{name:18s} not supported, {refused[name]}")
+            continue
+        try:
+            t = time_renderer(rend, s, args.repeats)
+        except Exception as e:  # a renderer's failure is its row's, the run goes on
+            errors[name] = f"{type(e).__name__}: {e}"
+            print(f"{name:18s} ERROR {errors[name]}")
+            continue
         t["within_budget"] = t["frame_ms"] <= BUDGET_MS
+        t["renderer"] = renderers.identity(rend)
         results[name] = t
-        rows.append({"config": name, **{k: v for k, v in t.items() if not k.endswith("runs_ms")}})
+        rows.append(
+            {
+                "config": name,
+                "renderer_version": rend.version,
+                **{k: v for k, v in t.items() if not k.endswith("runs_ms") and k != "renderer"},
+            }
+        )
         print(
             f"{name:18s} table {t['table_build_ms']:7.2f} ms  per-pixel {t['shade_ms']:8.2f} ms"
             f"  frame {t['frame_ms']:8.2f} ms [p10 {t['frame_p10_ms']:.1f}, p90 "
@@ -142,6 +195,7 @@ def run(args) -> int:
         "budget_ms": BUDGET_MS,
         "configs": results,
         "refused": refused,
+        "errors": errors,
     }
     diskio.write_json(os.path.join(args.out, "timing.json"), out)
     diskio.write_csv(os.path.join(args.out, "timing.csv"), rows)

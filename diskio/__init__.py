@@ -5,6 +5,7 @@ one render and the status legend, and the provenance every JSON result records.
 Imports only numpy and the standard library (OpenImageIO, colour-science and JAX when a
 function needs them), so it sits below every other package of the suite."""
 
+from ._atomic import check_out_dir as check_out_dir
 from ._atomic import write_bytes as write_bytes
 from ._atomic import write_csv as write_csv
 from ._atomic import write_json as write_json

@@ -24,6 +24,26 @@ def temporary_path(path: str) -> str:
     return tmp
 
 
+def check_out_dir(path: str, flag: str = "--out") -> str:
+    """Make sure `path` is (or can be made) a folder this process can write files into, before
+    any work: creates it and a temporary file in it (removed again). ValueError naming the
+    path and the reason (a file in the way, no permission, a read-only or virtual file
+    system such as /proc). Returns the absolute path."""
+    p = os.path.abspath(path)
+    try:
+        os.makedirs(p, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".write-check.", dir=p)
+        os.close(fd)
+        os.remove(tmp)
+    except FileExistsError:
+        raise ValueError(f"{flag} {path!r}: a file, not a folder, is in the way ({p}).") from None
+    except OSError as e:
+        raise ValueError(
+            f"{flag} {path!r}: cannot write there: {e.strerror or e} ({e.filename or p})."
+        ) from None
+    return p
+
+
 def publish(tmp: str, path: str) -> None:
     """Move a finished temporary file onto `path` (0644, atomic)."""
     os.chmod(tmp, 0o644)

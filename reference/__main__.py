@@ -6,7 +6,6 @@ provenance). Every file is written atomically."""
 
 import argparse
 import dataclasses
-import os
 import sys
 import time
 
@@ -52,10 +51,10 @@ def main(argv=None) -> int:
         cfg = reference.ReferenceConfig(
             formulation=args.formulation, rtol=args.rtol, atol=args.rtol
         )
+        diskio.check_out_dir(args.out)  # before the render: a bad folder fails at once
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    os.makedirs(args.out, exist_ok=True)  # before the render: a bad folder fails at once
     t0 = time.perf_counter()
     res = reference.render(s, cfg, progress=not args.no_progress)
     dt = time.perf_counter() - t0

@@ -208,7 +208,6 @@ def _cli_err(capsys, *argv):
         (["timing", "--repeats", "0"], "--repeats: must be an integer >= 1, got '0'"),
         (["timing", "--cpu-devices", "0"], "--cpu-devices: must be an integer >= 1, got '0'"),
         (["geodesics", "--r-obs", "four"], "invalid float"),
-        (["render", "typical", "--renderer", "gpu"], "invalid choice"),
         (["frobnicate"], "invalid choice"),
     ],
 )
@@ -221,11 +220,13 @@ def test_cli_flags_refused_by_the_parser(capsys, argv, expect):
     "argv, expect",
     [
         (["compare", "nope"], "unknown scene 'nope'"),
-        (["compare", "typical", "--config", "nope"], "unknown fast-path configuration 'nope'"),
+        (["compare", "typical", "--config", "nope"], "unknown renderer 'nope'"),
         (["compare", "typical", "--set", "thesis.bogus=1"], "no field 'bogus'"),
         (["compare", "typical", "--set", "thesis.table_size=abc"], "not a valid int"),
         (["compare", "typical", "--set", "thesis.table_size=1"], "table_size must be"),
-        (["compare", "typical", "--set", "table_size=1"], "CONFIG.FIELD=VALUE"),
+        (["compare", "typical", "--set", "table_size=1"], "NAME.FIELD=VALUE"),
+        (["render", "typical", "--renderer", "gpu"], "unknown renderer 'gpu'"),
+        (["compare", "typical", "--renderer", "peers.weak_field:nope"], "no attribute 'nope'"),
         (["compare", "typical", "--band", "-1"], "band width"),
         (["sweep", "--factors", "bogus"], "bogus"),
         (["sweep", "--scene", "nope"], "unknown scene 'nope'"),

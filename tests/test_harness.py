@@ -16,7 +16,7 @@ import analytic
 import fastpath
 import scene as sc
 from benchmarks import _catalogue as cat
-from benchmarks import _cli, _harness, _metrics
+from benchmarks import _cli, _harness, _metrics, renderers
 from benchmarks import _regress as rg
 from scene import RenderResult, Status
 
@@ -427,7 +427,7 @@ def test_xla_costs_benchmark_records_every_unit_cost(tmp_path):
 
 def test_cli_bad_input(capsys):
     rc, _, err = _run(capsys, "compare", "typical", "--config", "nope")
-    assert rc == 2 and "unknown fast-path configuration 'nope'" in err
+    assert rc == 2 and "unknown renderer 'nope'" in err
     rc, _, err = _run(capsys, "compare", "typical", "--set", "thesis.bogus=1")
     assert rc == 2 and "no field 'bogus'" in err
     rc, _, err = _run(capsys, "compare", "typical", "--set", "thesis.table_size=abc")
@@ -470,7 +470,7 @@ def test_regress_gate(tmp_path, capsys):
     with open(os.path.join(base, "thesis.json")) as f:
         assert f.read() == written  # never overwritten without --update
     failures, _ = rg.regress(
-        {"sigma": _harness.resolve_configs(["sigma"], ["sigma.grading=1"])["sigma"]},
+        {"sigma": renderers.resolve(["sigma"], ["sigma.grading=1"])["sigma"]},
         baselines=base,
         scenes=["typical"],
         out=str(tmp_path / "rg2"),

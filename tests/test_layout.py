@@ -21,6 +21,7 @@ ALLOWED = {
     "fastpath": {"scene", "analytic"},
     "benchmarks": {"diskio", "scene", "analytic", "reference", "fastpath"},
     "reports": {"diskio", "benchmarks"},
+    "peers": {"diskio", "scene"},  # renderers outside the suite: the public interface only
 }
 MAX_LINES = 500  # issue 16: "no library file over about 500 lines"
 
@@ -137,9 +138,10 @@ def test_status_legend_names_every_status_in_order():
 
 
 def test_wheel_ships_the_catalogue_and_baselines_and_runs_from_anywhere(tmp_path):
-    """A non-editable install (`pip install` into a user's CI) must carry the scene catalogue
-    and the baselines as package data: the wheel lists them, and the harness, run from the
-    unpacked wheel in another directory, lists the whole catalogue."""
+    """A non-editable install (`pip install` into a user's CI) must carry the scene catalogue,
+    the baselines and the conformance ray set as package data and the renderers' entry
+    points: the wheel lists them, and the harness, run from the unpacked wheel in another
+    directory, lists the whole catalogue and scores a registered renderer on the ray set."""
     dist = tmp_path / "dist"
     p = subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
@@ -167,6 +169,21 @@ def test_wheel_ships_the_catalogue_and_baselines_and_runs_from_anywhere(tmp_path
     assert p.returncode == 0, p.stderr
     listed = {line.split()[0] for line in p.stdout.splitlines() if line and not line[0].isspace()}
     assert listed == {f[:-5] for f in scenes}
+    # the conformance set ships, and renderers registered by entry point (a peer, by name)
+    # resolve from the installed metadata; the console scripts are declared
+    conf = sorted(os.listdir(os.path.join(ROOT, "benchmarks", "conformance")))
+    assert {f"benchmarks/conformance/{f}" for f in conf} <= set(names)
+    (ep,) = [n for n in names if n.endswith(".dist-info/entry_points.txt")]
+    eps = zipfile.ZipFile(wheel).read(ep).decode()
+    assert "[bh_validation.renderers]" in eps and "weak-field = peers.weak_field:renderer" in eps
+    assert "bh-validate = benchmarks._cli:main" in eps
+    p = subprocess.run(
+        [sys.executable, "-m", "benchmarks", "conformance", "--renderer", "weak-field",
+         "--out", str(elsewhere / "conf")],
+        capture_output=True, text=True, cwd=elsewhere, env=env,
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    assert "conformance set rays-v1 (2064 rays" in p.stdout
 
 
 @pytest.mark.parametrize("pkg", sorted(ALLOWED))

@@ -1,0 +1,54 @@
+"""The public functions of `benchmarks` (its docstring lists them): the catalogue at any size
+and the comparison of two renders, partial results included."""
+
+from . import _catalogue as cat
+from . import _metrics as metrics
+from . import renderers
+
+
+def catalogue(name_or_path=None, *, size=None, width=None, height=None):
+    """A catalogue scene (name, or a TOML file) as an `Entry` (its frames, sequence values and
+    hashes), or, without a name, the whole catalogue as a list of Entries; at size (w, h) or
+    width/height, else the scenes' own size."""
+    if size is not None:
+        if width is not None or height is not None:
+            raise ValueError("give size=(width, height) or width/height, not both.")
+        try:
+            width, height = (int(v) for v in size)
+        except (TypeError, ValueError):
+            raise ValueError(f"size must be (width, height), got {size!r}.") from None
+    if name_or_path is None:
+        return [cat.load(n, width=width, height=height) for n in cat.names()]
+    return cat.load(name_or_path, width=width, height=height)
+
+
+def compare(reference, candidate, *, band: int = 2, scene=None, maps: bool = False):
+    """Per-pixel comparison of a candidate render with a reference render of the same scene
+    (`benchmarks._metrics.compare`: angular error statistics overall, near status edges and
+    where the reference is well conditioned, the status confusion, CIEDE2000, NMSE, DSSIM).
+
+    Either may be partial: anything with `status` (H, W) and `landing` (H, W, 3), as
+    attributes or mapping keys (a renderer's answer, `benchmarks.renderers`). Given `scene`,
+    the candidate is checked as the harness checks renderers (`renderers.check_result`:
+    RendererError on bad shapes, codes or landings) and a missing colour is sampled from the
+    sky; without it, missing colours leave the colour metrics None. The reference's
+    uncertainty (`uncertainty`, else estimated from `dphi`, else unknown: every pixel counts as
+    ill-conditioned) sets the "conditioned" band. Returns the summary, and the per-pixel maps
+    too when maps=True."""
+    ref, cand = _Partial(reference), _Partial(candidate)
+    if scene is not None:
+        cand = renderers.check_result(scene, candidate)
+    summary, m = metrics.compare(ref, cand, band=band)
+    return (summary, m) if maps else summary
+
+
+class _Partial:
+    def __init__(self, res):
+        def get(k):
+            return res.get(k) if isinstance(res, dict) else getattr(res, k, None)
+
+        for k in ("status", "landing"):
+            if get(k) is None:
+                raise ValueError(f"a result needs {k!r} (status (H, W) and landing (H, W, 3)).")
+        self.status, self.landing = get("status"), get("landing")
+        self.colour, self.dphi, self.uncertainty = get("colour"), get("dphi"), get("uncertainty")

@@ -1,0 +1,311 @@
+"""The file route, for renderers outside Python (README, "Validating your renderer"):
+
+- `export DIR [SCENE...] [--size WxH]` writes, per catalogue frame, DIR/<frame>/scene.toml
+  (the frame as a scene file), camera.json (every convention stated: observer, 4-velocity,
+  tetrad, pixel centres, units, what to answer), rays.exr (float32 channels alpha, dir.x,
+  dir.y, dir.z, rest.right, rest.up, rest.forward) and rays.npz (the same in float64), and
+  DIR/frames.json (the frames and their scene hashes);
+- a renderer answers with DIR/<frame>/answer.exr (channels status, landing.x, landing.y,
+  landing.z, optional R, G, B and dir.x, dir.y, dir.z), or answer.npz (status (H, W),
+  landing (H, W, 3), optional colour, dir), or unsupported.txt (its reason);
+- `score DIR --name NAME [--version V] [--out OUT]` scores the answers as `compare` scores a
+  renderer in the process (`FileRenderer` is a renderer of the interface, and the frames go
+  through `_harness.compare_frame`), after checking the camera: returned dir.* channels must
+  match the export within `DIR_TOL` before any geodesic is judged."""
+
+import io
+import json
+import math
+import os
+
+import numpy as np
+
+import diskio
+import scene as sc
+from scene import Status
+
+from . import _harness as hz
+from . import renderers
+
+FORMAT = "bh-validation-files"
+FORMAT_VERSION = 1
+# A returned viewing direction may differ from the exported one by this angle: float32
+# channels round each component to 6e-8 relative, a unit vector's direction to ~1e-7 rad; a
+# camera whose pixels differ by more (a half-pixel shift is 1e-3 rad at 1080p) is not the
+# suite's camera, and every error it would show would be a convention, not the geodesics.
+DIR_TOL = 1e-6
+
+
+def toml_text(data: dict) -> str:
+    """A scene dict (tables of scalars and lists of scalars) as TOML text."""
+
+    def value(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, int):
+            return str(v)
+        if isinstance(v, float):
+            if math.isnan(v):
+                return "nan"
+            if math.isinf(v):
+                return "inf" if v > 0 else "-inf"
+            return repr(v)
+        if isinstance(v, str):
+            return json.dumps(v)  # a TOML basic string
+        if isinstance(v, list | tuple):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        raise ValueError(f"cannot write {v!r} ({type(v).__name__}) as TOML.")
+
+    lines = [f"{k} = {value(v)}" for k, v in data.items() if not isinstance(v, dict)]
+    for k, v in data.items():
+        if isinstance(v, dict):
+            lines += ["", f"[{k}]"] + [f"{kk} = {value(vv)}" for kk, vv in v.items()]
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def rays(s) -> dict:
+    """Per pixel (H, W), float64: alpha (angle between the viewing direction and the direction
+    of the centre in the observer's rest space, as `reference.deflection` takes it), the
+    rest-frame direction (right, up, forward) and dir = its image through the tetrad's
+    spatial vectors in global Cartesian (Kerr-Schild) axes."""
+    d = np.asarray(sc.pixel_directions(s.camera, np.float64))
+    E = np.asarray(sc.tetrad(s.observer), np.float64)[1:, 1:]  # spatial parts of e_i
+    g = d @ E
+    # the direction of the centre is the standard basis's forward (scene.tetrad, Def. 13)
+    alpha = np.arctan2(np.hypot(d[..., 0], d[..., 1]), d[..., 2])
+    return {"alpha": alpha, "rest": d, "dir": g}
+
+
+def camera_json(e, i, s, hsh) -> dict:
+    """Every convention a renderer needs to reproduce the frame's rays, stated explicitly."""
+    o, cam = s.observer, s.camera
+    tet = np.asarray(sc.tetrad(o), np.float64)
+    x = np.asarray(o.position(), np.float64)
+    return {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "frame": s.name,
+        "scene": e.name,
+        "frame_index": i,
+        "scene_hash": hsh,
+        "units": f"G = c = 1; lengths in units of the Schwarzschild radius, R = {float(s.R)!r}",
+        "coordinates": "global Cartesian x, y, z of Kerr-Schild coordinates (t, x, y, z), the "
+        "hole at the origin, regular across r = R (docs/physics.md §2); latitude theta, "
+        "longitude phi: x = r cos(theta) cos(phi), y = r cos(theta) sin(phi), "
+        "z = r sin(theta)",
+        "observer": {
+            "kind": o.kind,
+            "r": float(o.r),
+            "theta_latitude": float(o.theta),
+            "phi": float(o.phi),
+            "position_xyz": x.tolist(),
+            "u_components": "(v, r, theta-hat, phi-hat): Eddington-Finkelstein v and r, "
+            "orthonormal angular components",
+            "u": np.asarray(o.u, np.float64).tolist(),
+            "u_kerr_schild_txyz": tet[0].tolist(),
+        },
+        "tetrad": {
+            "rows": ["u", "e_right", "e_up", "e_forward"],
+            "components": "contravariant Kerr-Schild (t, x, y, z)",
+            "vectors": tet.tolist(),
+            "forward": "the direction of the centre at zero yaw, pitch and roll (thesis Def. "
+            "13); up: the projection of +theta-hat",
+        },
+        "camera": {
+            "width": cam.width,
+            "height": cam.height,
+            "fov_deg": float(cam.fov_deg),
+            "fov_definition": "vertical field of view of a pinhole camera",
+            "yaw_deg": float(cam.yaw_deg),
+            "pitch_deg": float(cam.pitch_deg),
+            "roll_deg": float(cam.roll_deg),
+            "pixel_centre": "column i from the left, row j from the top (row 0 = top): "
+            "X = (2 (i + 1/2)/W - 1) (W/H) tan(fov/2), Y = (1 - 2 (j + 1/2)/H) tan(fov/2); "
+            "camera ray (X, Y, 1) normalised, rotated by roll (about forward), pitch (about "
+            "right), yaw (about up), in that order, into (right, up, forward) of the tetrad",
+            "up_vector": "e_up (rotated with the camera)",
+        },
+        "sky": {
+            "r_sphere": float(s.r_sphere) if math.isfinite(float(s.r_sphere)) else "inf",
+            "texture": "as scene.toml says (procedural: scene.procedural_texture)",
+        },
+        "rays": {
+            "files": ["rays.exr (float32)", "rays.npz (float64)"],
+            "alpha": "rad: angle between the viewing direction and the direction of the "
+            "centre in the rest space (as reference.deflection takes it)",
+            "rest.right, rest.up, rest.forward": "the unit viewing direction in the rest frame",
+            "dir.x, dir.y, dir.z": "the viewing direction written in the global Cartesian "
+            "axes through the tetrad's spatial vectors: sum of rest_k e_k[x, y, z] (unit in "
+            "the rest frame, not necessarily in the Euclidean norm of x, y, z)",
+        },
+        "answer": {
+            "answer.exr": "float channels status (the codes below), landing.x, landing.y, "
+            "landing.z (unit direction from the centre to where the backward ray meets the "
+            "sky sphere, global Cartesian), optional R, G, B (linear sRGB) and dir.x, dir.y, "
+            "dir.z (checked against rays.exr)",
+            "answer.npz": "arrays status (H, W), landing (H, W, 3), optional colour (H, W, 3), "
+            "dir (H, W, 3)",
+            "unsupported.txt": "the reason the renderer declines the frame",
+        },
+        "status_codes": {st.name: int(st) for st in Status},
+    }
+
+
+def export(out, entries) -> list:
+    """Write the file route's inputs for every frame of the entries; returns frames.json's
+    list."""
+    index = []
+    for e, i, s, hsh in hz.frames(entries):
+        stem = hz.file_stem(s.name)
+        d = os.path.join(out, stem)
+        data = e.data[i] if e.data else None
+        if data is None:
+            raise ValueError(f"scene {e.name!r} has no scene data to export.")
+        diskio.write_text(os.path.join(d, "scene.toml"), toml_text(data))
+        diskio.write_json(os.path.join(d, "camera.json"), camera_json(e, i, s, hsh))
+        r = rays(s)
+        chans = np.concatenate([r["alpha"][..., None], r["dir"], r["rest"]], axis=-1)
+        names = ("alpha", "dir.x", "dir.y", "dir.z", "rest.right", "rest.up", "rest.forward")
+        diskio.write_image(
+            os.path.join(d, "rays.exr"),
+            chans.astype(np.float32),
+            channels=names,
+            metadata={"frame": s.name, "scene_hash": hsh},
+        )
+        buf = io.BytesIO()
+        np.savez_compressed(buf, alpha=r["alpha"], dir=r["dir"], rest=r["rest"])
+        diskio.write_bytes(os.path.join(d, "rays.npz"), buf.getvalue())
+        index.append(
+            {"frame": s.name, "file_stem": stem, "scene": e.name, "index": i, "scene_hash": hsh}
+        )
+    return index
+
+
+class FileRenderer:
+    """The answers in an exported folder as a renderer of the interface: `render(scene)`
+    reads DIR/<frame>/answer.exr or answer.npz, `supports(scene)` unsupported.txt."""
+
+    def __init__(self, folder, name, version="files"):
+        self.folder, self.name, self.version = folder, name, version
+
+    def _dir(self, scene):
+        return os.path.join(self.folder, hz.file_stem(scene.name))
+
+    def supports(self, scene):
+        p = os.path.join(self._dir(scene), "unsupported.txt")
+        if os.path.isfile(p):
+            with open(p) as f:
+                return f.read().strip() or "unsupported.txt (no reason given)"
+        return True
+
+    def render(self, scene):
+        d = self._dir(scene)
+        npz, exr = os.path.join(d, "answer.npz"), os.path.join(d, "answer.exr")
+        if os.path.isfile(npz):
+            with np.load(npz) as z:
+                res = {k: z[k] for k in z.files}
+        elif os.path.isfile(exr):
+            img, names, _ = diskio.read_image(exr)
+            chan = {n: img[..., k] for k, n in enumerate(names)}
+            need = ("status", "landing.x", "landing.y", "landing.z")
+            missing = [n for n in need if n not in chan]
+            if missing:
+                raise renderers.RendererError(
+                    f"{exr}: channels {missing} missing (has {list(names)})."
+                )
+            res = {
+                "status": chan["status"],
+                "landing": np.stack([chan[f"landing.{c}"] for c in "xyz"], axis=-1),
+            }
+            if all(c in chan for c in "RGB"):
+                res["colour"] = np.stack([chan[c] for c in "RGB"], axis=-1)
+            if all(f"dir.{c}" in chan for c in "xyz"):
+                res["dir"] = np.stack([chan[f"dir.{c}"] for c in "xyz"], axis=-1)
+        else:
+            raise renderers.RendererError(
+                f"no answer in {d}: answer.exr, answer.npz or unsupported.txt expected."
+            )
+        if "dir" in res:  # the camera first: a convention, not the geodesics
+            want = rays(scene)["dir"]
+            got = np.asarray(res["dir"], np.float64)
+            if got.shape != want.shape:
+                raise renderers.RendererError(f"dir has shape {got.shape}, not {want.shape}.")
+            u = want / np.linalg.norm(want, axis=-1, keepdims=True)
+            v = got / np.linalg.norm(got, axis=-1, keepdims=True)
+            err = sc.angle_between(u, v)
+            worst = float(np.nanmax(np.where(np.isfinite(err), err, np.inf)))
+            if not worst <= DIR_TOL:
+                j = np.unravel_index(np.argmax(np.where(np.isfinite(err), err, np.inf)), err.shape)
+                raise renderers.RendererError(
+                    f"camera mismatch: the returned viewing directions differ from the export "
+                    f"by up to {worst:.3g} rad (pixel {tuple(int(k) for k in j)}; allowed "
+                    f"{DIR_TOL:g}): check the pixel centres, the fov and the tetrad in "
+                    "camera.json."
+                )
+        return res
+
+
+def load_index(folder) -> list:
+    p = os.path.join(folder, "frames.json")
+    try:
+        with open(p) as f:
+            doc = json.load(f)
+    except FileNotFoundError:
+        raise ValueError(f"{folder!r} has no frames.json: write it with `export`.") from None
+    except (OSError, json.JSONDecodeError) as e:
+        raise ValueError(f"{p!r} is unreadable: {e}") from None
+    if doc.get("format") != FORMAT or doc.get("format_version") != FORMAT_VERSION:
+        raise ValueError(
+            f"{p!r} was not written by this export (format {FORMAT} v{FORMAT_VERSION})."
+        )
+    return doc["frames"], tuple(doc["size"]) if doc.get("size") else None
+
+
+def scored_frames(folder):
+    """(entry, index, scene, hash) for each exported frame, rebuilt from the catalogue at the
+    exported size and checked against the exported hash."""
+    frames, size = load_index(folder)
+    entries = {}
+    for fr in frames:
+        if fr["scene"] not in entries:
+            entries[fr["scene"]] = hz.catalogue_entries([fr["scene"]], size)[0]
+        e = entries[fr["scene"]]
+        i = fr["index"]
+        if e.hashes[i] != fr["scene_hash"]:
+            raise ValueError(
+                f"frame {fr['frame']!r}: exported with scene hash {fr['scene_hash']}, the "
+                f"catalogue now gives {e.hashes[i]}: export again."
+            )
+        yield e, i, e.frames[i], e.hashes[i]
+
+
+def run_export(args) -> int:
+    entries = hz.catalogue_entries(args.scene, args.size)
+    index = export(args.folder, entries)
+    size = list(args.size) if args.size else None
+    diskio.write_json(
+        os.path.join(args.folder, "frames.json"),
+        {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "size": size,
+            "provenance": diskio.provenance(),
+            "frames": index,
+        },
+    )
+    print(f"exported {len(index)} frame(s) to {args.folder}/ (camera.json says what to answer)")
+    return 0
+
+
+def run_score(args) -> int:
+    from . import _compare
+
+    rend = renderers.validate(FileRenderer(args.folder, args.name, args.version), args.name)
+    units = list(scored_frames(args.folder))
+    store = hz.Store(args.out, fresh=True)  # the answers may change between runs
+    cache = os.path.join(args.out, "reference-cache")
+    results = []
+    for e, _i, s, h in hz.progress(units, args.progress, "score", len(units)):
+        r = hz.compare_frame(store, s, h, rend.name, rend, args.band, cache, None, None)
+        results.append(dict(r, scene=e.name))
+    return _compare.report(args.out, results, store, "score")

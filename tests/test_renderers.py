@@ -1,0 +1,351 @@
+"""The renderer interface (issue 18): renderers named by entry point, module:object or file,
+what they return checked with a clear per-frame error, a renderer's own gate, the image
+metrics, and the weak-field peer scored identically by the CLI and the Python API."""
+
+import json
+import os
+import shutil
+import textwrap
+
+import numpy as np
+import pytest
+
+import benchmarks
+import scene as sc
+from benchmarks import _cli, _harness, _metrics, renderers
+from peers.weak_field import renderer as weak
+from scene import Status
+
+SIZE = "16x9"  # as tests/test_harness.py: the compiled programs are shared
+W, H = 16, 9
+
+# A user's renderer module: a good one (weak field, renamed), a perturbed one of the same
+# name (its deflection computed with 2 R), and faulty ones.
+MODULE = textwrap.dedent(
+    """
+    import numpy as np
+    from peers.weak_field import WeakField
+
+    class Mine(WeakField):
+        name = "mine"
+        version = "0.3"
+
+    class Perturbed(Mine):  # the classic slip: R where M = R/2 belongs
+        def deflection(self, alpha, r_obs, r_sphere, *, observer="canonic", r_start=None,
+                       R=1.0):
+            return super().deflection(alpha, r_obs, r_sphere, observer=observer, R=2 * R)
+
+    class Faulty:
+        name, version = "faulty", "1"
+        def render(self, scene):
+            h, w = scene.camera.height, scene.camera.width
+            if scene.name == "far-1e4":
+                raise RuntimeError("boom")
+            land = np.zeros((h, w, 3)); land[..., 0] = 1.0
+            land[0, 0] = np.nan
+            return {"status": np.zeros((h, w), np.int32), "landing": land}
+
+    class Codes:
+        name, version = "codes", "1"
+        def render(self, scene):
+            h, w = scene.camera.height, scene.camera.width
+            land = np.zeros((h, w, 3)); land[..., 2] = 1.0
+            return {"status": np.full((h, w), 7), "landing": land}
+
+    good, perturbed, faulty, codes = Mine(), Perturbed(), Faulty(), Codes()
+    def factory():
+        return Mine()
+    not_a_renderer = object()
+    """
+)
+
+
+@pytest.fixture(scope="module")
+def user_module(tmp_path_factory):
+    d = tmp_path_factory.mktemp("user")
+    p = d / "myrenderer.py"
+    p.write_text(MODULE)
+    return str(p)
+
+
+def _run(capsys, *argv):
+    rc = _cli.main([*argv, "--no-progress"])
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def test_renderers_are_found_by_entry_point_module_and_file(user_module):
+    r = renderers.load("sigma")
+    assert isinstance(r, renderers.FastRenderer) and r.config.table == "sigma"
+    assert renderers.load("weak-field") is weak  # the peer, registered in pyproject.toml
+    assert renderers.load("peers.weak_field:renderer") is weak
+    assert renderers.load(f"{user_module}:good").name == "mine"
+    assert renderers.load(f"{user_module}:factory").version == "0.3"  # called once
+    assert renderers.resolve(["sigma"], ["sigma.grading=1"])["sigma"].config.grading == 1
+
+
+@pytest.mark.parametrize(
+    "spec, expect",
+    [
+        ("nope", "unknown renderer 'nope'"),
+        ("peers.weak_field:missing", "has no attribute 'missing'"),
+        ("no_such_module_xyz:obj", "importing 'no_such_module_xyz' failed"),
+        ("/no/such/file.py:obj", "no file"),
+        ("{mod}:not_a_renderer", "name must be a non-empty str"),
+        ("peers.weak_field:", "expected package.module:object"),
+    ],
+)
+def test_bad_renderer_specs_name_the_problem(user_module, spec, expect):
+    with pytest.raises(ValueError, match=expect):
+        renderers.load(spec.format(mod=user_module))
+
+
+def _scene(name="far-1e4"):
+    return benchmarks.catalogue(name, size=(W, H)).frames[0]
+
+
+@pytest.mark.parametrize(
+    "bad, expect",
+    [
+        ({"status": np.zeros((H, W + 1), np.int32)}, "'status' has shape"),
+        ({"status": np.full((H, W), 9)}, "unknown code"),
+        ({"landing": np.full((H, W, 3), np.nan)}, "finite unit vector"),
+        ({"landing": np.full((H, W, 3), 2.0)}, "finite unit vector"),
+        ({"colour": np.zeros((H, W, 4))}, "'colour' has shape"),
+        ({"status": None}, "no 'status'"),
+    ],
+)
+def test_check_result_says_what_is_wrong(bad, expect):
+    s = _scene()
+    good = weak.render(s)
+    with pytest.raises(renderers.RendererError, match=expect):
+        renderers.check_result(s, {**good, **bad})
+
+
+def test_check_result_samples_the_colour_and_keeps_the_landing():
+    s = _scene()
+    got = renderers.check_result(s, weak.render(s))
+    on = np.asarray(got.status) == Status.SPHERE
+    want = np.asarray(sc.sample(s.sky.texture, got.landing))
+    np.testing.assert_array_equal(got.colour[on], want[on].astype(np.float32))
+    assert np.all(got.colour[~on] == 0)
+
+
+def test_a_failing_renderer_gets_per_frame_errors_and_the_run_goes_on(
+    capsys, tmp_path, user_module
+):
+    out = str(tmp_path / "c")
+    rc, printed, _ = _run(
+        capsys, "compare", "far-1e4", "asymptotic", "typical", "--size", SIZE,
+        "--renderer", f"{user_module}:faulty", "--renderer", "weak-field", "--out", out,
+    )  # fmt: skip
+    assert rc == 0
+    with open(os.path.join(out, "compare.json")) as f:
+        res = {(r["frame"], r["config_name"]): r for r in json.load(f)["results"]}
+    assert "RuntimeError: boom" in res[("far-1e4", "faulty")]["error"]
+    assert "finite unit vector" in res[("asymptotic", "faulty")]["error"]
+    assert res[("typical", "weak-field")]["refused"].startswith("weak field: the observer")
+    assert res[("far-1e4", "weak-field")]["summary"]["pixels"] == W * H
+    assert "ERROR" in printed and "not supported, weak field" in printed
+    with open(os.path.join(out, "compare.csv")) as f:
+        header = f.readline().strip().split(",")
+    assert {"renderer_version", "error", "nmse_R", "dssim_G"} <= set(header)
+
+
+def test_the_cli_and_the_python_api_score_alike(capsys, tmp_path):
+    """--renderer and benchmarks.compare on the same frames give the same statistics."""
+    out = str(tmp_path / "c")
+    rc, _, _ = _run(
+        capsys, "compare", "far-1e4", "asymptotic", "--size", SIZE,
+        "--renderer", "weak-field", "--out", out,
+    )  # fmt: skip
+    assert rc == 0
+    with open(os.path.join(out, "compare.json")) as f:
+        cli = {r["frame"]: r["summary"] for r in json.load(f)["results"]}
+    for name in ("far-1e4", "asymptotic"):
+        e = benchmarks.catalogue(name, size=(W, H))
+        s, h = e.frames[0], e.hashes[0]
+        ref = _harness.reference_result(s, h, cache_dir=os.path.join(out, "reference-cache"))
+        api = benchmarks.compare(ref, weak.render(s), scene=s)
+        api = json.loads(json.dumps(api))  # as stored
+        cli[name].pop("reference_check")
+        assert api == cli[name]
+    # partial results without a scene: no colours, so no colour metrics
+    part = benchmarks.compare(ref, weak.render(s))
+    assert part["delta_e_2000"] is None and part["image"] is None
+    assert part["error_rad"] == api["error_rad"]
+
+
+def test_a_renderers_own_gate_fails_when_it_is_perturbed(capsys, tmp_path, user_module):
+    base = str(tmp_path / "baselines")
+    common = ["far-1e4", "asymptotic", "--size", SIZE, "--baselines", base]
+    rc, _, _ = _run(
+        capsys, "regress", *common, "--renderer", f"{user_module}:good", "--update",
+        "--out", str(tmp_path / "u"),
+    )  # fmt: skip
+    assert rc == 0
+    with open(os.path.join(base, "mine.json")) as f:
+        doc = json.load(f)
+    assert doc["renderer"] == {"name": "mine", "version": "0.3", "config": None}
+    rc, _, err = _run(
+        capsys, "regress", *common, "--renderer", f"{user_module}:good", "--out",
+        str(tmp_path / "g"),
+    )  # fmt: skip
+    assert rc == 0, err
+    rc, _, err = _run(
+        capsys, "regress", *common, "--renderer", f"{user_module}:perturbed", "--out",
+        str(tmp_path / "p"),
+    )  # fmt: skip
+    # 2 R doubles the bending (0.3 -> 0.6 rad at b ~ 6 R): errors far beyond the gate's 2-10 %
+    assert rc == 1 and "scene 'far-1e4', config 'mine': metric error median grew" in err
+    rc, _, err = _run(capsys, "regress", "far-1e4", "--renderer", f"{user_module}:good")
+    assert rc == 2 and "--baselines DIR" in err
+
+
+def test_out_is_checked_before_any_work(capsys, tmp_path):
+    f = tmp_path / "file"
+    f.write_text("x")
+    for out, why in ((str(f), "a file, not a folder"), (str(f / "sub"), "cannot write there")):
+        rc, _, err = _run(capsys, "compare", "typical", "--out", out)
+        assert rc == 2 and why in err and repr(out) in err
+    from reference.__main__ import main as ref_main
+
+    assert ref_main(["render", "--out", str(f / "sub")]) == 2
+    assert "cannot write there" in capsys.readouterr().err
+
+
+def test_image_metrics_closed_forms():
+    rng = np.random.default_rng(3)
+    a = rng.uniform(0.1, 1.0, (20, 30, 3))
+    assert _metrics.nmse(a, a).tolist() == [0.0, 0.0, 0.0]
+    assert np.allclose(_metrics.dssim(a, a), 0.0, atol=1e-15)  # SSIM(x, x) = 1 (rounding)
+    # a scaled image: NMSE = (1 - k)^2 exactly in real arithmetic (float64: ~1e-16 relative)
+    np.testing.assert_allclose(_metrics.nmse(a, 0.7 * a), (0.3**2,) * 3, rtol=1e-13)
+    # constant images x = p, y = q: no variance, SSIM = (2pq + c1) / (p^2 + q^2 + c1) with
+    # c1 = (K1 L)^2, L = p (the reference's maximum); the Gaussian filter of a constant is that
+    # constant to a few ulp
+    p, q = 0.8, 0.5
+    c1 = (_metrics.SSIM_K1 * p) ** 2
+    want = (1 - (2 * p * q + c1) / (p * p + q * q + c1)) / 2
+    got = _metrics.dssim(np.full((12, 12, 1), p), np.full((12, 12, 1), q))
+    np.testing.assert_allclose(got, [want], rtol=1e-12)
+
+
+def _answer(folder, rend, exr_frames=()):
+    """Answer an exported folder with an in-process renderer, as an outside renderer would:
+    answer.npz (float64), answer.exr (float32, with the camera's dir.* channels) for the
+    frames in exr_frames, unsupported.txt where it declines."""
+    import diskio
+    from benchmarks import _files
+
+    for _e, _i, s, _h in _files.scored_frames(folder):
+        d = os.path.join(folder, _harness.file_stem(s.name))
+        ok = rend.supports(s)
+        if ok is not True:
+            with open(os.path.join(d, "unsupported.txt"), "w") as f:
+                f.write(ok)
+            continue
+        a = rend.render(s)
+        if s.name in exr_frames:
+            with np.load(os.path.join(d, "rays.npz")) as z:
+                dirs = z["dir"]
+            img = np.concatenate([a["status"][..., None], a["landing"], dirs], axis=-1)
+            names = ("status", "landing.x", "landing.y", "landing.z", "dir.x", "dir.y", "dir.z")
+            diskio.write_image(
+                os.path.join(d, "answer.exr"), img.astype(np.float32), channels=names
+            )
+        else:
+            np.savez(os.path.join(d, "answer.npz"), **a)
+
+
+def test_export_then_score_equals_compare(capsys, tmp_path):
+    """The file route scores as --renderer does: identical statistics from float64 answers,
+    within float32's rounding from EXR ones; the camera is checked first."""
+    ex, out = str(tmp_path / "ex"), str(tmp_path / "c")
+    frames = ["far-1e4", "asymptotic", "typical"]
+    rc, _, _ = _run(capsys, "export", ex, *frames, "--size", SIZE)
+    assert rc == 0
+    with open(os.path.join(ex, "far-1e4", "camera.json")) as f:
+        cam = json.load(f)
+    assert cam["tetrad"]["rows"] == ["u", "e_right", "e_up", "e_forward"]
+    assert "row 0 = top" in cam["camera"]["pixel_centre"] and cam["sky"]["r_sphere"] == "inf"
+    import diskio
+
+    img, names, _ = diskio.read_image(os.path.join(ex, "asymptotic", "rays.exr"))
+    assert {"alpha", "dir.x", "dir.y", "dir.z"} <= set(names) and img.shape == (H, W, 7)
+    _answer(ex, weak, exr_frames=("far-1e4",))
+    rc, _, _ = _run(capsys, "score", ex, "--name", "weak-field", "--version", "1.0", "--out", out)
+    assert rc == 0
+    rc, _, _ = _run(capsys, "compare", *frames, "--size", SIZE, "--renderer", "weak-field",
+                    "--out", str(tmp_path / "cmp"))  # fmt: skip
+    assert rc == 0
+
+    def load(p):
+        with open(p) as f:
+            return {r["frame"]: r for r in json.load(f)["results"]}
+
+    files, direct = (
+        load(os.path.join(out, "score.json")),
+        load(str(tmp_path / "cmp" / "compare.json")),
+    )
+    assert files["typical"]["refused"] == direct["typical"]["refused"]
+    assert files["asymptotic"]["summary"] == direct["asymptotic"]["summary"]  # npz: float64
+    a, b = files["far-1e4"]["summary"], direct["far-1e4"]["summary"]
+    assert a["confusion"] == b["confusion"]
+    # float32 landing components: 6e-8 relative each, so the angle moves by < 2e-7 rad
+    for k in ("median", "p99", "max"):
+        assert abs(a["error_rad"]["all"][k] - b["error_rad"]["all"][k]) < 2e-7
+    # a camera with a half-pixel shift is refused before any geodesic is judged
+    d = os.path.join(ex, "far-1e4")
+    with np.load(os.path.join(d, "rays.npz")) as z:
+        dirs = np.roll(z["dir"], 1, axis=1)
+    img, names, _ = diskio.read_image(os.path.join(d, "answer.exr"))
+    img[..., [names.index(f"dir.{c}") for c in "xyz"]] = dirs
+    diskio.write_image(os.path.join(d, "answer.exr"), img, channels=tuple(names))
+    rc, _, _ = _run(capsys, "score", ex, "--name", "weak-field", "--out", str(tmp_path / "s2"))
+    assert rc == 0
+    assert "camera mismatch" in load(str(tmp_path / "s2" / "score.json"))["far-1e4"]["error"]
+
+
+def test_conformance_set_is_checksummed_and_scores_renderers(capsys, tmp_path):
+    from benchmarks import _conformance as cf
+
+    manifest, cols = cf.load_set()
+    assert manifest["rays"] == cols["alpha"].size >= 2000
+    assert set(manifest["regimes"]) == {
+        "far", "photon sphere", "horizon", "interior", "grazing", "turning point", "ordinary"
+    }  # fmt: skip
+    assert all(manifest["fates"][s.name] > 0 for s in Status if s != Status.MAX_STEPS)
+
+    # the exact answers themselves conform at the reference tier, and the elliptic reference
+    # (its per-ray bound is the tier's allowance) too
+    class Exact:
+        name, version = "exact-answers", "1"
+
+        def deflection(self, alpha, r_obs, r_sphere, *, observer, r_start, R):
+            import reference
+
+            return reference.deflection(alpha, r_obs, r_sphere, observer=observer,
+                                        r_start=r_start, R=R)  # fmt: skip
+
+    per = cf.score(Exact(), cols)
+    assert all(r["tier"] == "reference" for r in per.values()), {
+        k: (r["status_mismatches"], r["error_rad"]["max"]) for k, r in per.items()
+    }
+    # a tampered set is refused
+    d = tmp_path / "set"
+    d.mkdir()
+    for f in ("rays-v1.csv", "rays-v1.json"):
+        shutil.copyfile(os.path.join(cf.SET_DIR, f), d / f)
+    text = (d / "rays-v1.csv").read_text().replace(",100.0,", ",100.5,", 1)
+    (d / "rays-v1.csv").write_text(text)
+    with pytest.raises(ValueError, match="does not match its manifest"):
+        cf.load_set(str(d))
+    # the CLI: the weak field misses the table tier where it runs, declines where it cannot
+    out = str(tmp_path / "conf")
+    rc, printed, err = _run(capsys, "conformance", "--renderer", "weak-field", "--require",
+                            "table", "--out", out)  # fmt: skip
+    assert rc == 1 and "NONCONFORMING weak-field far" in err
+    assert "not supported, canonic: weak field: observers at r >= 10 R only" in printed
+    rc, _, err = _run(capsys, "conformance", "--renderer", "weak-field", "--require", "gold")
+    assert rc == 2 and "--require must be one of" in err
