@@ -41,3 +41,28 @@ def pytest_terminal_summary(terminalreporter):
     os.makedirs(os.path.dirname(path), exist_ok=True)
     write_json(path, {"cases": [{"case": n, **r} for n, r in _STRESS]})
     tr.write_line(f"wrote {path}")
+
+
+def _maps() -> int:
+    try:
+        with open("/proc/self/maps") as f:
+            return sum(1 for _ in f)
+    except OSError:
+        return -1
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _free_compiled_programs(request):
+    """Each test module's compiled programs are dropped when it ends (jax.clear_caches).
+    Kept for the whole session, every executable XLA CPU compiled stays mapped: the full suite
+    (~450 tests) crashed inside XLA's compiler (SIGABRT, then SIGSEGV, in test_stress) with
+    8 GB resident, a module that passes alone. Each executable holds ~5.4 memory mappings
+    (measured: 200 compilations of one small function, 423 -> 1,496 mappings, 505 after
+    clear_caches), and the kernel's vm.max_map_count (65,530 here) bounds a process's
+    mappings: some 12,000 programs. BH_TEST_MAPS=path logs the mapping count per module."""
+    yield
+    log = os.environ.get("BH_TEST_MAPS")
+    if log:
+        with open(log, "a") as f:
+            f.write(f"{request.module.__name__} {_maps()}\n")
+    jax.clear_caches()
