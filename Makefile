@@ -60,15 +60,19 @@ REPORT_DATA ?= reports/out/report-data
 REPORT_SIZE ?= 160x90
 REPORT_CONFIGS := --config thesis --config thesis-linear --config thesis-f16 --config thesis-f64 \
 	--config sigma --config sigma-f16 --config sigma-f64
+# the published methods and the example beside them (peers/: the public interface only)
+REPORT_PEERS := --renderer bruneton2020 --renderer bruneton2020-sphere --renderer weak-field
 report: $(STAMP)
 	$(BIN)/python -m benchmarks compare --images --size $(REPORT_SIZE) $(REPORT_CONFIGS) \
-		--out $(REPORT_DATA)/compare
+		$(REPORT_PEERS) --out $(REPORT_DATA)/compare
 	$(BIN)/python -m benchmarks sweep --size 96x54 --timing-size 1920x1080 --repeats 2 \
 		--out $(REPORT_DATA)/sweep
 	$(BIN)/python -m benchmarks horizon --size 64x36 --trajectory-size $(REPORT_SIZE) \
-		--frames 21 --out $(REPORT_DATA)/horizon
+		--frames 21 --config thesis --config sigma --renderer bruneton2020-sphere \
+		--out $(REPORT_DATA)/horizon
 	$(BIN)/python -m benchmarks geodesics --out $(REPORT_DATA)/geodesics
-	$(BIN)/python -m benchmarks timing --size 640x360 --repeats 3 --out $(REPORT_DATA)/timing
+	$(BIN)/python -m benchmarks timing --size 640x360 --repeats 3 $(REPORT_CONFIGS) \
+		--config exact --renderer bruneton2020-sphere --out $(REPORT_DATA)/timing
 	$(BIN)/python -m reports --data $(REPORT_DATA) --run $(RUN)
 
 lint: $(STAMP)

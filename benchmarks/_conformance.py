@@ -135,26 +135,45 @@ def landing_error(dphi, ref) -> np.ndarray:
     return np.minimum(d, 2 * math.pi - d)
 
 
+def _groups(cols, regime):
+    """The calls of one regime: rays of one observer kind and one sky sphere, on one side of
+    the horizon and of the sphere, share a call (a renderer declines what it cannot take per
+    call, by raising ValueError, and keeps the rest of the regime)."""
+    m = cols["regime"] == regime
+    side = {"kind": cols["observer"], "rs": cols["r_sphere"], "out": cols["r_obs"] > 1.0,
+            "below": cols["r_obs"] < cols["r_sphere"]}  # fmt: skip
+    keys = sorted({
+        (k, float(rs), bool(o), bool(b))
+        for k, rs, o, b in zip(side["kind"][m], side["rs"][m], side["out"][m], side["below"][m],
+                               strict=True)
+    }, key=repr)  # fmt: skip
+    for kind, rs, outside, below in keys:
+        sel = m & (side["kind"] == kind) & (side["rs"] == rs)
+        sel &= (side["out"] == outside) & (side["below"] == below)
+        label = (
+            f"{kind}, r_sphere {rs:g} {'outside' if below else 'inside'} the observer, "
+            f"{'outside' if outside else 'inside'} the horizon"
+        )
+        yield kind, label, sel
+
+
 def score(rend, cols) -> dict:
-    """Per regime: rays, supported (or the reason), errors, confusion, error statistics,
-    the tier met. One deflection call per (regime, observer kind)."""
+    """Per regime: rays, the calls declined (with the reason) or failed, the confusion, error
+    statistics, the tier met (`_groups`: one deflection call per kind, sphere and side)."""
     out = {}
     n_codes = len(Status)
     for regime in dict.fromkeys(cols["regime"].tolist()):
-        res = {"rays": 0, "declined": {}, "errors": [], "confusion": np.zeros((n_codes,) * 2, int)}
-        errs, allow = [], []
-        for kind in ("canonic", "rain", "fall"):
-            m = (cols["regime"] == regime) & (cols["observer"] == kind)
-            if not m.any():
-                continue
+        res = {"rays": 0, "declined": {}, "errors": []}
+        cm = np.zeros((n_codes,) * 2, int)
+        errs, allow, taken = [], [], 0
+        for kind, label, m in _groups(cols, regime):
             n = int(m.sum())
             res["rays"] += n
             kw = {"observer": kind, "R": 1.0}
             kw["r_start"] = cols["r_start"][m] if kind == "fall" else None
             try:
-                st, dp = rend.deflection(
-                    cols["alpha"][m], cols["r_obs"][m], cols["r_sphere"][m], **kw
-                )
+                st, dp = rend.deflection(cols["alpha"][m], cols["r_obs"][m], cols["r_sphere"][m],
+                                         **kw)  # fmt: skip
                 st, dp = np.asarray(st), np.asarray(dp, np.float64)
                 if st.shape != (n,) or dp.shape != (n,):
                     raise renderers.RendererError(
@@ -164,25 +183,21 @@ def score(rend, cols) -> dict:
                     bad = sorted(set(st.tolist()) - {int(s) for s in Status})
                     raise renderers.RendererError(f"unknown status codes {bad}")
             except ValueError as e:
-                res["declined"][kind] = str(e)
+                res["declined"][label] = str(e)
                 continue
             except Exception as e:
-                res["errors"].append(f"{kind}: {type(e).__name__}: {e}")
+                res["errors"].append(f"{label}: {type(e).__name__}: {e}")
                 continue
+            taken += n
             ref_st = cols["status"][m]
-            res["confusion"] += metrics.confusion(ref_st, st)
+            cm += metrics.confusion(ref_st, st)
             both = (ref_st == Status.SPHERE) & (st == Status.SPHERE)
             e = landing_error(dp[both], cols["dphi"][m][both])
             e = np.where(np.isfinite(e), e, math.pi)  # a NaN angle is the worst error
             errs.append(e)
             allow.append(cols["uncertainty_rad"][m][both])
-        cm = res.pop("confusion")
         e = np.concatenate(errs) if errs else np.zeros(0)
         a = np.concatenate(allow) if allow else np.zeros(0)
-        taken = res["rays"] - sum(
-            int(((cols["regime"] == regime) & (cols["observer"] == k)).sum())
-            for k in res["declined"]
-        )
         mism = int(cm.sum() - np.trace(cm))
         tier = None
         if taken and not res["errors"] and mism == 0:

@@ -127,11 +127,11 @@ def _sweep_point(store, key, point: SweepPoint, s, s_t, hsh, args) -> dict:
         ok = cfg.supports(s) if callable(getattr(cfg, "supports", None)) else True
         if ok is not True:
             raise ValueError(f"sweep: renderer {cfg.name!r} declines scene {s.name!r}: {ok}")
+        res, refused, error = renderers.render_frame(cfg, s)
+        if res is None:  # a knob value the renderer cannot take: name the point
+            raise ValueError(f"sweep point {point.label!r} on {s.name!r}: {refused or error}")
         timing = time_renderer(cfg, s_t, args.repeats)
         timing["size"] = [s_t.camera.width, s_t.camera.height]
-        res, refused, error = renderers.render_frame(cfg, s)
-        if res is None:
-            raise ValueError(f"sweep: renderer {cfg.name!r} on {s.name!r}: {refused or error}")
     else:
         # the per-pixel analytic variant (no table) takes seconds a 1080p frame: one run
         reps = args.repeats if fastpath.reads_table(cfg) else 1

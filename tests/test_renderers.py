@@ -52,7 +52,21 @@ MODULE = textwrap.dedent(
             land = np.zeros((h, w, 3)); land[..., 2] = 1.0
             return {"status": np.full((h, w), 7), "landing": land}
 
-    good, perturbed, faulty, codes = Mine(), Perturbed(), Faulty(), Codes()
+    class Knobbed(Mine):  # a quality knob for sweep: the bending's scale
+        knobs = {"scale": [0.5, 0.8]}
+
+        def __init__(self, scale=1.0):
+            self.config = {"scale": scale}
+
+        def with_config(self, **fields):
+            return Knobbed(**fields)
+
+        def deflection(self, alpha, r_obs, r_sphere, *, observer="canonic", r_start=None,
+                       R=1.0):
+            s = self.config["scale"]
+            return super().deflection(alpha, r_obs, r_sphere, observer=observer, R=s * R)
+
+    good, perturbed, faulty, codes, knobbed = Mine(), Perturbed(), Faulty(), Codes(), Knobbed()
     def factory():
         return Mine()
     not_a_renderer = object()
@@ -346,6 +360,26 @@ def test_conformance_set_is_checksummed_and_scores_renderers(capsys, tmp_path):
     rc, printed, err = _run(capsys, "conformance", "--renderer", "weak-field", "--require",
                             "table", "--out", out)  # fmt: skip
     assert rc == 1 and "NONCONFORMING weak-field far" in err
-    assert "not supported, canonic: weak field: observers at r >= 10 R only" in printed
+    assert (
+        "photon sphere    450 rays  not supported, canonic, r_sphere 100 outside the observer, "
+        "outside the horizon: weak field: observers at r >= 10 R only" in printed
+    )
     rc, _, err = _run(capsys, "conformance", "--renderer", "weak-field", "--require", "gold")
     assert rc == 2 and "--require must be one of" in err
+
+
+def test_sweep_takes_a_renderers_knobs(capsys, tmp_path, user_module):
+    out = str(tmp_path / "sw")
+    rc, printed, err = _run(
+        capsys, "sweep", "--scene", "asymptotic", "--size", SIZE, "--repeats", "1",
+        "--factors", "root", "--renderer", f"{user_module}:knobbed", "--out", out,
+    )  # fmt: skip
+    assert rc == 0, err
+    with open(os.path.join(out, "sweep.json")) as f:
+        pts = {p["label"]: p for p in json.load(f)["points"]}
+    assert {"mine", "mine-scale=0.5", "mine-scale=0.8"} <= set(pts)
+    assert pts["mine-scale=0.8"]["config"]["config"] == {"scale": 0.8}
+    # each knob value is its own render: three different error medians, each timed
+    med = {k: pts[k]["summary"]["error_rad"]["all"]["median"] for k in pts if k.startswith("mine")}
+    assert len(set(med.values())) == 3, med
+    assert all(pts[k]["timing"]["frame_ms"] > 0 for k in med)

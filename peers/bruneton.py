@@ -1,0 +1,412 @@
+"""Bruneton 2020, "Real-time High-Quality Rendering of Non-Rotating Black Holes"
+(arXiv:2010.08735; code: github.com/ebruneton/black_hole_shader), its background-star path
+written anew in JAX from the paper, using only the suite's public interface.
+
+The method (paper §3.2-3.3.2, Algorithm 1, Appendix A), in its units (horizon radius 1,
+u = 1/r; here u = R/r):
+
+- Beam initialisation: the backward ray's direction d, reduced by spherical symmetry to the
+  angle delta between it and the radial direction e_x' at the camera, measured in the
+  (pseudo-)Cartesian Schwarzschild coordinates: cot(delta) = (dr/dl) / (r dphi/dl). Then
+  du/dphi = -u cot(delta) and e^2 = (du/dphi)^2 + u^2 (1 - u), e = 1/b.
+- A precomputed table D(e, u): the deflection Delta = phi - atan2(u, du/dphi) of the ray that
+  comes from infinity (u = 0, du/dphi = e at phi = 0), integrated by Euler steps dphi (the
+  paper's precompute: 1e-5) up to u = 1 (captured, e^2 > mu = 4/27) or to the apsis u_a
+  (du/dphi < 0), and linearly resampled at the texel centres of a non-linear mapping
+  (Appendix A): tex_u = 1/2 -+ sqrt(-log(1 - (e^2/mu)^+-1) / 50), tex_v = 1 - sqrt(1 - u/u_a)
+  (e^2 < mu) or (sqrt(2/3) +- sqrt|u - 2/3|) / (sqrt(2/3) + sqrt(1/3)).
+- TraceRay (Algorithm 1): rays with e^2 < mu and u > 2/3 are trapped (HOLE); an inward ray
+  (du/dphi > 0) turns at the apsis, Delta = 2 D(e, u_a) - D(e, u), or falls (e^2 > mu); the
+  escape direction is at delta' = delta + Delta from e_x' in the ray's plane.
+- Lookups as a GPU texture does them: float32 texels at half-texel centres, bilinear
+  filtering with `weight_bits`-bit fractional weights (8 on current GPUs; 0: exact), clamped
+  to the edges, and the per-pixel arithmetic in float32 (GLSL highp).
+
+Scope, as the paper's: cameras outside the horizon (the static basis, eq. 2, is undefined
+inside; it declines views from inside) and the sky at infinity (its table gives escape
+directions; it declines finite sky spheres). Any camera motion outside the horizon works (the
+paper's Lorentz transform Lambda; the tetrad here). The accretion disc, the retarded time and
+the star filtering are not part of what the suite measures and are left out."""
+
+import dataclasses
+import functools
+import io
+import math
+import os
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import diskio
+import scene as sc
+from scene import Status
+
+MU = 4.0 / 27.0  # the maximum of u^2 (1 - u), at the photon sphere u = 2/3
+
+
+@dataclasses.dataclass(frozen=True)
+class BrunetonConfig:
+    """width, height: the deflection texture's size (the paper: 512 x 512); dphi: the
+    precompute's Euler step (the paper's code: 1e-5); weight_bits: the bilinear filter's
+    fractional weight precision (8 as GPUs do it; 0: exact); dtype: the per-pixel arithmetic
+    (float32 as GLSL highp; float64 for a study of the table alone); sky: "infinity" (the
+    paper: escape directions) or "sphere" (an extension, not the paper's: a sky sphere at
+    finite u_s outside the observer, through a third lookup, the angle phi(u_s) = D(e, u_s) +
+    atan2(u_s, du/dphi(u_s)) swept from infinity to u_s, subtracted)."""
+
+    width: int = 512
+    height: int = 512
+    dphi: float = 1e-5
+    weight_bits: int = 8
+    dtype: str = "float32"
+    sky: str = "infinity"
+
+    def __post_init__(self):
+        for k in ("width", "height"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 4:
+                raise ValueError(f"{k} must be an integer >= 4, got {v!r}.")
+        if not (isinstance(self.dphi, float) and 1e-7 <= self.dphi <= 1e-2):
+            raise ValueError(f"dphi must be a float in [1e-7, 1e-2], got {self.dphi!r}.")
+        if self.weight_bits not in (0, 8, 16) or isinstance(self.weight_bits, bool):
+            raise ValueError(f"weight_bits must be 0, 8 or 16, got {self.weight_bits!r}.")
+        if self.dtype not in ("float32", "float64"):
+            raise ValueError(f"dtype must be 'float32' or 'float64', got {self.dtype!r}.")
+        if self.sky not in ("infinity", "sphere"):
+            raise ValueError(f"sky must be 'infinity' or 'sphere', got {self.sky!r}.")
+
+
+def u_apsis(e2):
+    """The apsis u_a of a ray with e^2 < mu (paper eq. 9)."""
+    x = jnp.clip((2.0 / MU) * e2 - 1.0, -1.0, 1.0)
+    return 1.0 / 3.0 + (2.0 / 3.0) * jnp.sin(jnp.arcsin(x) / 3.0)
+
+
+def tex_u_of(e2):
+    """Appendix A's texture coordinate of e^2 (both branches; infinite e^2 maps to 1/2)."""
+    lo = 0.5 - jnp.sqrt(-jnp.log1p(-jnp.minimum(e2 / MU, 1.0)) / 50.0)
+    hi = 0.5 + jnp.sqrt(-jnp.log1p(-jnp.minimum(MU / e2, 1.0)) / 50.0)
+    return jnp.where(e2 < MU, lo, hi)
+
+
+def tex_v_of(e2, u):
+    """Appendix A's texture coordinate of u for the ray e^2."""
+    s23, s13 = math.sqrt(2.0 / 3.0), math.sqrt(1.0 / 3.0)
+    x = jnp.where(u < 2.0 / 3.0, -jnp.sqrt(jnp.maximum(2.0 / 3.0 - u, 0.0)),
+                  jnp.sqrt(jnp.maximum(u - 2.0 / 3.0, 0.0)))  # fmt: skip
+    captured = (s23 + x) / (s23 + s13)
+    ua = u_apsis(jnp.minimum(e2, MU))
+    turning = 1.0 - jnp.sqrt(jnp.maximum(1.0 - u / ua, 0.0))
+    return jnp.where(e2 > MU, captured, turning)
+
+
+def e2_of_tex_u(t):
+    """The inverse of `tex_u_of` at the precompute's rows (the paper's code)."""
+    x = 1.0 - jnp.exp(-50.0 * (t - 0.5) ** 2)
+    return jnp.where(t < 0.5, MU * x, MU / x)
+
+
+def u_of_tex_v(e2, v):
+    """The inverse of `tex_v_of`: the u at texture coordinate v of row e^2."""
+    s23, s13 = math.sqrt(2.0 / 3.0), math.sqrt(1.0 / 3.0)
+    x = v * (s23 + s13) - s23
+    captured = jnp.where(x < 0, 2.0 / 3.0 - x * x, 2.0 / 3.0 + x * x)
+    turning = u_apsis(jnp.minimum(e2, MU)) * (1.0 - (1.0 - v) ** 2)
+    return jnp.where(e2 > MU, captured, turning)
+
+
+@functools.partial(jax.jit, static_argnames=("width", "height", "max_steps"))
+def _precompute_plain(dphi, width, height, max_steps):
+    """The paper's Precompute for D as its code states it, step by step (`_precompute` is the
+    same table, faster): per row e (the inverse mapping of tex_u at i/(W-1)), Euler steps of
+    u'' = 3u^2/2 - u from infinity, each texel k of tex_v crossed (k < j = tex_v (H - 1))
+    filled by linear interpolation in j between the steps' deflections phi - atan2(u, u'), the
+    last texel set to the last deflection at the end (u >= 1 or u' < 0). float64."""
+    e2 = e2_of_tex_u(jnp.arange(width, dtype=jnp.float64) / (width - 1))
+    rows = jnp.arange(width)
+    z = jnp.zeros(width)
+    state = (0, z, jnp.sqrt(e2), z, z, z, jnp.ones(width, bool), jnp.zeros((width, height)))
+
+    def body(s):
+        n, u, ud, phi, prev_d, prev_j, active, table = s
+        done = active & ((u >= 1.0) | (ud < 0.0))
+        table = table.at[rows, height - 1].set(jnp.where(done, prev_d, table[:, height - 1]))
+        active = active & ~done
+        d = phi - jnp.arctan2(u, ud)
+        j = tex_v_of(e2, u) * (height - 1)
+        k0, k1 = jnp.ceil(prev_j), jnp.ceil(j)
+        for m in range(4):
+            k = k0 + m
+            hit = active & (k < k1)
+            lerp = (k - prev_j) / jnp.where(j > prev_j, j - prev_j, 1.0)
+            kk = jnp.clip(k, 0, height - 1).astype(jnp.int32)
+            val = prev_d * (1.0 - lerp) + d * lerp
+            table = table.at[rows, kk].set(jnp.where(hit, val, table[rows, kk]))
+        prev_d, prev_j = jnp.where(active, d, prev_d), jnp.where(active, j, prev_j)
+        ud_n = ud + (1.5 * u * u - u) * dphi
+        u_n = u + ud_n * dphi
+        return (n + 1, jnp.where(active, u_n, u), jnp.where(active, ud_n, ud),
+                jnp.where(active, phi + dphi, phi), prev_d, prev_j, active, table)  # fmt: skip
+
+    out = jax.lax.while_loop(lambda s: (s[0] < max_steps) & jnp.any(s[6]), body, state)
+    return out[7], jnp.sum(out[6])
+
+
+@functools.partial(jax.jit, static_argnames=("width", "height", "max_steps"))
+def _precompute(dphi, width, height, max_steps):
+    """`_precompute_plain`'s table with the per-step work cut to the Euler step and one
+    comparison per row: texel k is crossed when u passes u_k = `u_of_tex_v`(k / (H - 1))
+    (tex_v is increasing in u); the deflections and j of the two steps around a crossing, and
+    the interpolation, are computed only in the steps where some row crosses or ends."""
+    e2 = e2_of_tex_u(jnp.arange(width, dtype=jnp.float64) / (width - 1))
+    rows = jnp.arange(width)
+    ks = jnp.arange(height, dtype=jnp.float64)
+    thr = u_of_tex_v(e2[:, None], ks[None, :] / (height - 1))  # (W, H): u at each texel
+    thr = jnp.concatenate([thr, jnp.full((width, 1), jnp.inf)], axis=1)
+    z = jnp.zeros(width)
+    # carry: step, (u, u', phi) now and one step before, the next texel, active, table
+    state = (0, z, jnp.sqrt(e2), z, z, jnp.sqrt(e2), z, jnp.zeros(width, jnp.int32),
+             jnp.ones(width, bool), jnp.zeros((width, height)))  # fmt: skip
+
+    def events(args):
+        u, ud, phi, pu, pud, pphi, nk, active, table, cross, done = args
+        d, pd = phi - jnp.arctan2(u, ud), pphi - jnp.arctan2(pu, pud)
+        j, pj = tex_v_of(e2, u) * (height - 1), tex_v_of(e2, pu) * (height - 1)
+        table = table.at[rows, height - 1].set(jnp.where(done, pd, table[:, height - 1]))
+        for _ in range(4):  # texels crossed in one step (several only near the apsis)
+            k = nk.astype(jnp.float64)
+            hit = cross & (k < j)
+            lerp = (k - pj) / jnp.where(j > pj, j - pj, 1.0)
+            kk = jnp.minimum(nk, height - 1)
+            val = pd * (1.0 - lerp) + d * lerp
+            table = table.at[rows, kk].set(jnp.where(hit, val, table[rows, kk]))
+            nk = jnp.where(hit, nk + 1, nk)
+        return nk, table
+
+    def body(s):
+        n, u, ud, phi, pu, pud, pphi, nk, active, table = s
+        done = active & ((u >= 1.0) | (ud < 0.0))
+        active = active & ~done
+        cross = active & (u > thr[rows, nk])
+        nk, table = jax.lax.cond(
+            jnp.any(cross | done), events, lambda a: (a[6], a[8]),
+            (u, ud, phi, pu, pud, pphi, nk, active, table, cross, done),
+        )  # fmt: skip
+        ud_n = ud + (1.5 * u * u - u) * dphi
+        u_n = u + ud_n * dphi
+        keep = lambda new, old: jnp.where(active, new, old)  # noqa: E731
+        return (n + 1, keep(u_n, u), keep(ud_n, ud), keep(phi + dphi, phi), keep(u, pu),
+                keep(ud, pud), keep(phi, pphi), nk, active, table)  # fmt: skip
+
+    out = jax.lax.while_loop(lambda s: (s[0] < max_steps) & jnp.any(s[8]), body, state)
+    return out[9], jnp.sum(out[8])
+
+
+CACHE_VERSION = 1  # of the precompute's code: bumped when the table it makes changes
+
+
+def cache_dir() -> str:
+    """Where precomputed tables are kept between runs: $BH_VALIDATION_CACHE, else
+    $XDG_CACHE_HOME/bh-validation, else ~/.cache/bh-validation."""
+    if os.environ.get("BH_VALIDATION_CACHE"):
+        return os.environ["BH_VALIDATION_CACHE"]
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "bh-validation")
+
+
+@functools.cache
+def deflection_table(width=512, height=512, dphi=1e-5) -> np.ndarray:
+    """D(e, u) as a (width, height) float32 texture (rows: tex_u; columns: tex_v), computed
+    once (the paper's 512 x 512 at dphi = 1e-5: ~20 s on 2 cores) and kept in `cache_dir()`
+    (written atomically; a damaged file is recomputed)."""
+    path = os.path.join(cache_dir(), f"bruneton-D-v{CACHE_VERSION}-{width}x{height}-{dphi!r}.npy")
+    try:
+        tab = np.load(path)
+        if tab.shape == (width, height) and tab.dtype == np.float32 and np.all(np.isfinite(tab)):
+            return tab
+    except (OSError, ValueError):
+        pass
+    max_steps = int(60.0 / dphi)  # 60 rad: beyond any row's winding at 512 texels
+    if not jax.config.jax_enable_x64:
+        raise ValueError("bruneton2020's precompute runs in float64: enable jax_enable_x64.")
+    table, unfinished = _precompute(jnp.float64(dphi), width, height, max_steps)
+    if int(unfinished):
+        raise RuntimeError(f"the precompute left {int(unfinished)} rows unfinished.")
+    tab = np.asarray(table, np.float32)
+    buf = io.BytesIO()
+    np.save(buf, tab)
+    try:
+        diskio.write_bytes(path, buf.getvalue())
+    except OSError:
+        pass  # a read-only home: the table is recomputed next time
+    return tab
+
+
+def _bilinear(tex, tu, tv, bits):
+    """A GPU's linear filtering of a (W, H) texture at coordinates (tu, tv) in [0, 1]: texel
+    centres at (i + 1/2)/n, clamp to edge, fractional weights rounded to `bits` bits."""
+    W, H = tex.shape
+    x, y = tu * W - 0.5, tv * H - 0.5
+    i0, j0 = jnp.floor(x), jnp.floor(y)
+    fx, fy = x - i0, y - j0
+    if bits:
+        q = float(2**bits)
+        fx, fy = jnp.round(fx * q) / q, jnp.round(fy * q) / q
+    i0, j0 = i0.astype(jnp.int32), j0.astype(jnp.int32)
+    i1, j1 = jnp.clip(i0 + 1, 0, W - 1), jnp.clip(j0 + 1, 0, H - 1)
+    i0, j0 = jnp.clip(i0, 0, W - 1), jnp.clip(j0, 0, H - 1)
+    a = tex[i0, j0] * (1 - fy) + tex[i0, j1] * fy
+    b = tex[i1, j0] * (1 - fy) + tex[i1, j1] * fy
+    return a * (1 - fx) + b * fx
+
+
+def _unit_range(x, n):
+    """GetTextureCoordFromUnitRange: [0, 1] onto the texel centres' [0.5/n, 1 - 0.5/n]."""
+    return 0.5 / n + x * (1.0 - 1.0 / n)
+
+
+@functools.partial(jax.jit, static_argnames=("bits", "sphere"))
+def trace(tex, u, k_r, k_perp, bits, u_s=0.0, sphere=True):
+    """Algorithm 1's TraceRay for the stars: (captured, delta') per ray from u = R/r and the
+    backward ray's dr/dl and r dphi/dl, in the dtype of the inputs; with a sky sphere at
+    u_s > 0 (the "sphere" extension, `sphere`), delta' less the angle phi(u_s) swept from
+    infinity (sphere=False skips that lookup: the sky at infinity)."""
+    W, H = tex.shape
+    delta = jnp.arctan2(k_perp, k_r)
+    ud = -u * k_r / k_perp  # -u cot(delta)
+    e2 = ud * ud + u * u * (1.0 - u)
+    tu = _unit_range(tex_u_of(e2), W)
+    d = _bilinear(tex, tu, _unit_range(tex_v_of(e2, u), H), bits)
+    d_apsis = _bilinear(tex, tu, jnp.full_like(tu, _unit_range(1.0, H)), bits)
+    inward = ud > 0.0
+    captured = ((e2 < MU) & (u > 2.0 / 3.0)) | (inward & (e2 >= MU)) | (k_perp <= 0) & inward
+    defl = jnp.where(inward, 2.0 * d_apsis - d, d)
+    if not sphere:  # the sky at infinity (the paper): no third lookup
+        return captured, delta + defl
+    u_s = jnp.asarray(u_s, u.dtype)
+    d_s = _bilinear(tex, tu, _unit_range(tex_v_of(e2, jnp.full_like(u, u_s)), H), bits)
+    phi_s = d_s + jnp.arctan2(u_s, jnp.sqrt(jnp.maximum(e2 - u_s * u_s * (1.0 - u_s), 0.0)))
+    return captured, delta + defl - jnp.where(u_s > 0, phi_s, 0.0)
+
+
+class Bruneton:
+    """The renderer (`benchmarks.renderers`): name, version, config, supports, render,
+    deflection, with_config, knobs (the table's size, for `sweep`)."""
+
+    name = "bruneton2020"
+    version = "1.0"
+    knobs = {"width": [64, 128, 256], "dphi": [1e-3, 1e-4]}  # cheap to build: seconds
+
+    def __init__(self, config: BrunetonConfig | None = None):
+        self.config = config or BrunetonConfig()
+
+    def with_config(self, **fields):
+        return Bruneton(dataclasses.replace(self.config, **fields))
+
+    def supports(self, scene):
+        r, R, rs = float(scene.observer.r), float(scene.R), float(scene.r_sphere)
+        if not r > R:
+            return (
+                f"the paper's camera is defined outside the horizon only (its static basis, eq. "
+                f"2); the observer is at r = {r:g} R"
+            )
+        if self.config.sky == "infinity" and math.isfinite(rs):
+            return (
+                f"the paper's table gives escape directions at infinity; the sky sphere is at "
+                f"r = {rs:g} R (the 'sphere' extension, bruneton2020-sphere, takes it)"
+            )
+        if not rs > r:
+            return f"the sky sphere (r = {rs:g} R) must lie outside the observer (r = {r:g} R)"
+        return True
+
+    def _table(self):
+        c = self.config
+        return _device_table(c.width, c.height, c.dphi, c.dtype)
+
+    def deflection(self, alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
+        a, ro, rs = np.broadcast_arrays(
+            *(np.asarray(v, np.float64) for v in (alpha, r_obs, r_sphere))
+        )
+        if np.any(ro <= R):
+            raise ValueError("bruneton2020: observers outside the horizon only")
+        if self.config.sky == "infinity" and np.any(np.isfinite(rs)):
+            raise ValueError("bruneton2020: the sky at infinity only (the paper's table)")
+        if np.any(rs <= ro):
+            raise ValueError("bruneton2020: the sky sphere must lie outside the observer")
+        if len(set(np.unique(rs).tolist())) > 1:
+            raise ValueError("bruneton2020: one sky sphere per call")
+        h = 1.0 - R / ro
+        if observer == "canonic":
+            E_o, u_r = np.sqrt(h), np.zeros_like(ro)
+        elif observer == "rain":
+            E_o, u_r = np.ones_like(ro), -np.sqrt(R / ro)
+        elif observer == "fall":
+            rst = np.broadcast_to(np.asarray(r_start, np.float64), ro.shape)
+            E_o, u_r = np.sqrt(1.0 - R / rst), -np.sqrt(np.maximum(R / ro - R / rst, 0.0))
+        else:
+            raise ValueError(
+                f"bruneton2020: observer must be canonic, rain or fall, got {observer!r}"
+            )
+        # the backward ray K = d - u of a radial observer (E_o, u_r): dr/dl and r dphi/dl
+        k_r = -(E_o * np.cos(a) + u_r)
+        k_perp = np.sin(a)
+        dt = jnp.dtype(self.config.dtype)
+        u_s = float(R / rs.flat[0]) if rs.size else 0.0
+        cap, dphi = trace(self._table(), jnp.asarray(R / ro, dt), jnp.asarray(k_r, dt),
+                          jnp.asarray(k_perp, dt), self.config.weight_bits, u_s,
+                          self.config.sky == "sphere")  # fmt: skip
+        cap = np.asarray(cap)
+        st = np.where(cap, Status.HOLE, Status.SPHERE).astype(np.int32)
+        return st, np.where(cap, 0.0, np.asarray(dphi, np.float64))
+
+    def render(self, scene):
+        dt = jnp.dtype(self.config.dtype)
+        o = scene.observer
+        tet = jnp.asarray(sc.tetrad(o), dt)  # the camera basis: the shader's uniforms
+        x = jnp.asarray(o.position(), dt)
+        u_s = float(scene.R) / float(scene.r_sphere)  # 0 at infinity
+        return _render(self._table(), tet, x, scene.camera, float(scene.R), u_s,
+                       self.config.weight_bits, self.config.sky == "sphere")  # fmt: skip
+
+
+@functools.cache
+def _device_table(width, height, dphi, dtype):
+    return jnp.asarray(deflection_table(width, height, dphi), jnp.dtype(dtype))
+
+
+@functools.partial(jax.jit, static_argnames=("bits", "sphere"))
+def _render(tex, tet, x, camera, R, u_s, bits, sphere):
+    """Per pixel: the backward ray K = d_i e_i - u (Kerr-Schild components, whose spatial
+    part is the Schwarzschild coordinates' dx/dl), its dr/dl and r dphi/dl, TraceRay, and
+    the escape direction cos(delta') r_hat + sin(delta') t in the ray's plane. Vectors as
+    three (H, W) arrays (a trailing axis of 3 defeats XLA CPU's vectorisation)."""
+    dr, du, df = sc.pixel_direction_components(camera, tet.dtype)
+    k = [dr * tet[1, i] + du * tet[2, i] + df * tet[3, i] - tet[0, i] for i in (1, 2, 3)]
+    r = jnp.sqrt(jnp.sum(x * x))
+    rh = x / r
+    k_r = k[0] * rh[0] + k[1] * rh[1] + k[2] * rh[2]
+    perp = [k[i] - k_r * rh[i] for i in range(3)]
+    k_perp = jnp.sqrt(perp[0] * perp[0] + perp[1] * perp[1] + perp[2] * perp[2])
+    inv = 1.0 / jnp.where(k_perp > 0, k_perp, 1.0)
+    cap, dphi = trace(tex, jnp.full_like(k_r, R / r), k_r, k_perp, bits, u_s, sphere)
+    c, s_ = jnp.cos(dphi), jnp.sin(dphi)
+    landing = jnp.stack([c * rh[i] + s_ * perp[i] * inv for i in range(3)], axis=-1)
+    status = jnp.where(cap, Status.HOLE, Status.SPHERE).astype(jnp.int32)
+    return {"status": status, "landing": landing, "dphi": jnp.where(cap, 0.0, dphi)}
+
+
+class BrunetonSphere(Bruneton):
+    """The extension beyond the paper: its table and lookups, and a finite sky sphere."""
+
+    name = "bruneton2020-sphere"
+
+    def __init__(self, config: BrunetonConfig | None = None):
+        super().__init__(config or BrunetonConfig(sky="sphere"))
+
+    def with_config(self, **fields):
+        return BrunetonSphere(dataclasses.replace(self.config, **fields))
+
+
+renderer = Bruneton()
+sphere = BrunetonSphere()
