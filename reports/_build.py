@@ -5,11 +5,9 @@ data/), tables/ (CSV and LaTeX). Plots and tabulates only."""
 
 import argparse
 import csv
-import html
 import io
 import json
 import os
-import re
 import shutil
 import sys
 
@@ -18,8 +16,10 @@ import numpy as np
 import benchmarks
 import diskio
 
+from ._index import write_index as _index
+
 PRECISION_FAMILIES = (("thesis-f16", "thesis", "thesis-f64"), ("sigma-f16", "sigma", "sigma-f64"))
-SCENE_ROWS = ("thesis", "sigma")  # configurations drawn per catalogue frame (Fig. 3)
+SCENE_ROWS = ("thesis", "sigma", "bruneton2020-sphere")  # renderers drawn per frame (Fig. 3)
 # the configurations the report expects in compare/ (`make report` runs exactly these); the
 # CDF figure draws all of them
 REPORT_CONFIGS = (
@@ -99,32 +99,75 @@ def _data(data_dir, stem, obj):
     diskio.write_json(os.path.join(data_dir, f"{stem}.json"), obj)
 
 
+def _maybe(path):
+    """A harness result, or None when the command that writes it has not run."""
+    return _load(path) if os.path.isfile(path) else None
+
+
+HARNESS = ("compare", "sweep", "horizon", "geodesics", "timing")
+
+
 def build(data: str, out: str) -> dict:
-    """Build the report from the harness results in `data` into `out`; returns a manifest
-    {figures: [...], tables: [...], summary: str}."""
+    """Build the report from the harness results present in `data` (any of compare/, sweep/,
+    horizon/, geodesics/, timing/; `make report` runs them all) into `out`: the sections
+    whose results exist, every renderer of a run side by side. Returns a manifest
+    {figures: [...], tables: [...], summary: str, sections: [...], missing: [...]}."""
     from . import _figures as F  # here: matplotlib is only needed to build
 
-    cmp = _load(os.path.join(data, "compare", "compare.json"))
-    sweep = _load(os.path.join(data, "sweep", "sweep.json"))
-    hor = _load(os.path.join(data, "horizon", "horizon.json"))
-    geo = _load(os.path.join(data, "geodesics", "geodesics.json"))
-    timing = _load(os.path.join(data, "timing", "timing.json"))
+    docs = {n: _maybe(os.path.join(data, n, f"{n}.json")) for n in HARNESS}
+    missing = [n for n, d in docs.items() if d is None]
+    if len(missing) == len(HARNESS):
+        raise ValueError(
+            f"missing harness result: none of {', '.join(f'{n}/{n}.json' for n in HARNESS)} "
+            f"under {data!r}: run `make report` (or a harness command, e.g. `python -m "
+            f"benchmarks compare --images --out {data}/compare`) first."
+        )
+    cmp, sweep, hor, geo, timing = (docs[n] for n in HARNESS)
     figs_dir, tab_dir, dat_dir = (os.path.join(out, d) for d in ("figures", "tables", "data"))
     for d in (figs_dir, tab_dir, dat_dir):
         os.makedirs(d, exist_ok=True)
-    for name in ("compare", "sweep", "horizon", "geodesics", "timing"):
-        shutil.copyfile(
-            os.path.join(data, name, f"{name}.json"), os.path.join(dat_dir, f"{name}.json")
-        )
+    for name in HARNESS:
+        if docs[name] is not None:
+            shutil.copyfile(
+                os.path.join(data, name, f"{name}.json"), os.path.join(dat_dir, f"{name}.json")
+            )
     images = os.path.join(data, "compare", "images")
     maps = os.path.join(data, "compare", "maps")
+    has_images = os.path.isdir(os.path.join(images, "reference"))
     res = {}
-    for r in cmp["results"]:
+    for r in (cmp or {}).get("results", []):
         res.setdefault(r["frame"], {})[r["config_name"]] = r
+    typ = res.get("typical", {})
     figures, sections = [], []
 
     # Fig. 1
-    figures += F.geodesics_figure(figs_dir, geo)
+    if geo is not None:
+        figures += _fig1(F, figs_dir, tab_dir, dat_dir, geo, sections)
+    if cmp is not None:
+        figures += _compare_sections(F, figs_dir, tab_dir, dat_dir, res, typ, images, maps,
+                                     has_images, sections)  # fmt: skip
+    if sweep is not None:
+        budget = timing["budget_ms"] if timing else 16.0
+        figures += _fig5(F, figs_dir, tab_dir, dat_dir, sweep, budget, sections)
+    if hor is not None:
+        figures += _fig6(F, figs_dir, tab_dir, dat_dir, hor, sections)
+    if cmp is not None and has_images:
+        figures += _fig78(F, figs_dir, dat_dir, res, typ, images, maps, sections)
+    t_md = _timing_table(tab_dir, timing) if timing is not None else ""
+    summary = _summary(typ, hor, sweep, timing, geo, res)
+    prov = next(d for d in docs.values() if d is not None)["provenance"]
+    _index(out, summary, sections, t_md, prov, missing)
+    return {
+        "figures": figures,
+        "tables": sorted(os.listdir(tab_dir)),
+        "summary": summary,
+        "sections": [t for t, _, _ in sections],
+        "missing": missing,
+    }
+
+
+def _fig1(F, figs_dir, tab_dir, dat_dir, geo, sections):
+    figures = F.geodesics_figure(figs_dir, geo)
     _data(dat_dir, "fig1_geodesics", geo["rays"])
     geo_rows = [
         [ray["psi_deg"], ray["ends"], label, e["max"]]
@@ -144,90 +187,87 @@ def build(data: str, out: str) -> dict:
             ),
         )
     )
-    # Fig. 2
-    typ = res["typical"]
-    pix = typ["thesis"]["pixel_rad"]
-    figures += F.crossing_figure(figs_dir, images, maps, "typical", typ, pix)
-    _data(dat_dir, "fig2_crossing", {c: typ[c]["summary"] for c in ("thesis-linear", "thesis")})
-    sections.append(
-        ("Fig. 2: linear against Newton crossing (thesis Fig. 4.3)", "fig2_crossing", "")
-    )
-    # Fig. 3 and the catalogue table
+    return figures
+
+
+def _note(r):
+    """A catalogue row's note: why a renderer has no statistics for the frame."""
+    if r.get("error"):
+        return f"error: {r['error'][:60]}"
+    if r.get("refused"):
+        return f"not supported: {r['refused'][:60]}"
+    return ""
+
+
+def _compare_sections(F, figs_dir, tab_dir, dat_dir, res, typ, images, maps, has_images,
+                      sections):  # fmt: skip
+    """Fig. 2 (when the thesis's two crossings ran), Fig. 3 (renders: with --images) and the
+    catalogue table of every renderer of the run, Fig. 4 (CDFs of what ran on 'typical')."""
+    figures = []
+    if has_images and all(c in typ and typ[c]["summary"] for c in ("thesis-linear", "thesis")):
+        pix = typ["thesis"]["pixel_rad"]
+        figures += F.crossing_figure(figs_dir, images, maps, "typical", typ, pix)
+        _data(dat_dir, "fig2_crossing", {c: typ[c]["summary"] for c in ("thesis-linear", "thesis")})
+        sections.append(
+            ("Fig. 2: linear against Newton crossing (thesis Fig. 4.3)", "fig2_crossing", "")
+        )
     cat_rows = []
     for frame, by in res.items():
-        stem = by[SCENE_ROWS[0]]["file_stem"]
-        rows = [
-            (c, os.path.join(maps, c, f"{stem}.exr"), by[c]["summary"])
-            for c in SCENE_ROWS
-            if c in by
-        ]
-        figures += F.scene_figure(
-            figs_dir, f"fig3_{stem}", stem, rows, images, by[SCENE_ROWS[0]]["pixel_rad"]
-        )
-        _data(dat_dir, f"fig3_{stem}", {c: by[c]["summary"] for c in SCENE_ROWS if c in by})
+        drawn = [c for c in SCENE_ROWS if c in by] or sorted(by)[:3]
+        stem = by[drawn[0]]["file_stem"]
+        if has_images:
+            rows = [(c, os.path.join(maps, c, f"{stem}.exr"), by[c]["summary"]) for c in drawn]
+            figures += F.scene_figure(
+                figs_dir, f"fig3_{stem}", stem, rows, images, by[drawn[0]]["pixel_rad"]
+            )
+            _data(dat_dir, f"fig3_{stem}", {c: by[c]["summary"] for c in drawn})
         for c in sorted(by):
             s = by[c]["summary"]
             if s is None:
-                cat_rows.append([frame, c, None, None, None, None, None, "refused"])
+                cat_rows.append([frame, c, None, None, None, None, None, _note(by[c])])
                 continue
             a = s["error_rad"]["all"]
-            cat_rows.append(
-                [
-                    frame,
-                    c,
-                    a["median"],
-                    a["p99"],
-                    a["max"],
-                    s["misclassified"],
-                    s["delta_e_2000"]["p99"],
-                    "",
-                ]
-            )
+            de = (s.get("delta_e_2000") or {}).get("p99")
+            cat_rows.append([frame, c, a["median"], a["p99"], a["max"], s["misclassified"], de, ""])
     cat_md = table(
         tab_dir,
         "catalogue",
-        [
-            "frame",
-            "config",
-            "median (rad)",
-            "p99 (rad)",
-            "max (rad)",
-            "misclassified",
-            "CIEDE2000 p99",
-            "note",
-        ],
+        ["frame", "renderer", "median (rad)", "p99 (rad)", "max (rad)", "misclassified",
+         "CIEDE2000 p99", "note"],
         cat_rows,
         "Landing error against the reference per catalogue frame",
-    )
-    sections.append(
-        (
-            "Fig. 3: every catalogue scene (reference, fast path, error, status)",
-            "fig3_typical",
-            cat_md,
-        )
-    )
-    # Fig. 4: CDFs on the typical scene, from the EXR maps and status maps
-    ref_st = F.channel(F.render_file(images, "reference", "typical", "status.exr"), "status")
-    curves = {}
-    for c in REPORT_CONFIGS:
-        if c not in typ or typ[c]["summary"] is None:
-            continue
-        fst = F.channel(F.render_file(images, c, "typical", "status.exr"), "status")
-        err = F.channel(os.path.join(maps, c, "typical.exr"), "error_rad")
-        curves[c] = np.sort(err[(ref_st == 0) & (fst == 0)].astype(np.float64))
-    figures += F.cdf_figure(figs_dir, curves, "per-pixel landing error, scene 'typical'")
-    _data(
-        dat_dir,
-        "fig4_cdf",
-        {c: np.percentile(v, [10, 50, 90, 99, 99.9, 100]).tolist() for c, v in curves.items()},
-    )
-    sections.append(("Fig. 4: error distributions", "fig4_cdf", ""))
-    # Fig. 5
-    figures += F.pareto_figure(figs_dir, sweep, timing["budget_ms"])
+    )  # fmt: skip
+    title = "every catalogue scene, every renderer of the run"
+    if has_images:
+        sections.append((f"Fig. 3: {title} (reference, renderer, error, status)", "fig3_typical",
+                         cat_md))  # fmt: skip
+    else:
+        sections.append((f"Table: {title}", None, cat_md))
+    if has_images and "typical" in res:
+        ref_st = F.channel(F.render_file(images, "reference", "typical", "status.exr"), "status")
+        curves = {}
+        for c in sorted(typ):
+            fp = F.render_file(images, c, "typical", "status.exr")
+            if typ[c]["summary"] is None or not os.path.isfile(fp):
+                continue
+            fst = F.channel(fp, "status")
+            err = F.channel(os.path.join(maps, c, "typical.exr"), "error_rad")
+            curves[c] = np.sort(err[(ref_st == 0) & (fst == 0)].astype(np.float64))
+        if curves:
+            figures += F.cdf_figure(figs_dir, curves, "per-pixel landing error, scene 'typical'")
+            _data(dat_dir, "fig4_cdf", {c: np.percentile(v, [10, 50, 90, 99, 99.9, 100]).tolist()
+                                        for c, v in curves.items()})  # fmt: skip
+            sections.append(("Fig. 4: error distributions", "fig4_cdf", ""))
+    return figures
+
+
+def _fig5(F, figs_dir, tab_dir, dat_dir, sweep, budget_ms, sections):
+    figures = F.pareto_figure(figs_dir, sweep, budget_ms)
     sw_rows = [
         [
             p["label"],
             p["timing"]["frame_ms"],
+            F.frame_ms_1080p(p["timing"])[0],
             p["summary"]["error_rad"]["all"]["p99"],
             p["summary"]["error_rad"]["all"]["max"],
             p["summary"]["misclassified"],
@@ -238,14 +278,18 @@ def build(data: str, out: str) -> dict:
     sw_md = table(
         tab_dir,
         "sweep",
-        ["point", "frame ms", "p99 (rad)", "max (rad)", "misclassified", "front (p99)"],
+        ["point", "frame ms (measured)", "ms per 1920x1080", "p99 (rad)", "max (rad)",
+         "misclassified", "front (p99)"],
         sw_rows,
-        f"Work-precision sweep at {sweep['width']}x{sweep['height']}",
-    )
+        f"Work-precision sweep, errors at {sweep['width']}x{sweep['height']}",
+    )  # fmt: skip
     _data(dat_dir, "fig5_pareto", sw_rows)
     sections.append(("Fig. 5: error against time, the Pareto front", "fig5_pareto", sw_md))
-    # Fig. 6
-    figures += F.horizon_figure(figs_dir, hor)
+    return figures
+
+
+def _fig6(F, figs_dir, tab_dir, dat_dir, hor, sections):
+    figures = F.horizon_figure(figs_dir, hor)
     hz_rows = [
         [
             p["observer"],
@@ -260,154 +304,105 @@ def build(data: str, out: str) -> dict:
     hz_md = table(
         tab_dir,
         "horizon",
-        ["observer", "r/R - 1", "config", "median (rad)", "misclassified", "px per interval (p99)"],
+        ["observer", "r/R - 1", "renderer", "median (rad)", "misclassified",
+         "px per interval (p99)"],
         hz_rows,
         "Error and misclassification near the horizon",
-    )
+    )  # fmt: skip
     _data(dat_dir, "fig6_horizon", {"points": hz_rows, "shadow": hor["shadow_trajectory"]})
     sections.append(("Fig. 6: the horizon sweep and the shadow's jitter", "fig6_horizon", hz_md))
-    # Fig. 7
+    return figures
+
+
+def _fig78(F, figs_dir, dat_dir, res, typ, images, maps, sections):
+    figures = []
     fams = [f for f in PRECISION_FAMILIES if all(c in typ for c in f)]
-    figures += F.precision_figure(figs_dir, images, maps, "typical", fams, typ, pix)
-    _data(dat_dir, "fig7_precision", {c: typ[c]["summary"] for f in fams for c in f})
-    sections.append(("Fig. 7: precision (thesis §7.3)", "fig7_precision", ""))
-    # Fig. 8
+    if fams:
+        pix = typ[fams[0][1]]["pixel_rad"]
+        figures += F.precision_figure(figs_dir, images, maps, "typical", fams, typ, pix)
+        _data(dat_dir, "fig7_precision", {c: typ[c]["summary"] for f in fams for c in f})
+        sections.append(("Fig. 7: precision (thesis §7.3)", "fig7_precision", ""))
     fall = sorted(
         (int(f.split("[")[1].rstrip("]")), by)
         for f, by in res.items()
         if f.startswith("fall-crossing[")
     )
-    stems = [by["sigma"]["file_stem"] for _, by in fall]
-    values = list(benchmarks.catalogue("fall-crossing").values)
-    figures += F.fall_strip(figs_dir, images, stems, ["reference", "sigma", "thesis"], values)
-    _data(dat_dir, "fig8_fall", {"frames": stems, "r": values})
-    sections.append(("Fig. 8: a fall through the horizon", "fig8_fall", ""))
-    # Timing table
+    if fall and all("sigma" in by and "thesis" in by for _, by in fall):
+        stems = [by["sigma"]["file_stem"] for _, by in fall]
+        values = list(benchmarks.catalogue("fall-crossing").values)
+        figures += F.fall_strip(figs_dir, images, stems, ["reference", "sigma", "thesis"], values)
+        _data(dat_dir, "fig8_fall", {"frames": stems, "r": values})
+        sections.append(("Fig. 8: a fall through the horizon", "fig8_fall", ""))
+    return figures
+
+
+def _timing_table(tab_dir, timing):
     t_rows = [
-        [
-            c,
-            t["table_build_ms"],
-            t["shade_ms"],
-            t["frame_ms"],
-            t["fps"],
-            "yes" if t["within_budget"] else "no",
-        ]
+        [c, t["table_build_ms"], t["shade_ms"], t["frame_ms"], t["fps"],
+         "yes" if t["within_budget"] else "no"]
         for c, t in timing["configs"].items()
-    ]
-    t_md = table(
+    ]  # fmt: skip
+    t_rows += [[c, None, None, None, None, f"not supported: {why}"]
+               for c, why in timing.get("refused", {}).items()]  # fmt: skip
+    return table(
         tab_dir,
         "timing",
-        [
-            "config",
-            "table ms",
-            "per-pixel ms",
-            "frame ms",
-            "fps",
-            f"within {timing['budget_ms']:g} ms",
-        ],
+        ["renderer", "table ms", "per-pixel ms", "frame ms", "fps",
+         f"within {timing['budget_ms']:g} ms"],
         t_rows,
         f"Frame time at {timing['width']}x{timing['height']} on {timing['provenance']['device']}",
-    )
-    summary = _summary(typ, hor, sweep, timing, geo)
-    _index(out, summary, sections, t_md, cmp["provenance"])
-    return {"figures": figures, "tables": sorted(os.listdir(tab_dir)), "summary": summary}
+    )  # fmt: skip
 
 
-def _summary(typ, hor, sweep, timing, geo):
-    th, sg = typ["thesis"]["summary"], typ["sigma"]["summary"]
-    hp = {(p["observer"], p["r_over_R_minus_1"], p["config_name"]): p for p in hor["points"]}
-    eps = min(abs(p["r_over_R_minus_1"]) for p in hor["points"] if p["r_over_R_minus_1"])
-    ht, hs = hp.get(("rain", eps, "thesis")), hp.get(("rain", eps, "sigma"))
-    best = min(timing["configs"].items(), key=lambda kv: kv[1]["frame_ms"])
-    rk4 = max(e["max"] for ray in geo["rays"] for k, e in ray["error"].items() if k == "rk4 pi/100")
-    s = (
-        f"On the thesis's typical scene ({th['width']}x{th['height']}), the faithful port "
-        f'"thesis" lands within a median [{th["error_rad"]["all"]["median"]:.1e} rad]'
-        f"(data/compare.json) of the reference with p99 {th['error_rad']['all']['p99']:.1e} "
-        f"rad and {th['misclassified']} misclassified pixels; the observer-frame table "
-        f'"sigma" reaches p99 [{sg["error_rad"]["all"]["p99"]:.1e} rad](data/compare.json) '
-        f"with {sg['misclassified']} misclassified."
-    )
-    if ht and hs and ht["summary"] and hs["summary"]:
-        s += (
-            f" For a rain observer at r = R(1 + {eps:.0e}) the thesis's pipeline has median "
-            f"error [{ht['summary']['error_rad']['all']['median']:.1e} rad]"
-            f"(data/horizon.json) (the horizon artefact, §5.2), sigma "
-            f"{hs['summary']['error_rad']['all']['median']:.1e} rad."
+def _summary(typ, hor, sweep, timing, geo, res):
+    """The report's opening paragraph, from the results present."""
+    parts = []
+    th = (typ.get("thesis") or {}).get("summary")
+    sg = (typ.get("sigma") or {}).get("summary")
+    if th:
+        parts.append(
+            f"On the thesis's typical scene ({th['width']}x{th['height']}), the faithful port "
+            f'"thesis" lands within a median [{th["error_rad"]["all"]["median"]:.1e} rad]'
+            f"(data/compare.json) of the reference with p99 {th['error_rad']['all']['p99']:.1e} "
+            f"rad and {th['misclassified']} misclassified pixels."
         )
-    s += (
-        f" The thesis's RK4 at step pi/100 stays within [{rk4:.1e}](data/geodesics.json) "
-        f"in u along typical geodesics. The work-precision front is "
-        f"[{', '.join(sweep['pareto_p99'])}](data/sweep.json). The fastest frame at "
-        f"{timing['width']}x{timing['height']} is [{best[0]}, {best[1]['frame_ms']:.1f} ms]"
-        f"(data/timing.json) on {timing['provenance']['device']} against the "
-        f"{timing['budget_ms']:g} ms budget."
-    )
-    return s
-
-
-def _index(out, summary, sections, timing_md, prov):
-    md = ["# Pseudo ray tracing against the reference: figures and tables", "", summary, ""]
-    md += [
-        f"Provenance: commit {prov.get('commit')}, jax {prov['versions'].get('jax')}, "
-        f"device {prov['device']}.",
-        "",
-    ]
-    for title, stem, tab in sections:
-        md += [
-            f"## {title}",
-            "",
-            f"![{stem}](figures/{stem}.png)",
-            "",
-            f"[PDF](figures/{stem}.pdf) · data in `data/`",
-            "",
-        ]
-        if tab:
-            md += [tab, ""]
-    md += ["## Timing", "", timing_md, ""]
-    md += [
-        "Tables as CSV and LaTeX: `tables/`. Every figure of every catalogue frame: "
-        "`figures/fig3_*.png`.",
-        "",
-    ]
-    _write(os.path.join(out, "index.md"), "\n".join(md))
-    h = [
-        "<!doctype html><html><head><meta charset='utf-8'><title>Report</title>",
-        "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}img{max-width:100%}"
-        "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;"
-        "padding:2px 6px}</style></head><body>",
-    ]
-
-    def inline(text):
-        t = html.escape(text)
-        return re.sub(r"\[([^\]]+)\]\(([^)]+)\)", r"<a href='\2'>\1</a>", t)
-
-    table_rows = []
-    for line in md:
-        if line.startswith("|"):
-            if set(line) <= set("|-"):
-                continue
-            cells = [c.strip() for c in line.strip("|").split("|")]
-            table_rows.append(
-                "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells) + "</tr>"
+    if sg:
+        parts.append(
+            f'The observer-frame table "sigma" reaches p99 [{sg["error_rad"]["all"]["p99"]:.1e} '
+            f"rad](data/compare.json) with {sg['misclassified']} misclassified."
+        )
+    others = sorted({c for by in res.values() for c in by} - {"thesis", "sigma"})
+    if others:
+        parts.append(f"Also compared on the catalogue: {', '.join(others)} (table below).")
+    if hor is not None:
+        hp = {(p["observer"], p["r_over_R_minus_1"], p["config_name"]): p for p in hor["points"]}
+        eps = min(abs(p["r_over_R_minus_1"]) for p in hor["points"] if p["r_over_R_minus_1"])
+        ht, hs = hp.get(("rain", eps, "thesis")), hp.get(("rain", eps, "sigma"))
+        if ht and hs and ht["summary"] and hs["summary"]:
+            parts.append(
+                f"For a rain observer at r = R(1 + {eps:.0e}) the thesis's pipeline has median "
+                f"error [{ht['summary']['error_rad']['all']['median']:.1e} rad]"
+                f"(data/horizon.json) (the horizon artefact, §5.2), sigma "
+                f"{hs['summary']['error_rad']['all']['median']:.1e} rad."
             )
-            continue
-        if table_rows:
-            h.append("<table>" + "".join(table_rows) + "</table>")
-            table_rows = []
-        if line.startswith("# "):
-            h.append(f"<h1>{html.escape(line[2:])}</h1>")
-        elif line.startswith("## "):
-            h.append(f"<h2>{html.escape(line[3:])}</h2>")
-        elif line.startswith("!["):
-            src = line[line.index("(") + 1 : -1]
-            h.append(f"<img src='{html.escape(src)}'>")
-        elif line:
-            h.append(f"<p>{inline(line)}</p>")
-    if table_rows:
-        h.append("<table>" + "".join(table_rows) + "</table>")
-    h.append("</body></html>")
-    _write(os.path.join(out, "index.html"), "\n".join(h))
+    if geo is not None:
+        rk4 = max(e["max"] for ray in geo["rays"] for k, e in ray["error"].items()
+                  if k == "rk4 pi/100")  # fmt: skip
+        parts.append(
+            f"The thesis's RK4 at step pi/100 stays within [{rk4:.1e}](data/geodesics.json) "
+            "in u along typical geodesics."
+        )
+    if sweep is not None:
+        parts.append(f"The work-precision front is [{', '.join(sweep['pareto_p99'])}]"
+                     "(data/sweep.json).")  # fmt: skip
+    if timing is not None and timing["configs"]:
+        best = min(timing["configs"].items(), key=lambda kv: kv[1]["frame_ms"])
+        parts.append(
+            f"The fastest frame at {timing['width']}x{timing['height']} is [{best[0]}, "
+            f"{best[1]['frame_ms']:.1f} ms](data/timing.json) on "
+            f"{timing['provenance']['device']} against the {timing['budget_ms']:g} ms budget."
+        )
+    return " ".join(parts)
 
 
 def main(argv=None) -> int:

@@ -118,7 +118,7 @@ def scene_figure(out_dir, stem, frame, rows, images, pixel_rad):
             ax[1].text(
                 0.0,
                 0.5,
-                f"{cfg}: refused (undefined at r = R)",
+                f"{cfg}: not supported or failed (see the catalogue table)",
                 fontsize=8,
                 transform=ax[1].transAxes,
             )
@@ -206,12 +206,25 @@ def cdf_figure(out_dir, curves, title):
     return save(fig, out_dir, "fig4_cdf")
 
 
+FULL_HD = 1920 * 1080  # the budget's frame
+
+
+def frame_ms_1080p(timing) -> tuple:
+    """(ms per 1920x1080 frame, scaled): a point's measured frame time, scaled by pixel count
+    when it was measured at another size (scaled = True, drawn hollow). Pixel-count scaling
+    is what a per-pixel method costs once its fixed costs are small; it is marked, never
+    hidden."""
+    w, h = timing.get("size") or (1920, 1080)
+    scaled = w * h != FULL_HD
+    return timing["frame_ms"] * FULL_HD / (w * h), scaled
+
+
 def pareto_figure(out_dir, doc, budget_ms):
-    """Fig. 5: error (p99, max) against frame time, all sweep points, the fronts and the
-    budget."""
+    """Fig. 5: error (p99, max) against the time per 1920x1080 frame, every sweep point (hollow
+    where scaled from a smaller measurement), the fronts and the budget."""
     pts = doc["points"]
     fams = sorted({p["family"] for p in pts})
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.0), sharey=False)
     for ax, stat in zip(axes, ("p99", "max"), strict=True):
         for k, fam in enumerate(fams):
             sel = [
@@ -219,31 +232,37 @@ def pareto_figure(out_dir, doc, budget_ms):
                 for p in pts
                 if p["family"] == fam and p["summary"]["error_rad"]["all"][stat] is not None
             ]
-            ax.loglog(
-                [p["timing"]["frame_ms"] for p in sel],
-                [max(p["summary"]["error_rad"]["all"][stat], 1e-17) for p in sel],
-                "o",
-                ms=4,
-                color=OKABE_ITO[k],
-                label=fam,
-            )
+            for scaled in (False, True):
+                sub = [p for p in sel if frame_ms_1080p(p["timing"])[1] == scaled]
+                if not sub:
+                    continue
+                ax.loglog(
+                    [frame_ms_1080p(p["timing"])[0] for p in sub],
+                    [max(p["summary"]["error_rad"]["all"][stat], 1e-17) for p in sub],
+                    "o",
+                    ms=4,
+                    color=OKABE_ITO[k % len(OKABE_ITO)],
+                    mfc="none" if scaled else OKABE_ITO[k % len(OKABE_ITO)],
+                    label=fam + (" (scaled)" if scaled else ""),
+                )
         front = sorted(
-            (p["timing"]["frame_ms"], p["summary"]["error_rad"]["all"][stat])
+            (frame_ms_1080p(p["timing"])[0], p["summary"]["error_rad"]["all"][stat])
             for p in pts
             if p[f"pareto_{stat}"]
         )
         if front:
             ax.loglog(*zip(*front, strict=True), "-", color="0.3", lw=1, label="Pareto front")
         ax.axvline(budget_ms, color=OKABE_ITO[3], ls="--", lw=1, label=f"{budget_ms:g} ms budget")
-        tw, th = doc.get("timing_width", doc["width"]), doc.get("timing_height", doc["height"])
-        ax.set_xlabel(
-            f"frame time (ms): fast path at {tw}x{th}, reference at "
-            f"{doc['width']}x{doc['height']}; median of warm runs"
-        )
         ax.set_ylabel(f"{stat} landing error (rad)")
         ax.grid(alpha=0.3, which="both")
-    axes[0].legend(fontsize=7)
+    fig.supxlabel(
+        "time per 1920x1080 frame (ms; median of warm runs; hollow: measured smaller and "
+        "scaled by pixel count)",
+        fontsize=8,
+    )
+    axes[0].legend(fontsize=6)
     fig.suptitle(f"work-precision sweep on {doc['scene']}", fontsize=9)
+    fig.tight_layout()
     return save(fig, out_dir, "fig5_pareto")
 
 

@@ -109,13 +109,13 @@ def test_tables_hold_the_numbers_of_their_json(report):
     with open(os.path.join(data, "compare", "compare.json")) as f:
         cmp = json.load(f)
     rows = {
-        (r["frame"], r["config"]): r for r in _csv(os.path.join(out, "tables", "catalogue.csv"))
+        (r["frame"], r["renderer"]): r for r in _csv(os.path.join(out, "tables", "catalogue.csv"))
     }
     assert len(rows) == len(cmp["results"])
     for r in cmp["results"]:
         row = rows[(r["frame"], r["config_name"])]
         if r["summary"] is None:
-            assert row["note"] == "refused"
+            assert row["note"].startswith("not supported: ")
             continue
         a = r["summary"]["error_rad"]["all"]
         assert _num(row["p99 (rad)"]) == a["p99"] and _num(row["max (rad)"]) == a["max"]
@@ -125,12 +125,14 @@ def test_tables_hold_the_numbers_of_their_json(report):
     srows = _csv(os.path.join(out, "tables", "sweep.csv"))
     assert [r["point"] for r in srows] == [p["label"] for p in sweep["points"]]
     for r, p in zip(srows, sweep["points"], strict=True):
-        assert float(r["frame ms"]) == p["timing"]["frame_ms"]
+        assert float(r["frame ms (measured)"]) == p["timing"]["frame_ms"]
+        w, h = p["timing"]["size"]  # the time per 1920x1080 frame, scaled by pixel count
+        assert float(r["ms per 1920x1080"]) == p["timing"]["frame_ms"] * 1920 * 1080 / (w * h)
         assert _num(r["p99 (rad)"]) == p["summary"]["error_rad"]["all"]["p99"]
     with open(os.path.join(data, "timing", "timing.json")) as f:
         timing = json.load(f)
     for r in _csv(os.path.join(out, "tables", "timing.csv")):
-        assert float(r["frame ms"]) == timing["configs"][r["config"]]["frame_ms"]
+        assert float(r["frame ms"]) == timing["configs"][r["renderer"]]["frame_ms"]
     with open(os.path.join(data, "geodesics", "geodesics.json")) as f:
         geo = json.load(f)
     grows = _csv(os.path.join(out, "tables", "geodesics.csv"))
@@ -161,7 +163,7 @@ def test_missing_results_are_a_clear_error(tmp_path, capsys):
     from reports._build import main
 
     assert main(["--data", str(tmp_path), "--out-root", str(tmp_path / "o")]) == 2
-    assert "missing harness result" in capsys.readouterr().err
+    assert "missing harness result" in capsys.readouterr().err  # none of them present
     assert main(["--run", "../x", "--data", str(tmp_path)]) == 2
 
 
@@ -175,3 +177,27 @@ def test_make_report_runs_the_configurations_the_report_draws():
         text = f.read()
     block = text.split("REPORT_CONFIGS :=", 1)[1].split("\nreport:", 1)[0]
     assert tuple(re.findall(r"--config (\S+)", block)) == REPORT_CONFIGS
+
+
+def test_a_report_from_compare_alone_puts_every_renderer_side_by_side(tmp_path):
+    """`python -m reports` builds the sections whose results exist: here a compare run without
+    images of a built-in and a peer (issue 18); the catalogue table holds both, the missing
+    commands are named, and nothing needs sweep/horizon/geodesics/timing."""
+    data = tmp_path / "data"
+    argv = ["compare", "typical", "asymptotic", "--size", SIZE, "--config", "sigma",
+            "--renderer", "weak-field", "--out", str(data / "compare"),
+            "--no-progress"]  # fmt: skip
+    assert _cli.main(argv) == 0
+    import reports
+
+    m = reports.build(str(data), str(tmp_path / "r"))
+    assert set(m["missing"]) == {"sweep", "horizon", "geodesics", "timing"}
+    assert m["sections"] == ["Table: every catalogue scene, every renderer of the run"]
+    with open(tmp_path / "r" / "tables" / "catalogue.csv") as f:
+        rows = list(csv.DictReader(f))
+    got = {(r["frame"], r["renderer"]): r for r in rows}
+    assert set(got) == {(f, c) for f in ("typical", "asymptotic") for c in ("sigma", "weak-field")}
+    assert got[("typical", "weak-field")]["note"].startswith("not supported: weak field")
+    assert float(got[("asymptotic", "weak-field")]["median (rad)"]) > 0
+    index = (tmp_path / "r" / "index.md").read_text()
+    assert "Not in this run" in index and "weak-field" in index
