@@ -45,7 +45,7 @@ def compare(reference, candidate, *, band: int = 2, scene=None, maps: bool = Fal
 class _Partial:
     def __init__(self, res):
         def get(k):
-            return res.get(k) if isinstance(res, dict) else getattr(res, k, None)
+            return renderers.result_field(res, k)
 
         for k in ("status", "landing"):
             if get(k) is None:

@@ -31,11 +31,11 @@ from . import _rayset, renderers
 SET_DIR = os.path.join(os.path.dirname(__file__), "conformance")  # package data
 SET_NAME = "rays-v1"
 SEED, FRACTION = 18, 0.2  # the set's generator: ~2,000 rays over 234 groups
-# Tolerances (rad) of the tiers, loosest first: "shader", the accuracy of the published table
-# shaders (Bruneton 2020 reports ~1e-3 rad at the shadow's edge); "table", what a float32
-# table read with care reaches (the sigma table's median is 1e-6, its tail 1e-5 near the
-# edge); "reference", a float64 solution (the elliptic reference's bound is <= 6e-10 where
-# dphi < 4 pi, plus its per-ray bound elsewhere).
+# Tolerances (rad) of the tiers, loosest first: "shader", the accuracy of the published
+# table shaders (issue 18's figure; bruneton2020 measured here: <= 2.9e-4 rad at 2-20 R);
+# "table", what a float32 table read with care reaches (the sigma table's median is 1e-6,
+# its tail 1e-5 near the edge); "reference", a float64 solution (the elliptic reference's
+# bound is <= 6e-10 where dphi < 4 pi, plus its per-ray bound elsewhere).
 TIERS = {"shader": 1e-3, "table": 1e-5, "reference": 1e-10}
 COLUMNS = (
     "id", "regime", "observer", "r_start", "r_obs", "r_sphere", "alpha",

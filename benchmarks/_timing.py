@@ -139,8 +139,8 @@ def time_renderer(renderer, s, repeats: int = 15) -> dict:
 
 def _blocked(res):
     """A render's status and landing, finished (a JAX renderer's work is asynchronous)."""
-    get = res.get if isinstance(res, dict) else lambda k: getattr(res, k, None)
-    return jax.block_until_ready([get("status"), get("landing")])
+    get = renderers.result_field
+    return jax.block_until_ready([get(res, "status"), get(res, "landing")])
 
 
 def run(args) -> int:

@@ -278,7 +278,8 @@ def _parse_value(item, value, current):
         ) from None
 
 
-def _field(res, key):
+def result_field(res, key):
+    """A result's field, as an attribute or a mapping key (None when absent)."""
     if isinstance(res, dict):
         return res.get(key)
     return getattr(res, key, None)
@@ -298,7 +299,7 @@ def check_result(scene, res):
     H, W = scene.camera.height, scene.camera.width
     got = {}
     for key, shape in (("status", (H, W)), ("landing", (H, W, 3))):
-        v = _field(res, key)
+        v = result_field(res, key)
         if v is None:
             raise RendererError(f"the result has no {key!r} (it must have status and landing).")
         try:
@@ -332,7 +333,7 @@ def check_result(scene, res):
             f"pixel(s) are not, e.g. {land[i].tolist()} (norm {n[i]:.6g}) at pixel {i}."
         )
     land = np.where(on[..., None], land, 0.0)
-    colour = _field(res, "colour")
+    colour = result_field(res, "colour")
     if colour is None:
         colour = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(land)))
         colour = np.where(on[..., None], colour, 0.0)
@@ -343,7 +344,7 @@ def check_result(scene, res):
         if not np.all(np.isfinite(colour)):
             bad = int(np.sum(~np.isfinite(colour)))
             raise RendererError(f"'colour' has {bad} non-finite values.")
-    dphi = _field(res, "dphi")
+    dphi = result_field(res, "dphi")
     if dphi is not None:
         dphi = np.asarray(dphi, np.float64)
         if dphi.shape != (H, W):

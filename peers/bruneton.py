@@ -218,8 +218,8 @@ def cache_dir() -> str:
 @functools.cache
 def deflection_table(width=512, height=512, dphi=1e-5) -> np.ndarray:
     """D(e, u) as a (width, height) float32 texture (rows: tex_u; columns: tex_v), computed
-    once (the paper's 512 x 512 at dphi = 1e-5: ~20 s on 2 cores) and kept in `cache_dir()`
-    (written atomically; a damaged file is recomputed)."""
+    once (the paper's 512 x 512 at dphi = 1e-5: 33 s measured on 2 busy cores) and kept in
+    `cache_dir()` (written atomically; a damaged file is recomputed)."""
     path = os.path.join(cache_dir(), f"bruneton-D-v{CACHE_VERSION}-{width}x{height}-{dphi!r}.npy")
     try:
         tab = np.load(path)
@@ -280,7 +280,7 @@ def trace(tex, u, k_r, k_perp, bits, u_s=0.0, sphere=True):
     d = _bilinear(tex, tu, _unit_range(tex_v_of(e2, u), H), bits)
     d_apsis = _bilinear(tex, tu, jnp.full_like(tu, _unit_range(1.0, H)), bits)
     inward = ud > 0.0
-    captured = ((e2 < MU) & (u > 2.0 / 3.0)) | (inward & (e2 >= MU)) | (k_perp <= 0) & inward
+    captured = ((e2 < MU) & (u > 2.0 / 3.0)) | (inward & (e2 >= MU))  # k_perp = 0: e2 = inf
     defl = jnp.where(inward, 2.0 * d_apsis - d, d)
     if not sphere:  # the sky at infinity (the paper): no third lookup
         return captured, delta + defl

@@ -29,7 +29,7 @@ def _table_cache(tmp_path_factory):
         os.environ["BH_VALIDATION_CACHE"] = old
 
 
-# Small tables for the tests (the paper's 512 x 512 at dphi = 1e-5 takes ~20 s to build):
+# Small tables for the tests (the paper's 512 x 512 at dphi = 1e-5 took 33 s to build here):
 SMALL = B.BrunetonConfig(width=128, height=128, dphi=1e-4)
 
 
@@ -126,7 +126,7 @@ def test_the_sphere_extension_keeps_the_papers_accuracy_and_its_answers_at_infin
 
 @pytest.mark.slow
 def test_bruneton_with_the_papers_table():
-    """The paper's table (~20 s to build, then cached): within its claimed 1e-3 rad at
+    """The paper's table (33 s to build here, then cached): within the 'shader' tier, 1e-3 rad, at
     r = 2-20 R; and its known limit: the mapping puts e -> 0 (b -> inf) and e -> inf beside
     each other at tex_u = 1/2, so rays with b beyond the last e^2 < mu row (b ~ 370 R at 512
     rows) are interpolated with a captured row and lose up to half their deflection, ~1/b:
