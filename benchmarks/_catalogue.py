@@ -112,15 +112,26 @@ def load(name_or_path: str, *, width: int | None = None, height: int | None = No
             variants.append(d)
         values = tuple(values)
     base = os.path.dirname(os.path.abspath(path))
-    frames, hashes = [], []
+    frames, hashes, problems = [], [], []
     for i, d in enumerate(variants):
         frame_name = name if field is None else f"{name}[{i}]"
         try:
             s = sc.from_dict(d, base_dir=base, name=frame_name)
-        except ValueError as e:
-            raise ValueError(f"scene {frame_name!r} ({path}): {e}") from None
+        except sc.SceneError as e:
+            # Every frame is checked; each problem once, with the frames it was found in.
+            for p in e.problems:
+                problems.append((frame_name, p))
+            continue
         frames.append(s)
         hashes.append(scene_hash(d, s.sky.texture))
+    if problems:
+        by_msg: dict = {}
+        for frame_name, p in problems:
+            by_msg.setdefault(p, []).append(frame_name)
+        raise sc.SceneError(
+            [f"{p} ({', '.join(f)})" if field is not None else p for p, f in by_msg.items()],
+            source=f"scene {name!r} ({path})",
+        )
     data = tuple(copy.deepcopy(d) for d in variants)
     return Entry(name, _description(path), tuple(frames), field, values, tuple(hashes), data)
 

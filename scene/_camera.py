@@ -14,6 +14,8 @@ import math
 import equinox as eqx
 import jax.numpy as jnp
 
+from ._errors import SceneError
+
 
 class Camera(eqx.Module):
     """Image size is static (it sizes arrays); angles are traced. Angles in degrees.
@@ -29,20 +31,23 @@ class Camera(eqx.Module):
     roll_deg: jnp.ndarray = eqx.field(converter=jnp.asarray, default=0.0)
 
     def __check_init__(self):
+        problems = []
         for name in ("width", "height"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ValueError(f"camera.{name} must be an integer >= 1, got {v!r}.")
+                problems.append(f"camera.{name} must be an integer >= 1, got {v!r}.")
         fov = float(self.fov_deg)
         if not (math.isfinite(fov) and 0.0 < fov < 180.0):
-            raise ValueError(
+            problems.append(
                 f"camera.fov_deg must lie in (0, 180) degrees (a pinhole camera "
                 f"cannot see a half-space), got fov_deg={fov!r}."
             )
         for name in ("yaw_deg", "pitch_deg", "roll_deg"):
             v = float(getattr(self, name))
             if not math.isfinite(v):
-                raise ValueError(f"camera.{name} must be finite, got {v!r}.")
+                problems.append(f"camera.{name} must be finite, got {v!r}.")
+        if problems:
+            raise SceneError(problems)
 
 
 def rotation(camera: Camera):

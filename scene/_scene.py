@@ -12,6 +12,7 @@ import numpy as np
 
 from . import _observer as obs
 from ._camera import Camera
+from ._errors import SceneError
 from ._sky import Sky, load_texture, procedural_texture
 from ._spacetime import Schwarzschild
 
@@ -106,103 +107,174 @@ def _procedural(width):
     return _texture_cache[width]
 
 
-def from_dict(data: dict, *, base_dir: str = ".", name: str | None = None) -> Scene:
-    """Build a Scene from the parsed TOML structure (see README, "Scene files")."""
-    if not isinstance(data, dict):
-        raise ValueError(f"scene must be a table, got {type(data).__name__}.")
-    unknown = set(data) - _TOP
-    if unknown:
-        raise ValueError(f"unknown scene field(s) {sorted(unknown)}; allowed: {sorted(_TOP)}.")
-    for sec, keys in _SECTIONS.items():
-        s = data.get(sec, {})
-        if not isinstance(s, dict):
-            raise ValueError(f"[{sec}] must be a table, got {s!r}.")
-        bad = set(s) - keys
-        if bad:
-            raise ValueError(
-                f"unknown field(s) {sorted(f'{sec}.{k}' for k in bad)}; allowed in "
-                f"[{sec}]: {sorted(keys)}."
-            )
-    st = data.get("spacetime", {})
-    R = _num("spacetime", "R", st.get("R", 1.0))
-    if not R > 0:
-        raise ValueError(f"spacetime.R must be > 0, got {R}.")
+_BAD = object()  # a value that failed its check; what depends on it is not checked
 
-    sk = data.get("sky", {})
-    r_sphere = _num("sky", "r_sphere", sk.get("r_sphere", 50.0), allow_inf=True)
+
+class _Problems:
+    """Collects the messages of failed checks so that a scene reports all of them at once."""
+
+    def __init__(self):
+        self.items = []
+
+    def add(self, msg):
+        if msg not in self.items:
+            self.items.append(msg)
+
+    def check(self, fn, *args, **kw):
+        try:
+            return fn(*args, **kw)
+        except SceneError as e:
+            for p in e.problems:
+                self.add(p)
+        except ValueError as e:
+            self.add(str(e))
+        return _BAD
+
+
+def _table(problems, data, sec):
+    s = data.get(sec, {})
+    if not isinstance(s, dict):
+        problems.add(f"[{sec}] must be a table, got {s!r}.")
+        return {}
+    bad = set(s) - _SECTIONS[sec]
+    if bad:
+        problems.add(
+            f"unknown field(s) {sorted(f'{sec}.{k}' for k in bad)}; allowed in "
+            f"[{sec}]: {sorted(_SECTIONS[sec])}."
+        )
+    return s
+
+
+def _sky_texture(problems, sk, base_dir):
     tex = sk.get("texture", "procedural")
     if not isinstance(tex, str):
-        raise ValueError(f"sky.texture must be 'procedural' or a file path, got {tex!r}.")
+        problems.add(f"sky.texture must be 'procedural' or a file path, got {tex!r}.")
+        return _BAD
     if tex == "procedural":
-        tw = _num("sky", "texture_width", sk.get("texture_width", 2048), integer=True)
+        tw = problems.check(_num, "sky", "texture_width", sk.get("texture_width", 2048), integer=True)
+        if tw is _BAD:
+            return _BAD
         if tw < 4 or tw % 2:
-            raise ValueError(f"sky.texture_width must be an even integer >= 4, got {tw}.")
-        texture = _procedural(tw)
-    else:
-        if "texture_width" in sk:
-            raise ValueError("sky.texture_width applies only to texture = 'procedural'.")
-        path = tex if os.path.isabs(tex) else os.path.join(base_dir, tex)
-        texture = load_texture(path)
+            problems.add(f"sky.texture_width must be an even integer >= 4, got {tw}.")
+            return _BAD
+        return _procedural(tw)
+    if "texture_width" in sk:
+        problems.add("sky.texture_width applies only to texture = 'procedural'.")
+    path = tex if os.path.isabs(tex) else os.path.join(base_dir, tex)
+    return problems.check(load_texture, path)
 
-    ob = data.get("observer", {})
+
+def _observer(problems, ob, R):
+    """The observer of [observer], or _BAD; every field is checked even when one fails."""
     kind = ob.get("kind", "canonic")
-    if kind not in _OBSERVER_FIELDS:
-        raise ValueError(f"observer.kind must be one of {sorted(_OBSERVER_FIELDS)}, got {kind!r}.")
+    if not isinstance(kind, str) or kind not in _OBSERVER_FIELDS:
+        problems.add(f"observer.kind must be one of {sorted(_OBSERVER_FIELDS)}, got {kind!r}.")
+        return _BAD
+    n0 = len(problems.items)
     extra = set(ob) - _OBSERVER_FIELDS[kind] - {"kind"}
     if extra:
-        raise ValueError(
+        problems.add(
             f"field(s) {sorted(f'observer.{k}' for k in extra)} do not apply to "
             f"observer.kind = {kind!r}; it takes {sorted(_OBSERVER_FIELDS[kind])}."
         )
-    if "r" not in ob and kind != "orbit":
-        raise ValueError(f"observer.r is required for observer.kind = {kind!r}.")
-
-    def get(key, default=None, **kw):
-        if key not in ob:
-            if default is None:
-                raise ValueError(f"observer.{key} is required for observer.kind = {kind!r}.")
-            return default
-        return _num("observer", key, ob[key], **kw)
-
-    th = math.radians(get("theta_deg", 0.0)) if kind != "orbit" else 0.0
-    ph = math.radians(get("phi_deg", 0.0)) if kind != "orbit" else 0.0
-    if kind == "canonic":
-        observer = obs.canonic(get("r"), th, ph, R=R)
-    elif kind == "rain":
-        observer = obs.rain(get("r"), th, ph, R=R)
-    elif kind == "fall":
-        observer = obs.fall(get("r"), get("r_start"), th, ph, R=R)
-    elif kind == "orbit":
+    defaults = {"theta_deg": 0.0, "phi_deg": 0.0, "psi_deg": 0.0, "zeta_deg": 0.0}
+    v = {}
+    for key in sorted(_OBSERVER_FIELDS[kind] - {"outgoing", "u"}):
+        if key in ob:
+            v[key] = problems.check(_num, "observer", key, ob[key])
+        elif key in defaults:
+            v[key] = defaults[key]
+        else:
+            problems.add(f"observer.{key} is required for observer.kind = {kind!r}.")
+            v[key] = _BAD
+    if kind == "orbit":
         outgoing = ob.get("outgoing", False)
         if not isinstance(outgoing, bool):
-            raise ValueError(f"observer.outgoing must be true or false, got {outgoing!r}.")
-        observer = obs.orbit(
-            get("r"),
-            math.radians(get("psi_deg", 0.0)),
-            math.radians(get("zeta_deg", 0.0)),
-            get("r_turn"),
-            get("L"),
+            problems.add(f"observer.outgoing must be true or false, got {outgoing!r}.")
+    if kind == "generic":
+        u = ob.get("u")
+        if not (isinstance(u, list) and len(u) == 4):
+            problems.add(f"observer.u must be a list of 4 numbers (v, r, th, ph), got {u!r}.")
+        else:
+            u = [problems.check(_num, "observer", "u", x) for x in u]
+    if len(problems.items) > n0 or R is _BAD:
+        return _BAD
+    th, ph = math.radians(v.get("theta_deg", 0.0)), math.radians(v.get("phi_deg", 0.0))
+    if kind == "canonic":
+        return problems.check(obs.canonic, v["r"], th, ph, R=R)
+    if kind == "rain":
+        return problems.check(obs.rain, v["r"], th, ph, R=R)
+    if kind == "fall":
+        return problems.check(obs.fall, v["r"], v["r_start"], th, ph, R=R)
+    if kind == "orbit":
+        return problems.check(
+            obs.orbit,
+            v["r"],
+            math.radians(v["psi_deg"]),
+            math.radians(v["zeta_deg"]),
+            v["r_turn"],
+            v["L"],
             outgoing=outgoing,
             R=R,
         )
-    else:
-        u = ob.get("u")
-        if not (isinstance(u, list) and len(u) == 4):
-            raise ValueError(f"observer.u must be a list of 4 numbers (v, r, th, ph), got {u!r}.")
-        observer = obs.generic(get("r"), th, ph, [_num("observer", "u", x) for x in u], R=R)
+    return problems.check(obs.generic, v["r"], th, ph, u, R=R)
 
-    cam = data.get("camera", {})
-    camera = Camera(
-        width=_num("camera", "width", cam.get("width", 640), integer=True),
-        height=_num("camera", "height", cam.get("height", 360), integer=True),
-        fov_deg=_num("camera", "fov_deg", cam.get("fov_deg", 90.0)),
-        yaw_deg=_num("camera", "yaw_deg", cam.get("yaw_deg", 0.0)),
-        pitch_deg=_num("camera", "pitch_deg", cam.get("pitch_deg", 0.0)),
-        roll_deg=_num("camera", "roll_deg", cam.get("roll_deg", 0.0)),
-    )
+
+def _camera(problems, cam):
+    defaults = {
+        "width": 640,
+        "height": 360,
+        "fov_deg": 90.0,
+        "yaw_deg": 0.0,
+        "pitch_deg": 0.0,
+        "roll_deg": 0.0,
+    }
+    v = {
+        k: problems.check(_num, "camera", k, cam.get(k, d), integer=k in ("width", "height"))
+        for k, d in defaults.items()
+    }
+    # A field that is not a number is reported above; its default stands in for it so that
+    # Camera's own rules still judge the others.
+    cam_ = problems.check(Camera, **{k: defaults[k] if x is _BAD else x for k, x in v.items()})
+    return _BAD if any(x is _BAD for x in v.values()) else cam_
+
+
+def from_dict(data: dict, *, base_dir: str = ".", name: str | None = None) -> Scene:
+    """Build a Scene from the parsed TOML structure (see README, "Scene files").
+
+    Every field is checked before anything is built, and every problem found is reported at
+    once in one SceneError (a ValueError); a field that depends on a bad one (the observer on a
+    bad R, say) is not judged."""
+    if not isinstance(data, dict):
+        raise SceneError([f"scene must be a table, got {type(data).__name__}."])
+    problems = _Problems()
+    unknown = set(data) - _TOP
+    if unknown:
+        problems.add(f"unknown scene field(s) {sorted(unknown)}; allowed: {sorted(_TOP)}.")
+    st, sk, ob, cam = (_table(problems, data, s) for s in _SECTIONS)
+    R = problems.check(_num, "spacetime", "R", st.get("R", 1.0))
+    if R is not _BAD and not R > 0:
+        problems.add(f"spacetime.R must be > 0, got {R}.")
+        R = _BAD
+    r_sphere = problems.check(_num, "sky", "r_sphere", sk.get("r_sphere", 50.0), allow_inf=True)
+    if r_sphere is not _BAD and R is not _BAD and not r_sphere > R:
+        problems.add(
+            f"sky.r_sphere must be > R = {R} (a static sphere cannot exist at or inside the "
+            f"horizon), got r_sphere={r_sphere}."
+        )
+    texture = _sky_texture(problems, sk, base_dir)
+    observer = _observer(problems, ob, R)
+    if observer is not _BAD and r_sphere is not _BAD and float(observer.r) == r_sphere:
+        problems.add(
+            f"observer.r = sky.r_sphere = {r_sphere}: the observer must not sit on the sky "
+            "sphere (which side it sees is undefined)."
+        )
+    camera = _camera(problems, cam)
     nm = data.get("name", name or "scene")
     if not isinstance(nm, str):
-        raise ValueError(f"name must be a string, got {nm!r}.")
+        problems.add(f"name must be a string, got {nm!r}.")
+    if problems.items:
+        raise SceneError(problems.items, source=f"scene {name!r}" if name else None)
     return Scene(Schwarzschild(R), observer, Sky(r_sphere, np.asarray(texture)), camera, name=nm)
 
 
@@ -214,7 +286,7 @@ def load(path: str) -> Scene:
         with open(path, "rb") as f:
             data = tomllib.load(f)
     except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"scene file {path!r} is not valid TOML: {e}") from None
+        raise SceneError([f"scene file {path!r} is not valid TOML: {e}"]) from None
     stem = os.path.splitext(os.path.basename(path))[0]
     return from_dict(data, base_dir=os.path.dirname(os.path.abspath(path)), name=stem)
 

@@ -145,6 +145,45 @@ def test_scene_structure_errors(tmp_path):
         sc.load(str(tmp_path / "bad.toml"))
 
 
+def test_every_problem_of_a_scene_file_is_reported_at_once(tmp_path):
+    # Seven independent mistakes in one file: one error lists all seven (issue 18, part 9),
+    # so a user fixes the file in one edit, not seven runs.
+    (tmp_path / "bad.toml").write_text(
+        'colour = 1\n[sky]\nr_sphere = 0.5\ntexture_width = 7\n'
+        '[observer]\nkind = "fall"\nr = "four"\n'
+        "[camera]\nwidth = 0\nfov_deg = 200\nyaw = 3\n"
+    )
+    with pytest.raises(sc.SceneError) as e:
+        sc.load(str(tmp_path / "bad.toml"))
+    want = [
+        "unknown scene field(s) ['colour']",
+        "camera.yaw",
+        "sky.r_sphere must be > R",
+        "sky.texture_width must be an even integer",
+        "observer.r must be a number",
+        "observer.r_start is required",
+        "camera.width must be an integer >= 1",
+        "camera.fov_deg must lie in (0, 180)",
+    ]
+    assert len(e.value.problems) == len(want), e.value.problems
+    for w in want:
+        assert w in str(e.value), (w, str(e.value))
+    assert isinstance(e.value, ValueError)  # callers that catch ValueError keep working
+
+
+def test_a_sequence_reports_each_problem_once_with_its_frames(tmp_path):
+    (tmp_path / "seq.toml").write_text(
+        '[observer]\nkind = "canonic"\n[camera]\nwidth = 2.5\n'
+        '[sequence]\nfield = "observer.r"\nvalues = [3.0, -2.0]\n'
+    )
+    with pytest.raises(sc.SceneError) as e:
+        cat.load(str(tmp_path / "seq.toml"))
+    msg = str(e.value)
+    assert "camera.width must be an integer, got 2.5. (seq[0], seq[1])" in msg, msg
+    assert "observer.r must be finite and > 0, got r=-2.0. (seq[1])" in msg, msg
+    assert len(e.value.problems) == 2, e.value.problems
+
+
 # ------------------------------------------------------------------------------ textures
 def _tex_scene(tmp_path, name):
     d = _data()
