@@ -9,7 +9,7 @@ export PYTHONHASHSEED := 0
 SCENE ?=
 OUT ?= reports/out/demo
 
-.PHONY: install demo test test-all bench bench-gpu regress report stress lint format clean
+.PHONY: install demo test check-wheel test-all bench bench-gpu regress report stress lint format clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -22,10 +22,17 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/python -m reference render $(SCENE) --out $(OUT)
 
-# The tests, then the regression gate against benchmarks/baselines/ (CI runs both).
+# The tests, the regression gate against benchmarks/baselines/, and the wheel installed into
+# a fresh environment run from outside the checkout (CI runs all three).
 test: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow and not gpu" -q
 	$(BIN)/python -m benchmarks regress --no-progress
+	PY=$(PY) .ci/check-wheel
+
+# The wheel as a user's CI installs it (not editable, fresh venv, dependencies from the index),
+# gating a renderer from a folder outside the checkout (README, "A gate in your CI").
+check-wheel: $(STAMP)
+	PY=$(PY) .ci/check-wheel
 
 # Property-based fuzzing of both renderers at 10,000 examples per property (CI runs 12),
 # the full numerical stress grid (CI runs a subset) and the certification of the reference's

@@ -11,6 +11,7 @@ input, 130 interrupted."""
 
 import argparse
 import importlib
+import os
 import sys
 
 from ._args import SWEEP_FACTORS, cpu_devices, parse_size, positive_int
@@ -213,3 +214,8 @@ def main(argv=None) -> int:
             file=sys.stderr,
         )
         return 130
+    except BrokenPipeError:
+        # the reader went away (`bh-validate scenes | head`): not an error of the suite;
+        # stdout is pointed at devnull so that Python's exit flush does not fail again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0

@@ -291,7 +291,7 @@ def run(args) -> int:
         progress=args.progress,
     )
     if args.update:
-        print(f"baselines written to {baselines} ({len(report['frames'])} frames)")
+        print(f"baselines written to {baselines} ({len(report['frames'])} frame(s))")
         return 0
     for n in report["notes"]:
         print(f"note: {n}")
