@@ -3,7 +3,7 @@
 arguments are parsed and XLA's CPU device count is set, since JAX reads that when it starts.
 
 Commands: scenes, render, compare, sweep, horizon, geodesics, timing, regress, export, score,
-conformance.
+conformance, cone.
 Every command writes JSON (with provenance) and CSV under --out; every finished unit of work
 is stored atomically under <out>/results/ and reused by a rerun (resume; --fresh
 recomputes). Ctrl-C keeps what is finished. Exit codes: 0 done, 1 regression found, 2 bad
@@ -28,6 +28,7 @@ COMMANDS = {  # command -> the module of benchmarks that runs it
     "export": "_files",
     "score": "_files",
     "conformance": "_conformance",
+    "cone": "_cone",
 }
 RUNNERS = {"export": "run_export", "score": "run_score"}  # commands whose function is not run
 
@@ -133,6 +134,18 @@ def parser():
         help="angles to the direction of centre (deg); 34.5 winds near the edge",
     )
     p.add_argument("--max-phi-pi", type=float, default=6.0, help="phi range in units of pi")
+    p.add_argument("--no-progress", dest="progress", action="store_false")
+
+    p = sub.add_parser("cone", help="the thesis's §7.3 artifact: the error cone around the motion")
+    p.add_argument("--out", default="reports/out/cone", help="output folder")
+    p.add_argument(
+        "--config", action="append", help="psi-table configuration (repeatable; default: "
+        "thesis, thesis-f16, thesis-gpu, thesis-gpu-f16)",
+    )  # fmt: skip
+    p.add_argument("--size", type=int, default=201, help="pixels across the resolved cone (odd)")
+    p.add_argument(
+        "--wide", type=parse_size, default=(320, 180), help="WxH of the frames for Fig. 7"
+    )
     p.add_argument("--no-progress", dest="progress", action="store_false")
 
     p = sub.add_parser("timing", help="ms and fps per frame against the 16 ms budget")

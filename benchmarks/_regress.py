@@ -171,6 +171,41 @@ def check_frame(scene, name, base, new) -> list:
     return fails
 
 
+def _mergeable(path, renderer, size):
+    """The baseline at path when a subset's update can join it (same size and settings, a
+    readable baseline), else None (the update then writes the subset alone)."""
+    if not os.path.isfile(path):
+        return None
+    try:
+        old = load_baseline(path)
+    except ValueError:
+        return None
+    if [int(x) for x in old["size"]] != list(size) or config_changes(old["config"], renderer)[0]:
+        return None
+    return old
+
+
+def config_changes(base_config, renderer) -> tuple:
+    """(diff, added): the settings that differ between a baseline's recorded configuration and
+    the renderer's now, {field: (baseline, now)}, and those the baseline does not record that
+    are at the default of the renderer's dataclass configuration, {field: value}: a setting
+    added to the suite after the baseline was written (FastConfig's study fields of issue 19)
+    leaves the baseline valid, since at its default the renderer computes what it did."""
+    now = renderers.config_of(renderer) or {}
+    b = base_config or {}
+    c = getattr(renderer, "config", None)
+    defaults = (
+        {f.name: f.default for f in dataclasses.fields(c)} if dataclasses.is_dataclass(c) else {}
+    )
+    diff, added = {}, {}
+    for k in sorted(set(b) | set(now)):
+        if k not in b and k in defaults and now.get(k) == defaults[k]:
+            added[k] = now[k]
+        elif b.get(k) != now.get(k):
+            diff[k] = (b.get(k), now.get(k))
+    return diff, added
+
+
 def regress(
     cfgs: dict,
     *,
@@ -220,18 +255,18 @@ def regress(
         if [int(x) for x in base["size"]] != list(size):
             failures.append(f"config {name!r}: baseline size {base['size']} != run size {size}")
             continue
-        now = renderers.config_of(cfg)
-        if base["config"] != now:
-            b_cfg, n_cfg = base["config"] or {}, now or {}
-            diff = {
-                k: (b_cfg.get(k), n_cfg.get(k))
-                for k in sorted(set(b_cfg) | set(n_cfg))
-                if b_cfg.get(k) != n_cfg.get(k)
-            }
+        diff, added = config_changes(base["config"], cfg)
+        if diff:
             failures.append(
                 f"config {name!r}: differs from its baseline's configuration "
                 f"(field: baseline, now) {diff}"
             )
+        note = (
+            f"renderer {name!r}: settings newer than its baseline, at their defaults (the "
+            f"baseline still applies): {', '.join(f'{k}={v!r}' for k, v in added.items())}"
+        )
+        if added and note not in notes:
+            notes.append(note)
         if s.name not in base["frames"]:
             failures.append(f"scene {s.name!r}, config {name!r}: no baseline (run --update)")
             continue
@@ -252,19 +287,29 @@ def regress(
     if update:
         prov = report["provenance"]
         for name, cfg in cfgs.items():
-            diskio.write_json(
-                _baseline_path(baselines, name),
-                {
-                    "format_version": hz.FORMAT_VERSION,
-                    "provenance": prov,
-                    "config_name": name,
-                    "renderer": renderers.identity(cfg),
-                    "config": renderers.config_of(cfg),
-                    "size": list(size),
-                    "tolerances": TOLERANCES,
-                    "frames": new[name],
-                },
-            )
+            path = _baseline_path(baselines, name)
+            doc = {
+                "format_version": hz.FORMAT_VERSION,
+                "provenance": prov,
+                "config_name": name,
+                "renderer": renderers.identity(cfg),
+                "config": renderers.config_of(cfg),
+                "size": list(size),
+                "tolerances": TOLERANCES,
+                "frames": new[name],
+            }
+            old = _mergeable(path, cfg, size) if scenes else None
+            if old is not None:
+                # a subset updated: its frames replace or join the baseline's, every other
+                # frame stays as it was; the provenance of each update is kept beside the
+                # original's
+                frames_ = dict(old["frames"])
+                frames_.update(new[name])
+                doc = dict(old, frames=frames_)
+                doc["updates"] = list(old.get("updates", [])) + [
+                    {"provenance": prov, "frames": sorted(new[name])}
+                ]
+            diskio.write_json(path, doc)
     diskio.write_json(os.path.join(out, "regress.json"), report)
     return failures, report
 

@@ -2,7 +2,8 @@
 plus a per-pixel pipeline. Imports and runs without diffrax. G = c = 1; lengths in units of R.
 
 Configurations (`configurations()`): "thesis" and its study variants read the thesis's psi
-table of the canonic observer through the aberration (`_psi_table`, `_psi`); "sigma*" read the
+table of the canonic observer through the aberration (`_psi_table`, `_psi`; "thesis-gpu*" in the
+thesis's own polar arithmetic with the table read as a GPU texture, `_psi_polar`); "sigma*" read the
 observer-frame table (`_sigma_table`, `_sigma`), regular through r = R and exact at the shadow
 edge; "exact" solves each pixel analytically (`_exact`). `render` returns the reference's
 `RenderResult`; `frame` is the real-time shader (RGBA8) of the table configurations, through
@@ -14,17 +15,22 @@ from scene import Status as Status
 from ._config import FastConfig as FastConfig
 from ._config import configurations as configurations
 from ._psi import aberrate as aberrate
+from ._psi import frame_angles as frame_angles
 from ._psi import lookup as lookup
 from ._psi import relative_velocity as relative_velocity
+from ._psi import texture_read as texture_read
+from ._psi import thesis_frame as thesis_frame
 from ._psi import thesis_tilt as thesis_tilt
 from ._psi_table import Table as Table
 from ._psi_table import build_table as build_table
 from ._psi_table import initial_data as initial_data
 from ._psi_table import orbit_path as orbit_path
+from ._render import canonic_directions as canonic_directions
 from ._render import deflection as deflection
 from ._render import frame as frame
 from ._render import has_frame as has_frame
 from ._render import make_table as make_table
+from ._render import motion_axis as motion_axis
 from ._render import reads_table as reads_table
 from ._render import render as render
 from ._render import supports as supports

@@ -12,6 +12,11 @@ TABLES = ("psi", "sigma", "exact")
 INTERPS = ("linear", "cubic")
 GRADINGS = (1, 2, 4)
 TILTS = ("thesis", "exact")
+ARITHMETICS = ("vector", "polar")
+STORAGES = ("pipeline", "r32f", "r16f")
+FILTERINGS = ("exact", "8bit")
+ADDRESSINGS = ("samples", "texel-centres")
+FRAMES = ("boost", "thesis")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -29,7 +34,22 @@ class FastConfig:
     step and root do not apply) or "exact" (no table: the elliptic solution per pixel).
     interp: how a sigma table is read (linear or Catmull-Rom cubic); grading: p of its node
     map (1 = uniform in sigma). tilt: for observers with angular motion on a psi table, the
-    thesis's tilt gamma = zeta cos(phi) (5.3.7), or the exact sin(gamma) = sin(zeta) cos(phi)."""
+    thesis's tilt gamma = zeta cos(phi) (5.3.7), or the exact sin(gamma) = sin(zeta) cos(phi).
+
+    The program as it ran (issue 19; docs/physics.md §15), for psi tables only; the defaults
+    are the port's best case, bit for bit what "thesis" always was:
+    arithmetic: "vector" (the port: the aberration as a boost of the direction vector) or
+    "polar" (the thesis's own per-pixel chain, Fig. 5.3.5: its polar <-> Cartesian steps with
+    arcsin(z) at the axis of motion, the aberration (5.2.1) on latitudes, its matrices, all in
+    dtype: where §7.3's artifact comes from). storage: how the table's dphi is held,
+    "pipeline" (cast to dtype), "r32f" or "r16f" (a 32- or 16-bit float texture). filtering:
+    the read between two samples, "exact" or "8bit" (hardware linear filtering: the weight
+    truncated to 8 fractional bits). addressing: "samples" (sample i read at psi_i = i pi/(N-1))
+    or "texel-centres" (the table as an N-texel texture read at psi/pi, whose texel i has its
+    centre at (i + 1/2)/N: a shift of up to half a texel at the ends). frame: the moving
+    observer's standard frame, "boost" (the boosted canonic frame, which the reference uses)
+    or "thesis" (forward = the observer's own radial unit vector, the angle alpha of (5.3.6));
+    the two differ only for motion with both radial and tangential parts."""
 
     table_size: int = 2000
     step: float = math.pi / 100
@@ -42,6 +62,11 @@ class FastConfig:
     interp: str = "linear"
     grading: int = 4
     tilt: str = "thesis"
+    arithmetic: str = "vector"
+    storage: str = "pipeline"
+    filtering: str = "exact"
+    addressing: str = "samples"
+    frame: str = "boost"
 
     def __post_init__(self):
         if (
@@ -72,11 +97,31 @@ class FastConfig:
             raise ValueError(f"grading must be one of {GRADINGS}, got {self.grading!r}.")
         if self.tilt not in TILTS:
             raise ValueError(f"tilt must be 'thesis' or 'exact', got {self.tilt!r}.")
+        for field, allowed in (
+            ("arithmetic", ARITHMETICS),
+            ("storage", STORAGES),
+            ("filtering", FILTERINGS),
+            ("addressing", ADDRESSINGS),
+            ("frame", FRAMES),
+        ):
+            value = getattr(self, field)
+            if value not in allowed:
+                raise ValueError(f"{field} must be one of {allowed}, got {value!r}.")
+            if self.table != "psi" and value != allowed[0]:
+                raise ValueError(
+                    f"{field}={value!r} models the thesis's program reading its psi table; "
+                    f"table={self.table!r} takes {field}={allowed[0]!r}."
+                )
         if self.table == "psi" and self.interp != "linear":
             raise ValueError(
                 f"interp={self.interp!r} applies to sigma tables; the thesis's psi table is "
                 "read linearly with the nearest sample's status."
             )
+
+    @property
+    def pipeline(self) -> str:
+        """The name of the `Pipeline` that runs this configuration (`_render.PIPELINES`)."""
+        return "psi-polar" if self.arithmetic == "polar" else self.table
 
     @property
     def n_steps(self) -> int:
@@ -91,6 +136,25 @@ _CONFIGS = {
     "thesis-f16": FastConfig(dtype="float16"),
     "thesis-f64": FastConfig(dtype="float64"),
     "thesis-tilt-exact": FastConfig(tilt="exact"),
+    "thesis-frame": FastConfig(frame="thesis"),
+    # the program as it ran (issue 19): its polar arithmetic, the table as a texture read by
+    # the sampler at psi/pi with 8-bit weights, its alpha frame; float32 (a GeForce) and
+    # float16 arithmetic with an R16F table (the Intel HD 520 of Fig. 7.2.1)
+    "thesis-gpu": FastConfig(
+        arithmetic="polar",
+        storage="r32f",
+        filtering="8bit",
+        addressing="texel-centres",
+        frame="thesis",
+    ),
+    "thesis-gpu-f16": FastConfig(
+        arithmetic="polar",
+        storage="r16f",
+        filtering="8bit",
+        addressing="texel-centres",
+        frame="thesis",
+        dtype="float16",
+    ),
     "sigma": FastConfig(table="sigma", table_size=2048),
     "sigma-cubic": FastConfig(table="sigma", table_size=2048, interp="cubic"),
     "sigma-uniform": FastConfig(table="sigma", table_size=2048, grading=1),

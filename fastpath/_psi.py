@@ -82,10 +82,18 @@ def aberrate_components(d, beta):
     return [-c * inv for c in n_can]
 
 
-def lookup(table: Table, psi):
+def lookup(table: Table, psi, cfg: FastConfig | None = None):
     """Status and dphi at angles psi from the table: dphi interpolated linearly between the
     two neighbouring samples where both reach the sphere; otherwise the nearest sample's
-    status (the thesis's ring "vibration" comes from this switch, §4)."""
+    status (the thesis's ring "vibration" comes from this switch, §4). With cfg, the read
+    follows its storage, filtering and addressing (`texture_read`); the defaults are this
+    ideal read, bit for bit."""
+    if cfg is not None and (cfg.storage, cfg.filtering, cfg.addressing) != (
+        "pipeline",
+        "exact",
+        "samples",
+    ):
+        return texture_read(table, psi, cfg)
     N = table.psi.shape[0]
     dpsi = math.pi / (N - 1)
     x = jnp.clip(psi / dpsi, 0.0, N - 1.0)
@@ -93,6 +101,45 @@ def lookup(table: Table, psi):
     t = (x - i).astype(psi.dtype)
     s0, s1 = table.status[i], table.status[i + 1]
     d0, d1 = table.dphi[i].astype(psi.dtype), table.dphi[i + 1].astype(psi.dtype)
+    both = (s0 == Status.SPHERE) & (s1 == Status.SPHERE)
+    near0 = t < 0.5
+    status = jnp.where(both, Status.SPHERE, jnp.where(near0, s0, s1)).astype(jnp.int32)
+    dphi = jnp.where(both, d0 + t * (d1 - d0), jnp.where(near0, d0, d1))
+    return status, jnp.where(status == Status.SPHERE, dphi, 0.0)
+
+
+_STORAGE = {"r32f": jnp.float32, "r16f": jnp.float16}  # FastConfig.storage -> texel type
+
+
+def texture_read(table: Table, psi, cfg: FastConfig):
+    """The table read as a GPU reads a 1-D texture of N texels (thesis §5.1: "interpolating a
+    one dimensional function (using a texture)"; docs/physics.md §15):
+
+    - addressing "texel-centres": the shader's texture(table, psi/pi) puts the coordinate
+      x = N psi/pi - 1/2 in texels (texel i's centre at (i + 1/2)/N), clamped to the edge
+      texels; "samples": x = psi (N-1)/pi, sample i at its own angle;
+    - filtering "8bit": the weight t = x - floor(x) truncated to 8 fractional bits, as
+      fixed-function samplers do (the sky's sampler in `_texture` likewise);
+    - storage "r16f"/"r32f": dphi held as a 16- or 32-bit float texel; the blend is done in the
+      pipeline's dtype.
+
+    How the program stored the fates is not in the thesis: the port's rule is kept (both
+    neighbours SPHERE: blend; else the nearer texel's status), on the texture's texel pair."""
+    N = table.psi.shape[0]
+    dt = psi.dtype
+    if cfg.addressing == "texel-centres":
+        x = psi * (N / math.pi) - 0.5
+    else:
+        x = psi * ((N - 1) / math.pi)
+    x = jnp.clip(x, 0.0, N - 1.0)
+    i = jnp.clip(jnp.floor(x).astype(jnp.int32), 0, N - 2)
+    t = x - i.astype(x.dtype)
+    if cfg.filtering == "8bit":
+        t = jnp.floor(t * 256.0) / 256.0
+    t = t.astype(dt)
+    texel = table.dphi if cfg.storage == "pipeline" else table.dphi.astype(_STORAGE[cfg.storage])
+    s0, s1 = table.status[i], table.status[i + 1]
+    d0, d1 = texel[i].astype(dt), texel[i + 1].astype(dt)
     both = (s0 == Status.SPHERE) & (s1 == Status.SPHERE)
     near0 = t < 0.5
     status = jnp.where(both, Status.SPHERE, jnp.where(near0, s0, s1)).astype(jnp.int32)
@@ -119,6 +166,37 @@ def exact_tilt(beta, obs):
 TILT_RULES = {"thesis": thesis_tilt, "exact": exact_tilt}  # FastConfig.tilt -> rule
 
 
+def frame_angles(beta):
+    """(alpha_hat, alpha): the angle between the direction of centre and the direction of
+    motion in the canonic observer's rest space (5.3.4-5.3.5), and the thesis's angle between
+    the moving observer's own radial unit vector C_moving and D_moving (5.3.6). With
+    w = beta.C_can and s the tangential speed (docs/physics.md §15):
+    cos alpha_hat = w/|beta|, cos alpha = cos alpha_hat / sqrt(1 + gamma^2 s^2)."""
+    b2 = jnp.sum(beta * beta)
+    bm = jnp.sqrt(b2)
+    safe = jnp.where(bm > 0, bm, 1.0)
+    s2 = beta[0] * beta[0] + beta[1] * beta[1]
+    ca_hat = jnp.clip(beta[2] / safe, -1.0, 1.0)
+    ca = ca_hat / jnp.sqrt(1.0 + s2 / (1.0 - b2))
+    return jnp.arccos(ca_hat), jnp.arccos(ca)
+
+
+def thesis_frame(beta):
+    """The rotation taking a direction's components in the thesis's standard frame of the
+    moving observer (forward = C_moving, its own radial unit vector, at the angle alpha of
+    (5.3.6) from the direction of motion) to its components in the boosted canonic frame
+    (forward at alpha_hat), both as (right, up, forward): a turn by alpha_hat - alpha about
+    the normal of the plane of motion. The identity for radial and circular motion (and for
+    beta = 0), where alpha = alpha_hat."""
+    a_hat, a = frame_angles(beta)
+    n = jnp.stack([-beta[1], beta[0], jnp.zeros_like(beta[0])])  # forward x beta
+    nn = jnp.sqrt(jnp.sum(n * n))
+    n = jnp.where(nn > 0, n / jnp.where(nn > 0, nn, 1.0), jnp.array([1.0, 0.0, 0.0]))
+    th = jnp.where(nn > 0, a_hat - a, 0.0)
+    K = jnp.array([[0.0, -n[2], n[1]], [n[2], 0.0, -n[0]], [-n[1], n[0], 0.0]])
+    return jnp.eye(3) + jnp.sin(th) * K + (1.0 - jnp.cos(th)) * (K @ K)
+
+
 def _canonic_directions(obs, camera, cfg: FastConfig):
     """Per pixel, the canonic observer's viewing direction (right, up, forward = C_can) of the
     photon the moving observer sees: the thesis's aberration (5.2.1) and tilt (5.3.7); three
@@ -126,7 +204,25 @@ def _canonic_directions(obs, camera, cfg: FastConfig):
     beta = TILT_RULES[cfg.tilt](relative_velocity(obs.r, obs.u, obs.R), obs)
     dt = jnp.dtype(cfg.dtype)
     dirs = sc.pixel_direction_components(camera, pixel_dtype(dt))
+    if cfg.frame == "thesis":
+        F = thesis_frame(beta)
+        dirs = [sum(F[j, k] * dirs[k] for k in range(3)) for j in range(3)]
     return aberrate_components([c.astype(dt) for c in dirs], beta.astype(dt))
+
+
+@ft.partial(jax.jit, static_argnames=("cfg",))
+def canonic_directions(obs, camera, cfg: FastConfig):
+    """Per pixel the canonic observer's viewing direction (right, up, forward) as the pipeline
+    uses it: the angle psi = arccos(d_z) that reads the table, in dtype (arccos near +-1 has
+    the same sqrt(eps/2) loss as the polar form's arcsin, around the direction of centre and
+    its opposite), about the ray's transverse direction; (height, width, 3), float64."""
+    d = _canonic_directions(obs, camera, cfg)
+    psi = jnp.arccos(jnp.clip(d[2], -1.0, 1.0)).astype(jnp.float64)
+    tx, ty = d[0].astype(jnp.float64), d[1].astype(jnp.float64)
+    tn = jnp.sqrt(tx * tx + ty * ty)
+    safe = jnp.where(tn > 0, tn, 1.0)
+    tx, ty = jnp.where(tn > 0, tx / safe, 1.0), jnp.where(tn > 0, ty / safe, 0.0)
+    return jnp.stack([jnp.sin(psi) * tx, jnp.sin(psi) * ty, jnp.cos(psi)], -1)
 
 
 @ft.partial(jax.jit, static_argnames=("cfg",))
@@ -148,7 +244,7 @@ def _rays(table, obs, camera, cfg: FastConfig):
     basis = jnp.stack([ph_hat, th_hat]).astype(dt)
     r_hat = (obs.position() / obs.r).astype(dt)
     psi = jnp.arccos(jnp.clip(d[2], -1.0, 1.0))
-    status, dphi = lookup(table, psi)
+    status, dphi = lookup(table, psi, cfg)
     # Plane of the ray: its transverse direction in global coordinates (right = phi-hat,
     # up = theta-hat of the canonic basis).
     t = [d[0] * basis[0, j] + d[1] * basis[1, j] for j in range(3)]
@@ -247,9 +343,11 @@ def coordinate(scene: sc.Scene, cfg: FastConfig, table: Table):
 def deflection(observer, d, r_sphere, cfg: FastConfig, table: Table):
     """(status, dphi) of unit rest-space directions d (n, 3): aberration and lookup."""
     dt = jnp.dtype(cfg.dtype)
-    beta = relative_velocity(observer.r, observer.u, observer.R).astype(dt)
-    d = aberrate(d.astype(dt), beta)
-    return lookup(table, jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0)))
+    beta = relative_velocity(observer.r, observer.u, observer.R)
+    if cfg.frame == "thesis":
+        d = d @ thesis_frame(beta).T.astype(d.dtype)
+    d = aberrate(d.astype(dt), beta.astype(dt))
+    return lookup(table, jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0)), cfg)
 
 
 def make_table(r_obs, r_sphere, R, cfg: FastConfig) -> Table:

@@ -11,18 +11,20 @@ import numpy as np
 import scene as sc
 from scene import RenderResult
 
-from . import _exact, _psi, _sigma
+from . import _exact, _psi, _psi_polar, _sigma
 from ._config import FastConfig, resolve
 from ._pipeline import Pipeline
 from ._texture import PackedTexture, pack_texture
 
-PIPELINES = {p.name: p for p in (_psi.PIPELINE, _sigma.PIPELINE, _exact.PIPELINE)}
+PIPELINES = {
+    p.name: p for p in (_psi.PIPELINE, _psi_polar.PIPELINE, _sigma.PIPELINE, _exact.PIPELINE)
+}
 _SUPPORTED = ("canonic", "fall", "rain")  # the radial observers of the per-ray API
 
 
 def pipeline(config) -> Pipeline:
     """The `Pipeline` of a configuration (name or FastConfig)."""
-    return PIPELINES[resolve(config).table]
+    return PIPELINES[resolve(config).pipeline]
 
 
 def reads_table(config) -> bool:
@@ -39,14 +41,14 @@ def make_table(r_obs, r_sphere, R, config="thesis"):
     """The table a configuration reads for (r_obs, r_sphere): a psi `Table`, a `SigmaTable`,
     or None for a configuration without one ("exact")."""
     cfg = resolve(config)
-    build = PIPELINES[cfg.table].make_table
+    build = PIPELINES[cfg.pipeline].make_table
     return None if build is None else build(r_obs, r_sphere, R, cfg)
 
 
 def _prepared(observer, r_sphere, R, cfg: FastConfig, table):
     """The pipeline's refusals (before the table, then with it), raised as ValueError, and the
     table: the one passed in, or a new one for the observer's radius."""
-    pipe = PIPELINES[cfg.table]
+    pipe = PIPELINES[cfg.pipeline]
     reason = pipe.refusal(observer, cfg)
     if reason:
         raise ValueError(reason)
@@ -93,11 +95,12 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
 
 def _frame_pipeline(config):
     cfg = resolve(config)
-    pipe = PIPELINES[cfg.table]
+    pipe = PIPELINES[cfg.pipeline]
     if pipe.frame is None:
         raise ValueError(
             f"frame() is the real-time shader of table configurations (sigma or psi); config "
-            f"{config!r} has table={cfg.table!r}: use fastpath.render for it."
+            f"{config!r} (table={cfg.table!r}, arithmetic={cfg.arithmetic!r}) has none: use "
+            "fastpath.render for it."
         )
     return cfg, pipe
 
@@ -131,7 +134,7 @@ def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
     table interval. Its pixel-to-pixel differences say how many table samples cover a pixel
     (the thesis's blockiness where few samples cover many pixels, §5.2)."""
     cfg = resolve(config)
-    if PIPELINES[cfg.table].coordinate is None:
+    if PIPELINES[cfg.pipeline].coordinate is None:
         raise ValueError(f"config table={cfg.table!r} reads no table; it has no table coordinate.")
     pipe, table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     return pipe.coordinate(scene, cfg, table)
@@ -154,7 +157,7 @@ def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r
     keys = np.stack([ro.ravel(), rs.ravel(), rst.ravel()], axis=-1)
     uniq, inv = np.unique(keys, axis=0, return_inverse=True)
     inv = inv.reshape(a.shape)
-    pipe = PIPELINES[cfg.table]
+    pipe = PIPELINES[cfg.pipeline]
     for j, (r0, r1, r2) in enumerate(uniq):
         o = sc.radial_observer(observer, r0, r2 if observer == "fall" else None, R=R)
         reason = pipe.refusal(o, cfg)
@@ -168,3 +171,33 @@ def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r
         st_, dp = pipe.deflection(o, d, r1, cfg, table)
         status[m], dphi[m] = np.asarray(st_), np.asarray(dp, float)
     return status, dphi
+
+
+_CANONIC = {"psi": _psi.canonic_directions, "psi-polar": _psi_polar.canonic_directions}
+
+
+def canonic_directions(scene: sc.Scene, config="thesis"):
+    """Per pixel (height, width, 3) the canonic observer's viewing direction (right, up,
+    forward) of the photon, as a psi-table configuration computes it before its table read
+    (aberration, tilt, frame; in its arithmetic and dtype): where the polar arithmetic's
+    arcsin steps leave §7.3's error (benchmarks `cone`). Only psi-table pipelines have one."""
+    cfg = resolve(config)
+    if cfg.pipeline not in _CANONIC:
+        raise ValueError(
+            f"canonic_directions is defined for psi-table configurations (the thesis's); "
+            f"{config!r} has table={cfg.table!r}."
+        )
+    reason = PIPELINES[cfg.pipeline].refusal(scene.observer, cfg)
+    if reason:
+        raise ValueError(reason)
+    return _CANONIC[cfg.pipeline](scene.observer, scene.camera, cfg)
+
+
+def motion_axis(scene: sc.Scene, config="thesis"):
+    """The direction of motion relative to the canonic observer, as a psi-table configuration
+    uses it (after its tilt rule), in the observer's standard frame (right, up, forward; its
+    FastConfig.frame): the axis of §7.3's cone. Zero for a static observer."""
+    cfg = resolve(config)
+    if cfg.pipeline not in _CANONIC:
+        raise ValueError(f"motion_axis is defined for psi-table configurations; got {config!r}.")
+    return np.asarray(_psi_polar.motion_axis(scene.observer, cfg))

@@ -30,8 +30,8 @@ from ._observer import unit_vectors as unit_vectors
 from ._result import RenderResult as RenderResult
 from ._result import angle_between as angle_between
 from ._scene import DEFAULT_TOML as DEFAULT_TOML
-from ._scene import SceneError as SceneError
 from ._scene import Scene as Scene
+from ._scene import SceneError as SceneError
 from ._scene import default as default
 from ._scene import from_dict as from_dict
 from ._scene import load as load

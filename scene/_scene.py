@@ -151,7 +151,9 @@ def _sky_texture(problems, sk, base_dir):
         problems.add(f"sky.texture must be 'procedural' or a file path, got {tex!r}.")
         return _BAD
     if tex == "procedural":
-        tw = problems.check(_num, "sky", "texture_width", sk.get("texture_width", 2048), integer=True)
+        tw = problems.check(
+            _num, "sky", "texture_width", sk.get("texture_width", 2048), integer=True
+        )
         if tw is _BAD:
             return _BAD
         if tw < 4 or tw % 2:

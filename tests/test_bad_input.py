@@ -149,7 +149,7 @@ def test_every_problem_of_a_scene_file_is_reported_at_once(tmp_path):
     # Seven independent mistakes in one file: one error lists all seven (issue 18, part 9),
     # so a user fixes the file in one edit, not seven runs.
     (tmp_path / "bad.toml").write_text(
-        'colour = 1\n[sky]\nr_sphere = 0.5\ntexture_width = 7\n'
+        "colour = 1\n[sky]\nr_sphere = 0.5\ntexture_width = 7\n"
         '[observer]\nkind = "fall"\nr = "four"\n'
         "[camera]\nwidth = 0\nfov_deg = 200\nyaw = 3\n"
     )

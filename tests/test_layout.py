@@ -123,7 +123,10 @@ def test_dispatch_tables_cover_their_configuration_fields():
     FastConfig field accepts (a value without a function would fail only when used)."""
     from fastpath import _config, _psi, _psi_table, _render, _sigma_table
 
-    assert set(_render.PIPELINES) == set(_config.TABLES)
+    # one pipeline per table kind, and the thesis's polar arithmetic on its psi table
+    arith = {_config.FastConfig(arithmetic=a).pipeline for a in _config.ARITHMETICS}
+    assert set(_render.PIPELINES) == set(_config.TABLES) | arith
+    assert set(_psi._STORAGE) | {"pipeline"} == set(_config.STORAGES)
     assert set(_psi_table.STEPS) == set(_config.SCHEMES)
     assert set(_psi_table.CROSSINGS) == set(_config.ROOTS)
     assert set(_sigma_table.INTERPOLANTS) == set(_config.INTERPS)
