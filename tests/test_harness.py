@@ -541,3 +541,21 @@ def test_check_frame_rules():
     rounded["rounding_rad"]["median"] = 0.4e-9  # 2 r = 0.8e-9 < the 1e-9 of growth
     (msg,) = rg.check_frame("s", "c", base, rounded)
     assert "2 x rounding" in msg
+
+
+def test_settings_added_after_a_baseline_leave_it_valid_at_their_defaults():
+    """A FastConfig field added to the suite later (issue 19's study fields) is absent from
+    older baselines: at its default it is a note, not a change; set otherwise it is a change."""
+    import dataclasses
+
+    from benchmarks import _regress, renderers
+
+    thesis = renderers.builtins()["thesis"]
+    old = {k: v for k, v in renderers.config_of(thesis).items() if k != "arithmetic"}
+    diff, added = _regress.config_changes(old, thesis)
+    assert diff == {} and added == {"arithmetic": "vector"}
+    polar = renderers.FastRenderer("thesis", dataclasses.replace(thesis.config, arithmetic="polar"))
+    diff, added = _regress.config_changes(old, polar)
+    assert diff == {"arithmetic": (None, "polar")} and added == {}
+    diff, _ = _regress.config_changes({**old, "step": 0.1}, thesis)
+    assert set(diff) == {"step"}

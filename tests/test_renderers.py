@@ -193,14 +193,22 @@ def test_the_cli_and_the_python_api_score_alike(capsys, tmp_path):
 def test_a_renderers_own_gate_fails_when_it_is_perturbed(capsys, tmp_path, user_module):
     base = str(tmp_path / "baselines")
     common = ["far-1e4", "asymptotic", "--size", SIZE, "--baselines", base]
-    rc, _, _ = _run(
-        capsys, "regress", *common, "--renderer", f"{user_module}:good", "--update",
-        "--out", str(tmp_path / "u"),
-    )  # fmt: skip
-    assert rc == 0
-    with open(os.path.join(base, "mine.json")) as f:
-        doc = json.load(f)
+    # written one scene at a time: an update of a subset joins the baseline, the frames it
+    # does not name stay as they were
+    for scene_ in ("far-1e4", "asymptotic"):
+        rc, _, _ = _run(
+            capsys, "regress", scene_, "--size", SIZE, "--baselines", base, "--renderer",
+            f"{user_module}:good", "--update", "--out", str(tmp_path / "u"),
+        )  # fmt: skip
+        assert rc == 0
+        with open(os.path.join(base, "mine.json")) as f:
+            doc = json.load(f)
+        if scene_ == "far-1e4":
+            first = doc["frames"]["far-1e4"]
     assert doc["renderer"] == {"name": "mine", "version": "0.3", "config": None}
+    assert sorted(doc["frames"]) == ["asymptotic", "far-1e4"]
+    assert doc["frames"]["far-1e4"] == first
+    assert [u["frames"] for u in doc["updates"]] == [["asymptotic"]]
     rc, _, err = _run(
         capsys, "regress", *common, "--renderer", f"{user_module}:good", "--out",
         str(tmp_path / "g"),
