@@ -80,6 +80,8 @@ report: $(STAMP)
 	$(BIN)/python -m benchmarks geodesics --out $(REPORT_DATA)/geodesics
 	$(BIN)/python -m benchmarks timing --size 640x360 --repeats 3 $(REPORT_CONFIGS) \
 		--config exact --renderer bruneton2020-sphere --out $(REPORT_DATA)/timing
+	$(BIN)/python -m benchmarks cone --out $(REPORT_DATA)/cone
+	$(BIN)/python -m benchmarks drift --out $(REPORT_DATA)/drift
 	$(BIN)/python -m reports --data $(REPORT_DATA) --run $(RUN)
 
 lint: $(STAMP)

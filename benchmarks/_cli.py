@@ -3,7 +3,7 @@
 arguments are parsed and XLA's CPU device count is set, since JAX reads that when it starts.
 
 Commands: scenes, render, compare, sweep, horizon, geodesics, timing, regress, export, score,
-conformance, cone.
+conformance, cone, drift.
 Every command writes JSON (with provenance) and CSV under --out; every finished unit of work
 is stored atomically under <out>/results/ and reused by a rerun (resume; --fresh
 recomputes). Ctrl-C keeps what is finished. Exit codes: 0 done, 1 regression found, 2 bad
@@ -29,6 +29,7 @@ COMMANDS = {  # command -> the module of benchmarks that runs it
     "score": "_files",
     "conformance": "_conformance",
     "cone": "_cone",
+    "drift": "_drift",
 }
 RUNNERS = {"export": "run_export", "score": "run_score"}  # commands whose function is not run
 
@@ -146,6 +147,15 @@ def parser():
     p.add_argument(
         "--wide", type=parse_size, default=(320, 180), help="WxH of the frames for Fig. 7"
     )
+    p.add_argument("--no-progress", dest="progress", action="store_false")
+
+    p = sub.add_parser("drift", help="the §6 trajectories against the exact worldlines")
+    p.add_argument("--out", default="reports/out/drift", help="output folder")
+    p.add_argument(
+        "--dtau", type=float, action="append", help="proper time per frame, R (repeatable)"
+    )
+    p.add_argument("--size", type=parse_size, default=(96, 54), help="WxH of the frames")
+    p.add_argument("--config", help="fast-path configuration for the frames (default sigma)")
     p.add_argument("--no-progress", dest="progress", action="store_false")
 
     p = sub.add_parser("timing", help="ms and fps per frame against the 16 ms budget")

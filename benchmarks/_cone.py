@@ -25,7 +25,9 @@ Per (scene, configuration), two measurements:
    the background (median at 12-20 sqrt(eps/2)), and the cone's radius: the largest chi whose
    bin's 90th percentile exceeds three times the background.
 2. **The frame as seen** (Fig. 7): the scene at --wide size, fov 60 deg, aimed the same way,
-   against the reference per pixel (`compare`'s statistics): maps for the report."""
+   against the reference per pixel (`compare`'s statistics) and against the float64 twin
+   (the arithmetic alone, where the cone stands out of the table's own errors): maps for the
+   report."""
 
 import dataclasses
 import math
@@ -156,12 +158,19 @@ def wide(name, cfg, size, out, ref_cache):
     fast = fastpath.render(s, cfg)
     summary, maps = _metrics.compare(ref, fast)
     err = np.nan_to_num(np.asarray(maps["error_rad"], float), nan=0.0)
+    # the arithmetic alone: against the same configuration in float64
+    tw = fastpath.render(s, twin(cfg))
+    both = (np.asarray(tw.status) == sc.Status.SPHERE) & (
+        np.asarray(fast.status) == sc.Status.SPHERE
+    )
+    e_tw = np.where(both, sc.angle_between(np.asarray(fast.landing), np.asarray(tw.landing)), 0.0)
     path = os.path.join(out, "maps", cfg_name(cfg), f"{name}.exr")
     diskio.write_image(
         path,
-        np.stack([err, np.asarray(ref.status, float), np.asarray(fast.status, float)], -1),
-        channels=["error_rad", "status_reference", "status"],
-    )
+        np.stack([err, np.asarray(ref.status, float), np.asarray(fast.status, float), e_tw,
+                  np.asarray(tw.status, float)], -1),
+        channels=["error_rad", "status_reference", "status", "error_twin_rad", "status_twin"],
+    )  # fmt: skip
     return summary, os.path.relpath(path, out)
 
 

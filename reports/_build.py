@@ -104,7 +104,7 @@ def _maybe(path):
     return _load(path) if os.path.isfile(path) else None
 
 
-HARNESS = ("compare", "sweep", "horizon", "geodesics", "timing")
+HARNESS = ("compare", "sweep", "horizon", "geodesics", "timing", "cone", "drift")
 
 
 def build(data: str, out: str) -> dict:
@@ -122,7 +122,7 @@ def build(data: str, out: str) -> dict:
             f"under {data!r}: run `make report` (or a harness command, e.g. `python -m "
             f"benchmarks compare --images --out {data}/compare`) first."
         )
-    cmp, sweep, hor, geo, timing = (docs[n] for n in HARNESS)
+    cmp, sweep, hor, geo, timing, cone, drift = (docs[n] for n in HARNESS)
     figs_dir, tab_dir, dat_dir = (os.path.join(out, d) for d in ("figures", "tables", "data"))
     for d in (figs_dir, tab_dir, dat_dir):
         os.makedirs(d, exist_ok=True)
@@ -151,8 +151,13 @@ def build(data: str, out: str) -> dict:
         figures += _fig5(F, figs_dir, tab_dir, dat_dir, sweep, budget, sections)
     if hor is not None:
         figures += _fig6(F, figs_dir, tab_dir, dat_dir, hor, sections)
+    if cone is not None:
+        figures += _fig7_cone(F, figs_dir, tab_dir, dat_dir, cone, os.path.join(data, "cone"),
+                              sections)  # fmt: skip
     if cmp is not None and has_images:
         figures += _fig78(F, figs_dir, dat_dir, res, typ, images, maps, sections)
+    if drift is not None:
+        figures += _fig9_drift(F, figs_dir, tab_dir, dat_dir, drift, sections)
     t_md = _timing_table(tab_dir, timing) if timing is not None else ""
     summary = _summary(typ, hor, sweep, timing, geo, res)
     prov = next(d for d in docs.values() if d is not None)["provenance"]
@@ -321,7 +326,9 @@ def _fig78(F, figs_dir, dat_dir, res, typ, images, maps, sections):
         pix = typ[fams[0][1]]["pixel_rad"]
         figures += F.precision_figure(figs_dir, images, maps, "typical", fams, typ, pix)
         _data(dat_dir, "fig7_precision", {c: typ[c]["summary"] for f in fams for c in f})
-        sections.append(("Fig. 7: precision (thesis §7.3)", "fig7_precision", ""))
+        sections.append((
+            "Fig. 7b: float16 / float32 / float64 on the static typical scene (no motion, so "
+            "not §7.3's artifact: that is Fig. 7)", "fig7_precision", ""))  # fmt: skip
     fall = sorted(
         (int(f.split("[")[1].rstrip("]")), by)
         for f, by in res.items()
@@ -333,6 +340,61 @@ def _fig78(F, figs_dir, dat_dir, res, typ, images, maps, sections):
         figures += F.fall_strip(figs_dir, images, stems, ["reference", "sigma", "thesis"], values)
         _data(dat_dir, "fig8_fall", {"frames": stems, "r": values})
         sections.append(("Fig. 8: a fall through the horizon", "fig8_fall", ""))
+    return figures
+
+
+def _fig7_cone(F, figs_dir, tab_dir, dat_dir, cone, cone_dir, sections):
+    """Fig. 7: §7.3's artifact, on frames with the direction of motion in view (`cone`)."""
+    figures = F.cone_figure(figs_dir, cone_dir, cone)
+    rows = []
+    for r in cone["results"]:
+        d, a = r["cone"]["direction"], r["frame"]["summary"]["error_rad"]["all"]
+        pred = r["cone"]["predicted_rad"]
+        rows.append([r["scene"], r["config_name"], r["config"]["arithmetic"], r["config"]["dtype"],
+                     pred, d["peak"], d["peak"] / pred if d["peak"] else None,
+                     d["cone_radius_rad"], a["median"], a["p99"], a["max"],
+                     r["frame"]["summary"]["misclassified"]])  # fmt: skip
+    md = table(
+        tab_dir,
+        "cone",
+        ["scene", "renderer", "arithmetic", "dtype", "sqrt(eps/2) rad", "peak rad",
+         "peak / sqrt(eps/2)", "cone radius rad", "frame median", "frame p99", "frame max",
+         "misclassified"],
+        rows,
+        "§7.3's cone: the canonic direction's peak error at the axis of motion against "
+        "sqrt(eps/2), the cone's radius, and the frame as seen against the reference",
+    )  # fmt: skip
+    _data(dat_dir, "fig7_cone", {"rows": rows})
+    caption = (
+        "Thesis §7.3, 'a visual artifact in the movement direction': frames aimed along the "
+        "direction of motion of a fast orbit (ahead) and a fast radial fall (behind; ahead lies "
+        "the shadow), the cross marking the axis. The polar arithmetic of thesis-gpu puts a "
+        "cone of error there, peaking at sqrt(eps/2) times the aberration's magnification; the "
+        "port ('thesis', vector form) has none ahead, and behind shares the centre frame's cone "
+        "through its own arccos(psi). Bottom: the cone resolved against the float64 twin.\n\n" + md
+    )
+    sections.append(("Fig. 7: the error cone around the direction of motion (thesis §7.3)",
+                     "fig7_cone", caption))  # fmt: skip
+    return figures
+
+
+def _fig9_drift(F, figs_dir, tab_dir, dat_dir, drift, sections):
+    """Fig. 9: the §6 trajectories' drift (`drift`) and what it does per pixel."""
+    figures = F.drift_figure(figs_dir, drift)
+    cols = ["max_abs_dr", "max_abs_dphi", "max_abs_dv", "max_abs_dtau", "max_abs_dE"]
+    rows = [[r["trajectory"], r["integrator"], r["dtau"], r["frames"]] + [r.get(c) for c in cols]
+            for r in drift["rows"]]  # fmt: skip
+    md = table(
+        tab_dir, "drift",
+        ["trajectory", "integrator", "dtau (R)", "frames", "max |dr| (R)", "max |dphi| (rad)",
+         "max |dr/dtau|", "max |dtau| (R)", "max |dE|"],
+        rows,
+        "The §6 integrators against the exact worldlines (one revolution for the orbits, to the "
+        "catalogue's last frame for the fall)",
+    )  # fmt: skip
+    _data(dat_dir, "fig9_drift", {"rows": rows, "frames": drift["frames"]})
+    sections.append(("Fig. 9: the §6 trajectories' drift and its effect per pixel", "fig9_drift",
+                     md))  # fmt: skip
     return figures
 
 

@@ -47,6 +47,21 @@ def report(tmp_path_factory):
             "--out",
             f"{data}/timing",
         ],
+        # the resolved cone at its smallest odd size and the frame at the harness's size
+        [
+            "cone",
+            "--config",
+            "thesis",
+            "--config",
+            "thesis-gpu",
+            "--size",
+            "21",
+            "--wide",
+            SIZE,
+            "--out",
+            f"{data}/cone",
+        ],  # fmt: skip
+        ["drift", "--dtau", "0.2", "--size", SIZE, "--out", f"{data}/drift"],
     ]
     for argv in runs:
         assert _cli.main([*argv, "--no-progress"]) == 0, argv
@@ -67,7 +82,9 @@ def test_every_figure_and_table_is_produced(report):
         "fig5_pareto",
         "fig6_horizon",
         "fig7_precision",
+        "fig7_cone",
         "fig8_fall",
+        "fig9_drift",
     ]
     for name in cat.names():
         e = cat.load(name)
@@ -78,7 +95,7 @@ def test_every_figure_and_table_is_produced(report):
             assert os.path.getsize(p) > 1000, p
         assert os.path.isfile(os.path.join(out, "data", f"{stem}.json"))  # data beside it
     assert os.path.getsize(os.path.join(figs, "fig8_fall.gif")) > 1000
-    for t in ("catalogue", "sweep", "horizon", "geodesics", "timing"):
+    for t in ("catalogue", "sweep", "horizon", "geodesics", "timing", "cone", "drift"):
         for ext in ("csv", "tex"):
             assert os.path.isfile(os.path.join(out, "tables", f"{t}.{ext}"))
     md = _read(os.path.join(out, "index.md"))
@@ -138,6 +155,18 @@ def test_tables_hold_the_numbers_of_their_json(report):
     grows = _csv(os.path.join(out, "tables", "geodesics.csv"))
     want = [e["max"] for ray in geo["rays"] for e in ray["error"].values()]
     assert [float(r["max |du| (1/R)"]) for r in grows] == want
+    with open(os.path.join(data, "cone", "cone.json")) as f:
+        cone = json.load(f)
+    crows = _csv(os.path.join(out, "tables", "cone.csv"))
+    assert len(crows) == len(cone["results"])
+    for r, c in zip(crows, cone["results"], strict=True):
+        assert (r["scene"], r["renderer"]) == (c["scene"], c["config_name"])
+        assert _num(r["peak rad"]) == c["cone"]["direction"]["peak"]
+        assert _num(r["frame p99"]) == c["frame"]["summary"]["error_rad"]["all"]["p99"]
+    with open(os.path.join(data, "drift", "drift.json")) as f:
+        drift = json.load(f)
+    drows = _csv(os.path.join(out, "tables", "drift.csv"))
+    assert [_num(r["max |dr| (R)"]) for r in drows] == [r["max_abs_dr"] for r in drift["rows"]]
     tex = _read(os.path.join(out, "tables", "catalogue.tex"))
     assert r"\begin{tabular}" in tex and r"\toprule" in tex
 
@@ -191,7 +220,7 @@ def test_a_report_from_compare_alone_puts_every_renderer_side_by_side(tmp_path):
     import reports
 
     m = reports.build(str(data), str(tmp_path / "r"))
-    assert set(m["missing"]) == {"sweep", "horizon", "geodesics", "timing"}
+    assert set(m["missing"]) == {"sweep", "horizon", "geodesics", "timing", "cone", "drift"}
     assert m["sections"] == ["Table: every catalogue scene, every renderer of the run"]
     with open(tmp_path / "r" / "tables" / "catalogue.csv") as f:
         rows = list(csv.DictReader(f))

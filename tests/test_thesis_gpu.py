@@ -225,3 +225,24 @@ def test_the_vector_port_has_no_cone_ahead():
     d = cone["direction"]
     assert d["peak"] <= 3 * d["background"] + 4 * float(np.finfo(np.float32).eps), d
     assert d["peak"] < 0.01 * cone["predicted_rad"]
+
+
+# --------------------------------------------------------------------- the §6 trajectories
+def test_trajectory_drift_is_second_order_and_zero_where_it_must_be():
+    """Against the exact worldlines: the eccentric orbit's RK4 with the Euler/trapezoid time
+    step and the Verlet fall are second order in dtau overall (docs/physics.md §9), so halving
+    dtau divides the drift by ~4 (3-5: the orders' next terms); the circular orbit is a fixed
+    point of the scheme (u' = 0, u'' = 0 exactly) and the controlled fall has no integrator:
+    both drift by rounding only."""
+    from benchmarks import _drift
+
+    ecc = {dt: _drift.orbit_drift(20.0, 2.0528388868009904, dt) for dt in (0.2, 0.1)}
+    ratio = np.abs(ecc[0.2]["dr"]).max() / np.abs(ecc[0.1]["dr"]).max()
+    assert 3.0 <= ratio <= 5.0, ratio
+    fall = {dt: _drift.fall_drift(3.0, dt, 1.0) for dt in (0.1, 0.05)}  # to the horizon
+    ratio = np.abs(fall[0.1]["verlet"]["dr"]).max() / np.abs(fall[0.05]["verlet"]["dr"]).max()
+    assert 3.0 <= ratio <= 5.0, ratio
+    assert fall[0.1]["controlled"]["max_abs_du"] <= 4 * EPS64
+    circ = _drift.orbit_drift(4.0, 1.7888543819998317, 0.1)
+    # one revolution, ~560 steps of ~10 operations each, at r = 4: 1e-12 R is far above it
+    assert np.abs(circ["dr"]).max() < 1e-12 and circ["tau"].size > 500
