@@ -4,7 +4,8 @@
 Per pixel: rest-space direction of the moving observer (the shared camera model) -> aberration
 into the canonic observer's rest space (5.2.1, with beta from psi = <O_can, O_moving>^2,
 5.2.2-5.2.3; written as the boost of the direction, which is what the thesis's rotation to
-the direction of motion, aberration and rotation back compute) -> angle psi to C_can ->
+the direction of motion, aberration and rotation back compute for radial and circular motion;
+FastConfig.frame = "thesis" adds its alpha frame (5.3.6) for the rest, docs/physics.md §15) -> angle psi to C_can ->
 table lookup -> landing point rotated by dphi in the plane of the ray -> texture.
 Orbiting observers: the tilt (5.3.7), `thesis_tilt`. The displayed frame takes the same
 programs up to the landing point, then the real-time texture path (`_texture`).

@@ -326,8 +326,9 @@ def tetrad(observer: Observer, radial: bool | None = None):
     At zero yaw/pitch/roll, forward is the direction of the centre (Def. 13) and up the
     projection of +theta-hat. Radial observers (canonic, fall, rain) use the closed form,
     regular at r = R; others the pure boost of the canonic tetrad (thesis §5.3), which is what
-    the thesis's rotation-aberration-rotation pipeline implements.
-    """
+    the thesis's rotation-aberration-rotation pipeline implements for radial and circular
+    motion (its alpha of (5.3.6) turns the camera otherwise: docs/physics.md §15,
+    `fastpath.thesis_frame`)."""
     if radial is None:
         radial = observer.radial
     return tetrad_at(observer.r, observer.theta, observer.phi, observer.u, observer.R, radial)
