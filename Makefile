@@ -66,7 +66,7 @@ RUN ?= report
 REPORT_DATA ?= reports/out/report-data
 REPORT_SIZE ?= 160x90
 REPORT_CONFIGS := --config thesis --config thesis-linear --config thesis-f16 --config thesis-f64 \
-	--config sigma --config sigma-f16 --config sigma-f64
+	--config thesis-gpu --config thesis-gpu-f16 --config sigma --config sigma-f16 --config sigma-f64
 # the published methods and the example beside them (peers/: the public interface only)
 REPORT_PEERS := --renderer bruneton2020 --renderer bruneton2020-sphere --renderer weak-field
 report: $(STAMP)

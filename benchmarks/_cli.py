@@ -221,6 +221,11 @@ def main(argv=None) -> int:
         reference.initialize_from_env()  # jax.distributed when BH_COORDINATOR etc. are set
         import diskio
 
+        band = getattr(args, "band", None)
+        if band is not None and band < 0:  # before any work (it was found after the reference)
+            raise ValueError(
+                f"--band: the edge band width must be an integer >= 0 pixels, got {band}."
+            )
         if getattr(args, "out", None) is not None:
             diskio.check_out_dir(args.out)  # before any work: exit 2 naming path and reason
         if args.cmd == "export":

@@ -27,6 +27,8 @@ REPORT_CONFIGS = (
     "thesis-linear",
     "thesis-f16",
     "thesis-f64",
+    "thesis-gpu",
+    "thesis-gpu-f16",
     "sigma",
     "sigma-f16",
     "sigma-f64",
