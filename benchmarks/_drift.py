@@ -145,6 +145,20 @@ def _with_observer(s, observer):
     return sc.Scene(s.spacetime, observer, s.sky, s.camera, name=s.name)
 
 
+def _frame(trajectory, s, dtau, k, r_exact, r_state, o_int, o_ex, cfg):
+    """One catalogue frame's record: its integrated state's render against the exact one's."""
+    rec = {"trajectory": trajectory, "frame": s.name, "dtau": dtau, "k": k,
+           "r_exact": float(r_exact), "r_state": float(r_state)}  # fmt: skip
+    if o_int is None:
+        rec.update(refused="the integrated state is no timelike observer")
+        return rec
+    try:
+        rec.update(_pixels(_with_observer(s, o_int), _with_observer(s, o_ex), cfg))
+    except ValueError as e:
+        rec.update(refused=str(e))
+    return rec
+
+
 def run(args) -> int:
     dtaus = args.dtau or list(DEFAULT_DTAU)
     for d in dtaus:
@@ -186,16 +200,8 @@ def run(args) -> int:
             o_int = _radial_state_observer(float(ver["r"][k]), float(ver["v"][k]))
             o_ex = sc.fall(float(ver["r_exact"][k]), r_start) if ver["r_exact"][k] < r_start \
                 else sc.canonic(r_start)  # fmt: skip
-            rec = {"trajectory": "fall-crossing", "frame": s.name, "dtau": dtau, "k": k,
-                   "r_exact": float(ver["r_exact"][k]), "r_state": float(ver["r"][k])}  # fmt: skip
-            if o_int is None:
-                rec.update(refused="the integrated state is no timelike observer")
-            else:
-                try:
-                    rec.update(_pixels(_with_observer(s, o_int), _with_observer(s, o_ex), cfg))
-                except ValueError as e:
-                    rec.update(refused=str(e))
-            frames.append(rec)
+            frames.append(_frame("fall-crossing", s, dtau, k, ver["r_exact"][k], ver["r"][k],
+                                 o_int, o_ex, cfg))  # fmt: skip
         for e in orbits:
             s = e.frames[0]
             ob = e.data[0]["observer"]
@@ -220,13 +226,8 @@ def run(args) -> int:
             o_ex = fastpath.orbit_observer(
                 od["r_exact"][k], psi0 + od["phi_exact"][k], od["v_exact"][k], L, zeta
             )
-            rec = {"trajectory": e.name, "frame": s.name, "dtau": dtau, "k": k,
-                   "r_exact": float(od["r_exact"][k]), "r_state": float(od["r"][k])}  # fmt: skip
-            try:
-                rec.update(_pixels(_with_observer(s, o_int), _with_observer(s, o_ex), cfg))
-            except ValueError as err:
-                rec.update(refused=str(err))
-            frames.append(rec)
+            frames.append(_frame(e.name, s, dtau, k, od["r_exact"][k], od["r"][k], o_int, o_ex,
+                                 cfg))  # fmt: skip
     for r in rows:
         print(
             f"{r['trajectory']:16s} {r['integrator']:28s} dtau {r['dtau']:<5g} frames "

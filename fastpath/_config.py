@@ -128,6 +128,12 @@ class FastConfig:
         return int(math.ceil(self.max_phi / self.step))
 
 
+# the program as it ran (issue 19): its polar arithmetic, the table as a texture read by the
+# sampler at psi/pi with 8-bit weights, its alpha frame; float32 (a GeForce), and float16
+# arithmetic with an R16F table (the Intel HD 520 of Fig. 7.2.1)
+_THESIS_GPU = FastConfig(
+    arithmetic="polar", storage="r32f", filtering="8bit", addressing="texel-centres", frame="thesis"
+)
 _CONFIGS = {
     "thesis": FastConfig(),
     "thesis-linear": FastConfig(root="linear"),
@@ -137,24 +143,8 @@ _CONFIGS = {
     "thesis-f64": FastConfig(dtype="float64"),
     "thesis-tilt-exact": FastConfig(tilt="exact"),
     "thesis-frame": FastConfig(frame="thesis"),
-    # the program as it ran (issue 19): its polar arithmetic, the table as a texture read by
-    # the sampler at psi/pi with 8-bit weights, its alpha frame; float32 (a GeForce) and
-    # float16 arithmetic with an R16F table (the Intel HD 520 of Fig. 7.2.1)
-    "thesis-gpu": FastConfig(
-        arithmetic="polar",
-        storage="r32f",
-        filtering="8bit",
-        addressing="texel-centres",
-        frame="thesis",
-    ),
-    "thesis-gpu-f16": FastConfig(
-        arithmetic="polar",
-        storage="r16f",
-        filtering="8bit",
-        addressing="texel-centres",
-        frame="thesis",
-        dtype="float16",
-    ),
+    "thesis-gpu": _THESIS_GPU,
+    "thesis-gpu-f16": dataclasses.replace(_THESIS_GPU, storage="r16f", dtype="float16"),
     "sigma": FastConfig(table="sigma", table_size=2048),
     "sigma-cubic": FastConfig(table="sigma", table_size=2048, interp="cubic"),
     "sigma-uniform": FastConfig(table="sigma", table_size=2048, grading=1),

@@ -5,8 +5,9 @@ Per pixel: rest-space direction of the moving observer (the shared camera model)
 into the canonic observer's rest space (5.2.1, with beta from psi = <O_can, O_moving>^2,
 5.2.2-5.2.3; written as the boost of the direction, which is what the thesis's rotation to
 the direction of motion, aberration and rotation back compute for radial and circular motion;
-FastConfig.frame = "thesis" adds its alpha frame (5.3.6) for the rest, docs/physics.md §15) -> angle psi to C_can ->
-table lookup -> landing point rotated by dphi in the plane of the ray -> texture.
+FastConfig.frame = "thesis" adds its alpha frame (5.3.6) for the rest, docs/physics.md §15)
+-> angle psi to C_can -> table lookup -> landing point rotated by dphi in the plane of the ray
+-> texture.
 Orbiting observers: the tilt (5.3.7), `thesis_tilt`. The displayed frame takes the same
 programs up to the landing point, then the real-time texture path (`_texture`).
 G = c = 1; lengths in units of R."""
@@ -99,9 +100,14 @@ def lookup(table: Table, psi, cfg: FastConfig | None = None):
     dpsi = math.pi / (N - 1)
     x = jnp.clip(psi / dpsi, 0.0, N - 1.0)
     i = jnp.clip(jnp.floor(x).astype(jnp.int32), 0, N - 2)
-    t = (x - i).astype(psi.dtype)
-    s0, s1 = table.status[i], table.status[i + 1]
-    d0, d1 = table.dphi[i].astype(psi.dtype), table.dphi[i + 1].astype(psi.dtype)
+    return _blend(table.status, table.dphi, i, (x - i).astype(psi.dtype), psi.dtype)
+
+
+def _blend(status_, texel, i, t, dt):
+    """Between samples i and i + 1 at weight t: dphi blended in dt where both reach the
+    sphere, else the nearer sample's status and value (the thesis's rule, §4)."""
+    s0, s1 = status_[i], status_[i + 1]
+    d0, d1 = texel[i].astype(dt), texel[i + 1].astype(dt)
     both = (s0 == Status.SPHERE) & (s1 == Status.SPHERE)
     near0 = t < 0.5
     status = jnp.where(both, Status.SPHERE, jnp.where(near0, s0, s1)).astype(jnp.int32)
@@ -137,15 +143,8 @@ def texture_read(table: Table, psi, cfg: FastConfig):
     t = x - i.astype(x.dtype)
     if cfg.filtering == "8bit":
         t = jnp.floor(t * 256.0) / 256.0
-    t = t.astype(dt)
     texel = table.dphi if cfg.storage == "pipeline" else table.dphi.astype(_STORAGE[cfg.storage])
-    s0, s1 = table.status[i], table.status[i + 1]
-    d0, d1 = texel[i].astype(dt), texel[i + 1].astype(dt)
-    both = (s0 == Status.SPHERE) & (s1 == Status.SPHERE)
-    near0 = t < 0.5
-    status = jnp.where(both, Status.SPHERE, jnp.where(near0, s0, s1)).astype(jnp.int32)
-    dphi = jnp.where(both, d0 + t * (d1 - d0), jnp.where(near0, d0, d1))
-    return status, jnp.where(status == Status.SPHERE, dphi, 0.0)
+    return _blend(table.status, texel, i, t.astype(dt), dt)
 
 
 def refusal(observer, cfg: FastConfig):

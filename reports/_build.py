@@ -347,7 +347,9 @@ def _fig78(F, figs_dir, dat_dir, res, typ, images, maps, sections):
 
 def _fig7_cone(F, figs_dir, tab_dir, dat_dir, cone, cone_dir, sections):
     """Fig. 7: §7.3's artifact, on frames with the direction of motion in view (`cone`)."""
-    figures = F.cone_figure(figs_dir, cone_dir, cone)
+    from . import _figures_thesis as FT
+
+    figures = FT.cone_figure(figs_dir, cone_dir, cone)
     rows = []
     for r in cone["results"]:
         d, a = r["cone"]["direction"], r["frame"]["summary"]["error_rad"]["all"]
@@ -382,7 +384,9 @@ def _fig7_cone(F, figs_dir, tab_dir, dat_dir, cone, cone_dir, sections):
 
 def _fig9_drift(F, figs_dir, tab_dir, dat_dir, drift, sections):
     """Fig. 9: the §6 trajectories' drift (`drift`) and what it does per pixel."""
-    figures = F.drift_figure(figs_dir, drift)
+    from . import _figures_thesis as FT
+
+    figures = FT.drift_figure(figs_dir, drift)
     cols = ["max_abs_dr", "max_abs_dphi", "max_abs_dv", "max_abs_dtau", "max_abs_dE"]
     rows = [[r["trajectory"], r["integrator"], r["dtau"], r["frames"]] + [r.get(c) for c in cols]
             for r in drift["rows"]]  # fmt: skip

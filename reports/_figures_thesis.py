@@ -1,0 +1,112 @@
+"""The thesis study's figures (issue 19): §7.3's cone (Fig. 7) and the §6 trajectories' drift
+(Fig. 9). Plotting only, as `_figures`, whose helpers it uses."""
+
+import math
+import os
+
+import numpy as np
+
+from ._figures import _error_panel, channel, plt, save
+
+
+def cone_figure(out_dir, data_dir, doc):
+    """Fig. 7 (thesis §7.3): the error cone around the direction of motion. Top: each scene's
+    frame (fov 60 deg, aimed along the axis of motion, ringed at the measured cone radius) for
+    every configuration, the landing's error against the same configuration in float64 (the
+    arithmetic alone); bottom: the cone resolved, the canonic direction's error against
+    the float64 twin by angle to the axis, in units of sqrt(eps/2), with the prediction."""
+    res = doc["results"]
+    scenes = list(doc["scenes"])
+    cfgs = list(dict.fromkeys(r["config_name"] for r in res))
+    by = {(r["scene"], r["config_name"]): r for r in res}
+    fig, axes = plt.subplots(
+        len(scenes) + 1, len(cfgs), figsize=(2.6 * len(cfgs), 2.0 * len(scenes) + 2.4),
+        squeeze=False,
+    )  # fmt: skip
+    for i, sname in enumerate(scenes):
+        for j, c in enumerate(cfgs):
+            r = by.get((sname, c))
+            ax = axes[i, j]
+            if r is None:
+                ax.axis("off")
+                continue
+            m = os.path.join(data_dir, r["frame"]["map"])
+            err = channel(m, "error_twin_rad")
+            ok = (channel(m, "status_twin") == 0) & (channel(m, "status") == 0)
+            a = r["frame"]["summary"]["error_rad"]["all"]
+            vals = err[ok & (err > 0)]
+            lo = max(1e-9, 0.3 * float(np.median(vals))) if vals.size else 1e-9
+            hi = max(10 * lo, float(np.percentile(vals, 99.5))) if vals.size else 1.0
+            _error_panel(fig, ax, err, ok, None,
+                         f"{c} ({sname})\nvs reference: p99 {a['p99']:.1e} rad",
+                         vmin=lo, vmax=hi)  # fmt: skip
+            if j == 0:
+                ax.set_ylabel(f"{sname}: vs float64 twin", fontsize=7)
+            # the axis, ringed at the measured cone radius (at least 8 pixels, to stay visible
+            # without hiding the cone's core)
+            h, w = err.shape
+            pix = math.radians(r["frame"]["fov_deg"]) / r["frame"]["height"]
+            rad = max(8.0, r["cone"]["direction"]["cone_radius_rad"] / pix)
+            ax.add_patch(plt.Circle((w / 2 - 0.5, h / 2 - 0.5), rad, fill=False, color="w",
+                                    lw=0.6, ls="--"))  # fmt: skip
+    for j, c in enumerate(cfgs):
+        ax = axes[-1, j]
+        for k, sname in enumerate(scenes):
+            r = by.get((sname, c))
+            if r is None:
+                continue
+            d = r["cone"]["direction"]
+            x = [0.5 * (b["chi_lo"] + b["chi_hi"]) for b in d["bins"] if b["max"] is not None]
+            y = [b["max"] for b in d["bins"] if b["max"] is not None]
+            ax.loglog(x, y, "o-", ms=3, color=f"C{k}", label=f"{sname} (max per bin)")
+        pred = by[(scenes[0], c)]["cone"]["predicted_rad"] if (scenes[0], c) in by else None
+        if pred:
+            ax.axhline(pred, color="k", lw=0.8, ls="--", label="sqrt(eps/2)")
+        ax.set_xlabel("angle to the axis / sqrt(eps/2)", fontsize=7)
+        ax.set_ylabel("direction error (rad)", fontsize=7)
+        ax.set_title(f"{c}: the cone resolved", fontsize=8)
+        ax.tick_params(labelsize=6)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=5)
+    fig.tight_layout()
+    return save(fig, out_dir, "fig7_cone")
+
+
+def drift_figure(out_dir, doc):
+    """Fig. 9: the §6 trajectories against the exact worldlines: |r - r_exact| and the proper
+    time offset along the fall (Verlet) and the eccentric orbit (RK4), per dtau; and the
+    per-pixel effect on the fall's frames (median and p99 of the landing difference)."""
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.2))
+    colour = {str(dt): f"C{k}" for k, dt in enumerate(doc["dtau"])}  # one colour per dtau
+    for dt, f in doc["fall"].items():
+        s = f["series"]
+        axes[0].semilogy(s["tau"], np.abs(s["dr"]) + 1e-17, color=colour[dt],
+                         label=f"fall, verlet, dtau {dt}")  # fmt: skip
+    for k, (name, per) in enumerate(doc["orbits"].items()):
+        for dt, o in per.items():
+            s = o["series"]
+            axes[1].semilogy(s["tau"], np.abs(s["dr"]) + 1e-17, color=colour[dt],
+                             ls="-" if k else ":", label=f"{name}, rk4, dtau {dt}")  # fmt: skip
+    axes[0].set_title("§6.2 free fall (Verlet) from 3 R", fontsize=8)
+    axes[1].set_title("§6.4 orbits (RK4, Euler/trapezoid step), one revolution", fontsize=8)
+    for ax in axes[:2]:
+        ax.set_xlabel("proper time tau (R)", fontsize=7)
+        ax.set_ylabel("|r - r_exact| (R)", fontsize=7)
+        ax.legend(fontsize=6)
+        ax.grid(alpha=0.3)
+    fr = [f for f in doc["frames"] if f["trajectory"] == "fall-crossing" and "median_rad" in f]
+    for dt in doc["dtau"]:
+        pts = sorted((f["r_exact"], f["median_rad"], f["p99_rad"]) for f in fr if f["dtau"] == dt)
+        if pts:
+            r, med, p99 = zip(*pts, strict=True)
+            c = colour[str(dt)]
+            axes[2].semilogy(r, med, "o-", ms=3, color=c, label=f"median, dtau {dt}")
+            axes[2].semilogy(r, p99, "s--", ms=3, color=c, label=f"p99, dtau {dt}")
+    axes[2].invert_xaxis()
+    axes[2].set_xlabel("observer r (R) along the fall", fontsize=7)
+    axes[2].set_ylabel("landing: integrated - exact state (rad)", fontsize=7)
+    axes[2].set_title(f"what the drift does per pixel ({doc['renderer']})", fontsize=8)
+    axes[2].legend(fontsize=6)
+    axes[2].grid(alpha=0.3)
+    fig.tight_layout()
+    return save(fig, out_dir, "fig9_drift")
