@@ -7,6 +7,7 @@ STAMP := $(VENV)/.installed
 export JAX_ENABLE_X64 := 1
 export PYTHONHASHSEED := 0
 SCENE ?=
+TEST_WORKERS ?= 2  # make test's pytest-xdist workers: one per core of the CI machine (2)
 OUT ?= reports/out/demo
 
 .PHONY: install demo test check-wheel test-all bench bench-gpu regress report stress lint format clean
@@ -25,7 +26,7 @@ demo: $(STAMP)
 # The tests, the regression gate against benchmarks/baselines/, and the wheel installed into
 # a fresh environment run from outside the checkout (CI runs all three).
 test: $(STAMP)
-	$(BIN)/python -m pytest -m "not slow and not gpu" -q
+	$(BIN)/python -m pytest -m "not slow and not gpu" -q -n $(TEST_WORKERS) --dist loadfile
 	$(BIN)/python -m benchmarks regress --no-progress
 	PY=$(PY) .ci/check-wheel
 

@@ -28,6 +28,19 @@ def stress_log():
     return _STRESS
 
 
+# `make test` runs the suite on two xdist workers (one per core): each worker's stress cases
+# travel to the controller in its workeroutput, which prints and writes them all.
+def pytest_sessionfinish(session):
+    out = getattr(session.config, "workeroutput", None)
+    if out is not None:  # in an xdist worker
+        out["stress"] = [[n, r] for n, r in _STRESS]
+
+
+@pytest.hookimpl(optionalhook=True)  # an xdist hook: valid without xdist too
+def pytest_testnodedown(node, error):
+    _STRESS.extend((n, r) for n, r in getattr(node, "workeroutput", {}).get("stress", []))
+
+
 def pytest_terminal_summary(terminalreporter):
     if not _STRESS:
         return
@@ -35,12 +48,31 @@ def pytest_terminal_summary(terminalreporter):
 
     tr = terminalreporter
     tr.section(f"stress grid: {len(_STRESS)} cases")
-    for name, row in _STRESS:
+    for name, row in sorted(_STRESS, key=lambda c: c[0]):
         tr.write_line(f"{name}: {row}")
     path = os.path.join("reports", "out", "stress", "stress.json")
     os.makedirs(os.path.dirname(path), exist_ok=True)
-    write_json(path, {"cases": [{"case": n, **r} for n, r in _STRESS]})
+    write_json(path, {"cases": [{"case": n, **r} for n, r in sorted(_STRESS, key=lambda c: c[0])]})
     tr.write_line(f"wrote {path}")
+
+
+# The heaviest modules first, so that two xdist workers (--dist loadfile: a module stays on
+# one worker, its module-scoped fixtures computed once) finish together instead of one
+# starting the longest module last (measured: 13 min with the alphabetical order).
+HEAVY_FIRST = (
+    "test_reports.py",
+    "test_scale.py",
+    "test_bench_gpu.py",
+    "test_certify.py",
+    "test_harness.py",
+    "test_renderers.py",
+    "test_stress.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {n: i for i, n in enumerate(HEAVY_FIRST)}
+    items.sort(key=lambda it: rank.get(it.path.name, len(rank)))  # stable: files stay whole
 
 
 def _maps() -> int:
