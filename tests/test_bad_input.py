@@ -274,6 +274,10 @@ def test_cli_flags_refused_by_the_parser(capsys, argv, expect):
         (["geodesics", "--psi-deg", "200"], "--psi-deg values must lie in (0, 180)"),
         (["geodesics", "--max-phi-pi", "0"], "--max-phi-pi must lie in (0, 100]"),
         (["regress", "nope"], "nope"),
+        (["cone", "--config", "sigma"], "cone measures the thesis's psi-table"),
+        (["cone", "--size", "10"], "--size must be an odd integer >= 9"),
+        (["drift", "--dtau", "0"], "--dtau must lie in (0, 1]"),
+        (["drift", "--config", "nope"], "unknown fast-path configuration 'nope'"),
     ],
 )
 def test_cli_values_refused_with_exit_2(capsys, tmp_path, argv, expect):
@@ -315,6 +319,11 @@ def test_reference_cli_bad_input(capsys, tmp_path):
         ("interp", "quintic", "one of"),
         ("grading", 3, "one of"),
         ("tilt", "none", "'thesis' or 'exact'"),
+        ("arithmetic", "simd", "one of"),
+        ("storage", "r8", "one of"),
+        ("filtering", "4bit", "one of"),
+        ("addressing", "corners", "one of"),
+        ("frame", "lab", "one of"),
     ],
 )
 def test_fast_config_fields(field, value, rule):
