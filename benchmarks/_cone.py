@@ -148,7 +148,7 @@ def narrow(name, cfg, size):
     }
 
 
-def wide(name, cfg, size, out, ref_cache):
+def wide(name, cfg_name, cfg, size, out, ref_cache):
     """The frame as seen, against the reference: compare's statistics, and the map."""
     s, _ = aimed(name, cfg, size[0], size[1], WIDE_FOV_DEG)
     key = (name, tuple(np.round(np.asarray(sc.camera_rotation(s.camera)), 12).ravel()))
@@ -164,7 +164,7 @@ def wide(name, cfg, size, out, ref_cache):
         np.asarray(fast.status) == sc.Status.SPHERE
     )
     e_tw = np.where(both, sc.angle_between(np.asarray(fast.landing), np.asarray(tw.landing)), 0.0)
-    path = os.path.join(out, "maps", cfg_name(cfg), f"{name}.exr")
+    path = os.path.join(out, "maps", cfg_name, f"{name}.exr")
     diskio.write_image(
         path,
         np.stack([err, np.asarray(ref.status, float), np.asarray(fast.status, float), e_tw,
@@ -172,13 +172,6 @@ def wide(name, cfg, size, out, ref_cache):
         channels=["error_rad", "status_reference", "status", "error_twin_rad", "status_twin"],
     )  # fmt: skip
     return summary, os.path.relpath(path, out)
-
-
-def cfg_name(cfg):
-    for n, c in fastpath.configurations().items():
-        if c == cfg:
-            return n
-    return "custom"
 
 
 def run(args) -> int:
@@ -200,7 +193,7 @@ def run(args) -> int:
     for scene_name, (_, _, what) in CONE_SCENES.items():
         for n, cfg in cfgs.items():
             cone = narrow(scene_name, cfg, args.size)
-            summary, map_path = wide(scene_name, cfg, args.wide, args.out, ref_cache)
+            summary, map_path = wide(scene_name, n, cfg, args.wide, args.out, ref_cache)
             d, lnd = cone["direction"], cone["landing"]
             frame = {"summary": summary, "map": map_path, "width": args.wide[0],
                      "height": args.wide[1], "fov_deg": WIDE_FOV_DEG}  # fmt: skip

@@ -112,11 +112,13 @@ def orbit_drift(r_turn, L, dtau, n_max=200_000):
     turn = np.nonzero(ph >= 2 * math.pi)[0]
     n = int(turn[0]) + 1 if turn.size else r.size
     r, ph, v, tau = r[:n], ph[:n], v[:n], tau[:n]
-    ex_r, ex_ph, ex_v = reference.orbit_exact(r_turn, L, tau, R=1.0)
-    # proper time at which the exact worldline reaches the state's orbital angle (phi is
-    # increasing on both): a finer exact grid, interpolated
-    fine = np.linspace(0.0, tau[-1] * 1.2 + dtau, 20 * n + 1)
-    _, f_ph, _ = reference.orbit_exact(r_turn, L, fine, R=1.0)
+    # one exact solve on a grid 20 times finer than the frames, past their end by a fifth:
+    # every 20th point is a frame's tau, and the proper time at which the exact worldline
+    # reaches the state's orbital angle (phi increasing on both) is interpolated on all of it
+    m = int(math.ceil((tau[-1] * 1.2 + dtau) / dtau))
+    fine = np.arange(20 * m + 1) * (dtau / 20)
+    f_r, f_ph, f_v = reference.orbit_exact(r_turn, L, fine, R=1.0)
+    ex_r, ex_ph, ex_v = f_r[::20][:n], f_ph[::20][:n], f_v[::20][:n]
     t_at = np.interp(ph, f_ph, fine, right=np.nan)
     E = np.sqrt(np.maximum(v * v + (1 - 1 / r) * (1 + L * L / r**2), 0.0))
     return {

@@ -166,6 +166,11 @@ def exact_tilt(beta, obs):
 TILT_RULES = {"thesis": thesis_tilt, "exact": exact_tilt}  # FastConfig.tilt -> rule
 
 
+def mat_components(M, v):
+    """M (3, 3) applied to a vector given as 3 arrays (the per-pixel form); 3 arrays."""
+    return [M[j, 0] * v[0] + M[j, 1] * v[1] + M[j, 2] * v[2] for j in range(3)]
+
+
 def frame_angles(beta):
     """(alpha_hat, alpha): the angle between the direction of centre and the direction of
     motion in the canonic observer's rest space (5.3.4-5.3.5), and the thesis's angle between
@@ -205,8 +210,7 @@ def _canonic_directions(obs, camera, cfg: FastConfig):
     dt = jnp.dtype(cfg.dtype)
     dirs = sc.pixel_direction_components(camera, pixel_dtype(dt))
     if cfg.frame == "thesis":
-        F = thesis_frame(beta)
-        dirs = [sum(F[j, k] * dirs[k] for k in range(3)) for j in range(3)]
+        dirs = mat_components(thesis_frame(beta), dirs)
     return aberrate_components([c.astype(dt) for c in dirs], beta.astype(dt))
 
 

@@ -37,7 +37,15 @@ from scene import Status
 
 from ._config import FastConfig, pixel_dtype
 from ._pipeline import Pipeline, accepts
-from ._psi import TILT_RULES, lookup, make_table, refusal, relative_velocity, thesis_frame
+from ._psi import (
+    TILT_RULES,
+    lookup,
+    make_table,
+    mat_components,
+    refusal,
+    relative_velocity,
+    thesis_frame,
+)
 
 STATIC_BETA = 1e-12  # |beta| below which an observer is static here (matrices)
 
@@ -53,8 +61,12 @@ def _to_cartesian(phi, theta):
     return c * jnp.cos(phi), c * jnp.sin(phi), jnp.sin(theta)
 
 
-def _mat(M, v):
-    return [M[j, 0] * v[0] + M[j, 1] * v[1] + M[j, 2] * v[2] for j in range(3)]
+def _motion(obs, cfg: FastConfig):
+    """The velocity relative to the canonic observer after the tilt rule, the frame turn
+    (`_psi.thesis_frame`, or the identity) and |beta|, float64."""
+    beta = TILT_RULES[cfg.tilt](relative_velocity(obs.r, obs.u, obs.R), obs)
+    F = thesis_frame(beta) if cfg.frame == "thesis" else jnp.eye(3)
+    return beta, F, jnp.sqrt(jnp.sum(beta * beta))
 
 
 def matrices(obs, cfg: FastConfig, camera_rotation):
@@ -65,10 +77,8 @@ def matrices(obs, cfg: FastConfig, camera_rotation):
     columns (z along the velocity, x the normal of the plane of motion), M1 = B^T A and
     M2 = B; a static observer has M1 = A, M2 = I. M3's columns are the landing frame's axes
     (phi-hat, -theta-hat, r-hat) in global components."""
-    beta = TILT_RULES[cfg.tilt](relative_velocity(obs.r, obs.u, obs.R), obs)
-    F = thesis_frame(beta) if cfg.frame == "thesis" else jnp.eye(3)
+    beta, F, bm = _motion(obs, cfg)
     A = F @ camera_rotation
-    bm = jnp.sqrt(jnp.sum(beta * beta))
     # A static observer's beta is rounding (|beta| ~ 1e-16 for the canonic one): below
     # STATIC_BETA the aberration is under every dtype's resolution, and the thesis's canonic
     # pipeline has no motion frame, whose arbitrary axis would carry the cone.
@@ -93,9 +103,7 @@ def motion_axis(obs, cfg: FastConfig):
     """The direction of motion as the pipeline uses it (after FastConfig.tilt), in the moving
     observer's standard frame (right, up, forward; FastConfig.frame), float64: the axis of
     §7.3's cone (and its opposite). None-like zeros for a static observer."""
-    beta = TILT_RULES[cfg.tilt](relative_velocity(obs.r, obs.u, obs.R), obs)
-    F = thesis_frame(beta) if cfg.frame == "thesis" else jnp.eye(3)
-    bm = jnp.sqrt(jnp.sum(beta * beta))
+    beta, F, bm = _motion(obs, cfg)
     return jnp.where(bm > STATIC_BETA, F.T @ (beta / jnp.where(bm > 0, bm, 1.0)), 0.0)
 
 
@@ -104,13 +112,13 @@ def _centre_frame(c, M1, M2, bm, moving):
     canonic observer's direction of centre frame, and its polar form (phi_c, psi)."""
     dt = c[0].dtype
     M1, M2, bm = (x.astype(dt) for x in (M1, M2, bm))
-    m = _mat(M1, c)
+    m = mat_components(M1, c)
     # step 2: the motion frame's latitude, the aberration (5.2.1), back to Cartesian
     ph_m, th_m = _to_polar(*m)
     sm = jnp.sin(th_m)
     s_can = (sm - bm) / (1.0 - bm * sm)
     th_can = jnp.arcsin(jnp.clip(s_can, -1.0, 1.0))
-    k = _mat(M2, list(_to_cartesian(ph_m, th_can)))
+    k = mat_components(M2, list(_to_cartesian(ph_m, th_can)))
     k = [jnp.where(moving, k[j], m[j]) for j in range(3)]
     # step 3: the angle to the direction of centre
     ph_c, th_c = _to_polar(*k)
@@ -124,7 +132,9 @@ def _polar_chain(c, table, M1, M2, M3, bm, moving, cfg: FastConfig):
     ph_c, psi = _centre_frame(c, M1, M2, bm, moving)
     status, dphi = lookup(table, psi, cfg)
     # step 5: the landing point's polar form in the frame of the observer's position
-    L = _mat(M3.astype(dt), list(_to_cartesian(-ph_c, jnp.asarray(math.pi / 2, dt) - dphi)))
+    L = mat_components(
+        M3.astype(dt), list(_to_cartesian(-ph_c, jnp.asarray(math.pi / 2, dt) - dphi))
+    )
     lon, lat = _to_polar(*L)
     return status, dphi, lon, lat
 
@@ -152,8 +162,7 @@ def _landing(status, lon, lat, texture):
     """The direction the texture is read at, (lon, lat) -> unit vector (float64 where x64 is
     on, from the pipeline's values), 0 off the sphere, and the shared sky sampled there."""
     ft_ = jnp.float64 if jax.config.jax_enable_x64 else jnp.float32
-    lon, lat = lon.astype(ft_), lat.astype(ft_)
-    L = jnp.stack([jnp.cos(lat) * jnp.cos(lon), jnp.cos(lat) * jnp.sin(lon), jnp.sin(lat)], -1)
+    L = jnp.stack(_to_cartesian(lon.astype(ft_), lat.astype(ft_)), -1)
     ok = (status == Status.SPHERE)[..., None]
     L = jnp.where(ok, L, 0.0)
     colour = jnp.where(ok, sc.sample(texture, L.astype(jnp.float32)), 0.0)

@@ -56,25 +56,6 @@ def pytest_terminal_summary(terminalreporter):
     tr.write_line(f"wrote {path}")
 
 
-# The heaviest modules first, so that two xdist workers (--dist loadfile: a module stays on
-# one worker, its module-scoped fixtures computed once) finish together instead of one
-# starting the longest module last (measured: 13 min with the alphabetical order).
-HEAVY_FIRST = (
-    "test_reports.py",
-    "test_scale.py",
-    "test_bench_gpu.py",
-    "test_certify.py",
-    "test_harness.py",
-    "test_renderers.py",
-    "test_stress.py",
-)
-
-
-def pytest_collection_modifyitems(config, items):
-    rank = {n: i for i, n in enumerate(HEAVY_FIRST)}
-    items.sort(key=lambda it: rank.get(it.path.name, len(rank)))  # stable: files stay whole
-
-
 def _maps() -> int:
     try:
         with open("/proc/self/maps") as f:

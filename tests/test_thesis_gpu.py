@@ -177,10 +177,13 @@ def test_eight_bit_weights_are_multiples_of_1_256():
     ok = (np.asarray(t.status)[i] == Status.SPHERE) & (np.asarray(t.status)[i + 1] == Status.SPHERE)
     ok &= np.abs(d1 - d0) > 1e-6
     w = (np.asarray(d)[ok] - d0[ok]) / (d1[ok] - d0[ok])
-    # the weight recovered from the blend (float64: to ~1e-9 of 1/256's multiples), and never
-    # above the exact fraction (truncation)
-    np.testing.assert_allclose(w * 256, np.round(w * 256), atol=1e-6)
-    assert (w <= (x - i)[ok] + 1e-12).all()
+    # The weight recovered from the blend: the blend and the subtraction round at eps on
+    # |dphi| <= ~20 rad, divided by |d1 - d0| > 1e-6, so w carries <= 2 eps 20 / 1e-6 ~ 1e-8;
+    # times 256 that is < 3e-6 (atol below). It is never above the exact fraction
+    # (truncation), within the same 1e-8.
+    err_w = 2 * EPS64 * max(np.abs(d0[ok]).max(), np.abs(d1[ok]).max()) / 1e-6
+    np.testing.assert_allclose(w * 256, np.round(w * 256), atol=256 * err_w)
+    assert (w <= (x - i)[ok] + err_w).all()
 
 
 def test_study_fields_apply_only_to_psi_tables():
