@@ -14,6 +14,7 @@ from ._image import INTEGER_FORMATS as INTEGER_FORMATS
 from ._image import read_image as read_image
 from ._image import srgb_decode as srgb_decode
 from ._image import srgb_encode as srgb_encode
+from ._image import tone_map as tone_map
 from ._image import write_image as write_image
 from ._provenance import cpu_description as cpu_description
 from ._provenance import provenance as provenance

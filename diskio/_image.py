@@ -91,3 +91,18 @@ def srgb_encode(linear) -> np.ndarray:
     import colour
 
     return colour.cctf_encoding(np.clip(np.asarray(linear, np.float64), 0.0, 1.0), function="sRGB")
+
+
+def tone_map(linear, exposure_ev=0.0) -> np.ndarray:
+    """Linear sRGB (..., 3) -> display-linear values in [0, 1] for high-dynamic-range renders
+    (a frequency-shifted sky, whose beaming scales intensity by g^4): scaled by
+    2^exposure_ev, then Reinhard's L/(1 + L) on the luminance L (sRGB's Y row, colour-
+    science), the colour scaled by 1/(1 + L) so that its chromaticity stays, negative
+    (out-of-gamut) components clipped to 0 and the result to 1. `fastpath.frame` applies the
+    same map in float32 (`fastpath._shift`)."""
+    import colour
+
+    rgb = np.asarray(linear, np.float64) * 2.0**exposure_ev
+    y = np.asarray(colour.RGB_COLOURSPACES["sRGB"].matrix_RGB_to_XYZ, np.float64)[1]
+    L = np.maximum(np.einsum("...i,i->...", rgb, y), 0.0)
+    return np.clip(rgb / (1.0 + L)[..., None], 0.0, 1.0)

@@ -4,7 +4,12 @@ render`, `python -m benchmarks render`, `benchmarks compare --images`), and the 
 A render folder holds:
 
 - image.exr   linear RGB, float32 (the render's colour, black off the sphere);
-- image.png   the same through colour-science's sRGB encoding, 8 bits;
+- image.png   the same through colour-science's sRGB encoding, 8 bits; a render with a
+              frequency shift (`g`, sky.shift = "doppler") is high dynamic range (beaming
+              ~ g^4) and is tone mapped first (`diskio.tone_map`: Reinhard's L/(1 + L) on the
+              luminance at 0 EV, the chromaticity kept), noted in render.json;
+- g.exr       with a frequency shift, the ratio g = nu_observed / nu_emitted per pixel
+              (float32, 0 off the sphere);
 - status.png  the status map in the legend's colours (`STATUS_COLOURS`), for viewing;
 - status.exr  the status codes as floats, one channel named "status", for reading back;
 - render.json what the caller records (scene, renderer, configuration, timing, provenance)
@@ -17,7 +22,7 @@ import os
 import numpy as np
 
 from ._atomic import write_json
-from ._image import write_image
+from ._image import tone_map, write_image
 
 # The status legend, in the order of the Status codes (scene.Status: SPHERE = 0 ... MAX_STEPS
 # = 4; tests/test_layout.py checks the names). Okabe-Ito colours, distinguishable with
@@ -50,8 +55,15 @@ def write_render(folder: str, result, info: dict) -> list:
         status = np.asarray(result.status)
         colour = np.asarray(result.colour)
         paths = [os.path.join(folder, f) for f in IMAGE_FILES]
+        g = getattr(result, "g", None)
         write_image(paths[0], colour)
-        write_image(paths[1], colour)
+        if g is None:
+            write_image(paths[1], colour)
+        else:  # HDR from beaming: tone mapped for display, the EXR stays linear
+            write_image(paths[1], tone_map(colour))
+            info["png_tone_map"] = "Reinhard L/(1+L), luminance, exposure 0 EV (diskio.tone_map)"
+            paths.append(os.path.join(folder, "g.exr"))
+            write_image(paths[-1], np.asarray(g, np.float32), channels=("g",))
         write_image(paths[2], status_image(status))
         write_image(paths[3], status.astype(np.float32), channels=("status",))
         names = list(STATUS_COLOURS)

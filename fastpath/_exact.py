@@ -17,6 +17,7 @@ from scene import Status
 from ._config import FastConfig
 from ._momenta import direction_momenta, pixel_momenta
 from ._pipeline import Pipeline, accepts
+from ._shift import momentum_ratio
 
 
 def _fates(k, e, basis, obs, r_sphere):
@@ -88,4 +89,5 @@ PIPELINE = Pipeline(
     frame=None,
     texel_words=None,
     coordinate=None,
+    ratio=momentum_ratio,
 )

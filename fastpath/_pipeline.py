@@ -22,7 +22,10 @@ class Pipeline:
         or None where there is none;
     texel_words(scene, cfg, table, texture) -> (k, w): the frame's per-pixel texel index and
         weights word (None with frame);
-    coordinate(scene, cfg, table) -> the continuous table coordinate per pixel, or None."""
+    coordinate(scene, cfg, table) -> the continuous table coordinate per pixel, or None;
+    ratio(scene, cfg, table) -> the frequency ratio g per pixel (height, width) in the
+        pipeline's dtype, read where the status is SPHERE (`_shift`; called only for a sky
+        with shift = "doppler")."""
 
     name: str
     refusal: Callable
@@ -33,6 +36,7 @@ class Pipeline:
     frame: Callable | None
     texel_words: Callable | None
     coordinate: Callable | None
+    ratio: Callable
 
 
 def accepts(*args) -> None:

@@ -21,7 +21,7 @@ import jax.numpy as jnp
 import scene as sc
 from scene import Status
 
-from . import _texture
+from . import _shift, _texture
 from ._config import FastConfig, pixel_dtype
 from ._pipeline import Pipeline, accepts
 from ._psi_table import Table, build_table
@@ -70,6 +70,13 @@ def aberrate(d, beta):
 def aberrate_components(d, beta):
     """`aberrate` on directions given as 3 arrays (the per-pixel form, see
     `scene.pixel_direction_components`); returns 3 arrays."""
+    return aberrate_doppler(d, beta)[0]
+
+
+def aberrate_doppler(d, beta):
+    """`aberrate_components` and its denominator gamma (1 + beta . n) = gamma (1 - beta . d),
+    the inverse of the Doppler factor nu_moving / nu_canonic of the photon (docs/physics.md
+    §16)."""
     b2 = jnp.sum(beta * beta)
     bm = jnp.sqrt(b2)
     gamma = 1.0 / jnp.sqrt(1.0 - b2)
@@ -81,7 +88,7 @@ def aberrate_components(d, beta):
     den = gamma * (1.0 + nbeta)
     n_can = [(n[k] + f * b_hat[k]) / den for k in range(3)]
     inv = 1.0 / jnp.sqrt(n_can[0] * n_can[0] + n_can[1] * n_can[1] + n_can[2] * n_can[2])
-    return [-c * inv for c in n_can]
+    return [-c * inv for c in n_can], den
 
 
 def lookup(table: Table, psi, cfg: FastConfig | None = None):
@@ -202,16 +209,30 @@ def thesis_frame(beta):
     return jnp.eye(3) + jnp.sin(th) * K + (1.0 - jnp.cos(th)) * (K @ K)
 
 
-def _canonic_directions(obs, camera, cfg: FastConfig):
+def _canonic_directions(obs, camera, cfg: FastConfig, doppler=False):
     """Per pixel, the canonic observer's viewing direction (right, up, forward = C_can) of the
     photon the moving observer sees: the thesis's aberration (5.2.1) and tilt (5.3.7); three
-    (height, width) arrays."""
+    (height, width) arrays (and with doppler, the aberration's denominator)."""
     beta = TILT_RULES[cfg.tilt](relative_velocity(obs.r, obs.u, obs.R), obs)
     dt = jnp.dtype(cfg.dtype)
     dirs = sc.pixel_direction_components(camera, pixel_dtype(dt))
     if cfg.frame == "thesis":
         dirs = mat_components(thesis_frame(beta), dirs)
-    return aberrate_components([c.astype(dt) for c in dirs], beta.astype(dt))
+    d, den = aberrate_doppler([c.astype(dt) for c in dirs], beta.astype(dt))
+    return (d, den) if doppler else d
+
+
+@ft.partial(jax.jit, static_argnames=("cfg",))
+def _ratio_program(obs, camera, r_sphere, cfg: FastConfig):
+    d, den = _canonic_directions(obs, camera, cfg, doppler=True)
+    ce = _shift.canonic_energies(obs, r_sphere, d[0].dtype)
+    return _shift.canonic_ratio(ce, den, d[2])
+
+
+def ratio(scene: sc.Scene, cfg: FastConfig, table):
+    """g per pixel (`Pipeline.ratio`): the Doppler factor of the pipeline's own aberration
+    times the canonic observer's ratio (`_shift`)."""
+    return _ratio_program(scene.observer, scene.camera, scene.r_sphere, cfg)
 
 
 @ft.partial(jax.jit, static_argnames=("cfg",))
@@ -368,4 +389,5 @@ PIPELINE = Pipeline(
     frame=frame,
     texel_words=texel_words,
     coordinate=coordinate,
+    ratio=ratio,
 )

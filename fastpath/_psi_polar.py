@@ -35,6 +35,7 @@ import jax.numpy as jnp
 import scene as sc
 from scene import Status
 
+from . import _shift
 from ._config import FastConfig, pixel_dtype
 from ._pipeline import Pipeline, accepts
 from ._psi import (
@@ -216,6 +217,27 @@ def coordinate(scene: sc.Scene, cfg: FastConfig, table):
     return _coordinate(table, scene.observer, scene.camera, cfg)
 
 
+@ft.partial(jax.jit, static_argnames=("cfg",))
+def _ratio(obs, camera, r_sphere, cfg: FastConfig):
+    """g per pixel in the polar chain's own terms: the aberration's denominator gamma (1 -
+    beta sin theta_m) from the motion frame's latitude theta_m (step 2), times the canonic
+    observer's ratio at the forward component cos psi (step 3) (`_shift`)."""
+    dt = jnp.dtype(cfg.dtype)
+    M1, M2, _, bm, moving = matrices(obs, cfg, sc.camera_rotation(camera))
+    c = _screen_directions(camera, dt)
+    m = mat_components(M1.astype(dt), c)
+    sm = jnp.sin(_to_polar(*m)[1])
+    gamma = (1.0 / jnp.sqrt(1.0 - bm * bm)).astype(dt)
+    den = jnp.where(moving, gamma * (1.0 - bm.astype(dt) * sm), jnp.ones_like(sm))
+    _, psi = _centre_frame(c, M1, M2, bm, moving)
+    return _shift.canonic_ratio(_shift.canonic_energies(obs, r_sphere, dt), den, jnp.cos(psi))
+
+
+def ratio(scene: sc.Scene, cfg: FastConfig, table):
+    """g per pixel (`Pipeline.ratio`)."""
+    return _ratio(scene.observer, scene.camera, scene.r_sphere, cfg)
+
+
 PIPELINE = Pipeline(
     name="psi-polar",
     refusal=refusal,
@@ -226,4 +248,5 @@ PIPELINE = Pipeline(
     frame=None,
     texel_words=None,
     coordinate=coordinate,
+    ratio=ratio,
 )

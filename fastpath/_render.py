@@ -11,7 +11,7 @@ import numpy as np
 import scene as sc
 from scene import RenderResult
 
-from . import _exact, _psi, _psi_polar, _sigma
+from . import _exact, _psi, _psi_polar, _shift, _sigma
 from ._config import FastConfig, resolve
 from ._pipeline import Pipeline
 from ._texture import PackedTexture, pack_texture
@@ -79,6 +79,18 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
     cfg = resolve(config)
     pipe, table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     status, landing, colour, dphi = pipe.render(scene, cfg, table)
+    g = None
+    if scene.sky.shift == "doppler":  # "none" runs none of this (bit for bit as before)
+        colour, g = _shift.shifted(status, colour, pipe.ratio(scene, cfg, table), cfg.dtype)
+        on = np.asarray(status) == sc.Status.SPHERE
+        gh = np.asarray(g)[on]
+        bad = int(np.sum(~(np.isfinite(gh) & (gh > 0))))
+        if bad:  # refused, not returned as NaN: the dtype cannot hold this Doppler factor
+            raise ValueError(
+                f"config {cfg.dtype} {cfg.pipeline}: the frequency ratio g is not finite and "
+                f"positive on {bad} SPHERE pixel(s) (its {cfg.dtype} arithmetic cannot "
+                "represent this observer's Doppler factor); use a float64 configuration."
+            )
     cam = scene.camera
     z = np.zeros((cam.height, cam.width))
     return RenderResult(
@@ -90,6 +102,7 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
         steps=np.zeros((cam.height, cam.width), np.int32),
         null_residual=z,
         ang_mom_residual=z,
+        g=g,
     )
 
 
@@ -106,7 +119,9 @@ def _frame_pipeline(config):
 
 
 def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture | None = None):
-    """One displayable frame: (height, width) uint32 RGBA8 (R in the low byte), sRGB. Pass the
+    """One displayable frame: (height, width) uint32 RGBA8 (R in the low byte), sRGB; with a
+    sky shift = "doppler", the colour shifted by each pixel's g and tone mapped (Reinhard on
+    the luminance at 0 EV, `diskio.tone_map`). Pass the
     `table` (rebuilt only when r_obs or r_sphere change) and the `pack_texture` result to skip
     that work between frames. Sigma and psi (thesis) tables have a real-time shader; the
     per-pixel analytic variant ("exact", seconds a frame) has none."""
@@ -114,7 +129,10 @@ def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture
     _, table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     if texture is None:
         texture = pack_texture(scene.sky.texture)
-    return pipe.frame(scene, cfg, table, texture)
+    rgba = pipe.frame(scene, cfg, table, texture)
+    if scene.sky.shift == "doppler":  # g, then M(g), tone map and sRGB8 (`_shift`)
+        rgba = _shift.shift_frame(rgba, pipe.ratio(scene, cfg, table))
+    return rgba
 
 
 def texel_words(scene: sc.Scene, config="sigma", *, table=None, texture=None):

@@ -30,6 +30,7 @@ from ._momenta import (
     pixel_momenta,
 )
 from ._pipeline import Pipeline, accepts
+from ._shift import momentum_ratio
 from ._sigma_table import (
     SigmaConstants,
     SigmaTable,
@@ -283,4 +284,5 @@ PIPELINE = Pipeline(
     frame=frame,
     texel_words=texel_words,
     coordinate=coordinate,
+    ratio=momentum_ratio,
 )

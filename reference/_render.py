@@ -199,8 +199,15 @@ def result_from_rays(ray: Ray, scene: sc.Scene, uncertainty=None) -> RenderResul
     """The (height, width) RenderResult of a frame's rays (and their uncertainty bounds)."""
     H, W = scene.camera.height, scene.camera.width
     shaped = jax.tree.map(lambda a: np.asarray(a).reshape(H, W, *np.shape(a)[1:]), ray)
+    on = shaped.status == Status.SPHERE
     colour = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(shaped.landing)))
-    colour = np.where((shaped.status == Status.SPHERE)[..., None], colour, 0.0).astype(np.float32)
+    g = None
+    if scene.sky.shift == "doppler":
+        g = np.where(on, frequency_ratio(shaped.energy, scene.r_sphere, scene.R), 0.0)
+        shifted = sc.exact_colour(g[on], colour[on])
+        colour = np.zeros(colour.shape)
+        colour[on] = shifted
+    colour = np.where(on[..., None], colour, 0.0).astype(np.float32)
     return RenderResult(
         status=shaped.status,
         landing=shaped.landing,
@@ -211,4 +218,18 @@ def result_from_rays(ray: Ray, scene: sc.Scene, uncertainty=None) -> RenderResul
         null_residual=shaped.null_residual,
         ang_mom_residual=shaped.ang_mom_residual,
         uncertainty=None if uncertainty is None else np.asarray(uncertainty).reshape(H, W),
+        g=g,
     )
+
+
+def frequency_ratio(energy, r_sphere, R):
+    """g = nu_observed / nu_emitted = sqrt(h(r_sphere)) / E of photons whose backward tangent
+    K = d - u (unit frequency at the observer) has Killing energy E = g(K, d/dt), emitted by
+    the static sky sphere at r_sphere (h = 1 at infinity), float64 (docs/physics.md §16). E is
+    conserved along the geodesic, so the trace does not enter: the observer's tetrad energies
+    (`scene.tetrad_energies`) give it without cancellation."""
+    E = np.asarray(energy, np.float64)
+    rs = float(r_sphere)
+    hs = 1.0 if math.isinf(rs) else float(sc.h(rs, float(R)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.sqrt(hs) / E

@@ -35,6 +35,15 @@ from ._scene import SceneError as SceneError
 from ._scene import default as default
 from ._scene import from_dict as from_dict
 from ._scene import load as load
+from ._shift import LOG2_HI as LOG2_HI
+from ._shift import SHIFTS as SHIFTS
+from ._shift import SPECTRA as SPECTRA
+from ._shift import ShiftTable as ShiftTable
+from ._shift import exact_colour as exact_colour
+from ._shift import shift_colour as shift_colour
+from ._shift import shift_matrices as shift_matrices
+from ._shift import shift_table as shift_table
+from ._shift import spectral_data as spectral_data
 from ._sky import Sky as Sky
 from ._sky import direction_to_uv as direction_to_uv
 from ._sky import load_texture as load_texture

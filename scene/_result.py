@@ -22,6 +22,10 @@ class RenderResult(eqx.Module):
     # formulation with uncertainty=True; docs/physics.md §13), 0 off the sphere; None when
     # not computed (the fast path, the ODE formulations, a render without it)
     uncertainty: jnp.ndarray | None = None
+    # (h, w) the frequency ratio g = nu_observed / nu_emitted of each SPHERE pixel's photon
+    # (float64 in the reference, the fast path's dtype there), 0 off the sphere; None when the
+    # scene's sky has shift = "none" (docs/physics.md §16)
+    g: jnp.ndarray | None = None
 
     def counts(self) -> dict:
         s = np.asarray(self.status)

@@ -13,6 +13,7 @@ import numpy as np
 from . import _observer as obs
 from ._camera import Camera
 from ._errors import SceneError
+from ._shift import SHIFTS, SPECTRA
 from ._sky import Sky, load_texture, procedural_texture
 from ._spacetime import Schwarzschild
 
@@ -57,7 +58,7 @@ class Scene(eqx.Module):
 _TOP = {"name", "spacetime", "sky", "observer", "camera"}
 _SECTIONS = {
     "spacetime": {"R"},
-    "sky": {"r_sphere", "texture", "texture_width"},
+    "sky": {"r_sphere", "texture", "texture_width", "shift", "spectrum"},
     "observer": {
         "kind",
         "r",
@@ -166,6 +167,24 @@ def _sky_texture(problems, sk, base_dir):
     return problems.check(load_texture, path)
 
 
+def _sky_shift(problems, sk):
+    """sky.shift ("none" | "doppler") and sky.spectrum (with "doppler" only)."""
+    shift = sk.get("shift", "none")
+    if not isinstance(shift, str) or shift not in SHIFTS:
+        problems.add(f"sky.shift must be one of {list(SHIFTS)}, got {shift!r}.")
+        shift = "none"
+    spectrum = sk.get("spectrum", SPECTRA[0])
+    if "spectrum" in sk and shift != "doppler":
+        problems.add(
+            f"sky.spectrum applies only to sky.shift = 'doppler' (the spectral model of the "
+            f"shifted sky), got spectrum = {spectrum!r} with shift = {shift!r}."
+        )
+    elif not isinstance(spectrum, str) or spectrum not in SPECTRA:
+        problems.add(f"sky.spectrum must be one of {list(SPECTRA)}, got {spectrum!r}.")
+        spectrum = SPECTRA[0]
+    return shift, spectrum
+
+
 def _observer(problems, ob, R):
     """The observer of [observer], or _BAD; every field is checked even when one fails."""
     kind = ob.get("kind", "canonic")
@@ -265,6 +284,7 @@ def from_dict(data: dict, *, base_dir: str = ".", name: str | None = None) -> Sc
             f"horizon), got r_sphere={r_sphere}."
         )
     texture = _sky_texture(problems, sk, base_dir)
+    shift, spectrum = _sky_shift(problems, sk)
     observer = _observer(problems, ob, R)
     if observer is not _BAD and r_sphere is not _BAD and float(observer.r) == r_sphere:
         problems.add(
@@ -277,7 +297,8 @@ def from_dict(data: dict, *, base_dir: str = ".", name: str | None = None) -> Sc
         problems.add(f"name must be a string, got {nm!r}.")
     if problems.items:
         raise SceneError(problems.items, source=f"scene {name!r}" if name else None)
-    return Scene(Schwarzschild(R), observer, Sky(r_sphere, np.asarray(texture)), camera, name=nm)
+    sky = Sky(r_sphere, np.asarray(texture), shift=shift, spectrum=spectrum)
+    return Scene(Schwarzschild(R), observer, sky, camera, name=nm)
 
 
 def load(path: str) -> Scene:

@@ -16,12 +16,26 @@ import numpy as np
 
 import diskio
 
+from ._shift import SHIFTS, SPECTRA
+
 
 class Sky(eqx.Module):
+    """The static sky sphere: radius, equirectangular texture (linear sRGB), and how its light
+    is seen: shift "none" (the texture as it is, the thesis) or "doppler" (each pixel's
+    frequency ratio g applied to the texel's spectrum, `scene._shift`, docs/physics.md §16)
+    with the spectral model `spectrum` (static: a scene without the shift does no spectral
+    work)."""
+
     r_sphere: jnp.ndarray = eqx.field(converter=jnp.asarray)
     texture: jnp.ndarray = eqx.field(converter=jnp.asarray)
+    shift: str = eqx.field(static=True, default="none")
+    spectrum: str = eqx.field(static=True, default="mallett2019")
 
     def __check_init__(self):
+        if self.shift not in SHIFTS:
+            raise ValueError(f"sky.shift must be one of {SHIFTS}, got {self.shift!r}.")
+        if self.spectrum not in SPECTRA:
+            raise ValueError(f"sky.spectrum must be one of {SPECTRA}, got {self.spectrum!r}.")
         r = float(self.r_sphere)
         if math.isnan(r) or not r > 0:
             raise ValueError(f"sky.r_sphere must be > 0 or inf, got r_sphere={r!r}.")

@@ -158,6 +158,7 @@ def test_wheel_ships_the_catalogue_and_baselines_and_runs_from_anywhere(tmp_path
     baselines = sorted(os.listdir(os.path.join(ROOT, "benchmarks", "baselines")))
     assert {f"benchmarks/scenes/{f}" for f in scenes} <= set(names)
     assert {f"benchmarks/baselines/{f}" for f in baselines} <= set(names)
+    assert "scene/spectra/mallett2019.npz" in names  # the spectral model's data (scene._shift)
     for pkg in ALLOWED:
         assert f"{pkg}/__init__.py" in names, pkg
     site = tmp_path / "site"

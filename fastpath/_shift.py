@@ -1,0 +1,211 @@
+"""The fast path's frequency shift (scene sky.shift = "doppler"; docs/physics.md §16): the
+ratio g per pixel from each pipeline's own per-pixel pieces, and the shifted colour from the
+1-D table of 3 x 3 matrices in log2 g (`scene.shift_table`). A scene with shift = "none" runs
+none of this: its programs are the ones it ran before the shift existed.
+
+- sigma and exact: the photon's energy is linear in the pixel's NDC (x, y, 1, n - 1), like its
+  momenta (`_momenta`), with per-frame coefficients from the tetrad's closed-form Killing
+  energies (`scene.tetrad_energies`, which keep the cancellation of E(u) - E(e_forward) for
+  fast observers in float64, per frame): n E = x a + y b + c - (n - 1) d, g = sqrt(h_s) n /
+  (n E);
+- psi (the thesis's pipeline): the Doppler factor of the aberration it already applies,
+  1 / (gamma (1 - beta . d)) = 1 / its denominator (`_psi.aberrate_components`), times the
+  canonic observer's own ratio sqrt(h_s) / (E(O) - d_c,forward E(e_forward)): sqrt(h_s / h)
+  outside, sqrt(h_s) / (-d_c,forward sqrt(-h)) inside the horizon. Its velocity is the one
+  the pipeline uses (after FastConfig.tilt), so the thesis's tilt shows in g as it does in
+  the landing point.
+
+G = c = 1; lengths in units of R."""
+
+import functools as ft
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import scene as sc
+from scene import Status
+
+from ._config import pixel_dtype
+
+
+class EnergyCoefficients(eqx.Module):
+    """Per frame, in the pixel dtype: n E = x a + y b + c - (n - 1) d for the pixel at NDC
+    (x, y), n = |(x, y, 1)|, E the Killing energy of K = d_unit - u; and sqrt(h(r_sphere))."""
+
+    a: jnp.ndarray
+    b: jnp.ndarray
+    c: jnp.ndarray
+    d: jnp.ndarray
+    sqrt_hs: jnp.ndarray
+
+
+def sqrt_h_sphere(r_sphere, R):
+    """sqrt(h(r_sphere)) (float64; r_sphere > R), 1 for the sphere at infinity."""
+    rs = jnp.asarray(r_sphere, jnp.float64)
+    far = jnp.isinf(rs)
+    return jnp.where(far, 1.0, jnp.sqrt(sc.h(jnp.where(far, 2.0 * R, rs), R)))
+
+
+@ft.partial(jax.jit, static_argnames=("dt", "radial"))
+def energy_coefficients(obs, camera, r_sphere, dt, radial: bool) -> EnergyCoefficients:
+    """`EnergyCoefficients` of the observer's tetrad seen through the camera (float64 per
+    frame, then cast): E(K) = E(u) - sum_i d_i E(e_i) with the camera's axes C = R_cam^T
+    (e_right, e_up, e_forward), so n E = -x E(C_0) - y E(C_1) + (E(u) - E(C_2)) + (n - 1) E(u)."""
+    en = sc.tetrad_energies(obs, radial)
+    rot = sc.camera_rotation(camera)
+    ec = rot.T @ en[1:4]
+    return EnergyCoefficients(
+        a=(-ec[0]).astype(dt),
+        b=(-ec[1]).astype(dt),
+        c=(en[0] - ec[2]).astype(dt),
+        d=(-en[0]).astype(dt),
+        sqrt_hs=sqrt_h_sphere(r_sphere, obs.R).astype(dt),
+    )
+
+
+def ratio_from_ndc(ec: EnergyCoefficients, X, Y):
+    """g per pixel at NDC (X, Y) (broadcasting, in ec's dtype): sqrt(h_s) n / (n E)."""
+    q = X * X + Y * Y
+    m = q / (jnp.sqrt(q + 1.0) + 1.0)
+    ne = X * ec.a + Y * ec.b + ec.c - m * ec.d
+    return ec.sqrt_hs * (1.0 + m) / ne
+
+
+@jax.jit
+def _momentum_ratio_program(ec, x1, y1):
+    return ratio_from_ndc(ec, x1[None, :], y1[:, None])
+
+
+def momentum_ratio(scene: sc.Scene, cfg, table):
+    """The sigma and exact pipelines' g per pixel (`Pipeline.ratio`): the photon's energy
+    linear in the NDC, like its momenta, from the tetrad's closed-form energies."""
+    obs, cam = scene.observer, scene.camera
+    dt = jnp.dtype(cfg.dtype)
+    ec = energy_coefficients(obs, cam, scene.r_sphere, dt, obs.radial)
+    x1, y1 = sc.ndc_axes(cam, pixel_dtype(dt))
+    return _momentum_ratio_program(ec, x1.astype(dt), y1.astype(dt))
+
+
+class CanonicEnergies(eqx.Module):
+    """The canonic observer's ratio's constants, in the pixel dtype: g_can = sqrt(h_s) /
+    (E(O) - d_forward E(e_forward)); (E(O), E(e_forward)) = (sqrt h, 0) outside the horizon,
+    (0, sqrt(-h)) inside (thesis Def. 10; `scene.canonic_vectors`)."""
+
+    sqrt_hs: jnp.ndarray
+    e_o: jnp.ndarray
+    e_f: jnp.ndarray
+
+
+def canonic_energies(obs, r_sphere, dt) -> CanonicEnergies:
+    hr = sc.h(obs.r, obs.R)
+    s = jnp.sqrt(jnp.abs(hr))
+    out = hr > 0
+    return CanonicEnergies(
+        sqrt_hs=sqrt_h_sphere(r_sphere, obs.R).astype(dt),
+        e_o=jnp.where(out, s, 0.0).astype(dt),
+        e_f=jnp.where(out, 0.0, s).astype(dt),
+    )
+
+
+def canonic_ratio(ce: CanonicEnergies, den, d_forward):
+    """g = sqrt(h_s) / (den (E(O) - d_forward E(e_forward))): den = gamma (1 - beta . d) the
+    aberration's denominator, d_forward the canonic viewing direction's forward component."""
+    return ce.sqrt_hs / (den * (ce.e_o - d_forward * ce.e_f))
+
+
+@ft.cache
+def table(dtype: str):
+    """The shift table in dtype (`scene.shift_table`), built once per dtype."""
+    return sc.shift_table(dtype)
+
+
+@jax.jit
+def _shift_program(tab, status, colour, g):
+    ok = status == Status.SPHERE
+    c = sc.shift_colour(tab, jnp.where(ok, g, 1.0), colour)
+    return jnp.where(ok[..., None], c, 0.0).astype(jnp.float32), jnp.where(ok, g, 0.0)
+
+
+def shifted(status, colour, g, dtype):
+    """(colour, g): the sampled linear colour shifted by M(g) through the table in dtype, and
+    g, both 0 off the sphere."""
+    tab = table(str(jnp.dtype(dtype)))
+    return _shift_program(tab, status, colour.astype(tab.m.dtype), g.astype(tab.m.dtype))
+
+
+# The displayed frame's shift: after the sampler's sRGB8 blend, decode to linear (the 256
+# sRGB8 values' linear values, a table), M(g) from the shift table, Reinhard's tone map on
+# the luminance (`diskio.tone_map`, exposure 0 EV) and sRGB encoding back to RGBA8.
+_SRGB8_LINEAR = np.where(
+    (v := np.arange(256) / 255.0) <= 0.04045, v / 12.92, ((v + 0.055) / 1.055) ** 2.4
+).astype(np.float32)
+# sRGB's Y row (colour-science's RGB -> XYZ matrix, as diskio.tone_map uses)
+_LUMINANCE = tuple(float(x) for x in sc.spectral_data()["rgb_to_xyz"][1])
+
+
+def _encode(c):
+    c = jnp.clip(c, 0.0, 1.0)
+    return jnp.where(c <= 0.0031308, 12.92 * c, 1.055 * jnp.power(c, 1 / 2.4) - 0.055)
+
+
+def _index_rows(tab, g):
+    """The table's node index i and weight t per pixel (`scene.shift_colour`'s reading), and
+    the factor by which g exceeds the table's top (0 below the table: black)."""
+    g = g.astype(jnp.float32)
+    # off the sphere the pixel is black and g may be anything (E <= 0 inside the horizon)
+    g = jnp.where(jnp.isfinite(g) & (g > 0), g, 1.0)
+    n = tab.log2_s.shape[0]
+    x = (jnp.log2(jnp.maximum(g, jnp.finfo(jnp.float32).tiny)) - tab.lo) * tab.per_octave
+    xc = jnp.clip(x, 0.0, n - 1.0)
+    i = jnp.clip(jnp.floor(xc).astype(jnp.int32), 0, n - 2)
+    top = jnp.where(x < 0, 0.0, jnp.maximum(g * jnp.float32(2.0**-sc.LOG2_HI), 1.0))
+    return i, xc - i.astype(jnp.float32), top
+
+
+def _matrix_rows(mT, ls, i, t, top):
+    """M(g)'s 9 entries per pixel: each column of the table gathered at i and i + 1 and
+    blended (9 + 1 pairs of (height, width) gathers)."""
+    s = jnp.exp2(ls[i] + t * (ls[i + 1] - ls[i])) * top
+    return [s * (mT[k][i] + t * (mT[k][i + 1] - mT[k][i])) for k in range(9)]
+
+
+def _apply_rows(rgba, M):
+    """Decode the sampler's sRGB8 (a 256-entry table), M(g) per pixel, Reinhard's tone map
+    on the luminance and sRGB8 again."""
+    lut = jnp.asarray(_SRGB8_LINEAR)
+    c = [lut[((rgba >> (8 * k)) & 255).astype(jnp.int32)] for k in range(3)]
+    o = [M[3 * k] * c[0] + M[3 * k + 1] * c[1] + M[3 * k + 2] * c[2] for k in range(3)]
+    L = jnp.maximum(_LUMINANCE[0] * o[0] + _LUMINANCE[1] * o[1] + _LUMINANCE[2] * o[2], 0.0)
+    inv = 1.0 / (1.0 + L)
+    out = jnp.full(rgba.shape, np.uint32(255 << 24), jnp.uint32)
+    for k in range(3):
+        v = jnp.floor(_encode(o[k] * inv) * 255.0 + 0.5).astype(jnp.uint32)
+        out = out | (v << (8 * k))
+    return out
+
+
+_index_program = jax.jit(_index_rows)
+
+
+@jax.jit
+def _shift_rows_program(rgba, mT, ls, i, t, top):
+    return _apply_rows(rgba, _matrix_rows(mT, ls, i, t, top))
+
+
+@ft.cache
+def _frame_table():
+    tab = table("float32")
+    return tab.m.T, tab.log2_s, tab
+
+
+def shift_frame(rgba, g):
+    """The displayed frame's pixels (uint32 RGBA8, R in the low byte; black off the sphere)
+    shifted by g and tone mapped, float32, in two programs: the table index and weight
+    (materialised), then the matrix entries from the table's columns, decode, shift, tone
+    map and encode. Measured on XLA CPU at 1920x1080: gathering the table's 9-entry rows
+    took 105 ms, materialising the 9 entries between programs 65 ms, this 50 ms."""
+    mT, ls, tab = _frame_table()
+    i, t, top = _index_program(tab, g)
+    return _shift_rows_program(rgba, mT, ls, i, t, top)

@@ -1,0 +1,198 @@
+"""The frequency shift of the sky's light (docs/physics.md §16), shared by both renderers.
+
+g = nu_observed / nu_emitted of a photon that left the static sky sphere at r_sphere (or
+infinity) and reaches the observer: with the backward tangent K = d - u of a unit viewing
+direction d (so the observer measures unit frequency), the photon's Killing energy is
+E = g(K, d/dt) = E(u) - sum_i d_i E(e_i) (`scene.tetrad_energies`), and a static emitter at
+r_sphere measures E / sqrt(h(r_sphere)), so
+
+    g = sqrt(h(r_sphere)) / E        (h = 1 at infinity).
+
+Spectral model "mallett2019": a texel's linear sRGB (r, g, b) is the emission of the spectrum
+S(lambda) = r S_r + g S_g + b S_b (Mallett & Yuksel 2019's reflectance-bounded sRGB basis, by
+colour-science; white = 1 at every wavelength) lit by a Planck spectrum at WHITE_K (the CCT
+of D65, the sRGB white): L(lambda) = S(lambda) B_lambda(lambda, WHITE_K). Seen with ratio g,
+with I_nu / nu^3 invariant (beaming), I_lambda,obs(lambda) = g^5 L(g lambda) = S(g lambda)
+B_lambda(lambda, g WHITE_K). The observed colour is linear in (r, g, b): a 3 x 3 matrix M(g),
+normalised so that M(1) = I (the unshifted sky is the texture). A white texel seen with ratio
+g is a Planck spectrum at g WHITE_K, exactly, which the tests check through colour-science's
+own blackbody. Outside the basis's 380-780 nm the basis is held at its end values (about 1/3
+each: the RGB carries no information there, so the UV and IR are grey); CMFs: CIE 1931 2 deg.
+
+The reference evaluates M(g) per pixel (`shift_matrices`, float64); the fast path reads a
+1-D table of M in log2 g (`ShiftTable`, `shift_table`, `shift_colour`). The spectral data
+(colour-science's CMFs, the resampled basis and the sRGB matrix) ship as package data
+(`scene/spectra/mallett2019.npz`, written by `python -m scene._shift`), so that the fast path
+runs without colour-science. G = c = 1."""
+
+import functools as ft
+import os
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+SHIFTS = ("none", "doppler")
+SPECTRA = ("mallett2019",)
+WHITE_K = 6504.0  # the white texel's blackbody temperature (K): D65's correlated colour temp.
+C2_NM_K = 1.438776877e7  # second radiation constant hc/k (CODATA 2018: 1.438776877e-2 m K)
+DATA = os.path.join(os.path.dirname(__file__), "spectra", "mallett2019.npz")
+
+# The fast path's table: nodes at log2 g = LOG2_LO + k / PER_OCTAVE. Below g = 2^LOG2_LO the
+# sky is black (a white texel's luminance there is below 1e-70); above 2^LOG2_HI every
+# visible wavelength samples the Rayleigh-Jeans tail (hc/(lambda k T) < 4e-4), where M grows
+# linearly in g, and M(g) = M(g_hi) g / g_hi (relative error below 2e-4).
+LOG2_LO, LOG2_HI, PER_OCTAVE = -6, 14, 256
+
+
+def spectral_data_from_colour() -> dict:
+    """The arrays of DATA from colour-science: wavelengths (nm) and CIE 1931 2 deg CMFs at
+    1 nm over 360-830 nm, Mallett 2019's sRGB basis resampled to 0.1 nm over 380-780 nm (by
+    colour-science's own Sprague interpolation) and the sRGB XYZ -> RGB matrix."""
+    import colour
+
+    cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
+    basis = colour.recovery.MSDS_BASIS_FUNCTIONS_sRGB_MALLETT2019
+    fine = 380.0 + np.arange(4001) / 10.0  # 0.1 nm: S(g lambda) read between these linearly
+    sprague = [
+        colour.algebra.SpragueInterpolator(basis.wavelengths, basis.values[:, j])(fine)
+        for j in range(3)
+    ]
+    return {
+        "wavelengths": np.asarray(cmfs.wavelengths, np.float64),
+        "cmfs": np.asarray(cmfs.values, np.float64),
+        "basis_wavelengths": fine,
+        "basis": np.stack(sprague, axis=-1).astype(np.float64),
+        "xyz_to_rgb": np.asarray(colour.RGB_COLOURSPACES["sRGB"].matrix_XYZ_to_RGB, np.float64),
+        "rgb_to_xyz": np.asarray(colour.RGB_COLOURSPACES["sRGB"].matrix_RGB_to_XYZ, np.float64),
+    }
+
+
+@ft.cache
+def spectral_data() -> dict:
+    """The shipped spectral data (`spectral_data_from_colour`, as written to DATA)."""
+    with np.load(DATA) as z:
+        return {k: z[k] for k in z.files}
+
+
+def _raw_matrices(g, xp):
+    """M_XYZ->RGB sum_lambda cmf(lambda) S_j(g lambda) B_lambda(lambda, g T) (1 nm steps), up
+    to a constant: (..., 3, 3), float64. g > 0."""
+    d = spectral_data()
+    lam = xp.asarray(d["wavelengths"])
+    g = xp.asarray(g, np.float64)[..., None]
+    lam_e = g * lam  # the emitted wavelength of what is seen at lam
+    S = xp.stack(
+        [xp.interp(lam_e, d["basis_wavelengths"], d["basis"][:, j]) for j in range(3)], axis=-1
+    )
+    # B_lambda(lam, gT) up to 2hc^2: lam^-5 / (exp(c2 / (lam g T)) - 1); 1/inf = 0 far in Wien.
+    planck = (1e3 / lam) ** 5 / xp.expm1(C2_NM_K / (lam * (g * WHITE_K)))
+    xyz = xp.einsum("li,...l,...lj->...ij", d["cmfs"], planck, S)
+    return xp.einsum("ki,...ij->...kj", d["xyz_to_rgb"], xyz)
+
+
+@ft.cache
+def _normaliser() -> np.ndarray:
+    return np.linalg.inv(_raw_matrices(np.array(1.0), np))
+
+
+def shift_matrices(g, xp=jnp):
+    """M(g) (..., 3, 3), float64, for ratios g > 0 (...): the observed linear sRGB is
+    M(g) @ (texel's linear sRGB); M(1) = I to rounding. xp: numpy or jax.numpy."""
+    return xp.einsum("ki,...ij->...kj", xp.asarray(_normaliser()), _raw_matrices(g, xp))
+
+
+def white_luminance(M, xp=jnp):
+    """The luminance Y of a white texel, (1, 1, 1), seen through M (..., 3, 3)."""
+    y = xp.asarray(spectral_data()["rgb_to_xyz"][1])
+    return xp.einsum("i,...ij->...", y, M)
+
+
+class ShiftTable(eqx.Module):
+    """M(g) at nodes log2 g = lo + k / per_octave, as log2 of the white texel's luminance s(g)
+    (interpolated linearly: log s is smooth where s spans 250 octaves) and the matrix M / s
+    (bounded), in the fast path's dtype."""
+
+    log2_s: jnp.ndarray  # (n,)
+    m: jnp.ndarray  # (n, 9) rows of M / s
+    lo: float = eqx.field(static=True)
+    per_octave: int = eqx.field(static=True)
+
+
+@ft.cache
+def _table_nodes():
+    n = (LOG2_HI - LOG2_LO) * PER_OCTAVE + 1
+    g = np.exp2(LOG2_LO + np.arange(n) / PER_OCTAVE)
+    M = shift_matrices(g, np)
+    s = white_luminance(M, np)
+    return np.log2(s), (M / s[:, None, None]).reshape(n, 9)
+
+
+def shift_table(dtype="float32") -> ShiftTable:
+    """The fast path's `ShiftTable` in dtype (built once in float64, then cast)."""
+    log2_s, m = _table_nodes()
+    return ShiftTable(
+        jnp.asarray(log2_s, dtype), jnp.asarray(m, dtype), lo=LOG2_LO, per_octave=PER_OCTAVE
+    )
+
+
+def shift_colour(table: ShiftTable, g, rgb):
+    """The observed colour M(g) rgb per pixel from the table, in rgb's dtype: g (...), rgb
+    3 arrays (...) or (..., 3); returns the same form. Linear in log2 g between nodes; black
+    below the table, M(g_hi) g / g_hi above it (module docstring)."""
+    stacked = not isinstance(rgb, list | tuple)
+    c = [rgb[..., k] for k in range(3)] if stacked else list(rgb)
+    dt = c[0].dtype
+    n = table.log2_s.shape[0]
+    gd = g.astype(dt)
+    x = (jnp.log2(jnp.maximum(gd, jnp.finfo(dt).tiny)) - table.lo) * table.per_octave
+    xc = jnp.clip(x, 0.0, n - 1.0)
+    i = jnp.clip(jnp.floor(xc).astype(jnp.int32), 0, n - 2)
+    t = (xc - i.astype(dt))[..., None]
+    m = table.m.astype(dt)
+    mi = m[i] + t * (m[i + 1] - m[i])
+    ls = table.log2_s.astype(dt)
+    s = jnp.exp2(ls[i] + t[..., 0] * (ls[i + 1] - ls[i]))
+    s = jnp.where(x < 0, 0.0, s * jnp.maximum(gd * jnp.asarray(2.0**-LOG2_HI, dt), 1.0))
+    out = [s * (mi[..., 3 * k] * c[0] + mi[..., 3 * k + 1] * c[1] + mi[..., 3 * k + 2] * c[2])
+           for k in range(3)]  # fmt: skip
+    return jnp.stack(out, axis=-1) if stacked else out
+
+
+def exact_colour(g, rgb, chunk=4096):
+    """M(g) rgb per pixel from `shift_matrices` (float64, the reference's): g (n,), rgb
+    (n, 3); in chunks of `chunk` pixels (each holds chunk x 471 x 3 spectral samples)."""
+    g = np.asarray(g, np.float64)
+    rgb = np.asarray(rgb, np.float64)
+    out = np.zeros(rgb.shape)
+    ok = g > 0
+    idx = np.flatnonzero(ok)
+    for s in range(0, idx.size, chunk):
+        j = idx[s : s + chunk]
+        gj = np.pad(g[j], (0, chunk - j.size), constant_values=1.0)  # one compiled shape
+        M = np.asarray(_program()(jnp.asarray(gj)))
+        out[j] = np.einsum("nij,nj->ni", M[: j.size], rgb[j])
+    return out
+
+
+@ft.cache
+def _program():
+    import jax
+
+    return jax.jit(shift_matrices)
+
+
+def main():
+    """Write DATA from colour-science (run when colour-science's data would change)."""
+    import io
+
+    import diskio
+
+    buf = io.BytesIO()
+    np.savez(buf, **spectral_data_from_colour())
+    diskio.write_bytes(DATA, buf.getvalue())
+    print(DATA)
+
+
+if __name__ == "__main__":
+    main()

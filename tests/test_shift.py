@@ -1,0 +1,365 @@
+"""The frequency shift (sky.shift = "doppler", docs/physics.md §16): g per pixel in both
+renderers against the closed forms, the spectral model against colour-science, the fast
+path's table against the exact matrices, the displayed frame, the harness's scoring of g, and
+"none" doing no spectral work."""
+
+import math
+import tomllib
+
+import colour
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import diskio
+import fastpath
+import reference
+import scene as sc
+from benchmarks import _metrics, renderers
+from fastpath import _shift as fshift
+from fastpath._psi import relative_velocity
+from scene import Status
+from scene import _shift as sh
+
+EPS64 = float(np.finfo(np.float64).eps)
+EPS32 = float(np.finfo(np.float32).eps)
+
+
+def _scene(
+    observer: str, *, r_sphere="50.0", width=40, height=24, yaw=40.0, pitch=5.0, shift="doppler"
+):
+    text = f"""
+[sky]
+r_sphere = {r_sphere}
+texture_width = 64
+shift = "{shift}"
+[observer]
+{observer}
+[camera]
+width = {width}
+height = {height}
+fov_deg = 90.0
+yaw_deg = {yaw}
+pitch_deg = {pitch}
+"""
+    return sc.from_dict(tomllib.loads(text), name="t")
+
+
+# the closed-form scenes: static outside, radial falls outside and inside the horizon, the
+# circular orbit and a fast generic observer (0.9 c along phi-hat at r = 6 R)
+STATIC = 'kind = "canonic"\nr = 4.0'
+FALL_OUT = 'kind = "fall"\nr = 1.5\nr_start = 3.0'
+FALL_IN = 'kind = "fall"\nr = 0.5\nr_start = 3.0'
+ORBIT = 'kind = "orbit"\nr = 4.0\nr_turn = 4.0\nL = 1.7888543819998317\npsi_deg = 40\nzeta_deg = 30'
+FAST = 'kind = "generic"\nr = 6.0\nu = [2.5131234497501733, 0.0, 0.0, 2.0647416048350564]'
+
+
+def _closed_form(s):
+    """g per pixel in closed form (docs/physics.md §16) and, per pixel, the magnitude its own
+    evaluation rounds on relative to g (for the bound): radial observers sqrt(h_s) /
+    (E_o (1 - d_f) + d_f (E_o - |u_r|)) with E_o - |u_r| = h / (E_o + |u_r|) (no
+    cancellation, across r = R too); others outside the horizon sqrt(h_s / h) /
+    (gamma (1 - beta . d)) with beta relative to the static observer."""
+    o = s.observer
+    r, R = float(o.r), float(o.R)
+    rs = float(s.r_sphere)
+    hs = 1.0 if math.isinf(rs) else 1.0 - R / rs
+    d = np.asarray(sc.pixel_directions(s.camera, jnp.float64))
+    if o.radial:
+        u = np.asarray(o.u)
+        h = (r - R) / r
+        E = h * u[0] - u[1]
+        ur = abs(u[1])
+        df = d[..., 2]
+        den = E * (1.0 - df) + df * h / (E + ur)
+        return np.sqrt(hs) / den
+    assert r > R
+    beta = np.asarray(relative_velocity(o.r, o.u, o.R))
+    gamma = 1.0 / math.sqrt(1.0 - beta @ beta)
+    return np.sqrt(hs / (1.0 - R / r)) / (gamma * (1.0 - d @ beta))
+
+
+@pytest.fixture(scope="module")
+def renders():
+    out = {}
+    for name, ob in (("static", STATIC), ("fall-out", FALL_OUT), ("fall-in", FALL_IN),
+                     ("orbit", ORBIT), ("fast", FAST)):  # fmt: skip
+        s = _scene(ob, r_sphere="inf" if name == "fast" else "50.0")
+        out[name] = (s, reference.render(s))
+    return out
+
+
+@pytest.mark.parametrize("name", ["static", "fall-out", "fall-in", "orbit", "fast"])
+def test_reference_g_matches_the_closed_forms(renders, name):
+    s, ref = renders[name]
+    on = np.asarray(ref.status) == Status.SPHERE
+    assert on.sum() > 100  # the scene shows the sky
+    g, gc = np.asarray(ref.g), _closed_form(s)
+    assert g.dtype == np.float64
+    assert np.all(g[~on] == 0)
+    rel = np.abs(g[on] / gc[on] - 1.0)
+    # Both sides are short chains of float64 operations on O(1) terms without cancellation
+    # (the tetrad energies in closed form; the closed form written without it): under ~30
+    # roundings each, 64 eps = 1.4e-14, well inside the issue's 1e-12.
+    assert rel.max() <= 64 * EPS64, (name, rel.max())
+    if name == "static":  # every pixel sees the same g = sqrt(h(50) / h(4))
+        assert np.allclose(g[on], math.sqrt((1 - 1 / 50) / (1 - 1 / 4)), rtol=8 * EPS64, atol=0)
+
+
+def test_free_fall_sideways_g_is_constant_across_the_horizon():
+    """Looking sideways in free fall from rest at r_start (d_forward = 0): g = sqrt(h_s) / E =
+    sqrt(h(50) / h(3)) at every r, inside the horizon too."""
+    want = math.sqrt((1 - 1 / 50) / (1 - 1 / 3))
+    for r in (2.0, 1.0, 0.3):
+        s = _scene(f'kind = "fall"\nr = {r}\nr_start = 3.0', width=1, height=1, yaw=90.0, pitch=0.0)
+        ref = reference.render(s)
+        assert int(ref.status[0, 0]) == Status.SPHERE
+        # E = sqrt(h(3)) exactly up to ~4 roundings (h u^v - u^r and the quotient)
+        assert abs(float(ref.g[0, 0]) / want - 1) <= 8 * EPS64, r
+
+
+def _sigma_bound(s, dt):
+    """Per pixel, the relative rounding bound of the sigma/exact g in dt: n E = x a + y b + c -
+    (n - 1) d from coefficients cast to dt (eps/2 each) and the pixel's NDC in dt (eps/2
+    relative, moving each term by as much), four roundings of the sum, then sqrt(h_s) (1 +
+    m) / (n E): three more roundings; eps (3 S / |n E| + 3), S the sum of the terms'
+    magnitudes."""
+    o = s.observer
+    ec = fshift.energy_coefficients(o, s.camera, s.r_sphere, jnp.float64, o.radial)
+    x1, y1 = sc.ndc_axes(s.camera, jnp.float64)
+    X, Y = np.asarray(x1)[None, :], np.asarray(y1)[:, None]
+    q = X * X + Y * Y
+    m = q / (np.sqrt(q + 1) + 1)
+    a, b, c, d = (float(v) for v in (ec.a, ec.b, ec.c, ec.d))
+    S = np.abs(X * a) + np.abs(Y * b) + abs(c) + np.abs(m * d)
+    ne = X * a + Y * b + c - m * d
+    return float(np.finfo(dt).eps) * (3.0 * S / np.abs(ne) + 3.0)
+
+
+@pytest.mark.parametrize("name", ["static", "fall-out", "fall-in", "orbit", "fast"])
+@pytest.mark.parametrize("config", ["sigma", "exact"])
+def test_fast_g_matches_the_closed_forms(renders, name, config):
+    s, ref = renders[name]
+    fast = fastpath.render(s, config)
+    dt = fastpath.configurations()[config].dtype
+    assert np.asarray(fast.g).dtype == np.dtype(dt)
+    on = (np.asarray(fast.status) == Status.SPHERE) & (np.asarray(ref.status) == Status.SPHERE)
+    gc = _closed_form(s)
+    rel = np.abs(np.asarray(fast.g, np.float64) / gc - 1.0)
+    bound = _sigma_bound(s, dt) + 64 * EPS64  # + the closed form's own (test above)
+    assert np.all(rel[on] <= bound[on]), (name, config, float(np.max(rel[on] / bound[on])))
+
+
+@pytest.mark.parametrize("name", ["static", "fall-out", "orbit", "fast"])
+def test_thesis_g_matches_the_closed_forms_outside(renders, name):
+    """The psi pipeline's g (its aberration's Doppler factor, outside the horizon) in float32:
+    den = gamma (1 + beta . n) is 1 plus a 3-term dot product of magnitude gamma |beta| (4
+    roundings on gamma (1 + |beta|)), the pixel direction rounded to eps/2 per component (3 on
+    gamma |beta|), then the canonic constants (3 casts, a product and a quotient): eps (7 gamma
+    (1 + |beta|) / den + 5). With the exact tilt (the thesis's tilt moves the orbit's beta:
+    measured, not rounding)."""
+    s, ref = renders[name]
+    fast = fastpath.render(s, "thesis-tilt-exact")
+    on = (np.asarray(fast.status) == Status.SPHERE) & (np.asarray(ref.status) == Status.SPHERE)
+    o = s.observer
+    beta = np.asarray(relative_velocity(o.r, o.u, o.R))
+    bm = float(np.linalg.norm(beta))
+    gamma = 1.0 / math.sqrt(1.0 - bm * bm)
+    d = np.asarray(sc.pixel_directions(s.camera, jnp.float64))
+    den = gamma * (1.0 - d @ beta)
+    bound = EPS32 * (7.0 * gamma * (1.0 + bm) / den + 5.0)
+    rel = np.abs(np.asarray(fast.g, np.float64) / _closed_form(s) - 1.0)
+    assert np.all(rel[on] <= bound[on]), (name, float(np.max(rel[on] / bound[on])))
+
+
+def test_thesis_tilt_shows_in_g(renders):
+    """The thesis's tilt (5.3.7) turns the orbit's velocity, so its g is off by more than
+    rounding: the harness measures it rather than hides it."""
+    s, ref = renders["orbit"]
+    fast = fastpath.render(s, "thesis")
+    on = (np.asarray(fast.status) == Status.SPHERE) & (np.asarray(ref.status) == Status.SPHERE)
+    rel = np.abs(np.asarray(fast.g, np.float64)[on] / np.asarray(ref.g)[on] - 1.0)
+    assert np.median(rel) > 1e3 * EPS32
+
+
+def test_shift_none_does_no_spectral_work():
+    s0 = _scene(ORBIT, shift="none")
+    s1 = _scene(ORBIT)
+    for cfg in ("sigma", "thesis"):
+        a, b = fastpath.render(s0, cfg), fastpath.render(s1, cfg)
+        assert a.g is None and b.g is not None
+        # the geometry is the scene's, whatever the sky shows
+        assert np.array_equal(np.asarray(a.status), np.asarray(b.status))
+        assert np.array_equal(np.asarray(a.landing), np.asarray(b.landing))
+    assert reference.render(s0).g is None
+
+
+# ---- the spectral model -------------------------------------------------------------------
+
+
+def test_shipped_spectral_data_is_colour_sciences():
+    shipped, live = sh.spectral_data(), sh.spectral_data_from_colour()
+    assert set(shipped) == set(live)
+    for k in live:
+        assert np.array_equal(shipped[k], live[k]), k
+
+
+def test_unshifted_matrix_is_the_identity():
+    # M(1) = N A(1) with N = A(1)^-1 computed in float64: A is diagonally dominant (cond ~
+    # 1.05), so the product is I to a few roundings of the 3-term sums: 8 eps.
+    assert np.abs(sc.shift_matrices(np.array(1.0), np) - np.eye(3)).max() <= 8 * EPS64
+
+
+@pytest.mark.parametrize("g", [0.25, 0.5, 0.9, 1.1, 2.0, 4.0, 10.0])
+def test_white_texel_is_a_blackbody_at_g_times_T(g):
+    """A white texel seen with ratio g is a Planck spectrum at g T_w exactly (beaming
+    included), checked through colour-science's own blackbody and integration. The basis's
+    white is 1 only to delta = max |S_r + S_g + S_b - 1| (1e-5), a relative error of at most
+    delta in each XYZ integral; XYZ -> RGB and the normaliser amplify it by at most their
+    infinity-norm condition numbers."""
+    cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
+    shape = colour.SpectralShape(360, 830, 1)
+    d = sh.spectral_data()
+    N = sh._normaliser()
+
+    def rgb(T):
+        bb = colour.sd_blackbody(T, shape, c2=sh.C2_NM_K * 1e-9)
+        return d["xyz_to_rgb"] @ colour.sd_to_XYZ(bb, cmfs, method="Integration", k=1.0)
+
+    want = N @ rgb(g * sh.WHITE_K) / (N @ rgb(sh.WHITE_K))  # normalised: white at g = 1 is 1
+    got = sc.shift_matrices(np.array(g), np) @ np.ones(3)
+    delta = float(np.abs(d["basis"].sum(axis=1) - 1.0).max())
+    assert delta < 1e-4  # the basis sums to 1 as Mallett & Yuksel built it
+
+    def cond(A):
+        return np.abs(A).sum(1).max() * np.abs(np.linalg.inv(A)).sum(1).max()
+
+    bound = 2 * delta * cond(d["xyz_to_rgb"]) * cond(N) + 1e-12
+    assert np.abs(got - want).max() / np.abs(want).max() <= bound
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_table_matches_the_exact_matrices(dtype):
+    """The table's linear reading in log2 g of log2 s and M/s is within its interpolation
+    bound h^2 max|f''| / 8 on each interval (from the nodes' second and third differences),
+    the log's error entering as 2^e - 1, plus the dtype's rounding of the reading (below)."""
+    rng = np.random.default_rng(3)
+    lg = rng.uniform(-3.0, 6.0, 4000)
+    g = np.exp2(lg)
+    exact = sh.shift_matrices(g, np)
+    eye = np.eye(3)
+    tab = sc.shift_table(dtype)
+    got = np.stack(
+        [np.asarray(sc.shift_colour(tab, jnp.asarray(g, dtype), jnp.asarray(np.broadcast_to(
+            eye[k], (g.size, 3)), dtype))) for k in range(3)], axis=-1)  # fmt: skip
+    log2_s, m = sh._table_nodes()
+    i = np.floor((lg - sh.LOG2_LO) * sh.PER_OCTAVE).astype(int)
+
+    def curvature(f):
+        # h^2 max |f''| over the interval [i, i + 1]: the second differences of the nodes
+        # around it plus the third and fourth (how far f'' moves between nodes)
+        d2 = np.abs(np.diff(f, 2, axis=0))
+        d3 = np.abs(np.diff(f, 3, axis=0))
+        d3[:-1] += np.abs(np.diff(f, 4, axis=0))
+        window = np.clip(i[:, None] + np.arange(-2, 2)[None, :], 0, len(d3) - 1)
+        return d2[window].max(axis=1) + d3[window].max(axis=1)
+
+    s = sh.white_luminance(exact, np)
+    e_log = curvature(log2_s) / 8 * math.log(2)
+    m_big = np.maximum(np.abs(m[i]), np.abs(m[i + 1]))  # |M/s| on the interval
+    entries = s[:, None] * (m_big * np.expm1(e_log)[:, None] + curvature(m) / 8)
+    # The reading's rounding in dtype: the node coordinate x = (log2 g - lo) per_octave is off
+    # by dx <= 2 eps per_octave (|log2 g| + |lo| + 1) nodes (g's cast and log2, the
+    # subtraction; the power-of-2 scaling is exact), which moves log2 s and M/s by dx times
+    # their node differences; the cast nodes (log2 s of size up to 250 absolute, eps/2) and
+    # the blend, exp2 and products (6 eps relative).
+    eps = float(np.finfo(dtype).eps)
+    dx = 2 * eps * sh.PER_OCTAVE * (np.abs(lg) + abs(sh.LOG2_LO) + 1)
+    d_ls = np.abs(log2_s[i + 1] - log2_s[i])
+    d_m = np.abs(m[i + 1] - m[i])
+    log_err = math.log(2) * (eps * np.abs(log2_s[i]) + dx * d_ls)
+    rounding = s[:, None] * (m_big * (log_err + 6 * eps)[:, None] + dx[:, None] * d_m)
+    bound = (entries + rounding).reshape(-1, 3, 3)
+    assert np.all(np.abs(got - exact) <= bound)
+
+
+def test_table_colour_difference_is_far_below_visible():
+    """The fast path's table against the exact matrices in what a viewer sees: CIEDE2000 of
+    random colours over 0.25 < g < 16 (measured p99 0.006, max 0.015 with 256 nodes per
+    octave). 0.1 is a tenth of a just-noticeable difference."""
+    rng = np.random.default_rng(4)
+    g = np.exp2(rng.uniform(-2.0, 4.0, 5000))
+    rgb = rng.uniform(0.0, 1.0, (g.size, 3))
+    exact = np.einsum("nij,nj->ni", sh.shift_matrices(g, np), rgb)
+    got = np.asarray(sc.shift_colour(sc.shift_table("float32"), jnp.asarray(g, "float32"),
+                                     jnp.asarray(rgb, "float32")))  # fmt: skip
+    assert _metrics.delta_e_2000(exact, got).max() < 0.1
+
+
+def test_table_ends():
+    """Below the table the sky is black; above it M grows linearly in g (Rayleigh-Jeans): at
+    2^15 within 2e-4 of the exact matrices (hc / (lambda k g T) < 2e-4 there)."""
+    tab = sc.shift_table("float64")
+    one = jnp.ones((1, 3))
+    assert np.all(np.asarray(sc.shift_colour(tab, jnp.asarray([2.0**-7]), one)) == 0)
+    g = 2.0**15
+    got = np.asarray(sc.shift_colour(tab, jnp.asarray([g]), one))[0]
+    want = sh.shift_matrices(np.array(g), np) @ np.ones(3)
+    assert np.abs(got / want - 1).max() < 2e-4
+
+
+# ---- the displayed frame, the files and the harness ---------------------------------------
+
+
+def test_frame_shift_is_the_tone_mapped_render_of_its_own_sampler():
+    """fastpath.frame with the shift: its unshifted sampler's sRGB8, decoded, shifted by the
+    pipeline's g (float64 here), tone mapped and encoded, to within one 8-bit level (the
+    float32 table's and tone map's rounding moves a value across at most one rounding
+    boundary)."""
+    s = _scene(ORBIT, width=48, height=27)
+    s0 = _scene(ORBIT, width=48, height=27, shift="none")
+    rgba0 = np.asarray(fastpath.frame(s0, "sigma"))
+    rgba1 = np.asarray(fastpath.frame(s, "sigma"))
+    g = np.asarray(fastpath.render(s, "sigma").g, np.float64)
+    st = np.asarray(fastpath.render(s0, "sigma").status)
+    c8 = np.stack([(rgba0 >> (8 * k)) & 255 for k in range(3)], -1)
+    lin = colour.cctf_decoding(c8 / 255.0, function="sRGB")
+    on = st == Status.SPHERE
+    shifted = np.zeros(lin.shape)
+    shifted[on] = np.einsum("nij,nj->ni", sh.shift_matrices(g[on], np), lin[on])
+    want = np.round(colour.cctf_encoding(diskio.tone_map(shifted), function="sRGB") * 255)
+    got = np.stack([(rgba1 >> (8 * k)) & 255 for k in range(3)], -1)
+    assert np.abs(got.astype(int) - want.astype(int)).max() <= 1
+
+
+class _GRenderer:
+    """A plugin that returns the reference's geometry and a g of its own (perturbed by
+    `scale`), without colour."""
+
+    name, version = "g-plugin", "1"
+
+    def __init__(self, ref, scale):
+        self.ref, self.scale = ref, scale
+
+    def render(self, scene):
+        return {"status": self.ref.status, "landing": self.ref.landing,
+                "g": np.asarray(self.ref.g) * self.scale}  # fmt: skip
+
+
+def test_harness_scores_a_plugins_g(renders):
+    s, ref = renders["orbit"]
+    res, refused, err = renderers.render_frame(_GRenderer(ref, 1.0 + 1e-3), s)
+    assert refused is None and err is None
+    summary, maps = _metrics.compare(ref, res)
+    # g off by exactly 1e-3 everywhere: the statistics say so
+    assert abs(summary["g_rel"]["all"]["median"] - 1e-3) < 1e-9
+    # without colour the harness shifts the sampled sky by the plugin's own g
+    on = np.asarray(ref.status) == Status.SPHERE
+    assert np.allclose(np.asarray(res.colour)[on], np.asarray(ref.colour)[on], rtol=2e-2)
+    assert "g_rel" in maps
+
+
+def test_a_bad_g_is_refused_with_the_pixel(renders):
+    s, ref = renders["orbit"]
+    res, refused, err = renderers.render_frame(_GRenderer(ref, -1.0), s)
+    assert res is None and "'g'" in err and "> 0 where status is SPHERE" in err
