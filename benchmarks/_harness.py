@@ -134,6 +134,9 @@ def flat_row(prefix: dict, summary: dict) -> dict:
             row[f"err_{band}_{k}"] = st[k]
     for k in ("median", "p99", "max", "mean"):
         row[f"dE2000_{k}"] = (summary.get("delta_e_2000") or {}).get(k)
+    for band, st in (summary.get("g_rel") or {}).items():
+        for k in ("median", "p99", "max"):
+            row[f"g_rel_{band}_{k}"] = st[k]
     for metric in ("nmse", "dssim"):
         for ch, v in ((summary.get("image") or {}).get(metric) or {}).items():
             row[f"{metric}_{ch}"] = v

@@ -129,9 +129,11 @@ def compare(ref, fast, *, band: int = 2) -> tuple:
     "conditioned" (pixels whose reference uncertainty, `reference_bound`, is at most
     CONDITIONED_RAD; the others are counted as reference_ill_conditioned); CIEDE2000
     statistics over all pixels and the image metrics (`image_metrics`: NMSE, DSSIM), both
-    None when either result has no colour (a partial result: status and landing). maps:
-    error_rad (NaN where not both SPHERE), misclassified (bool), delta_e (0 without colours),
-    edge (bool)."""
+    None when either result has no colour (a partial result: status and landing); g_rel:
+    statistics of the frequency ratio's relative error (`ratio_error`) over "all", "edge"
+    and "interior", None unless both carry g. maps: error_rad (NaN where not both SPHERE),
+    misclassified (bool), delta_e (0 without colours), edge (bool), and g_rel where both
+    carry g."""
     rs, fs = np.asarray(ref.status), np.asarray(fast.status)
     if rs.shape != fs.shape:
         raise ValueError(f"status maps differ in shape: {rs.shape} vs {fs.shape}.")
@@ -169,8 +171,33 @@ def compare(ref, fast, *, band: int = 2) -> tuple:
         "delta_e_2000": stats(de) if colours else None,
         "image": image_metrics(ref.colour, fast.colour) if colours else None,
     }
+    g_rel = ratio_error(ref, fast, both)
+    summary["g_rel"] = None
+    if g_rel is not None:  # both carry g (a sky with shift = "doppler")
+        summary["g_rel"] = {
+            "all": stats(g_rel[both]),
+            "edge": stats(g_rel[both & edge]),
+            "interior": stats(g_rel[both & ~edge]),
+        }
     maps = {"error_rad": err, "misclassified": rs != fs, "delta_e": de, "edge": edge}
+    if g_rel is not None:
+        maps["g_rel"] = g_rel
     return summary, maps
+
+
+def ratio_error(ref, fast, mask):
+    """|g_fast / g_ref - 1| per pixel, the relative error of the frequency ratio, NaN outside
+    mask; None when either result has no g. A non-finite or non-positive g inside mask counts
+    as the worst error, inf (it must show in the statistics)."""
+    gr, gf = getattr(ref, "g", None), getattr(fast, "g", None)
+    if gr is None or gf is None:
+        return None
+    gr, gf = np.asarray(gr, np.float64), np.asarray(gf, np.float64)
+    out = np.full(gr.shape, np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = np.abs(gf[mask] / gr[mask] - 1.0)
+    out[mask] = np.where(np.isfinite(e) & (gf[mask] > 0), e, np.inf)
+    return out
 
 
 # SSIM's constants (Wang, Bovik, Sheikh & Simoncelli 2004): a Gaussian window of sigma 1.5 px
@@ -222,13 +249,16 @@ def image_metrics(ref_colour, colour) -> dict:
 
 
 def error_image(maps) -> tuple:
-    """The EXR error map: (h, w, 4) float32 channels and their names. error_rad is 0 where
-    it is undefined (not SPHERE in both); misclassified and edge are 0/1."""
+    """The EXR error map: (h, w, 4) float32 channels and their names, and a fifth, g_rel,
+    where the renders carry g. error_rad and g_rel are 0 where undefined (not SPHERE in
+    both); misclassified and edge are 0/1."""
     err = np.nan_to_num(maps["error_rad"], nan=0.0)
-    img = np.stack([err, maps["misclassified"], maps["delta_e"], maps["edge"]], axis=-1).astype(
-        np.float32
-    )
-    return img, ("error_rad", "misclassified", "delta_e_2000", "edge_band")
+    chans = [err, maps["misclassified"], maps["delta_e"], maps["edge"]]
+    names = ("error_rad", "misclassified", "delta_e_2000", "edge_band")
+    if "g_rel" in maps:
+        chans.append(np.nan_to_num(maps["g_rel"], nan=0.0, posinf=np.finfo(np.float32).max))
+        names += ("g_rel",)
+    return np.stack(chans, axis=-1).astype(np.float32), names
 
 
 def pareto_front(times, errors) -> np.ndarray:

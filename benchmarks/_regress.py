@@ -31,6 +31,8 @@ recomputes them and fails, naming scene and metric, when
   failed 8 sigma checks when baselines written on an AVX-512 machine were checked on an
   AVX2 one (p90 of horizon-in-1e-2 5.1e-6 -> 7.7e-6 rad, tails +14..16%); with the 2 r
   term they pass, as do AVX2 baselines checked under --xla_cpu_max_isa=SSE4_2;
+- the frequency ratio's relative error (scenes with sky.shift = "doppler") grows beyond
+  base * (1 + rel) + G_ABS, rel as for the landing error, G_ABS = 1e-6 (below);
 - a scene's definition changed (hash), or a frame is missing: rerun with --update.
 
 `--update` is the only way baselines are written."""
@@ -121,6 +123,12 @@ def own_rounding(s, cfg) -> dict:
     return {"rounding_rad": metrics.stats(r[both]), "rounding_statuses": int(np.sum(st != st64))}
 
 
+# g's relative error may move by this much between machines: a float32 g is ~10 rounded
+# operations of relative 6e-8 (half an ulp) on terms that, where cancellation sets in, the
+# momenta's float64 per-frame coefficients keep O(1): 10 x 6e-8 = 6e-7, rounded up.
+G_ABS = 1e-6
+
+
 def check_frame(scene, name, base, new) -> list:
     """Failure messages (empty when it passes) for one frame of one configuration. The
     tolerance of each error statistic includes 2 r from new["rounding_rad"] when present
@@ -168,6 +176,23 @@ def check_frame(scene, name, base, new) -> list:
                 f"(tolerance {lim:.3e} = base * {1 + rel:g} + {ab:g} + 2 x rounding "
                 f"{rounding:.3e})"
             )
+    bg, ng = b.get("g_rel"), n.get("g_rel")  # the frequency ratio (sky.shift = "doppler")
+    if (bg is None) != (ng is None):
+        fails.append(f"{where}: metric g_rel defined-ness changed: {bg is not None} -> "
+                     f"{ng is not None}")  # fmt: skip
+    elif bg is not None:
+        for metric, (rel, _) in TOLERANCES.items():
+            bv, nv = bg["all"][metric], ng["all"][metric]
+            if bv is None or nv is None:
+                if (bv is None) != (nv is None):
+                    fails.append(f"{where}: metric g_rel {metric} defined-ness changed")
+                continue
+            lim = bv * (1 + rel) + G_ABS
+            if nv > lim:
+                fails.append(
+                    f"{where}: metric g_rel {metric} grew from {bv:.3e} to {nv:.3e} "
+                    f"(tolerance {lim:.3e} = base * {1 + rel:g} + {G_ABS:g})"
+                )
     return fails
 
 

@@ -11,8 +11,10 @@ A renderer is any object with
   - `render(scene)` returns a result, as attributes or mapping keys, with at least `status`
     (H, W) `scene.Status` codes and `landing` (H, W, 3) unit vectors in the same global
     Cartesian coordinates as `reference.render`'s (read where status is SPHERE), optionally
-    `colour` (H, W, 3) linear sRGB (else the harness samples the sky at `landing`) and
-    `dphi` (H, W);
+    `colour` (H, W, 3) linear sRGB (else the harness samples the sky at `landing`),
+    `dphi` (H, W) and `g` (H, W), the frequency ratio nu_observed / nu_emitted, finite and
+    > 0 where SPHERE, scored against the reference's where the scene's sky has shift =
+    "doppler" (without colour, the harness shifts the sampled sky by it);
   - `deflection` returns (status, dphi) arrays as `reference.deflection` does;
 - optionally `config`: a dataclass or a dict of its settings, recorded with each result,
   and `with_config(**fields)` returning the renderer with those settings changed (`--set`).
@@ -334,16 +336,33 @@ def check_result(scene, res):
         )
     land = np.where(on[..., None], land, 0.0)
     colour = result_field(res, "colour")
-    if colour is None:
-        colour = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(land)))
-        colour = np.where(on[..., None], colour, 0.0)
-    else:
+    if colour is not None:
         colour = np.asarray(colour)
         if colour.shape != (H, W, 3):
             raise RendererError(f"'colour' has shape {colour.shape}; the scene needs {(H, W, 3)}.")
         if not np.all(np.isfinite(colour)):
             bad = int(np.sum(~np.isfinite(colour)))
             raise RendererError(f"'colour' has {bad} non-finite values.")
+    g = result_field(res, "g")
+    if g is not None:
+        g = np.asarray(g, np.float64)
+        if g.shape != (H, W):
+            raise RendererError(f"'g' has shape {g.shape}; the scene needs {(H, W)}.")
+        badg = on & ~(np.isfinite(g) & (g > 0))
+        if badg.any():
+            i = tuple(int(k) for k in np.argwhere(badg)[0])
+            raise RendererError(
+                f"'g' (nu_observed / nu_emitted) must be finite and > 0 where status is "
+                f"SPHERE: {int(badg.sum())} pixel(s) are not, e.g. {g[i]!r} at pixel {i}."
+            )
+        g = np.where(on, g, 0.0)
+        if colour is None and scene.sky.shift == "doppler":  # shifted as the reference does
+            base = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(land)))
+            colour = np.zeros(base.shape)
+            colour[on] = sc.exact_colour(g[on], base[on])
+    if colour is None:  # the sky at the landing point, as the scene shows it without g
+        colour = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(land)))
+        colour = np.where(on[..., None], colour, 0.0)
     dphi = result_field(res, "dphi")
     if dphi is not None:
         dphi = np.asarray(dphi, np.float64)
@@ -358,6 +377,7 @@ def check_result(scene, res):
         steps=None,
         null_residual=None,
         ang_mom_residual=None,
+        g=g,
     )
 
 

@@ -233,8 +233,11 @@ def test_compare_whole_catalogue_and_resume(tmp_path, capsys):
     assert set(prov["cpu"]) == {"model_name", "family", "model", "extensions"}
     assert len(doc["results"]) == 2 * n_frames
     refused = [r for r in doc["results"] if r["refused"]]
-    # only the thesis at r = R exactly (fall-crossing's frame at r = 1.0) is refused
-    assert [(r["frame"], r["config_name"]) for r in refused] == [("fall-crossing[4]", "thesis")]
+    # only the thesis at r = R exactly (the falls' frames at r = 1.0) is refused
+    assert [(r["frame"], r["config_name"]) for r in refused] == [
+        ("fall-crossing[4]", "thesis"),
+        ("fall-doppler[2]", "thesis"),
+    ]
     typ = next(r for r in doc["results"] if r["frame"] == "typical" and r["config_name"] == "sigma")
     s = typ["summary"]
     assert s["reference_ill_conditioned"] >= 0

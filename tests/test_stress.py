@@ -213,6 +213,66 @@ def test_grazing_rays_near_the_critical_angle(r_obs, stress_log):
     stress_log.append((f"grazing r_obs={r_obs:g}", row))
 
 
+# The frequency shift over many decades of g (issue 20): the cases of the grid at the horizon
+# (R(1 +- 1e-12)), deep inside, far away and at beta up to 1 - 1e-9, with sky.shift = "doppler".
+SHIFT_CASES = [
+    n for n in CASES
+    if any(k in n for k in ("1e-12", "1e-06", "r=0.001", "far r=1e+07", "beta="))
+]  # fmt: skip
+
+
+def _shifted(s):
+    import equinox as eqx
+
+    return eqx.tree_at(lambda x: x.sky, s, sc.Sky(s.sky.r_sphere, s.sky.texture, shift="doppler"))
+
+
+@pytest.mark.parametrize("name", SHIFT_CASES)
+def test_shift_stress_case(name, stress_log):
+    """g finite and > 0 on every SPHERE pixel, or a refusal naming the reason; the reference
+    against the closed forms (tests/test_shift.py) within 64 eps, and for a generic observer
+    given by its 4-velocity's float64 components, within their conditioning as well: <u, u>
+    is -1 only to eps |u|^2 ~ eps gamma^2, which moves 1 - beta . d relative by as much (16
+    eps gamma^2: 5.5e-8 at beta = 1 - 1e-9); sigma and exact against the reference within
+    their own float32/float64 rounding bound (tests/test_shift.py's)."""
+    import test_shift as tsh
+
+    s = _shifted(CASES[name])
+    ref = reference.render(s)
+    on = np.asarray(ref.status) == Status.SPHERE
+    g = np.asarray(ref.g)
+    assert np.all(np.isfinite(g[on]) & (g[on] > 0))
+    row = {"sphere": int(on.sum()), "g_min": float(g[on].min()) if on.any() else None,
+           "g_max": float(g[on].max()) if on.any() else None, "refused": {}}  # fmt: skip
+    o = s.observer
+    bound = np.full(g.shape, 64 * tsh.EPS64)
+    if not o.radial:
+        beta = np.asarray(tsh.relative_velocity(o.r, o.u, o.R))
+        bound += 16 * tsh.EPS64 / (1.0 - float(beta @ beta))
+    if o.radial or float(o.r) > float(o.R):
+        rel = np.abs(g[on] / tsh._closed_form(s)[on] - 1.0)
+        assert np.all(rel <= bound[on]), (name, float(np.max(rel / bound[on])))
+        row["reference_closed_form_rel_max"] = float(rel.max()) if rel.size else None
+    for cfg_name in ("thesis", "thesis-f64", "sigma", "sigma-f16", "exact"):
+        cfg = fastpath.configurations()[cfg_name]
+        try:
+            res = fastpath.render(s, cfg)
+        except ValueError as e:
+            assert "float16" in str(e) or "frequency ratio" in str(e), (cfg_name, str(e))
+            row["refused"][cfg_name] = str(e)
+            continue
+        fo = np.asarray(res.status) == Status.SPHERE
+        fg = np.asarray(res.g, np.float64)
+        assert np.all(np.isfinite(fg[fo]) & (fg[fo] > 0)), cfg_name
+        both = fo & on
+        if cfg.table != "psi" and both.any():
+            b = tsh._sigma_bound(s, cfg.dtype) + bound
+            rel = np.abs(fg / np.where(on, g, 1.0) - 1.0)
+            assert np.all(rel[both] <= b[both]), (cfg_name, float(np.max(rel[both] / b[both])))
+            row[f"{cfg_name}_rel_max"] = float(rel[both].max())
+    stress_log.append((f"shift {name}", row))
+
+
 # 3840x2160 frames take minutes on 2 cores: defined (collected) only in `make stress`.
 if FULL:
 
