@@ -53,6 +53,7 @@ test-all: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks.bench_reference --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench_fastpath --out reports/out/bench
+	$(BIN)/python -m benchmarks.bench_shift --out reports/out/bench
 	$(BIN)/python -m benchmarks timing --out reports/out/bench/timing
 	$(BIN)/python -m benchmarks.bench_xla_costs --out reports/out/bench
 
@@ -83,6 +84,7 @@ report: $(STAMP)
 		--config exact --renderer bruneton2020-sphere --out $(REPORT_DATA)/timing
 	$(BIN)/python -m benchmarks cone --out $(REPORT_DATA)/cone
 	$(BIN)/python -m benchmarks drift --out $(REPORT_DATA)/drift
+	$(BIN)/python -m benchmarks shift --out $(REPORT_DATA)/shift
 	$(BIN)/python -m reports --data $(REPORT_DATA) --run $(RUN)
 
 lint: $(STAMP)

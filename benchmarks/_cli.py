@@ -3,7 +3,7 @@
 arguments are parsed and XLA's CPU device count is set, since JAX reads that when it starts.
 
 Commands: scenes, render, compare, sweep, horizon, geodesics, timing, regress, export, score,
-conformance, cone, drift.
+conformance, cone, drift, shift.
 Every command writes JSON (with provenance) and CSV under --out; every finished unit of work
 is stored atomically under <out>/results/ and reused by a rerun (resume; --fresh
 recomputes). Ctrl-C keeps what is finished. Exit codes: 0 done, 1 regression found, 2 bad
@@ -30,6 +30,7 @@ COMMANDS = {  # command -> the module of benchmarks that runs it
     "conformance": "_conformance",
     "cone": "_cone",
     "drift": "_drift",
+    "shift": "_shiftcmd",
 }
 RUNNERS = {"export": "run_export", "score": "run_score"}  # commands whose function is not run
 
@@ -156,6 +157,18 @@ def parser():
     )
     p.add_argument("--size", type=parse_size, default=(96, 54), help="WxH of the frames")
     p.add_argument("--config", help="fast-path configuration for the frames (default sigma)")
+    p.add_argument("--no-progress", dest="progress", action="store_false")
+
+    p = sub.add_parser("shift", help="the frequency shift along the fall: g and CIEDE2000")
+    p.add_argument("scene", nargs="*", help="scenes with sky.shift = 'doppler' (default: "
+                   "fall-doppler)")  # fmt: skip
+    p.add_argument("--out", default="reports/out/shift", help="output folder")
+    p.add_argument("--size", type=parse_size, default=(160, 90), help="WxH of the frames")
+    p.add_argument(
+        "--config", action="append", help="fast-path configuration (repeatable; default: "
+        "sigma, thesis)",
+    )  # fmt: skip
+    p.add_argument("--band", type=int, default=2, help="edge band width, pixels")
     p.add_argument("--no-progress", dest="progress", action="store_false")
 
     p = sub.add_parser("timing", help="ms and fps per frame against the 16 ms budget")

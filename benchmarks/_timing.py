@@ -204,3 +204,55 @@ def run(args) -> int:
         f"device(s)); wrote {args.out}/timing.json, timing.csv"
     )
     return 0
+
+
+def time_shift_pair(s, cfg, repeats: int = 15) -> dict:
+    """The cost of sky.shift = "doppler" on a fast-path frame, paired: the shader
+    (`fastpath.frame` for table configurations, else `fastpath.render`) of scene s with its
+    sky's shift "none" and "doppler", the same table and texture, warm runs interleaved
+    (none, doppler, none, ...) so that both see the same machine state; first calls apart.
+    Returns both medians (ms), the median of the paired differences and their ratio."""
+    import equinox as eqx
+
+    import scene as sc
+
+    def with_shift(shift):
+        sky = sc.Sky(s.sky.r_sphere, s.sky.texture, shift=shift, spectrum=s.sky.spectrum)
+        return eqx.tree_at(lambda x: x.sky, s, sky)
+
+    scenes = {k: with_shift(k) for k in ("none", "doppler")}
+    obs = s.observer
+    table = fastpath.make_table(float(obs.r), float(s.r_sphere), float(s.R), cfg)
+    tex = fastpath.pack_texture(s.sky.texture) if fastpath.has_frame(cfg) else None
+
+    def shade(k):
+        if tex is not None:
+            return fastpath.frame(scenes[k], cfg, table=table, texture=tex)
+        return fastpath.render(scenes[k], cfg, table=table).colour
+
+    first = {}
+    for k in scenes:
+        t0 = time.perf_counter()
+        jax.block_until_ready(shade(k))
+        first[k] = time.perf_counter() - t0
+    runs = {k: [] for k in scenes}
+    for _ in range(repeats):
+        for k in scenes:
+            t0 = time.perf_counter()
+            jax.block_until_ready(shade(k))
+            runs[k].append(time.perf_counter() - t0)
+    diff = [d - n for n, d in zip(runs["none"], runs["doppler"], strict=True)]
+    none_ms = 1e3 * statistics.median(runs["none"])
+    doppler_ms = 1e3 * statistics.median(runs["doppler"])
+    return {
+        "per_pixel": "frame (RGBA8 shader)" if tex is not None else "render (RenderResult)",
+        "size": [s.camera.width, s.camera.height],
+        "none_ms": none_ms,
+        "doppler_ms": doppler_ms,
+        "paired_extra_ms": 1e3 * statistics.median(diff),
+        "ratio": doppler_ms / none_ms,
+        "first_call_s": first,
+        "none_runs_ms": [1e3 * x for x in runs["none"]],
+        "doppler_runs_ms": [1e3 * x for x in runs["doppler"]],
+        "repeats": repeats,
+    }

@@ -8,6 +8,8 @@ tqdm, nothing installed), finishes in under 5 minutes on one GPU, and writes
   median, first calls apart; the goal is <= 1 ms on an H100), with peak device memory;
 - reference: rays/s of the elliptic formulation on a full frame, and of Kerr-Schild on a
   sample of rays;
+- the frequency shift's cost: sigma's and thesis's frames with sky.shift "doppler" against
+  "none", paired (`benchmarks.bench_shift`);
 - accuracy of both on the same scene at --accuracy-size (default 640x360): every fast
   configuration and Kerr-Schild (rtol 1e-10) against the elliptic reference, median / p99 /
   max landing error (rad) and misclassified pixels.
@@ -36,6 +38,7 @@ from reference import Status
 from ._args import parse_size
 from ._memory import Peak
 from ._timing import time_calls, time_frame
+from .bench_shift import measure as measure_shift
 
 
 def _sized(s, wh):
@@ -99,6 +102,9 @@ def main(argv=None) -> int:
         row.update(_errors(ref, fastpath.render(s_a, cfg)))
         out["fast"][name] = row
         print(f"{name:18s} {row['frame_ms']:9.3f} ms/frame  p99 {row['error_rad']['p99']}")
+
+    # the frequency shift's cost per frame, paired with the unshifted frame (issue 20)
+    out["shift"] = measure_shift(args.size, args.repeats)
 
     cfg = reference.ReferenceConfig()
     n = args.size[0] * args.size[1]

@@ -4,8 +4,6 @@ reports/out/<run>/: index.md and index.html, figures/ (PDF and PNG, each with it
 data/), tables/ (CSV and LaTeX). Plots and tabulates only."""
 
 import argparse
-import csv
-import io
 import json
 import os
 import shutil
@@ -14,9 +12,12 @@ import sys
 import numpy as np
 
 import benchmarks
-import diskio
 
 from ._index import write_index as _index
+from ._sections import fig7_cone as _fig7_cone
+from ._sections import fig9_drift as _fig9_drift
+from ._sections import fig10_shift as _fig10_shift
+from ._tables import _data, table
 
 PRECISION_FAMILIES = (("thesis-f16", "thesis", "thesis-f64"), ("sigma-f16", "sigma", "sigma-f64"))
 SCENE_ROWS = ("thesis", "sigma", "bruneton2020-sphere")  # renderers drawn per frame (Fig. 3)
@@ -48,65 +49,12 @@ def _load(path):
         raise ValueError(f"harness result {path!r} is not valid JSON: {e}") from None
 
 
-def _fmt(v, digits=2):
-    if v is None:
-        return "–"
-    if isinstance(v, float):
-        return f"{v:.{digits}e}"
-    return str(v)
-
-
-def table(tables_dir, stem, header, rows, caption):
-    """A table as CSV (exact values, repr) and LaTeX (booktabs, 3 significant digits);
-    returns the markdown form."""
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(header)
-    for r in rows:
-        w.writerow([repr(v) if isinstance(v, float) else ("" if v is None else v) for v in r])
-    _write(os.path.join(tables_dir, f"{stem}.csv"), buf.getvalue())
-
-    def tex(v):
-        s = _fmt(v)
-        return s.replace("_", r"\_").replace("–", "--").replace("%", r"\%")
-
-    lines = [
-        r"\begin{table}",
-        r"\centering",
-        r"\begin{tabular}{" + "l" * len(header) + "}",
-        r"\toprule",
-        " & ".join(tex(h) for h in header) + r" \\",
-        r"\midrule",
-    ]
-    lines += [" & ".join(tex(v) for v in r) + r" \\" for r in rows]
-    lines += [
-        r"\bottomrule",
-        r"\end{tabular}",
-        rf"\caption{{{tex(caption)}}}",
-        rf"\label{{tab:{stem}}}",
-        r"\end{table}",
-        "",
-    ]
-    _write(os.path.join(tables_dir, f"{stem}.tex"), "\n".join(lines))
-    md = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    md += ["| " + " | ".join(_fmt(v) for v in r) + " |" for r in rows]
-    return "\n".join(md)
-
-
-def _write(path, text):
-    diskio.write_text(path, text)
-
-
-def _data(data_dir, stem, obj):
-    diskio.write_json(os.path.join(data_dir, f"{stem}.json"), obj)
-
-
 def _maybe(path):
     """A harness result, or None when the command that writes it has not run."""
     return _load(path) if os.path.isfile(path) else None
 
 
-HARNESS = ("compare", "sweep", "horizon", "geodesics", "timing", "cone", "drift")
+HARNESS = ("compare", "sweep", "horizon", "geodesics", "timing", "cone", "drift", "shift")
 
 
 def build(data: str, out: str) -> dict:
@@ -124,7 +72,7 @@ def build(data: str, out: str) -> dict:
             f"under {data!r}: run `make report` (or a harness command, e.g. `python -m "
             f"benchmarks compare --images --out {data}/compare`) first."
         )
-    cmp, sweep, hor, geo, timing, cone, drift = (docs[n] for n in HARNESS)
+    cmp, sweep, hor, geo, timing, cone, drift, shift = (docs[n] for n in HARNESS)
     figs_dir, tab_dir, dat_dir = (os.path.join(out, d) for d in ("figures", "tables", "data"))
     for d in (figs_dir, tab_dir, dat_dir):
         os.makedirs(d, exist_ok=True)
@@ -160,6 +108,9 @@ def build(data: str, out: str) -> dict:
         figures += _fig78(F, figs_dir, dat_dir, res, typ, images, maps, sections)
     if drift is not None:
         figures += _fig9_drift(F, figs_dir, tab_dir, dat_dir, drift, sections)
+    if shift is not None:
+        figures += _fig10_shift(figs_dir, tab_dir, dat_dir, shift, os.path.join(data, "shift"),
+                                sections)  # fmt: skip
     t_md = _timing_table(tab_dir, timing) if timing is not None else ""
     summary = _summary(typ, hor, sweep, timing, geo, res)
     prov = next(d for d in docs.values() if d is not None)["provenance"]
@@ -342,65 +293,6 @@ def _fig78(F, figs_dir, dat_dir, res, typ, images, maps, sections):
         figures += F.fall_strip(figs_dir, images, stems, ["reference", "sigma", "thesis"], values)
         _data(dat_dir, "fig8_fall", {"frames": stems, "r": values})
         sections.append(("Fig. 8: a fall through the horizon", "fig8_fall", ""))
-    return figures
-
-
-def _fig7_cone(F, figs_dir, tab_dir, dat_dir, cone, cone_dir, sections):
-    """Fig. 7: §7.3's artifact, on frames with the direction of motion in view (`cone`)."""
-    from . import _figures_thesis as FT
-
-    figures = FT.cone_figure(figs_dir, cone_dir, cone)
-    rows = []
-    for r in cone["results"]:
-        d, a = r["cone"]["direction"], r["frame"]["summary"]["error_rad"]["all"]
-        pred = r["cone"]["predicted_rad"]
-        rows.append([r["scene"], r["config_name"], r["config"]["arithmetic"], r["config"]["dtype"],
-                     pred, d["peak"], d["peak"] / pred if d["peak"] else None,
-                     d["cone_radius_rad"], a["median"], a["p99"], a["max"],
-                     r["frame"]["summary"]["misclassified"]])  # fmt: skip
-    md = table(
-        tab_dir,
-        "cone",
-        ["scene", "renderer", "arithmetic", "dtype", "sqrt(eps/2) rad", "peak rad",
-         "peak / sqrt(eps/2)", "cone radius rad", "frame median", "frame p99", "frame max",
-         "misclassified"],
-        rows,
-        "§7.3's cone: the canonic direction's peak error at the axis of motion against "
-        "sqrt(eps/2), the cone's radius, and the frame as seen against the reference",
-    )  # fmt: skip
-    _data(dat_dir, "fig7_cone", {"rows": rows})
-    caption = (
-        "Thesis §7.3, 'a visual artifact in the movement direction': frames aimed along the "
-        "direction of motion of a fast orbit (ahead) and a fast radial fall (behind; ahead lies "
-        "the shadow), the cross marking the axis. The polar arithmetic of thesis-gpu puts a "
-        "cone of error there, peaking at sqrt(eps/2) times the aberration's magnification; the "
-        "port ('thesis', vector form) has none ahead, and behind shares the centre frame's cone "
-        "through its own arccos(psi). Bottom: the cone resolved against the float64 twin.\n\n" + md
-    )
-    sections.append(("Fig. 7: the error cone around the direction of motion (thesis §7.3)",
-                     "fig7_cone", caption))  # fmt: skip
-    return figures
-
-
-def _fig9_drift(F, figs_dir, tab_dir, dat_dir, drift, sections):
-    """Fig. 9: the §6 trajectories' drift (`drift`) and what it does per pixel."""
-    from . import _figures_thesis as FT
-
-    figures = FT.drift_figure(figs_dir, drift)
-    cols = ["max_abs_dr", "max_abs_dphi", "max_abs_dv", "max_abs_dtau", "max_abs_dE"]
-    rows = [[r["trajectory"], r["integrator"], r["dtau"], r["frames"]] + [r.get(c) for c in cols]
-            for r in drift["rows"]]  # fmt: skip
-    md = table(
-        tab_dir, "drift",
-        ["trajectory", "integrator", "dtau (R)", "frames", "max |dr| (R)", "max |dphi| (rad)",
-         "max |dr/dtau|", "max |dtau| (R)", "max |dE|"],
-        rows,
-        "The §6 integrators against the exact worldlines (one revolution for the orbits, to the "
-        "catalogue's last frame for the fall)",
-    )  # fmt: skip
-    _data(dat_dir, "fig9_drift", {"rows": rows, "frames": drift["frames"]})
-    sections.append(("Fig. 9: the §6 trajectories' drift and its effect per pixel", "fig9_drift",
-                     md))  # fmt: skip
     return figures
 
 

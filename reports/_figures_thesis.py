@@ -6,7 +6,7 @@ import os
 
 import numpy as np
 
-from ._figures import _error_panel, channel, plt, save
+from ._figures import _error_panel, channel, plt, read_exr, render_file, save, srgb
 
 
 def cone_figure(out_dir, data_dir, doc):
@@ -110,3 +110,67 @@ def drift_figure(out_dir, doc):
     axes[2].grid(alpha=0.3)
     fig.tight_layout()
     return save(fig, out_dir, "fig9_drift")
+
+
+def shift_figure(out_dir, doc, images_dir):
+    """Fig. 10 (issue 20): the fall through the horizon with the frequency shift. Top: frames
+    of the fall, the reference beside each configuration (the EXR tone mapped as the PNG is,
+    `diskio.tone_map`); bottom: g along the fall for three viewing directions, both renderers'
+    pixels on the closed form sqrt(h_s) / (E + d_forward u_r), and their relative error."""
+    import diskio
+
+    frames = doc["frames"]
+    pick = [f for f in frames if f["r"] in (1.2, 0.8)] or frames[:2]
+    names = ["reference", *doc["configs"]]
+    fig = plt.figure(figsize=(3.0 * max(len(names), 3), 2.0 * len(pick) + 3.2))
+    grid = fig.add_gridspec(
+        len(pick) + 1, max(len(names), 2), height_ratios=[1] * len(pick) + [1.6]
+    )
+    refused = {(r["frame"], r["config"]): r["refused"] for r in doc["rows"] if r["refused"]}
+    for i, f in enumerate(pick):
+        for j, n in enumerate(names):
+            ax = fig.add_subplot(grid[i, j])
+            ax.set_xticks([])
+            ax.set_yticks([])
+            path = render_file(images_dir, n, f["file_stem"])
+            if (f["frame"], n) in refused or not os.path.isfile(path):
+                ax.text(0.5, 0.5, "refused" if (f["frame"], n) in refused else "missing",
+                        ha="center", va="center", fontsize=8)  # fmt: skip
+            else:
+                px, _ = read_exr(path)
+                ax.imshow(srgb(diskio.tone_map(px[..., :3])), interpolation="nearest")
+            ax.set_title(f"{n}, r = {f['r']:g} R", fontsize=8)
+    half = max(len(names), 2) // 2
+    ax_g = fig.add_subplot(grid[-1, :half])
+    ax_e = fig.add_subplot(grid[-1, half:])
+    marks = {"reference": "o", **{c: m for c, m in zip(doc["configs"], "sx^vd", strict=False)}}
+    for k, (label, t) in enumerate(doc["trajectory"].items()):
+        c = f"C{k}"
+        r = np.asarray(t["r"])
+        # the closed form where the pixel sees the sky (it diverges where E + d_f u_r -> 0,
+        # which the hole covers)
+        seen = r[[x is not None for x in t["reference"]]]
+        lo, hi = (seen.min(), seen.max()) if seen.size else (np.inf, -np.inf)
+        rr, gc = (np.asarray(t["closed_form_curve"][key]) for key in ("r", "g"))
+        gc = np.where((rr >= lo - 0.05) & (rr <= hi + 0.1) & (gc > 0), gc, np.nan)
+        ax_g.semilogy(rr, gc, color=c, lw=1, label=f"closed form, {label}")
+        for n in names:
+            v = np.array([np.nan if x is None else x for x in t[n]], float)
+            ax_g.semilogy(r, v, marks[n], color=c, ms=3, mfc="none")
+            rel = np.abs(v / np.asarray(t["closed_form"]) - 1.0)
+            ax_e.semilogy(r, np.maximum(rel, 1e-17), marks[n], color=c, ms=3, mfc="none",
+                          label=f"{n}, {label}")  # fmt: skip
+    for ax in (ax_g, ax_e):
+        ax.axvline(1.0, color="k", lw=0.6, ls=":")
+        ax.invert_xaxis()
+        ax.set_xlabel("observer r (R) along the fall from rest at 3 R (horizon dotted)",
+                      fontsize=7)  # fmt: skip
+        ax.grid(alpha=0.3)
+    ax_g.set_ylabel("g = nu_obs / nu_emit", fontsize=7)
+    ax_g.legend(fontsize=6)
+    ax_e.set_ylabel("|g / closed form - 1|", fontsize=7)
+    ax_e.legend(fontsize=5, ncol=2)
+    ax_g.set_title("g along the fall (one pixel per direction; markers: renderers)", fontsize=8)
+    ax_e.set_title("relative error against the closed form (1e-17: exact)", fontsize=8)
+    fig.tight_layout()
+    return save(fig, out_dir, "fig10_shift")

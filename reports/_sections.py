@@ -1,0 +1,89 @@
+"""The report's sections of the thesis study and the frequency shift (Fig. 7, 9, 10): each
+takes a harness command's result, draws its figure (`_figures_thesis`) and writes its table."""
+
+import os
+
+from ._tables import _data, table
+
+
+def fig7_cone(F, figs_dir, tab_dir, dat_dir, cone, cone_dir, sections):
+    """Fig. 7: §7.3's artifact, on frames with the direction of motion in view (`cone`)."""
+    from . import _figures_thesis as FT
+
+    figures = FT.cone_figure(figs_dir, cone_dir, cone)
+    rows = []
+    for r in cone["results"]:
+        d, a = r["cone"]["direction"], r["frame"]["summary"]["error_rad"]["all"]
+        pred = r["cone"]["predicted_rad"]
+        rows.append([r["scene"], r["config_name"], r["config"]["arithmetic"], r["config"]["dtype"],
+                     pred, d["peak"], d["peak"] / pred if d["peak"] else None,
+                     d["cone_radius_rad"], a["median"], a["p99"], a["max"],
+                     r["frame"]["summary"]["misclassified"]])  # fmt: skip
+    md = table(
+        tab_dir,
+        "cone",
+        ["scene", "renderer", "arithmetic", "dtype", "sqrt(eps/2) rad", "peak rad",
+         "peak / sqrt(eps/2)", "cone radius rad", "frame median", "frame p99", "frame max",
+         "misclassified"],
+        rows,
+        "§7.3's cone: the canonic direction's peak error at the axis of motion against "
+        "sqrt(eps/2), the cone's radius, and the frame as seen against the reference",
+    )  # fmt: skip
+    _data(dat_dir, "fig7_cone", {"rows": rows})
+    caption = (
+        "Thesis §7.3, 'a visual artifact in the movement direction': frames aimed along the "
+        "direction of motion of a fast orbit (ahead) and a fast radial fall (behind; ahead lies "
+        "the shadow), the cross marking the axis. The polar arithmetic of thesis-gpu puts a "
+        "cone of error there, peaking at sqrt(eps/2) times the aberration's magnification; the "
+        "port ('thesis', vector form) has none ahead, and behind shares the centre frame's cone "
+        "through its own arccos(psi). Bottom: the cone resolved against the float64 twin.\n\n" + md
+    )
+    sections.append(("Fig. 7: the error cone around the direction of motion (thesis §7.3)",
+                     "fig7_cone", caption))  # fmt: skip
+    return figures
+
+
+def fig9_drift(F, figs_dir, tab_dir, dat_dir, drift, sections):
+    """Fig. 9: the §6 trajectories' drift (`drift`) and what it does per pixel."""
+    from . import _figures_thesis as FT
+
+    figures = FT.drift_figure(figs_dir, drift)
+    cols = ["max_abs_dr", "max_abs_dphi", "max_abs_dv", "max_abs_dtau", "max_abs_dE"]
+    rows = [[r["trajectory"], r["integrator"], r["dtau"], r["frames"]] + [r.get(c) for c in cols]
+            for r in drift["rows"]]  # fmt: skip
+    md = table(
+        tab_dir, "drift",
+        ["trajectory", "integrator", "dtau (R)", "frames", "max |dr| (R)", "max |dphi| (rad)",
+         "max |dr/dtau|", "max |dtau| (R)", "max |dE|"],
+        rows,
+        "The §6 integrators against the exact worldlines (one revolution for the orbits, to the "
+        "catalogue's last frame for the fall)",
+    )  # fmt: skip
+    _data(dat_dir, "fig9_drift", {"rows": rows, "frames": drift["frames"]})
+    sections.append(("Fig. 9: the §6 trajectories' drift and its effect per pixel", "fig9_drift",
+                     md))  # fmt: skip
+    return figures
+
+
+def fig10_shift(figs_dir, tab_dir, dat_dir, shift, shift_dir, sections):
+    """Fig. 10: the frequency shift along the fall (`shift`): frames and g(r)."""
+    from . import _figures_thesis as FT
+
+    figures = FT.shift_figure(figs_dir, shift, os.path.join(shift_dir, "images"))
+    cols = ["g_min", "g_max", "g_rel_median", "g_rel_p99", "g_rel_max", "dE2000_p99",
+            "misclassified"]  # fmt: skip
+    rows = [[r["frame"], r["r"], r["config"]]
+            + (["refused"] + [None] * (len(cols) - 1) if r["refused"] else [r[c] for c in cols])
+            for r in shift["rows"]]  # fmt: skip
+    md = table(
+        tab_dir, "shift",
+        ["frame", "r (R)", "renderer", "g min", "g max", "g rel. err. median", "p99", "max",
+         "CIEDE2000 p99", "misclassified"],
+        rows,
+        "The fall through the horizon with the frequency shift: g's relative error against the "
+        "reference and CIEDE2000 of the shifted renders",
+    )  # fmt: skip
+    _data(dat_dir, "fig10_shift", {"rows": rows, "trajectory": shift["trajectory"]})
+    sections.append(("Fig. 10: the fall through the horizon with the frequency shift",
+                     "fig10_shift", md))  # fmt: skip
+    return figures
