@@ -169,6 +169,7 @@ def parser():
         "sigma, thesis)",
     )  # fmt: skip
     p.add_argument("--band", type=int, default=2, help="edge band width, pixels")
+    p.add_argument("--points", type=int, default=29, help="radii along the fall for g(r)")
     p.add_argument("--no-progress", dest="progress", action="store_false")
 
     p = sub.add_parser("timing", help="ms and fps per frame against the 16 ms budget")

@@ -29,7 +29,6 @@ from . import _metrics as metrics
 R_START = 3.0
 R_SPHERE = 50.0
 DIRECTIONS = {"backward": 180.0, "sideways": 90.0, "60 deg from centre": 60.0}  # yaw, deg
-TRAJECTORY_R = tuple(np.round(np.linspace(2.9, 0.1, 29), 6).tolist())
 
 
 def closed_form_fall(r, d_forward, r_start=R_START, r_sphere=R_SPHERE):
@@ -50,15 +49,21 @@ def _pixel(r, yaw):
     return sc.from_dict(data, name=f"fall r={r} yaw={yaw}")
 
 
-def trajectory(configs) -> dict:
-    """g of one pixel per direction along the fall, reference and configurations, with the
-    closed form at the same radii."""
+def trajectory_radii(points: int) -> tuple:
+    """`points` radii from 2.9 R to 0.1 R (through r = R for an odd count >= 3)."""
+    return tuple(np.round(np.linspace(2.9, 0.1, points), 6).tolist())
+
+
+def trajectory(configs, points=29) -> dict:
+    """g of one pixel per direction along the fall at `points` radii, reference and
+    configurations, with the closed form at the same radii."""
+    radii = trajectory_radii(points)
     out = {}
     for label, yaw in DIRECTIONS.items():
         d_f = math.cos(math.radians(yaw))
-        rows = {"d_forward": d_f, "r": list(TRAJECTORY_R), "closed_form": [],
+        rows = {"d_forward": d_f, "r": list(radii), "closed_form": [],
                 "reference": [], **{c: [] for c in configs}}  # fmt: skip
-        for r in TRAJECTORY_R:
+        for r in radii:
             s = _pixel(r, yaw)
             rows["closed_form"].append(float(closed_form_fall(r, d_f)))
             ref = reference.render(s)
@@ -91,6 +96,8 @@ def _known(name):
 
 def run(args) -> int:
     size = args.size
+    if args.points < 2:
+        raise ValueError(f"--points must be >= 2 radii along the fall, got {args.points}.")
     configs = args.config or ["sigma", "thesis"]
     for c in configs:
         _known(c)
@@ -136,7 +143,7 @@ def run(args) -> int:
                 f"  g rel median {r['g_rel_median']:.1e} p99 {r['g_rel_p99']:.1e} max "
                 f"{r['g_rel_max']:.1e}  dE2000 p99 {r['dE2000_p99']:.3f}"
             )
-    traj = trajectory(configs)
+    traj = trajectory(configs, args.points)
     doc = {
         "provenance": diskio.provenance(),
         "format_version": hz.FORMAT_VERSION,

@@ -62,6 +62,8 @@ def report(tmp_path_factory):
             f"{data}/cone",
         ],  # fmt: skip
         ["drift", "--dtau", "0.2", "--size", SIZE, "--out", f"{data}/drift"],
+        # the fall with the shift: two of its frames, three radii along it
+        ["shift", "fall-doppler", "--size", SIZE, "--points", "3", "--out", f"{data}/shift"],
     ]
     for argv in runs:
         assert _cli.main([*argv, "--no-progress"]) == 0, argv
@@ -85,6 +87,7 @@ def test_every_figure_and_table_is_produced(report):
         "fig7_cone",
         "fig8_fall",
         "fig9_drift",
+        "fig10_shift",
     ]
     for name in cat.names():
         e = cat.load(name)
@@ -95,7 +98,7 @@ def test_every_figure_and_table_is_produced(report):
             assert os.path.getsize(p) > 1000, p
         assert os.path.isfile(os.path.join(out, "data", f"{stem}.json"))  # data beside it
     assert os.path.getsize(os.path.join(figs, "fig8_fall.gif")) > 1000
-    for t in ("catalogue", "sweep", "horizon", "geodesics", "timing", "cone", "drift"):
+    for t in ("catalogue", "sweep", "horizon", "geodesics", "timing", "cone", "drift", "shift"):
         for ext in ("csv", "tex"):
             assert os.path.isfile(os.path.join(out, "tables", f"{t}.{ext}"))
     md = _read(os.path.join(out, "index.md"))
@@ -167,6 +170,11 @@ def test_tables_hold_the_numbers_of_their_json(report):
         drift = json.load(f)
     drows = _csv(os.path.join(out, "tables", "drift.csv"))
     assert [_num(r["max |dr| (R)"]) for r in drows] == [r["max_abs_dr"] for r in drift["rows"]]
+    with open(os.path.join(data, "shift", "shift.json")) as f:
+        shift = json.load(f)
+    srows = _csv(os.path.join(out, "tables", "shift.csv"))
+    want = [None if r["refused"] else r["g_rel_p99"] for r in shift["rows"]]
+    assert [None if r["g min"] == "refused" else _num(r["p99"]) for r in srows] == want
     tex = _read(os.path.join(out, "tables", "catalogue.tex"))
     assert r"\begin{tabular}" in tex and r"\toprule" in tex
 
@@ -220,7 +228,9 @@ def test_a_report_from_compare_alone_puts_every_renderer_side_by_side(tmp_path):
     import reports
 
     m = reports.build(str(data), str(tmp_path / "r"))
-    assert set(m["missing"]) == {"sweep", "horizon", "geodesics", "timing", "cone", "drift"}
+    assert set(m["missing"]) == {
+        "sweep", "horizon", "geodesics", "timing", "cone", "drift", "shift"
+    }  # fmt: skip
     assert m["sections"] == ["Table: every catalogue scene, every renderer of the run"]
     with open(tmp_path / "r" / "tables" / "catalogue.csv") as f:
         rows = list(csv.DictReader(f))
