@@ -194,6 +194,20 @@ def pixel_rad(s: sc.Scene) -> float:
     return 2 * math.tan(math.radians(float(s.camera.fov_deg)) / 2) / s.camera.height
 
 
+_check_mem: dict = {}
+
+
+def reference_check(s, ref, hsh, band):
+    """`_truth.reference_check` of a frame's reference render (the default reference of
+    `reference_result`), once per (scene hash, band) in a process: it is the same for every
+    renderer compared on the frame (mpmath on ~128 pixels, 0.2 s; compare ran it once per
+    renderer)."""
+    key = (hsh, band)
+    if key not in _check_mem:
+        _check_mem[key] = _truth.reference_check(s, ref, seed=int(hsh[:8], 16), band=band)
+    return _check_mem[key]
+
+
 def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, images_dir=None):
     """One (frame, renderer) comparison against the reference, stored (or reused).
     maps_dir: write the EXR error map; images_dir: also both renders, each as the files of a
@@ -226,7 +240,7 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
         return got
     summary = None
     # how well the truth itself is known here: sampled pixels through mpmath (issue 17)
-    check = _truth.reference_check(s, ref, seed=int(hsh[:8], 16), band=band)
+    check = reference_check(s, ref, hsh, band)
     if fast is not None:
         summary, maps = metrics.compare(ref, fast, band=band)
         summary["reference_check"] = check

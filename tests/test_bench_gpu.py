@@ -36,5 +36,8 @@ def test_bench_gpu_runs_without_image_colour_or_progress_libraries(tmp_path):
     assert out["fast"]["exact"]["error_rad"]["max"] <= 1e-10
     assert out["fast"]["exact"]["misclassified"] == 0
     assert out["reference"]["elliptic"]["rays_per_s"] > 0
+    # the shift's paired cost, without colour-science (the GPU machine has none)
+    assert set(out["shift"]["configs"]) == {"sigma", "thesis"}
+    assert all(r["doppler_ms"] > 0 and r["none_ms"] > 0 for r in out["shift"]["configs"].values())
     ks = out["reference"]["kerr_schild@1e-10"]
     assert ks["rays"] == 64 and ks["error_rad_vs_elliptic"]["max"] <= 1e-6  # rtol 1e-10 x windings

@@ -11,6 +11,10 @@ from benchmarks import _catalogue as cat
 from benchmarks import _cli, _harness
 
 SIZE = "16x9"  # the harness tests' size: compiled programs are shared
+# The report's scenes here: what its figures single out (typical: Fig. 2-4, 7b; fall-crossing:
+# Fig. 8) and one of each other kind (far, inside the horizon, a shifted sky). The whole
+# catalogue goes through compare in tests/test_harness.py and through regress in make test.
+REPORT_SCENES = ["typical", "fall-crossing", "far-1e4", "horizon-in-1e-2", "orbit-doppler"]
 
 
 @pytest.fixture(scope="module")
@@ -20,7 +24,16 @@ def report(tmp_path_factory):
 
     configs = [a for c in REPORT_CONFIGS for a in ("--config", c)]
     runs = [
-        ["compare", "--images", "--size", SIZE, *configs, "--out", f"{data}/compare"],
+        [
+            "compare",
+            *REPORT_SCENES,
+            "--images",
+            "--size",
+            SIZE,
+            *configs,
+            "--out",
+            f"{data}/compare",
+        ],  # fmt: skip
         [
             "sweep",
             "--size",
@@ -62,8 +75,8 @@ def report(tmp_path_factory):
             f"{data}/cone",
         ],  # fmt: skip
         ["drift", "--dtau", "0.2", "--size", SIZE, "--out", f"{data}/drift"],
-        # the fall with the shift: two of its frames, three radii along it
-        ["shift", "fall-doppler", "--size", SIZE, "--points", "3", "--out", f"{data}/shift"],
+        # the shift: one shifted frame, three radii along the fall
+        ["shift", "orbit-doppler", "--size", SIZE, "--points", "3", "--out", f"{data}/shift"],
     ]
     for argv in runs:
         assert _cli.main([*argv, "--no-progress"]) == 0, argv
@@ -89,7 +102,7 @@ def test_every_figure_and_table_is_produced(report):
         "fig9_drift",
         "fig10_shift",
     ]
-    for name in cat.names():
+    for name in REPORT_SCENES:
         e = cat.load(name)
         stems += [f"fig3_{_harness.file_stem(f.name)}" for f in e.frames]
     for stem in stems:

@@ -132,6 +132,8 @@ def test_two_processes_on_localhost_give_the_single_process_result(tmp_path, sin
         _compare(single, got, exact_elliptic=True)
 
 
+# 72 s on 2 cores: in make test-all (multi-process rendering itself stays in make test, above)
+@pytest.mark.slow
 def test_a_sweep_spread_over_two_processes_gives_the_single_process_points(tmp_path, capsys):
     """`benchmarks sweep` under jax.distributed: point i on process i mod 2, the store as the
     meeting place, process 0 writing sweep.json; the points' error summaries equal a

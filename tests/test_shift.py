@@ -10,19 +10,16 @@ import colour
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from shift_forms import EPS32, EPS64, closed_form, sigma_bound  # tests/ is on sys.path
 
 import diskio
 import fastpath
 import reference
 import scene as sc
 from benchmarks import _metrics, renderers
-from fastpath import _shift as fshift
 from fastpath._psi import relative_velocity
 from scene import Status
 from scene import _shift as sh
-
-EPS64 = float(np.finfo(np.float64).eps)
-EPS32 = float(np.finfo(np.float32).eps)
 
 
 def _scene(
@@ -54,31 +51,6 @@ ORBIT = 'kind = "orbit"\nr = 4.0\nr_turn = 4.0\nL = 1.7888543819998317\npsi_deg 
 FAST = 'kind = "generic"\nr = 6.0\nu = [2.5131234497501733, 0.0, 0.0, 2.0647416048350564]'
 
 
-def _closed_form(s):
-    """g per pixel in closed form (docs/physics.md §16) and, per pixel, the magnitude its own
-    evaluation rounds on relative to g (for the bound): radial observers sqrt(h_s) /
-    (E_o (1 - d_f) + d_f (E_o - |u_r|)) with E_o - |u_r| = h / (E_o + |u_r|) (no
-    cancellation, across r = R too); others outside the horizon sqrt(h_s / h) /
-    (gamma (1 - beta . d)) with beta relative to the static observer."""
-    o = s.observer
-    r, R = float(o.r), float(o.R)
-    rs = float(s.r_sphere)
-    hs = 1.0 if math.isinf(rs) else 1.0 - R / rs
-    d = np.asarray(sc.pixel_directions(s.camera, jnp.float64))
-    if o.radial:
-        u = np.asarray(o.u)
-        h = (r - R) / r
-        E = h * u[0] - u[1]
-        ur = abs(u[1])
-        df = d[..., 2]
-        den = E * (1.0 - df) + df * h / (E + ur)
-        return np.sqrt(hs) / den
-    assert r > R
-    beta = np.asarray(relative_velocity(o.r, o.u, o.R))
-    gamma = 1.0 / math.sqrt(1.0 - beta @ beta)
-    return np.sqrt(hs / (1.0 - R / r)) / (gamma * (1.0 - d @ beta))
-
-
 @pytest.fixture(scope="module")
 def renders():
     out = {}
@@ -94,7 +66,7 @@ def test_reference_g_matches_the_closed_forms(renders, name):
     s, ref = renders[name]
     on = np.asarray(ref.status) == Status.SPHERE
     assert on.sum() > 100  # the scene shows the sky
-    g, gc = np.asarray(ref.g), _closed_form(s)
+    g, gc = np.asarray(ref.g), closed_form(s)
     assert g.dtype == np.float64
     assert np.all(g[~on] == 0)
     rel = np.abs(g[on] / gc[on] - 1.0)
@@ -118,24 +90,6 @@ def test_free_fall_sideways_g_is_constant_across_the_horizon():
         assert abs(float(ref.g[0, 0]) / want - 1) <= 8 * EPS64, r
 
 
-def _sigma_bound(s, dt):
-    """Per pixel, the relative rounding bound of the sigma/exact g in dt: n E = x a + y b + c -
-    (n - 1) d from coefficients cast to dt (eps/2 each) and the pixel's NDC in dt (eps/2
-    relative, moving each term by as much), four roundings of the sum, then sqrt(h_s) (1 +
-    m) / (n E): three more roundings; eps (3 S / |n E| + 3), S the sum of the terms'
-    magnitudes."""
-    o = s.observer
-    ec = fshift.energy_coefficients(o, s.camera, s.r_sphere, jnp.float64, o.radial)
-    x1, y1 = sc.ndc_axes(s.camera, jnp.float64)
-    X, Y = np.asarray(x1)[None, :], np.asarray(y1)[:, None]
-    q = X * X + Y * Y
-    m = q / (np.sqrt(q + 1) + 1)
-    a, b, c, d = (float(v) for v in (ec.a, ec.b, ec.c, ec.d))
-    S = np.abs(X * a) + np.abs(Y * b) + abs(c) + np.abs(m * d)
-    ne = X * a + Y * b + c - m * d
-    return float(np.finfo(dt).eps) * (3.0 * S / np.abs(ne) + 3.0)
-
-
 @pytest.mark.parametrize("name", ["static", "fall-out", "fall-in", "orbit", "fast"])
 @pytest.mark.parametrize("config", ["sigma", "exact"])
 def test_fast_g_matches_the_closed_forms(renders, name, config):
@@ -144,9 +98,9 @@ def test_fast_g_matches_the_closed_forms(renders, name, config):
     dt = fastpath.configurations()[config].dtype
     assert np.asarray(fast.g).dtype == np.dtype(dt)
     on = (np.asarray(fast.status) == Status.SPHERE) & (np.asarray(ref.status) == Status.SPHERE)
-    gc = _closed_form(s)
+    gc = closed_form(s)
     rel = np.abs(np.asarray(fast.g, np.float64) / gc - 1.0)
-    bound = _sigma_bound(s, dt) + 64 * EPS64  # + the closed form's own (test above)
+    bound = sigma_bound(s, dt) + 64 * EPS64  # + the closed form's own (test above)
     assert np.all(rel[on] <= bound[on]), (name, config, float(np.max(rel[on] / bound[on])))
 
 
@@ -168,7 +122,7 @@ def test_thesis_g_matches_the_closed_forms_outside(renders, name):
     d = np.asarray(sc.pixel_directions(s.camera, jnp.float64))
     den = gamma * (1.0 - d @ beta)
     bound = EPS32 * (7.0 * gamma * (1.0 + bm) / den + 5.0)
-    rel = np.abs(np.asarray(fast.g, np.float64) / _closed_form(s) - 1.0)
+    rel = np.abs(np.asarray(fast.g, np.float64) / closed_form(s) - 1.0)
     assert np.all(rel[on] <= bound[on]), (name, float(np.max(rel[on] / bound[on])))
 
 

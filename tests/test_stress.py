@@ -235,7 +235,7 @@ def test_shift_stress_case(name, stress_log):
     is -1 only to eps |u|^2 ~ eps gamma^2, which moves 1 - beta . d relative by as much (16
     eps gamma^2: 5.5e-8 at beta = 1 - 1e-9); sigma and exact against the reference within
     their own float32/float64 rounding bound (tests/test_shift.py's)."""
-    import test_shift as tsh
+    import shift_forms as tsh  # tests/ is on sys.path
 
     s = _shifted(CASES[name])
     ref = reference.render(s)
@@ -250,7 +250,7 @@ def test_shift_stress_case(name, stress_log):
         beta = np.asarray(tsh.relative_velocity(o.r, o.u, o.R))
         bound += 16 * tsh.EPS64 / (1.0 - float(beta @ beta))
     if o.radial or float(o.r) > float(o.R):
-        rel = np.abs(g[on] / tsh._closed_form(s)[on] - 1.0)
+        rel = np.abs(g[on] / tsh.closed_form(s)[on] - 1.0)
         assert np.all(rel <= bound[on]), (name, float(np.max(rel / bound[on])))
         row["reference_closed_form_rel_max"] = float(rel.max()) if rel.size else None
     for cfg_name in ("thesis", "thesis-f64", "sigma", "sigma-f16", "exact"):
@@ -266,7 +266,7 @@ def test_shift_stress_case(name, stress_log):
         assert np.all(np.isfinite(fg[fo]) & (fg[fo] > 0)), cfg_name
         both = fo & on
         if cfg.table != "psi" and both.any():
-            b = tsh._sigma_bound(s, cfg.dtype) + bound
+            b = tsh.sigma_bound(s, cfg.dtype) + bound
             rel = np.abs(fg / np.where(on, g, 1.0) - 1.0)
             assert np.all(rel[both] <= b[both]), (cfg_name, float(np.max(rel[both] / b[both])))
             row[f"{cfg_name}_rel_max"] = float(rel[both].max())
