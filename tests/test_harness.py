@@ -250,7 +250,23 @@ def test_compare_whole_catalogue_and_resume(tmp_path, capsys):
     row = next(r for r in rows if r["frame"] == "typical" and r["config"] == "sigma")
     assert float(row["err_all_max"]) == s["error_rad"]["all"]["max"]
     assert int(row["misclassified"]) == s["misclassified"]
+    # g is scored on the shifted scenes only, in the summary, the CSV and the error map
+    for r in doc["results"]:
+        if r["summary"] is not None:
+            shifted = "doppler" in r["frame"]
+            assert (r["summary"]["g_rel"] is not None) == shifted, r["frame"]
+    orb = next(r for r in doc["results"] if r["frame"] == "orbit-doppler" and r["config_name"]
+               == "sigma")  # fmt: skip
+    row = next(r for r in rows if r["frame"] == "orbit-doppler" and r["config"] == "sigma")
+    assert float(row["g_rel_all_p99"]) == orb["summary"]["g_rel"]["all"]["p99"]
+    assert row["g_rel_all_p99"] and not next(
+        r for r in rows if r["frame"] == "typical" and r["config"] == "sigma"
+    ).get("g_rel_all_p99")
     import OpenImageIO as oiio
+
+    g_map = oiio.ImageInput.open(os.path.join(out, "maps", "sigma", "orbit-doppler.exr"))
+    assert "g_rel" in g_map.spec().channelnames
+    g_map.close()
 
     inp = oiio.ImageInput.open(os.path.join(out, "maps", "sigma", "typical.exr"))
     spec = inp.spec()
