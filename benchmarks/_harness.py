@@ -264,5 +264,9 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
         "reference_check": check,
         "file_stem": fn,
         "pixel_rad": pixel_rad(s),
+        # on a scene with sky.shift = "doppler": whether the renderer returned g (scored as
+        # g_rel), or ignored the shift (its colour is then the unshifted sky, against the
+        # reference's shifted colour); None on other scenes and for a render that did not come
+        "g_scored": None if s.sky.shift != "doppler" or fast is None else fast.g is not None,
     }
     return store.put(f"{name}-{s.name}", key, obj)

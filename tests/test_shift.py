@@ -317,3 +317,24 @@ def test_a_bad_g_is_refused_with_the_pixel(renders):
     s, ref = renders["orbit"]
     res, refused, err = renderers.render_frame(_GRenderer(ref, -1.0), s)
     assert res is None and "'g'" in err and "> 0 where status is SPHERE" in err
+
+
+def test_compare_says_which_renderers_ignored_the_shift(tmp_path):
+    """A renderer that returns no g on a shifted scene is named as such (g_scored False), not
+    silently scored on colour alone; the built-ins return g."""
+    import json
+
+    from benchmarks import _cli
+
+    out = tmp_path / "cmp"
+    argv = ["compare", "orbit-doppler", "typical", "--size", "16x9", "--config", "sigma",
+            "--renderer", "bruneton2020", "--out", str(out), "--no-progress"]  # fmt: skip
+    assert _cli.main(argv) == 0
+    with open(out / "compare.json") as f:
+        got = {(r["frame"], r["config_name"]): r["g_scored"] for r in json.load(f)["results"]}
+    assert got == {
+        ("orbit-doppler", "sigma"): True,
+        ("orbit-doppler", "bruneton2020"): False,
+        ("typical", "sigma"): None,
+        ("typical", "bruneton2020"): None,
+    }
