@@ -321,20 +321,26 @@ def test_a_bad_g_is_refused_with_the_pixel(renders):
 
 def test_compare_says_which_renderers_ignored_the_shift(tmp_path):
     """A renderer that returns no g on a shifted scene is named as such (g_scored False), not
-    silently scored on colour alone; the built-ins return g."""
+    silently scored on colour alone; the built-ins return g; a refusal is neither."""
     import json
 
     from benchmarks import _cli
 
+    scene_file = tmp_path / "static-doppler.toml"  # what Bruneton renders: static, sky at inf
+    scene_file.write_text('[sky]\nr_sphere = inf\nshift = "doppler"\n'
+                          '[observer]\nkind = "canonic"\nr = 4.0\n')  # fmt: skip
     out = tmp_path / "cmp"
-    argv = ["compare", "orbit-doppler", "typical", "--size", "16x9", "--config", "sigma",
-            "--renderer", "bruneton2020", "--out", str(out), "--no-progress"]  # fmt: skip
+    argv = ["compare", str(scene_file), "orbit-doppler", "typical", "--size", "16x9",
+            "--config", "sigma", "--renderer", "bruneton2020", "--out", str(out),
+            "--no-progress"]  # fmt: skip
     assert _cli.main(argv) == 0
     with open(out / "compare.json") as f:
         got = {(r["frame"], r["config_name"]): r["g_scored"] for r in json.load(f)["results"]}
     assert got == {
+        ("static-doppler", "sigma"): True,
+        ("static-doppler", "bruneton2020"): False,
         ("orbit-doppler", "sigma"): True,
-        ("orbit-doppler", "bruneton2020"): False,
+        ("orbit-doppler", "bruneton2020"): None,  # declined: its sky is at infinity only
         ("typical", "sigma"): None,
         ("typical", "bruneton2020"): None,
     }
