@@ -356,13 +356,11 @@ def check_result(scene, res):
                 f"SPHERE: {int(badg.sum())} pixel(s) are not, e.g. {g[i]!r} at pixel {i}."
             )
         g = np.where(on, g, 0.0)
-        if colour is None and scene.sky.shift == "doppler":  # shifted as the reference does
-            base = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(land)))
-            colour = np.zeros(base.shape)
-            colour[on] = sc.exact_colour(g[on], base[on])
-    if colour is None:  # the sky at the landing point, as the scene shows it without g
-        colour = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(land)))
-        colour = np.where(on[..., None], colour, 0.0)
+    if colour is None:  # the sky at the landing point; shifted by g as the reference shifts it
+        sky = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(land)))
+        colour = np.zeros(sky.shape)
+        shift = g is not None and scene.sky.shift == "doppler"
+        colour[on] = sc.exact_colour(g[on], sky[on]) if shift else sky[on]
     dphi = result_field(res, "dphi")
     if dphi is not None:
         dphi = np.asarray(dphi, np.float64)

@@ -27,6 +27,7 @@ import numpy as np
 import scene as sc
 from scene import Status
 
+from . import _texture
 from ._config import pixel_dtype
 
 
@@ -39,13 +40,6 @@ class EnergyCoefficients(eqx.Module):
     c: jnp.ndarray
     d: jnp.ndarray
     sqrt_hs: jnp.ndarray
-
-
-def sqrt_h_sphere(r_sphere, R):
-    """sqrt(h(r_sphere)) (float64; r_sphere > R), 1 for the sphere at infinity."""
-    rs = jnp.asarray(r_sphere, jnp.float64)
-    far = jnp.isinf(rs)
-    return jnp.where(far, 1.0, jnp.sqrt(sc.h(jnp.where(far, 2.0 * R, rs), R)))
 
 
 @ft.partial(jax.jit, static_argnames=("dt", "radial"))
@@ -61,7 +55,7 @@ def energy_coefficients(obs, camera, r_sphere, dt, radial: bool) -> EnergyCoeffi
         b=(-ec[1]).astype(dt),
         c=(en[0] - ec[2]).astype(dt),
         d=(-en[0]).astype(dt),
-        sqrt_hs=sqrt_h_sphere(r_sphere, obs.R).astype(dt),
+        sqrt_hs=sc.sqrt_h_sphere(r_sphere, obs.R).astype(dt),
     )
 
 
@@ -103,7 +97,7 @@ def canonic_energies(obs, r_sphere, dt) -> CanonicEnergies:
     s = jnp.sqrt(jnp.abs(hr))
     out = hr > 0
     return CanonicEnergies(
-        sqrt_hs=sqrt_h_sphere(r_sphere, obs.R).astype(dt),
+        sqrt_hs=sc.sqrt_h_sphere(r_sphere, obs.R).astype(dt),
         e_o=jnp.where(out, s, 0.0).astype(dt),
         e_f=jnp.where(out, 0.0, s).astype(dt),
     )
@@ -113,12 +107,6 @@ def canonic_ratio(ce: CanonicEnergies, den, d_forward):
     """g = sqrt(h_s) / (den (E(O) - d_forward E(e_forward))): den = gamma (1 - beta . d) the
     aberration's denominator, d_forward the canonic viewing direction's forward component."""
     return ce.sqrt_hs / (den * (ce.e_o - d_forward * ce.e_f))
-
-
-@ft.cache
-def table(dtype: str):
-    """The shift table in dtype (`scene.shift_table`), built once per dtype."""
-    return sc.shift_table(dtype)
 
 
 @jax.jit
@@ -131,7 +119,7 @@ def _shift_program(tab, status, colour, g):
 def shifted(status, colour, g, dtype):
     """(colour, g): the sampled linear colour shifted by M(g) through the table in dtype, and
     g, both 0 off the sphere."""
-    tab = table(str(jnp.dtype(dtype)))
+    tab = sc.shift_table(str(jnp.dtype(dtype)))
     return _shift_program(tab, status, colour.astype(tab.m.dtype), g.astype(tab.m.dtype))
 
 
@@ -146,29 +134,14 @@ _LUMINANCE = tuple(float(x) for x in sc.spectral_data()["rgb_to_xyz"][1])
 
 
 def _encode(c):
-    c = jnp.clip(c, 0.0, 1.0)
-    return jnp.where(c <= 0.0031308, 12.92 * c, 1.055 * jnp.power(c, 1 / 2.4) - 0.055)
+    return _texture.srgb_encode(c, xp=jnp)
 
 
 def _index_rows(tab, g):
-    """The table's node index i and weight t per pixel (`scene.shift_colour`'s reading), and
-    the factor by which g exceeds the table's top (0 below the table: black)."""
+    """`scene.table_reading` of the frame's g in float32; off the sphere the pixel is black
+    and g may be anything (E <= 0 inside the horizon), read as 1."""
     g = g.astype(jnp.float32)
-    # off the sphere the pixel is black and g may be anything (E <= 0 inside the horizon)
-    g = jnp.where(jnp.isfinite(g) & (g > 0), g, 1.0)
-    n = tab.log2_s.shape[0]
-    x = (jnp.log2(jnp.maximum(g, jnp.finfo(jnp.float32).tiny)) - tab.lo) * tab.per_octave
-    xc = jnp.clip(x, 0.0, n - 1.0)
-    i = jnp.clip(jnp.floor(xc).astype(jnp.int32), 0, n - 2)
-    top = jnp.where(x < 0, 0.0, jnp.maximum(g * jnp.float32(2.0**-sc.LOG2_HI), 1.0))
-    return i, xc - i.astype(jnp.float32), top
-
-
-def _matrix_rows(mT, ls, i, t, top):
-    """M(g)'s 9 entries per pixel: each column of the table gathered at i and i + 1 and
-    blended (9 + 1 pairs of (height, width) gathers)."""
-    s = jnp.exp2(ls[i] + t * (ls[i + 1] - ls[i])) * top
-    return [s * (mT[k][i] + t * (mT[k][i + 1] - mT[k][i])) for k in range(9)]
+    return sc.table_reading(tab, jnp.where(jnp.isfinite(g) & (g > 0), g, 1.0))
 
 
 def _apply_rows(rgba, M):
@@ -176,7 +149,7 @@ def _apply_rows(rgba, M):
     on the luminance and sRGB8 again."""
     lut = jnp.asarray(_SRGB8_LINEAR)
     c = [lut[((rgba >> (8 * k)) & 255).astype(jnp.int32)] for k in range(3)]
-    o = [M[3 * k] * c[0] + M[3 * k + 1] * c[1] + M[3 * k + 2] * c[2] for k in range(3)]
+    o = sc.apply_matrix(M, c)
     L = jnp.maximum(_LUMINANCE[0] * o[0] + _LUMINANCE[1] * o[1] + _LUMINANCE[2] * o[2], 0.0)
     inv = 1.0 / (1.0 + L)
     out = jnp.full(rgba.shape, np.uint32(255 << 24), jnp.uint32)
@@ -190,14 +163,8 @@ _index_program = jax.jit(_index_rows)
 
 
 @jax.jit
-def _shift_rows_program(rgba, mT, ls, i, t, top):
-    return _apply_rows(rgba, _matrix_rows(mT, ls, i, t, top))
-
-
-@ft.cache
-def _frame_table():
-    tab = table("float32")
-    return tab.m.T, tab.log2_s, tab
+def _shift_rows_program(tab, rgba, i, t, scale):
+    return _apply_rows(rgba, sc.table_matrix(tab, i, t, scale, jnp.float32))
 
 
 def shift_frame(rgba, g):
@@ -206,6 +173,5 @@ def shift_frame(rgba, g):
     (materialised), then the matrix entries from the table's columns, decode, shift, tone
     map and encode. Measured on XLA CPU at 1920x1080: gathering the table's 9-entry rows
     took 105 ms, materialising the 9 entries between programs 65 ms, this 50 ms."""
-    mT, ls, tab = _frame_table()
-    i, t, top = _index_program(tab, g)
-    return _shift_rows_program(rgba, mT, ls, i, t, top)
+    tab = sc.shift_table("float32")
+    return _shift_rows_program(tab, rgba, *_index_program(tab, g))

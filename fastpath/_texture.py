@@ -56,13 +56,14 @@ def atan2_poly(y, x):
     return jnp.where(y < 0, -a, a)
 
 
-def srgb_encode(linear):
-    """IEC 61966-2-1 sRGB encoding of linear values in [0, 1] (numpy; used once per texture;
+def srgb_encode(linear, xp=np):
+    """IEC 61966-2-1 sRGB encoding of linear values in [0, 1] (clipped): numpy in float64
+    once per texture, or jax.numpy in the values' dtype (the shifted frame, `_shift`);
     fastpath must run where colour-science is not installed, and the tests compare this with
-    colour.cctf_encoding)."""
-    c = np.clip(np.asarray(linear, np.float64), 0.0, 1.0)
-    return np.where(
-        c <= 0.0031308, 12.92 * c, 1.055 * np.power(np.maximum(c, 0.0031308), 1 / 2.4) - 0.055
+    colour.cctf_encoding."""
+    c = xp.clip(np.asarray(linear, np.float64) if xp is np else linear, 0.0, 1.0)
+    return xp.where(
+        c <= 0.0031308, 12.92 * c, 1.055 * xp.power(xp.maximum(c, 0.0031308), 1 / 2.4) - 0.055
     )
 
 

@@ -229,7 +229,5 @@ def frequency_ratio(energy, r_sphere, R):
     conserved along the geodesic, so the trace does not enter: the observer's tetrad energies
     (`scene.tetrad_energies`) give it without cancellation."""
     E = np.asarray(energy, np.float64)
-    rs = float(r_sphere)
-    hs = 1.0 if math.isinf(rs) else float(sc.h(rs, float(R)))
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.sqrt(hs) / E
+        return float(sc.sqrt_h_sphere(r_sphere, R)) / E

@@ -32,6 +32,8 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from ._spacetime import h
+
 SHIFTS = ("none", "doppler")
 SPECTRA = ("mallett2019",)
 WHITE_K = 6504.0  # the white texel's blackbody temperature (K): D65's correlated colour temp.
@@ -111,10 +113,11 @@ def white_luminance(M, xp=jnp):
 class ShiftTable(eqx.Module):
     """M(g) at nodes log2 g = lo + k / per_octave, as log2 of the white texel's luminance s(g)
     (interpolated linearly: log s is smooth where s spans 250 octaves) and the matrix M / s
-    (bounded), in the fast path's dtype."""
+    (bounded), in the fast path's dtype; M / s is stored by entry (9 rows of n nodes), so that
+    a reading gathers each entry from a contiguous row."""
 
     log2_s: jnp.ndarray  # (n,)
-    m: jnp.ndarray  # (n, 9) rows of M / s
+    m: jnp.ndarray  # (9, n): entry k = 3 row + column of M / s at each node
     lo: float = eqx.field(static=True)
     per_octave: int = eqx.field(static=True)
 
@@ -128,35 +131,57 @@ def _table_nodes():
     return np.log2(s), (M / s[:, None, None]).reshape(n, 9)
 
 
+@ft.cache
 def shift_table(dtype="float32") -> ShiftTable:
-    """The fast path's `ShiftTable` in dtype (built once in float64, then cast)."""
+    """The fast path's `ShiftTable` in dtype (built once per dtype in float64, then cast)."""
     log2_s, m = _table_nodes()
     return ShiftTable(
-        jnp.asarray(log2_s, dtype), jnp.asarray(m, dtype), lo=LOG2_LO, per_octave=PER_OCTAVE
+        jnp.asarray(log2_s, dtype), jnp.asarray(m.T, dtype), lo=LOG2_LO, per_octave=PER_OCTAVE
     )
 
 
-def shift_colour(table: ShiftTable, g, rgb):
-    """The observed colour M(g) rgb per pixel from the table, in rgb's dtype: g (...), rgb
-    3 arrays (...) or (..., 3); returns the same form. Linear in log2 g between nodes; black
-    below the table, M(g_hi) g / g_hi above it (module docstring)."""
-    stacked = not isinstance(rgb, list | tuple)
-    c = [rgb[..., k] for k in range(3)] if stacked else list(rgb)
-    dt = c[0].dtype
+def table_reading(table: ShiftTable, g):
+    """Where ratios g (> 0, in the reading's dtype) read the table: the node index i, the
+    weight t towards node i + 1 (linear in log2 g), and the scale of the reading: 0 below
+    the table (black), g / g_hi above it (Rayleigh-Jeans, module docstring), else 1."""
+    dt = g.dtype
     n = table.log2_s.shape[0]
-    gd = g.astype(dt)
-    x = (jnp.log2(jnp.maximum(gd, jnp.finfo(dt).tiny)) - table.lo) * table.per_octave
+    x = (jnp.log2(jnp.maximum(g, jnp.finfo(dt).tiny)) - table.lo) * table.per_octave
     xc = jnp.clip(x, 0.0, n - 1.0)
     i = jnp.clip(jnp.floor(xc).astype(jnp.int32), 0, n - 2)
-    t = (xc - i.astype(dt))[..., None]
-    m = table.m.astype(dt)
-    mi = m[i] + t * (m[i + 1] - m[i])
-    ls = table.log2_s.astype(dt)
-    s = jnp.exp2(ls[i] + t[..., 0] * (ls[i + 1] - ls[i]))
-    s = jnp.where(x < 0, 0.0, s * jnp.maximum(gd * jnp.asarray(2.0**-LOG2_HI, dt), 1.0))
-    out = [s * (mi[..., 3 * k] * c[0] + mi[..., 3 * k + 1] * c[1] + mi[..., 3 * k + 2] * c[2])
-           for k in range(3)]  # fmt: skip
-    return jnp.stack(out, axis=-1) if stacked else out
+    scale = jnp.where(x < 0, 0.0, jnp.maximum(g * jnp.asarray(2.0**-LOG2_HI, dt), 1.0))
+    return i, xc - i.astype(dt), scale
+
+
+def table_matrix(table: ShiftTable, i, t, scale, dt):
+    """M(g)'s 9 entries (row-major) per pixel at a `table_reading`, in dt: each entry's row
+    of the table gathered at i and i + 1 and blended, times the blended luminance."""
+    ls, m = table.log2_s.astype(dt), table.m.astype(dt)
+    s = jnp.exp2(ls[i] + t * (ls[i + 1] - ls[i])) * scale
+    return [s * (m[k][i] + t * (m[k][i + 1] - m[k][i])) for k in range(9)]
+
+
+def apply_matrix(M, c):
+    """M's 9 entries (row-major) applied to a colour given as 3 arrays; 3 arrays."""
+    return [M[3 * k] * c[0] + M[3 * k + 1] * c[1] + M[3 * k + 2] * c[2] for k in range(3)]
+
+
+def shift_colour(table: ShiftTable, g, rgb):
+    """The observed colour M(g) rgb per pixel from the table, in rgb's dtype: g (...),
+    rgb (..., 3). Linear in log2 g between nodes; black below the table, M(g_hi) g / g_hi
+    above it (module docstring)."""
+    c = [rgb[..., k] for k in range(3)]
+    dt = rgb.dtype
+    M = table_matrix(table, *table_reading(table, g.astype(dt)), dt)
+    return jnp.stack(apply_matrix(M, c), axis=-1)
+
+
+def sqrt_h_sphere(r_sphere, R):
+    """sqrt(h(r_sphere)) of the sky sphere (r_sphere > R; float64), 1 for the sphere at
+    infinity: a static emitter's factor in g (docs/physics.md §16)."""
+    rs = jnp.asarray(r_sphere, jnp.float64)
+    far = jnp.isinf(rs)
+    return jnp.where(far, 1.0, jnp.sqrt(h(jnp.where(far, 2.0 * R, rs), R)))
 
 
 def exact_colour(g, rgb, chunk=4096):

@@ -307,7 +307,10 @@ def test_harness_scores_a_plugins_g(renders):
     summary, maps = _metrics.compare(ref, res)
     # g off by exactly 1e-3 everywhere: the statistics say so
     assert abs(summary["g_rel"]["all"]["median"] - 1e-3) < 1e-9
-    # without colour the harness shifts the sampled sky by the plugin's own g
+    # without colour the harness shifts the sampled sky by the plugin's own g: 1e-3 off in g
+    # moves a colour by |d ln(M(g) c) / d ln g| x 1e-3, at most 9.3e-3 over this orbit's g
+    # (0.74 to 1.76: beaming's g^4 times the Planck tail, the white texel's steepest channel),
+    # so 2e-2 holds it with a factor 2 for tinted texels
     on = np.asarray(ref.status) == Status.SPHERE
     assert np.allclose(np.asarray(res.colour)[on], np.asarray(ref.colour)[on], rtol=2e-2)
     assert "g_rel" in maps
