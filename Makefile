@@ -24,8 +24,17 @@ demo: $(STAMP)
 	$(BIN)/python -m reference render $(SCENE) --out $(OUT)
 
 # The tests, the regression gate against benchmarks/baselines/, and the wheel installed into
-# a fresh environment run from outside the checkout (CI runs all three).
+# a fresh environment run from outside the checkout (CI runs all three). Their processes
+# (pytest's workers, the subprocess tests, regress, the wheel's commands) share compiled
+# programs through JAX's persistent compilation cache, emptied when the run starts: a program
+# compiles once per run, not once per process (docs/performance.md, "The test run's time").
+# Only here: a benchmark's compile time is its measurement, so bench, bench-gpu and report
+# never use it (their JSON records `compilation_cache`).
+TEST_JAX_CACHE := $(CURDIR)/$(VENV)/jax-cache
+test check-wheel: export JAX_COMPILATION_CACHE_DIR := $(TEST_JAX_CACHE)
+test check-wheel: export JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS := 0.05
 test: $(STAMP)
+	rm -rf $(TEST_JAX_CACHE)
 	$(BIN)/python -m pytest -m "not slow and not gpu" -q -n $(TEST_WORKERS) --dist loadfile
 	$(BIN)/python -m benchmarks regress --no-progress
 	PY=$(PY) .ci/check-wheel
