@@ -3,8 +3,11 @@ observers and their tetrads, camera, sky, TOML scenes, the per-pixel result and 
 types, and the device mesh both renderers split work over. G = c = 1; lengths in units of R."""
 
 from ._camera import Camera as Camera
+from ._camera import directions_at as directions_at
 from ._camera import ndc as ndc
+from ._camera import ndc_at as ndc_at
 from ._camera import ndc_axes as ndc_axes
+from ._camera import ndc_per_pixel as ndc_per_pixel
 from ._camera import pixel_direction_components as pixel_direction_components
 from ._camera import pixel_directions as pixel_directions
 from ._camera import rotation as camera_rotation  # noqa: F401 (public alias)
@@ -58,4 +61,8 @@ from ._spacetime import critical_impact as critical_impact
 from ._spacetime import exact_rounding as exact_rounding
 from ._spacetime import h as h
 from ._spacetime import photon_sphere as photon_sphere
+from ._stars import StarCatalogue as StarCatalogue
+from ._stars import star_catalogue as star_catalogue
+from ._stars import star_texture as star_texture
+from ._stars import texel_solid_angles as texel_solid_angles
 from ._status import Status as Status

@@ -79,6 +79,40 @@ def ndc_axes(camera: Camera, dtype=None):
     return x * t, y * t
 
 
+def ndc_at(camera: Camera, px, py):
+    """Scaled normalised device coordinates (x, y) at continuous pixel coordinates: px the
+    distance from the image's left edge and py from its top edge, in pixels (pixel (i, j)'s
+    centre is (i + 1/2, j + 1/2), so `ndc` is this at the centres): x = (2 px/W - 1)(W/H)
+    tan(fov/2), y = (1 - 2 py/H) tan(fov/2). For sub-pixel samples (the reference's pixel
+    integral, supersampling) and for derivatives by pixel (d x/d px = 2 tan(fov/2)/H =
+    -d y/d py: `ndc_per_pixel`)."""
+    W, H = camera.width, camera.height
+    dt = jnp.result_type(px, py)
+    t = jnp.tan(jnp.deg2rad(camera.fov_deg.astype(dt)) / 2)
+    return (2.0 * px / W - 1.0) * (W / H) * t, (1.0 - 2.0 * py / H) * t
+
+
+def ndc_per_pixel(camera: Camera, dtype=None):
+    """d x/d px (= -d y/d py) of `ndc_at`: 2 tan(fov/2)/H, the NDC width of one pixel."""
+    dtype = dtype or camera.fov_deg.dtype
+    return 2.0 * jnp.tan(jnp.deg2rad(camera.fov_deg.astype(dtype)) / 2) / camera.height
+
+
+def directions_at(camera: Camera, px, py):
+    """Unit rest-space viewing directions at continuous pixel coordinates (`ndc_at`), as
+    three arrays (right, up, forward components of the observer's standard basis) shaped
+    like px and py; at the pixel centres the same rays as `pixel_direction_components`."""
+    X, Y = ndc_at(camera, px, py)
+    return _rotated(camera, X, Y)
+
+
+def _rotated(camera: Camera, X, Y):
+    inv = 1.0 / jnp.sqrt(X * X + Y * Y + 1.0)
+    c = [X * inv, Y * inv, inv]
+    rot = rotation(camera).astype(c[0].dtype)
+    return [c[0] * rot[j, 0] + c[1] * rot[j, 1] + c[2] * rot[j, 2] for j in range(3)]
+
+
 def pixel_directions(camera: Camera, dtype=None):
     """Unit rest-space viewing directions, (height, width, 3), as (right, up, forward)
     components of the observer's standard basis."""
@@ -93,7 +127,4 @@ def pixel_direction_components(camera: Camera, dtype=None):
     component's whole chain separately (measured: docs/performance.md, "Why the per-pixel
     programs are shaped as they are")."""
     X, Y = ndc(camera, dtype)
-    inv = 1.0 / jnp.sqrt(X * X + Y * Y + 1.0)
-    c = [X * inv, Y * inv, inv]
-    rot = rotation(camera).astype(c[0].dtype)
-    return [c[0] * rot[j, 0] + c[1] * rot[j, 1] + c[2] * rot[j, 2] for j in range(3)]
+    return _rotated(camera, X, Y)

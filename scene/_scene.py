@@ -16,6 +16,7 @@ from ._errors import SceneError
 from ._shift import SHIFTS, SPECTRA
 from ._sky import Sky, load_texture, procedural_texture
 from ._spacetime import Schwarzschild
+from ._stars import star_catalogue, star_texture
 
 
 class Scene(eqx.Module):
@@ -58,7 +59,7 @@ class Scene(eqx.Module):
 _TOP = {"name", "spacetime", "sky", "observer", "camera"}
 _SECTIONS = {
     "spacetime": {"R"},
-    "sky": {"r_sphere", "texture", "texture_width", "shift", "spectrum"},
+    "sky": {"r_sphere", "texture", "texture_width", "stars", "star_seed", "shift", "spectrum"},
     "observer": {
         "kind",
         "r",
@@ -102,10 +103,15 @@ def _num(section, key, value, *, integer=False, allow_inf=False):
 _texture_cache: dict = {}
 
 
-def _procedural(width):
-    if width not in _texture_cache:
-        _texture_cache[width] = procedural_texture(width, width // 2)
-    return _texture_cache[width]
+def _generated(kind, width, stars=None, seed=None):
+    """The procedural sky or the star field at a width (cached: scenes of a run share it)."""
+    key = (kind, width, stars, seed)
+    if key not in _texture_cache:
+        if kind == "procedural":
+            _texture_cache[key] = procedural_texture(width, width // 2)
+        else:
+            _texture_cache[key] = star_texture(star_catalogue(stars, seed), width, width // 2)
+    return _texture_cache[key]
 
 
 _BAD = object()  # a value that failed its check; what depends on it is not checked
@@ -147,22 +153,39 @@ def _table(problems, data, sec):
 
 
 def _sky_texture(problems, sk, base_dir):
+    """sky.texture: "procedural" (the default sky), "stars" (the star field of `scene._stars`:
+    sky.stars stars from sky.star_seed) or an image file; sky.texture_width for the first two."""
     tex = sk.get("texture", "procedural")
     if not isinstance(tex, str):
-        problems.add(f"sky.texture must be 'procedural' or a file path, got {tex!r}.")
+        problems.add(f"sky.texture must be 'procedural', 'stars' or a file path, got {tex!r}.")
         return _BAD
-    if tex == "procedural":
+    for key in ("stars", "star_seed"):
+        if key in sk and tex != "stars":
+            problems.add(f"sky.{key} applies only to texture = 'stars', got texture = {tex!r}.")
+    if tex in ("procedural", "stars"):
+        ok = True
         tw = problems.check(
             _num, "sky", "texture_width", sk.get("texture_width", 2048), integer=True
         )
-        if tw is _BAD:
-            return _BAD
-        if tw < 4 or tw % 2:
+        if tw is not _BAD and (tw < 4 or tw % 2):
             problems.add(f"sky.texture_width must be an even integer >= 4, got {tw}.")
+            tw = _BAD
+        n = seed = None
+        if tex == "stars":
+            n = problems.check(_num, "sky", "stars", sk.get("stars", 200_000), integer=True)
+            if n is not _BAD and not 1 <= n <= 10_000_000:
+                problems.add(f"sky.stars must be an integer in [1, 1e7], got {n}.")
+                n = _BAD
+            seed = problems.check(_num, "sky", "star_seed", sk.get("star_seed", 1), integer=True)
+            if seed is not _BAD and seed < 0:
+                problems.add(f"sky.star_seed must be an integer >= 0, got {seed}.")
+                seed = _BAD
+            ok = n is not _BAD and seed is not _BAD
+        if tw is _BAD or not ok:
             return _BAD
-        return _procedural(tw)
+        return _generated(tex, tw, n, seed)
     if "texture_width" in sk:
-        problems.add("sky.texture_width applies only to texture = 'procedural'.")
+        problems.add("sky.texture_width applies only to texture = 'procedural' or 'stars'.")
     path = tex if os.path.isabs(tex) else os.path.join(base_dir, tex)
     return problems.check(load_texture, path)
 
