@@ -16,6 +16,10 @@ from ._initial import Photon as Photon
 from ._initial import ks_metric as ks_metric
 from ._initial import photon as photon
 from ._mpmath import pixels_mpmath as pixels_mpmath
+from ._pixels import Magnification as Magnification
+from ._pixels import PixelTruth as PixelTruth
+from ._pixels import magnification as magnification
+from ._pixels import render_pixels as render_pixels
 from ._precision import require_x64 as require_x64
 from ._render import render as render
 from ._render import result_from_rays as result_from_rays

@@ -199,15 +199,7 @@ def result_from_rays(ray: Ray, scene: sc.Scene, uncertainty=None) -> RenderResul
     """The (height, width) RenderResult of a frame's rays (and their uncertainty bounds)."""
     H, W = scene.camera.height, scene.camera.width
     shaped = jax.tree.map(lambda a: np.asarray(a).reshape(H, W, *np.shape(a)[1:]), ray)
-    on = shaped.status == Status.SPHERE
-    colour = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(shaped.landing)))
-    g = None
-    if scene.sky.shift == "doppler":
-        g = np.where(on, frequency_ratio(shaped.energy, scene.r_sphere, scene.R), 0.0)
-        shifted = sc.exact_colour(g[on], colour[on])
-        colour = np.zeros(colour.shape)
-        colour[on] = shifted
-    colour = np.where(on[..., None], colour, 0.0).astype(np.float32)
+    colour, g = ray_colour(shaped.status, shaped.landing, shaped.energy, scene)
     return RenderResult(
         status=shaped.status,
         landing=shaped.landing,
@@ -220,6 +212,21 @@ def result_from_rays(ray: Ray, scene: sc.Scene, uncertainty=None) -> RenderResul
         uncertainty=None if uncertainty is None else np.asarray(uncertainty).reshape(H, W),
         g=g,
     )
+
+
+def ray_colour(status, landing, energy, scene: sc.Scene):
+    """(colour float32 (..., 3), g or None) of rays with these statuses, landing directions
+    and Killing energies: the sky's bilinear reading where the status is SPHERE (shifted by
+    g with shift = "doppler", `frequency_ratio`), black elsewhere."""
+    on = status == Status.SPHERE
+    colour = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(landing)))
+    g = None
+    if scene.sky.shift == "doppler":
+        g = np.where(on, frequency_ratio(energy, scene.r_sphere, scene.R), 0.0)
+        shifted = sc.exact_colour(g[on], colour[on])
+        colour = np.zeros(colour.shape)
+        colour[on] = shifted
+    return np.where(on[..., None], colour, 0.0).astype(np.float32), g
 
 
 def frequency_ratio(energy, r_sphere, R):

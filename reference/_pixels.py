@@ -1,0 +1,191 @@
+"""Ground truth for a pixel, not a ray (issue 21; docs/physics.md §17).
+
+`render_pixels`: a pixel's colour is the mean of the sky's colour over its square (a box
+filter on the image plane, in pixel coordinates `scene.ndc_at`), estimated by stratified
+sampling: spp = n x n strata per pixel, one uniformly jittered sample in each, traced by the
+reference (`trace_directions`) and coloured as `reference.render` colours a ray. Its standard
+error per pixel and channel is the collapsed-strata estimate: with the strata paired
+side by side, se^2 = sum over pairs (f_a - f_b)^2 / spp^2, whose expectation is at least the
+estimator's variance (a pair's squared difference holds twice the strata's variance plus the
+square of their means' difference), so the bar is conservative, never optimistic.
+
+`magnification`: per pixel mu = dOmega_view / dOmega_sky, the solid angle the pixel sees in
+the observer's rest frame over the solid angle its landing directions cover on the sky sphere
+(directions from the centre, the texture's measure), signed: negative where the image is
+mirrored. The landing direction's derivatives by pixel come from central differences of
+traced rays at steps h and h/2, Richardson-extrapolated; their difference bounds the error
+(a pixel whose stencil crosses a change of status has no magnification: `ok` False)."""
+
+import dataclasses
+import math
+
+import jax.numpy as jnp
+import numpy as np
+
+import scene as sc
+from scene import Status
+
+from ._config import ReferenceConfig
+from ._precision import require_x64
+from ._render import ray_colour, trace_directions
+
+
+@dataclasses.dataclass(frozen=True)
+class PixelTruth:
+    """colour (H, W, 3) float64: the pixel's mean linear colour; colour_se (H, W, 3): its
+    standard error (conservative, module doc); coverage (H, W): the fraction of samples that
+    reached the sky sphere (SPHERE); spp, seed: how it was sampled."""
+
+    colour: np.ndarray
+    colour_se: np.ndarray
+    coverage: np.ndarray
+    spp: int
+    seed: int
+
+
+def _strata(spp):
+    n = math.isqrt(spp) if isinstance(spp, int) and not isinstance(spp, bool) else 0
+    if n < 2 or n * n != spp or n % 2:
+        raise ValueError(
+            f"spp must be the square of an even integer (n x n strata, paired side by side "
+            f"for the standard error): 4, 16, 36, 64, ...; got spp={spp!r}."
+        )
+    return n
+
+
+def _trace_at(scene: sc.Scene, px, py, config, progress=False, desc="pixels"):
+    """Status, landing, energy of the rays through continuous pixel coordinates px, py."""
+    d = jnp.stack(sc.directions_at(scene.camera, jnp.asarray(px), jnp.asarray(py)), axis=-1)
+    o = scene.observer
+    ray = trace_directions(
+        sc.tetrad(o),
+        o.position(),
+        d.reshape(-1, 3),
+        scene.R,
+        scene.r_sphere,
+        config,
+        progress=progress,
+        desc=desc,
+        energies=sc.tetrad_energies(o),
+    )
+    shape = np.shape(px)
+    return (
+        np.asarray(ray.status).reshape(shape),
+        np.asarray(ray.landing).reshape(*shape, 3),
+        np.asarray(ray.energy).reshape(shape),
+    )
+
+
+def _pixel_grid(camera):
+    j, i = np.meshgrid(
+        np.arange(camera.height, dtype=np.float64),
+        np.arange(camera.width, dtype=np.float64),
+        indexing="ij",
+    )
+    return i, j
+
+
+def render_pixels(
+    scene: sc.Scene,
+    spp: int = 16,
+    *,
+    config: ReferenceConfig | None = None,
+    seed: int = 0,
+    progress: bool = False,
+) -> PixelTruth:
+    """The pixel integral of the scene's sky colour with its standard error (module doc):
+    spp stratified samples per pixel (the square of an even integer), jittered from `seed`.
+    Costs spp reference renders of the frame (elliptic: about 1.5 us a ray on 2 CPU cores)."""
+    require_x64()
+    n = _strata(spp)
+    config = config or ReferenceConfig()
+    cam = scene.camera
+    i, j = _pixel_grid(cam)
+    rng = np.random.default_rng(seed)
+    total = np.zeros((cam.height, cam.width, 3))
+    var = np.zeros((cam.height, cam.width, 3))
+    cover = np.zeros((cam.height, cam.width))
+    for b in range(n):
+        for a in range(0, n, 2):
+            pair = []
+            for aa in (a, a + 1):
+                u = (aa + rng.uniform(size=i.shape)) / n
+                v = (b + rng.uniform(size=i.shape)) / n
+                status, landing, energy = _trace_at(scene, i + u, j + v, config)
+                c, _ = ray_colour(status, landing, energy, scene)
+                c = c.astype(np.float64)
+                total += c
+                cover += status == Status.SPHERE
+                pair.append(c)
+            var += (pair[0] - pair[1]) ** 2
+    return PixelTruth(
+        colour=total / spp,
+        colour_se=np.sqrt(var) / spp,
+        coverage=cover / spp,
+        spp=spp,
+        seed=seed,
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class Magnification:
+    """mu (H, W) float64 signed magnification (module doc), 0 where not ok; error (H, W):
+    the Richardson difference bounding |mu - mu_true| (0 where not ok); ok (H, W): every
+    ray of the pixel's stencil reached the sky sphere."""
+
+    mu: np.ndarray
+    error: np.ndarray
+    ok: np.ndarray
+
+
+def solid_angle_rate(v, vx, vy):
+    """(vx x vy) . v for unit vectors v (..., 3) and their derivatives by px and py: the
+    solid angle they sweep per unit pixel area, signed (the orientation of the map)."""
+    return np.einsum("...i,...i->...", np.cross(vx, vy), v)
+
+
+def view_rate(camera: sc.Camera):
+    """`solid_angle_rate` of the viewing directions at the pixel centres, by the camera's
+    closed form: a pinhole at NDC (x, y) sweeps s^2 / (1 + x^2 + y^2)^(3/2) per pixel area
+    (s = `scene.ndc_per_pixel`), with the sign of the screen's orientation: px right, py
+    down, and (right x down) . forward = +1, since the camera's (right, up, forward) is a
+    left-handed triad (right x up = -forward, the graphics convention), so that an unlensed
+    view has mu > 0."""
+    X, Y = (np.asarray(c) for c in sc.ndc(camera, jnp.float64))
+    s = float(sc.ndc_per_pixel(camera, jnp.float64))
+    return (s * s) / (1.0 + X * X + Y * Y) ** 1.5
+
+
+def magnification(
+    scene: sc.Scene, *, step: float = 1e-3, config: ReferenceConfig | None = None
+) -> Magnification:
+    """The reference's magnification per pixel (module doc) from central differences at
+    steps `step` and step/2 (in pixels; 8 rays a pixel). Where the landing direction varies
+    on scales of a pixel, rounding (~1e-16 / step) and truncation (~step^2) are both far
+    below 1e-6 relative; near the critical curve the Richardson difference says so."""
+    require_x64()
+    if not (isinstance(step, float) and 1e-6 <= step <= 0.1):
+        raise ValueError(f"step must be a float in [1e-6, 0.1] pixels, got {step!r}.")
+    config = config or ReferenceConfig()
+    cam = scene.camera
+    i, j = _pixel_grid(cam)
+    cx, cy = i + 0.5, j + 0.5
+    status, landing, _ = _trace_at(scene, cx, cy, config)
+    ok = status == Status.SPHERE
+    rates = []
+    for h in (step, step / 2):
+        d = []
+        for dx, dy in ((h, 0.0), (0.0, h)):
+            sp, lp, _ = _trace_at(scene, cx + dx, cy + dy, config)
+            sm, lm, _ = _trace_at(scene, cx - dx, cy - dy, config)
+            ok &= (sp == Status.SPHERE) & (sm == Status.SPHERE)
+            d.append((lp - lm) / (2 * h))
+        rates.append(solid_angle_rate(landing, d[0], d[1]))
+    # Central differences err by O(h^2): D(h/2) + (D(h/2) - D(h)) / 3 removes it.
+    sky = rates[1] + (rates[1] - rates[0]) / 3
+    view = view_rate(cam)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mu = view / sky
+        err = np.abs(mu) * np.abs(rates[1] - rates[0]) / np.abs(sky)
+    ok &= np.isfinite(mu) & (sky != 0)
+    return Magnification(mu=np.where(ok, mu, 0.0), error=np.where(ok, err, 0.0), ok=ok)
