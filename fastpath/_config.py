@@ -17,6 +17,7 @@ STORAGES = ("pipeline", "r32f", "r16f")
 FILTERINGS = ("exact", "8bit")
 ADDRESSINGS = ("samples", "texel-centres")
 FRAMES = ("boost", "thesis")
+FOOTPRINTS = ("none", "aniso")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,7 +50,13 @@ class FastConfig:
     centre at (i + 1/2)/N: a shift of up to half a texel at the ends). frame: the moving
     observer's standard frame, "boost" (the boosted canonic frame, which the reference uses)
     or "thesis" (forward = the observer's own radial unit vector, the angle alpha of (5.3.6));
-    the two differ only for motion with both radial and tangential parts."""
+    the two differ only for motion with both radial and tangential parts.
+
+    footprint (issue 21, sigma tables only; docs/physics.md §17): "none" (one bilinear read
+    of the sky per pixel, the thesis's shader) or "aniso": the sky filtered over the pixel's
+    lensed footprint from the landing direction's exact Jacobian by the pixel coordinates
+    (forward-mode autodiff through the pipeline), up to `probes` trilinear mip reads along
+    its major axis, and the magnification per pixel (`fastpath._footprint`)."""
 
     table_size: int = 2000
     step: float = math.pi / 100
@@ -67,6 +74,8 @@ class FastConfig:
     filtering: str = "exact"
     addressing: str = "samples"
     frame: str = "boost"
+    footprint: str = "none"
+    probes: int = 8
 
     def __post_init__(self):
         if (
@@ -112,6 +121,17 @@ class FastConfig:
                     f"{field}={value!r} models the thesis's program reading its psi table; "
                     f"table={self.table!r} takes {field}={allowed[0]!r}."
                 )
+        if self.footprint not in FOOTPRINTS:
+            raise ValueError(f"footprint must be one of {FOOTPRINTS}, got {self.footprint!r}.")
+        if self.footprint != "none" and self.table != "sigma":
+            raise ValueError(
+                f"footprint={self.footprint!r} differentiates the sigma pipeline's landing "
+                f"direction; table={self.table!r} takes footprint='none'."
+            )
+        if isinstance(self.probes, bool) or not isinstance(self.probes, int):
+            raise ValueError(f"probes must be an integer in [1, 32], got {self.probes!r}.")
+        if not 1 <= self.probes <= 32:
+            raise ValueError(f"probes must be an integer in [1, 32], got {self.probes!r}.")
         if self.table == "psi" and self.interp != "linear":
             raise ValueError(
                 f"interp={self.interp!r} applies to sigma tables; the thesis's psi table is "
@@ -150,6 +170,11 @@ _CONFIGS = {
     "sigma-uniform": FastConfig(table="sigma", table_size=2048, grading=1),
     "sigma-f16": FastConfig(table="sigma", table_size=2048, dtype="float16"),
     "sigma-f64": FastConfig(table="sigma", table_size=8192, interp="cubic", dtype="float64"),
+    # the sky filtered over each pixel's lensed footprint (issue 21); cubic, so that the
+    # Jacobian is continuous across the table's nodes
+    "sigma-footprint": FastConfig(
+        table="sigma", table_size=2048, interp="cubic", footprint="aniso", probes=8
+    ),
     "exact": FastConfig(table="exact", dtype="float64"),
 }
 

@@ -25,7 +25,10 @@ class Pipeline:
     coordinate(scene, cfg, table) -> the continuous table coordinate per pixel, or None;
     ratio(scene, cfg, table) -> the frequency ratio g per pixel (height, width) in the
         pipeline's dtype, read where the status is SPHERE (`_shift`; called only for a sky
-        with shift = "doppler")."""
+        with shift = "doppler");
+    footprint(scene, cfg, table) -> (status, landing, colour, dphi, magnification) with the
+        sky filtered over each pixel's footprint (FastConfig.footprint = "aniso"), or None
+        where the pipeline has no footprint."""
 
     name: str
     refusal: Callable
@@ -37,6 +40,7 @@ class Pipeline:
     texel_words: Callable | None
     coordinate: Callable | None
     ratio: Callable
+    footprint: Callable | None = None
 
 
 def accepts(*args) -> None:

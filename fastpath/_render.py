@@ -33,8 +33,10 @@ def reads_table(config) -> bool:
 
 
 def has_frame(config) -> bool:
-    """Whether the configuration has a real-time shader (`frame`)."""
-    return pipeline(config).frame is not None
+    """Whether the configuration has a real-time shader (`frame`): table pipelines without a
+    footprint filter (the footprint is `render`'s, in float arithmetic, not the 8-bit
+    sampler's)."""
+    return pipeline(config).frame is not None and resolve(config).footprint == "none"
 
 
 def make_table(r_obs, r_sphere, R, config="thesis"):
@@ -78,7 +80,11 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
     r_sphere) to reuse it."""
     cfg = resolve(config)
     pipe, table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
-    status, landing, colour, dphi = pipe.render(scene, cfg, table)
+    mu = None
+    if cfg.footprint == "none":
+        status, landing, colour, dphi = pipe.render(scene, cfg, table)
+    else:  # FastConfig allows a footprint only where the pipeline has one
+        status, landing, colour, dphi, mu = pipe.footprint(scene, cfg, table)
     g = None
     if scene.sky.shift == "doppler":  # "none" runs none of this (bit for bit as before)
         colour, g = _shift.shifted(status, colour, pipe.ratio(scene, cfg, table), cfg.dtype)
@@ -103,12 +109,18 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
         null_residual=z,
         ang_mom_residual=z,
         g=g,
+        magnification=mu,
     )
 
 
 def _frame_pipeline(config):
     cfg = resolve(config)
     pipe = PIPELINES[cfg.pipeline]
+    if cfg.footprint != "none":
+        raise ValueError(
+            f"frame() is the real-time shader's 8-bit bilinear read; config {config!r} filters "
+            f"each pixel's footprint (footprint={cfg.footprint!r}), which fastpath.render does."
+        )
     if pipe.frame is None:
         raise ValueError(
             f"frame() is the real-time shader of table configurations (sigma or psi); config "

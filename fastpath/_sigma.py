@@ -20,7 +20,7 @@ import numpy as np
 import scene as sc
 from scene import Status
 
-from . import _texture
+from . import _footprint, _texture
 from ._config import FastConfig
 from ._momenta import (
     MomentumCoefficients,
@@ -248,6 +248,28 @@ def render(scene: sc.Scene, cfg: FastConfig, table: SigmaTable):
     return _shade(sf, scene.sky.texture, cfg.interp)
 
 
+def footprint_render(scene: sc.Scene, cfg: FastConfig, table: SigmaTable):
+    """(status, landing, colour, dphi, magnification) per pixel with the sky filtered over
+    each pixel's footprint (`fastpath._footprint`); 0 off the sphere. Status, landing and
+    dphi are `render`'s arithmetic, in the same dtype."""
+    obs = scene.observer
+    sf = sigma_uniforms(table, obs, scene.camera, cfg, obs.radial)
+    pyr = _footprint.pyramid_of(scene.sky.texture)
+    X, Y = jnp.meshgrid(sf.co.x1, sf.co.y1)
+    status, L, colour, mu, dphi = _footprint.footprint_program(
+        sf, X, Y, pyr, scene.camera, _footprint.SIGMA_LANDINGS[cfg.interp], cfg.probes
+    )
+    return _footprint_finish(status, L, colour, mu, dphi)
+
+
+@jax.jit
+def _footprint_finish(status, L, colour, mu, dphi):
+    ok = status == Status.SPHERE
+    landing = jnp.stack([jnp.where(ok, c, 0.0) for c in L], axis=-1)
+    colour = jnp.where(ok[..., None], colour, 0.0).astype(jnp.float32)
+    return status, landing, colour, jnp.where(ok, dphi, 0.0), jnp.where(ok, mu, 0.0)
+
+
 def coordinate(scene: sc.Scene, cfg: FastConfig, table: SigmaTable):
     """The graded node coordinate x per pixel, in table intervals."""
     obs = scene.observer
@@ -285,4 +307,5 @@ PIPELINE = Pipeline(
     texel_words=texel_words,
     coordinate=coordinate,
     ratio=momentum_ratio,
+    footprint=footprint_render,
 )

@@ -26,6 +26,10 @@ class RenderResult(eqx.Module):
     # (float64 in the reference, the fast path's dtype there), 0 off the sphere; None when the
     # scene's sky has shift = "none" (docs/physics.md §16)
     g: jnp.ndarray | None = None
+    # (h, w) the signed lensing magnification dOmega_view / dOmega_sky of each SPHERE pixel
+    # (negative where the image is mirrored), 0 elsewhere; from the fast path's footprint
+    # Jacobian (FastConfig.footprint); None when not computed (docs/physics.md §17)
+    magnification: jnp.ndarray | None = None
 
     def counts(self) -> dict:
         s = np.asarray(self.status)
