@@ -3,7 +3,7 @@
 arguments are parsed and XLA's CPU device count is set, since JAX reads that when it starts.
 
 Commands: scenes, render, compare, sweep, horizon, geodesics, timing, regress, export, score,
-conformance, cone, drift, shift.
+conformance, cone, drift, shift, antialias.
 Every command writes JSON (with provenance) and CSV under --out; every finished unit of work
 is stored atomically under <out>/results/ and reused by a rerun (resume; --fresh
 recomputes). Ctrl-C keeps what is finished. Exit codes: 0 done, 1 regression found, 2 bad
@@ -31,6 +31,7 @@ COMMANDS = {  # command -> the module of benchmarks that runs it
     "cone": "_cone",
     "drift": "_drift",
     "shift": "_shiftcmd",
+    "antialias": "_antialias",
 }
 RUNNERS = {"export": "run_export", "score": "run_score"}  # commands whose function is not run
 
@@ -170,6 +171,26 @@ def parser():
     )  # fmt: skip
     p.add_argument("--band", type=int, default=2, help="edge band width, pixels")
     p.add_argument("--points", type=int, default=29, help="radii along the fall for g(r)")
+    p.add_argument("--no-progress", dest="progress", action="store_false")
+
+    p = sub.add_parser(
+        "antialias", help="a star field's aliasing and flicker along trajectories, against the "
+        "pixel integral",
+    )  # fmt: skip
+    p.add_argument("--trajectory", action="append", help="fall, orbit (repeatable; default both)")
+    p.add_argument("--out", default="reports/out/antialias", help="output folder")
+    p.add_argument("--size", type=parse_size, default=(160, 90), help="WxH of the frames")
+    p.add_argument("--frames", type=int, default=16, help="frames per trajectory (>= 2)")
+    p.add_argument("--spp", type=int, default=64, help="the truth's samples per pixel "
+                   "(the square of an even integer)")  # fmt: skip
+    p.add_argument("--config", default="sigma", help="the unfiltered and supersampled methods' "
+                   "configuration")  # fmt: skip
+    p.add_argument("--footprint-config", default="sigma-footprint",
+                   help="the footprint method's configuration")  # fmt: skip
+    p.add_argument("--timing-size", type=parse_size, default=(1920, 1080),
+                   help="WxH at which each method's frame is timed")  # fmt: skip
+    p.add_argument("--repeats", type=positive_int, default=5, help="warm timing runs")
+    p.add_argument("--band", type=int, default=2, help="edge band width, pixels")
     p.add_argument("--no-progress", dest="progress", action="store_false")
 
     p = sub.add_parser("timing", help="ms and fps per frame against the 16 ms budget")
