@@ -94,6 +94,7 @@ report: $(STAMP)
 	$(BIN)/python -m benchmarks cone --out $(REPORT_DATA)/cone
 	$(BIN)/python -m benchmarks drift --out $(REPORT_DATA)/drift
 	$(BIN)/python -m benchmarks shift --out $(REPORT_DATA)/shift
+	$(BIN)/python -m benchmarks antialias --out $(REPORT_DATA)/antialias
 	$(BIN)/python -m reports --data $(REPORT_DATA) --run $(RUN)
 
 lint: $(STAMP)

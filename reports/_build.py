@@ -17,6 +17,7 @@ from ._index import write_index as _index
 from ._sections import fig7_cone as _fig7_cone
 from ._sections import fig9_drift as _fig9_drift
 from ._sections import fig10_shift as _fig10_shift
+from ._sections import fig11_antialias as _fig11_antialias
 from ._tables import _data, table
 
 PRECISION_FAMILIES = (("thesis-f16", "thesis", "thesis-f64"), ("sigma-f16", "sigma", "sigma-f64"))
@@ -54,7 +55,17 @@ def _maybe(path):
     return _load(path) if os.path.isfile(path) else None
 
 
-HARNESS = ("compare", "sweep", "horizon", "geodesics", "timing", "cone", "drift", "shift")
+HARNESS = (
+    "compare",
+    "sweep",
+    "horizon",
+    "geodesics",
+    "timing",
+    "cone",
+    "drift",
+    "shift",
+    "antialias",
+)
 
 
 def build(data: str, out: str) -> dict:
@@ -72,7 +83,7 @@ def build(data: str, out: str) -> dict:
             f"under {data!r}: run `make report` (or a harness command, e.g. `python -m "
             f"benchmarks compare --images --out {data}/compare`) first."
         )
-    cmp, sweep, hor, geo, timing, cone, drift, shift = (docs[n] for n in HARNESS)
+    cmp, sweep, hor, geo, timing, cone, drift, shift, aa = (docs[n] for n in HARNESS)
     figs_dir, tab_dir, dat_dir = (os.path.join(out, d) for d in ("figures", "tables", "data"))
     for d in (figs_dir, tab_dir, dat_dir):
         os.makedirs(d, exist_ok=True)
@@ -111,6 +122,9 @@ def build(data: str, out: str) -> dict:
     if shift is not None:
         figures += _fig10_shift(figs_dir, tab_dir, dat_dir, shift, os.path.join(data, "shift"),
                                 sections)  # fmt: skip
+    if aa is not None:
+        figures += _fig11_antialias(figs_dir, tab_dir, dat_dir, aa, os.path.join(data, "antialias"),
+                                    sections)  # fmt: skip
     t_md = _timing_table(tab_dir, timing) if timing is not None else ""
     summary = _summary(typ, hor, sweep, timing, geo, res)
     prov = next(d for d in docs.values() if d is not None)["provenance"]

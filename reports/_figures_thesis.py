@@ -174,3 +174,67 @@ def shift_figure(out_dir, doc, images_dir):
     ax_e.set_title("relative error against the closed form (1e-17: exact)", fontsize=8)
     fig.tight_layout()
     return save(fig, out_dir, "fig10_shift")
+
+
+def antialias_figure(out_dir, doc, images_dir):
+    """Fig. 11 (issue 21): a star field's aliasing. Top, per trajectory: the middle frame's
+    pixel truth and each method (tone mapped, `diskio.tone_map`); bottom: each method's NMSE
+    and flicker against its frame time at the timing size (a Pareto plot: lower left is
+    better), one marker per trajectory."""
+    import diskio
+
+    methods = doc["methods"]
+    names = list(doc["trajectories"])
+    cols = ["truth", *methods]
+    fig = plt.figure(figsize=(2.4 * len(cols), 1.7 * len(names) + 3.0))
+    grid = fig.add_gridspec(len(names) + 1, len(cols), height_ratios=[1] * len(names) + [1.8])
+    for i, t in enumerate(names):
+        for j, m in enumerate(cols):
+            ax = fig.add_subplot(grid[i, j])
+            ax.set_xticks([])
+            ax.set_yticks([])
+            path = os.path.join(images_dir, t, f"{m}.exr")
+            if os.path.isfile(path):
+                px, _ = read_exr(path)
+                ax.imshow(srgb(diskio.tone_map(px[..., :3])), interpolation="nearest")
+            else:
+                ax.text(0.5, 0.5, "missing", ha="center", va="center", fontsize=8)
+            label = f"truth ({doc['spp']} spp)" if m == "truth" else m
+            ax.set_title(f"{t}: {label}", fontsize=8)
+    half = len(cols) // 2
+    panels = [(fig.add_subplot(grid[-1, :half]), "nmse_mean", "NMSE (linear, mean of frames)"),
+              (fig.add_subplot(grid[-1, half:]), "flicker", "flicker (share of the change "
+               "that is not the truth's)")]  # fmt: skip
+    marks = dict(zip(names, "os^v", strict=False))
+    for ax, key, label in panels:
+        for k, m in enumerate(methods):
+            for t in names:
+                v = doc["trajectories"][t]["methods"][m]
+                ms = v.get("timing", {}).get("frame_ms")
+                y = v["summary"].get(key)
+                if ms is None or y is None:
+                    continue
+                ax.loglog(ms, y, marks[t], color=f"C{k}", ms=6, mfc="none",
+                          label=f"{m}, {t}")  # fmt: skip
+        if key == "flicker":
+            for t in names:
+                floor = doc["trajectories"][t]["methods"][methods[0]]["summary"][
+                    "truth_noise_floor"
+                ]
+                if floor:
+                    ax.axhline(floor, color="k", lw=0.6, ls=":")
+        ax.set_xlabel("frame time (ms) at " + _timing_size(doc), fontsize=7)
+        ax.set_ylabel(label, fontsize=7)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=5, ncol=2)
+    panels[1][0].set_title("dotted: the truth's own sampling noise", fontsize=7)
+    fig.tight_layout()
+    return save(fig, out_dir, "fig11_antialias")
+
+
+def _timing_size(doc):
+    for t in doc["trajectories"].values():
+        for v in t["methods"].values():
+            if "timing" in v:
+                return "x".join(map(str, v["timing"]["size"]))
+    return "?"

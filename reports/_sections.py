@@ -1,7 +1,10 @@
-"""The report's sections of the thesis study and the frequency shift (Fig. 7, 9, 10): each
+"""The report's sections of the thesis study, the frequency shift and antialiasing (Fig. 7,
+9, 10, 11): each
 takes a harness command's result, draws its figure (`_figures_thesis`) and writes its table."""
 
 import os
+
+import numpy as np
 
 from ._tables import _data, table
 
@@ -86,4 +89,45 @@ def fig10_shift(figs_dir, tab_dir, dat_dir, shift, shift_dir, sections):
     _data(dat_dir, "fig10_shift", {"rows": rows, "trajectory": shift["trajectory"]})
     sections.append(("Fig. 10: the fall through the horizon with the frequency shift",
                      "fig10_shift", md))  # fmt: skip
+    return figures
+
+
+def fig11_antialias(figs_dir, tab_dir, dat_dir, aa, aa_dir, sections):
+    """Fig. 11: a star field's aliasing and flicker (`antialias`)."""
+    from . import _figures_thesis as FT
+
+    figures = FT.antialias_figure(figs_dir, aa, os.path.join(aa_dir, "images"))
+    rows = []
+    for t, v in aa["trajectories"].items():
+        for m, x in v["methods"].items():
+            sm, tm = x["summary"], x.get("timing", {})
+            rows.append([t, m, sm["dE2000_p99_mean"], sm["dE2000_lit_median_mean"],
+                         sm["nmse_mean"], sm["flicker"], sm["variation_ratio"],
+                         sm["truth_noise_floor"], tm.get("frame_ms")])  # fmt: skip
+    md = table(
+        tab_dir, "antialias",
+        ["trajectory", "method", "CIEDE2000 p99", "CIEDE2000 lit median", "NMSE", "flicker",
+         "variation ratio", "truth noise floor", "frame ms"],
+        rows,
+        f"A star field along the fall and the orbit against the pixel truth ({aa['spp']} spp): "
+        "colour error per frame (mean over frames), flicker over the trajectory, frame time",
+    )  # fmt: skip
+    mag = []
+    for t, v in aa["trajectories"].items():
+        for band in ("all", "edge", "interior"):
+            med = [f[band]["median"] for f in v["magnification"] if f[band]["median"] is not None]
+            p99 = [f[band]["p99"] for f in v["magnification"] if f[band]["p99"] is not None]
+            mag.append([t, band, float(np.median(med)) if med else None,
+                        max(p99) if p99 else None,
+                        sum(f["parity_mismatch"] for f in v["magnification"])])  # fmt: skip
+    md += "\n\n" + table(
+        tab_dir, "antialias_magnification",
+        ["trajectory", "band", "median |mu/mu_ref - 1| (median of frames)", "p99 (worst frame)",
+         "parity mismatches"],
+        mag,
+        "The footprint's magnification against the reference's, by band",
+    )  # fmt: skip
+    _data(dat_dir, "fig11_antialias", {"rows": rows, "magnification": mag})
+    sections.append(("Fig. 11: a star field's aliasing and flicker along the fall and the orbit",
+                     "fig11_antialias", md))  # fmt: skip
     return figures

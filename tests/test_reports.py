@@ -77,6 +77,24 @@ def report(tmp_path_factory):
         ["drift", "--dtau", "0.2", "--size", SIZE, "--out", f"{data}/drift"],
         # the shift: one shifted frame, three radii along the fall
         ["shift", "orbit-doppler", "--size", SIZE, "--points", "3", "--out", f"{data}/shift"],
+        # the star field's aliasing: two frames of the orbit, a 4-sample truth
+        [
+            "antialias",
+            "--trajectory",
+            "orbit",
+            "--size",
+            SIZE,
+            "--frames",
+            "2",
+            "--spp",
+            "4",
+            "--timing-size",
+            SIZE,
+            "--repeats",
+            "1",
+            "--out",
+            f"{data}/antialias",
+        ],  # fmt: skip
     ]
     for argv in runs:
         assert _cli.main([*argv, "--no-progress"]) == 0, argv
@@ -101,6 +119,7 @@ def test_every_figure_and_table_is_produced(report):
         "fig8_fall",
         "fig9_drift",
         "fig10_shift",
+        "fig11_antialias",
     ]
     for name in REPORT_SCENES:
         e = cat.load(name)
@@ -111,7 +130,9 @@ def test_every_figure_and_table_is_produced(report):
             assert os.path.getsize(p) > 1000, p
         assert os.path.isfile(os.path.join(out, "data", f"{stem}.json"))  # data beside it
     assert os.path.getsize(os.path.join(figs, "fig8_fall.gif")) > 1000
-    for t in ("catalogue", "sweep", "horizon", "geodesics", "timing", "cone", "drift", "shift"):
+    tables = ("catalogue", "sweep", "horizon", "geodesics", "timing", "cone", "drift", "shift",
+              "antialias", "antialias_magnification")  # fmt: skip
+    for t in tables:
         for ext in ("csv", "tex"):
             assert os.path.isfile(os.path.join(out, "tables", f"{t}.{ext}"))
     md = _read(os.path.join(out, "index.md"))
@@ -188,6 +209,13 @@ def test_tables_hold_the_numbers_of_their_json(report):
     srows = _csv(os.path.join(out, "tables", "shift.csv"))
     want = [None if r["refused"] else r["g_rel_p99"] for r in shift["rows"]]
     assert [None if r["g min"] == "refused" else _num(r["p99"]) for r in srows] == want
+    with open(os.path.join(data, "antialias", "antialias.json")) as f:
+        aa = json.load(f)
+    arows = _csv(os.path.join(out, "tables", "antialias.csv"))
+    want = [(t, m, v["summary"]["nmse_mean"], v["summary"]["flicker"])
+            for t, tr in aa["trajectories"].items() for m, v in tr["methods"].items()]  # fmt: skip
+    got = [(r["trajectory"], r["method"], _num(r["NMSE"]), _num(r["flicker"])) for r in arows]
+    assert got == want
     tex = _read(os.path.join(out, "tables", "catalogue.tex"))
     assert r"\begin{tabular}" in tex and r"\toprule" in tex
 
@@ -242,7 +270,7 @@ def test_a_report_from_compare_alone_puts_every_renderer_side_by_side(tmp_path):
 
     m = reports.build(str(data), str(tmp_path / "r"))
     assert set(m["missing"]) == {
-        "sweep", "horizon", "geodesics", "timing", "cone", "drift", "shift"
+        "sweep", "horizon", "geodesics", "timing", "cone", "drift", "shift", "antialias"
     }  # fmt: skip
     assert m["sections"] == ["Table: every catalogue scene, every renderer of the run"]
     with open(tmp_path / "r" / "tables" / "catalogue.csv") as f:
