@@ -8,9 +8,9 @@ Per trajectory (the catalogue's fall through the horizon and its circular orbit,
   (`reference.render_pixels`, --spp samples), and the reference's magnification
   (`reference.magnification`, with its error bound);
 - each method's colour: "unfiltered" (the configuration, one bilinear read per pixel),
-  "ss2" / "ss4" (the same configuration at 2x / 4x the size in each axis, averaged over k x k
-  blocks: regular supersampling) and "footprint" (the sky filtered over each pixel's lensed
-  footprint, --footprint-config, `fastpath._footprint`);
+  "ss2" / "ss3" / "ss4" (the same configuration at k = 2, 3, 4 times the size in each axis,
+  averaged over k x k blocks on the device: regular supersampling) and "footprint" (the sky
+  filtered over each pixel's lensed footprint, --footprint-config, `fastpath._footprint`);
 - colour error against the truth: CIEDE2000 of the tone-mapped images (`diskio.tone_map`, what
   a viewer sees of the HDR stars) and the normalised MSE of the linear ones;
 - the magnification's error (footprint): |mu / mu_ref - 1| by band (within --band pixels of a
@@ -27,11 +27,13 @@ trajectories' first frames, the table built apart (it is per observer radius, no
 measured in the same run. Writes <out>/antialias.json, antialias.csv and, for the middle frame
 of each trajectory, truth and method images (EXR, linear) under <out>/images/."""
 
+import functools as ft
 import os
 import statistics
 import time
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 import diskio
@@ -49,8 +51,8 @@ TRAJECTORIES = {
     "fall": ("fall-crossing", "observer.r", 2.0, 0.5),
     "orbit": ("orbit", "observer.psi_deg", 40.0, 52.0),
 }
-METHODS = ("unfiltered", "ss2", "ss4", "footprint")
-SUPERSAMPLE = {"ss2": 2, "ss4": 4}
+METHODS = ("unfiltered", "ss2", "ss3", "ss4", "footprint")
+SUPERSAMPLE = {"ss2": 2, "ss3": 3, "ss4": 4}
 
 
 def trajectory_scenes(name: str, frames: int, size, sky=None) -> list:
@@ -80,7 +82,13 @@ def resized(s: sc.Scene, k: int) -> sc.Scene:
 
 
 def block_mean(img, k: int):
-    """(k H, k W, c) -> (H, W, c): the mean over k x k blocks."""
+    """(k H, k W, c) -> (H, W, c): the mean over k x k blocks (on the device, in the image's
+    dtype, as a GPU resolves a supersampled target; numpy in, numpy out)."""
+    return np.asarray(_block_mean(jnp.asarray(img), k))
+
+
+@ft.partial(jax.jit, static_argnums=1)
+def _block_mean(img, k: int):
     h, w = img.shape[0] // k, img.shape[1] // k
     return img.reshape(h, k, w, k, -1).mean(axis=(1, 3))
 
@@ -96,7 +104,7 @@ def method_colour(s: sc.Scene, method: str, config: str, fp_config: str, table=N
         return np.asarray(r.colour, np.float64), r
     k = SUPERSAMPLE[method]
     r = fastpath.render(resized(s, k), config, table=table)
-    return block_mean(np.asarray(r.colour, np.float64), k), None
+    return np.asarray(block_mean(r.colour, k), np.float64), None
 
 
 def luminance(rgb):
@@ -182,8 +190,8 @@ def time_method(s, method, config, fp_config, repeats: int) -> dict:
     def once():
         r = fastpath.render(target, cfg, table=table)
         c = r.colour
-        if method in SUPERSAMPLE:
-            c = block_mean(np.asarray(c), SUPERSAMPLE[method])
+        if method in SUPERSAMPLE:  # the resolve on the device, not a host copy
+            c = _block_mean(jnp.asarray(c), SUPERSAMPLE[method])
         return jax.block_until_ready(c)
 
     t0 = time.perf_counter()

@@ -137,6 +137,13 @@ def flat_row(prefix: dict, summary: dict) -> dict:
     for band, st in (summary.get("g_rel") or {}).items():
         for k in ("median", "p99", "max"):
             row[f"g_rel_{band}_{k}"] = st[k]
+    mu = summary.get("mu_rel") or {}
+    for band in ("all", "edge", "interior"):
+        for k in ("median", "p99", "max"):
+            if band in mu:
+                row[f"mu_rel_{band}_{k}"] = mu[band][k]
+    if mu:
+        row["mu_parity_mismatch"] = mu["parity_mismatch"]
     for metric in ("nmse", "dssim"):
         for ch, v in ((summary.get("image") or {}).get(metric) or {}).items():
             row[f"{metric}_{ch}"] = v
@@ -208,6 +215,17 @@ def reference_check(s, ref, hsh, band):
     return _check_mem[key]
 
 
+_mag_mem: dict = {}
+
+
+def reference_magnification(s, hsh):
+    """`reference.magnification` of a frame, once per scene hash in a process (8 reference
+    renders of the frame; only for renderers that return a magnification)."""
+    if hsh not in _mag_mem:
+        _mag_mem[hsh] = reference.magnification(s)
+    return _mag_mem[hsh]
+
+
 def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, images_dir=None):
     """One (frame, renderer) comparison against the reference, stored (or reused).
     maps_dir: write the EXR error map; images_dir: also both renders, each as the files of a
@@ -242,7 +260,8 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
     # how well the truth itself is known here: sampled pixels through mpmath (issue 17)
     check = reference_check(s, ref, hsh, band)
     if fast is not None:
-        summary, maps = metrics.compare(ref, fast, band=band)
+        mag = reference_magnification(s, hsh) if fast.magnification is not None else None
+        summary, maps = metrics.compare(ref, fast, band=band, ref_magnification=mag)
         summary["reference_check"] = check
         if maps_dir:
             img, chans = metrics.error_image(maps)

@@ -120,7 +120,7 @@ def reference_bound(ref) -> np.ndarray:
     return np.where(on, u, 0.0)
 
 
-def compare(ref, fast, *, band: int = 2) -> tuple:
+def compare(ref, fast, *, band: int = 2, ref_magnification=None) -> tuple:
     """ref, fast: RenderResults of the same scene. Returns (summary dict, maps dict).
 
     summary: pixels; status counts of each; the confusion matrix; misclassified; error
@@ -131,9 +131,12 @@ def compare(ref, fast, *, band: int = 2) -> tuple:
     statistics over all pixels and the image metrics (`image_metrics`: NMSE, DSSIM), both
     None when either result has no colour (a partial result: status and landing); g_rel:
     statistics of the frequency ratio's relative error (`ratio_error`) over "all", "edge"
-    and "interior", None unless both carry g. maps: error_rad (NaN where not both SPHERE),
-    misclassified (bool), delta_e (0 without colours), edge (bool), and g_rel where both
-    carry g."""
+    and "interior", None unless both carry g; mu_rel: |mu / mu_ref - 1| of the magnification
+    by band where the reference's stencil reached the sphere (`magnification_error`), with
+    parity mismatches and the reference's own relative error bound, None unless fast carries
+    a magnification and ref_magnification (a `reference.Magnification`) is given.
+    maps: error_rad (NaN where not both SPHERE), misclassified (bool), delta_e (0 without
+    colours), edge (bool), g_rel where both carry g, mu_rel where it is scored."""
     rs, fs = np.asarray(ref.status), np.asarray(fast.status)
     if rs.shape != fs.shape:
         raise ValueError(f"status maps differ in shape: {rs.shape} vs {fs.shape}.")
@@ -182,7 +185,30 @@ def compare(ref, fast, *, band: int = 2) -> tuple:
     maps = {"error_rad": err, "misclassified": rs != fs, "delta_e": de, "edge": edge}
     if g_rel is not None:
         maps["g_rel"] = g_rel
+    summary["mu_rel"] = None
+    if ref_magnification is not None and getattr(fast, "magnification", None) is not None:
+        summary["mu_rel"], maps["mu_rel"] = magnification_error(ref_magnification, fast, both, edge)
     return summary, maps
+
+
+def magnification_error(ref_mag, fast, both, edge):
+    """(summary, map) of |mu_fast / mu_ref - 1| where the reference's magnification is
+    defined (`ok`) and both reach the sphere: statistics over "all", "edge", "interior",
+    the parity mismatches (sign of mu), and the reference's own error bound relative to mu."""
+    mu = np.asarray(fast.magnification, np.float64)
+    ok = both & np.asarray(ref_mag.ok)
+    rel = np.full(mu.shape, np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel[ok] = np.abs(mu[ok] / ref_mag.mu[ok] - 1.0)
+        ref_rel = np.asarray(ref_mag.error)[ok] / np.abs(ref_mag.mu[ok])
+    summary = {
+        "all": stats(rel[ok]),
+        "edge": stats(rel[ok & edge]),
+        "interior": stats(rel[ok & ~edge]),
+        "parity_mismatch": int(np.sum(np.sign(mu[ok]) != np.sign(ref_mag.mu[ok]))),
+        "reference_rel_error": stats(ref_rel),
+    }
+    return summary, rel
 
 
 def ratio_error(ref, fast, mask):
@@ -249,15 +275,18 @@ def image_metrics(ref_colour, colour) -> dict:
 
 
 def error_image(maps) -> tuple:
-    """The EXR error map: (h, w, 4) float32 channels and their names, and a fifth, g_rel,
-    where the renders carry g. error_rad and g_rel are 0 where undefined (not SPHERE in
-    both); misclassified and edge are 0/1."""
+    """The EXR error map: (h, w, 4) float32 channels and their names, and g_rel where the
+    renders carry g, mu_rel where the magnification is scored. error_rad, g_rel and mu_rel
+    are 0 where undefined (not SPHERE in both); misclassified and edge are 0/1."""
     err = np.nan_to_num(maps["error_rad"], nan=0.0)
     chans = [err, maps["misclassified"], maps["delta_e"], maps["edge"]]
     names = ("error_rad", "misclassified", "delta_e_2000", "edge_band")
     if "g_rel" in maps:
         chans.append(np.nan_to_num(maps["g_rel"], nan=0.0, posinf=np.finfo(np.float32).max))
         names += ("g_rel",)
+    if "mu_rel" in maps:
+        chans.append(np.nan_to_num(maps["mu_rel"], nan=0.0, posinf=np.finfo(np.float32).max))
+        names += ("mu_rel",)
     return np.stack(chans, axis=-1).astype(np.float32), names
 
 

@@ -366,6 +366,19 @@ def check_result(scene, res):
         dphi = np.asarray(dphi, np.float64)
         if dphi.shape != (H, W):
             raise RendererError(f"'dphi' has shape {dphi.shape}; the scene needs {(H, W)}.")
+    mu = result_field(res, "magnification")
+    if mu is not None:  # optional: the signed lensing magnification (docs/physics.md §17)
+        mu = np.asarray(mu, np.float64)
+        if mu.shape != (H, W):
+            raise RendererError(f"'magnification' has shape {mu.shape}; the scene needs {(H, W)}.")
+        badm = on & ~np.isfinite(mu)
+        if badm.any():
+            i = tuple(int(k) for k in np.argwhere(badm)[0])
+            raise RendererError(
+                f"'magnification' must be finite where status is SPHERE: {int(badm.sum())} "
+                f"pixel(s) are not, e.g. {mu[i]!r} at pixel {i}."
+            )
+        mu = np.where(on, mu, 0.0)
     return RenderResult(
         status=st,
         landing=land,
@@ -376,6 +389,7 @@ def check_result(scene, res):
         null_residual=None,
         ang_mom_residual=None,
         g=g,
+        magnification=mu,
     )
 
 

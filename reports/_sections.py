@@ -99,7 +99,8 @@ def fig11_antialias(figs_dir, tab_dir, dat_dir, aa, aa_dir, sections):
     figures = FT.antialias_figure(figs_dir, aa, os.path.join(aa_dir, "images"))
     rows = []
     for t, v in aa["trajectories"].items():
-        for m, x in v["methods"].items():
+        for m in aa["methods"]:
+            x = v["methods"][m]
             sm, tm = x["summary"], x.get("timing", {})
             rows.append([t, m, sm["dE2000_p99_mean"], sm["dE2000_lit_median_mean"],
                          sm["nmse_mean"], sm["flicker"], sm["variation_ratio"],

@@ -236,3 +236,37 @@ def test_block_mean_is_the_supersampled_pixel():
     m = aa.block_mean(img, 2)
     assert m.shape == (2, 3, 3)
     assert np.array_equal(m[1, 2], img[2:4, 4:6].mean(axis=(0, 1)))
+
+
+def test_compare_scores_a_renderers_magnification(tmp_path):
+    """The harness scores a returned magnification against the reference's (mu_rel in the
+    JSON, mu_rel_* columns in the CSV, a mu_rel channel in the error map); a renderer
+    without one is not scored."""
+    import csv
+
+    from benchmarks import _metrics
+
+    out = tmp_path / "cmp"
+    argv = ["compare", "typical", "--size", "24x14", "--config", "sigma-footprint",
+            "--config", "sigma", "--out", str(out), "--no-progress"]  # fmt: skip
+    assert _cli.main(argv) == 0
+    doc = json.loads((out / "compare.json").read_text())
+    by = {r["config_name"]: r["summary"] for r in doc["results"]}
+    assert by["sigma"]["mu_rel"] is None
+    mu = by["sigma-footprint"]["mu_rel"]
+    assert mu["all"]["count"] > 50 and mu["parity_mismatch"] == 0
+    # as in test_fast_magnification_agrees_with_the_reference_away_from_edges
+    assert mu["interior"]["p99"] <= 1e-3
+    with open(out / "compare.csv") as f:
+        row = next(r for r in csv.DictReader(f) if r["config"] == "sigma-footprint")
+    assert float(row["mu_rel_all_median"]) == mu["all"]["median"]
+    img, names = _metrics.error_image(
+        {
+            "error_rad": np.zeros((2, 2)),
+            "misclassified": np.zeros((2, 2)),
+            "delta_e": np.zeros((2, 2)),
+            "edge": np.zeros((2, 2)),
+            "mu_rel": np.array([[np.nan, 1e-6], [0.0, 0.0]]),
+        }  # fmt: skip
+    )
+    assert names[-1] == "mu_rel" and img[0, 0, -1] == 0 and img[0, 1, -1] > 0

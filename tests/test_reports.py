@@ -213,7 +213,8 @@ def test_tables_hold_the_numbers_of_their_json(report):
         aa = json.load(f)
     arows = _csv(os.path.join(out, "tables", "antialias.csv"))
     want = [(t, m, v["summary"]["nmse_mean"], v["summary"]["flicker"])
-            for t, tr in aa["trajectories"].items() for m, v in tr["methods"].items()]  # fmt: skip
+            for t, tr in aa["trajectories"].items()
+            for m, v in ((m, tr["methods"][m]) for m in aa["methods"])]  # fmt: skip
     got = [(r["trajectory"], r["method"], _num(r["NMSE"]), _num(r["flicker"])) for r in arows]
     assert got == want
     tex = _read(os.path.join(out, "tables", "catalogue.tex"))
