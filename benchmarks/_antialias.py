@@ -29,8 +29,6 @@ of each trajectory, truth and method images (EXR, linear) under <out>/images/.""
 
 import functools as ft
 import os
-import statistics
-import time
 
 import jax
 import jax.numpy as jnp
@@ -44,6 +42,7 @@ from scene import Status
 
 from . import _catalogue as cat
 from . import _metrics as metrics
+from ._timing import time_calls
 
 STARS_SKY = {"texture": "stars", "texture_width": 2048, "stars": 200_000, "star_seed": 1}
 # base catalogue scene, the field a trajectory moves, its first and last value
@@ -165,47 +164,35 @@ def flicker(truths, ses, images, coverages) -> dict:
 
 
 def magnification_errors(ref_mag, res, band: int) -> dict:
-    """|mu / mu_ref - 1| (median, p99, max) by band, and parity mismatches, where the
-    reference's stencil and the method's pixel both reach the sphere."""
+    """|mu / mu_ref - 1| by band, parity mismatches and the reference's own relative error
+    (`_metrics.magnification_error`, as compare scores it), where the reference's stencil and
+    the method's pixel both reach the sphere; edges are those of either map."""
     st = np.asarray(res.status)
-    mu = np.asarray(res.magnification, np.float64)
-    ok = ref_mag.ok & (st == Status.SPHERE)
+    on = st == Status.SPHERE
     edge = metrics.edge_band(np.where(ref_mag.ok, 0, 1), st, band)
-    out = {"pixels": int(ok.sum())}
-    for name, m in (("all", ok), ("edge", ok & edge), ("interior", ok & ~edge)):
-        rel = np.abs(mu[m] / ref_mag.mu[m] - 1.0)
-        out[name] = metrics.stats(rel)
-    out["parity_mismatch"] = int(np.sum(np.sign(mu[ok]) != np.sign(ref_mag.mu[ok])))
-    rel_err = ref_mag.error[ok] / np.abs(ref_mag.mu[ok])
-    out["reference_rel_error"] = metrics.stats(rel_err)
-    return out
+    summary, _ = metrics.magnification_error(ref_mag, res, on, edge)
+    return {"pixels": int(np.sum(on & ref_mag.ok)), **summary}
 
 
 def time_method(s, method, config, fp_config, repeats: int) -> dict:
-    """Warm median (and first call) of one method's frame at s's size, table apart."""
+    """One method's frame at s's size (`_timing.time_calls`: warm median, first call and
+    peak memory apart), the table built before: it is per observer radius, not per pixel."""
     cfg = fp_config if method == "footprint" else config
     table = fastpath.make_table(float(s.observer.r), float(s.r_sphere), float(s.R), cfg)
     target = resized(s, SUPERSAMPLE[method]) if method in SUPERSAMPLE else s
 
     def once():
-        r = fastpath.render(target, cfg, table=table)
-        c = r.colour
+        c = fastpath.render(target, cfg, table=table).colour
         if method in SUPERSAMPLE:  # the resolve on the device, not a host copy
             c = _block_mean(jnp.asarray(c), SUPERSAMPLE[method])
-        return jax.block_until_ready(c)
+        return c
 
-    t0 = time.perf_counter()
-    once()
-    first = time.perf_counter() - t0
-    runs = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        once()
-        runs.append(time.perf_counter() - t0)
+    t = time_calls(once, repeats)
     return {
-        "frame_ms": 1e3 * statistics.median(runs),
-        "first_call_s": first,
-        "runs_ms": [1e3 * r for r in runs],
+        "frame_ms": 1e3 * t["warm_median_s"],
+        "first_call_s": t["first_call_s"],
+        "runs_ms": [1e3 * r for r in t["warm_runs_s"]],
+        "host_peak_mib": t["host_peak_mib"],
         "size": [s.camera.width, s.camera.height],
     }
 

@@ -34,8 +34,6 @@ import numpy as np
 
 import scene as sc
 
-from ._momenta import momenta
-
 
 class MipPyramid(eqx.Module):
     """texels: (sum of level sizes, 3) float32, the levels' rows one after the other;
@@ -214,25 +212,3 @@ def footprint_program(args, X, Y, pyr: MipPyramid, camera, landing, probes: int)
     colour = filtered(pyr, fx, fy, J, probes)
     mu = magnification(camera, X, Y, L, Lx, Ly)
     return status, L, colour, mu, extra
-
-
-def sigma_landing(sf, X, Y, interp):
-    """The sigma pipeline's unit landing direction at NDC (X, Y) (as `_sigma._shade`), its
-    status, and dphi: the function `footprint_program` differentiates."""
-    from ._sigma import _sigma_of, landing_direction
-    from ._sigma_table import coordinate_of, interpolate_columns, status_of
-
-    k, e = momenta(sf.co, X, Y)
-    sigma, omega, p = _sigma_of(k)
-    status = status_of(sf.sk, sigma, omega, e > 0)
-    x = coordinate_of(sf.sk, sigma, omega)
-    A = interpolate_columns(sf.A, x, interp)
-    Q = interpolate_columns(sf.Q, x, interp)
-    dphi = interpolate_columns(sf.dphi, x, interp)
-    L = landing_direction(sf.co.basis, A, Q, p[0], p[1])
-    inv = 1.0 / jnp.sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2])
-    return [c * inv for c in L], status, dphi
-
-
-# one function object per interpolant, so that `footprint_program` compiles once for each
-SIGMA_LANDINGS = {i: ft.partial(sigma_landing, interp=i) for i in ("linear", "cubic")}

@@ -248,6 +248,25 @@ def render(scene: sc.Scene, cfg: FastConfig, table: SigmaTable):
     return _shade(sf, scene.sky.texture, cfg.interp)
 
 
+def footprint_landing(sf: SigmaUniforms, X, Y, interp):
+    """The sigma pipeline's unit landing direction at NDC (X, Y) (as `_shade`), its status and
+    dphi: the function `_footprint.footprint_program` differentiates."""
+    k, e = momenta(sf.co, X, Y)
+    sigma, omega, p = _sigma_of(k)
+    status = status_of(sf.sk, sigma, omega, e > 0)
+    x = coordinate_of(sf.sk, sigma, omega)
+    A = interpolate_columns(sf.A, x, interp)
+    Q = interpolate_columns(sf.Q, x, interp)
+    dphi = interpolate_columns(sf.dphi, x, interp)
+    L = landing_direction(sf.co.basis, A, Q, p[0], p[1])
+    inv = 1.0 / jnp.sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2])
+    return [c * inv for c in L], status, dphi
+
+
+# one function object per interpolant, so that `footprint_program` compiles once for each
+_FOOTPRINT_LANDINGS = {i: ft.partial(footprint_landing, interp=i) for i in ("linear", "cubic")}
+
+
 def footprint_render(scene: sc.Scene, cfg: FastConfig, table: SigmaTable):
     """(status, landing, colour, dphi, magnification) per pixel with the sky filtered over
     each pixel's footprint (`fastpath._footprint`); 0 off the sphere. Status, landing and
@@ -257,7 +276,7 @@ def footprint_render(scene: sc.Scene, cfg: FastConfig, table: SigmaTable):
     pyr = _footprint.pyramid_of(scene.sky.texture)
     X, Y = jnp.meshgrid(sf.co.x1, sf.co.y1)
     status, L, colour, mu, dphi = _footprint.footprint_program(
-        sf, X, Y, pyr, scene.camera, _footprint.SIGMA_LANDINGS[cfg.interp], cfg.probes
+        sf, X, Y, pyr, scene.camera, _FOOTPRINT_LANDINGS[cfg.interp], cfg.probes
     )
     return _footprint_finish(status, L, colour, mu, dphi)
 

@@ -199,23 +199,6 @@ def test_footprint_configuration_rules():
         fastpath.frame(_stars_scene(), "sigma-footprint")
 
 
-def test_antialias_command_measures_every_method(tmp_path):
-    out = tmp_path / "aa"
-    argv = ["antialias", "--trajectory", "orbit", "--size", "16x9", "--frames", "3",
-            "--spp", "4", "--timing-size", "16x9", "--repeats", "1", "--out", str(out),
-            "--no-progress"]  # fmt: skip
-    assert _cli.main(argv) == 0
-    doc = json.loads((out / "antialias.json").read_text())
-    t = doc["trajectories"]["orbit"]
-    assert set(t["methods"]) == set(aa.METHODS)
-    for m, v in t["methods"].items():
-        assert len(v["frames"]) == 3 and v["summary"]["flicker"] is not None, m
-        assert v["timing"]["frame_ms"] > 0 and v["timing"]["size"] == [16, 9]
-    assert len(t["magnification"]) == 3 and t["magnification"][0]["pixels"] > 0
-    assert (out / "images" / "orbit" / "truth.exr").is_file()
-    assert (out / "antialias.csv").read_text().count("\n") == 1 + len(aa.METHODS)
-
-
 @pytest.mark.parametrize(
     "extra, message",
     [

@@ -22,7 +22,10 @@ def report(tmp_path_factory):
     data = str(tmp_path_factory.mktemp("data"))
     from reports._build import REPORT_CONFIGS
 
-    configs = [a for c in REPORT_CONFIGS for a in ("--config", c)]
+    # the report's configurations but the program-as-it-ran pair, whose figure (Fig. 7, the
+    # cone) has its own command below: what each figure needs, to keep CI near 12 minutes
+    configs = [a for c in REPORT_CONFIGS if not c.startswith("thesis-gpu")
+               for a in ("--config", c)]  # fmt: skip
     runs = [
         [
             "compare",
@@ -211,6 +214,17 @@ def test_tables_hold_the_numbers_of_their_json(report):
     assert [None if r["g min"] == "refused" else _num(r["p99"]) for r in srows] == want
     with open(os.path.join(data, "antialias", "antialias.json")) as f:
         aa = json.load(f)
+    # the command itself (tests/test_antialias.py has its rules): every method measured on
+    # every frame, with flicker, a frame time, the magnification and the middle frame's images
+    from benchmarks import _antialias
+
+    t = aa["trajectories"]["orbit"]
+    assert aa["methods"] == list(_antialias.METHODS) and set(t["methods"]) == set(aa["methods"])
+    for m, v in t["methods"].items():
+        assert len(v["frames"]) == 2 and v["summary"]["flicker"] is not None, m
+        assert v["timing"]["frame_ms"] > 0 and v["timing"]["size"] == [16, 9]
+    assert len(t["magnification"]) == 2 and t["magnification"][0]["pixels"] > 0
+    assert os.path.isfile(os.path.join(data, "antialias", "images", "orbit", "truth.exr"))
     arows = _csv(os.path.join(out, "tables", "antialias.csv"))
     want = [(t, m, v["summary"]["nmse_mean"], v["summary"]["flicker"])
             for t, tr in aa["trajectories"].items()
