@@ -343,19 +343,9 @@ def check_result(scene, res):
         if not np.all(np.isfinite(colour)):
             bad = int(np.sum(~np.isfinite(colour)))
             raise RendererError(f"'colour' has {bad} non-finite values.")
-    g = result_field(res, "g")
-    if g is not None:
-        g = np.asarray(g, np.float64)
-        if g.shape != (H, W):
-            raise RendererError(f"'g' has shape {g.shape}; the scene needs {(H, W)}.")
-        badg = on & ~(np.isfinite(g) & (g > 0))
-        if badg.any():
-            i = tuple(int(k) for k in np.argwhere(badg)[0])
-            raise RendererError(
-                f"'g' (nu_observed / nu_emitted) must be finite and > 0 where status is "
-                f"SPHERE: {int(badg.sum())} pixel(s) are not, e.g. {g[i]!r} at pixel {i}."
-            )
-        g = np.where(on, g, 0.0)
+    # optional: the frequency ratio, scored on shifted skies (docs/physics.md §16)
+    g = _sphere_field(res, "g", (H, W), on, lambda v: np.isfinite(v) & (v > 0),
+                      "(nu_observed / nu_emitted) must be finite and > 0")  # fmt: skip
     if colour is None:  # the sky at the landing point; shifted by g as the reference shifts it
         sky = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(land)))
         colour = np.zeros(sky.shape)
@@ -366,19 +356,8 @@ def check_result(scene, res):
         dphi = np.asarray(dphi, np.float64)
         if dphi.shape != (H, W):
             raise RendererError(f"'dphi' has shape {dphi.shape}; the scene needs {(H, W)}.")
-    mu = result_field(res, "magnification")
-    if mu is not None:  # optional: the signed lensing magnification (docs/physics.md §17)
-        mu = np.asarray(mu, np.float64)
-        if mu.shape != (H, W):
-            raise RendererError(f"'magnification' has shape {mu.shape}; the scene needs {(H, W)}.")
-        badm = on & ~np.isfinite(mu)
-        if badm.any():
-            i = tuple(int(k) for k in np.argwhere(badm)[0])
-            raise RendererError(
-                f"'magnification' must be finite where status is SPHERE: {int(badm.sum())} "
-                f"pixel(s) are not, e.g. {mu[i]!r} at pixel {i}."
-            )
-        mu = np.where(on, mu, 0.0)
+    # optional: the signed lensing magnification (docs/physics.md §17)
+    mu = _sphere_field(res, "magnification", (H, W), on, np.isfinite, "must be finite")
     return RenderResult(
         status=st,
         landing=land,
@@ -391,6 +370,25 @@ def check_result(scene, res):
         g=g,
         magnification=mu,
     )
+
+
+def _sphere_field(res, key, shape, on, valid, rule):
+    """An optional per-pixel field of a result (float64, 0 off the sphere), or None; a
+    RendererError naming the first pixel where status is SPHERE and valid(value) fails."""
+    v = result_field(res, key)
+    if v is None:
+        return None
+    v = np.asarray(v, np.float64)
+    if v.shape != shape:
+        raise RendererError(f"{key!r} has shape {v.shape}; the scene needs {shape}.")
+    bad = on & ~valid(v)
+    if bad.any():
+        i = tuple(int(k) for k in np.argwhere(bad)[0])
+        raise RendererError(
+            f"{key!r} {rule} where status is SPHERE: {int(bad.sum())} pixel(s) are not, e.g. "
+            f"{v[i]!r} at pixel {i}."
+        )
+    return np.where(on, v, 0.0)
 
 
 def render_frame(renderer, scene):

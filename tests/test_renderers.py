@@ -127,6 +127,10 @@ def _scene(name="far-1e4"):
         ({"landing": np.full((H, W, 3), 2.0)}, "finite unit vector"),
         ({"colour": np.zeros((H, W, 4))}, "'colour' has shape"),
         ({"status": None}, "no 'status'"),
+        ({"g": np.zeros((H, W))}, r"'g' \(nu_observed / nu_emitted\) must be finite and > 0"),
+        ({"g": np.ones((H, 1))}, "'g' has shape"),
+        ({"magnification": np.full((H, W), np.inf)}, "'magnification' must be finite where"),
+        ({"magnification": np.ones((1, W))}, "'magnification' has shape"),
     ],
 )
 def test_check_result_says_what_is_wrong(bad, expect):
