@@ -6,8 +6,9 @@
   dir.y, dir.z, rest.right, rest.up, rest.forward) and rays.npz (the same in float64), and
   DIR/frames.json (the frames and their scene hashes);
 - a renderer answers with DIR/<frame>/answer.exr (channels status, landing.x, landing.y,
-  landing.z, optional R, G, B, g and dir.x, dir.y, dir.z), or answer.npz (status (H, W),
-  landing (H, W, 3), optional colour, g, dir), or unsupported.txt (its reason);
+  landing.z, optional R, G, B, g, magnification and dir.x, dir.y, dir.z), or answer.npz
+  (status (H, W), landing (H, W, 3), optional colour, g, magnification, dir), or
+  unsupported.txt (its reason);
 - `score DIR --name NAME [--version V] [--out OUT]` scores the answers as `compare` scores a
   renderer in the process (`FileRenderer` is a renderer of the interface, and the frames go
   through `_harness.compare_frame`), after checking the camera: returned dir.* channels must
@@ -143,9 +144,10 @@ def camera_json(e, i, s, hsh) -> dict:
             "landing.z (unit direction from the centre to where the backward ray meets the "
             "sky sphere, global Cartesian), optional R, G, B (linear sRGB) and dir.x, dir.y, "
             "dir.z (checked against rays.exr), g (the frequency ratio nu_observed / "
-            "nu_emitted, scored where the sky has shift = 'doppler')",
+            "nu_emitted, scored where the sky has shift = 'doppler'), magnification (the "
+            "signed dOmega_view / dOmega_sky per pixel, scored against the reference's)",
             "answer.npz": "arrays status (H, W), landing (H, W, 3), optional colour "
-            "(H, W, 3), g (H, W), dir (H, W, 3)",
+            "(H, W, 3), g (H, W), magnification (H, W), dir (H, W, 3)",
             "unsupported.txt": "the reason the renderer declines the frame",
         },
         "status_codes": {st.name: int(st) for st in Status},
@@ -220,8 +222,9 @@ class FileRenderer:
             }
             if all(c in chan for c in "RGB"):
                 res["colour"] = np.stack([chan[c] for c in "RGB"], axis=-1)
-            if "g" in chan:
-                res["g"] = chan["g"]
+            for key in ("g", "magnification"):
+                if key in chan:
+                    res[key] = chan[key]
             if all(f"dir.{c}" in chan for c in "xyz"):
                 res["dir"] = np.stack([chan[f"dir.{c}"] for c in "xyz"], axis=-1)
         else:

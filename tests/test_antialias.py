@@ -5,6 +5,7 @@ command, and the unfiltered path untouched."""
 
 import json
 import math
+import os
 
 import jax.numpy as jnp
 import numpy as np
@@ -253,3 +254,33 @@ def test_compare_scores_a_renderers_magnification(tmp_path):
         }  # fmt: skip
     )
     assert names[-1] == "mu_rel" and img[0, 0, -1] == 0 and img[0, 1, -1] > 0
+
+
+def test_the_file_route_scores_a_magnification(tmp_path):
+    """An outside renderer's magnification through answer.exr (float32) and answer.npz
+    (float64) is scored as compare scores sigma-footprint's."""
+    import diskio
+    from benchmarks import _files, _harness
+
+    ex = str(tmp_path / "ex")
+    assert _cli.main(["export", ex, "typical", "--size", "24x14", "--no-progress"]) == 0
+    (_e, _i, s, _h), = list(_files.scored_frames(ex))  # fmt: skip
+    r = fastpath.render(s, "sigma-footprint")
+    d = os.path.join(ex, _harness.file_stem(s.name))
+    st_ = np.asarray(r.status, np.float64)[..., None]
+    img = np.concatenate([st_, np.asarray(r.landing), np.asarray(r.magnification)[..., None]],
+                         axis=-1)  # fmt: skip
+    names = ("status", "landing.x", "landing.y", "landing.z", "magnification")
+    diskio.write_image(os.path.join(d, "answer.exr"), img.astype(np.float32), channels=names)
+    out = tmp_path / "s"
+    assert _cli.main(["score", ex, "--name", "mine", "--out", str(out), "--no-progress"]) == 0
+    mu = json.loads((out / "score.json").read_text())["results"][0]["summary"]["mu_rel"]
+    # float32 channels: the magnification rounded to 6e-8 relative, the landing likewise
+    assert mu["parity_mismatch"] == 0 and mu["interior"]["p99"] <= 1e-3
+    os.remove(os.path.join(d, "answer.exr"))
+    np.savez(os.path.join(d, "answer.npz"), status=np.asarray(r.status),
+             landing=np.asarray(r.landing), magnification=np.asarray(r.magnification))  # fmt: skip
+    assert _cli.main(["score", ex, "--name", "mine", "--out", str(tmp_path / "n"),
+                      "--no-progress"]) == 0  # fmt: skip
+    mu2 = json.loads((tmp_path / "n" / "score.json").read_text())["results"][0]["summary"]
+    assert mu2["mu_rel"]["all"]["count"] == mu["all"]["count"]
