@@ -223,6 +223,16 @@ def antialias_figure(out_dir, doc, images_dir):
                 ]
                 if floor:
                     ax.axhline(floor, color="k", lw=0.6, ls=":")
+        from matplotlib.ticker import FormatStrFormatter, FuncFormatter
+
+        def minor(v, _):  # label 2, 3 and 5 times a decade only
+            m = round(v / 10 ** math.floor(math.log10(v))) if v > 0 else 0
+            return f"{v:g}" if m in (2, 3, 5) else ""
+
+        for axis in (ax.xaxis, ax.yaxis):  # plain numbers, not matplotlib's "2x10^0"
+            axis.set_major_formatter(FormatStrFormatter("%g"))
+            axis.set_minor_formatter(FuncFormatter(minor))
+        ax.tick_params(which="both", labelsize=6)
         ax.set_xlabel("frame time (ms) at " + _timing_size(doc), fontsize=7)
         ax.set_ylabel(label, fontsize=7)
         ax.grid(alpha=0.3, which="both")
