@@ -92,28 +92,26 @@ def _block_mean(img, k: int):
     return img.reshape(h, k, w, k, -1).mean(axis=(1, 3))
 
 
+def _method_render(s: sc.Scene, method: str, config: str, fp_config: str, table=None):
+    """(colour on the device (H, W, 3), result) of one method on a scene (module doc); result
+    is the unfiltered or footprint render (status, landing, magnification), None for ss."""
+    if method in SUPERSAMPLE:
+        k = SUPERSAMPLE[method]
+        r = fastpath.render(resized(s, k), config, table=table)
+        return _block_mean(jnp.asarray(r.colour), k), None
+    r = fastpath.render(s, fp_config if method == "footprint" else config, table=table)
+    return r.colour, r
+
+
 def method_colour(s: sc.Scene, method: str, config: str, fp_config: str, table=None):
-    """(colour (H, W, 3) float64, result) of one method on a scene (module doc); result is
-    the unfiltered or footprint render (its status, landing, magnification), None for ss."""
-    if method == "unfiltered":
-        r = fastpath.render(s, config, table=table)
-        return np.asarray(r.colour, np.float64), r
-    if method == "footprint":
-        r = fastpath.render(s, fp_config, table=table)
-        return np.asarray(r.colour, np.float64), r
-    k = SUPERSAMPLE[method]
-    r = fastpath.render(resized(s, k), config, table=table)
-    return np.asarray(block_mean(r.colour, k), np.float64), None
+    """`_method_render` with the colour as a float64 numpy array."""
+    c, r = _method_render(s, method, config, fp_config, table)
+    return np.asarray(c, np.float64), r
 
 
 def luminance(rgb):
     """Luminance Y of linear sRGB (..., 3) (the shipped sRGB matrix's Y row)."""
     return np.asarray(rgb) @ sc.spectral_data()["rgb_to_xyz"][1]
-
-
-def display(rgb):
-    """The tone-mapped display values of a linear HDR image (`diskio.tone_map`)."""
-    return diskio.tone_map(rgb)
 
 
 VISIBLE = 1.0 / 255.0  # a pixel is lit where either image's display luminance reaches 1 level
@@ -123,7 +121,7 @@ def colour_errors(truth, img) -> dict:
     """CIEDE2000 of the tone-mapped images (median, p99, max over every pixel, and median,
     p99 over the lit pixels: either image's display luminance >= 1/255, the stars and what
     they spread into) and the NMSE of the linear ones (mean over R, G, B)."""
-    dt, di = display(truth), display(img)
+    dt, di = diskio.tone_map(truth), diskio.tone_map(img)
     de = metrics.delta_e_2000(dt, di)
     lit = (luminance(dt) >= VISIBLE) | (luminance(di) >= VISIBLE)
     dl = de[lit]
@@ -146,8 +144,8 @@ def flicker(truths, ses, images, coverages) -> dict:
     num = var = den = floor = 0.0
     for t in range(len(truths) - 1):
         on = (coverages[t] == 1.0) & (coverages[t + 1] == 1.0)
-        yt = [luminance(display(truths[t + i]))[on] for i in (0, 1)]
-        ym = [luminance(display(images[t + i]))[on] for i in (0, 1)]
+        yt = [luminance(diskio.tone_map(truths[t + i]))[on] for i in (0, 1)]
+        ym = [luminance(diskio.tone_map(images[t + i]))[on] for i in (0, 1)]
         d_t, d_m = yt[1] - yt[0], ym[1] - ym[0]
         num += float(np.sum((d_m - d_t) ** 2))
         var += float(np.sum(d_m**2))
@@ -179,13 +177,9 @@ def time_method(s, method, config, fp_config, repeats: int) -> dict:
     peak memory apart), the table built before: it is per observer radius, not per pixel."""
     cfg = fp_config if method == "footprint" else config
     table = fastpath.make_table(float(s.observer.r), float(s.r_sphere), float(s.R), cfg)
-    target = resized(s, SUPERSAMPLE[method]) if method in SUPERSAMPLE else s
 
-    def once():
-        c = fastpath.render(target, cfg, table=table).colour
-        if method in SUPERSAMPLE:  # the resolve on the device, not a host copy
-            c = _block_mean(jnp.asarray(c), SUPERSAMPLE[method])
-        return c
+    def once():  # the resolve of a supersampled frame on the device, not a host copy
+        return _method_render(s, method, config, fp_config, table)[0]
 
     t = time_calls(once, repeats)
     return {

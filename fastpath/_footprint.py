@@ -21,7 +21,7 @@ solid angles, so flux is kept), periodic in longitude and clamped in latitude li
 `scene.sample`, down to a row of 1 texel or an odd size.
 
 Magnification mu = dOmega_view / dOmega_sky = [(d_x x d_y) . d] / [(L_x x L_y) . L] with the
-view's rate in closed form (`reference._pixels.view_rate`: +s^2 / (1 + x^2 + y^2)^(3/2)),
+view's rate in closed form (`scene.view_rate`: +s^2 / (1 + x^2 + y^2)^(3/2)),
 signed (negative where the image is mirrored), as the reference defines it."""
 
 import functools as ft
@@ -178,18 +178,11 @@ def filtered(pyr: MipPyramid, fx, fy, J, probes: int):
     return out / n[..., None]
 
 
-def view_rate(camera, X, Y):
-    """The viewing directions' solid angle per pixel area (`reference._pixels.view_rate`) at
-    NDC (X, Y) in their dtype."""
-    s = sc.ndc_per_pixel(camera, X.dtype).astype(X.dtype)
-    return (s * s) / (1.0 + X * X + Y * Y) ** 1.5
-
-
 def magnification(camera, X, Y, L, Lx, Ly):
     """Signed mu per pixel (module doc) from the landing direction and its derivatives."""
     cx = [Lx[(j + 1) % 3] * Ly[(j + 2) % 3] - Lx[(j + 2) % 3] * Ly[(j + 1) % 3] for j in range(3)]
     sky = cx[0] * L[0] + cx[1] * L[1] + cx[2] * L[2]
-    return view_rate(camera, X, Y) / sky
+    return sc.view_rate(camera, X, Y) / sky
 
 
 @ft.partial(jax.jit, static_argnames=("landing", "probes"))

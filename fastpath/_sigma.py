@@ -112,21 +112,33 @@ def sigma_uniforms(table: SigmaTable, obs, camera, cfg: FastConfig, radial: bool
 def sigma_geometry(sf: SigmaUniforms, y):
     """Rows at NDC y (the pixel dtype): status, node coordinate x, and p = k_perp/|k|
     (2 arrays)."""
-    k, e = momenta(sf.co, sf.co.x1[None, :], y[:, None])
+    return sigma_geometry_at(sf, sf.co.x1[None, :], y[:, None])
+
+
+def sigma_geometry_at(sf: SigmaUniforms, X, Y):
+    """`sigma_geometry` at NDC (X, Y) (broadcasting arrays in the pixel dtype)."""
+    k, e = momenta(sf.co, X, Y)
     sigma, omega, p = _sigma_of(k)
     return status_of(sf.sk, sigma, omega, e > 0), coordinate_of(sf.sk, sigma, omega), p
 
 
-@ft.partial(jax.jit, static_argnames=("interp",))
-def _shade(sf: SigmaUniforms, texture, interp: str):
-    status, x, p = sigma_geometry(sf, sf.co.y1)
+def unit_landing(sf: SigmaUniforms, x, p, interp):
+    """The landing direction read from the table at node coordinate x (3 unit components)
+    and dphi: A r_hat + Q (p_theta theta_hat + p_phi phi_hat), normalised."""
     A = interpolate_columns(sf.A, x, interp)
     Q = interpolate_columns(sf.Q, x, interp)
     dphi = interpolate_columns(sf.dphi, x, interp)
     L = landing_direction(sf.co.basis, A, Q, p[0], p[1])
     inv = 1.0 / jnp.sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2])
+    return [c * inv for c in L], dphi
+
+
+@ft.partial(jax.jit, static_argnames=("interp",))
+def _shade(sf: SigmaUniforms, texture, interp: str):
+    status, x, p = sigma_geometry(sf, sf.co.y1)
+    L, dphi = unit_landing(sf, x, p, interp)
     ok = status == Status.SPHERE
-    landing = jnp.stack([jnp.where(ok, c * inv, 0.0) for c in L], axis=-1)
+    landing = jnp.stack([jnp.where(ok, c, 0.0) for c in L], axis=-1)
     colour = sc.sample(texture, landing.astype(jnp.float32))
     colour = jnp.where(ok[..., None], colour, 0.0).astype(jnp.float32)
     return status, landing, colour, jnp.where(ok, dphi, 0.0)
@@ -251,16 +263,9 @@ def render(scene: sc.Scene, cfg: FastConfig, table: SigmaTable):
 def footprint_landing(sf: SigmaUniforms, X, Y, interp):
     """The sigma pipeline's unit landing direction at NDC (X, Y) (as `_shade`), its status and
     dphi: the function `_footprint.footprint_program` differentiates."""
-    k, e = momenta(sf.co, X, Y)
-    sigma, omega, p = _sigma_of(k)
-    status = status_of(sf.sk, sigma, omega, e > 0)
-    x = coordinate_of(sf.sk, sigma, omega)
-    A = interpolate_columns(sf.A, x, interp)
-    Q = interpolate_columns(sf.Q, x, interp)
-    dphi = interpolate_columns(sf.dphi, x, interp)
-    L = landing_direction(sf.co.basis, A, Q, p[0], p[1])
-    inv = 1.0 / jnp.sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2])
-    return [c * inv for c in L], status, dphi
+    status, x, p = sigma_geometry_at(sf, X, Y)
+    L, dphi = unit_landing(sf, x, p, interp)
+    return L, status, dphi
 
 
 # one function object per interpolant, so that `footprint_program` compiles once for each

@@ -95,7 +95,7 @@ def render_pixels(
 ) -> PixelTruth:
     """The pixel integral of the scene's sky colour with its standard error (module doc):
     spp stratified samples per pixel (the square of an even integer), jittered from `seed`.
-    Costs spp reference renders of the frame (elliptic: about 1.5 us a ray on 2 CPU cores)."""
+    Costs spp reference renders of the frame."""
     require_x64()
     n = _strata(spp)
     config = config or ReferenceConfig()
@@ -144,25 +144,14 @@ def solid_angle_rate(v, vx, vy):
     return np.einsum("...i,...i->...", np.cross(vx, vy), v)
 
 
-def view_rate(camera: sc.Camera):
-    """`solid_angle_rate` of the viewing directions at the pixel centres, by the camera's
-    closed form: a pinhole at NDC (x, y) sweeps s^2 / (1 + x^2 + y^2)^(3/2) per pixel area
-    (s = `scene.ndc_per_pixel`), with the sign of the screen's orientation: px right, py
-    down, and (right x down) . forward = +1, since the camera's (right, up, forward) is a
-    left-handed triad (right x up = -forward, the graphics convention), so that an unlensed
-    view has mu > 0."""
-    X, Y = (np.asarray(c) for c in sc.ndc(camera, jnp.float64))
-    s = float(sc.ndc_per_pixel(camera, jnp.float64))
-    return (s * s) / (1.0 + X * X + Y * Y) ** 1.5
-
-
 def magnification(
     scene: sc.Scene, *, step: float = 1e-3, config: ReferenceConfig | None = None
 ) -> Magnification:
     """The reference's magnification per pixel (module doc) from central differences at
-    steps `step` and step/2 (in pixels; 8 rays a pixel). Where the landing direction varies
-    on scales of a pixel, rounding (~1e-16 / step) and truncation (~step^2) are both far
-    below 1e-6 relative; near the critical curve the Richardson difference says so."""
+    steps `step` and step/2 (in pixels; 9 rays a pixel with the centre's). Where the landing
+    direction varies on scales of a pixel, rounding (~1e-16 / step) and truncation (~step^2)
+    are both far below 1e-6 relative; near the critical curve the Richardson difference says
+    so."""
     require_x64()
     if not (isinstance(step, float) and 1e-6 <= step <= 0.1):
         raise ValueError(f"step must be a float in [1e-6, 0.1] pixels, got {step!r}.")
@@ -183,7 +172,8 @@ def magnification(
         rates.append(solid_angle_rate(landing, d[0], d[1]))
     # Central differences err by O(h^2): D(h/2) + (D(h/2) - D(h)) / 3 removes it.
     sky = rates[1] + (rates[1] - rates[0]) / 3
-    view = view_rate(cam)
+    X, Y = sc.ndc(cam, jnp.float64)
+    view = np.asarray(sc.view_rate(cam, X, Y))
     with np.errstate(divide="ignore", invalid="ignore"):
         mu = view / sky
         err = np.abs(mu) * np.abs(rates[1] - rates[0]) / np.abs(sky)

@@ -11,6 +11,7 @@ from ._camera import ndc_per_pixel as ndc_per_pixel
 from ._camera import pixel_direction_components as pixel_direction_components
 from ._camera import pixel_directions as pixel_directions
 from ._camera import rotation as camera_rotation  # noqa: F401 (public alias)
+from ._camera import view_rate as view_rate
 from ._devices import MESH_AXIS as MESH_AXIS
 from ._devices import local_mesh as local_mesh
 from ._observer import Observer as Observer

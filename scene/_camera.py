@@ -98,6 +98,16 @@ def ndc_per_pixel(camera: Camera, dtype=None):
     return 2.0 * jnp.tan(jnp.deg2rad(camera.fov_deg.astype(dtype)) / 2) / camera.height
 
 
+def view_rate(camera: Camera, X, Y):
+    """The viewing directions' solid angle per unit pixel area at NDC (X, Y), in their dtype,
+    signed as (d_px x d_py) . d: a pinhole at NDC (x, y) sweeps s^2 / (1 + x^2 + y^2)^(3/2)
+    (s = `ndc_per_pixel`), positive because the camera's (right, up, forward) is a
+    left-handed triad (right x up = -forward, the graphics convention) and py runs down, so
+    that an unlensed view has magnification > 0 (docs/physics.md §17)."""
+    s = ndc_per_pixel(camera, X.dtype).astype(X.dtype)
+    return (s * s) / (1.0 + X * X + Y * Y) ** 1.5
+
+
 def directions_at(camera: Camera, px, py):
     """Unit rest-space viewing directions at continuous pixel coordinates (`ndc_at`), as
     three arrays (right, up, forward components of the observer's standard basis) shaped

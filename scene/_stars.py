@@ -26,8 +26,8 @@ MAG_LIMIT = 8.0
 COUNT_SLOPE = 0.35  # d log10 N / dm of the catalogue's magnitudes
 T_RANGE_K = (3000.0, 15000.0)
 # A magnitude-0 star's flux: the radiance 64 on one texel of the 2048-wide default sky at the
-# equator, (2 pi / 2048) (pi / 1024) sr (bright enough that a star saturates a pixel's
-# tone map, as the thesis's panorama's brightest stars do).
+# equator, (2 pi / 2048) (pi / 1024) sr: at 160x90 and a 60 deg field, a pixel's mean
+# radiance 3.6 from it, well into the tone map's shoulder.
 REF_FLUX = 64.0 * (2 * np.pi / 2048) * (np.pi / 1024)
 
 

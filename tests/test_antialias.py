@@ -183,7 +183,7 @@ def test_footprint_reduces_error_against_the_pixel_truth_and_leaves_geometry_alo
     filt = fastpath.render(s, "sigma-footprint")
     e_plain = aa.colour_errors(truth.colour, np.asarray(plain.colour, np.float64))
     e_filt = aa.colour_errors(truth.colour, np.asarray(filt.colour, np.float64))
-    # what the filter is for (issue 21): measured at this size NMSE 5.4 -> 0.6
+    # what the filter is for (issue 21): measured at this size NMSE 65.5 -> 0.71
     assert e_filt["nmse"] < 0.5 * e_plain["nmse"], (e_plain, e_filt)
     # status is the same arithmetic; the landing differs only by the cubic interpolant
     assert np.array_equal(np.asarray(plain.status), np.asarray(filt.status))
