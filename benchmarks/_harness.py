@@ -5,11 +5,13 @@ catalogue frames a command runs over, the configurations it runs (with --set ove
 the one (frame, configuration) comparison that compare, horizon and regress share."""
 
 import dataclasses
+import functools
 import hashlib
 import io
 import json
 import math
 import os
+import sys
 
 import numpy as np
 
@@ -31,6 +33,66 @@ def key_id(key: dict) -> str:
     return hashlib.sha256(json.dumps(key, sort_keys=True, default=repr).encode()).hexdigest()[:20]
 
 
+# the packages whose code computes a stored result: a change to any of their sources makes the
+# results and reference renders stored under --out stale (a version string would not: the
+# built-ins carry the suite's version, which does not move with every commit)
+REFERENCE_CODE = ("scene", "analytic", "reference")
+HARNESS_CODE = (*REFERENCE_CODE, "fastpath", "benchmarks", "diskio")
+
+
+@functools.cache
+def code_fingerprint(packages: tuple = HARNESS_CODE) -> str:
+    """sha256 (20 hex digits) of the .py sources of these packages of the suite, as installed
+    or checked out: part of every stored unit's key and of the reference cache's."""
+    h = hashlib.sha256()
+    for pkg in packages:
+        root = os.path.join(_SUITE_ROOT, pkg)
+        for d, subdirs, files in os.walk(root):
+            subdirs[:] = sorted(x for x in subdirs if x != "__pycache__")
+            for f in sorted(x for x in files if x.endswith(".py")):
+                path = os.path.join(d, f)
+                h.update(os.path.relpath(path, _SUITE_ROOT).encode() + b"\0")
+                with open(path, "rb") as fh:
+                    h.update(fh.read() + b"\0")
+    return h.hexdigest()[:20]
+
+
+_SUITE_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _source_digest(path: str) -> str | None:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return _digest_of(path, st.st_mtime_ns, st.st_size)
+
+
+@functools.cache
+def _digest_of(path, mtime_ns, size):  # read once per version of the file
+    try:
+        with open(path, "rb") as f:
+            return hashlib.sha256(f.read()).hexdigest()[:20]
+    except OSError:
+        return None
+
+
+def renderer_code(renderer) -> str | None:
+    """sha256 of the source file that defines a renderer's class (a plugin's module; the
+    built-ins' is the suite's own, already in `code_fingerprint`), or None where there is no
+    readable file (a class made at run time): stored with its results, so that a renderer
+    edited without a version bump is not scored from an earlier run's units."""
+    mod = sys.modules.get(type(renderer).__module__)
+    path = getattr(mod, "__file__", None)
+    return _source_digest(os.path.abspath(path)) if path else None
+
+
+def unit_identity(renderer) -> dict:
+    """A renderer's identity as it enters a stored unit's key: `renderers.identity` and the
+    digest of its source file (`renderer_code`)."""
+    return dict(renderers.identity(renderer), source=renderer_code(renderer))
+
+
 class Store:
     """Per-unit results under <out>/results/<label>.<id>.json, each written atomically; a
     unit whose stored key matches is reused (resume), unless fresh=True."""
@@ -41,12 +103,17 @@ class Store:
         self.reused = 0
         self.computed = 0
 
+    @staticmethod
+    def _keyed(key):
+        return dict(key, code=code_fingerprint())  # the harness's code, so stale units miss
+
     def path(self, label, key):
         safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in label)
-        return os.path.join(self.dir, f"{safe}.{key_id(key)}.json")
+        return os.path.join(self.dir, f"{safe}.{key_id(self._keyed(key))}.json")
 
     def get(self, label, key):
         p = self.path(label, key)
+        key = self._keyed(key)
         if self.fresh or not os.path.isfile(p):
             return None
         try:
@@ -62,7 +129,7 @@ class Store:
         return obj
 
     def put(self, label, key, obj):
-        obj = dict(obj, key=key, format_version=FORMAT_VERSION)
+        obj = dict(obj, key=self._keyed(key), format_version=FORMAT_VERSION)
         diskio.write_json(self.path(label, key), obj)
         self.computed += 1
         return obj
@@ -77,15 +144,19 @@ _ref_mem: dict = {}
 
 def reference_result(s: sc.Scene, scene_hash: str, cfg=None, cache_dir=None) -> RenderResult:
     """The reference render of a frame with its per-pixel uncertainty bound (elliptic), cached
-    in memory and (when cache_dir is given) as an .npz keyed by the scene hash and the
-    reference configuration, so that compare, sweep, horizon and regress share it and a rerun
-    does not redo it."""
+    in memory and (when cache_dir is given) as an .npz keyed by the scene hash, the
+    reference configuration and the reference's code (`code_fingerprint(REFERENCE_CODE)`), so
+    that compare, sweep, horizon and regress share it, a rerun does not redo it, and a render
+    made by earlier reference code is never reused."""
     cfg = cfg or reference.ReferenceConfig()
     bound = not cfg.integrates  # the uncertainty bound is the elliptic formulation's
-    key = key_id({"scene": scene_hash, "reference": config_dict(cfg), "uncertainty": bound})
-    if key in _ref_mem:
-        return _ref_mem[key]
+    key = key_id({"scene": scene_hash, "reference": config_dict(cfg), "uncertainty": bound,
+                  "code": code_fingerprint(REFERENCE_CODE)})  # fmt: skip
     path = os.path.join(cache_dir, f"{key}.npz") if cache_dir else None
+    if key in _ref_mem:  # an earlier run in this process: still kept under this cache_dir
+        if path and not os.path.isfile(path):
+            _write_npz(path, _ref_mem[key])
+        return _ref_mem[key]
     if path and os.path.isfile(path):
         try:
             with np.load(path) as z:
@@ -97,11 +168,15 @@ def reference_result(s: sc.Scene, scene_hash: str, cfg=None, cache_dir=None) -> 
     res = reference.render(s, cfg, uncertainty=bound)
     res = RenderResult(**{k: np.asarray(v) for k, v in _fields(res).items()})
     if path:
-        buf = io.BytesIO()
-        np.savez_compressed(buf, **_fields(res))
-        diskio.write_bytes(path, buf.getvalue())
+        _write_npz(path, res)
     _ref_mem[key] = res
     return res
+
+
+def _write_npz(path, res):
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **_fields(res))
+    diskio.write_bytes(path, buf.getvalue())
 
 
 def _fields(res):
@@ -237,7 +312,7 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
         "cmd": "compare",
         "scene_hash": hsh,
         "frame": s.name,
-        "renderer": ident,
+        "renderer": unit_identity(renderer),
         "band": band,
         "reference_check": _truth.SAMPLE,
     }

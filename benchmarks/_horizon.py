@@ -56,8 +56,7 @@ def run(args) -> int:
         hsh = cat.scene_hash(data, s.sky.texture)
         for name, cfg in cfgs.items():
             r = hz.compare_frame(store, s, hsh, name, cfg, args.band, cache)
-            ident = renderers.identity(cfg)
-            blk_key = {"cmd": "blockiness", "scene_hash": hsh, "renderer": ident}
+            blk_key = {"cmd": "blockiness", "scene_hash": hsh, "renderer": hz.unit_identity(cfg)}
             blk = store.get(f"blockiness-{name}-{s.name}", blk_key)
             if blk is None:
                 blk = store.put(

@@ -94,10 +94,11 @@ def sweep_points(factors, extra=()):
     return pts
 
 
-def _describe(cfg) -> dict:
-    """A point's configuration as recorded: a dataclass's fields, or a renderer's identity."""
+def _describe(cfg, unit=False) -> dict:
+    """A point's configuration as recorded: a dataclass's fields, or a renderer's identity
+    (unit: as a stored unit's key has it, with its source's digest)."""
     if hasattr(cfg, "name") and hasattr(cfg, "version"):
-        return renderers.identity(cfg)
+        return hz.unit_identity(cfg) if unit else renderers.identity(cfg)
     return hz.config_dict(cfg)
 
 
@@ -105,7 +106,7 @@ def _sweep_key(hsh, cfg, args) -> dict:
     return {
         "cmd": "sweep",
         "scene_hash": hsh,
-        "config": _describe(cfg),
+        "config": _describe(cfg, unit=True),
         "repeats": args.repeats,
         "timing_size": args.timing_size,
     }

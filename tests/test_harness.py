@@ -303,6 +303,44 @@ def test_interrupted_compare_resumes(tmp_path, capsys, monkeypatch):
     assert rc == 0 and "2 computed, 2 reused" in text
 
 
+def test_edited_code_is_never_scored_from_an_earlier_runs_units(tmp_path, capsys, monkeypatch):
+    """Stored units and reference renders under --out are keyed by the code that made them:
+    after an edit of the suite (a new fingerprint) a rerun recomputes all of them; an edit of a
+    plugin's file changes its digest even when its version string stays."""
+    out = str(tmp_path / "cmp")
+    rc, text, _ = _run(capsys, "compare", "typical", "--size", SIZE, "--out", out)
+    assert rc == 0 and "2 computed, 0 reused" in text
+    monkeypatch.setattr(_harness, "code_fingerprint", lambda packages=(): f"edited{packages}")
+    rc, text, _ = _run(capsys, "compare", "typical", "--size", SIZE, "--out", out)
+    assert rc == 0 and "2 computed, 0 reused" in text
+    # one reference render per version of the reference's code, none overwritten
+    assert len(os.listdir(os.path.join(out, "reference-cache"))) == 2
+
+    # the fingerprint follows the sources: a copy of a package, then one edited byte
+    root = tmp_path / "suite"
+    (root / "scene").mkdir(parents=True)
+    (root / "scene" / "a.py").write_text("x = 1\n")
+    monkeypatch.undo()
+    monkeypatch.setattr(_harness, "_SUITE_ROOT", str(root))
+    _harness.code_fingerprint.cache_clear()
+    try:
+        before = _harness.code_fingerprint(("scene",))
+        _harness.code_fingerprint.cache_clear()
+        (root / "scene" / "a.py").write_text("x = 2\n")
+        assert _harness.code_fingerprint(("scene",)) != before
+    finally:
+        monkeypatch.undo()
+        _harness.code_fingerprint.cache_clear()
+
+    plugin = tmp_path / "mine.py"
+    plugin.write_text("from peers.weak_field import WeakField\nclass Mine(WeakField):\n"
+                      "    name = 'mine'\nrenderer = Mine()\n")  # fmt: skip
+    first = _harness.renderer_code(renderers.load(f"{plugin}:renderer"))
+    plugin.write_text(plugin.read_text() + "# an edit, same version\n")
+    again = _harness.renderer_code(renderers.load(f"{plugin}:renderer"))
+    assert first is not None and again != first
+
+
 def test_render_command(tmp_path, capsys):
     out = str(tmp_path / "r")
     rc, _, _ = _run(capsys, "render", "typical", "--size", SIZE, "--out", out)
