@@ -65,20 +65,33 @@ class FastRenderer:
 
     name: str
     config: object  # fastpath.FastConfig
+    # the table `supports` built for its scene, handed to `render` of that same scene object
+    # (`render_frame` calls both), so a frame builds its table once, not twice
+    _last: list = dataclasses.field(default_factory=list, init=False, repr=False, compare=False)
 
     @property
     def version(self) -> str:
         return _suite_version()
 
     def supports(self, scene):
-        import fastpath
+        from fastpath import _config, _render
 
-        return fastpath.supports(scene, self.config)
+        self._last.clear()
+        try:
+            _, table = _render._prepared(
+                scene.observer, scene.r_sphere, scene.R, _config.resolve(self.config), None
+            )
+        except ValueError as e:  # as fastpath.supports: the refusal's reason
+            return str(e)
+        self._last[:] = [scene, table]
+        return True
 
     def render(self, scene):
         import fastpath
 
-        return fastpath.render(scene, self.config)
+        last, self._last[:] = self._last[:], []
+        table = last[1] if last and last[0] is scene else None
+        return fastpath.render(scene, self.config, table=table)
 
     def deflection(self, alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
         import fastpath

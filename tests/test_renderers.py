@@ -149,6 +149,29 @@ def test_check_result_samples_the_colour_and_keeps_the_landing():
     assert np.all(got.colour[~on] == 0)
 
 
+def test_a_builtin_builds_its_table_once_a_frame(monkeypatch):
+    """`render_frame` asks `supports` and then `render`: a built-in hands the table the first
+    built to the second (bit for bit the frame of a table of its own), for that scene object
+    and that render only."""
+    import fastpath
+    from fastpath import _render
+
+    real, calls = _render.make_table, []
+    monkeypatch.setattr(_render, "make_table", lambda *a, **k: calls.append(1) or real(*a, **k))
+    s = _scene()
+    rend = renderers.builtins()["sigma"]
+    res, refused, err = renderers.render_frame(rend, s)
+    assert (refused, err, len(calls)) == (None, None, 1)
+    own = fastpath.render(s, "sigma")
+    for k in ("status", "landing", "colour"):
+        np.testing.assert_array_equal(np.asarray(getattr(res, k)), np.asarray(getattr(own, k)))
+    assert rend.supports(s) is True and len(calls) == 3
+    rend.render(_scene())  # an equal scene, but another object: its own table
+    assert len(calls) == 4
+    rend.render(s)  # the table went with the render it was built for
+    assert len(calls) == 5
+
+
 def test_a_failing_renderer_gets_per_frame_errors_and_the_run_goes_on(
     capsys, tmp_path, user_module
 ):
