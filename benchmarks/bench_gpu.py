@@ -12,7 +12,14 @@ tqdm, nothing installed), finishes in under 5 minutes on one GPU, and writes
   "none", paired (`benchmarks.bench_shift`);
 - accuracy of both on the same scene at --accuracy-size (default 640x360): every fast
   configuration and Kerr-Schild (rtol 1e-10) against the elliptic reference, median / p99 /
-  max landing error (rad) and misclassified pixels.
+  max landing error (rad) and misclassified pixels;
+- the published real-time method beside ours (issue 18): Bruneton 2020 (`peers.bruneton`, JAX)
+  timed and scored the same way, its paper's 512 x 512 table precomputed on the host apart
+  (an Euler loop of ~1e6 dependent steps, which a GPU would run one kernel launch a step).
+  "bruneton2020-sphere" renders the default scene; "bruneton2020" (the paper's sky at
+  infinity) declines its sky at 50 R and renders the same view with the sky at infinity,
+  scored against the reference of that scene. (The NumPy example `peers.weak_field` does no
+  device work and is not timed here.)
 
 The same script runs on a CPU (smaller sizes: `--size 320x180`), so a CPU and a GPU run can be
 compared scene for scene; the JSON names the device and versions."""
@@ -35,10 +42,13 @@ import reference
 import scene as sc
 from reference import Status
 
+from . import renderers
 from ._args import parse_size
 from ._memory import Peak
-from ._timing import time_calls, time_frame
+from ._timing import time_calls, time_frame, time_renderer
 from .bench_shift import measure as measure_shift
+
+PEERS = ("peers.bruneton:sphere", "peers.bruneton:renderer")  # the published method
 
 
 def _sized(s, wh):
@@ -64,6 +74,44 @@ def _errors(ref, res) -> dict:
     return {"error_rad": stats, "misclassified": int(np.sum(st_r != st_f)), "pixels": st_r.size}
 
 
+def _sky_at_infinity(s):
+    sky = dataclasses.replace(s.sky, r_sphere=np.inf)
+    return dataclasses.replace(s, sky=sky, name=f"{s.name}, sky at infinity")
+
+
+def _peer_row(rend, s_t, s_a, ref, repeats) -> dict:
+    """One peer: its table precomputed on the host (timed apart), its frame timed at s_t
+    (`time_renderer`: first call apart, warm median) and scored at s_a against ref; on the
+    default scene, or with the sky at infinity where it declines that sky."""
+    from peers import bruneton
+
+    row = {"renderer": renderers.identity(rend), "scene": s_t.name}
+    ok = rend.supports(s_t)
+    if ok is not True:
+        row["default_scene_declined"] = ok
+        s_t, s_a = _sky_at_infinity(s_t), _sky_at_infinity(s_a)
+        row["scene"] = s_t.name
+        ok = rend.supports(s_t)
+        if ok is not True:
+            return dict(row, not_supported=ok)
+        ref = reference.render(s_a)
+    c = rend.config
+    t0 = time.perf_counter()
+    with jax.default_device(jax.devices("cpu")[0]):  # a precompute, not a frame's work
+        bruneton.deflection_table(c.width, c.height, c.dphi)
+    row["table_precompute_s"] = time.perf_counter() - t0  # or its read from the disk cache
+    t = time_renderer(rend, s_t, repeats)
+    row.update({k: t[k] for k in ("frame_ms", "frame_p10_ms", "frame_p90_ms", "per_pixel")})
+    row.update(
+        first_call_s=t["shade_first_call_s"],
+        device_peak_mib=t["device_peak_mib"],
+        host_peak_mib=t["host_peak_mib"],
+        within_goal=t["frame_ms"] <= 1.0,
+    )
+    row.update(_errors(ref, renderers.check_result(s_a, rend.render(s_a))))
+    return row
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_gpu")
     ap.add_argument("--out", default="reports/out/bench-gpu")
@@ -71,6 +119,13 @@ def main(argv=None) -> int:
     ap.add_argument("--accuracy-size", type=parse_size, default=(640, 360))
     ap.add_argument("--repeats", type=int, default=10)
     ap.add_argument("--sample", type=int, default=16384, help="Kerr-Schild rays timed")
+    ap.add_argument(
+        "--peer-table",
+        type=parse_size,
+        default=(512, 512),
+        help="WIDTHxHEIGHT of Bruneton's deflection table (the paper's: 512x512)",
+    )
+    ap.add_argument("--peer-dphi", type=float, default=1e-5, help="its precompute's step")
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
     base = sc.default()
@@ -102,6 +157,15 @@ def main(argv=None) -> int:
         row.update(_errors(ref, fastpath.render(s_a, cfg)))
         out["fast"][name] = row
         print(f"{name:18s} {row['frame_ms']:9.3f} ms/frame  p99 {row['error_rad']['p99']}")
+
+    # the published method, timed and scored as the configurations above (issue 18)
+    out["peers"] = {}
+    for spec in PEERS:
+        w, h = args.peer_table
+        rend = renderers.load(spec).with_config(width=w, height=h, dphi=args.peer_dphi)
+        row = out["peers"][rend.name] = _peer_row(rend, s_t, s_a, ref, args.repeats)
+        p99 = row.get("error_rad", {}).get("p99")
+        print(f"{rend.name:18s} {row.get('frame_ms', float('nan')):9.3f} ms/frame  p99 {p99}")
 
     # the frequency shift's cost per frame, paired with the unshifted frame (issue 20)
     out["shift"] = measure_shift(args.size, args.repeats)

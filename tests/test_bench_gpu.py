@@ -1,6 +1,6 @@
 """`make bench-gpu` (issue 7) must run where OpenImageIO, colour-science and tqdm are absent:
 here it runs on the CPU at a small size in a process where importing them fails, and its
-JSON is checked for every configuration and the reference's rows."""
+JSON is checked for every configuration, the published method's rows and the reference's."""
 
 import json
 import os
@@ -23,7 +23,7 @@ BLOCK = (
 def test_bench_gpu_runs_without_image_colour_or_progress_libraries(tmp_path):
     env = {**os.environ, "JAX_ENABLE_X64": "1", "PYTHONPATH": ROOT}
     argv = ["--out", str(tmp_path), "--size", "32x18", "--accuracy-size", "32x18"]
-    argv += ["--repeats", "1", "--sample", "64"]
+    argv += ["--repeats", "1", "--sample", "64", "--peer-table", "64x64", "--peer-dphi", "1e-3"]
     subprocess.run([sys.executable, "-c", BLOCK, *argv], env=env, check=True, cwd=ROOT)
     with open(tmp_path / "bench_gpu.json") as f:
         out = json.load(f)
@@ -39,5 +39,17 @@ def test_bench_gpu_runs_without_image_colour_or_progress_libraries(tmp_path):
     # the shift's paired cost, without colour-science (the GPU machine has none)
     assert set(out["shift"]["configs"]) == {"sigma", "thesis"}
     assert all(r["doppler_ms"] > 0 and r["none_ms"] > 0 for r in out["shift"]["configs"].values())
+    # the published method beside them, on the default scene or, where the paper's sky at
+    # infinity declines its sky at 50 R, on the same view with the sky at infinity
+    peers = out["peers"]
+    assert set(peers) == {"bruneton2020", "bruneton2020-sphere"}
+    assert peers["bruneton2020-sphere"]["scene"] == "default"
+    assert "infinity" in peers["bruneton2020"]["default_scene_declined"]
+    assert peers["bruneton2020"]["scene"] == "default, sky at infinity"
+    for name, row in peers.items():
+        assert row["frame_ms"] > 0 and row["pixels"] == 32 * 18, name
+        assert row["renderer"]["config"]["width"] == 64 and row["table_precompute_s"] >= 0
+        e = row["error_rad"]
+        assert 0 <= e["median"] <= e["p99"] <= e["max"], name
     ks = out["reference"]["kerr_schild@1e-10"]
     assert ks["rays"] == 64 and ks["error_rad_vs_elliptic"]["max"] <= 1e-6  # rtol 1e-10 x windings
