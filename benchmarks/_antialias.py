@@ -206,7 +206,7 @@ def _check(args):
     if known[args.footprint_config].footprint == "none":
         raise ValueError(f"--footprint-config {args.footprint_config!r} has footprint='none'; "
                          "name one with footprint='aniso' (sigma-footprint).")  # fmt: skip
-    reference._pixels._strata(args.spp)  # the spp rule, before any work
+    reference.pixel_strata(args.spp)  # the spp rule, before any work
     for t in args.trajectory or []:
         if t not in TRAJECTORIES:
             raise ValueError(f"unknown trajectory {t!r}; known: {sorted(TRAJECTORIES)}.")

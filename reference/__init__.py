@@ -19,6 +19,7 @@ from ._mpmath import pixels_mpmath as pixels_mpmath
 from ._pixels import Magnification as Magnification
 from ._pixels import PixelTruth as PixelTruth
 from ._pixels import magnification as magnification
+from ._pixels import pixel_strata as pixel_strata
 from ._pixels import render_pixels as render_pixels
 from ._precision import require_x64 as require_x64
 from ._render import render as render

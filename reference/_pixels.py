@@ -43,7 +43,10 @@ class PixelTruth:
     seed: int
 
 
-def _strata(spp):
+def pixel_strata(spp) -> int:
+    """n of the n x n jittered strata that `render_pixels` takes spp samples a pixel in;
+    ValueError naming spp unless it is the square of an even integer (the strata are paired
+    side by side for the standard error)."""
     n = math.isqrt(spp) if isinstance(spp, int) and not isinstance(spp, bool) else 0
     if n < 2 or n * n != spp or n % 2:
         raise ValueError(
@@ -97,7 +100,7 @@ def render_pixels(
     spp stratified samples per pixel (the square of an even integer), jittered from `seed`.
     Costs spp reference renders of the frame."""
     require_x64()
-    n = _strata(spp)
+    n = pixel_strata(spp)
     config = config or ReferenceConfig()
     cam = scene.camera
     i, j = _pixel_grid(cam)
