@@ -41,6 +41,7 @@ import scene as sc
 from scene import Status
 
 from . import _catalogue as cat
+from . import _harness as hz
 from . import _metrics as metrics
 from ._timing import time_calls
 
@@ -195,15 +196,12 @@ def _check(args):
     if args.frames < 2:
         raise ValueError(f"--frames must be >= 2 (flicker compares consecutive frames), got "
                          f"{args.frames}.")  # fmt: skip
-    known = fastpath.configurations()
-    for flag, name in (("--config", args.config), ("--footprint-config", args.footprint_config)):
-        if name not in known:
-            raise ValueError(f"{flag}: unknown fast-path configuration {name!r}; known: "
-                             f"{sorted(known)}.")  # fmt: skip
-    if known[args.config].footprint != "none":
+    cfg = hz.fast_config(args.config)
+    fcfg = hz.fast_config(args.footprint_config, "--footprint-config")
+    if cfg.footprint != "none":
         raise ValueError(f"--config {args.config!r} filters its footprint; name an unfiltered "
                          "configuration (the footprint method is --footprint-config).")  # fmt: skip
-    if known[args.footprint_config].footprint == "none":
+    if fcfg.footprint == "none":
         raise ValueError(f"--footprint-config {args.footprint_config!r} has footprint='none'; "
                          "name one with footprint='aniso' (sigma-footprint).")  # fmt: skip
     reference.pixel_strata(args.spp)  # the spp rule, before any work

@@ -167,12 +167,7 @@ def run(args) -> int:
         if not (math.isfinite(d) and 0 < d <= 1.0):
             raise ValueError(f"--dtau must lie in (0, 1] (units of R), got {d}.")
     cfg_name = args.config or "sigma"
-    cfg = fastpath.configurations().get(cfg_name)
-    if cfg is None:
-        raise ValueError(
-            f"unknown fast-path configuration {cfg_name!r}; known: "
-            f"{sorted(fastpath.configurations())}."
-        )
+    cfg = hz.fast_config(cfg_name)
     w, h = args.size
     fall = cat.load("fall-crossing", width=w, height=h)
     r_start = float(fall.data[0]["observer"]["r_start"])

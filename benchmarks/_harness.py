@@ -135,6 +135,17 @@ class Store:
         return obj
 
 
+def fast_config(name, flag="--config"):
+    """The built-in fast-path configuration a command that calls the fast path itself (not
+    through the renderer interface) was given, or ValueError naming the flag, the value and
+    the known names (before any work)."""
+    known = fastpath.configurations()
+    if name not in known:
+        raise ValueError(f"{flag}: unknown fast-path configuration {name!r}; known: "
+                         f"{sorted(known)}.")  # fmt: skip
+    return known[name]
+
+
 def config_dict(cfg) -> dict:
     return dataclasses.asdict(cfg)
 

@@ -86,21 +86,13 @@ def trajectory(configs, points=29) -> dict:
     return out
 
 
-def _known(name):
-    """A fast-path configuration name, or the refusal naming the known ones (before any work)."""
-    known = fastpath.configurations()
-    if name not in known:
-        raise ValueError(f"--config: unknown fast-path configuration {name!r}; known: "
-                         f"{sorted(known)}.")  # fmt: skip
-
-
 def run(args) -> int:
     size = args.size
     if args.points < 2:
         raise ValueError(f"--points must be >= 2 radii along the fall, got {args.points}.")
     configs = args.config or ["sigma", "thesis"]
     for c in configs:
-        _known(c)
+        hz.fast_config(c)
     entries = hz.catalogue_entries(args.scene or ["fall-doppler"], size)
     for e in entries:
         for s in e.frames:
