@@ -59,10 +59,24 @@ def test_the_table_starts_at_zero_and_diverges_at_the_critical_impact():
     tab = B.deflection_table(SMALL.width, SMALL.height, SMALL.dphi)
     assert np.all(tab[:, 0] == 0.0)  # a ray at infinity has swept nothing
     assert np.all(np.isfinite(tab))
-    # at the apsis (last texel) the deflection grows toward the critical rows, the middle
-    # (e -> 0 and e -> inf) has none
-    apsis = tab[:, -1]
-    assert apsis[0] > 4.0 and apsis[-1] > 4.0 and abs(apsis[SMALL.width // 2]) < 0.05
+    # at the last texel (the apsis, or the horizon for a captured ray) the deflection grows
+    # monotonically toward the critical rows at both edges, from the middle (e -> 0, e -> inf)
+    end = tab[:, -1].astype(np.float64)
+    mid = SMALL.width // 2  # tex_u = 64/127: e^2 = 1291 mu, a nearly radial fall
+    assert np.all(np.diff(end[: mid + 1]) < 0) and np.all(np.diff(end[mid:]) > 0)
+    # the middle row's fall, in closed form: phi = b + b^3/24 + O(b^5) swept from u = 0 to 1,
+    # less atan2(1, 1/b) = b - b^3/3 + O(b^5): D = 3 b^3 / 8 to O(b^5)
+    b = 1.0 / math.sqrt(float(B.e2_of_tex_u(jnp.float64(mid / (SMALL.width - 1)))))
+    assert abs(end[mid] - 3.0 * b**3 / 8.0) <= b**5
+    # row 0 (e^2/mu = 1 - e^-12.5), against the strong-deflection limit (Bozza 2002): half
+    # the deflection, (-log(b/b_c - 1) + log(216 (7 - 4 sqrt 3)) - pi) / 2, to O(b/b_c - 1)
+    # = 2e-6; the Euler precompute is first order in dphi, so twice its change when dphi
+    # halves bounds its own error (row 0 is tex_u = 0 at any width: 4 rows suffice)
+    x = math.sqrt(B.MU / float(B.e2_of_tex_u(jnp.float64(0.0)))) - 1.0
+    sdl = 0.5 * (-math.log(x) + math.log(216.0 * (7.0 - 4.0 * math.sqrt(3.0))) - math.pi)
+    half = B.deflection_table(4, SMALL.height, SMALL.dphi / 2)[0, -1]
+    # (+ 1e-5: the limit's own 2e-6 and the float32 texel's 5e-7)
+    assert abs(end[0] - sdl) <= 2.0 * abs(end[0] - half) + 1e-5
 
 
 def test_bruneton_declines_what_the_paper_does_not_render():
