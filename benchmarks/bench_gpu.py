@@ -83,8 +83,6 @@ def _peer_row(rend, s_t, s_a, ref, repeats) -> dict:
     """One peer: its table precomputed on the host (timed apart), its frame timed at s_t
     (`time_renderer`: first call apart, warm median) and scored at s_a against ref; on the
     default scene, or with the sky at infinity where it declines that sky."""
-    from peers import bruneton
-
     row = {"renderer": renderers.identity(rend), "scene": s_t.name}
     ok = rend.supports(s_t)
     if ok is not True:
@@ -95,11 +93,12 @@ def _peer_row(rend, s_t, s_a, ref, repeats) -> dict:
         if ok is not True:
             return dict(row, not_supported=ok)
         ref = reference.render(s_a)
-    c = rend.config
-    t0 = time.perf_counter()
-    with jax.default_device(jax.devices("cpu")[0]):  # a precompute, not a frame's work
-        bruneton.deflection_table(c.width, c.height, c.dphi)
-    row["table_precompute_s"] = time.perf_counter() - t0  # or its read from the disk cache
+    pre = getattr(rend, "precompute", None)
+    if callable(pre):  # the renderer's own precompute (`benchmarks.renderers`), apart
+        t0 = time.perf_counter()
+        with jax.default_device(jax.devices("cpu")[0]):  # a precompute, not a frame's work
+            pre()
+        row["precompute_s"] = time.perf_counter() - t0  # or its read from the disk cache
     t = time_renderer(rend, s_t, repeats)
     row.update({k: t[k] for k in ("frame_ms", "frame_p10_ms", "frame_p90_ms", "per_pixel")})
     row.update(

@@ -17,7 +17,9 @@ A renderer is any object with
     "doppler" (without colour, the harness shifts the sampled sky by it);
   - `deflection` returns (status, dphi) arrays as `reference.deflection` does;
 - optionally `config`: a dataclass or a dict of its settings, recorded with each result,
-  and `with_config(**fields)` returning the renderer with those settings changed (`--set`).
+  and `with_config(**fields)` returning the renderer with those settings changed (`--set`);
+- optionally `precompute()`: builds what all its frames reuse (a table), so that
+  `bench_gpu` times it apart from the frame (on the host).
 
 Renderers are named on the command line as `--renderer package.module:object` (or
 `path/to/file.py:object`; the object may also be a callable that returns the renderer when
@@ -74,13 +76,11 @@ class FastRenderer:
         return _suite_version()
 
     def supports(self, scene):
-        from fastpath import _config, _render
+        import fastpath
 
         self._last.clear()
         try:
-            _, table = _render._prepared(
-                scene.observer, scene.r_sphere, scene.R, _config.resolve(self.config), None
-            )
+            table = fastpath.table_for(scene, self.config)
         except ValueError as e:  # as fastpath.supports: the refusal's reason
             return str(e)
         self._last[:] = [scene, table]

@@ -35,6 +35,7 @@ from ._render import reads_table as reads_table
 from ._render import render as render
 from ._render import supports as supports
 from ._render import table_coordinate as table_coordinate
+from ._render import table_for as table_for
 from ._render import texel_words as texel_words
 from ._sigma import sigma_landing as sigma_landing
 from ._sigma import sigma_rays as sigma_rays

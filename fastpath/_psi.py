@@ -134,8 +134,11 @@ def texture_read(table: Table, psi, cfg: FastConfig):
       texels; "samples": x = psi (N-1)/pi, sample i at its own angle;
     - filtering "8bit": the weight t = x - floor(x) truncated to 8 fractional bits, as
       fixed-function samplers do (the sky's sampler in `_texture` likewise);
-    - storage "r16f"/"r32f": dphi held as a 16- or 32-bit float texel; the blend is done in the
-      pipeline's dtype.
+    - storage "r16f"/"r32f": dphi held as a 16- or 32-bit float texel, uploaded as float32 (a
+      GL_FLOAT array) and rounded once more to half for r16f, as a driver stores it; the
+      blend is done in the pipeline's dtype. (The upload step is explicit: XLA CPU converts
+      float64 to float16 directly on some CPUs and through float32 on others, which differ by
+      one half ulp in ~1 value in 15,000.)
 
     How the program stored the fates is not in the thesis: the port's rule is kept (both
     neighbours SPHERE: blend; else the nearer texel's status), on the texture's texel pair."""
@@ -150,7 +153,10 @@ def texture_read(table: Table, psi, cfg: FastConfig):
     t = x - i.astype(x.dtype)
     if cfg.filtering == "8bit":
         t = jnp.floor(t * 256.0) / 256.0
-    texel = table.dphi if cfg.storage == "pipeline" else table.dphi.astype(_STORAGE[cfg.storage])
+    if cfg.storage == "pipeline":
+        texel = table.dphi
+    else:  # the float32 upload, then the texture's own format
+        texel = table.dphi.astype(jnp.float32).astype(_STORAGE[cfg.storage])
     return _blend(table.status, texel, i, t.astype(dt), dt)
 
 

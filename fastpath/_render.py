@@ -65,13 +65,21 @@ def _prepared(observer, r_sphere, R, cfg: FastConfig, table):
 def supports(scene: sc.Scene, config="thesis"):
     """True when the configuration renders the scene, else the reason it declines (a string):
     the thesis's pipeline at r = R exactly, float16 beyond its limits (docs/physics.md §11).
-    Builds the table when the reason depends on it."""
-    cfg = resolve(config)
+    Builds the table when the reason depends on it (`table_for` keeps it)."""
     try:
-        _prepared(scene.observer, scene.r_sphere, scene.R, cfg, None)
+        table_for(scene, config)
     except ValueError as e:
         return str(e)
     return True
+
+
+def table_for(scene: sc.Scene, config="thesis"):
+    """The table `render` reads for this scene (None for a configuration without one), after
+    the configuration's refusals: ValueError with the reason it declines the scene, as
+    `supports` gives it. `render(scene, config, table=table_for(scene, config))` is
+    `render(scene, config)` bit for bit."""
+    cfg = resolve(config)
+    return _prepared(scene.observer, scene.r_sphere, scene.R, cfg, None)[1]
 
 
 def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:

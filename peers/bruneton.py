@@ -324,6 +324,12 @@ class Bruneton:
         c = self.config
         return _device_table(c.width, c.height, c.dphi, c.dtype)
 
+    def precompute(self):
+        """The deflection table every frame reads (`deflection_table`, on the current default
+        device, then cached in memory and on disk): a benchmark times it apart."""
+        c = self.config
+        deflection_table(c.width, c.height, c.dphi)
+
     def deflection(self, alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
         a, ro, rs = np.broadcast_arrays(
             *(np.asarray(v, np.float64) for v in (alpha, r_obs, r_sphere))

@@ -48,7 +48,7 @@ def test_bench_gpu_runs_without_image_colour_or_progress_libraries(tmp_path):
     assert peers["bruneton2020"]["scene"] == "default, sky at infinity"
     for name, row in peers.items():
         assert row["frame_ms"] > 0 and row["pixels"] == 32 * 18, name
-        assert row["renderer"]["config"]["width"] == 64 and row["table_precompute_s"] >= 0
+        assert row["renderer"]["config"]["width"] == 64 and row["precompute_s"] >= 0
         e = row["error_rad"]
         assert 0 <= e["median"] <= e["p99"] <= e["max"], name
     ks = out["reference"]["kerr_schild@1e-10"]

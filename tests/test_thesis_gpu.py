@@ -159,7 +159,8 @@ def test_texel_centres_read_each_texel_at_its_centre_and_r16f_rounds_it():
         cfg = FastConfig(storage=storage, addressing="texel-centres", filtering="8bit",
                          dtype="float64")  # fmt: skip
         st, d = fastpath.texture_read(t, psi, cfg)
-        want = np.asarray(t.dphi)[i].astype(dt).astype(np.float64)
+        # the texel as stored: the float32 upload, rounded to the texture's format
+        want = np.asarray(t.dphi)[i].astype(np.float32).astype(dt).astype(np.float64)
         # within 1/256 past a texel centre the 8-bit weight is 0: the texel itself, as stored
         np.testing.assert_array_equal(np.asarray(d)[sphere], want[sphere])
         np.testing.assert_array_equal(np.asarray(st), np.asarray(t.status)[i])
