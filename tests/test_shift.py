@@ -333,9 +333,13 @@ def test_compare_says_which_renderers_ignored_the_shift(tmp_path):
     scene_file.write_text('[sky]\nr_sphere = inf\nshift = "doppler"\n'
                           '[observer]\nkind = "canonic"\nr = 4.0\n')  # fmt: skip
     out = tmp_path / "cmp"
+    # (Bruneton's table at test_peers' 128 x 128, dphi 1e-4, shared through its disk cache:
+    # what is scored here is whether g came back, not the table; the paper's 512 x 512 table
+    # is a 30-90 s precompute on a fresh machine)
+    small = [f"bruneton2020.{k}" for k in ("width=128", "height=128", "dphi=1e-4")]
     argv = ["compare", str(scene_file), "orbit-doppler", "typical", "--size", "16x9",
             "--config", "sigma", "--renderer", "bruneton2020", "--out", str(out),
-            "--no-progress"]  # fmt: skip
+            "--no-progress", *(a for k in small for a in ("--set", k))]  # fmt: skip
     assert _cli.main(argv) == 0
     with open(out / "compare.json") as f:
         got = {(r["frame"], r["config_name"]): r["g_scored"] for r in json.load(f)["results"]}
