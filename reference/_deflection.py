@@ -75,11 +75,38 @@ def _validated(alpha, r_obs, r_sphere, observer, r_start, R):
     return shape, a, ro, rs, rst, R
 
 
+_MIN_BUCKET = 64
+
+
+def _bucketed(chunk, a, *more):
+    """(n, chunk, arrays padded to m rays): m is n rounded up to a power of two (at least
+    _MIN_BUCKET) while that fits in one chunk, to whole chunks beyond, and the chunk is m or
+    the configured one. Programs compile once per array shape, so calls of nearby sizes share
+    them: the conformance set's 55 calls of 1 to 450 rays compiled 55 times (40 s) before.
+    The padding repeats the first ray (valid input); rays are independent, and callers keep
+    the first n results."""
+    n = a.size
+    m = max(_MIN_BUCKET, 1 << (n - 1).bit_length())
+    if m > chunk:
+        m = -(-n // chunk) * chunk
+    else:
+        chunk = m
+    chunk = _shard.chunk_multiple(chunk)
+    m = -(-m // chunk) * chunk
+
+    def pad(v):
+        return None if v is None else np.concatenate([v, np.broadcast_to(v[:1], (m - n,))])
+
+    return n, chunk, [pad(v) for v in (a, *more)]
+
+
 def _per_ray(program, a, ro, rs, rst, observer, R, chunk):
     """program(tetrads, xs, dirs, R, r_spheres, energies) over the flat rays in padded chunks
-    (split over the local devices and the processes, `reference._shard`): each ray's radial
-    observer at (r_obs, 0, 0), looking at alpha from the direction of the centre in the
-    (right = +phi-hat, forward = centre) plane; energies: the tetrads' Killing energies."""
+    (split over the local devices and the processes, `reference._shard`; `_bucketed`): each
+    ray's radial observer at (r_obs, 0, 0), looking at alpha from the direction of the centre
+    in the (right = +phi-hat, forward = centre) plane; energies: the tetrads' Killing
+    energies."""
+    n, chunk, (a, ro, rs, rst) = _bucketed(chunk, a, ro, rs, rst)
     u = sc.radial_velocity(observer, ro, rst, R=R)
     zeros = np.zeros_like(ro)
     tetrads = jax.vmap(lambda r, uu: sc.tetrad_at(r, 0.0, 0.0, uu, R, True))(
@@ -89,13 +116,13 @@ def _per_ray(program, a, ro, rs, rst, observer, R, chunk):
         jnp.asarray(ro), jnp.asarray(u)
     )
     xs = np.stack([ro, zeros, zeros], axis=-1)
-    chunk = _shard.chunk_multiple(min(chunk, a.size))
 
     def run(rr, f, xx, d, r_s, en):
         return program(f, xx, d, rr, r_s, en)
 
     per_ray = [tetrads, xs, _directions(a), rs, energies]
-    return run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="per ray")
+    ray = run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="per ray")
+    return jax.tree.map(lambda v: v[:n], ray)
 
 
 def _directions(a):
@@ -164,12 +191,12 @@ def uncertainty(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1
     if a.size == 0:
         return np.zeros(shape)
     rst_ = np.ones_like(ro) if rst is None else rst
+    n, chunk, (a, ro, rs, rst_) = _bucketed(4096, a, ro, rs, rst_)
     du = velocity_rounding(observer, ro, rst_, R)
-    chunk = _shard.chunk_multiple(min(4096, a.size))
 
     def run(rr, r, r_st, d_u, d, r_s):
         return trace_uncertainty_observers(r, r_st, d_u, d, rr, r_s, observer)[0]
 
     per_ray = [ro, rst_, du, _directions(a), rs]
     bound = run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="uncertainty")
-    return np.asarray(bound).reshape(shape)
+    return np.asarray(bound)[:n].reshape(shape)
