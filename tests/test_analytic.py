@@ -51,17 +51,20 @@ def test_capture_status_is_the_swept_angles_status():
     b_all = np.concatenate(
         [np.geomspace(1e-8, 1e8, 400), bc * (1 + np.array([-1e-12, -1e-6, 1e-6, 1e-12]))]
     )
-    swept = jax.jit(analytic.swept_angle, static_argnums=4)
-    cases = 0
+    # every case in one array: one compiled swept_angle and one eager capture_status, not a
+    # compile per observer's count of admissible b (the statuses are elementwise)
+    cols = []
     for u_obs in (1e-4, 0.02, 0.3, 0.66, 2 / 3, 0.67, 0.9, 1.0, 1.5, 10.0):
         b = b_all[1 / b_all**2 - u_obs**2 * (1 - u_obs) > 0]
         for u_s in (0.0, 0.01, 0.5, 0.8, 2.0):
             if u_s == u_obs:
                 continue
             for outward in (False, True):
-                args = (jnp.asarray(u_obs), jnp.asarray(u_s), jnp.asarray(b), jnp.asarray(outward))
-                st, _ = swept(*args, 1.0)
-                cs = analytic.capture_status(*args, 1.0)
-                np.testing.assert_array_equal(np.asarray(cs), np.asarray(st))
-                cases += b.size
+                cols.append(np.stack(np.broadcast_arrays(u_obs, u_s, b, float(outward))))
+    u_obs, u_s, b, outward = np.concatenate(cols, axis=1)
+    args = (jnp.asarray(u_obs), jnp.asarray(u_s), jnp.asarray(b), jnp.asarray(outward > 0.5))
+    st, _ = jax.jit(analytic.swept_angle, static_argnums=4)(*args, 1.0)
+    cs = analytic.capture_status(*args, 1.0)
+    np.testing.assert_array_equal(np.asarray(cs), np.asarray(st))
+    cases = b.size
     assert cases > 10_000

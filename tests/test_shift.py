@@ -329,15 +329,21 @@ def test_compare_says_which_renderers_ignored_the_shift(tmp_path):
 
     from benchmarks import _cli
 
-    scene_file = tmp_path / "static-doppler.toml"  # what Bruneton renders: static, sky at inf
-    scene_file.write_text('[sky]\nr_sphere = inf\nshift = "doppler"\n'
-                          '[observer]\nkind = "canonic"\nr = 4.0\n')  # fmt: skip
+    # Two shifted views from one canonic observer at 16 x 9 (one compiled reference program,
+    # radial observer: the orbit's would compile its own uncertainty program, ~15 s): with
+    # the sky at infinity, which Bruneton renders (without g), and at 50 R, which it declines
+    scenes = []
+    for stem, r_sphere in (("static-doppler", "inf"), ("static-doppler-50", "50.0")):
+        scene_file = tmp_path / f"{stem}.toml"
+        scene_file.write_text(f'[sky]\nr_sphere = {r_sphere}\nshift = "doppler"\n'
+                              '[observer]\nkind = "canonic"\nr = 4.0\n')  # fmt: skip
+        scenes.append(str(scene_file))
     out = tmp_path / "cmp"
     # (Bruneton's table at test_peers' 128 x 128, dphi 1e-4, shared through its disk cache:
     # what is scored here is whether g came back, not the table; the paper's 512 x 512 table
     # is a 30-90 s precompute on a fresh machine)
     small = [f"bruneton2020.{k}" for k in ("width=128", "height=128", "dphi=1e-4")]
-    argv = ["compare", str(scene_file), "orbit-doppler", "typical", "--size", "16x9",
+    argv = ["compare", *scenes, "typical", "--size", "16x9",
             "--config", "sigma", "--renderer", "bruneton2020", "--out", str(out),
             "--no-progress", *(a for k in small for a in ("--set", k))]  # fmt: skip
     assert _cli.main(argv) == 0
@@ -346,8 +352,8 @@ def test_compare_says_which_renderers_ignored_the_shift(tmp_path):
     assert got == {
         ("static-doppler", "sigma"): True,
         ("static-doppler", "bruneton2020"): False,
-        ("orbit-doppler", "sigma"): True,
-        ("orbit-doppler", "bruneton2020"): None,  # declined: its sky is at infinity only
-        ("typical", "sigma"): None,
+        ("static-doppler-50", "sigma"): True,
+        ("static-doppler-50", "bruneton2020"): None,  # declined: its sky is at infinity only
+        ("typical", "sigma"): None,  # no shift asked for
         ("typical", "bruneton2020"): None,
     }

@@ -100,7 +100,8 @@ def _cases():
             out[f"beta=1-{eps:.0e} {d}"] = _scene(_generic(4.0, eps, d))
     for fov in (0.01, 179.0):
         out[f"fov {fov} deg"] = _scene({"kind": "canonic", "r": 4.0}, fov_deg=fov)
-    for w, h in ((1, 1), (1, 3), (3, 1)):
+    # (CI: the one-pixel image alone; each shape is a compile of every configuration, ~18 s)
+    for w, h in ((1, 1), (1, 3), (3, 1)) if FULL else ((1, 1),):
         out[f"image {w}x{h}"] = _scene({"kind": "canonic", "r": 4.0}, width=w, height=h)
     return out
 
