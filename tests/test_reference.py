@@ -278,6 +278,26 @@ def test_sphere_inside_observer_radius_escape():
     assert status.tolist() == [Status.SPHERE, Status.ESCAPE, Status.ESCAPE]
 
 
+def test_a_rays_answer_does_not_depend_on_the_call_it_came_in():
+    """deflection and uncertainty pad a call's rays to a power of two (at least 64) within a
+    chunk (`reference._deflection._bucketed`): each ray's answer is bit for bit the one it gets
+    in any other call (rays are independent; the padding repeats a valid ray), and calls of 1
+    to 64 rays run one compiled program. (uncertainty's padding is held by the certification,
+    tests/test_certify.py: its bound must cover each of 1e4 rays' own error.)"""
+    from reference import _render
+
+    rng = np.random.default_rng(0)
+    a, ro = rng.uniform(0.0, math.pi, 100), rng.uniform(1.6, 30.0, 100)
+    st, dphi = reference.deflection(a, ro, 50.0)
+    before = _render._plan_chunk_observers._cache_size()
+    for n in (1, 5, 64):
+        s_n, d_n = reference.deflection(a[:n], ro[:n], 50.0)
+        assert np.array_equal(s_n, st[:n]) and np.array_equal(d_n, dphi[:n]), n
+    assert _render._plan_chunk_observers._cache_size() - before <= 1
+    s_n, d_n = reference.deflection(a[-65:], ro[-65:], 50.0)  # 128 rays, as the 100's call
+    assert np.array_equal(s_n, st[-65:]) and np.array_equal(d_n, dphi[-65:])
+
+
 @pytest.mark.parametrize(
     "kw, message",
     [
