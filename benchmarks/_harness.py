@@ -38,6 +38,7 @@ def key_id(key: dict) -> str:
 # built-ins carry the suite's version, which does not move with every commit)
 REFERENCE_CODE = ("scene", "analytic", "reference")
 HARNESS_CODE = (*REFERENCE_CODE, "fastpath", "benchmarks", "diskio")
+_SUITE_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 @functools.cache
@@ -55,9 +56,6 @@ def code_fingerprint(packages: tuple = HARNESS_CODE) -> str:
                 with open(path, "rb") as fh:
                     h.update(fh.read() + b"\0")
     return h.hexdigest()[:20]
-
-
-_SUITE_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def _source_digest(path: str) -> str | None:

@@ -49,6 +49,7 @@ from ._timing import time_calls, time_frame, time_renderer
 from .bench_shift import measure as measure_shift
 
 PEERS = ("peers.bruneton:sphere", "peers.bruneton:renderer")  # the published method
+GOAL_MS = 1.0  # a 1920x1080 fast-path frame on one H100 (the module docstring)
 
 
 def _sized(s, wh):
@@ -105,7 +106,7 @@ def _peer_row(rend, s_t, s_a, ref, repeats) -> dict:
         first_call_s=t["shade_first_call_s"],
         device_peak_mib=t["device_peak_mib"],
         host_peak_mib=t["host_peak_mib"],
-        within_goal=t["frame_ms"] <= 1.0,
+        within_goal=t["frame_ms"] <= GOAL_MS,
     )
     row.update(_errors(ref, renderers.check_result(s_a, rend.render(s_a))))
     return row
@@ -136,7 +137,7 @@ def main(argv=None) -> int:
         "scene": base.name,
         "size": list(args.size),
         "accuracy_size": list(args.accuracy_size),
-        "goal_ms": 1.0,
+        "goal_ms": GOAL_MS,
         "fast": {},
         "reference": {},
     }
@@ -151,7 +152,7 @@ def main(argv=None) -> int:
             shade_first_call_s=t["shade_first_call_s"],
             device_peak_mib=t["device_peak_mib"],
             host_peak_mib=t["host_peak_mib"],
-            within_goal=t["frame_ms"] <= 1.0,
+            within_goal=t["frame_ms"] <= GOAL_MS,
         )
         row.update(_errors(ref, fastpath.render(s_a, cfg)))
         out["fast"][name] = row
@@ -159,8 +160,8 @@ def main(argv=None) -> int:
 
     # the published method, timed and scored as the configurations above (issue 18)
     out["peers"] = {}
+    w, h = args.peer_table
     for spec in PEERS:
-        w, h = args.peer_table
         rend = renderers.load(spec).with_config(width=w, height=h, dphi=args.peer_dphi)
         row = out["peers"][rend.name] = _peer_row(rend, s_t, s_a, ref, args.repeats)
         p99 = row.get("error_rad", {}).get("p99")

@@ -79,25 +79,22 @@ _MIN_BUCKET = 64
 
 
 def _bucketed(chunk, a, *more):
-    """(n, chunk, arrays padded to m rays): m is n rounded up to a power of two (at least
-    _MIN_BUCKET) while that fits in one chunk, to whole chunks beyond, and the chunk is m or
-    the configured one. Programs compile once per array shape, so calls of nearby sizes share
-    them: the conformance set's 55 calls of 1 to 450 rays compiled 55 times (40 s) before.
-    The padding repeats the first ray (valid input); rays are independent, and callers keep
-    the first n results."""
+    """(n, chunk, arrays): a call of n rays that fits in one chunk is padded to m rays, n
+    rounded up to a power of two (at least _MIN_BUCKET), and runs as one chunk of m; a larger
+    call runs in chunks of the configured size as given (`run_chunks` pads the last). Programs
+    compile once per array shape, so calls of nearby sizes share them: the conformance set's
+    55 calls of 1 to 450 rays compiled 55 times (40 s) before. The padding repeats the first
+    ray (valid input); rays are independent, and callers keep the first n results."""
     n = a.size
     m = max(_MIN_BUCKET, 1 << (n - 1).bit_length())
     if m > chunk:
-        m = -(-n // chunk) * chunk
-    else:
-        chunk = m
-    chunk = _shard.chunk_multiple(chunk)
-    m = -(-m // chunk) * chunk
+        return n, _shard.chunk_multiple(chunk), [a, *more]
+    m = _shard.chunk_multiple(m)
 
     def pad(v):
         return None if v is None else np.concatenate([v, np.broadcast_to(v[:1], (m - n,))])
 
-    return n, chunk, [pad(v) for v in (a, *more)]
+    return n, m, [pad(v) for v in (a, *more)]
 
 
 def _per_ray(program, a, ro, rs, rst, observer, R, chunk):
