@@ -172,6 +172,10 @@ def local_roots(u0, v2, b, R, r_obs=None, rounding=None):
     small = rnd("small", small, 0.5, lambda: a(small))
     lo_l, hi_l = jnp.minimum(big, small), jnp.maximum(big, small)
     real_l = iso3 | (disc > 0)
+    # Which test decides `real` below, as a site that rounds nothing (c = 0): 1 where disc_loc
+    # does, 0 where b > b_c (`roots`) or the isolated-root case does; read by
+    # `reference.uncertainty` to tell whether the fate itself is certain.
+    rnd("fate_by_disc_loc", jnp.where(local & ~iso3, 1.0, 0.0), 0.0, lambda: 0.0)
     # The pair from roots(b), shifted.
     ua, ub = jnp.where(iso3, u1, u2), jnp.where(iso3, u2, u3)
     if rounding is not None:  # the complex pair's shift (below) rounds the real parts

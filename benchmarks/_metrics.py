@@ -6,6 +6,7 @@ physics here, only the comparison of two RenderResults."""
 import numpy as np
 import scipy.ndimage as ndi
 
+import diskio
 import scene as sc
 from scene import Status
 
@@ -78,7 +79,7 @@ def edge_band(status_ref, status_fast, k: int) -> np.ndarray:
 
 def linear_srgb_to_lab(rgb) -> np.ndarray:
     """Linear sRGB (..., 3) -> CIE L*a*b* (D65), by colour-science."""
-    import colour
+    colour = diskio.colour_science()
 
     xyz = colour.RGB_to_XYZ(np.asarray(rgb, np.float64), "sRGB", apply_cctf_decoding=False)
     return colour.XYZ_to_Lab(xyz, colour.RGB_COLOURSPACES["sRGB"].whitepoint)
@@ -86,7 +87,7 @@ def linear_srgb_to_lab(rgb) -> np.ndarray:
 
 def delta_e_2000(rgb_a, rgb_b) -> np.ndarray:
     """CIEDE2000 difference of two linear-sRGB images, per pixel (colour-science)."""
-    import colour
+    colour = diskio.colour_science()
 
     return colour.delta_E(linear_srgb_to_lab(rgb_a), linear_srgb_to_lab(rgb_b), method="CIE 2000")
 
@@ -127,7 +128,8 @@ def compare(ref, fast, *, band: int = 2, ref_magnification=None) -> tuple:
     statistics (rad) of the landing angle over pixels that reach the sphere in both, "all",
     "edge" (within `band` pixels of a status edge) and "interior" (the rest), and
     "conditioned" (pixels whose reference uncertainty, `reference_bound`, is at most
-    CONDITIONED_RAD; the others are counted as reference_ill_conditioned); CIEDE2000
+    CONDITIONED_RAD; the others, and pixels whose fate the reference cannot certify
+    (reference_status_uncertain), are counted as reference_ill_conditioned); CIEDE2000
     statistics over all pixels and the image metrics (`image_metrics`: NMSE, DSSIM), both
     None when either result has no colour (a partial result: status and landing); g_rel:
     statistics of the frequency ratio's relative error (`ratio_error`) over "all", "edge"
@@ -144,7 +146,11 @@ def compare(ref, fast, *, band: int = 2, ref_magnification=None) -> tuple:
     err = angular_error(ref.landing, fast.landing, both)
     edge = edge_band(rs, fs, band)
     unc = reference_bound(ref)
-    ill = (rs == Status.SPHERE) & ~(unc <= CONDITIONED_RAD)  # inf (no bound) counts as ill
+    # pixels whose fate the reference cannot certify (a certified bound of inf, any status:
+    # `reference.uncertainty`, |b - b_c| within rounding) are ill-conditioned too
+    raw = getattr(ref, "uncertainty", None)
+    fate_unknown = np.zeros(rs.shape, bool) if raw is None else ~np.isfinite(np.asarray(raw))
+    ill = ((rs == Status.SPHERE) & ~(unc <= CONDITIONED_RAD)) | fate_unknown  # inf: ill
     cm = confusion(rs, fs)
     colours = getattr(ref, "colour", None) is not None and getattr(fast, "colour", None) is not None
     de = delta_e_2000(ref.colour, fast.colour) if colours else np.zeros(rs.shape)
@@ -168,6 +174,7 @@ def compare(ref, fast, *, band: int = 2, ref_magnification=None) -> tuple:
             "conditioned": stats(err[both & ~ill]),
         },
         "reference_ill_conditioned": int(ill.sum()),
+        "reference_status_uncertain": int(fate_unknown.sum()),
         "reference_uncertainty_max_rad": float(np.max(unc[np.isfinite(unc)], initial=0.0)),
         "reference_uncertainty_unbounded": int(np.sum(~np.isfinite(unc))),
         "reference_uncertainty_certified": getattr(ref, "uncertainty", None) is not None,

@@ -121,3 +121,50 @@ def rays(rng, n, fraction=1.0):
         r_start = max(2.0 * r, 1.5) if kind == "fall" else None
         out.append(("ordinary", kind, r_start, r, rs, rng.uniform(0, math.pi, _n(75 * k))))
     return out
+
+
+# The static observers of the commonest renderer (a camera at rest, the sky at infinity) near
+# the hole, and the radii where the shadow's edge is seen (rays-v2's "static, sky at inf").
+STATIC_RADII = (1.05, 1.2, 1.5, 2.0, 3.0, 4.0, 6.0, 10.0, 15.0, 20.0, 30.0)
+# Observers whose shadow edge is probed ulp by ulp (rays-v2's "edge ulps"): the issue-30 case
+# (a canonic observer at 1.2 R, sky at 100 R, alpha the double nearest the critical angle)
+# among them.
+EDGE_OBSERVERS = (
+    ("canonic", None, 1.2), ("canonic", None, 2.0), ("canonic", None, 3.0),
+    ("canonic", None, 6.0), ("canonic", None, 30.0), ("canonic", None, 100.0),
+    ("rain", None, 2.0), ("rain", None, 6.0), ("fall", 10.0, 3.0), ("fall", 10.0, 6.0),
+)  # fmt: skip
+EDGE_ULPS = 4
+
+
+def edge_ulps(alpha_c, n=EDGE_ULPS):
+    """alpha_c and the n doubles on each side of it."""
+    out, lo, hi = [alpha_c], alpha_c, alpha_c
+    for _ in range(n):
+        lo, hi = np.nextafter(lo, -1.0), np.nextafter(hi, 4.0)
+        out += [lo, hi]
+    return np.clip(np.sort(np.array(out)), 0.0, math.pi)
+
+
+def rays_v2(rng, n, fraction=1.0):
+    """`rays` (the same groups from the same generator state, so rays-v1's groups come first)
+    followed by two regimes: "static, sky at inf" (canonic observers at STATIC_RADII, r_sphere
+    = inf, rays 1e-1 ... 1e-12 either side of the shadow's edge and anywhere) and "edge ulps"
+    (for each of EDGE_OBSERVERS, the critical directions and the EDGE_ULPS doubles on each
+    side, the sky at 100 R (1000 R beyond 50 R) and at infinity: rays whose fate float64 may
+    decide)."""
+    out = rays(rng, n, fraction)
+    k = max(1, n // 10_000) * fraction
+
+    for r in STATIC_RADII:
+        edges = critical_alphas("canonic", r, None)
+        count = _n(150 * k)
+        a_c = rng.choice(edges, count)
+        off = 10.0 ** -rng.uniform(1, 12, count) * rng.choice([-1, 1], count)
+        alpha = np.concatenate([a_c + off, rng.uniform(0, math.pi, count // 3 + 1)])
+        out.append(("static, sky at inf", "canonic", None, r, math.inf, np.clip(alpha, 0, math.pi)))
+    for kind, r_start, r in EDGE_OBSERVERS:
+        alpha = np.concatenate([edge_ulps(a) for a in critical_alphas(kind, r, r_start)])
+        for rs in (100.0 if r < 50.0 else 1e3, math.inf):
+            out.append(("edge ulps", kind, r_start, r, rs, alpha))
+    return out

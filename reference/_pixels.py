@@ -7,7 +7,14 @@ reference (`trace_directions`) and coloured as `reference.render` colours a ray.
 error per pixel and channel is the collapsed-strata estimate: with the strata paired
 side by side, se^2 = sum over pairs (f_a - f_b)^2 / spp^2, whose expectation is at least the
 estimator's variance (a pair's squared difference holds twice the strata's variance plus the
-square of their means' difference), so the bar is conservative, never optimistic.
+square of their means' difference): conservative in expectation, and so summed over pixels,
+not per pixel. se is itself an estimate from the same samples, heavy-tailed where the sky has
+features smaller than a stratum: a star that no sample hits gives se = 0 and a low mean, one
+that a single sample hits a large se. Measured (benchmarks.bench_pixel_truth, 10,240 pixels
+against a 1024-sample estimate, docs/physics.md §17): at spp 64, 89% of the lit
+pixel-channels lie within 2 se on the star field (90% on the procedural sky; 95% would be a
+Gaussian's), 1.1% of the pixels have se = 0 yet differ, while the summed squared error is 0.68
+of the summed se^2.
 
 `magnification`: per pixel mu = dOmega_view / dOmega_sky, the solid angle the pixel sees in
 the observer's rest frame over the solid angle its landing directions cover on the sky sphere
@@ -33,7 +40,7 @@ from ._render import ray_colour, trace_directions
 @dataclasses.dataclass(frozen=True)
 class PixelTruth:
     """colour (H, W, 3) float64: the pixel's mean linear colour; colour_se (H, W, 3): its
-    standard error (conservative, module doc); coverage (H, W): the fraction of samples that
+    standard error (conservative in expectation, not per pixel: module doc); coverage (H, W): the fraction of samples that
     reached the sky sphere (SPHERE); spp, seed: how it was sampled."""
 
     colour: np.ndarray

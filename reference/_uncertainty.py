@@ -30,12 +30,19 @@ sum_i |d dphi / d delta_i| at delta = 0 to first order: one reverse-mode gradien
 landing direction cos(dphi) r_hat + sin(dphi) t_hat adds |sin(dphi)| times t_hat's first-order
 change over the same sites (forward mode through the photon alone) and 4 eps for the
 rotation. Rays that do not reach the sphere get 0; a bound that is not finite (a derivative
-through a singular point, e.g. b within an ulp of b_c) is inf, "unknown". The bound is first
-order: it holds while the perturbations stay in the linear regime, i.e. away from a status
-edge (where the fate itself is decided by rounding; the harness counts those pixels apart)
-and from the square-root singularity of a ray that starts within ~eps of its turning point."""
+through a singular point) is inf, "unknown". Where the fate itself may be decided by
+rounding, |b - b_c| within b's own first-order rounding bound (the same sites) plus
+STATUS_ULPS ulps of b_c, the bound is inf whatever the status, HOLE and ESCAPE included:
+the ray may belong to the other fate (e.g. a canonic observer at 1.2 R, alpha the double
+nearest the critical angle: the elliptic path says HOLE, mpmath SPHERE). The harness counts
+such rays as ill-conditioned. Not flagged: a periapsis within rounding of the sky sphere
+(SPHERE against ESCAPE when the sphere is inside the observer) and a photon energy within
+rounding of 0 inside the horizon. The bound is first order: it holds while the perturbations
+stay in the linear regime, i.e. away from a status edge (flagged above) and from the
+square-root singularity of a ray that starts within ~eps of its turning point."""
 
 import functools as ft
+import math
 
 import jax
 import jax.numpy as jnp
@@ -48,6 +55,9 @@ from scene import Status
 from ._initial import photon
 
 EPS = float(np.finfo(np.float64).eps)
+# The fate is "not certain" where |b - b_c| <= b's rounding bound + STATUS_ULPS ulps of b_c
+# (`ray_uncertainty`; docs/physics.md §13): the bound is then inf, for every status.
+STATUS_ULPS = 4.0
 
 
 def _perturbing(delta):
@@ -124,7 +134,14 @@ def ray_uncertainty(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, *, k
         d = rnd("dir", direction, 1.0, lambda: d_err / EPS)
         return photon(T, x, R, d, rnd, energies=en)
 
-    def ray(rnd):
+    def ray(rnd, store=None):
+        if store is not None:  # keep each site's (perturbed) value too
+            inner = rnd
+
+            def rnd(name, value, c, magnitude):
+                store[name] = inner(name, value, c, magnitude)
+                return store[name]
+
         ph = observed(rnd)
         r_obs = jnp.sqrt(jnp.sum(x * x))
         exact_r = jnp.sum(x != 0) <= 1
@@ -156,8 +173,37 @@ def ray_uncertainty(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, *, k
     shapes = {}
     jax.eval_shape(lambda: ray(_recording(shapes)))  # the sites and their shapes, nothing run
     zero = {k: jnp.zeros(v) for k, v in shapes.items()}
-    grad, (ok, dphi) = jax.grad(lambda dl: ray(_perturbing(dl)), has_aux=True)(zero)
+
+    def perturbed(dl):
+        store = {}
+        d, (ok, dphi) = ray(_perturbing(dl), store)
+        return d, (ok, dphi, store)
+
+    grad, (ok, dphi, sites) = jax.grad(perturbed, has_aux=True)(zero)
     bound = sum(jnp.sum(jnp.abs(g)) for g in jax.tree.leaves(grad))
+
+    # Is the fate itself certain? The test that decides capture (`analytic.local_roots`'s
+    # `real`) against its own first-order rounding over the same sites: the local pair's
+    # discriminant disc_loc > 0 where the observer is near the pair (at the photon sphere,
+    # say), else b > b_c, b's bound plus STATUS_ULPS ulps of b_c (the roots' test flips within
+    # one ulp of b_c: measured over +-200 ulps at seven radii, both directions).
+    def site(dl, name):
+        return perturbed(dl)[1][2][name]
+
+    def first_order(name):  # sum |d value / d delta| of a site's value: its rounding bound
+        g = jax.grad(lambda dl: site(dl, name))(zero)
+        return sum(jnp.sum(jnp.abs(x)) for x in jax.tree.leaves(g))
+
+    b0 = sites["b"]
+    b_c = 1.5 * math.sqrt(3.0) * R
+    near_bc = ~(jnp.abs(b0 - b_c) > first_order("b") + STATUS_ULPS * jnp.spacing(b_c))
+    by_disc = sites["fate_by_disc_loc"] > 0
+    disc_unsure = ~(jnp.abs(sites["disc_loc"]) > first_order("disc_loc"))
+    # the test matters unless the ray leaves outward from beyond the photon sphere: it then
+    # meets no turning point and reaches the sky (or escapes) whichever way it goes
+    ph0 = observed(sc.exact_rounding)
+    matters = ~(ph0.outward & (r > 1.5 * R))
+    uncertain = jnp.isfinite(b0) & matters & jnp.where(by_disc, disc_unsure, near_bc)
     # t_hat's angular error: the norm of its first-order change over the same sites.
     dt = jax.jacfwd(lambda dl: observed(_perturbing(dl)).tangent)(zero)
     changes = [jnp.sum(jnp.abs(g), axis=tuple(range(1, g.ndim))) for g in jax.tree.leaves(dt)]
@@ -166,7 +212,10 @@ def ray_uncertainty(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, *, k
     # A bound that is not finite (a derivative through a singular point) says "unknown": inf.
     bound = jnp.where(jnp.isfinite(bound), bound, jnp.inf)
     landing = jnp.where(jnp.isfinite(landing), landing, jnp.inf)
-    return jnp.where(ok, bound, 0.0), jnp.where(ok, landing, 0.0)
+    # A fate rounding may decide is not known: inf whatever the status (HOLE included).
+    bound = jnp.where(uncertain, jnp.inf, jnp.where(ok, bound, 0.0))
+    landing = jnp.where(uncertain, jnp.inf, jnp.where(ok, landing, 0.0))
+    return bound, landing
 
 
 @ft.partial(jax.jit, static_argnames=("radial",))

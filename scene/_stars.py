@@ -10,9 +10,13 @@ suite's own spectral data (a white texel seen with ratio g is Planck at g WHITE_
 10^(-0.4 m) REF_FLUX times its colour.
 
 Texture (`star_texture`): each star's flux lands in the texel that contains its direction,
-as radiance flux / (the texel's solid angle), so the texture's integral over the sphere is
-the catalogue's total flux to float32 rounding, whatever its resolution. Between texel
-centres the sky is the texture's bilinear reading (`scene.sample`): a star is a bump of
+as radiance flux / (the texel's solid angle), so the texel sum, sum of texel x solid angle
+(the piecewise-constant sky), is the catalogue's total flux to float32 rounding, whatever
+its resolution. Between texel centres the sky is the texture's bilinear reading
+(`scene.sample`), which the renderers and the pixel truth read: a texel's bilinear hat
+integrates to its solid angle times sin(D/2) / (D/2), D = pi / H, on every row but the two at
+the poles (docs/physics.md §17), so the bilinear sky keeps the flux to -D^2/24 relative:
+-4.0e-4 at W = 64, -2.5e-5 at 256, -1.6e-6 at 1024, -3.9e-7 at 2048. A star is a bump of
 2 x 2 texels, far smaller than a pixel of the test sizes, which is what aliases."""
 
 import dataclasses

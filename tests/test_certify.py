@@ -1,7 +1,10 @@
 """Certification of the reference's per-ray error bound (issue 17): on >= 10^4 rays across every
-regime a scene can put an observer in, the elliptic formulation's dphi against the mpmath
-formulation (40 digits: exact in float64 here), with `reference.uncertainty` covering the
-actual error on every ray, and informative. `make stress` runs five times as many rays."""
+regime a scene can put an observer in (`benchmarks._rayset.rays_v2`: static observers near the
+hole with the sky at infinity and rays within 4 ulps of the shadow's edge among them), the
+elliptic formulation's dphi against the mpmath formulation (40 digits: exact in float64
+here), with `reference.uncertainty` covering the actual error on every ray, saying inf on
+every ray whose fate float64 decided otherwise than the exact solution, and informative.
+`make stress` runs five times as many rays."""
 
 import math
 import os
@@ -10,7 +13,7 @@ import numpy as np
 import pytest
 
 import reference
-from benchmarks._rayset import rays
+from benchmarks._rayset import rays_v2
 from reference import Status
 
 SCALE = 5 if os.environ.get("HYPOTHESIS_PROFILE") == "stress" else 1
@@ -19,7 +22,7 @@ SCALE = 5 if os.environ.get("HYPOTHESIS_PROFILE") == "stress" else 1
 @pytest.fixture(scope="module")
 def certified(stress_log):
     rng = np.random.default_rng(17)
-    groups = rays(rng, 10_000 * SCALE)
+    groups = rays_v2(rng, 10_000 * SCALE)
     rows = []
     # One call per observer kind (r_obs, r_sphere and r_start broadcast per ray): one compile.
     for kind in ("canonic", "rain", "fall"):
@@ -40,7 +43,8 @@ def certified(stress_log):
         np.concatenate([g[i] for g in rows]) for i in (0, 2, 3, 4, 5, 6)
     )
     regimes = sorted(set(regime.tolist()))
-    ok = (st_e == Status.SPHERE) & (st_m == Status.SPHERE)
+    unsure = ~np.isfinite(bound)  # the fate itself not certain (reference.uncertainty)
+    ok = (st_e == Status.SPHERE) & (st_m == Status.SPHERE) & ~unsure
     err = np.abs(d_e - d_m)
     # The smallest error float64 can show: half an ulp of the exact dphi, rounded once.
     resolvable = np.maximum(np.maximum(err, 0.5 * np.spacing(np.abs(d_m))), 1e-300)
@@ -51,28 +55,40 @@ def certified(stress_log):
         "sphere_rays": int(ok.sum()),
         "fates": {s.name: int(np.sum(st_m == s)) for s in Status},
         "status_mismatches": int(np.sum(st_e != st_m)),
+        "status_mismatches_certain": int(np.sum((st_e != st_m) & ~unsure)),
+        "fate_uncertain": {g: int(np.sum(unsure & (regime == g))) for g in regimes},
         "worst_error_over_bound": float(np.max(err[ok] / np.maximum(bound[ok], 1e-300))),
         "median_bound_over_error": float(np.median(ratio)),
         "max_error_rad": float(err[ok].max()),
         "max_bound_below_4pi_rad": float(bound[ok & (np.abs(d_m) < 4 * math.pi)].max()),
     }
     stress_log.append(("certification of reference.uncertainty", summary))
-    return summary, ok, err, bound, d_m, st_e, st_m
+    return summary, ok, err, bound, d_m, st_e, st_m, regime
 
 
 def test_certification_covers_every_regime(certified):
     summary, *_ = certified
     assert summary["rays"] >= 10_000 * SCALE
     assert set(summary["regimes"]) == {
-        "far", "photon sphere", "horizon", "interior", "grazing", "turning point", "ordinary"
+        "far", "photon sphere", "horizon", "interior", "grazing", "turning point", "ordinary",
+        "static, sky at inf", "edge ulps",
     }  # fmt: skip
     for fate in ("SPHERE", "HOLE", "OTHER_UNIVERSE", "ESCAPE"):
         assert summary["fates"][fate] > 0, fate
 
 
-def test_elliptic_statuses_equal_the_exact_ones(certified):
+def test_elliptic_statuses_equal_the_exact_ones_where_the_bound_says_certain(certified):
+    """Every status the elliptic path gets wrong is one whose bound is inf (its fate decided
+    by rounding, `reference.uncertainty`); the rays 4 ulps from the edge do make it choose
+    wrongly (issue 30: a canonic observer at 1.2 R, alpha the double nearest the critical
+    angle, HOLE where mpmath says SPHERE), and the flag is informative: it is raised only in
+    the "edge ulps" regime, whose rays lie within 4 ulps of the critical direction (the others
+    come no closer than 1e-12 rad, 10^4 ulps of b)."""
     summary, *_ = certified
-    assert summary["status_mismatches"] == 0, summary
+    assert summary["status_mismatches_certain"] == 0, summary
+    assert summary["status_mismatches"] > 0, summary  # the regime does probe the edge
+    flagged = {g: n for g, n in summary["fate_uncertain"].items() if n}
+    assert set(flagged) == {"edge ulps"}, flagged
 
 
 def test_bound_covers_the_actual_error_on_every_ray(certified):
