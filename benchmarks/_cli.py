@@ -222,6 +222,13 @@ def parser():
     p.add_argument("--renderer", action="append", metavar="M:O", help="renderer (repeatable)")
     p.add_argument("--set", action="append", metavar="NAME.FIELD=VALUE")
     p.add_argument("--require", metavar="TIER", help="exit 1 unless every regime taken meets it")
+    p.add_argument(
+        "--rays",
+        metavar="NAME",
+        help="the conformance set (default rays-v2, 2,875 rays: rays-v1's seven regimes plus "
+        "static observers near the hole with the sky at infinity and rays within 4 ulps of "
+        "the shadow's edge); rays-v1 is issue 18's 2,064 rays, frozen",
+    )
     p.add_argument("--write-set", action="store_true", help="regenerate the ray set (maintainers)")
     p.add_argument("--no-progress", dest="progress", action="store_false")
 

@@ -6,6 +6,7 @@ truth is known: the reference's actual error on sampled pixels checked through m
 (`_truth.reference_check`, ref_check_*)."""
 
 import os
+import textwrap
 
 import diskio
 
@@ -21,6 +22,10 @@ def fmt(v):
     return str(v)
 
 
+def _ms(seconds):
+    return None if seconds is None else round(1e3 * seconds, 3)
+
+
 def _print_table(rows):
     cols = (
         "frame",
@@ -32,16 +37,21 @@ def _print_table(rows):
         "misclassified",
         "dE2000_p99",
         "ref_check_max_rad",
+        "render_ms",
     )
     print("  ".join(f"{c:>14s}" for c in cols))
     for r in rows:
-        if r.get("refused"):
-            print(f"{r['frame']:>14s}  {r['config']:>14s}  not supported, {r['refused'][:60]}")
+        if r.get("refused"):  # the reason in full, wrapped below the row
+            print(f"{r['frame']:>14s}  {r['config']:>14s}  not supported:")
+            print(textwrap.indent(textwrap.fill(r["refused"], 96), " " * 16))
             continue
-        if r.get("error"):
-            print(f"{r['frame']:>14s}  {r['config']:>14s}  ERROR {r['error'][:70]}")
+        if r.get("error"):  # in full, on the lines below the row (it names what to fix)
+            print(f"{r['frame']:>14s}  {r['config']:>14s}  ERROR")
+            print(textwrap.indent(textwrap.fill(r["error"], 96), " " * 16))
             continue
-        print("  ".join(f"{fmt(r.get(c)):>14s}" for c in cols))
+        cells = (fmt(r.get(c)) if c != "render_ms" or r.get(c) is None else f"{r[c]:.1f}"
+                 for c in cols)  # fmt: skip
+        print("  ".join(f"{v:>14s}" for v in cells))
 
 
 def run(args) -> int:
@@ -78,6 +88,8 @@ def report(out_dir, results, store, cmd) -> int:
                 "renderer_version": r["renderer"]["version"],
                 "refused": r["refused"],
                 "error": r["error"],
+                "render_ms": _ms(r.get("render_warm_s")),
+                "render_first_ms": _ms(r.get("render_s")),
             },
             r["summary"],
         )

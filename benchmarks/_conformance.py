@@ -1,15 +1,21 @@
-"""`conformance --renderer M:O [--require TIER]`: a renderer's `deflection` against a versioned,
-checksummed ray set committed with the suite (benchmarks/conformance/rays-v1.csv and its
-manifest rays-v1.json): rays across every regime (`benchmarks._rayset`), each with its exact
-answer (the mpmath formulation at 40 digits, so exact to float64) and the elliptic reference's
-certified error bound (`reference.uncertainty`). Per regime: the fate confusion, statistics of
-the landing-angle error (|dphi - dphi_ref| folded into [0, pi]: where the landing points lie
-apart), and the tier met: a regime meets a tier when no status differs and every ray's error is
-within the tier's tolerance plus the reference's own bound on that ray (so a float64 renderer
-as good as the reference meets "reference", even on rays 1e-12 from the shadow's edge, whose
-answer moves by 1e-4 when alpha moves by one ulp). Exit 1 when a regime the renderer takes
-misses the required tier, or a call fails. `--write-set` (maintainers) regenerates the set.
-conformance.json, conformance.csv."""
+"""`conformance --renderer M:O [--rays NAME] [--require TIER]`: a renderer's `deflection`
+against a versioned, checksummed ray set committed with the suite (benchmarks/conformance/
+<name>.csv and its manifest <name>.json): rays across every regime (`benchmarks._rayset`),
+each with its exact answer (the mpmath formulation at 40 digits, so exact to float64) and the
+elliptic reference's certified error bound (`reference.uncertainty`, inf where the ray's fate
+itself is not certain). Sets: "rays-v1" (2,064 rays, seven regimes, issue 18; frozen: its
+sha256 is what users pinned) and "rays-v2" (the default: rays-v1's groups, then static
+observers near the hole with the sky at infinity and rays within 4 ulps of the shadow's edge).
+Per regime: the fate confusion, statistics of the landing-angle error (|dphi - dphi_ref|
+folded into [0, pi]: where the landing points lie apart), and the tier met: a regime meets a
+tier when no status differs on a ray whose fate the reference certifies and every ray's error
+is within the tier's tolerance plus the reference's own bound on that ray (so a float64
+renderer as good as the reference meets "reference", even on rays 1e-12 from the shadow's
+edge, whose answer moves by 1e-4 when alpha moves by one ulp). Rays whose fate the reference
+cannot certify (bound inf) are counted apart ("uncertain") and excused. A renderer declines a
+call's rays by raising `benchmarks.renderers.Declined`; any other exception is an error. Exit
+1 when a regime the renderer takes misses the required tier, or a call fails. `--write-set`
+(maintainers) regenerates a set other than rays-v1. conformance.json, conformance.csv."""
 
 import csv
 import hashlib
@@ -29,8 +35,12 @@ from . import _metrics as metrics
 from . import _rayset, renderers
 
 SET_DIR = os.path.join(os.path.dirname(__file__), "conformance")  # package data
-SET_NAME = "rays-v1"
-SEED, FRACTION = 18, 0.2  # the set's generator: ~2,000 rays over 234 groups
+# name -> (version, generator): each set is `generator(np.random.default_rng(SEED), 0,
+# fraction=FRACTION)`, traced as `write_set` traces it
+SETS = {"rays-v1": (1, _rayset.rays), "rays-v2": (2, _rayset.rays_v2)}
+SET_NAME = "rays-v2"  # the default
+FROZEN = ("rays-v1",)  # written by earlier code (its bounds predate the fate flag): kept as is
+SEED, FRACTION = 18, 0.2  # the sets' generator: ~2,000 rays over 234 groups (v1)
 # Tolerances (rad) of the tiers, loosest first: "shader", the accuracy of the published
 # table shaders (issue 18's figure; bruneton2020 measured here: <= 2.9e-4 rad at 2-20 R);
 # "table", what a float32 table read with care reaches (the sigma table's median is 1e-6,
@@ -47,11 +57,20 @@ def _f(v) -> str:
     return "" if v is None else repr(float(v))
 
 
-def write_set(folder=SET_DIR) -> dict:
-    """Regenerate the ray set (deterministic: seed SEED, FRACTION of the certification's
-    groups): CSV rows in COLUMNS, then the manifest with the CSV's sha256."""
+def write_set(folder=SET_DIR, name=SET_NAME) -> dict:
+    """Regenerate a ray set (deterministic: seed SEED, FRACTION of the certification's
+    groups): CSV rows in COLUMNS, then the manifest with the CSV's sha256. The frozen sets
+    (FROZEN) are refused: a changed set is a new version."""
+    if name not in SETS:
+        raise ValueError(f"--rays: unknown conformance set {name!r}; known: {sorted(SETS)}.")
+    if name in FROZEN and folder == SET_DIR:
+        raise ValueError(
+            f"{name} is frozen (its sha256 is what users pinned): add a new version to "
+            "benchmarks._conformance.SETS instead."
+        )
+    version, generator = SETS[name]
     rng = np.random.default_rng(SEED)
-    groups = _rayset.rays(rng, 0, fraction=FRACTION)
+    groups = generator(rng, 0, fraction=FRACTION)
     rows, rid = [], 0
     for kind in ("canonic", "rain", "fall"):
         mine = [g for g in groups if g[1] == kind]
@@ -68,7 +87,7 @@ def write_set(folder=SET_DIR) -> dict:
             rows.append(
                 (rid, regime[j], kind, _f(None if rst is None else rst[j]), _f(r[j]),
                  _f(rs[j]), _f(alpha[j]), int(st[j]), _f(dp[j] if on else 0.0),
-                 _f(bound[j] if on else 0.0))
+                 _f(bound[j]))
             )  # fmt: skip
             rid += 1
     buf = io.StringIO()
@@ -76,34 +95,42 @@ def write_set(folder=SET_DIR) -> dict:
     w.writerow(COLUMNS)
     w.writerows(rows)
     text = buf.getvalue()
-    diskio.write_text(os.path.join(folder, f"{SET_NAME}.csv"), text)
+    diskio.write_text(os.path.join(folder, f"{name}.csv"), text)
     counts = {}
     for row in rows:
         counts[row[1]] = counts.get(row[1], 0) + 1
     fates = {s.name: sum(1 for row in rows if row[7] == int(s)) for s in Status}
     manifest = {
-        "name": SET_NAME,
-        "version": 1,
-        "file": f"{SET_NAME}.csv",
+        "name": name,
+        "version": version,
+        "file": f"{name}.csv",
         "sha256": hashlib.sha256(text.encode()).hexdigest(),
         "rays": len(rows),
         "regimes": counts,
         "fates": fates,
-        "generator": {"module": "benchmarks._rayset.rays", "seed": SEED, "fraction": FRACTION},
+        "generator": {
+            "module": f"benchmarks._rayset.{generator.__name__}",
+            "seed": SEED,
+            "fraction": FRACTION,
+        },
         "truth": "reference.deflection(formulation='mpmath', digits=40): exact to float64",
-        "uncertainty": "reference.uncertainty: the elliptic reference's certified bound (rad)",
+        "uncertainty": "reference.uncertainty: the elliptic reference's certified bound (rad); "
+        "inf where the ray's fate is not certain (|b - b_c| within rounding)",
         "units": "G = c = 1, R = 1; alpha rad (viewing direction to the direction of the "
         "centre, rest space), dphi rad (windings included), r_sphere inf = infinity",
         "provenance": diskio.provenance(),
     }
-    diskio.write_json(os.path.join(folder, f"{SET_NAME}.json"), manifest)
+    diskio.write_json(os.path.join(folder, f"{name}.json"), manifest)
     return manifest
 
 
-def load_set(folder=SET_DIR) -> tuple:
-    """(manifest, columns as numpy arrays), the CSV checked against the manifest's sha256."""
+def load_set(folder=SET_DIR, name=SET_NAME) -> tuple:
+    """(manifest, columns as numpy arrays) of the set `name`, the CSV checked against the
+    manifest's sha256."""
+    if name not in SETS:
+        raise ValueError(f"--rays: unknown conformance set {name!r}; known: {sorted(SETS)}.")
     try:
-        with open(os.path.join(folder, f"{SET_NAME}.json")) as f:
+        with open(os.path.join(folder, f"{name}.json")) as f:
             manifest = json.load(f)
         with open(os.path.join(folder, manifest["file"]), "rb") as f:
             raw = f.read()
@@ -138,7 +165,7 @@ def landing_error(dphi, ref) -> np.ndarray:
 def _groups(cols, regime):
     """The calls of one regime: rays of one observer kind and one sky sphere, on one side of
     the horizon and of the sphere, share a call (a renderer declines what it cannot take per
-    call, by raising ValueError, and keeps the rest of the regime)."""
+    call, by raising `renderers.Declined`, and keeps the rest of the regime)."""
     m = cols["regime"] == regime
     side = {"kind": cols["observer"], "rs": cols["r_sphere"], "out": cols["r_obs"] > 1.0,
             "below": cols["r_obs"] < cols["r_sphere"]}  # fmt: skip
@@ -154,61 +181,82 @@ def _groups(cols, regime):
             f"{kind}, r_sphere {rs:g} {'outside' if below else 'inside'} the observer, "
             f"{'outside' if outside else 'inside'} the horizon"
         )
-        yield kind, label, sel
+        yield str(kind), label, sel
+
+
+def _call(rend, cols, kind, m):
+    """One deflection call on the rays m: (status, dphi) checked for shape and codes, or a
+    RendererError."""
+    n = int(m.sum())
+    kw = {"observer": kind, "R": 1.0, "r_start": cols["r_start"][m] if kind == "fall" else None}
+    st, dp = rend.deflection(cols["alpha"][m], cols["r_obs"][m], cols["r_sphere"][m], **kw)
+    st, dp = np.asarray(st), np.asarray(dp, np.float64)
+    if st.shape != (n,) or dp.shape != (n,):
+        raise renderers.RendererError(
+            f"deflection returned shapes {st.shape}, {dp.shape} for {n} rays"
+        )
+    if not np.all(np.isin(st, [int(s) for s in Status])):
+        bad = sorted(set(st.tolist()) - {int(s) for s in Status})
+        raise renderers.RendererError(f"unknown status codes {bad}")
+    return st, dp
 
 
 def score(rend, cols) -> dict:
-    """Per regime: rays, the calls declined (with the reason) or failed, the confusion, error
-    statistics, the tier met (`_groups`: one deflection call per kind, sphere and side)."""
+    """Per regime: rays; the calls declined, grouped by reason ({reason: [call labels]}), and
+    the rays they held; the calls that failed; the confusion over the rays taken; the status
+    mismatches on rays whose fate the reference certifies, and apart the rays it cannot
+    (bound inf: "uncertain") and their mismatches; error statistics over the certain rays
+    SPHERE in both; the tier met (`_groups`: one deflection call per kind, sphere and side)."""
     out = {}
     n_codes = len(Status)
     for regime in dict.fromkeys(cols["regime"].tolist()):
-        res = {"rays": 0, "declined": {}, "errors": []}
+        declined, errors, rays, rays_declined = {}, [], 0, 0
         cm = np.zeros((n_codes,) * 2, int)
-        errs, allow, taken = [], [], 0
+        errs, allow, taken, mism, unc, unc_mism = [], [], 0, 0, 0, 0
         for kind, label, m in _groups(cols, regime):
             n = int(m.sum())
-            res["rays"] += n
-            kw = {"observer": kind, "R": 1.0}
-            kw["r_start"] = cols["r_start"][m] if kind == "fall" else None
+            rays += n
             try:
-                st, dp = rend.deflection(cols["alpha"][m], cols["r_obs"][m], cols["r_sphere"][m],
-                                         **kw)  # fmt: skip
-                st, dp = np.asarray(st), np.asarray(dp, np.float64)
-                if st.shape != (n,) or dp.shape != (n,):
-                    raise renderers.RendererError(
-                        f"deflection returned shapes {st.shape}, {dp.shape} for {n} rays"
-                    )
-                if not np.all(np.isin(st, [int(s) for s in Status])):
-                    bad = sorted(set(st.tolist()) - {int(s) for s in Status})
-                    raise renderers.RendererError(f"unknown status codes {bad}")
-            except ValueError as e:
-                res["declined"][label] = str(e)
+                st, dp = _call(rend, cols, kind, m)
+            except renderers.Declined as e:
+                declined.setdefault(str(e) or "declined (no reason given)", []).append(label)
+                rays_declined += n
                 continue
             except Exception as e:
-                res["errors"].append(f"{label}: {type(e).__name__}: {e}")
+                errors.append(f"{label}: {renderers.decline_hint(e)}")
                 continue
             taken += n
-            ref_st = cols["status"][m]
+            ref_st, bound = cols["status"][m], cols["uncertainty_rad"][m]
+            uncertain = ~np.isfinite(bound)  # the reference cannot certify the fate
             cm += metrics.confusion(ref_st, st)
-            both = (ref_st == Status.SPHERE) & (st == Status.SPHERE)
+            differ = st != ref_st
+            mism += int(np.sum(differ & ~uncertain))
+            unc += int(uncertain.sum())
+            unc_mism += int(np.sum(differ & uncertain))
+            # errors on the rays whose fate the reference certifies (an uncertain ray's answer
+            # may belong to either fate: it is counted, not scored)
+            both = (ref_st == Status.SPHERE) & (st == Status.SPHERE) & ~uncertain
             e = landing_error(dp[both], cols["dphi"][m][both])
             e = np.where(np.isfinite(e), e, math.pi)  # a NaN angle is the worst error
             errs.append(e)
-            allow.append(cols["uncertainty_rad"][m][both])
+            allow.append(bound[both])
         e = np.concatenate(errs) if errs else np.zeros(0)
         a = np.concatenate(allow) if allow else np.zeros(0)
-        mism = int(cm.sum() - np.trace(cm))
         tier = None
-        if taken and not res["errors"] and mism == 0:
+        if taken and not errors and mism == 0:
             for name, tol in sorted(TIERS.items(), key=lambda kv: kv[1]):  # tightest first
                 if np.all(e <= tol + a):
                     tier = name
                     break
         out[regime] = {
-            **res,
+            "rays": rays,
+            "declined": declined,
+            "rays_declined": rays_declined,
+            "errors": errors,
             "rays_taken": taken,
             "status_mismatches": mism,
+            "uncertain_rays": unc,
+            "uncertain_mismatches": unc_mism,
             "confusion": cm.tolist(),
             "error_rad": metrics.stats(e),
             "tier": tier,
@@ -216,9 +264,43 @@ def score(rend, cols) -> dict:
     return out
 
 
+def declined_text(declined: dict) -> str | None:
+    """The declined calls of a regime, grouped by reason, complete: "reason [n calls]; ..."."""
+    if not declined:
+        return None
+    return "; ".join(f"{r} [{len(labels)} call{'s' * (len(labels) != 1)}]"
+                     for r, labels in declined.items())  # fmt: skip
+
+
+def _line(r, fmt) -> str:
+    """One printed line of a regime (the reasons and errors in full are in the JSON/CSV)."""
+    if not r["rays_taken"] and r["errors"]:
+        return f"ERROR in {len(r['errors'])} call(s): {_short(r['errors'][0])}"
+    if not r["rays_taken"]:
+        n = len(r["declined"])
+        more = f" (+{n - 1} more reason{'s' * (n > 2)})" if n > 1 else ""
+        return f"not supported: {_short(next(iter(r['declined'])))}{more}"
+    what = (
+        f"mismatches {r['status_mismatches']:3d}  median {fmt(r['err_median_rad'])}  "
+        f"p99 {fmt(r['err_p99_rad'])}  max {fmt(r['err_max_rad'])}  tier {r['tier'] or '-'}"
+    )
+    if r["uncertain_rays"]:
+        what += f"  (uncertain fate: {r['uncertain_rays']}, {r['uncertain_mismatches']} differ)"
+    if r["rays_declined"]:
+        what += f"  (declined {r['rays_declined']} rays in {r['declined_calls']} calls)"
+    if r["errors"]:
+        what += f"  ERROR in {len(r['errors'])} call(s): {_short(r['errors'][0])}"
+    return what
+
+
+def _short(text, n=70) -> str:
+    return text if len(text) <= n else text[: n - 3] + "..."
+
+
 def run(args) -> int:
+    set_name = getattr(args, "rays", None) or SET_NAME
     if args.write_set:
-        m = write_set()
+        m = write_set(name=set_name)
         print(f"wrote {m['rays']} rays to {SET_DIR}/{m['file']} (sha256 {m['sha256'][:16]}...)")
         return 0
     if args.require is not None and args.require not in TIERS:
@@ -227,7 +309,7 @@ def run(args) -> int:
     if not names:
         raise ValueError("conformance needs --renderer M:O (or --config NAME).")
     rends = renderers.resolve(names, args.set)
-    manifest, cols = load_set()
+    manifest, cols = load_set(name=set_name)
     doc = {"provenance": diskio.provenance(), "set": manifest, "tiers": TIERS, "renderers": {}}
     failed, rows = [], []
     for name, rend in rends.items():
@@ -246,20 +328,29 @@ def run(args) -> int:
             rows.append({
                 "renderer": name, "renderer_version": rend.version, "regime": regime,
                 "rays": r["rays"], "rays_taken": r["rays_taken"],
-                "declined": "; ".join(f"{k}: {v}" for k, v in r["declined"].items()) or None,
+                "rays_declined": r["rays_declined"], "declined_calls":
+                sum(len(v) for v in r["declined"].values()),
+                "declined": declined_text(r["declined"]),
                 "errors": "; ".join(r["errors"]) or None,
                 "status_mismatches": r["status_mismatches"],
+                "uncertain_rays": r["uncertain_rays"],
+                "uncertain_mismatches": r["uncertain_mismatches"],
                 "err_median_rad": st["median"], "err_p99_rad": st["p99"], "err_max_rad": st["max"],
                 "tier": r["tier"],
             })  # fmt: skip
+            rows[-1]["_declined"] = r["declined"]
             if r["errors"]:
                 failed.append(f"{name} {regime}: {r['errors'][0]}")
             elif args.require and r["rays_taken"]:
                 ok = r["tier"] is not None and order.index(r["tier"]) >= order.index(args.require)
                 if not ok:
-                    failed.append(f"{name} {regime}: tier {r['tier']} < required {args.require}")
+                    failed.append(
+                        f"{name} {regime}: tier {r['tier'] or '- (none met)'} < required "
+                        f"{args.require}"
+                    )
     diskio.write_json(os.path.join(args.out, "conformance.json"), doc)
-    diskio.write_csv(os.path.join(args.out, "conformance.csv"), rows)
+    public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows]
+    diskio.write_csv(os.path.join(args.out, "conformance.csv"), public)
     from ._compare import fmt
 
     print(
@@ -267,15 +358,10 @@ def run(args) -> int:
         f"{manifest['sha256'][:12]}...)"
     )
     for r in rows:
-        what = (
-            f"not supported, {r['declined']}" if not r["rays_taken"] else
-            f"ERROR {r['errors']}" if r["errors"] else
-            f"mismatches {r['status_mismatches']:3d}  median {fmt(r['err_median_rad'])}  "
-            f"p99 {fmt(r['err_p99_rad'])}  max {fmt(r['err_max_rad'])}  tier {r['tier'] or '-'}"
-            + (f"  (declined: {r['declined']})" if r["declined"] else "")
-        )  # fmt: skip
-        print(f"{r['renderer']:14s} {r['regime']:14s} {r['rays']:5d} rays  {what}")
+        r = dict(r, declined=r["_declined"], errors=[e for e in (r["errors"] or "").split("; ")
+                                                      if e])  # fmt: skip
+        print(f"{r['renderer']:14s} {r['regime']:18s} {r['rays']:5d} rays  {_line(r, fmt)}")
     for f in failed:
         print(f"NONCONFORMING {f}", file=sys.stderr)
-    print(f"wrote {args.out}/conformance.json, conformance.csv")
+    print(f"wrote {args.out}/conformance.json, conformance.csv (every reason and error in full)")
     return 1 if failed else 0

@@ -18,6 +18,7 @@ import io
 import json
 import math
 import os
+import sys
 
 import numpy as np
 
@@ -202,12 +203,31 @@ class FileRenderer:
         return True
 
     def render(self, scene):
+        """The frame's answer as a checked `scene.RenderResult`, or RendererError naming the
+        answer file and what is wrong with it (the file route's own failures: no answer, a
+        missing channel, the camera, then the interface's checks of shapes, codes and
+        landings)."""
         d = self._dir(scene)
+        try:
+            path, res = self._read(scene, d)
+        except renderers.RendererError as e:
+            raise renderers.RendererError(f"answer rejected: {e}") from None
+        try:
+            return renderers.check_result(scene, res)
+        except renderers.RendererError as e:
+            raise renderers.RendererError(f"answer rejected: {path}: {e}") from None
+
+    def _read(self, scene, d):
         npz, exr = os.path.join(d, "answer.npz"), os.path.join(d, "answer.exr")
         if os.path.isfile(npz):
-            with np.load(npz) as z:
-                res = {k: z[k] for k in z.files}
+            path = npz
+            try:
+                with np.load(npz) as z:
+                    res = {k: z[k] for k in z.files}
+            except (OSError, ValueError) as e:
+                raise renderers.RendererError(f"{npz}: unreadable: {e}") from None
         elif os.path.isfile(exr):
+            path = exr
             img, names, _ = diskio.read_image(exr)
             chan = {n: img[..., k] for k, n in enumerate(names)}
             need = ("status", "landing.x", "landing.y", "landing.z")
@@ -235,7 +255,9 @@ class FileRenderer:
             want = rays(scene)["dir"]
             got = np.asarray(res["dir"], np.float64)
             if got.shape != want.shape:
-                raise renderers.RendererError(f"dir has shape {got.shape}, not {want.shape}.")
+                raise renderers.RendererError(
+                    f"{path}: dir has shape {got.shape}, not {want.shape}."
+                )
             u = want / np.linalg.norm(want, axis=-1, keepdims=True)
             v = got / np.linalg.norm(got, axis=-1, keepdims=True)
             err = sc.angle_between(u, v)
@@ -243,12 +265,13 @@ class FileRenderer:
             if not worst <= DIR_TOL:
                 j = np.unravel_index(np.argmax(np.where(np.isfinite(err), err, np.inf)), err.shape)
                 raise renderers.RendererError(
-                    f"camera mismatch: the returned viewing directions differ from the export "
+                    f"{path}: camera mismatch: the returned viewing directions differ from the "
+                    "export "
                     f"by up to {worst:.3g} rad (pixel {tuple(int(k) for k in j)}; allowed "
                     f"{DIR_TOL:g}): check the pixel centres, the fov and the tetrad in "
                     "camera.json."
                 )
-        return res
+        return path, res
 
 
 def load_index(folder) -> list:
@@ -314,4 +337,10 @@ def run_score(args) -> int:
     for e, _i, s, h in hz.progress(units, args.progress, "score", len(units)):
         r = hz.compare_frame(store, s, h, rend.name, rend, args.band, cache, None, None)
         results.append(dict(r, scene=e.name))
-    return _compare.report(args.out, results, store, "score")
+    _compare.report(args.out, results, store, "score")
+    rejected = [r["frame"] for r in results if r["error"]]
+    if rejected:  # exit 1: an answer the interface does not allow is a failure, not a result
+        print(f"score: {len(rejected)} of {len(results)} frame(s) rejected: "
+              f"{', '.join(rejected)}", file=sys.stderr)  # fmt: skip
+        return 1
+    return 0

@@ -332,7 +332,10 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
     if got is not None and not want:
         return got
     ref = reference_result(s, hsh, cache_dir=cache)
-    fast, refused, error = renderers.render_frame(renderer, s)
+    timing = {}
+    fast, refused, error = renderers.render_frame(renderer, s, timing)
+    if fast is not None:  # the frame's time warm: a second call, not scored
+        timing["render_warm_s"] = renderers.rerender_seconds(renderer, s)
     if images_dir:
         info = {"scene": s.name, "scene_hash": hsh, "format_version": FORMAT_VERSION}
         diskio.write_render(ref_dir, ref, dict(info, renderer="reference"))
@@ -367,6 +370,10 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
         "reference_check": check,
         "file_stem": fn,
         "pixel_rad": pixel_rad(s),
+        # wall times of the renderer's render(scene), arrays on the host: the scored call
+        # (a JIT renderer's first call at a size includes compiling) and a second, warm one
+        "render_s": timing.get("render_s"),
+        "render_warm_s": timing.get("render_warm_s"),
         # on a scene with sky.shift = "doppler": whether the renderer returned g (scored as
         # g_rel), or ignored the shift (its colour is then the unshifted sky, against the
         # reference's shifted colour); None on other scenes and for a render that did not come

@@ -5,8 +5,11 @@ every catalogue frame at CI size: the scene hash, the reference's status counts,
 fast path's confusion matrix against the reference, and the landing-error statistics. The gate
 recomputes them and fails, naming scene and metric, when
 
-- a status changes: the reference's own status counts differ at all (float64: a pixel's
-  status is deterministic at fixed versions), or the confusion matrix moves by more than
+- a status changes: the reference's own status counts differ (float64: a pixel's status is
+  deterministic at fixed versions) by more than twice the pixels whose fate the reference
+  itself cannot certify on the checking machine (`reference_status_uncertain`: |b - b_c|
+  within rounding, which another CPU may decide the other way; 0 on every catalogue frame
+  at CI size), or the confusion matrix moves by more than
   2 n (the sum of its entries' absolute changes), n the pixels whose status differs between
   the configuration and the same configuration in float64 (`own_rounding`): those are
   decided by rounding, which differs between machines; n = 0 for sigma, so there any change
@@ -147,11 +150,15 @@ def check_frame(scene, name, base, new) -> list:
     if new["summary"] is None:
         return fails
     b, n = base["summary"], new["summary"]
-    if b["status_counts_reference"] != n["status_counts_reference"]:
+    bc, nc = b["status_counts_reference"], n["status_counts_reference"]
+    ref_moved = sum(abs(bc.get(k, 0) - nc.get(k, 0)) for k in set(bc) | set(nc))
+    ref_allowed = 2 * int(n.get("reference_status_uncertain") or 0)
+    if ref_moved > ref_allowed:
         fails.append(
-            f"{where}: metric reference status counts changed: "
-            f"{b['status_counts_reference']} -> {n['status_counts_reference']}"
-        )
+            f"{where}: metric reference status counts changed: {bc} -> {nc}"
+            + (f" ({ref_moved} moved, {ref_allowed} allowed = 2 x pixels whose fate the "
+               "reference cannot certify)" if ref_allowed else "")
+        )  # fmt: skip
     moved = int(np.abs(np.asarray(b["confusion"]) - np.asarray(n["confusion"])).sum())
     allowed = 2 * int(new.get("rounding_statuses") or 0)
     if moved > allowed:
@@ -258,14 +265,40 @@ def regress(
     store = hz.Store(out, fresh=True)  # the gate always recomputes
     cache = os.path.join(out, "reference-cache")
     entries = [cat.load(n, width=size[0], height=size[1]) for n in (scenes or cat.names())]
-    failures, frames, checked, notes = [], [], 0, []
+    failures, frames, notes = [], [], []
+    renderer_failures, failed_frames, checked, missing = [], set(), 0, {}
+    skip = set()  # renderers whose baseline cannot be compared at all (another size)
     for name, rend in cfgs.items():
         was = (bases.get(name) or {}).get("renderer", {}).get("version")
         if was is not None and was != rend.version:
             notes.append(f"renderer {name!r}: version {was} in the baseline, {rend.version} now")
+        if update:
+            continue
+        base = bases[name]
+        if [int(x) for x in base["size"]] != list(size):
+            renderer_failures.append(
+                f"renderer {name!r}: its baselines are at size {base['size']}, this run at "
+                f"{list(size)}: its frames are not checked"
+            )
+            skip.add(name)
+            continue
+        diff, added = config_changes(base["config"], rend)
+        if diff:  # once per renderer, naming every setting that changed
+            changed = ", ".join(f"{k}: {b!r} -> {v!r}" for k, (b, v) in diff.items())
+            renderer_failures.append(
+                f"renderer {name!r}: settings differ from its baseline's ({changed}); its "
+                "frames are still checked below against numbers made with the old settings"
+            )
+        if added:
+            notes.append(
+                f"renderer {name!r}: settings newer than its baseline, at their defaults (the "
+                f"baseline still applies): {', '.join(f'{k}={v!r}' for k, v in added.items())}"
+            )
     new = {name: {} for name in cfgs}
     units = [(e, s, h, n, c) for e, _, s, h in hz.frames(entries) for n, c in cfgs.items()]
     for _e, s, h, name, cfg in hz.progress(units, progress, "regress", len(units)):
+        if name in skip:
+            continue
         r = hz.compare_frame(store, s, h, name, cfg, 2, cache)
         rec = {"scene_hash": h, "refused": r["refused"], "summary": r["summary"]}
         if r["error"]:
@@ -276,36 +309,36 @@ def regress(
         frames.append((s.name, name))
         if update:
             continue
-        base = bases[name]
-        if [int(x) for x in base["size"]] != list(size):
-            failures.append(f"config {name!r}: baseline size {base['size']} != run size {size}")
-            continue
-        diff, added = config_changes(base["config"], cfg)
-        if diff:
-            failures.append(
-                f"config {name!r}: differs from its baseline's configuration "
-                f"(field: baseline, now) {diff}"
-            )
-        note = (
-            f"renderer {name!r}: settings newer than its baseline, at their defaults (the "
-            f"baseline still applies): {', '.join(f'{k}={v!r}' for k, v in added.items())}"
-        )
-        if added and note not in notes:
-            notes.append(note)
-        if s.name not in base["frames"]:
-            failures.append(f"scene {s.name!r}, config {name!r}: no baseline (run --update)")
-            continue
-        f = check_frame(s.name, name, base["frames"][s.name], rec)
         checked += 1
+        base = bases[name]
+        if s.name not in base["frames"]:
+            missing.setdefault(name, []).append(s.name)
+            failed_frames.add((s.name, name))
+            continue
+        else:
+            f = check_frame(s.name, name, base["frames"][s.name], rec)
+        if f:
+            failed_frames.add((s.name, name))
         failures += f
+    for name, fr in missing.items():  # once per renderer: a subset's baselines, or new frames
+        has = len(bases[name]["frames"])
+        renderer_failures.append(
+            f"renderer {name!r}: {len(fr)} frame(s) have no baseline ({', '.join(fr[:6])}"
+            f"{', ...' if len(fr) > 6 else ''}); its baselines hold {has} frame(s): name "
+            "those scenes to check them alone, or add these with --update SCENE..."
+        )
+    failures = renderer_failures + failures
     report = {
         "provenance": diskio.provenance(),
         "format_version": hz.FORMAT_VERSION,
         "size": list(size),
         "tolerances": TOLERANCES,
         "failures": failures,
+        "renderer_failures": renderer_failures,
         "notes": notes,
         "checked": checked,
+        "failed_frames": sorted(failed_frames),
+        "frames_without_baseline": sorted((f, n) for n, fr in missing.items() for f in fr),
         "frames": frames,
         "results": new,
     }
@@ -367,8 +400,14 @@ def run(args) -> int:
         print(f"note: {n}")
     for f in failures:
         print(f"REGRESSION {f}", file=sys.stderr)
+    n, bad = report["checked"], len(report["failed_frames"])
+    rfail, nmiss = len(report["renderer_failures"]), len(report["frames_without_baseline"])
     print(
-        f"regress: {report['checked']} checks on {len(report['frames'])} frame x config; "
-        f"{len(failures)} failure(s); report {args.out}/regress.json"
+        f"regress: {n} frame x renderer checks, {n - bad} passed, {bad} failed"
+        + (f" ({nmiss} of them without a baseline)" if nmiss else "")
+        + f"; {len(failures)} failure(s)"
+        + (f", {rfail} of them renderer-level (settings, size or missing baselines)"
+           if rfail else "")
+        + f"; report {args.out}/regress.json"
     )
     return 1 if failures else 0

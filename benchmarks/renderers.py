@@ -7,6 +7,11 @@ A renderer is any object with
   `version` (str, recorded with every result and baseline);
 - optionally `supports(scene) -> True | str`: True, or the reason it declines the scene
   (reported as "not supported, <reason>", never as a failure);
+- to decline from inside `render` or `deflection`, raise `Declined(reason)`: `render` then
+  counts as "not supported, <reason>", `deflection` declines that call's rays (the harness
+  groups rays so that one call holds one observer kind, one sky sphere and one side of the
+  horizon, `_conformance._groups`) and the rest of the set is still scored. Any other
+  exception, a plain ValueError included, is an ERROR of the renderer;
 - `render(scene)` and/or `deflection(alpha, r_obs, r_sphere, *, observer, r_start, R)`:
   - `render(scene)` returns a result, as attributes or mapping keys, with at least `status`
     (H, W) `scene.Status` codes and `landing` (H, W, 3) unit vectors in the same global
@@ -39,6 +44,7 @@ import math
 import os
 import re
 import sys
+import time
 
 import numpy as np
 
@@ -52,6 +58,24 @@ UNIT_TOL = 2e-3
 
 class RendererError(Exception):
     """A renderer raised, or returned something the interface does not allow."""
+
+
+class Declined(ValueError):  # noqa: N818 (what a renderer says, not a failure)
+    """Raised by a renderer's `render(scene)` or `deflection(...)` to decline, with the reason
+    as its message: `raise Declined("static observers only")`. The scene (or that call's
+    rays) is then "not supported, <reason>", never a failure. A ValueError, so that code
+    which catches ValueError to refuse input keeps working."""
+
+
+def decline_hint(e: BaseException) -> str:
+    """A renderer's exception as the harness reports it: type and message, and for a plain
+    ValueError the way to decline instead (a ValueError is an error unless it is Declined)."""
+    hint = (
+        " (to decline a scene or rays, raise benchmarks.renderers.Declined)"
+        if type(e) is ValueError
+        else ""
+    )
+    return f"{type(e).__name__}: {e}{hint}"
 
 
 def _suite_version() -> str:
@@ -96,9 +120,13 @@ class FastRenderer:
     def deflection(self, alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
         import fastpath
 
-        return fastpath.deflection(
-            alpha, r_obs, r_sphere, config=self.config, observer=observer, r_start=r_start, R=R
-        )
+        try:
+            return fastpath.deflection(
+                alpha, r_obs, r_sphere, config=self.config, observer=observer,
+                r_start=r_start, R=R,
+            )  # fmt: skip
+        except ValueError as e:  # fastpath's refusals (host-side checks, before any work)
+            raise Declined(str(e)) from None
 
     def with_config(self, **fields):
         return dataclasses.replace(self, config=dataclasses.replace(self.config, **fields))
@@ -404,13 +432,25 @@ def _sphere_field(res, key, shape, on, valid, rule):
     return np.where(on, v, 0.0)
 
 
-def render_frame(renderer, scene):
+def _materialise(res):
+    """Every array field of a result on the host (a JAX renderer's work ends here)."""
+    for key in ("status", "landing", "colour", "dphi", "g", "magnification"):
+        v = result_field(res, key)
+        if v is not None:
+            np.asarray(v)
+
+
+def render_frame(renderer, scene, timing=None):
     """(RenderResult, None, None), (None, reason, None) when the renderer declines the scene,
-    or (None, None, error) when it raises or returns what the interface does not allow."""
+    or (None, None, error) when it raises or returns what the interface does not allow.
+    timing: a dict that gets "render_s", the wall time of `render(scene)` until its arrays
+    are on the host (the first call of a JIT renderer includes its compilation)."""
     sup = getattr(renderer, "supports", None)
     if callable(sup):
         try:
             ok = sup(scene)
+        except Declined as e:  # declining by raising works here too
+            return None, str(e) or "declined (no reason given)", None
         except Exception as e:
             return None, None, f"supports() raised {type(e).__name__}: {e}"
         if ok is not True:
@@ -420,10 +460,31 @@ def render_frame(renderer, scene):
     if not callable(getattr(renderer, "render", None)):
         return None, "the renderer has no render(scene) (deflection only)", None
     try:
+        t0 = time.perf_counter()
         res = renderer.render(scene)
+        _materialise(res)
+        if timing is not None:
+            timing["render_s"] = time.perf_counter() - t0
+    except Declined as e:
+        return None, str(e) or "declined (no reason given)", None
+    except RendererError as e:  # the renderer's own account of what is wrong (the file route)
+        return None, None, str(e)
     except Exception as e:
-        return None, None, f"render() raised {type(e).__name__}: {e}"
+        return None, None, f"render() raised {decline_hint(e)}"
     try:
         return check_result(scene, res), None, None
     except RendererError as e:
         return None, None, str(e)
+
+
+def rerender_seconds(renderer, scene) -> float | None:
+    """The wall time of one more `render(scene)` until its arrays are on the host (a warm
+    call: compiled programs and caches of the first are kept; `supports` is not asked again,
+    so what a renderer prepares there, a built-in's table, is made inside this call), or
+    None when it raises."""
+    try:
+        t0 = time.perf_counter()
+        _materialise(renderer.render(scene))
+        return time.perf_counter() - t0
+    except Exception:
+        return None

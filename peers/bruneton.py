@@ -40,6 +40,7 @@ import numpy as np
 
 import diskio
 import scene as sc
+from benchmarks.renderers import Declined
 from scene import Status
 
 MU = 4.0 / 27.0  # the maximum of u^2 (1 - u), at the photon sphere u = 2/3
@@ -335,13 +336,13 @@ class Bruneton:
             *(np.asarray(v, np.float64) for v in (alpha, r_obs, r_sphere))
         )
         if np.any(ro <= R):
-            raise ValueError("bruneton2020: observers outside the horizon only")
+            raise Declined("bruneton2020: observers outside the horizon only")
         if self.config.sky == "infinity" and np.any(np.isfinite(rs)):
-            raise ValueError("bruneton2020: the sky at infinity only (the paper's table)")
+            raise Declined("bruneton2020: the sky at infinity only (the paper's table)")
         if np.any(rs <= ro):
-            raise ValueError("bruneton2020: the sky sphere must lie outside the observer")
+            raise Declined("bruneton2020: the sky sphere must lie outside the observer")
         if len(set(np.unique(rs).tolist())) > 1:
-            raise ValueError("bruneton2020: one sky sphere per call")
+            raise Declined("bruneton2020: one sky sphere per call")
         h = 1.0 - R / ro
         if observer == "canonic":
             E_o, u_r = np.sqrt(h), np.zeros_like(ro)
@@ -351,7 +352,7 @@ class Bruneton:
             rst = np.broadcast_to(np.asarray(r_start, np.float64), ro.shape)
             E_o, u_r = np.sqrt(1.0 - R / rst), -np.sqrt(np.maximum(R / ro - R / rst, 0.0))
         else:
-            raise ValueError(
+            raise Declined(
                 f"bruneton2020: observer must be canonic, rain or fall, got {observer!r}"
             )
         # the backward ray K = d - u of a radial observer (E_o, u_r): dr/dl and r dphi/dl

@@ -13,6 +13,7 @@ with b < b_c = 3 sqrt(3)/2 R fall into the hole."""
 import numpy as np
 
 import scene as sc
+from benchmarks.renderers import Declined
 from scene import Status
 
 B_C = 1.5 * np.sqrt(3.0)  # critical impact parameter in units of R
@@ -41,9 +42,9 @@ class WeakField:
 
     def deflection(self, alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
         if observer != "canonic":
-            raise ValueError(f"weak-field: canonic observers only, got {observer!r}")
+            raise Declined(f"weak-field: canonic observers only, got {observer!r}")
         if np.any(np.asarray(r_obs) < 10.0 * R):
-            raise ValueError("weak field: observers at r >= 10 R only")
+            raise Declined("weak field: observers at r >= 10 R only")
         alpha, r_o, r_s = np.broadcast_arrays(
             *(np.asarray(v, float) for v in (alpha, r_obs, r_sphere))
         )

@@ -521,9 +521,19 @@ def test_regress_gate(tmp_path, capsys):
     # A deliberately degraded thesis configuration (N = 250 table samples instead of 2000):
     # the table spacing grows 8x, the linear-interpolation error 64x; the gate must fail and
     # name the scene and the metric.
-    rc, _, err = _run(capsys, "regress", *common, "--set", "thesis.table_size=250")
+    rc, text, err = _run(capsys, "regress", *common, "--set", "thesis.table_size=250")
     assert rc == 1
     assert "scene 'typical', config 'thesis': metric error" in err
+    # the changed setting is one failure of the renderer, named once, not once per frame, and
+    # the counts add up: 2 frames x 2 renderers checked, the thesis's 2 failed
+    assert err.count("settings differ") == 1 and "table_size: 2000 -> 250" in err
+    assert "regress: 4 frame x renderer checks, 2 passed, 2 failed;" in text
+    assert "1 of them renderer-level" in text
+    # frames the baselines do not hold: one failure of the renderer, naming them
+    rc, text, err = _run(capsys, "regress", "typical", "orbit", "far-1e4", *common[2:])
+    assert rc == 1 and err.count("have no baseline") == 2  # thesis and sigma, once each
+    assert "1 frame(s) have no baseline (far-1e4); its baselines hold 2 frame(s)" in err
+    assert "6 frame x renderer checks, 4 passed, 2 failed (2 of them without a baseline)" in text
     with open(os.path.join(base, "thesis.json")) as f:
         assert f.read() == written  # never overwritten without --update
     failures, _ = rg.regress(

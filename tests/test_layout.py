@@ -21,7 +21,9 @@ ALLOWED = {
     "fastpath": {"scene", "analytic"},
     "benchmarks": {"diskio", "scene", "analytic", "reference", "fastpath"},
     "reports": {"diskio", "benchmarks"},
-    "peers": {"diskio", "scene"},  # renderers outside the suite: the public interface only
+    # renderers outside the suite: the public interface only (scene, and benchmarks.renderers
+    # for `Declined`; no private module, checked below)
+    "peers": {"diskio", "scene", "benchmarks"},
 }
 MAX_LINES = 500  # issue 16: "no library file over about 500 lines"
 
@@ -187,7 +189,7 @@ def test_wheel_ships_the_catalogue_and_baselines_and_runs_from_anywhere(tmp_path
         capture_output=True, text=True, cwd=elsewhere, env=env,
     )  # fmt: skip
     assert p.returncode == 0, p.stderr
-    assert "conformance set rays-v1 (2064 rays" in p.stdout
+    assert "conformance set rays-v2 (2875 rays" in p.stdout
 
 
 @pytest.mark.parametrize("pkg", sorted(ALLOWED))

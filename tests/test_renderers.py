@@ -2,6 +2,7 @@
 what they return checked with a clear per-frame error, a renderer's own gate, the image
 metrics, and the weak-field peer scored identically by the CLI and the Python API."""
 
+import csv
 import json
 import os
 import shutil
@@ -351,36 +352,59 @@ def test_export_then_score_equals_compare(capsys, tmp_path):
     img, names, _ = diskio.read_image(os.path.join(d, "answer.exr"))
     img[..., [names.index(f"dir.{c}") for c in "xyz"]] = dirs
     diskio.write_image(os.path.join(d, "answer.exr"), img, channels=tuple(names))
-    rc, _, _ = _run(capsys, "score", ex, "--name", "weak-field", "--out", str(tmp_path / "s2"))
-    assert rc == 0
-    assert "camera mismatch" in load(str(tmp_path / "s2" / "score.json"))["far-1e4"]["error"]
+    rc, printed, err = _run(capsys, "score", ex, "--name", "weak-field", "--out",
+                            str(tmp_path / "s2"))  # fmt: skip
+    assert rc == 1 and "score: 1 of" in err and "far-1e4" in err  # a rejected frame fails
+    msg = load(str(tmp_path / "s2" / "score.json"))["far-1e4"]["error"]
+    # the file route's own failure, named with its file; no "render() raised"
+    assert msg.startswith("answer rejected: ") and "far-1e4/answer.exr: camera mismatch" in msg
+    assert "render() raised" not in msg and "check the pixel centres" in printed
+
+
+class _Elliptic:
+    """The elliptic reference as a renderer of the interface."""
+
+    name, version = "elliptic-reference", "1"
+
+    def deflection(self, alpha, r_obs, r_sphere, *, observer, r_start, R):
+        import reference
+
+        return reference.deflection(alpha, r_obs, r_sphere, observer=observer,
+                                    r_start=r_start, R=R)  # fmt: skip
+
+
+@pytest.mark.shipped
+@pytest.mark.parametrize("name", ["rays-v1", "rays-v2"])
+def test_the_shipped_conformance_sets_and_the_reference_on_them(name):
+    """Each set's checksum, regimes and fates; and the elliptic reference, computed here, meets
+    the "reference" tier on every regime against the answers shipped in the set (exact, from
+    mpmath): its error within 1e-10 rad plus its certified bound on each ray, which holds on
+    any CPU (the bound covers the rounding of any correct float64 evaluation, docs/physics.md
+    §13), and no status differs where the set's bound says the fate is certain."""
+    from benchmarks import _conformance as cf
+
+    manifest, cols = cf.load_set(name=name)
+    assert manifest["name"] == name and manifest["rays"] == cols["alpha"].size >= 2000
+    v1 = {"far", "photon sphere", "horizon", "interior", "grazing", "turning point", "ordinary"}
+    want = v1 if name == "rays-v1" else v1 | {"static, sky at inf", "edge ulps"}
+    assert set(manifest["regimes"]) == want
+    assert all(manifest["fates"][s.name] > 0 for s in Status if s != Status.MAX_STEPS)
+    if name == "rays-v2":
+        static = cols["regime"] == "static, sky at inf"
+        assert set(cols["observer"][static]) == {"canonic"}
+        assert np.all(np.isinf(cols["r_sphere"][static]))
+        assert {3.0, 6.0, 15.0, 30.0} <= set(cols["r_obs"][static].tolist())
+        # the rays whose fate float64 may decide are flagged (bound inf) in the set
+        assert np.sum(~np.isfinite(cols["uncertainty_rad"][cols["regime"] == "edge ulps"])) > 0
+    per = cf.score(_Elliptic(), cols)
+    assert all(r["tier"] == "reference" for r in per.values()), {
+        k: (r["status_mismatches"], r["error_rad"]["max"]) for k, r in per.items()
+    }
 
 
 def test_conformance_set_is_checksummed_and_scores_renderers(capsys, tmp_path):
     from benchmarks import _conformance as cf
 
-    manifest, cols = cf.load_set()
-    assert manifest["rays"] == cols["alpha"].size >= 2000
-    assert set(manifest["regimes"]) == {
-        "far", "photon sphere", "horizon", "interior", "grazing", "turning point", "ordinary"
-    }  # fmt: skip
-    assert all(manifest["fates"][s.name] > 0 for s in Status if s != Status.MAX_STEPS)
-
-    # the exact answers themselves conform at the reference tier, and the elliptic reference
-    # (its per-ray bound is the tier's allowance) too
-    class Exact:
-        name, version = "exact-answers", "1"
-
-        def deflection(self, alpha, r_obs, r_sphere, *, observer, r_start, R):
-            import reference
-
-            return reference.deflection(alpha, r_obs, r_sphere, observer=observer,
-                                        r_start=r_start, R=R)  # fmt: skip
-
-    per = cf.score(Exact(), cols)
-    assert all(r["tier"] == "reference" for r in per.values()), {
-        k: (r["status_mismatches"], r["error_rad"]["max"]) for k, r in per.items()
-    }
     # a tampered set is refused
     d = tmp_path / "set"
     d.mkdir()
@@ -389,18 +413,81 @@ def test_conformance_set_is_checksummed_and_scores_renderers(capsys, tmp_path):
     text = (d / "rays-v1.csv").read_text().replace(",100.0,", ",100.5,", 1)
     (d / "rays-v1.csv").write_text(text)
     with pytest.raises(ValueError, match="does not match its manifest"):
-        cf.load_set(str(d))
-    # the CLI: the weak field misses the table tier where it runs, declines where it cannot
+        cf.load_set(str(d), name="rays-v1")
+    with pytest.raises(ValueError, match="unknown conformance set 'rays-v9'"):
+        cf.load_set(name="rays-v9")
+    with pytest.raises(ValueError, match="rays-v1 is frozen"):
+        cf.write_set(name="rays-v1")
+    # the CLI: the weak field misses the table tier where it runs, declines where it cannot;
+    # one line per regime, the declined calls grouped by reason in full in the CSV
     out = str(tmp_path / "conf")
     rc, printed, err = _run(capsys, "conformance", "--renderer", "weak-field", "--require",
                             "table", "--out", out)  # fmt: skip
     assert rc == 1 and "NONCONFORMING weak-field far" in err
+    assert "conformance set rays-v2 (2875 rays" in printed
+    lines = [ln for ln in printed.splitlines() if ln.startswith("weak-field")]
+    assert len(lines) == 9 and max(len(ln) for ln in lines) < 220, lines
     assert (
-        "photon sphere    450 rays  not supported, canonic, r_sphere 100 outside the observer, "
-        "outside the horizon: weak field: observers at r >= 10 R only" in printed
+        "photon sphere        450 rays  not supported: weak field: observers at r >= 10 R only "
+        "(+2 more reasons)" in printed
     )
+    with open(os.path.join(out, "conformance.csv")) as f:
+        rows = {r["regime"]: r for r in csv.DictReader(f)}
+    ps = rows["photon sphere"]
+    assert ps["rays_declined"] == "450" and ps["declined_calls"] == "3"
+    assert ps["declined"] == (
+        "weak field: observers at r >= 10 R only [1 call]; weak-field: canonic observers "
+        "only, got 'fall' [1 call]; weak-field: canonic observers only, got 'rain' [1 call]"
+    )
+    with open(os.path.join(out, "conformance.json")) as f:
+        reg = json.load(f)["renderers"]["weak-field"]["regimes"]["photon sphere"]
+    assert sum(len(v) for v in reg["declined"].values()) == 3  # reason -> the calls' labels
+    rc, printed, _ = _run(capsys, "conformance", "--renderer", "weak-field", "--rays", "rays-v1",
+                          "--out", str(tmp_path / "c1"))  # fmt: skip
+    assert rc == 0 and "conformance set rays-v1 (2064 rays" in printed
     rc, _, err = _run(capsys, "conformance", "--renderer", "weak-field", "--require", "gold")
     assert rc == 2 and "--require must be one of" in err
+
+
+def test_declining_is_declined_and_any_other_exception_an_error(capsys, tmp_path):
+    """`Declined` from deflection declines the call's rays (the rest is scored); a plain
+    ValueError is an ERROR that says how to decline; from render, Declined is "not
+    supported", another exception an error."""
+    from benchmarks import _conformance as cf
+
+    class Picky:
+        name, version = "picky", "1"
+
+        def __init__(self, exc):
+            self.exc = exc
+
+        def deflection(self, alpha, r_obs, r_sphere, *, observer, r_start, R):
+            if observer != "canonic":
+                raise self.exc("canonic observers only")
+            import reference
+
+            return reference.deflection(alpha, r_obs, r_sphere, R=R)
+
+        def render(self, scene):
+            raise self.exc("no frames today")
+
+    _, cols = cf.load_set(name="rays-v1")
+    per = cf.score(Picky(renderers.Declined), cols)
+    hz = per["horizon"]
+    assert hz["declined"] == {"canonic observers only": [
+        "fall, r_sphere 50 outside the observer, inside the horizon",
+        "fall, r_sphere 50 outside the observer, outside the horizon",
+        "rain, r_sphere 50 outside the observer, inside the horizon",
+        "rain, r_sphere 50 outside the observer, outside the horizon",
+    ]} and hz["rays_taken"] > 0 and not hz["errors"] and hz["tier"] == "reference"  # fmt: skip
+    per = cf.score(Picky(ValueError), cols)
+    assert not per["horizon"]["declined"] and per["horizon"]["tier"] is None
+    assert "ValueError: canonic observers only (to decline a scene or rays, raise " \
+        "benchmarks.renderers.Declined)" in per["horizon"]["errors"][0]  # fmt: skip
+    s = benchmarks.catalogue("typical", size=(8, 4)).frames[0]
+    assert renderers.render_frame(Picky(renderers.Declined), s) == (None, "no frames today", None)
+    res, refused, err = renderers.render_frame(Picky(ValueError), s)
+    assert res is None and refused is None and "raise benchmarks.renderers.Declined" in err
 
 
 def test_sweep_takes_a_renderers_knobs(capsys, tmp_path, user_module):
