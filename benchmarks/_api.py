@@ -22,6 +22,21 @@ def catalogue(name_or_path=None, *, size=None, width=None, height=None):
     return cat.load(name_or_path, width=width, height=height)
 
 
+def catalogue_frames(names=None, *, size=None, width=None, height=None) -> list:
+    """Every frame of the catalogue (or of the scenes `names`, catalogue names or TOML files)
+    as a `scene.Scene`, in catalogue order: a scene of one frame gives one, a sequence one
+    per value; each frame's `.name` is how results name it ("typical", "fall-crossing[4]").
+    Size as `catalogue`."""
+    if isinstance(names, str):
+        names = [names]
+    entries = (
+        catalogue(size=size, width=width, height=height)
+        if names is None
+        else [catalogue(n, size=size, width=width, height=height) for n in names]
+    )
+    return [s for e in entries for s in e.frames]
+
+
 def compare(reference, candidate, *, band: int = 2, scene=None, maps: bool = False):
     """Per-pixel comparison of a candidate render with a reference render of the same scene
     (`benchmarks._metrics.compare`: angular error statistics overall, near status edges and

@@ -2,7 +2,9 @@
 
 A catalogue file is a scene file (README, "Scene files") plus an optional `[sequence]` table,
 `field = "section.key"` and `values = [...]`, which makes it a frame sequence: one scene per
-value. Sizes are overridden per run (`width`, `height`), so the same catalogue serves CI (tiny)
+value; or `field = ["section.key", ...]` and `values = [[v1, v2, ...], ...]`, one value of
+each field per frame (a static observer's radius and the direction of its shadow's edge,
+say). Sizes are overridden per run (`width`, `height`), so the same catalogue serves CI (tiny)
 and papers (full size)."""
 
 import copy
@@ -28,8 +30,8 @@ class Entry:
     name: str
     description: str
     frames: tuple
-    field: str | None
-    values: tuple | None
+    field: str | tuple | None  # a tuple of fields when each frame sets several
+    values: tuple | None  # per frame the value, or the tuple of values of the fields
     hashes: tuple
     data: tuple = ()  # each frame's scene as parsed TOML (a dict), what its hash covers
 
@@ -105,12 +107,26 @@ def load(name_or_path: str, *, width: int | None = None, height: int | None = No
         field, values = seq["field"], seq["values"]
         if not isinstance(values, list) or not values:
             raise ValueError(f"sequence.values in {path!r} must be a non-empty list.")
+        fields = field if isinstance(field, list) else [field]
+        if not fields or not all(isinstance(f, str) for f in fields):
+            raise ValueError(
+                f"sequence.field in {path!r} must be 'section.key' or a non-empty list of "
+                f"them, got {field!r}."
+            )
         variants = []
-        for v in values:
+        for i, v in enumerate(values):
+            vs = v if isinstance(field, list) else [v]
+            if not isinstance(vs, list) or len(vs) != len(fields):
+                raise ValueError(
+                    f"sequence.values[{i}] in {path!r} must be a list of {len(fields)} values "
+                    f"(one per field of {fields}), got {v!r}."
+                )
             d = copy.deepcopy(data)
-            _set(d, field, v)
+            for f, x in zip(fields, vs, strict=True):
+                _set(d, f, x)
             variants.append(d)
-        values = tuple(values)
+        field = field if isinstance(field, str) else tuple(fields)
+        values = tuple(tuple(v) if isinstance(v, list) else v for v in values)
     base = os.path.dirname(os.path.abspath(path))
     frames, hashes, problems = [], [], []
     for i, d in enumerate(variants):
@@ -140,6 +156,7 @@ def run(args) -> int:
     """`scenes`: the catalogue with each scene's description."""
     for n in names():
         e = load(n)
-        seq = f" ({len(e.frames)} frames over {e.field})" if e.is_sequence else ""
-        print(f"{n:18s}{seq}\n    {e.description}")
+        over = e.field if isinstance(e.field, str) else " and ".join(e.field or ())
+        seq = f" ({len(e.frames)} frames over {over})" if e.is_sequence else ""
+        print(f"{n:22s}{seq}\n    {e.description}")
     return 0

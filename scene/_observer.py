@@ -59,7 +59,9 @@ class Observer(eqx.Module):
                 f"observer.r must be finite and > 0, got r={r!r} (r = 0 is the "
                 "singularity, where nothing can be rendered)."
             )
-        if not (math.isfinite(th) and -math.pi / 2 <= th <= math.pi / 2):
+        # the pole itself, pi/2 in the array's dtype (float32 rounds it up by 4e-8)
+        pole = float(np.asarray(math.pi / 2, np.asarray(self.theta).dtype))
+        if not (math.isfinite(th) and -pole <= th <= pole):
             raise ValueError(
                 f"observer.theta is a latitude and must lie in [-pi/2, pi/2], got theta={th!r}."
             )
