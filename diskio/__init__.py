@@ -11,6 +11,7 @@ from ._atomic import write_csv as write_csv
 from ._atomic import write_json as write_json
 from ._atomic import write_text as write_text
 from ._image import INTEGER_FORMATS as INTEGER_FORMATS
+from ._image import colour_science as colour_science
 from ._image import read_image as read_image
 from ._image import srgb_decode as srgb_decode
 from ._image import srgb_encode as srgb_encode

@@ -11,6 +11,22 @@ from ._atomic import publish, temporary_path
 INTEGER_FORMATS = ("uint8", "uint16", "int8", "int16")
 
 
+def colour_science():
+    """colour-science, imported once for the suite. Its `import colour` also imports
+    `colour.plotting`, which warns (ColourUsageWarning) when matplotlib is not installed: a
+    supported install without the [report] extra (`[reference,io]`, a user's CI) would print
+    it on every command. The suite does not use colour-science's plotting, so that one
+    warning is filtered, here only; any other warning of colour-science is kept."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings(
+            "ignore", message='"Matplotlib" related API features are not available'
+        )
+        import colour
+    return colour
+
+
 def write_image(path: str, pixels: np.ndarray, *, channels=None, metadata=None) -> None:
     """Write (h, w) or (h, w, c) pixels. EXR/HDR get float32 as given (linear); PNG, JPEG and
     TIFF get 8-bit sRGB (colour-science's sRGB encoding of the clipped linear values), except
@@ -81,15 +97,13 @@ def read_image(path: str):
 
 def srgb_decode(encoded) -> np.ndarray:
     """sRGB-encoded values in [0, 1] -> linear (IEC 61966-2-1, colour-science)."""
-    import colour
-
+    colour = colour_science()
     return colour.cctf_decoding(np.asarray(encoded), function="sRGB")
 
 
 def srgb_encode(linear) -> np.ndarray:
     """Linear values -> sRGB encoding of the values clipped to [0, 1] (colour-science)."""
-    import colour
-
+    colour = colour_science()
     return colour.cctf_encoding(np.clip(np.asarray(linear, np.float64), 0.0, 1.0), function="sRGB")
 
 
@@ -100,7 +114,7 @@ def tone_map(linear, exposure_ev=0.0) -> np.ndarray:
     science), the colour scaled by 1/(1 + L) so that its chromaticity stays, negative
     (out-of-gamut) components clipped to 0 and the result to 1. `fastpath.frame` applies the
     same map in float32 (`fastpath._shift`)."""
-    import colour
+    colour = colour_science()
 
     rgb = np.asarray(linear, np.float64) * 2.0**exposure_ev
     y = np.asarray(colour.RGB_COLOURSPACES["sRGB"].matrix_RGB_to_XYZ, np.float64)[1]

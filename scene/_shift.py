@@ -51,7 +51,9 @@ def spectral_data_from_colour() -> dict:
     """The arrays of DATA from colour-science: wavelengths (nm) and CIE 1931 2 deg CMFs at
     1 nm over 360-830 nm, Mallett 2019's sRGB basis resampled to 0.1 nm over 380-780 nm (by
     colour-science's own Sprague interpolation) and the sRGB XYZ -> RGB matrix."""
-    import colour
+    import diskio
+
+    colour = diskio.colour_science()
 
     cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
     basis = colour.recovery.MSDS_BASIS_FUNCTIONS_sRGB_MALLETT2019
