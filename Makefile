@@ -10,7 +10,7 @@ SCENE ?=
 TEST_WORKERS ?= 2  # make test's pytest-xdist workers: one per core of the CI machine (2)
 OUT ?= reports/out/demo
 
-.PHONY: install demo test check-wheel test-all bench bench-gpu regress report stress lint format clean
+.PHONY: install demo test test-gate test-other-isa check-wheel test-all bench bench-gpu regress report stress lint format clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -31,13 +31,28 @@ demo: $(STAMP)
 # Only here: a benchmark's compile time is its measurement, so bench, bench-gpu and report
 # never use it (their JSON records `compilation_cache`).
 TEST_JAX_CACHE := $(CURDIR)/$(VENV)/jax-cache
-test check-wheel: export JAX_COMPILATION_CACHE_DIR := $(TEST_JAX_CACHE)
-test check-wheel: export JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS := 0.05
+test test-gate check-wheel: export JAX_COMPILATION_CACHE_DIR := $(TEST_JAX_CACHE)
+test test-gate test-other-isa check-wheel: export JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS := 0.05
 test: $(STAMP)
-	rm -rf $(TEST_JAX_CACHE)
+	rm -rf $(TEST_JAX_CACHE) $(OTHER_ISA_JAX_CACHE)
 	$(BIN)/python -m pytest -m "not slow and not gpu" -q -n $(TEST_WORKERS) --dist loadfile
+	$(MAKE) --no-print-directory -j3 --output-sync=target test-gate test-other-isa check-wheel
+
+# The gate against benchmarks/baselines/ (after the tests, beside the next two: each is one
+# process, so the three share the two cores).
+test-gate: $(STAMP)
 	$(BIN)/python -m benchmarks regress --no-progress
-	PY=$(PY) .ci/check-wheel
+
+# The checks of shipped data (pytest -m shipped) and the gate again, one instruction-set
+# level below this CPU's (tests/other_isa.py: NumPy's dispatch and XLA CPU's maximum ISA;
+# docs/testing.md): numbers made on another x86-64 CPU must pass them too. Its own compile
+# cache: programs compiled for this CPU's level are not reused there.
+OTHER_ISA_JAX_CACHE := $(CURDIR)/$(VENV)/jax-cache-other-isa
+test-other-isa: export JAX_COMPILATION_CACHE_DIR := $(OTHER_ISA_JAX_CACHE)
+test-other-isa: $(STAMP)
+	$(BIN)/python tests/other_isa.py -- $(BIN)/python -m pytest -m shipped -q -p no:cacheprovider
+	$(BIN)/python tests/other_isa.py -- $(BIN)/python -m benchmarks regress --no-progress \
+		--out reports/out/regress-other-isa
 
 # The wheel as a user's CI installs it (not editable, fresh venv, dependencies from the index),
 # gating a renderer from a folder outside the checkout (README, "A gate in your CI").
@@ -63,6 +78,7 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks.bench_reference --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench_fastpath --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench_shift --out reports/out/bench
+	$(BIN)/python -m benchmarks.bench_pixel_truth --out reports/out/bench
 	$(BIN)/python -m benchmarks timing --out reports/out/bench/timing
 	$(BIN)/python -m benchmarks.bench_xla_costs --out reports/out/bench
 

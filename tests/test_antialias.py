@@ -3,8 +3,8 @@ sky, the reference's pixel integral with its error bar, the reference's and the 
 magnification against the closed form, the footprint filter's invariants, the `antialias`
 command, and the unfiltered path untouched."""
 
+import dataclasses
 import json
-import math
 import os
 
 import jax.numpy as jnp
@@ -35,6 +35,11 @@ def _stars_scene(width=24, height=14, *, r=6.0, fov=60.0, stars=20_000, tw=512, 
 
 
 def test_star_catalogue_is_deterministic_and_its_texture_keeps_the_flux():
+    """The catalogue is deterministic, and the texture holds each star's flux over its texel's
+    solid angle, both rebuilt here from the layout (`scene._sky`: column i spans longitudes
+    -pi + [i, i + 1] 2 pi / W, row j latitudes pi/2 - [j, j + 1] pi / H) and the solid angle's
+    integral, Omega_j = (2 pi / W)(sin lat_top - sin lat_bottom): the texel sum is the
+    catalogue's flux (what `scene._stars` claims at every resolution)."""
     a, b = st.star_catalogue(5000, 3), st.star_catalogue(5000, 3)
     assert np.array_equal(a.directions, b.directions) and np.array_equal(a.flux, b.flux)
     assert not np.array_equal(a.directions, st.star_catalogue(5000, 4).directions)
@@ -44,14 +49,69 @@ def test_star_catalogue_is_deterministic_and_its_texture_keeps_the_flux():
     lum = a.flux @ sc.spectral_data()["rgb_to_xyz"][1]
     assert np.allclose(lum, 10 ** (-0.4 * a.magnitude) * st.REF_FLUX, rtol=1e-12, atol=0)
     assert np.all(a.flux >= 0)
+    x, y, z = a.directions.T
+    lon, lat = np.arctan2(y, x), np.arcsin(np.clip(z, -1, 1))
     for w in (256, 1024):
-        tex = st.star_texture(a, w, w // 2)
-        omega = st.texel_solid_angles(w, w // 2)
-        assert math.isclose(omega.sum() * w, 4 * math.pi, rel_tol=1e-12)
-        total = np.einsum("hwc,h->c", tex.astype(np.float64), omega)
-        # each texel is stored in float32 (relative rounding 2^-24); the sum of positive
-        # terms keeps that relative bound
-        assert np.allclose(total, a.flux.sum(axis=0), rtol=EPS32, atol=0)
+        h = w // 2
+        col = np.floor((lon + np.pi) / (2 * np.pi) * w).astype(int) % w
+        row = np.minimum(np.floor((np.pi / 2 - lat) / np.pi * h).astype(int), h - 1)
+        top = np.pi / 2 - np.arange(h) * np.pi / h
+        omega = (2 * np.pi / w) * (np.sin(top) - np.sin(top - np.pi / h))
+        want = np.zeros((h, w, 3))
+        np.add.at(want, (row, col), a.flux)  # the flux of the stars in each texel
+        got = st.star_texture(a, w, h).astype(np.float64) * omega[:, None, None]
+        # stored in float32 (relative 2^-24 per texel, eps32 / 2) after a few float64 roundings
+        # of the quotient: within eps32 of the flux, texel by texel (a star on a texel boundary
+        # to within rounding of arctan2 may sit in either neighbour: none does here)
+        assert np.allclose(got, want, rtol=EPS32, atol=0)
+        assert np.allclose(got.sum(axis=(0, 1)), a.flux.sum(axis=0), rtol=EPS32, atol=0)
+
+
+@pytest.mark.parametrize("w", [64, 256])
+def test_the_bilinear_star_sky_keeps_the_flux_to_sinc_of_half_a_texel(w):
+    """What the pixel truth integrates is the bilinear sky (`scene.sample`), not the texel sum:
+    a texel's bilinear hat over latitude integrates cos(lat) to 2 cos(lat_j)(1 - cos D) / D
+    (D = pi / H), its solid angle times sin(D/2) / (D/2) = 1 - D^2/24 (exactly, for every row
+    but the two at the poles, where the sky is constant beyond the first texel centre); along
+    longitude the hat integrates to 2 pi / W exactly. So the bilinear sky's flux is the
+    catalogue's times that factor (-4.0e-4 relative at W = 64, -2.5e-5 at 256, -1.6e-6 at 1024)
+    plus the pole rows' own, here in closed form, against a quadrature of `scene.sample` that
+    is exact for this sky: longitudes at the texel centres (trapezoid, exact for piecewise
+    linear), latitudes by 8-point Gauss-Legendre between texel centres (smooth there: a linear
+    function times cos, relative error << 1e-12) and the polar caps (constant)."""
+    h = w // 2
+    cat_ = st.star_catalogue(3000, 5)
+    tex = st.star_texture(cat_, w, h)
+    D = np.pi / h
+    lat_c = np.pi / 2 - (np.arange(h) + 0.5) * D
+    lon_c = -np.pi + (np.arange(w) + 0.5) * 2 * np.pi / w
+    gx, gw = np.polynomial.legendre.leggauss(8)
+    # latitude nodes: between consecutive centres, then the two caps
+    edges = [(lat_c[j + 1], lat_c[j]) for j in range(h - 1)]
+    edges += [(lat_c[0], np.pi / 2), (-np.pi / 2, lat_c[-1])]
+    lats, wts = [], []
+    for lo, hi in edges:
+        lats.append(0.5 * (hi - lo) * gx + 0.5 * (hi + lo))
+        wts.append(0.5 * (hi - lo) * gw * np.cos(lats[-1]))
+    lats, wts = np.concatenate(lats), np.concatenate(wts)
+    LAT, LON = np.meshgrid(lats, lon_c, indexing="ij")
+    d = np.stack([np.cos(LAT) * np.cos(LON), np.cos(LAT) * np.sin(LON), np.sin(LAT)], axis=-1)
+    vals = np.asarray(sc.sample(jnp.asarray(tex), jnp.asarray(d)), np.float64)
+    quad = np.einsum("lwc,l->c", vals, wts) * (2 * np.pi / w)
+    # the closed form: each row's flux weight (interior rows 2 cos(lat_j)(1 - cos D) / D, the
+    # pole rows their half hat and the cap) times the row's texel sum, times 2 pi / W
+    weight = 2 * np.cos(lat_c) * (1 - np.cos(D)) / D
+    c = np.pi / 2 - D / 2  # |latitude| of the pole rows' centres (the sky is symmetric)
+    half = np.sin(c) - (np.cos(c - D) - np.cos(c)) / D  # int_0^D (1 - x/D) cos(c - x) dx
+    weight[[0, -1]] = half + (1.0 - np.sin(c))  # + the cap beyond the centre, weight 1
+    closed = np.einsum("hwc,h->c", tex.astype(np.float64), weight) * (2 * np.pi / w)
+    # float32 texels and sample's float32 weights: each value rounded to ~4 eps32 relative
+    assert np.allclose(quad, closed, rtol=8 * EPS32, atol=0), (quad, closed)
+    # the interior rows' factor, as the docs state it
+    interior = np.einsum("hwc,h->c", tex[1:-1].astype(np.float64), weight[1:-1])
+    texel = np.einsum("hwc,h->c", tex[1:-1].astype(np.float64),
+                      (np.sin(lat_c[1:-1] + D / 2) - np.sin(lat_c[1:-1] - D / 2)))  # fmt: skip
+    assert np.allclose(interior / texel, np.sin(D / 2) / (D / 2), rtol=1e-12, atol=0)
 
 
 def test_stars_scene_keys_and_their_errors():
@@ -108,6 +168,21 @@ def test_pixel_truth_error_bar_is_conservative():
         reference.render_pixels(s, 9)
 
 
+def test_the_pixel_truths_coverage_is_measured():
+    """benchmarks.bench_pixel_truth's measure (make bench, 10,240 pixels) at a tiny size: the
+    coverage fractions are fractions, nested in k, and a zero se that hides a difference is
+    counted (docs/physics.md §17 has the full-size figures)."""
+    from benchmarks import bench_pixel_truth as bpt
+
+    out = bpt.measure((12, 7), spps=(4,), dense_spp=16, skies=("stars",),
+                      sky_fields={"texture_width": 256, "stars": 5000})  # fmt: skip
+    c = out["skies"]["stars"]["spp"]["4"]
+    assert c["pixels"] == 84 and c["pixel_channels_lit"] > 0
+    w = [c[f"within_{k:g}se_channels"] for k in bpt.KS]
+    assert 0.0 <= w[0] <= w[1] <= w[2] <= 1.0, w
+    assert 0 <= c["zero_se_but_differs"] <= c["pixels"] and c["mse_over_mean_var"] >= 0
+
+
 @pytest.mark.parametrize("r", [4.0, 1e4])
 def test_magnification_looking_outward_is_h(r):
     """A static observer looking radially outward at a sky at infinity: a ray at a small angle
@@ -133,11 +208,7 @@ def test_magnification_looking_outward_is_h(r):
     assert abs(float(f.magnification[0, 0]) / h - 1.0) <= 64 * EPS32
 
 
-def test_fast_magnification_agrees_with_the_reference_away_from_edges():
-    """sigma-footprint's mu against the reference's on a lensed view. Away from the status
-    edges the cubic table's landing error (below 1e-6 rad, tests/test_fastpath_sigma.py)
-    varies over a table interval, which spans many pixels here, so the relative error of
-    its derivative stays far below 1e-3; and the parity agrees everywhere both exist."""
+def _magnification_case():
     s = _stars_scene(48, 27, fov=90.0)
     m = reference.magnification(s)
     f = fastpath.render(s, "sigma-footprint")
@@ -146,12 +217,53 @@ def test_fast_magnification_agrees_with_the_reference_away_from_edges():
     from benchmarks import _metrics
 
     interior = ok & ~_metrics.edge_band(np.where(m.ok, 0, 1), st_, 2)
+    return s, m, f, ok, interior
+
+
+def test_fast_magnification_agrees_with_the_reference_away_from_edges():
+    """sigma-footprint's mu against the reference's on a lensed view, away from the status
+    edges. Its error has two sources (test_fast_magnification_error_is_interpolation_and_
+    rounding, under make test-all, measures them apart): the cubic interpolant's, 2.0e-6 at
+    most (its float64 twin against the reference, converging as h^2), and float32 rounding,
+    the jvp running the whole pipeline in float32 (eps32 = 1.2e-7 per operation) and mu
+    being a cross product of two such derivatives over their magnitudes: measured p99
+    6.7e-5 and max 2.8e-4 (560 and 2400 eps32), which another CPU's float32 rounding (XLA's
+    vector width and FMA contraction) moves by tens of percent (the gate's 2 r term,
+    benchmarks/_regress.py): asserted below 3e-4 at p99 and 1.5e-3 at most, 5x the largest
+    seen. The parity agrees everywhere both exist."""
+    s, m, f, ok, interior = _magnification_case()
     assert interior.sum() > 300
     mu = np.asarray(f.magnification, np.float64)
     rel = np.abs(mu[interior] / m.mu[interior] - 1)
-    assert np.percentile(rel, 99) <= 1e-3, np.percentile(rel, 99)
+    assert np.percentile(rel, 99) <= 3e-4 and rel.max() <= 1.5e-3, (
+        np.percentile(rel, 99), rel.max())  # fmt: skip
     assert np.all(np.sign(mu[ok]) == np.sign(m.mu[ok]))
-    assert np.all(mu[st_ != Status.SPHERE] == 0)
+    assert np.all(mu[np.asarray(f.status) != Status.SPHERE] == 0)
+
+
+@pytest.mark.slow
+def test_fast_magnification_error_is_interpolation_and_rounding():
+    """The two sources apart (~90 s: two float64 footprint pipelines compile). In float64 (same
+    table, same interpolant) mu agrees with the reference within the reference's certified
+    error (Magnification.error, the Richardson difference: 1e-10 on most pixels, 4.9e-6 at
+    most) plus the interpolant's, which the twin with twice the nodes estimates as the
+    reference estimates its own: Catmull-Rom's derivative converges as h^2 (measured: the
+    largest error 2.0e-6, 4.9e-7, 1.3e-7 at N, 2N, 4N nodes), so the finer twin takes 3/4 of
+    it away and the largest difference of the two bounds the largest error by 4/3 of it
+    (taken as 2: not every node is asymptotic; per pixel the difference vanishes where the
+    error changes sign, so the bound is on the frame's largest). What float32 adds is
+    rounding: within the bounds of the test above against its own float64 twin."""
+    s, m, f, ok, interior = _magnification_case()
+    cfg64 = dataclasses.replace(fastpath.configurations()["sigma-footprint"], dtype="float64")
+    fine = dataclasses.replace(cfg64, table_size=2 * cfg64.table_size)
+    mu64, mu_fine = (np.asarray(fastpath.render(s, c).magnification, np.float64)[interior]
+                     for c in (cfg64, fine))  # fmt: skip
+    rel64 = np.abs(mu64 / m.mu[interior] - 1)
+    own = m.error[interior] / np.abs(m.mu[interior])
+    interp = 2.0 * np.max(np.abs(mu64 / mu_fine - 1))
+    assert rel64.max() <= own.max() + interp, (rel64.max(), own.max(), interp)
+    rel32 = np.abs(np.asarray(f.magnification, np.float64)[interior] / mu64 - 1)
+    assert np.percentile(rel32, 99) <= 3e-4 and rel32.max() <= 1.5e-3
 
 
 def test_footprint_filter_of_a_constant_sky_is_the_constant_and_the_pyramid_keeps_flux():
@@ -183,8 +295,16 @@ def test_footprint_reduces_error_against_the_pixel_truth_and_leaves_geometry_alo
     filt = fastpath.render(s, "sigma-footprint")
     e_plain = aa.colour_errors(truth.colour, np.asarray(plain.colour, np.float64))
     e_filt = aa.colour_errors(truth.colour, np.asarray(filt.colour, np.float64))
-    # what the filter is for (issue 21): measured at this size NMSE 65.5 -> 0.71
-    assert e_filt["nmse"] < 0.5 * e_plain["nmse"], (e_plain, e_filt)
+    # What the filter is for (issue 21). Against a truth with noise of its own the expected
+    # NMSE is the render's own error plus the truth's floor, sum se^2 / sum truth^2 (the
+    # noise is independent of the render; E se^2 >= its variance, so the floor is not
+    # understated): here 0.77 at spp 16, and the filtered frame's 0.71 is all of it (0.27
+    # against a 256-sample truth whose floor is 0.10). The unfiltered frame aliases, 65.5:
+    # the README's claim is NMSE 40-53x lower with the filter (Fig. 11), so the error beyond
+    # the floor must fall at least 40x.
+    floor = float(np.sum(truth.colour_se**2) / np.sum(truth.colour**2))
+    assert e_plain["nmse"] > 40 * floor, (e_plain, floor)  # the unfiltered frame aliases
+    assert e_filt["nmse"] - floor <= (e_plain["nmse"] - floor) / 40, (e_plain, e_filt, floor)
     # status is the same arithmetic; the landing differs only by the cubic interpolant
     assert np.array_equal(np.asarray(plain.status), np.asarray(filt.status))
     assert plain.magnification is None

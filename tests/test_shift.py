@@ -10,14 +10,21 @@ import colour
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from shift_forms import EPS32, EPS64, closed_form, sigma_bound  # tests/ is on sys.path
+import rounding  # tests/ is on sys.path
+from shift_forms import (
+    EPS32,
+    EPS64,
+    closed_form,
+    pixel_directions,
+    sigma_bound,
+    static_frame_velocity,
+)
 
 import diskio
 import fastpath
 import reference
 import scene as sc
 from benchmarks import _metrics, renderers
-from fastpath._psi import relative_velocity
 from scene import Status
 from scene import _shift as sh
 
@@ -115,25 +122,44 @@ def test_thesis_g_matches_the_closed_forms_outside(renders, name):
     s, ref = renders[name]
     fast = fastpath.render(s, "thesis-tilt-exact")
     on = (np.asarray(fast.status) == Status.SPHERE) & (np.asarray(ref.status) == Status.SPHERE)
-    o = s.observer
-    beta = np.asarray(relative_velocity(o.r, o.u, o.R))
-    bm = float(np.linalg.norm(beta))
-    gamma = 1.0 / math.sqrt(1.0 - bm * bm)
-    d = np.asarray(sc.pixel_directions(s.camera, jnp.float64))
-    den = gamma * (1.0 - d @ beta)
-    bound = EPS32 * (7.0 * gamma * (1.0 + bm) / den + 5.0)
+    bound = _thesis_g_rounding(s)
     rel = np.abs(np.asarray(fast.g, np.float64) / closed_form(s) - 1.0)
     assert np.all(rel[on] <= bound[on]), (name, float(np.max(rel[on] / bound[on])))
 
 
+def _thesis_g_rounding(s):
+    """Per pixel, the relative rounding bound of the psi pipeline's float32 g
+    (test_thesis_g_matches_the_closed_forms_outside)."""
+    beta = static_frame_velocity(s.observer)
+    bm = float(np.linalg.norm(beta))
+    gamma = 1.0 / math.sqrt(1.0 - bm * bm)
+    den = gamma * (1.0 - pixel_directions(s.camera) @ beta)
+    return EPS32 * (7.0 * gamma * (1.0 + bm) / den + 5.0)
+
+
 def test_thesis_tilt_shows_in_g(renders):
-    """The thesis's tilt (5.3.7) turns the orbit's velocity, so its g is off by more than
-    rounding: the harness measures it rather than hides it."""
+    """The thesis's tilt (5.3.7) gamma = zeta cos(phi) against the exact sin(gamma) = sin(zeta)
+    cos(phi) (docs/physics.md §2) turns the plane it aberrates in about the direction of the
+    centre by delta = zeta cos(phi) - asin(sin(zeta) cos(phi)) (0.0072 rad on this orbit,
+    zeta = 30 deg, phi = 36.0 deg), so its g is the closed form's with beta turned by delta
+    about the forward axis: g / g_exact - 1 = (1 - beta . d) / (1 - R(delta) beta . d) - 1
+    exactly, per pixel, within the float32 rounding of its g (the test above) and the
+    reference's 64 eps; the median |g / g_ref - 1| it predicts here, 1.49e-3, is what the
+    harness measures (README: 1.3e-3 on orbit-doppler at 48x27)."""
     s, ref = renders["orbit"]
     fast = fastpath.render(s, "thesis")
     on = (np.asarray(fast.status) == Status.SPHERE) & (np.asarray(ref.status) == Status.SPHERE)
-    rel = np.abs(np.asarray(fast.g, np.float64)[on] / np.asarray(ref.g)[on] - 1.0)
-    assert np.median(rel) > 1e3 * EPS32
+    rel = np.asarray(fast.g, np.float64)[on] / np.asarray(ref.g)[on] - 1.0
+    zeta, phi = math.radians(30.0), float(s.observer.phi)  # ORBIT's zeta_deg
+    delta = zeta * math.cos(phi) - math.asin(math.sin(zeta) * math.cos(phi))
+    c, sn = math.cos(delta), math.sin(delta)
+    beta = static_frame_velocity(s.observer)
+    turned = np.array([[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]]) @ beta
+    d = pixel_directions(s.camera)[on]
+    pred = (1.0 - d @ beta) / (1.0 - d @ turned) - 1.0
+    bound = _thesis_g_rounding(s)[on] + 64 * EPS64
+    assert np.all(np.abs(rel - pred) <= bound), float(np.max(np.abs(rel - pred) / bound))
+    assert 7.1e-3 < delta < 7.2e-3 and abs(np.median(np.abs(pred)) - 1.49e-3) < 5e-6
 
 
 def test_shift_none_does_no_spectral_work():
@@ -151,17 +177,86 @@ def test_shift_none_does_no_spectral_work():
 # ---- the spectral model -------------------------------------------------------------------
 
 
+@pytest.mark.shipped
 def test_shipped_spectral_data_is_colour_sciences():
+    """The shipped arrays are colour-science's: its tabulated data (wavelengths, CMFs, the
+    sRGB matrices) to the bit, since they are read, not computed; the basis resampled to
+    0.1 nm by its Sprague interpolation within the largest difference two machines'
+    evaluations can show (`rounding.sprague_rounding_bound`: BLAS's 6-term dot products and
+    NumPy's power take other code paths on another CPU; seen: 76 of 12,003 values one ulp
+    apart between AVX-512 and AVX2, 7% of the bound at most)."""
     shipped, live = sh.spectral_data(), sh.spectral_data_from_colour()
     assert set(shipped) == set(live)
-    for k in live:
-        assert np.array_equal(shipped[k], live[k]), k
+    for k in ("wavelengths", "cmfs", "basis_wavelengths", "xyz_to_rgb", "rgb_to_xyz"):
+        assert np.array_equal(shipped[k], live[k]), k  # tabulated: no arithmetic
+    basis = colour.recovery.MSDS_BASIS_FUNCTIONS_sRGB_MALLETT2019
+    fine = live["basis_wavelengths"]
+    bound = np.stack(
+        [rounding.sprague_rounding_bound(basis.wavelengths, basis.values[:, j], fine)
+         for j in range(3)], axis=-1)  # fmt: skip
+    ok = rounding.within(shipped["basis"], live["basis"], bound)
+    assert ok.all(), (int((~ok).sum()), float(rounding.ulps(shipped["basis"], live["basis"]).max()))
 
 
-def test_unshifted_matrix_is_the_identity():
-    # M(1) = N A(1) with N = A(1)^-1 computed in float64: A is diagonally dominant (cond ~
-    # 1.05), so the product is I to a few roundings of the 3-term sums: 8 eps.
-    assert np.abs(sc.shift_matrices(np.array(1.0), np) - np.eye(3)).max() <= 8 * EPS64
+# The spectral model written again from docs/physics.md §16 with colour-science's own pieces,
+# not the suite's: Mallett 2019's basis read by colour-science's Sprague interpolator at the
+# emitted wavelength g lambda itself (held at its end values beyond 380-780 nm), Planck's law
+# by colour-science at g T_w (the model's c2, CODATA 2018), the CIE 1931 2 deg CMFs at 1 nm.
+_CMFS = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
+_BASIS = colour.recovery.MSDS_BASIS_FUNCTIONS_sRGB_MALLETT2019
+_C2_M_K = 1.438776877e-2  # hc/k, m K (CODATA 2018), the model's constant
+
+
+def _basis_at(x):
+    """(n, 3) the basis at wavelengths x (nm) by colour-science's Sprague interpolation."""
+    lo, hi = float(_BASIS.wavelengths[0]), float(_BASIS.wavelengths[-1])
+    xc = np.clip(x, lo, hi)
+    return np.stack([colour.algebra.SpragueInterpolator(_BASIS.wavelengths, _BASIS.values[:, j])(
+        xc) for j in range(3)], axis=-1)  # fmt: skip
+
+
+def _pipeline_matrix(g):
+    """The unnormalised A(g) (3, 3): column j is the linear sRGB of primary j seen with ratio
+    g, up to a constant, and the per-entry magnitudes of its sums (for bounds)."""
+    lam = np.asarray(_CMFS.wavelengths, np.float64)
+    B = colour.colorimetry.planck_law(lam * 1e-9, g * sh.WHITE_K, c1=1.0, c2=_C2_M_K)
+    S = _basis_at(g * lam)
+    xyz = np.einsum("li,l,lj->ij", np.asarray(_CMFS.values), B, S)
+    M = np.asarray(colour.RGB_COLOURSPACES["sRGB"].matrix_XYZ_to_RGB)
+    return M @ xyz, np.abs(M) @ np.abs(xyz), lam, B
+
+
+@pytest.mark.parametrize("g", [0.5, 1.0, 1.7, 4.0])
+def test_shift_matrices_are_colour_sciences_spectral_model(g):
+    """M(g) = A(1)^-1 A(g) against the same model built from colour-science alone
+    (`_pipeline_matrix`). The suite reads the basis linearly between 0.1 nm samples of the
+    same Sprague interpolant, so at g = 1 (integer wavelengths, on the samples) the two agree
+    to rounding, and elsewhere within the linear reading's error, h^2/8 max|S''| (h = 0.1
+    nm; S'' from the interpolant's own second differences at 0.01 nm), carried through the
+    CMF-and-Planck sums and the normaliser; rounding: the 471-term sums, gamma_471 of their
+    magnitudes, and the 3x3 inverse, a few eps times its condition (~1.05)."""
+    A1, mag1, *_ = _pipeline_matrix(1.0)
+    Ag, magg, lam, B = _pipeline_matrix(g)
+    N = np.linalg.inv(A1)
+    want = N @ Ag
+    got = sc.shift_matrices(np.array(g), np)
+    # the linear reading's error per CMF sample: h^2/8 max|S''| around g lambda
+    x = g * lam
+    fine = np.stack([x - 0.1, x - 0.05, x, x + 0.05, x + 0.1])
+    S = _basis_at(fine.ravel()).reshape(5, -1, 3)
+    d2 = np.max(np.abs(S[2:] - 2 * S[1:-1] + S[:-2]), axis=0) / 0.05**2  # |S''|, (n, 3)
+    dS = np.where((x >= 380.0) & (x <= 780.0), 1.0, 0.0)[:, None] * 0.1**2 / 8 * 2 * d2
+    Mabs = np.abs(np.asarray(colour.RGB_COLOURSPACES["sRGB"].matrix_XYZ_to_RGB))
+    dA = Mabs @ np.einsum("li,l,lj->ij", np.asarray(_CMFS.values), B, dS)
+    rnd = rounding.gamma(471)
+    bound = np.abs(N) @ (dA + 2 * rnd * magg) + np.abs(N) @ (2 * rnd * mag1) @ np.abs(want)
+    bound += 16 * EPS64 * np.abs(want).max()  # the inverse's rounding (cond ~1.05)
+    assert np.all(np.abs(got - want) <= bound), (np.abs(got - want).max(), bound.max())
+    if g == 1.0:  # M(1) is I, and the suite's normaliser is colour-science's pipeline's
+        assert np.abs(got - np.eye(3)).max() <= bound.max()
+        ours = sh._normaliser()  # up to the constant factor of Planck's law (c1, units)
+        k = ours[0, 0] / N[0, 0]
+        assert np.abs(ours / k - N).max() <= 64 * EPS64 * np.abs(N).max()
 
 
 @pytest.mark.parametrize("g", [0.25, 0.5, 0.9, 1.1, 2.0, 4.0, 10.0])
@@ -174,7 +269,7 @@ def test_white_texel_is_a_blackbody_at_g_times_T(g):
     cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
     shape = colour.SpectralShape(360, 830, 1)
     d = sh.spectral_data()
-    N = sh._normaliser()
+    N = np.linalg.inv(_pipeline_matrix(1.0)[0])  # colour-science's pipeline's, not the suite's
 
     def rgb(T):
         bb = colour.sd_blackbody(T, shape, c2=sh.C2_NM_K * 1e-9)

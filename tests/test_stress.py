@@ -248,7 +248,7 @@ def test_shift_stress_case(name, stress_log):
     o = s.observer
     bound = np.full(g.shape, 64 * tsh.EPS64)
     if not o.radial:
-        beta = np.asarray(tsh.relative_velocity(o.r, o.u, o.R))
+        beta = tsh.static_frame_velocity(o)
         bound += 16 * tsh.EPS64 / (1.0 - float(beta @ beta))
     if o.radial or float(o.r) > float(o.R):
         rel = np.abs(g[on] / tsh.closed_form(s)[on] - 1.0)

@@ -209,15 +209,18 @@ def test_study_fields_apply_only_to_psi_tables():
 )
 def test_polar_arithmetic_shows_the_cone_of_sqrt_eps_over_2(scene_name, config, magnification):
     """The peak of the canonic direction's error at the axis is sqrt(eps/2) times the
-    aberration's magnification. Bounds: below, the largest pixel angle under sqrt(eps/2) (where
-    z rounds to +-1 and the whole angle is lost) on a grid of pitch 40/41 sqrt(eps/2), at least
-    0.3 of it; above, z carries up to ~4 roundings (three products and two sums of M1 c), so
-    the loss sqrt(2 |dz|) is at most sqrt(4 eps) = 2.8 sqrt(eps/2)."""
+    aberration's magnification. Bounds: below, the pixel one pitch from the axis (the grid's
+    pitch is 40/41 sqrt(eps/2)) has 1 - cos(chi) = 0.238 eps, under the half spacing below 1
+    (eps/4): correctly rounded, z = 1 and its whole angle, 40/41 = 0.976 of sqrt(eps/2), is
+    lost (what is measured, in all three cases); its roundings can at worst give z = 1 -
+    eps/2 instead, the angle sqrt(eps) back, an error of (sqrt 2 - 40/41) = 0.44 of it; above,
+    z carries up to ~4 roundings (three products and two sums of M1 c), so the loss
+    sqrt(2 |dz|) is at most sqrt(4 eps) = 2.8 sqrt(eps/2)."""
     cfg = fastpath.configurations()[config]
     cone = _cone.narrow(scene_name, cfg, 41)
     d = cone["direction"]
     ratio = d["peak"] / (cone["predicted_rad"] * magnification)
-    assert 0.3 <= ratio <= 2.9, (ratio, d)
+    assert math.sqrt(2) - 40 / 41 <= ratio <= 2.9, (ratio, d)
     assert d["peak"] >= 10 * d["background"], d  # a cone: far above its surroundings
     assert d["cone_radius_pred"] > 0
 
