@@ -6,7 +6,6 @@ truth is known: the reference's actual error on sampled pixels checked through m
 (`_truth.reference_check`, ref_check_*)."""
 
 import os
-import textwrap
 
 import diskio
 
@@ -41,13 +40,11 @@ def _print_table(rows):
     )
     print("  ".join(f"{c:>14s}" for c in cols))
     for r in rows:
-        if r.get("refused"):  # the reason in full, wrapped below the row
-            print(f"{r['frame']:>14s}  {r['config']:>14s}  not supported:")
-            print(textwrap.indent(textwrap.fill(r["refused"], 96), " " * 16))
+        if r.get("refused"):  # the reason in full (it says what the renderer cannot take)
+            print(f"{r['frame']:>14s}  {r['config']:>14s}  not supported, {r['refused']}")
             continue
-        if r.get("error"):  # in full, on the lines below the row (it names what to fix)
-            print(f"{r['frame']:>14s}  {r['config']:>14s}  ERROR")
-            print(textwrap.indent(textwrap.fill(r["error"], 96), " " * 16))
+        if r.get("error"):  # in full (it names what to fix)
+            print(f"{r['frame']:>14s}  {r['config']:>14s}  ERROR {r['error']}")
             continue
         cells = (fmt(r.get(c)) if c != "render_ms" or r.get(c) is None else f"{r[c]:.1f}"
                  for c in cols)  # fmt: skip

@@ -310,12 +310,15 @@ def reference_magnification(s, hsh):
     return _mag_mem[hsh]
 
 
-def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, images_dir=None):
+def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, images_dir=None,
+                  check_reference=True):  # fmt: skip
     """One (frame, renderer) comparison against the reference, stored (or reused).
     maps_dir: write the EXR error map; images_dir: also both renders, each as the files of a
     render (`diskio.write_render`) in <images_dir>/<renderer>/<file stem>/, for figures.
     A renderer that declines the frame is recorded with its reason ("refused"), one that
-    raises or returns what the interface does not allow with the error ("error")."""
+    raises or returns what the interface does not allow with the error ("error").
+    check_reference=False leaves out the reference's own check through mpmath (~0.3 s a
+    frame), for a caller that does not report it (the gate)."""
     ident = renderers.identity(renderer)
     key = {
         "cmd": "compare",
@@ -323,7 +326,7 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
         "frame": s.name,
         "renderer": unit_identity(renderer),
         "band": band,
-        "reference_check": _truth.SAMPLE,
+        "reference_check": _truth.SAMPLE if check_reference else None,
     }
     fn = file_stem(s.name)
     got = store.get(f"{name}-{s.name}", key)
@@ -345,11 +348,12 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
         return got
     summary = None
     # how well the truth itself is known here: sampled pixels through mpmath (issue 17)
-    check = reference_check(s, ref, hsh, band)
+    check = reference_check(s, ref, hsh, band) if check_reference else None
     if fast is not None:
         mag = reference_magnification(s, hsh) if fast.magnification is not None else None
         summary, maps = metrics.compare(ref, fast, band=band, ref_magnification=mag)
-        summary["reference_check"] = check
+        if check is not None:
+            summary["reference_check"] = check
         if maps_dir:
             img, chans = metrics.error_image(maps)
             diskio.write_image(

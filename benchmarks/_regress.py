@@ -299,7 +299,8 @@ def regress(
     for _e, s, h, name, cfg in hz.progress(units, progress, "regress", len(units)):
         if name in skip:
             continue
-        r = hz.compare_frame(store, s, h, name, cfg, 2, cache)
+        # the reference's own mpmath check is compare's to report, not the gate's to judge
+        r = hz.compare_frame(store, s, h, name, cfg, 2, cache, check_reference=False)
         rec = {"scene_hash": h, "refused": r["refused"], "summary": r["summary"]}
         if r["error"]:
             rec["error"] = r["error"]
@@ -406,8 +407,11 @@ def run(args) -> int:
         f"regress: {n} frame x renderer checks, {n - bad} passed, {bad} failed"
         + (f" ({nmiss} of them without a baseline)" if nmiss else "")
         + f"; {len(failures)} failure(s)"
-        + (f", {rfail} of them renderer-level (settings, size or missing baselines)"
-           if rfail else "")
+        + (
+            f", {rfail} of them renderer-level (settings, size or missing baselines)"
+            if rfail
+            else ""
+        )
         + f"; report {args.out}/regress.json"
     )
     return 1 if failures else 0

@@ -29,12 +29,13 @@ SKIES = {"stars": STARS_SKY, "procedural": {"texture": "procedural", "texture_wi
 KS = (1.0, 2.0, 3.0)
 
 
-def truth_scene(sky: str, size) -> sc.Scene:
-    """A static observer at 6 R under the sky (`SKIES`), sky sphere at 50 R, 60 deg field
-    with the shadow's edge in view (the antialias study's sky, a frame of its own)."""
+def truth_scene(sky: str, size, sky_fields=None) -> sc.Scene:
+    """A static observer at 6 R under the sky (`SKIES`, with `sky_fields` changed), sky sphere
+    at 50 R, 60 deg field with the shadow's edge in view (the antialias study's sky, a frame
+    of its own)."""
     return sc.from_dict(
         {
-            "sky": {"r_sphere": 50.0, **SKIES[sky]},
+            "sky": {"r_sphere": 50.0, **SKIES[sky], **(sky_fields or {})},
             "observer": {"kind": "canonic", "r": 6.0},
             "camera": {"width": size[0], "height": size[1], "fov_deg": 60.0, "yaw_deg": 10.0},
         },
@@ -66,10 +67,10 @@ def coverage(truth, dense) -> dict:
     return out
 
 
-def measure(size, spps=(16, 64), dense_spp=1024, skies=tuple(SKIES)) -> dict:
+def measure(size, spps=(16, 64), dense_spp=1024, skies=tuple(SKIES), sky_fields=None) -> dict:
     out = {"size": list(size), "dense_spp": dense_spp, "skies": {}}
     for sky in skies:
-        s = truth_scene(sky, size)
+        s = truth_scene(sky, size, sky_fields)
         t0 = time.perf_counter()
         dense = reference.render_pixels(s, dense_spp, seed=1000)
         row = {"dense_s": time.perf_counter() - t0, "spp": {}}

@@ -40,8 +40,9 @@ from ._render import ray_colour, trace_directions
 @dataclasses.dataclass(frozen=True)
 class PixelTruth:
     """colour (H, W, 3) float64: the pixel's mean linear colour; colour_se (H, W, 3): its
-    standard error (conservative in expectation, not per pixel: module doc); coverage (H, W): the fraction of samples that
-    reached the sky sphere (SPHERE); spp, seed: how it was sampled."""
+    standard error (conservative in expectation, not per pixel: module doc); coverage (H,
+    W): the fraction of samples that reached the sky sphere (SPHERE); spp, seed: how it was
+    sampled."""
 
     colour: np.ndarray
     colour_se: np.ndarray
