@@ -151,14 +151,16 @@ def config_dict(cfg) -> dict:
 _ref_mem: dict = {}
 
 
-def reference_result(s: sc.Scene, scene_hash: str, cfg=None, cache_dir=None) -> RenderResult:
+def reference_result(
+    s: sc.Scene, scene_hash: str, cfg=None, cache_dir=None, uncertainty=True
+) -> RenderResult:
     """The reference render of a frame with its per-pixel uncertainty bound (elliptic), cached
     in memory and (when cache_dir is given) as an .npz keyed by the scene hash, the
     reference configuration and the reference's code (`code_fingerprint(REFERENCE_CODE)`), so
     that compare, sweep, horizon and regress share it, a rerun does not redo it, and a render
     made by earlier reference code is never reused."""
     cfg = cfg or reference.ReferenceConfig()
-    bound = not cfg.integrates  # the uncertainty bound is the elliptic formulation's
+    bound = uncertainty and not cfg.integrates  # the bound is the elliptic formulation's
     key = key_id({"scene": scene_hash, "reference": config_dict(cfg), "uncertainty": bound,
                   "code": code_fingerprint(REFERENCE_CODE)})  # fmt: skip
     path = os.path.join(cache_dir, f"{key}.npz") if cache_dir else None
@@ -311,14 +313,16 @@ def reference_magnification(s, hsh):
 
 
 def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, images_dir=None,
-                  check_reference=True):  # fmt: skip
+                  gate=False):  # fmt: skip
     """One (frame, renderer) comparison against the reference, stored (or reused).
     maps_dir: write the EXR error map; images_dir: also both renders, each as the files of a
     render (`diskio.write_render`) in <images_dir>/<renderer>/<file stem>/, for figures.
     A renderer that declines the frame is recorded with its reason ("refused"), one that
     raises or returns what the interface does not allow with the error ("error").
-    check_reference=False leaves out the reference's own check through mpmath (~0.3 s a
-    frame), for a caller that does not report it (the gate)."""
+    gate=True computes only what the gate judges (benchmarks/_regress.py): no check of the
+    reference through mpmath (~0.3 s a frame), no per-pixel bound of the reference (its
+    compile and run are most of a frame's cost at CI size; the "conditioned" band then uses
+    the estimate from dphi), no warm second render."""
     ident = renderers.identity(renderer)
     key = {
         "cmd": "compare",
@@ -326,7 +330,8 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
         "frame": s.name,
         "renderer": unit_identity(renderer),
         "band": band,
-        "reference_check": _truth.SAMPLE if check_reference else None,
+        "reference_check": None if gate else _truth.SAMPLE,
+        "gate": gate,
     }
     fn = file_stem(s.name)
     got = store.get(f"{name}-{s.name}", key)
@@ -334,10 +339,10 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
     want = images_dir and not os.path.isfile(os.path.join(ref_dir, "image.exr"))
     if got is not None and not want:
         return got
-    ref = reference_result(s, hsh, cache_dir=cache)
+    ref = reference_result(s, hsh, cache_dir=cache, uncertainty=not gate)
     timing = {}
     fast, refused, error = renderers.render_frame(renderer, s, timing)
-    if fast is not None:  # the frame's time warm: a second call, not scored
+    if fast is not None and not gate:  # the frame's time warm: a second call, not scored
         timing["render_warm_s"] = renderers.rerender_seconds(renderer, s)
     if images_dir:
         info = {"scene": s.name, "scene_hash": hsh, "format_version": FORMAT_VERSION}
@@ -348,7 +353,7 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
         return got
     summary = None
     # how well the truth itself is known here: sampled pixels through mpmath (issue 17)
-    check = reference_check(s, ref, hsh, band) if check_reference else None
+    check = None if gate else reference_check(s, ref, hsh, band)
     if fast is not None:
         mag = reference_magnification(s, hsh) if fast.magnification is not None else None
         summary, maps = metrics.compare(ref, fast, band=band, ref_magnification=mag)

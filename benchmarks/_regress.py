@@ -5,11 +5,11 @@ every catalogue frame at CI size: the scene hash, the reference's status counts,
 fast path's confusion matrix against the reference, and the landing-error statistics. The gate
 recomputes them and fails, naming scene and metric, when
 
-- a status changes: the reference's own status counts differ (float64: a pixel's status is
-  deterministic at fixed versions) by more than twice the pixels whose fate the reference
-  itself cannot certify on the checking machine (`reference_status_uncertain`: |b - b_c|
-  within rounding, which another CPU may decide the other way; 0 on every catalogue frame
-  at CI size), or the confusion matrix moves by more than
+- a status changes: the reference's own status counts differ at all (float64: a pixel's
+  status is deterministic at fixed versions, and no pixel of the catalogue at CI size lies
+  within rounding of the shadow's edge, where `reference.uncertainty` would call its fate
+  uncertain and another CPU might decide it otherwise: `make test` checks the counts one
+  ISA level down too), or the confusion matrix moves by more than
   2 n (the sum of its entries' absolute changes), n the pixels whose status differs between
   the configuration and the same configuration in float64 (`own_rounding`): those are
   decided by rounding, which differs between machines; n = 0 for sigma, so there any change
@@ -38,7 +38,9 @@ recomputes them and fails, naming scene and metric, when
   base * (1 + rel) + G_ABS, rel as for the landing error, G_ABS = 1e-6 (below);
 - a scene's definition changed (hash), or a frame is missing: rerun with --update.
 
-`--update` is the only way baselines are written."""
+`--update` is the only way baselines are written; it refuses a frame holding pixels whose
+reference fate is not certain (`uncertain_fates`), whose statuses another CPU may decide
+otherwise."""
 
 import dataclasses
 import json
@@ -49,6 +51,7 @@ import numpy as np
 
 import diskio
 import fastpath
+import reference
 from scene import Status
 
 from . import _catalogue as cat
@@ -126,6 +129,14 @@ def own_rounding(s, cfg) -> dict:
     return {"rounding_rad": metrics.stats(r[both]), "rounding_statuses": int(np.sum(st != st64))}
 
 
+def uncertain_fates(s) -> int:
+    """Pixels of frame s whose reference bound is inf (`reference.uncertainty`: the fate not
+    certain, or the bound unknown); `--update` refuses frames with any (the gate keeps the
+    reference's statuses exact, and such a pixel's status is the CPU's to decide)."""
+    res = reference.render(s, uncertainty=True)
+    return int(np.sum(~np.isfinite(np.asarray(res.uncertainty))))
+
+
 # g's relative error may move by this much between machines: a float32 g is ~10 rounded
 # operations of relative 6e-8 (half an ulp) on terms that, where cancellation sets in, the
 # momenta's float64 per-frame coefficients keep O(1): 10 x 6e-8 = 6e-7, rounded up.
@@ -150,15 +161,11 @@ def check_frame(scene, name, base, new) -> list:
     if new["summary"] is None:
         return fails
     b, n = base["summary"], new["summary"]
-    bc, nc = b["status_counts_reference"], n["status_counts_reference"]
-    ref_moved = sum(abs(bc.get(k, 0) - nc.get(k, 0)) for k in set(bc) | set(nc))
-    ref_allowed = 2 * int(n.get("reference_status_uncertain") or 0)
-    if ref_moved > ref_allowed:
+    if b["status_counts_reference"] != n["status_counts_reference"]:
         fails.append(
-            f"{where}: metric reference status counts changed: {bc} -> {nc}"
-            + (f" ({ref_moved} moved, {ref_allowed} allowed = 2 x pixels whose fate the "
-               "reference cannot certify)" if ref_allowed else "")
-        )  # fmt: skip
+            f"{where}: metric reference status counts changed: "
+            f"{b['status_counts_reference']} -> {n['status_counts_reference']}"
+        )
     moved = int(np.abs(np.asarray(b["confusion"]) - np.asarray(n["confusion"])).sum())
     allowed = 2 * int(new.get("rounding_statuses") or 0)
     if moved > allowed:
@@ -266,7 +273,7 @@ def regress(
     cache = os.path.join(out, "reference-cache")
     entries = [cat.load(n, width=size[0], height=size[1]) for n in (scenes or cat.names())]
     failures, frames, notes = [], [], []
-    renderer_failures, failed_frames, checked, missing = [], set(), 0, {}
+    renderer_failures, failed_frames, checked, missing, unsure = [], set(), 0, {}, {}
     skip = set()  # renderers whose baseline cannot be compared at all (another size)
     for name, rend in cfgs.items():
         was = (bases.get(name) or {}).get("renderer", {}).get("version")
@@ -299,8 +306,8 @@ def regress(
     for _e, s, h, name, cfg in hz.progress(units, progress, "regress", len(units)):
         if name in skip:
             continue
-        # the reference's own mpmath check is compare's to report, not the gate's to judge
-        r = hz.compare_frame(store, s, h, name, cfg, 2, cache, check_reference=False)
+        # what the gate judges only: no mpmath check, no reference bound (compare reports them)
+        r = hz.compare_frame(store, s, h, name, cfg, 2, cache, gate=True)
         rec = {"scene_hash": h, "refused": r["refused"], "summary": r["summary"]}
         if r["error"]:
             rec["error"] = r["error"]
@@ -309,6 +316,8 @@ def regress(
         new[name][s.name] = rec
         frames.append((s.name, name))
         if update:
+            if s.name not in unsure:
+                unsure[s.name] = uncertain_fates(s)
             continue
         checked += 1
         base = bases[name]
@@ -344,6 +353,15 @@ def regress(
         "results": new,
     }
     if update:
+        bad = {f: n for f, n in unsure.items() if n}
+        if bad:  # before anything is written
+            raise ValueError(
+                f"regress --update: {', '.join(f'{f} ({n} px)' for f, n in bad.items())} "
+                "hold pixels whose fate the reference cannot certify (reference.uncertainty is "
+                "inf there: within rounding of the shadow's edge), which another CPU may "
+                "decide otherwise and fail the gate: turn the camera (a degree of yaw) or "
+                "change the size; no baseline was written."
+            )
         prov = report["provenance"]
         for name, cfg in cfgs.items():
             path = _baseline_path(baselines, name)

@@ -550,6 +550,27 @@ def test_regress_gate(tmp_path, capsys):
     assert rc == 2 and "incompatible version" in err
 
 
+def test_update_refuses_a_frame_whose_fate_rounding_decides(tmp_path, capsys):
+    """A static observer at 3 R sees the shadow's edge at 45 deg; at 16x9 with a 90 deg field
+    the middle row's pixel 12 looks along x = 1, y = 0, exactly 45 deg from the centre: its
+    fate is rounding's (reference.uncertainty inf), another CPU may decide it otherwise, so
+    --update refuses the frame and writes nothing; a degree of yaw moves it off the edge."""
+    text = """[sky]\nr_sphere = inf\n[observer]\nkind = "canonic"\nr = 3.0\n[camera]
+fov_deg = 90.0\nyaw_deg = {yaw}\n"""
+    for yaw, want in ((0.0, 2), (1.0, 0)):
+        p = tmp_path / f"edge-{yaw:g}.toml"
+        p.write_text(text.format(yaw=yaw))
+        base = str(tmp_path / f"b{yaw:g}")
+        out = str(tmp_path / "o")
+        rc, _, err = _run(capsys, "regress", str(p), "--size", SIZE, "--baselines", base,
+                          "--config", "sigma", "--update", "--out", out)  # fmt: skip
+        if want:
+            assert rc == 2 and "hold pixels whose fate the reference cannot certify" in err
+            assert f"edge-0 ({want} px)" in err and not os.path.exists(base)
+        else:
+            assert rc == 0 and os.path.isfile(os.path.join(base, "sigma.json"))
+
+
 def test_own_rounding_is_the_configurations_float32_rounding():
     """sigma's float32 landing points against the same table read in float64: the median
     over pixels is a few float32 ulp of a unit vector (~20 rounded operations of <= 6e-8 rad:
