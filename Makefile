@@ -35,12 +35,15 @@ test test-gate check-wheel: export JAX_COMPILATION_CACHE_DIR := $(TEST_JAX_CACHE
 test test-gate test-other-isa check-wheel: export JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS := 0.05
 test: $(STAMP)
 	rm -rf $(TEST_JAX_CACHE) $(OTHER_ISA_JAX_CACHE)
-	$(BIN)/python -m pytest -m "not slow and not gpu" -q -n $(TEST_WORKERS) --dist loadfile
+	$(BIN)/python -m pytest -m "not slow and not gpu and not shipped" -q -n $(TEST_WORKERS) \
+		--dist loadfile
 	$(MAKE) --no-print-directory -j3 --output-sync=target test-gate test-other-isa check-wheel
 
-# The gate against benchmarks/baselines/ (after the tests, beside the next two: each is one
-# process, so the three share the two cores).
+# The checks of shipped data (pytest -m shipped) and the gate against benchmarks/baselines/
+# (after the tests, beside the next two: each is one process, so the three share the two
+# cores).
 test-gate: $(STAMP)
+	$(BIN)/python -m pytest -m shipped -q -p no:cacheprovider
 	$(BIN)/python -m benchmarks regress --no-progress
 
 # The checks of shipped data (pytest -m shipped) and the gate again, one instruction-set

@@ -220,10 +220,27 @@ def test_catalogue_bad_input(tmp_path):
 
 
 # ---------------------------------------------------------------------------- CLI
+# compare's CI subset: every observer kind and sky the assertions below single out (the
+# thesis refusing r = R in both falls, a shifted sky, the sky at infinity, a far observer, a
+# static one near the hole); the whole catalogue goes through the gate in make test, and
+# through compare here under make test-all
+COMPARE_SCENES = ["typical", "fall-crossing", "fall-doppler", "orbit-doppler", "far-1e4",
+                  "asymptotic", "static-edge-on"]  # fmt: skip
+
+
+def test_compare_and_resume(tmp_path, capsys):
+    _compare_and_resume(tmp_path, capsys, COMPARE_SCENES)
+
+
+@pytest.mark.slow
 def test_compare_whole_catalogue_and_resume(tmp_path, capsys):
+    _compare_and_resume(tmp_path, capsys, [])
+
+
+def _compare_and_resume(tmp_path, capsys, scenes):
     out = str(tmp_path / "cmp")
-    rc, text, _ = _run(capsys, "compare", "--size", SIZE, "--out", out)
-    n_frames = sum(len(cat.load(n).frames) for n in cat.names())
+    rc, text, _ = _run(capsys, "compare", *scenes, "--size", SIZE, "--out", out)
+    n_frames = sum(len(cat.load(n).frames) for n in (scenes or cat.names()))
     assert rc == 0 and f"{2 * n_frames} computed, 0 reused" in text
     with open(os.path.join(out, "compare.json")) as f:
         doc = json.load(f)
@@ -279,7 +296,7 @@ def test_compare_whole_catalogue_and_resume(tmp_path, capsys):
     # float32 EXR of the float64 maximum: equal to float32 rounding (relative 6e-8)
     assert abs(err.max() - s["error_rad"]["all"]["max"]) <= 1e-7 * err.max()
     assert px[..., spec.channelindex("misclassified")].sum() == s["misclassified"]
-    rc, text, _ = _run(capsys, "compare", "--size", SIZE, "--out", out)
+    rc, text, _ = _run(capsys, "compare", *scenes, "--size", SIZE, "--out", out)
     assert rc == 0 and f"0 computed, {2 * n_frames} reused" in text
 
 
