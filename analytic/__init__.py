@@ -1,8 +1,9 @@
 """The exact solution both renderers share, without diffrax: Carlson's R_F, the roots of the
 orbit equation's cubic, the fate of a backward ray from the turning-point analysis (the one
 status tree the reference, the thesis's table and the sigma table decide with), and the swept
-orbital angle from incomplete elliptic integrals. Derivations beside the code and in
-docs/physics.md §5. G = c = 1; lengths in units of R."""
+orbital angle from incomplete elliptic integrals and its inverse (the radius along a ray at a
+swept angle: Jacobi's functions and one Newton step on the swept angle). Derivations beside
+the code and in docs/physics.md §5, §18. G = c = 1; lengths in units of R."""
 
 from ._carlson import rf as rf
 from ._carlson import rf_pair as rf_pair
@@ -14,4 +15,9 @@ from ._fate import B_MIN as B_MIN
 from ._fate import capture_status as capture_status
 from ._fate import fate as fate
 from ._fate import turning_points as turning_points
+from ._jacobi import ellipj as ellipj
+from ._radius import RayOrbit as RayOrbit
+from ._radius import ray_orbit as ray_orbit
+from ._radius import x_at as x_at
+from ._radius import x_closed as x_closed
 from ._roots import roots as roots

@@ -97,13 +97,14 @@ def _bucketed(chunk, a, *more):
     return n, m, [pad(v) for v in (a, *more)]
 
 
-def _per_ray(program, a, ro, rs, rst, observer, R, chunk):
-    """program(tetrads, xs, dirs, R, r_spheres, energies) over the flat rays in padded chunks
+def _per_ray(program, a, ro, rs, rst, observer, R, chunk, extra=()):
+    """program(tetrads, xs, dirs, R, r_spheres, energies, *extra) over the flat rays in padded
+    chunks (extra: more per-ray arrays, as `reference.radius_at`'s swept angles)
     (split over the local devices and the processes, `reference._shard`; `_bucketed`): each
     ray's radial observer at (r_obs, 0, 0), looking at alpha from the direction of the centre
     in the (right = +phi-hat, forward = centre) plane; energies: the tetrads' Killing
     energies."""
-    n, chunk, (a, ro, rs, rst) = _bucketed(chunk, a, ro, rs, rst)
+    n, chunk, (a, ro, rs, rst, *extra) = _bucketed(chunk, a, ro, rs, rst, *extra)
     u = sc.radial_velocity(observer, ro, rst, R=R)
     zeros = np.zeros_like(ro)
     tetrads = jax.vmap(lambda r, uu: sc.tetrad_at(r, 0.0, 0.0, uu, R, True))(
@@ -114,10 +115,10 @@ def _per_ray(program, a, ro, rs, rst, observer, R, chunk):
     )
     xs = np.stack([ro, zeros, zeros], axis=-1)
 
-    def run(rr, f, xx, d, r_s, en):
-        return program(f, xx, d, rr, r_s, en)
+    def run(rr, f, xx, d, r_s, en, *ex):
+        return program(f, xx, d, rr, r_s, en, *ex)
 
-    per_ray = [tetrads, xs, _directions(a), rs, energies]
+    per_ray = [tetrads, xs, _directions(a), rs, energies, *extra]
     ray = run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="per ray")
     return jax.tree.map(lambda v: v[:n], ray)
 

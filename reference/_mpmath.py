@@ -281,3 +281,90 @@ def pixels_mpmath(scene, index, digits=DIGITS):
             float(scene.r_sphere), float(scene.R), digits,
         )  # fmt: skip
     return status, dphi, landing
+
+
+def _orbit_roots_mp(u0, v2, R):
+    """(real, inner, roots (x1, x2, x3), signs) of the orbit around the observer, as
+    `orbit_mp` forms them."""
+    c1 = 3 * R * u0**2 - 2 * u0
+    c2 = 3 * R * u0 - 1
+    a, b, c, d = R, c2, c1, v2
+    disc = 18 * a * b * c * d - 4 * b**3 * d + b**2 * c**2 - 4 * a * c**3 - 27 * a**2 * d**2
+    real = disc > 0
+    roots = _cubic_roots(a, b, c, d)
+    if real:
+        x1, x2, x3 = sorted(mp.re(r) for r in roots)
+        inner = x3 <= 0
+        return real, inner, (x1, x2, x3), ((1, 1, 1) if inner else (1, -1, -1))
+    k = min(range(3), key=lambda i: abs(mp.im(roots[i])))
+    pair = [roots[i] for i in range(3) if i != k]
+    return real, False, (mp.re(roots[k]), pair[0], pair[1]), (1, 1, 1)
+
+
+def path_mp(u0, v2, u_s, outward, other, R):
+    """(status, the ray's monotone segments [(x_from, x_to), ...] in travel order, the roots and
+    the factor signs) of the backward ray to the point where its status is decided (the
+    sphere, the horizon for HOLE and OTHER_UNIVERSE, u = 0 for ESCAPE), mp numbers."""
+    real, inner, rts, signs = _orbit_roots_mp(u0, v2, R)
+    x_s = u_s - u0
+    x2 = rts[1] if real else None
+    x3 = rts[2] if real else None
+    st = O if other else _fate(outward, real, inner, x_s, x2, x3)
+    x_end = {S: x_s, X: -u0}.get(st, 1 / R - u0)
+    zero = mp.mpf(0)
+    if not real:
+        segs = [(zero, x_end)]
+    elif not inner:
+        before = outward or (st == S and x_s > 0)
+        segs = [(zero, x_end)] if before else [(zero, x2), (x2, x_end)]
+    else:
+        before = (not outward) or (st == S and x_s < 0) or st == O
+        segs = [(zero, x_end)] if before else [(zero, x3), (x3, x_end)]
+    return st, segs, rts, signs
+
+
+def _invert_leg(start, end, target, rts, signs, R):
+    """The x in [start, end] (either order) with int_start^x dx / sqrt|Q| = target, by
+    bracketed root finding (mpmath's Anderson-Bjorck on the monotone leg, which keeps the
+    bracket: the integrand's square-root singularity at a turning point does not stop it)."""
+    lo, hi = min(start, end), max(start, end)
+
+    def f(x):
+        x = min(max(x, lo), hi)
+        return _leg(min(start, x), max(start, x), rts, signs, R) - target
+
+    if target <= 0:
+        return start
+    tol = mp.mpf(10) ** (-mp.mp.dps + 6) * max(abs(lo), abs(hi), mp.mpf(1))
+    return mp.findroot(f, (start, end), solver="anderson", tol=tol**2, verify=False)
+
+
+def radius_mp(alpha, phi, r_obs, r_sphere, kind, r_start, R, digits=DIGITS):
+    """The radius (a Python float; nan beyond the ray's end, inf at ESCAPE's end) of the
+    backward ray of `ray_mp`'s (alpha, r_obs, r_sphere, kind, r_start, R) after sweeping phi
+    from the observer: the point where Carlson's swept angle (mpmath.elliprf) equals phi, on
+    the leg that holds it (`path_mp`), to `digits` digits; the float inputs taken exactly."""
+    with mp.workdps(digits):
+        a, r, Rm, ph = mp.mpf(alpha), mp.mpf(r_obs), mp.mpf(R), mp.mpf(phi)
+        if ph == 0:
+            return float(r_obs)
+        u_s = mp.mpf(0) if math.isinf(r_sphere) else 1 / mp.mpf(r_sphere)
+        rst = None if r_start is None else mp.mpf(r_start)
+        E_o, u_r = observer_mp(kind, r, rst, Rm)
+        ca, sa = mp.cos(a), mp.sin(a)
+        E = E_o + u_r * ca
+        k_r = -(E_o * ca + u_r)
+        if sa == 0:  # radial: no angle is swept
+            return math.nan
+        u0 = 1 / r
+        v0 = -k_r / (r * sa)
+        st, segs, rts, signs = path_mp(u0, v0 * v0, u_s, k_r >= 0, r < Rm and E <= 0, Rm)
+        acc = mp.mpf(0)
+        for x_from, x_to in segs:
+            seg = _leg(min(x_from, x_to), max(x_from, x_to), rts, signs, Rm)
+            if ph <= acc + seg:
+                x = _invert_leg(x_from, x_to, ph - acc, rts, signs, Rm)
+                u = u0 + x
+                return float(1 / u) if u > 0 else math.inf
+            acc += seg
+        return math.nan

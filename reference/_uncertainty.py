@@ -49,7 +49,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import scene as sc
-from analytic import B_MIN, swept_angle
+from analytic import B_MIN, ray_orbit, swept_angle
 from scene import Status
 
 from ._initial import photon
@@ -111,6 +111,74 @@ def velocity_rounding(kind, r, r_start, R):
     return np.stack(np.broadcast_arrays(w, ur, zero, zero), axis=-1)
 
 
+def _observed(rnd, r, theta, phi, u, du, x, direction, d_err, R, kind, r_start, radial):
+    """The photon, as the elliptic path forms it (`reference._trace.trace_ray`), through the
+    rounding hook rnd (`ray_uncertainty`'s arguments)."""
+    a = jnp.abs
+    hr0 = sc.h(r, R)
+    hr = rnd("h", hr0, 1.0, lambda: a(hr0))
+    uu = u if kind is None else sc.radial_velocity(kind, r, r_start, R=R, xp=jnp, hr=hr)
+    uu = rnd("u", uu, 1.0, lambda: a(uu) * du / EPS)
+    T = sc.tetrad_at(r, theta, phi, uu, R, radial, hr=hr, rounding=rnd)
+    en = sc.tetrad_energies_at(r, theta, phi, uu, R, radial, hr=hr, rounding=rnd)
+    d = rnd("dir", direction, 1.0, lambda: d_err / EPS)
+    return photon(T, x, R, d, rnd, energies=en)
+
+
+def _swept_inputs(rnd, ph, x, r_sphere, R):
+    """(u0, u_s, b, v2, r_c) of the swept angle from the photon, as
+    `reference._trace._elliptic_plan` forms them, through the rounding hook rnd."""
+    a = jnp.abs
+    finite = jnp.isfinite(r_sphere)
+    r_obs = jnp.sqrt(jnp.sum(x * x))
+    exact_r = jnp.sum(x != 0) <= 1
+    r_obs = rnd("r", r_obs, jnp.where(exact_r, 0.0, 1.25), lambda: r_obs)
+    u0 = rnd("u0", 1.0 / r_obs, 0.5, lambda: 1.0 / r_obs)
+    u_s = jnp.where(finite, 1.0 / jnp.where(finite, r_sphere, 1.0), 0.0)
+    u_s = rnd("us", u_s, 0.5, lambda: u_s)
+    b = ph.impact
+    b_e = jnp.where(jnp.isfinite(b), b, 1e300)
+    # As reference._trace._elliptic_plan: v2 from the radial momentum where it is defined.
+    kp = jnp.where(ph.k_perp > 0, ph.k_perp, 1.0)
+    v0 = rnd("v0", u0 * ph.k_r / kp, 1.0, lambda: a(u0 * ph.k_r / kp))
+    b_s = jnp.maximum(b_e, B_MIN * R)  # (b = 0: a finite v2_b, for finite derivatives)
+    v2_b = 1.0 / (b_s * b_s) - u0 * u0 * (1.0 - R * u0)
+    v2_b = jnp.maximum(rnd("v2_b_ray", v2_b, 2.5, lambda: 1.0 / (b_s * b_s)
+                           + a(u0 * u0 * (1.0 - R * u0))), 0.0)  # fmt: skip
+    v2 = jnp.where(jnp.isfinite(b) & (ph.k_perp > 0), v0 * v0, v2_b)
+    v2 = rnd("v2", v2, 0.5, lambda: a(v2))
+    # c1 = -2 u0^2 (r_obs - 1.5 R): the difference exact for r_obs in [0.75, 3] R
+    # (Sterbenz), else EPS/2 relative to itself (the product is c1's own site).
+    sterbenz = (r_obs >= 0.75 * R) & (r_obs <= 3.0 * R)
+    r_c = r_obs + rnd("r15", jnp.zeros_like(r_obs), jnp.where(sterbenz, 0.0, 0.5),
+                      lambda: a(r_obs - 1.5 * R))  # fmt: skip
+    return u0, u_s, b_e, v2, r_c
+
+
+def _fate_uncertain(site, zero, sites, outward, r, R):
+    """Is the fate not certain? The test that decides capture (`analytic.local_roots`'s
+    `real`) against its own first-order rounding over the same sites: the local pair's
+    discriminant disc_loc > 0 where the observer is near the pair (at the photon sphere,
+    say), else b > b_c, b's bound plus STATUS_ULPS ulps of b_c (the roots' test flips within
+    one ulp of b_c: measured over +-200 ulps at seven radii, both directions). site(dl, name):
+    the site's value under the perturbations dl; sites: the values at 0; outward: the exact
+    photon's direction."""
+
+    def first_order(name):  # sum |d value / d delta| of a site's value: its rounding bound
+        g = jax.grad(lambda dl: site(dl, name))(zero)
+        return sum(jnp.sum(jnp.abs(x)) for x in jax.tree.leaves(g))
+
+    b0 = sites["b"]
+    b_c = 1.5 * math.sqrt(3.0) * R
+    near_bc = ~(jnp.abs(b0 - b_c) > first_order("b") + STATUS_ULPS * jnp.spacing(b_c))
+    by_disc = sites["fate_by_disc_loc"] > 0
+    disc_unsure = ~(jnp.abs(sites["disc_loc"]) > first_order("disc_loc"))
+    # the test matters unless the ray leaves outward from beyond the photon sphere: it then
+    # meets no turning point and reaches the sky (or escapes) whichever way it goes
+    matters = ~(outward & (r > 1.5 * R))
+    return jnp.isfinite(b0) & matters & jnp.where(by_disc, disc_unsure, near_bc)
+
+
 def ray_uncertainty(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, *, kind, r_start,
                     radial):  # fmt: skip
     """(bound on |dphi - exact|, bound on the landing direction's angle to the exact one),
@@ -120,19 +188,10 @@ def ray_uncertainty(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, *, k
     None to take u as given (a render). direction: unit (right, up, forward); d_err: its
     components' absolute rounding bound. radial (static): the tetrad's form
     (`scene.tetrad_at`)."""
-    a = jnp.abs
-    hr0 = sc.h(r, R)
-    finite = jnp.isfinite(r_sphere)
 
     def observed(rnd):
-        """The photon, as the elliptic path forms it (`reference._trace.trace_ray`)."""
-        hr = rnd("h", hr0, 1.0, lambda: a(hr0))
-        uu = u if kind is None else sc.radial_velocity(kind, r, r_start, R=R, xp=jnp, hr=hr)
-        uu = rnd("u", uu, 1.0, lambda: a(uu) * du / EPS)
-        T = sc.tetrad_at(r, theta, phi, uu, R, radial, hr=hr, rounding=rnd)
-        en = sc.tetrad_energies_at(r, theta, phi, uu, R, radial, hr=hr, rounding=rnd)
-        d = rnd("dir", direction, 1.0, lambda: d_err / EPS)
-        return photon(T, x, R, d, rnd, energies=en)
+        return _observed(rnd, r, theta, phi, u, du, x, direction, d_err, R, kind, r_start,
+                         radial)  # fmt: skip
 
     def ray(rnd, store=None):
         if store is not None:  # keep each site's (perturbed) value too
@@ -143,28 +202,7 @@ def ray_uncertainty(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, *, k
                 return store[name]
 
         ph = observed(rnd)
-        r_obs = jnp.sqrt(jnp.sum(x * x))
-        exact_r = jnp.sum(x != 0) <= 1
-        r_obs = rnd("r", r_obs, jnp.where(exact_r, 0.0, 1.25), lambda: r_obs)
-        u0 = rnd("u0", 1.0 / r_obs, 0.5, lambda: 1.0 / r_obs)
-        u_s = jnp.where(finite, 1.0 / jnp.where(finite, r_sphere, 1.0), 0.0)
-        u_s = rnd("us", u_s, 0.5, lambda: u_s)
-        b = ph.impact
-        b_e = jnp.where(jnp.isfinite(b), b, 1e300)
-        # As reference._trace._elliptic_plan: v2 from the radial momentum where it is defined.
-        kp = jnp.where(ph.k_perp > 0, ph.k_perp, 1.0)
-        v0 = rnd("v0", u0 * ph.k_r / kp, 1.0, lambda: a(u0 * ph.k_r / kp))
-        b_s = jnp.maximum(b_e, B_MIN * R)  # (b = 0: a finite v2_b, for finite derivatives)
-        v2_b = 1.0 / (b_s * b_s) - u0 * u0 * (1.0 - R * u0)
-        v2_b = jnp.maximum(rnd("v2_b_ray", v2_b, 2.5, lambda: 1.0 / (b_s * b_s)
-                               + a(u0 * u0 * (1.0 - R * u0))), 0.0)  # fmt: skip
-        v2 = jnp.where(jnp.isfinite(b) & (ph.k_perp > 0), v0 * v0, v2_b)
-        v2 = rnd("v2", v2, 0.5, lambda: a(v2))
-        # c1 = -2 u0^2 (r_obs - 1.5 R): the difference exact for r_obs in [0.75, 3] R
-        # (Sterbenz), else EPS/2 relative to itself (the product is c1's own site).
-        sterbenz = (r_obs >= 0.75 * R) & (r_obs <= 3.0 * R)
-        r_c = r_obs + rnd("r15", jnp.zeros_like(r_obs), jnp.where(sterbenz, 0.0, 0.5),
-                          lambda: a(r_obs - 1.5 * R))  # fmt: skip
+        u0, u_s, b_e, v2, r_c = _swept_inputs(rnd, ph, x, r_sphere, R)
         status, dphi = swept_angle(u0, u_s, b_e, ph.outward, R, v2, r_c, rounding=rnd)
         inside = r < R
         ok = (status == Status.SPHERE) & ~(inside & (ph.energy <= 0))
@@ -190,20 +228,7 @@ def ray_uncertainty(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, *, k
     def site(dl, name):
         return perturbed(dl)[1][2][name]
 
-    def first_order(name):  # sum |d value / d delta| of a site's value: its rounding bound
-        g = jax.grad(lambda dl: site(dl, name))(zero)
-        return sum(jnp.sum(jnp.abs(x)) for x in jax.tree.leaves(g))
-
-    b0 = sites["b"]
-    b_c = 1.5 * math.sqrt(3.0) * R
-    near_bc = ~(jnp.abs(b0 - b_c) > first_order("b") + STATUS_ULPS * jnp.spacing(b_c))
-    by_disc = sites["fate_by_disc_loc"] > 0
-    disc_unsure = ~(jnp.abs(sites["disc_loc"]) > first_order("disc_loc"))
-    # the test matters unless the ray leaves outward from beyond the photon sphere: it then
-    # meets no turning point and reaches the sky (or escapes) whichever way it goes
-    ph0 = observed(sc.exact_rounding)
-    matters = ~(ph0.outward & (r > 1.5 * R))
-    uncertain = jnp.isfinite(b0) & matters & jnp.where(by_disc, disc_unsure, near_bc)
+    uncertain = _fate_uncertain(site, zero, sites, observed(sc.exact_rounding).outward, r, R)
     # t_hat's angular error: the norm of its first-order change over the same sites.
     dt = jax.jacfwd(lambda dl: observed(_perturbing(dl)).tangent)(zero)
     changes = [jnp.sum(jnp.abs(g), axis=tuple(range(1, g.ndim))) for g in jax.tree.leaves(dt)]
@@ -244,3 +269,83 @@ def trace_uncertainty_observers(r, r_start, du, dirs, R, r_spheres, kind):
                                radial=True)  # fmt: skip
 
     return jax.vmap(one)(r, r_start, du, dirs, r_spheres)
+
+
+def radius_bound(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, sweep, r_hat, *, kind,
+                 r_start, radial):  # fmt: skip
+    """A bound on |r_hat - r_exact| of `reference.radius_at`'s radius r_hat at swept angle
+    `sweep` (one ray; arguments as `ray_uncertainty`), a posteriori (docs/physics.md §18):
+    with u_hat = 1/r_hat and Psi the swept angle from the orbit's anchor (`analytic.ray_orbit`),
+    F = |psi_obs + sigma sweep| - Psi(u_hat - u_obs) vanishes at the exact point, so |u_hat -
+    u_exact| <= sqrt(Q) e_F + |Q'|/4 e_F^2 (dx/dpsi = sqrt Q, d^2x/dpsi^2 = Q'/2), e_F = |F| +
+    sum |dF/d delta| over every rounding site from the observer's input to Psi (first order,
+    as `ray_uncertainty`), and |r_hat - r_exact| <= r_hat^2 du / (1 - r_hat du) + eps/2 r_hat
+    (the quotient). inf where the fate is not certain (as `ray_uncertainty`), where sweep lies
+    within the rounding bound of the ray's end angle (the exact ray may end before it, or
+    not), at r_hat = inf, and where the bound is not finite; NaN where r_hat is (the ray has
+    ended) and 0 at sweep = 0 (r_obs, exact)."""
+    finite_r = jnp.isfinite(r_hat) & (r_hat > 0)
+    u_hat = jnp.where(finite_r, 1.0 / jnp.where(finite_r, r_hat, 1.0), 0.0)
+
+    def values(rnd, store=None):
+        if store is not None:
+            inner_ = rnd
+
+            def rnd(name, value, c, magnitude):
+                store[name] = inner_(name, value, c, magnitude)
+                return store[name]
+
+        ph = _observed(rnd, r, theta, phi, u, du, x, direction, d_err, R, kind, r_start, radial)
+        u0, u_s, b_e, v2, r_c = _swept_inputs(rnd, ph, x, r_sphere, R)
+        other = (r < R) & (ph.energy <= 0)
+        orb = ray_orbit(u0, u_s, b_e, ph.outward, R, v2, r_c, other, rnd, u_hat)
+        F = jnp.abs(orb.psi_obs + orb.sigma * sweep) - orb.psi_hat
+        return F, (ph, orb)
+
+    shapes = {}
+    jax.eval_shape(lambda: values(_recording(shapes)))
+    zero = {k: jnp.zeros(v) for k, v in shapes.items()}
+
+    def perturbed(dl):
+        store = {}
+        F, (ph, orb) = values(_perturbing(dl), store)
+        return F, (ph, orb, store)
+
+    grad, (ph, orb, sites) = jax.grad(perturbed, has_aux=True)(zero)
+    e_F = jnp.abs(perturbed(zero)[0]) + sum(jnp.sum(jnp.abs(g)) for g in jax.tree.leaves(grad))
+    g_end = jax.grad(lambda dl: perturbed(dl)[1][1].phi_end)(zero)
+    e_end = sum(jnp.sum(jnp.abs(g)) for g in jax.tree.leaves(g_end))
+    near_end = ~(jnp.abs(sweep - orb.phi_end) > e_end)
+    xh0 = sites["xh_r"]
+    x1c, x2c, x3c = orb.roots
+    Q = jnp.real(R * (xh0 - x1c) * (xh0 - x2c) * (xh0 - x3c))
+    dQ = jnp.real(R * ((xh0 - x2c) * (xh0 - x3c) + (xh0 - x1c) * (xh0 - x3c)
+                       + (xh0 - x1c) * (xh0 - x2c)))  # fmt: skip
+    du_ = jnp.sqrt(jnp.maximum(Q, 0.0)) * e_F + 0.25 * jnp.abs(dQ) * e_F * e_F
+    denom = 1.0 - r_hat * du_
+    bound = jnp.where(denom > 0, r_hat * r_hat * du_ / jnp.where(denom > 0, denom, 1.0), jnp.inf)
+    bound = bound + 0.5 * EPS * r_hat
+
+    def site(dl, name):
+        return perturbed(dl)[1][2][name]
+
+    uncertain = _fate_uncertain(site, zero, sites, ph.outward, r, R)
+    bound = jnp.where(jnp.isfinite(bound), bound, jnp.inf)
+    bound = jnp.where(uncertain | near_end | ~finite_r, jnp.inf, bound)
+    bound = jnp.where(jnp.isnan(r_hat), jnp.nan, bound)
+    return jnp.where(sweep == 0, 0.0, bound)
+
+
+@ft.partial(jax.jit, static_argnames=("kind",))
+def radius_bound_observers(r, r_start, du, dirs, R, r_spheres, sweeps, r_hats, kind):
+    """`radius_bound` per ray, each from its own radial observer of the given kind at (r, 0,
+    0) (the per-ray API), looking along dirs (sin alpha, 0, cos alpha)."""
+
+    def one(r, rst, du, d, rs, sw, rh):
+        x = jnp.stack([r, 0.0 * r, 0.0 * r])
+        u = sc.radial_velocity(kind, r, rst, R=R, xp=jnp)
+        d_err = EPS * jnp.abs(d)
+        return radius_bound(r, 0.0, 0.0, u, du, x, d, d_err, R, rs, sw, rh, kind=kind,
+                            r_start=rst, radial=True)  # fmt: skip
+
+    return jax.vmap(one)(r, r_start, du, dirs, r_spheres, sweeps, r_hats)

@@ -1,0 +1,186 @@
+"""The radius along a backward ray as a function of the swept orbital angle: the inverse of
+`swept_angle`, in closed form (Jacobi's functions, `analytic._jacobi`) followed by one Newton
+step on the exact swept angle (Carlson's R_F, `analytic._elliptic._leg`). docs/physics.md §18.
+
+Orbit equation: (du/dphi)^2 = P(u) = R (u - u1)(u - u2)(u - u3), written around the observer,
+x = u - u_obs (the roots x_i of `turning_points`). Each orbit is even about an *anchor* where
+the integral int dx / sqrt|Q| starts, and x(psi) is a Jacobi form of psi, the angle from it:
+
+- outer region (b > b_c, the observer outside the photon sphere's barrier, x in [x1, x2]):
+  the anchor is the periapsis x2, x = x2 - (x3 - x2) k^2 sn^2/dn^2 (z), k^2 = (x2 - x1)/(x3 - x1);
+- inner region (b > b_c, beyond the apoapsis, x >= x3): the anchor is the apoapsis x3,
+  x = x3 + (x3 - x2) sn^2/cn^2 (z), the same k;
+- complex roots (b < b_c; x1 real, x2 = conj x3): the anchor is the real root x1 < -u_obs
+  (off the ray: u1 < 0), x = x1 + A sn^2/(1 + cn)^2 (z), A = |x2 - x1|, k^2 = (A + Re x2 - x1)/(2A)
+  (Byrd & Friedman 239.00: cn z = (A - (x - x1))/(A + (x - x1))),
+
+with z = omega psi, omega = sqrt(R (x3 - x1))/2 (real roots) or sqrt(R A) (complex). The
+observer sits at psi_obs = Psi(0) (Psi(x): the swept angle from the anchor to x, Carlson) and
+the ray moves as psi = psi_obs + sigma phi, sigma = +1 where it moves away from the anchor
+(outer: outward; inner and complex: inward). The ray ends where its status is decided (the
+sky sphere for SPHERE, the horizon for HOLE and OTHER_UNIVERSE, u = 0 for ESCAPE) at the
+signed anchor angle psi_end = +-Psi(x_end): phi_end = sigma (psi_end - psi_obs).
+
+k -> 1 near the critical ray (x2, x3 nearly equal): m1 = k'^2 is formed from the roots'
+differences, not as 1 - k^2, and the Jacobi functions take it directly. Where cn or dn is
+small the closed form loses ~eps/|cn| relative (`ellipj`); the Newton step x += (|psi| -
+Psi(x)) dx/d|psi|, dx/d|psi| = -+sqrt(Q(x)), on the exact swept angle removes it (quadratic:
+the closed form's 1e-8 becomes ~eps). G = c = 1; lengths in units of R."""
+
+from typing import NamedTuple
+
+import jax.numpy as jnp
+
+from scene import Status, critical_impact, exact_rounding
+
+from ._elliptic import _leg
+from ._fate import B_MIN, fate, turning_points
+from ._jacobi import ellipj
+from ._roots import _EPS
+
+OUTER, INNER, COMPLEX = 0, 1, 2  # RayOrbit.form
+
+
+class RayOrbit(NamedTuple):
+    """What `ray_orbit` decides once per ray and `x_at` reads per swept angle (arrays of the
+    rays' shape): the status, the Jacobi form (OUTER, INNER, COMPLEX) and its anchor x_a,
+    the roots relative to the observer (complex), omega, m1 = k'^2, the form's coefficient
+    (OUTER (x3 - x2) k^2, INNER x3 - x2, COMPLEX A), psi_obs, sigma, phi_end (the swept angle
+    where the ray ends), x_end (x there), small (the nearly radial rays, x = +-phi/b) and b."""
+
+    status: jnp.ndarray
+    form: jnp.ndarray
+    x_a: jnp.ndarray
+    roots: tuple
+    omega: jnp.ndarray
+    m1: jnp.ndarray
+    coef: jnp.ndarray
+    psi_obs: jnp.ndarray
+    sigma: jnp.ndarray
+    phi_end: jnp.ndarray
+    x_end: jnp.ndarray
+    small: jnp.ndarray
+    b: jnp.ndarray
+    psi_hat: jnp.ndarray | None = None  # Psi(u_hat - u_obs) where `ray_orbit` is given u_hat
+
+
+def _psi(x, orb_form, x_a, rts, R, rnd, safe):
+    """Psi(x): the swept angle from the anchor to x (>= 0), Carlson's leg with the factors
+    taken positive on it (outer: [x, x2], signs (1, -1, -1); else [x_a, x], all positive)."""
+    outer = orb_form == OUTER
+    lo = jnp.where(outer, jnp.minimum(x, x_a), x_a)
+    hi = jnp.where(outer, x_a, jnp.maximum(x, x_a))
+    s23 = jnp.where(outer, -1.0, 1.0)
+    return _leg(lo, hi, rts, (1.0, s23, s23), R, rnd, safe)
+
+
+def ray_orbit(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, rounding=None,
+              u_hat=None):  # fmt: skip
+    """The `RayOrbit` of each backward ray. Arguments as `swept_plan` (u_obs, u_sphere, b,
+    outward, R, v2, r_obs, rounding); other: the OTHER_UNIVERSE mask (E <= 0 inside the
+    horizon, the caller's; it ends at its first horizon crossing); u_hat: a point 1/r of the
+    ray whose anchor angle Psi the caller wants (`reference.radius_uncertainty`), in the same
+    R_F loop as the observer's and the end's."""
+    rnd = exact_rounding if rounding is None else rounding
+    safe = rounding is not None
+    a = jnp.abs
+    u_m = jnp.maximum(u_obs, u_sphere)
+    small = (b < B_MIN * R) | (
+        (b < 0.5 * critical_impact(R)) & (b * b * u_m * u_m * (1.0 + R * u_m) < _EPS)
+    )
+    rts, real, inner = turning_points(u_obs, jnp.maximum(b, B_MIN * R), R, v2, r_obs, rounding)
+    x1c, x2c, x3c = rts
+    x1, x2, x3 = jnp.real(x1c), jnp.real(x2c), jnp.real(x3c)
+    xs = rnd("xs", u_sphere - u_obs, 0.5, lambda: a(u_sphere) + a(u_obs))
+    sphere_out, sphere_in = xs < 0, xs > 0
+    status = fate(outward, real, inner, sphere_out, sphere_in, xs <= x2, xs >= x3)
+    if other is not None:
+        status = jnp.where(other, Status.OTHER_UNIVERSE, status).astype(jnp.int32)
+    form = jnp.where(real, jnp.where(inner, INNER, OUTER), COMPLEX)
+    x_a = jnp.where(real, jnp.where(inner, x3, x2), x1)
+    # Jacobi parameters. Real roots: k'^2 = (x3 - x2)/(x3 - x1), omega = sqrt(R (x3 - x1))/2.
+    d31 = jnp.where(real, x3 - x1, 1.0)
+    m1_r = (x3 - x2) / d31
+    om_r = 0.5 * jnp.sqrt(R * d31)
+    # Complex pair: A = |x2 - x1|; k'^2 = (A - (Re x2 - x1))/(2A) = Im(x2)^2 / (2A (A + Re x2 - x1))
+    # (no cancellation as b -> b_c from below, where Im x2 -> 0).
+    dre, dim = x2 - x1, jnp.imag(x2c)
+    A = jnp.sqrt(dre * dre + dim * dim)
+    A_s = jnp.where(A > 0, A, 1.0)
+    m1_c = dim * dim / (2.0 * A_s * jnp.where(A + dre > 0, A + dre, 1.0))
+    m1 = jnp.clip(jnp.where(real, m1_r, m1_c), 0.0, 1.0)
+    omega = jnp.where(real, om_r, jnp.sqrt(R * A_s))
+    coef = jnp.where(real, jnp.where(inner, x3 - x2, (x3 - x2) * (1.0 - m1)), A)
+    sigma = jnp.where(form == OUTER, jnp.where(outward, 1.0, -1.0), jnp.where(outward, -1.0, 1.0))
+    # The end of the ray and the sign of its anchor angle (module docstring).
+    x_h = rnd("xh", 1.0 / R - u_obs, 0.5, lambda: 1.0 / R + a(u_obs))
+    x_end = jnp.select(
+        [status == Status.SPHERE, status == Status.ESCAPE], [xs, -u_obs], x_h
+    )
+    before_turn = jnp.select(
+        [form == OUTER, form == INNER],
+        [
+            outward | ((status == Status.SPHERE) & sphere_in),
+            ~outward | ((status == Status.SPHERE) & sphere_out) | (status == Status.OTHER_UNIVERSE),
+        ],
+        True,
+    )
+    zero = jnp.zeros_like(x_a)
+    pts = [zero, x_end]
+    if u_hat is not None:
+        pts.append(rnd("xh_r", u_hat - u_obs, 0.5, lambda: a(u_hat) + a(u_obs)))
+    psis = _psi(jnp.stack(pts), form, x_a, rts, R, rnd, safe)  # one R_F loop
+    psi_obs, psi_e = psis[0], psis[1]
+    psi_end = jnp.where(before_turn, psi_e, -psi_e)
+    phi_end = sigma * (psi_end - psi_obs)
+    # the nearly radial rays: dphi = b |du| (`swept_plan`), so x = +-phi/b to the end
+    phi_end = jnp.where(small, b * a(x_end), phi_end)
+    psi_hat = psis[2] if u_hat is not None else None
+    return RayOrbit(status, form, x_a, rts, omega, m1, coef, psi_obs, sigma, phi_end, x_end,
+                    small, b, psi_hat)  # fmt: skip
+
+
+def x_closed(orb: RayOrbit, phi):
+    """x = u - u_obs at swept angle phi by the Jacobi form alone (no Newton step), and the
+    anchor angle |psi| it was evaluated at."""
+    psi = orb.psi_obs + orb.sigma * phi
+    sn, cn, dn = ellipj(orb.omega * psi, orb.m1)
+    sn2 = sn * sn
+    outer = orb.form == OUTER
+    inner = orb.form == INNER
+    den = jnp.where(outer, dn * dn, jnp.where(inner, cn * cn, (1.0 + cn) ** 2))
+    q = sn2 / jnp.where(den > 0, den, jnp.finfo(jnp.float64).tiny)
+    x = jnp.where(outer, orb.x_a - orb.coef * q, orb.x_a + orb.coef * q)
+    return x, jnp.abs(psi)
+
+
+def x_at(orb: RayOrbit, phi, R, newton=True):
+    """x = u - u_obs of each ray at swept angle phi >= 0 (broadcast against the rays' shape):
+    the closed form (`x_closed`) and, with newton, one Newton step on the exact swept angle
+    (module docstring). NaN where phi > phi_end (the ray has ended before phi)."""
+    x, apsi = x_closed(orb, phi)
+    outer = orb.form == OUTER
+    # clamp to the orbit's side of the anchor (rounding can step past a turning point)
+    x = jnp.where(outer, jnp.minimum(x, orb.x_a), jnp.maximum(x, orb.x_a))
+    if newton:
+        form = jnp.broadcast_to(orb.form, jnp.shape(x))
+        x_a = jnp.broadcast_to(orb.x_a, jnp.shape(x))
+        rts = tuple(jnp.broadcast_to(r, jnp.shape(x)) for r in orb.roots)
+        psi_x = _psi(x, form, x_a, rts, R, exact_rounding, False)
+        x = x + (apsi - psi_x) * slope(orb, x, R)
+        x = jnp.where(outer, jnp.minimum(x, orb.x_a), jnp.maximum(x, orb.x_a))
+    x = jnp.where(orb.small, jnp.where(orb.sigma > 0, 1.0, -1.0) * phi / orb.b, x)
+    return jnp.where(phi > orb.phi_end, jnp.nan, x)
+
+
+def q_at(orb: RayOrbit, x, R):
+    """Q(x) = (du/dphi)^2 = R prod (x - x_i) (real), >= 0 on the ray."""
+    x1, x2, x3 = orb.roots
+    return jnp.real(R * (x - x1) * (x - x2) * (x - x3))
+
+
+def slope(orb: RayOrbit, x, R):
+    """dx/d|psi| on the orbit at x: -sqrt(Q) (outer: u falls away from the periapsis), else
+    +sqrt(Q)."""
+    s = jnp.sqrt(jnp.maximum(q_at(orb, x, R), 0.0))
+    return jnp.where(orb.form == OUTER, -s, s)

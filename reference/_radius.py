@@ -1,0 +1,150 @@
+"""The radius along a backward ray (issue 31): `radius_at(alpha, phi, r_obs, r_sphere, ...)`,
+the inverse of the swept angle, from the exact solution (`analytic.ray_orbit`, `analytic.x_at`:
+Jacobi's closed form and one Newton step on Carlson's swept angle), with the mpmath
+formulation beside it and a per-ray bound (`radius_uncertainty`). docs/physics.md §18.
+G = c = 1; lengths in units of R."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from analytic import RayOrbit, ray_orbit, x_at
+
+from ._deflection import _bucketed, _directions, _per_ray, _validated
+from ._initial import Photon, photon
+from ._mpmath import DIGITS, radius_mp
+from ._precision import require_x64
+from ._render import run_chunks
+from ._uncertainty import radius_bound_observers, velocity_rounding
+
+
+def photon_orbit(ph: Photon, r_obs, r_sphere, R) -> RayOrbit:
+    """The `RayOrbit` of one backward ray from its photon (the inputs of the elliptic swept
+    angle, `reference._trace._elliptic_plan`: v2 from the radial momentum), with the
+    OTHER_UNIVERSE rays (E <= 0 inside the horizon) flagged."""
+    u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
+    b = ph.impact
+    b_e = jnp.where(jnp.isfinite(b), b, 1e300)
+    u0 = 1.0 / r_obs
+    v0 = u0 * ph.k_r / jnp.where(ph.k_perp > 0, ph.k_perp, 1.0)
+    v2_b = jnp.maximum(1.0 / (b_e * b_e) - u0 * u0 * (1.0 - R * u0), 0.0)
+    v2 = jnp.where(jnp.isfinite(b) & (ph.k_perp > 0), v0 * v0, v2_b)
+    other = (r_obs < R) & (ph.energy <= 0)
+    return ray_orbit(u0, u_s, b_e, ph.outward, R, v2, r_obs, other)
+
+
+def radius_on(orb: RayOrbit, r_obs, phi, R):
+    """The radius of the ray of `orb` at swept angle phi (>= 0): r_obs at phi = 0, inf where
+    the ray has reached u = 0 (ESCAPE's end), NaN beyond the ray's end (phi > phi_end). A
+    radial ray (b = 0) sweeps no angle: r_obs at phi = 0, NaN beyond."""
+    u0 = 1.0 / r_obs
+    x = x_at(orb, phi, R)
+    x = jnp.where(phi == 0, 0.0, x)
+    u = u0 + x
+    r = jnp.where(u > 0, 1.0 / jnp.where(u > 0, u, 1.0), jnp.inf)
+    r = jnp.where(phi == 0, r_obs, r)
+    return jnp.where(jnp.isnan(x), jnp.nan, r)
+
+
+@jax.jit
+def _radius_chunk(tetrads, xs, dirs, R, r_spheres, energies, phis):
+    def one(T, x, d, rs, en, phi):
+        ph = photon(T, x, R, d, energies=en)
+        r_obs = jnp.sqrt(jnp.sum(x * x))
+        orb = photon_orbit(ph, r_obs, rs, R)
+        return radius_on(orb, r_obs, phi, R)
+
+    return jax.vmap(one)(tetrads, xs, dirs, r_spheres, energies, phis)
+
+
+def _phi_validated(alpha, phi, r_obs, r_sphere):
+    a, p, ro, rs = np.broadcast_arrays(
+        np.asarray(alpha, np.float64),
+        np.asarray(phi, np.float64),
+        np.asarray(r_obs, np.float64),
+        np.asarray(r_sphere, np.float64),
+    )
+    bad = ~(np.isfinite(p) & (p >= 0))
+    if np.any(bad):
+        raise ValueError(
+            f"phi must be finite and >= 0 (the swept angle from the observer, rad), got "
+            f"{p[bad][:3]}."
+        )
+    return a, p.ravel(), ro, rs
+
+
+def radius_at(
+    alpha,
+    phi,
+    r_obs,
+    r_sphere,
+    *,
+    observer="canonic",
+    r_start=None,
+    R=1.0,
+    formulation="elliptic",
+    digits: int = DIGITS,
+):
+    """The radius (float64, broadcast over the inputs) of the backward ray of `deflection`'s
+    (alpha, r_obs, r_sphere, observer, r_start, R) after it has swept the in-plane orbital
+    angle phi >= 0 from the observer (rad, windings included): the inverse of the swept angle.
+
+    The ray is followed to the point where its status is decided: the sky sphere for SPHERE,
+    the horizon r = R for HOLE (the past horizon: after its turn at the apoapsis for a ray
+    that starts inside 1.5 R outward) and for OTHER_UNIVERSE (its first crossing), u = 0 for
+    ESCAPE (r = inf at its end). NaN where phi exceeds the angle swept to that point (the ray
+    has ended before phi). phi = 0 gives r_obs. A radial ray (alpha = 0 or pi) sweeps no
+    angle: r_obs at phi = 0, NaN beyond.
+
+    formulation: "elliptic" (the exact solution in float64: Jacobi's closed form about the
+    orbit's turning point, or its real root for b < b_c, and one Newton step on Carlson's
+    swept angle; `analytic.x_at`, docs/physics.md §18) or "mpmath" (the same orbit in
+    mpmath at `digits` digits: the point where Carlson's swept angle equals phi, found by
+    bracketed root finding on each monotone leg; slow, for checks)."""
+    require_x64()
+    a, p, ro, rs = _phi_validated(alpha, phi, r_obs, r_sphere)
+    shape, a, ro, rs, rst, R = _validated(a, ro, rs, observer, r_start, R)
+    if formulation == "mpmath":
+        if isinstance(digits, bool) or not isinstance(digits, int) or not 16 <= digits <= 10_000:
+            raise ValueError(f"digits must be an integer in [16, 10000], got {digits!r}.")
+        out = np.empty(a.size)
+        for i in range(a.size):
+            r_st = None if rst is None else float(rst[i])
+            out[i] = radius_mp(float(a[i]), float(p[i]), float(ro[i]), float(rs[i]), observer,
+                               r_st, R, digits)  # fmt: skip
+        return out.reshape(shape)
+    if formulation != "elliptic":
+        raise ValueError(
+            f"formulation must be 'elliptic' or 'mpmath' for radius_at, got {formulation!r}."
+        )
+    if a.size == 0:
+        return np.zeros(shape)
+    r = _per_ray(_radius_chunk, a, ro, rs, rst, observer, R, 4096, extra=(p,))
+    return np.asarray(r).reshape(shape)
+
+
+def radius_uncertainty(alpha, phi, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
+    """Per-ray bound (float64, broadcast over the inputs, in units of R) on |r - exact| of the
+    elliptic formulation's `radius_at`, exact meaning the radius for the float inputs taken
+    exactly: a posteriori, from the swept angle's residual at the computed point and the
+    first-order rounding of every float64 quantity from the observer's input to that swept
+    angle (`reference._uncertainty.radius_bound`, docs/physics.md §18). 0 at phi = 0; NaN
+    where radius_at is NaN (the ray has ended); inf where the ray's fate is not certain, where
+    phi lies within rounding of the ray's end angle, and at ESCAPE's end. Arguments as
+    `radius_at`."""
+    require_x64()
+    a, p, ro, rs = _phi_validated(alpha, phi, r_obs, r_sphere)
+    shape, a, ro, rs, rst, R = _validated(a, ro, rs, observer, r_start, R)
+    if a.size == 0:
+        return np.zeros(shape)
+    r_hat = radius_at(a, p, ro, rs, observer=observer, r_start=rst, R=R).ravel()
+    rst_ = np.ones_like(ro) if rst is None else rst
+    n, chunk, (a, ro, rs, rst_, p, r_hat) = _bucketed(4096, a, ro, rs, rst_, p, r_hat)
+    du = velocity_rounding(observer, ro, rst_, R)
+
+    def run(rr, r, r_st, d_u, d, r_s, sw, rh):
+        return radius_bound_observers(r, r_st, d_u, d, rr, r_s, sw, rh, observer)
+
+    per_ray = [ro, rst_, du, _directions(a), rs, p, r_hat]
+    bound = run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="radius bound")
+    return np.asarray(bound)[:n].reshape(shape)
