@@ -61,6 +61,7 @@ class RayOrbit(NamedTuple):
     x_end: jnp.ndarray
     small: jnp.ndarray
     b: jnp.ndarray
+    end_slack: jnp.ndarray | None = None  # phi in (phi_end, phi_end + end_slack]: the end
     psi_hat: jnp.ndarray | None = None  # Psi(u_hat - u_obs) where `ray_orbit` is given u_hat
 
 
@@ -136,8 +137,13 @@ def ray_orbit(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, r
     # the nearly radial rays: dphi = b |du| (`swept_plan`), so x = +-phi/b to the end
     phi_end = jnp.where(small, b * a(x_end), phi_end)
     psi_hat = psis[2] if u_hat is not None else None
+    # The end angle is a difference of two anchor angles, each to a few eps (C_RF's 8 and the
+    # leg's sites); the same ray's `swept_angle` sums its legs from the observer instead. A
+    # swept angle within 32 eps of the legs' magnitudes beyond phi_end is taken as the end
+    # itself (so that `swept_angle`'s dphi gives the sphere, not NaN).
+    slack = 32.0 * _EPS * (a(psi_obs) + a(psi_e) + a(phi_end))
     return RayOrbit(status, form, x_a, rts, omega, m1, coef, psi_obs, sigma, phi_end, x_end,
-                    small, b, psi_hat)  # fmt: skip
+                    small, b, slack, psi_hat)  # fmt: skip
 
 
 def x_closed(orb: RayOrbit, phi):
@@ -157,7 +163,8 @@ def x_closed(orb: RayOrbit, phi):
 def x_at(orb: RayOrbit, phi, R, newton=True):
     """x = u - u_obs of each ray at swept angle phi >= 0 (broadcast against the rays' shape):
     the closed form (`x_closed`) and, with newton, one Newton step on the exact swept angle
-    (module docstring). NaN where phi > phi_end (the ray has ended before phi)."""
+    (module docstring). At phi >= phi_end the end x_end; NaN beyond phi_end + end_slack (the
+    ray has ended before phi)."""
     x, apsi = x_closed(orb, phi)
     outer = orb.form == OUTER
     # clamp to the orbit's side of the anchor (rounding can step past a turning point)
@@ -170,7 +177,8 @@ def x_at(orb: RayOrbit, phi, R, newton=True):
         x = x + (apsi - psi_x) * slope(orb, x, R)
         x = jnp.where(outer, jnp.minimum(x, orb.x_a), jnp.maximum(x, orb.x_a))
     x = jnp.where(orb.small, jnp.where(orb.sigma > 0, 1.0, -1.0) * phi / orb.b, x)
-    return jnp.where(phi > orb.phi_end, jnp.nan, x)
+    x = jnp.where(phi >= orb.phi_end, orb.x_end, x)
+    return jnp.where(phi > orb.phi_end + orb.end_slack, jnp.nan, x)
 
 
 def q_at(orb: RayOrbit, x, R):

@@ -128,9 +128,10 @@ def radius_uncertainty(alpha, phi, r_obs, r_sphere, *, observer="canonic", r_sta
     elliptic formulation's `radius_at`, exact meaning the radius for the float inputs taken
     exactly: a posteriori, from the swept angle's residual at the computed point and the
     first-order rounding of every float64 quantity from the observer's input to that swept
-    angle (`reference._uncertainty.radius_bound`, docs/physics.md §18). 0 at phi = 0; NaN
-    where radius_at is NaN (the ray has ended); inf where the ray's fate is not certain, where
-    phi lies within rounding of the ray's end angle, and at ESCAPE's end. Arguments as
+    angle (`reference._uncertainty.radius_bound`, docs/physics.md §18). 0 at phi = 0; inf
+    where the ray's fate is not certain, where phi lies within rounding of the ray's end
+    angle (whether or not radius_at says NaN there), and at ESCAPE's end; NaN where radius_at
+    is NaN otherwise (the ray has certainly ended). Arguments as
     `radius_at`."""
     require_x64()
     a, p, ro, rs = _phi_validated(alpha, phi, r_obs, r_sphere)

@@ -282,8 +282,8 @@ def radius_bound(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, sweep, 
     as `ray_uncertainty`), and |r_hat - r_exact| <= r_hat^2 du / (1 - r_hat du) + eps/2 r_hat
     (the quotient). inf where the fate is not certain (as `ray_uncertainty`), where sweep lies
     within the rounding bound of the ray's end angle (the exact ray may end before it, or
-    not), at r_hat = inf, and where the bound is not finite; NaN where r_hat is (the ray has
-    ended) and 0 at sweep = 0 (r_obs, exact)."""
+    not; there even where r_hat is NaN), at r_hat = inf, and where the bound is not finite;
+    NaN where r_hat is otherwise (the ray has ended) and 0 at sweep = 0 (r_obs, exact)."""
     finite_r = jnp.isfinite(r_hat) & (r_hat > 0)
     u_hat = jnp.where(finite_r, 1.0 / jnp.where(finite_r, r_hat, 1.0), 0.0)
 
@@ -331,8 +331,9 @@ def radius_bound(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, sweep, 
 
     uncertain = _fate_uncertain(site, zero, sites, ph.outward, r, R)
     bound = jnp.where(jnp.isfinite(bound), bound, jnp.inf)
-    bound = jnp.where(uncertain | near_end | ~finite_r, jnp.inf, bound)
-    bound = jnp.where(jnp.isnan(r_hat), jnp.nan, bound)
+    bound = jnp.where(~finite_r, jnp.where(jnp.isnan(r_hat), jnp.nan, jnp.inf), bound)
+    # (a ray asked for within rounding of its end is unknown, inf, even where r_hat is NaN)
+    bound = jnp.where(uncertain | near_end, jnp.inf, bound)
     return jnp.where(sweep == 0, 0.0, bound)
 
 

@@ -1,0 +1,165 @@
+"""The radius along a backward ray (issue 31, part 2): `reference.radius_at`, the inverse of the
+swept angle, against the mpmath formulation (40 digits: exact in float64 here) with its bound
+`reference.radius_uncertainty` covering the actual error, against the orbit equation itself
+(u'' + u = 3 R u^2 / 2 and its first integral, by finite differences: nothing of the code's
+closed forms), at the ends of the ray, and on bad input. The certification on >= 10^4 rays
+per observer kind is in tests/test_certify.py (make stress: 5x)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import reference
+from benchmarks._rayset import rays_v2
+from reference import Status
+
+EPS = float(np.finfo(np.float64).eps)
+
+
+def _phis(rng, st, dphi):
+    """Swept angles to ask for: within the landing rays' own dphi (and 2% beyond it, where the
+    answer is NaN), anywhere in [0, 2 pi] for the others (their ends are the horizon or
+    infinity)."""
+    frac = rng.uniform(0.0, 1.02, st.size)
+    return np.where(st == Status.SPHERE, frac * dphi, rng.uniform(0.0, 2 * math.pi, st.size))
+
+
+@pytest.fixture(scope="module")
+def canonic_set():
+    """Canonic observers in every regime of `rays_v2` (inside the horizon, the photon sphere,
+    far, near-critical rays, spheres inside and outside), ~450 rays, one swept angle each."""
+    rng = np.random.default_rng(31)
+    groups = [g for g in rays_v2(rng, 1500) if g[1] == "canonic"]
+    # every group (regime x radius x sphere), at most 4 rays of each: ~450 rays
+    groups = [(*g[:5], g[5][:: max(1, len(g[5]) // 4)][:4]) for g in groups]
+    alpha = np.concatenate([g[5] for g in groups])
+    r = np.concatenate([np.full(len(g[5]), g[3]) for g in groups])
+    rs = np.concatenate([np.full(len(g[5]), g[4]) for g in groups])
+    regime = np.concatenate([[g[0]] * len(g[5]) for g in groups])
+    st, dphi = reference.deflection(alpha, r, rs)
+    phi = _phis(rng, st, dphi)
+    phi[::10] = np.where(st[::10] == Status.SPHERE, dphi[::10], phi[::10])  # the ends exactly
+    r_e = reference.radius_at(alpha, phi, r, rs)
+    r_m = reference.radius_at(alpha, phi, r, rs, formulation="mpmath")
+    bound = reference.radius_uncertainty(alpha, phi, r, rs)
+    return regime, alpha, r, rs, phi, st, dphi, r_e, r_m, bound
+
+
+def test_radius_at_is_mpmaths_within_its_bound(canonic_set):
+    """On every ray where the bound is finite the elliptic radius lies within it of mpmath's
+    (the bound is first order in the rounding; the error it must cover is the exact answer's
+    distance, resolvable to half an ulp of it); NaN exactly where mpmath says the ray has
+    ended (outside the flagged rays: inf where the fate or the end is within rounding)."""
+    regime, alpha, r, rs, phi, st, dphi, r_e, r_m, bound = canonic_set
+    assert r_e.size >= 400 and len(set(regime.tolist())) >= 8
+    flagged = np.isinf(bound)
+    assert np.all(flagged[np.isnan(r_e) != np.isnan(r_m)])
+    assert np.all(np.isnan(bound) == (np.isnan(r_e) & ~flagged))
+    ok = np.isfinite(r_e) & np.isfinite(r_m) & np.isfinite(bound)
+    assert ok.sum() >= 250
+    err = np.abs(r_e - r_m)
+    resolvable = np.maximum(err - 0.5 * np.spacing(np.abs(r_m)), 0.0)
+    ok &= phi > 0  # (phi = 0: r_obs itself, exact in both, bound 0)
+    assert np.all(r_e[phi == 0] == r_m[phi == 0])
+    worst = np.max(resolvable[ok] / bound[ok])
+    assert worst <= 1.0, f"error beyond the bound: worst error/bound {worst}"
+    # informative: the bound is not a blanket; its median is below 1e-12 relative (the
+    # swept angle's own rounding, ~1e-14 r, over the ray's conditioning)
+    assert np.median(bound[ok] / r_m[ok]) < 1e-12
+    # and flagged (inf) only where it must be: the rays within 4 ulps of the shadow's edge
+    # (their fate is rounding's to decide) and the rays asked for at their end angle exactly
+    # (the end's own rounding decides whether the exact ray has ended)
+    at_end = (st == Status.SPHERE) & (phi == dphi) & (phi > 0)
+    assert at_end.sum() >= 20 and np.all(flagged[at_end])
+    assert set(regime[flagged & ~at_end].tolist()) <= {"edge ulps"}
+    fin = at_end & np.isfinite(rs)
+    np.testing.assert_allclose(r_e[fin], rs[fin], rtol=1e-12)
+    # (the sky at infinity: dr/dphi = r^2 sqrt(P) -> r^2 / b there, so a dphi 1e-15 short of
+    # the end is at r ~ b / 1e-15)
+    assert np.all(r_e[at_end & ~np.isfinite(rs)] > 1e12)
+
+
+def test_radius_at_satisfies_the_orbit_equation():
+    """u(phi) = 1/radius_at satisfies the orbit equation of the thesis (4.1), u'' + u = 3 R u^2/2,
+    and its first integral (du/dphi)^2 = 1/b^2 - u^2 + R u^3 with b = r sin(alpha)/sqrt(h) (the
+    canonic observer's impact parameter), by central differences at step s = 1e-3 on rays of
+    every kind of orbit (outer region inward and outward, inner region, captured and
+    escaping). Tolerances: the truncation s^2/12 |u''''| and s^2/6 |u'''| (u'''' and u''' from
+    the equation itself, bounded here by 10 (1 + u)^3 on these rays with u <= 1.2) plus the
+    rounding 4 eps u / s^2 and eps u / s of the differences."""
+    s = 1e-3
+    cases = [  # (r_obs, alpha, r_sphere): outer inward and outward, near critical, inner, capture
+        (10.0, 0.6, 50.0), (10.0, 2.5, 50.0), (4.0, 1.2, 50.0), (1.3, 1.4, 50.0),
+        (1.3, 2.0, 50.0), (30.0, 0.1, math.inf), (0.6, 2.0, 50.0), (3.0, 0.3, 2.0),
+    ]  # fmt: skip
+    for r_obs, alpha, rs in cases:
+        h = 1.0 - 1.0 / r_obs
+        st, dphi = reference.deflection(alpha, r_obs, rs)
+        end = float(dphi) if st == Status.SPHERE else 1.5
+        phi0 = np.linspace(2 * s, max(end - 2 * s, 3 * s), 40)
+        grid = np.concatenate([phi0 - s, phi0, phi0 + s])
+        r = reference.radius_at(np.full(grid.shape, alpha), grid, r_obs, rs)
+        u = 1.0 / r
+        um, u0, up = u[:40], u[40:80], u[80:]
+        keep = np.isfinite(um) & np.isfinite(up)
+        assert keep.sum() >= 30, (r_obs, alpha, rs)
+        um, u0, up = um[keep], u0[keep], up[keep]
+        big = 10.0 * (1.0 + np.abs(u0)) ** 3
+        d2 = (up - 2 * u0 + um) / s**2
+        tol2 = s**2 / 12 * big + 4 * EPS * np.abs(u0) / s**2 * 4
+        assert np.all(np.abs(d2 + u0 - 1.5 * u0**2) <= tol2), (r_obs, alpha, rs)
+        if h > 0:
+            b = r_obs * math.sin(alpha) / math.sqrt(h)
+            d1 = (up - um) / (2 * s)
+            tol1 = 2 * np.abs(d1) * (s**2 / 6 * big) + (s**2 / 6 * big) ** 2 + 2 * EPS / s
+            assert np.all(np.abs(d1**2 - (1 / b**2 - u0**2 + u0**3)) <= tol1), (r_obs, alpha)
+
+
+def test_the_rays_ends():
+    """phi = 0 is the observer; at the landing ray's dphi (deflection's) the radius is the
+    sphere's; a captured ray ends at the horizon (r -> R as phi reaches its end)
+    and a ray that escapes past a sphere inside it goes to infinity; beyond its end, NaN; a
+    radial ray sweeps no angle."""
+    alpha = np.array([0.7, 1.9, 2.9])
+    st, dphi = reference.deflection(alpha, 4.0, 50.0)
+    assert np.all(st == Status.SPHERE)
+    assert np.all(reference.radius_at(alpha, 0.0, 4.0, 50.0) == 4.0)
+    r_end = reference.radius_at(alpha, dphi, 4.0, 50.0)
+    # (the sphere's radius to the swept angle's conditioning there: dr/r = r sqrt(P) ddphi,
+    # ddphi ~ 1e-15 the elliptic dphi's own error, r sqrt(P) <= r / b ~ 20)
+    np.testing.assert_allclose(r_end, 50.0, rtol=1e-12)
+    assert np.all(np.isnan(reference.radius_at(alpha, dphi * (1 + 1e-9), 4.0, 50.0)))
+    # captured: alpha = 0.1 from 4 R looks into the shadow (HOLE); its radius falls to R
+    st, _ = reference.deflection(0.1, 4.0, 50.0)
+    assert st == Status.HOLE
+    phis = np.linspace(0.0, 0.5, 2001)
+    rr = reference.radius_at(np.full(phis.shape, 0.1), phis, 4.0, 50.0)
+    last = np.flatnonzero(np.isfinite(rr))[-1]
+    assert 1.0 <= rr[last] < 1.0 + 0.05 and np.all(np.diff(rr[: last + 1]) < 0)
+    # escape: from 30 R outward past a sphere at 2 R, r grows without bound
+    st, _ = reference.deflection(2.5, 30.0, 2.0)
+    assert st == Status.ESCAPE
+    rr = reference.radius_at(np.full(400, 2.5), np.linspace(0, 0.7, 400), 30.0, 2.0)
+    fin = rr[np.isfinite(rr)]
+    assert fin[-1] > 1e3 and np.all(np.diff(fin) > 0)
+    # radial
+    assert reference.radius_at(0.0, 0.0, 4.0, 50.0) == 4.0
+    assert np.isnan(reference.radius_at(0.0, 0.1, 4.0, 50.0))
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"phi": -0.1}, "phi must be finite and >= 0"),
+        ({"phi": math.nan}, "phi must be finite and >= 0"),
+        ({"alpha": 4.0}, "alpha must lie in"),
+        ({"formulation": "rk4"}, "formulation must be 'elliptic' or 'mpmath'"),
+        ({"digits": 8, "formulation": "mpmath"}, "digits must be an integer"),
+    ],
+)
+def test_bad_input_names_the_value_and_the_rule(kw, match):
+    args = {"alpha": 1.0, "phi": 0.5, "r_obs": 4.0, "r_sphere": 50.0}
+    args.update(kw)
+    with pytest.raises(ValueError, match=match):
+        reference.radius_at(**args)
