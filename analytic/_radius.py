@@ -115,9 +115,7 @@ def ray_orbit(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, r
     sigma = jnp.where(form == OUTER, jnp.where(outward, 1.0, -1.0), jnp.where(outward, -1.0, 1.0))
     # The end of the ray and the sign of its anchor angle (module docstring).
     x_h = rnd("xh", 1.0 / R - u_obs, 0.5, lambda: 1.0 / R + a(u_obs))
-    x_end = jnp.select(
-        [status == Status.SPHERE, status == Status.ESCAPE], [xs, -u_obs], x_h
-    )
+    x_end = jnp.select([status == Status.SPHERE, status == Status.ESCAPE], [xs, -u_obs], x_h)
     before_turn = jnp.select(
         [form == OUTER, form == INNER],
         [
