@@ -8,6 +8,8 @@ G = c = 1; lengths in units of R."""
 from scene import RenderResult as RenderResult  # the result type of both renderers
 from scene import Status as Status  # the Status enum of issue 2's contract
 
+from ._bands import ghw_bands as ghw_bands
+from ._bands import total_swept as total_swept
 from ._config import FORMULATIONS as FORMULATIONS
 from ._config import ReferenceConfig as ReferenceConfig
 from ._deflection import deflection as deflection

@@ -102,3 +102,55 @@ def test_bound_is_informative(certified):
     summary, ok, err, bound, d_m, *_ = certified
     assert summary["median_bound_over_error"] <= 100.0, summary
     assert summary["max_bound_below_4pi_rad"] < 1e-9, summary
+
+
+@pytest.mark.slow
+def test_radius_bound_certified_on_every_regime(stress_log):
+    """`reference.radius_uncertainty` covers |radius_at - mpmath| on >= 10^4 rays (make
+    stress: 5x) of canonic, rain and fall observers across every regime of `rays_v2` (the
+    photon sphere, within 1e-12 and 4 ulps of the critical ray, both sides of the horizon,
+    far observers, spheres inside and outside), each at one swept angle: within its landing
+    ray's dphi (and 2 % beyond, where the answer is NaN), anywhere in [0, 2 pi] for captured
+    and escaping rays. Flagged (inf) rays are counted, never compared; every other ray must
+    lie within its bound."""
+    rng = np.random.default_rng(31)
+    summary = {}
+    every = rays_v2(rng, 10_000 * SCALE)
+    assert sum(len(g[5]) for g in every) >= 10_000 * SCALE
+    for kind in ("canonic", "rain", "fall"):
+        groups = [g for g in every if g[1] == kind]
+        alpha = np.concatenate([g[5] for g in groups])
+        r = np.concatenate([np.full(len(g[5]), g[3]) for g in groups])
+        rs = np.concatenate([np.full(len(g[5]), g[4]) for g in groups])
+        r_start = (
+            np.concatenate([np.full(len(g[5]), g[2]) for g in groups]) if kind == "fall" else None
+        )
+        regime = np.concatenate([[g[0]] * len(g[5]) for g in groups])
+        kw = {"observer": kind, "r_start": r_start}
+        st, dphi = reference.deflection(alpha, r, rs, **kw)
+        frac = rng.uniform(0.0, 1.02, st.size)
+        phi = np.where(st == Status.SPHERE, frac * dphi, rng.uniform(0.0, 2 * math.pi, st.size))
+        r_e = reference.radius_at(alpha, phi, r, rs, **kw)
+        bound = reference.radius_uncertainty(alpha, phi, r, rs, **kw)
+        r_m = reference.radius_at(alpha, phi, r, rs, formulation="mpmath", **kw)
+        flagged = np.isinf(bound)
+        nan_mismatch = (np.isnan(r_e) != np.isnan(r_m)) & ~flagged
+        ok = np.isfinite(r_e) & np.isfinite(r_m) & np.isfinite(bound) & (phi > 0)
+        err = np.maximum(np.abs(r_e - r_m) - 0.5 * np.spacing(np.abs(r_m)), 0.0)
+        ratio = err[ok] / bound[ok]
+        summary[kind] = {
+            "rays": int(st.size),
+            "regimes": {g: int(np.sum(regime == g)) for g in sorted(set(regime.tolist()))},
+            "compared": int(ok.sum()),
+            "flagged": {
+                g: int(np.sum(flagged & (regime == g)))
+                for g in sorted(set(regime[flagged].tolist()))
+            },  # fmt: skip
+            "nan_mismatch_unflagged": int(nan_mismatch.sum()),
+            "worst_error_over_bound": float(ratio.max()),
+            "median_bound_over_r": float(np.median(bound[ok] / np.abs(r_m[ok]))),
+            "max_relative_error": float(np.max(np.abs(r_e - r_m)[ok] / np.abs(r_m[ok]))),
+        }
+        assert nan_mismatch.sum() == 0, kind
+        assert ratio.max() <= 1.0, (kind, ratio.max())
+    stress_log.append(("certification of reference.radius_uncertainty", summary))

@@ -1,0 +1,45 @@
+"""GHW 2019's bands (issue 31, part 4): `reference.ghw_bands` against the published edges
+(Gralla, Holz & Wald 2019, PRD 100, 024018: b_c = 3 sqrt 3 M, the lensed horizon's edge at
+2.85 M, n = 3/4 at 5.02 M and 6.17 M, n = 5/4 at 5.19 M and 5.23 M) and against the same
+edges computed independently to 25 digits (mpmath at 40 digits, two quadratures of the orbit
+integral: tanh-sinh with the periapsis substituted away, and Carlson's R_F; derived from the
+physics alone by a separate check, not from this code; the method is in docs/physics.md §18)."""
+
+import math
+
+import reference
+
+# (b / M, to 25 digits; R = 2M)
+INDEPENDENT = {
+    "n=1/4": 2.847696331395062116076309,
+    "n=3/4 below b_c": 5.015135494198334590206329,
+    "n=5/4 below b_c": 5.187808174876074847609117,
+    "n=5/4 above b_c": 5.227938608533837234820553,
+    "n=3/4 above b_c": 6.167566764768006324399389,
+}
+PUBLISHED = {  # GHW 2019, to the two decimals they give
+    "b_c": 5.196, "n=1/4": 2.85, "n=3/4 below b_c": 5.02, "n=5/4 below b_c": 5.19,
+    "n=5/4 above b_c": 5.23, "n=3/4 above b_c": 6.17,
+}  # fmt: skip
+
+
+def test_ghw_band_edges():
+    """Each edge to 1e-13 relative of the independent value: n(b) is computed to ~20 eps n
+    (Carlson's R_F 8 eps, the legs' sites), and the root moves by that over |dn/db| >= 0.1 / M
+    at these edges (the flattest, n = 1/4: n(b +- 1e-3 M) = 0.249892, 0.250108), i.e. <= 1e-14
+    M; 1e-13 leaves a factor 4 over b ~ 2.8 M. Rounded as GHW print them, each is theirs."""
+    e = {k: 2.0 * v for k, v in reference.ghw_bands(R=1.0).items()}  # in units of M
+    assert abs(e["b_c"] - 3.0 * math.sqrt(3.0)) <= 4 * 2.2e-16 * e["b_c"]
+    for k, v in INDEPENDENT.items():
+        assert abs(e[k] - v) <= 1e-13 * v, (k, e[k], v)
+    for k, v in PUBLISHED.items():
+        digits = len(repr(v).split(".")[1])
+        assert round(e[k], digits) == v, (k, e[k], v)
+    # the bands' order: direct image, lensing ring, photon ring, lensing ring, direct image
+    order = ["n=1/4", "n=3/4 below b_c", "n=5/4 below b_c", "b_c", "n=5/4 above b_c",
+             "n=3/4 above b_c"]  # fmt: skip
+    assert [e[k] for k in order] == sorted(e.values())
+    # R is the unit: at R = 2 (M = 1) the edges are b/M themselves
+    e2 = reference.ghw_bands(R=2.0)
+    for k, v in INDEPENDENT.items():
+        assert abs(e2[k] - v) <= 1e-13 * v, (k, e2[k], v)
