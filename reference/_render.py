@@ -192,14 +192,29 @@ def render(
 
         rep = [o.r, o.theta, o.phi, o.u, x, scene.R, scene.r_sphere]
         bound = run_chunks(program, rep, [dirs], n, chunk, desc="uncertainty")
-    return result_from_rays(ray, scene, bound)
+    disk = None
+    if scene.disk is not None:
+        from ._disk import disk_crossings
+
+        disk = disk_crossings(scene, dirs, tetrad, x, energies)
+    return result_from_rays(ray, scene, bound, disk)
 
 
-def result_from_rays(ray: Ray, scene: sc.Scene, uncertainty=None) -> RenderResult:
-    """The (height, width) RenderResult of a frame's rays (and their uncertainty bounds)."""
+def result_from_rays(ray: Ray, scene: sc.Scene, uncertainty=None, disk=None) -> RenderResult:
+    """The (height, width) RenderResult of a frame's rays (and their uncertainty bounds, and
+    the disk's crossings (r, azimuth, hit, g), each (n, K), `reference._disk`)."""
     H, W = scene.camera.height, scene.camera.width
     shaped = jax.tree.map(lambda a: np.asarray(a).reshape(H, W, *np.shape(a)[1:]), ray)
     colour, g = ray_colour(shaped.status, shaped.landing, shaped.energy, scene)
+    fields = {}
+    if disk is not None:
+        from ._disk import composite
+
+        r, az, hit, gd = (np.asarray(v) for v in disk)
+        colour = composite(scene, colour.reshape(-1, 3), r, az, hit, gd).reshape(H, W, 3)
+        K = r.shape[1]
+        fields = {"disk_radius": r.reshape(H, W, K), "disk_phi": az.reshape(H, W, K),
+                  "disk_hit": hit.reshape(H, W, K), "disk_g": gd.reshape(H, W, K)}  # fmt: skip
     return RenderResult(
         status=shaped.status,
         landing=shaped.landing,
@@ -211,6 +226,7 @@ def result_from_rays(ray: Ray, scene: sc.Scene, uncertainty=None) -> RenderResul
         ang_mom_residual=shaped.ang_mom_residual,
         uncertainty=None if uncertainty is None else np.asarray(uncertainty).reshape(H, W),
         g=g,
+        **fields,
     )
 
 

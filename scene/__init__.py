@@ -1,6 +1,7 @@
 """The model of what is rendered, shared by the reference and the fast path: spacetime,
-observers and their tetrads, camera, sky, TOML scenes, the per-pixel result and status
-types, and the device mesh both renderers split work over. G = c = 1; lengths in units of R."""
+observers and their tetrads, camera, sky, the thin disk, TOML scenes, the per-pixel result
+and status types, and the device mesh both renderers split work over. G = c = 1; lengths in
+units of R."""
 
 from ._camera import Camera as Camera
 from ._camera import directions_at as directions_at
@@ -14,6 +15,15 @@ from ._camera import rotation as camera_rotation  # noqa: F401 (public alias)
 from ._camera import view_rate as view_rate
 from ._devices import MESH_AXIS as MESH_AXIS
 from ._devices import local_mesh as local_mesh
+from ._disk import DISK_SHIFTS as DISK_SHIFTS
+from ._disk import EMISSIONS as EMISSIONS
+from ._disk import OPACITIES as OPACITIES
+from ._disk import Disk as Disk
+from ._disk import disk_matter as disk_matter
+from ._disk import disk_ratio as disk_ratio
+from ._disk import disk_texture as disk_texture
+from ._disk import page_thorne_flux as page_thorne_flux
+from ._disk import page_thorne_temperature as page_thorne_temperature
 from ._observer import Observer as Observer
 from ._observer import canonic as canonic
 from ._observer import canonic_vectors as canonic_vectors

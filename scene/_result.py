@@ -30,6 +30,16 @@ class RenderResult(eqx.Module):
     # (negative where the image is mirrored), 0 elsewhere; from the fast path's footprint
     # Jacobian (FastConfig.footprint); None when not computed (docs/physics.md §17)
     magnification: jnp.ndarray | None = None
+    # The thin disk's crossings k = 0 .. max_order (docs/physics.md §19), each (h, w, K) with
+    # K = max_order + 1; None in a scene without a disk. disk_radius: r at the crossing
+    # (float64 in the reference; NaN where the ray has ended before it); disk_phi: its global
+    # azimuth atan2(y, x) (rad); disk_hit: whether it lies on the disk (r_inner <= r <=
+    # r_outer); disk_g: the frequency ratio nu_obs / nu_emit of the disk's matter there, 0
+    # off the disk. The colour composites them (opaque: the first hit; thin: every hit).
+    disk_radius: jnp.ndarray | None = None
+    disk_phi: jnp.ndarray | None = None
+    disk_hit: jnp.ndarray | None = None
+    disk_g: jnp.ndarray | None = None
 
     def counts(self) -> dict:
         s = np.asarray(self.status)

@@ -12,6 +12,7 @@ import numpy as np
 
 from . import _observer as obs
 from ._camera import Camera
+from ._disk import DISK_SHIFTS, EMISSIONS, OPACITIES, Disk, disk_problems
 from ._errors import SceneError
 from ._shift import SHIFTS, SPECTRA
 from ._sky import Sky, load_texture, procedural_texture
@@ -27,6 +28,7 @@ class Scene(eqx.Module):
     sky: Sky
     camera: Camera
     name: str = eqx.field(static=True, default="scene")
+    disk: Disk | None = None  # the thin disk in z = 0 (`scene._disk`), None: the sky alone
 
     def __check_init__(self):
         R = float(self.spacetime.R)
@@ -46,6 +48,10 @@ class Scene(eqx.Module):
                 f"observer.r = sky.r_sphere = {rs}: the observer must not sit on "
                 "the sky sphere (which side it sees is undefined)."
             )
+        if self.disk is not None:
+            problems = disk_scene_problems(self.disk, self.observer, rs)
+            if problems:
+                raise ValueError(" ".join(problems))
 
     @property
     def R(self):
@@ -56,7 +62,34 @@ class Scene(eqx.Module):
         return self.sky.r_sphere
 
 
-_TOP = {"name", "spacetime", "sky", "observer", "camera"}
+def disk_scene_problems(disk: Disk, observer, r_sphere):
+    """The rules a disk breaks in its scene: inside the sky sphere, with the observer inside
+    the sphere too (a sphere between them would hide it), and the observer off the disk
+    itself (in the plane z = 0 within [r_inner, r_outer] it would sit in the matter)."""
+    out = []
+    ro, ri = float(disk.r_outer), float(disk.r_inner)
+    if not ro < r_sphere:
+        out.append(
+            f"disk.r_outer = {ro} must be < sky.r_sphere = {r_sphere}: the sky sphere ends "
+            "every ray, so a disk beyond it would be cut."
+        )
+    r, th = float(observer.r), float(observer.theta)
+    if not r < r_sphere:
+        out.append(
+            f"a disk scene needs the observer inside the sky sphere (observer.r = {r} >= "
+            f"sky.r_sphere = {r_sphere}: the sphere would hide the disk)."
+        )
+    z = r * math.sin(th)
+    if abs(z) <= 1e-12 * r and ri <= r * math.cos(th) <= ro:
+        out.append(
+            f"the observer (r = {r}, latitude {math.degrees(th)} deg) sits in the disk's "
+            f"plane within [disk.r_inner, disk.r_outer] = [{ri}, {ro}]: it would be inside "
+            "the disk's matter; move it off the plane or outside the disk."
+        )
+    return out
+
+
+_TOP = {"name", "spacetime", "sky", "observer", "camera", "disk"}
 _SECTIONS = {
     "spacetime": {"R"},
     "sky": {"r_sphere", "texture", "texture_width", "stars", "star_seed", "shift", "spectrum"},
@@ -74,6 +107,7 @@ _SECTIONS = {
         "u",
     },
     "camera": {"width", "height", "fov_deg", "yaw_deg", "pitch_deg", "roll_deg"},
+    "disk": {"r_inner", "r_outer", "emission", "temperature", "opacity", "max_order", "shift"},
 }
 _OBSERVER_FIELDS = {
     "canonic": {"r", "theta_deg", "phi_deg"},
@@ -264,6 +298,41 @@ def _observer(problems, ob, R):
     return problems.check(obs.generic, v["r"], th, ph, u, R=R)
 
 
+def _disk(problems, dk, R, present):
+    """The disk of [disk], None without the table, or _BAD."""
+    if not present:
+        return None
+    n0 = len(problems.items)
+    ri = problems.check(_num, "disk", "r_inner", dk.get("r_inner", 3.0 * (1.0 if R is _BAD else R)))
+    if "r_outer" not in dk:
+        problems.add("disk.r_outer is required in [disk] (the disk's outer edge, in R).")
+        ro = _BAD
+    else:
+        ro = problems.check(_num, "disk", "r_outer", dk["r_outer"])
+    T = problems.check(_num, "disk", "temperature", dk.get("temperature", 6504.0))
+    if "temperature" in dk and dk.get("emission", "texture") != "blackbody":
+        problems.add("disk.temperature applies only to disk.emission = 'blackbody'.")
+    mo = problems.check(_num, "disk", "max_order", dk.get("max_order", 2), integer=True)
+    strings = {}
+    for key, allowed, default in (("emission", EMISSIONS, "texture"),
+                                  ("opacity", OPACITIES, "opaque"),
+                                  ("shift", DISK_SHIFTS, "doppler")):  # fmt: skip
+        v = dk.get(key, default)
+        if not isinstance(v, str) or v not in allowed:
+            problems.add(f"disk.{key} must be one of {list(allowed)}, got {v!r}.")
+            v = _BAD
+        strings[key] = v
+    if len(problems.items) > n0 or R is _BAD or _BAD in (ri, ro, T, mo):
+        return _BAD
+    for p in disk_problems(ri, ro, T, R, strings["emission"], strings["opacity"],
+                           strings["shift"], mo):  # fmt: skip
+        problems.add(p)
+    if len(problems.items) > n0:
+        return _BAD
+    return Disk(ri, ro, T, R, emission=strings["emission"], opacity=strings["opacity"],
+                shift=strings["shift"], max_order=mo)  # fmt: skip
+
+
 def _camera(problems, cam):
     defaults = {
         "width": 640,
@@ -295,7 +364,7 @@ def from_dict(data: dict, *, base_dir: str = ".", name: str | None = None) -> Sc
     unknown = set(data) - _TOP
     if unknown:
         problems.add(f"unknown scene field(s) {sorted(unknown)}; allowed: {sorted(_TOP)}.")
-    st, sk, ob, cam = (_table(problems, data, s) for s in _SECTIONS)
+    st, sk, ob, cam, dk = (_table(problems, data, s) for s in _SECTIONS)
     R = problems.check(_num, "spacetime", "R", st.get("R", 1.0))
     if R is not _BAD and not R > 0:
         problems.add(f"spacetime.R must be > 0, got {R}.")
@@ -315,13 +384,17 @@ def from_dict(data: dict, *, base_dir: str = ".", name: str | None = None) -> Sc
             "sphere (which side it sees is undefined)."
         )
     camera = _camera(problems, cam)
+    disk = _disk(problems, dk, R, "disk" in data)
+    if disk not in (None, _BAD) and observer is not _BAD and r_sphere is not _BAD:
+        for p in disk_scene_problems(disk, observer, r_sphere):
+            problems.add(p)
     nm = data.get("name", name or "scene")
     if not isinstance(nm, str):
         problems.add(f"name must be a string, got {nm!r}.")
     if problems.items:
         raise SceneError(problems.items, source=f"scene {name!r}" if name else None)
     sky = Sky(r_sphere, np.asarray(texture), shift=shift, spectrum=spectrum)
-    return Scene(Schwarzschild(R), observer, sky, camera, name=nm)
+    return Scene(Schwarzschild(R), observer, sky, camera, name=nm, disk=disk)
 
 
 def load(path: str) -> Scene:

@@ -1,0 +1,112 @@
+"""The thin disk per pixel (issue 31, part 3): each pixel's crossings of the plane z = 0, their
+radii from the exact solution (`radius_on`), azimuths, whether they lie on the disk, their
+frequency ratios, and the pixel's colour from the disk's emission (`scene._disk`).
+docs/physics.md §19. G = c = 1; lengths in units of R.
+
+Crossings. The backward ray stays in its orbit plane, spanned by r_hat (the observer's unit
+position) and t_hat (`reference.photon`'s tangent): its direction after sweeping phi is
+n(phi) = cos(phi) r_hat + sin(phi) t_hat, which lies in z = 0 where cos(phi) r_hat_z +
+sin(phi) t_hat_z = 0, i.e. at phi_k = phi_0 + k pi, phi_0 = atan2(-r_hat_z, t_hat_z) mod pi in
+[0, pi) (the line of nodes); an observer in the plane (r_hat_z = 0) is not a crossing of its
+own, so there phi_0 = pi. A ray whose orbit plane is the disk's plane (r_hat_z = t_hat_z = 0,
+measure zero: an observer in z = 0 looking along it) meets the infinitely thin disk edge-on
+and crosses it nowhere: no crossing is counted (documented rule). Crossing k lies on the disk
+where r_inner <= r_k <= r_outer (r_k = radius_at(phi_k); NaN where the ray has ended before
+phi_k: no crossing)."""
+
+import functools as ft
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import scene as sc
+
+from ._initial import photon
+from ._radius import photon_orbit, radius_on
+from ._render import run_chunks
+from ._shard import chunk_multiple
+
+
+def crossings(ph, r_obs, r_sphere, R, n_orders):
+    """(phi_k (K,), r_k (K,), azimuth_k (K,), in_plane) of one ray's first K = n_orders
+    crossings of z = 0 (module docstring); r_k NaN where the ray has ended before phi_k."""
+    x = ph.x
+    r_hat = x / r_obs
+    t = ph.tangent
+    rz, tz = r_hat[2], t[2]
+    in_plane = (rz == 0) & (tz == 0)
+    phi0 = jnp.mod(jnp.arctan2(-rz, tz), math.pi)
+    phi0 = jnp.where(rz == 0, math.pi, phi0)
+    phis = phi0 + math.pi * jnp.arange(n_orders, dtype=jnp.float64)
+    orb = photon_orbit(ph, r_obs, r_sphere, R)
+    rk = radius_on(orb, r_obs, phis, R)
+    rk = jnp.where(in_plane, jnp.nan, rk)
+    n = jnp.cos(phis)[:, None] * r_hat + jnp.sin(phis)[:, None] * t
+    az = jnp.arctan2(n[:, 1], n[:, 0])
+    return phis, rk, az, in_plane
+
+
+@ft.partial(jax.jit, static_argnames=("n_orders",))
+def _disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_orders):
+    def one(d):
+        ph = photon(tetrad, x, R, d, energies=energies)
+        r_obs = jnp.sqrt(jnp.sum(x * x))
+        _, rk, az, _ = crossings(ph, r_obs, r_sphere, R, n_orders)
+        hit = (rk >= r_in) & (rk <= r_out)
+        g = sc.disk_ratio(ph.energy, ph.ang_mom[2], jnp.where(hit, rk, 2.0 * R), R)
+        return rk, az, hit, jnp.where(hit, g, 0.0)
+
+    return jax.vmap(one)(dirs)
+
+
+def disk_crossings(scene: sc.Scene, dirs, tetrad, x, energies, chunk=4096):
+    """(r (n, K), azimuth (n, K), hit (n, K), g (n, K)) of the (n, 3) rest-space directions'
+    crossings k = 0 .. max_order of the scene's disk (numpy arrays; g 0 off the disk)."""
+    disk = scene.disk
+    n = dirs.shape[0]
+    chunk = chunk_multiple(min(chunk, max(n, 1)))
+    K = disk.max_order + 1
+
+    def program(te, xx, rr, rs, en, ri, ro, d):
+        return _disk_chunk(te, xx, rr, rs, en, ri, ro, d, K)
+
+    rep = [tetrad, x, scene.R, scene.r_sphere, energies, disk.r_inner, disk.r_outer]
+    return run_chunks(program, rep, [jnp.asarray(dirs, jnp.float64)], n, chunk, desc="disk")
+
+
+def disk_emission(scene: sc.Scene, r, az, g):
+    """Linear sRGB (n, 3) float64 of crossings on the disk at radii r, azimuths az with
+    frequency ratios g (n,): the emission model of `scene._disk` (texture: the procedural
+    pattern, shifted by g with shift = "doppler"; blackbody: a Planck spectrum at g T(r), or T
+    with shift = "none", as a white texel's colour at the ratio g T / WHITE_K)."""
+    disk = scene.disk
+    r = np.asarray(r, np.float64)
+    g = np.asarray(g, np.float64) if disk.shift == "doppler" else np.ones_like(r)
+    if disk.emission == "texture":
+        rgb = np.asarray(sc.disk_texture(r, az, float(disk.r_inner), float(disk.r_outer),
+                                         float(scene.R), np))  # fmt: skip
+        return sc.exact_colour(g, rgb) if disk.shift == "doppler" else rgb
+    T = np.asarray(sc.page_thorne_temperature(r, disk, np))
+    from scene._shift import WHITE_K
+
+    ratio = g * T / WHITE_K
+    return np.where((ratio > 0)[:, None], sc.exact_colour(ratio, np.ones((r.size, 3))), 0.0)
+
+
+def composite(scene: sc.Scene, sky_colour, r, az, hit, g):
+    """The pixel colour (n, 3) float32 of the sky's colour (n, 3) and the disk's crossings
+    (n, K): "opaque", the first crossing on the disk (else the sky); "thin", every crossing
+    on the disk summed, plus the sky."""
+    n, K = r.shape
+    em = np.zeros((n, K, 3))
+    if hit.any():
+        em[hit] = disk_emission(scene, r[hit], az[hit], g[hit])
+    if scene.disk.opacity == "thin":
+        out = sky_colour + em.sum(axis=1)
+    else:
+        any_hit = hit.any(axis=1)
+        first = np.argmax(hit, axis=1)
+        out = np.where(any_hit[:, None], em[np.arange(n), first], sky_colour)
+    return out.astype(np.float32)

@@ -1,0 +1,142 @@
+"""The thin disk (issue 31, parts 1 and 3): the [disk] table's rules, the Page-Thorne flux
+against values derived independently (mpmath quadrature of Page & Thorne's conservation-law
+integral, not the closed form), the frequency ratio of a face-on observer's direct image
+against its closed form, the number of crossings a face-on far observer's rays make against
+GHW 2019's published bands, compositing, and a sky-only scene untouched."""
+
+import math
+
+import numpy as np
+import pytest
+
+import reference
+import scene as sc
+from scene._disk import flux_peak, page_thorne_flux
+
+# Page & Thorne's F(r) for r_in = 6 M, M = 1, Mdot = 1, by quadrature of
+# -(Mdot/4 pi)(1/r) Omega_r/(E - Omega L)^2 int (E - Omega L) L_r dr (an independent check)
+PT_ISCO = {6.5: 2.363057610175e-6, 7.0: 6.115010273522e-6, 8.0: 1.144749107485e-5,
+           10.0: 1.356875463805e-5, 15.0: 8.337362093286e-6, 20.0: 4.725144065755e-6,
+           50.0: 5.068679512476e-7, 100.0: 7.785853592038e-8}  # fmt: skip
+PT_PEAK_ISCO = (9.550928077944, 1.367811081983e-5)
+PT_PEAK_4M = (14.4606365308, 4.887315906043e-6)  # r_in = 4 M: F < 0 out to 10.58 M
+PT_4M_AT_5 = -2.754319158294e-4
+
+
+def _disk_scene(theta_deg, r, disk, *, size=(48, 27), fov=40.0, r_sphere=2000.0, **obs):
+    data = {
+        "observer": {"kind": "canonic", "r": r, "theta_deg": theta_deg, **obs},
+        "sky": {"r_sphere": r_sphere, "texture_width": 64},
+        "camera": {"width": size[0], "height": size[1], "fov_deg": fov},
+        "disk": disk,
+    }
+    return sc.from_dict(data, name="disk")
+
+
+def test_page_thorne_flux_is_the_quadratures():
+    """At R = 2 (M = 1), 3 Mdot/(8 pi) times `page_thorne_flux` is Page & Thorne's F to the
+    quadrature's 12 digits (the closed form is exact; float64's rounding of its bracket,
+    x - x0 - ..., loses at most ~1e-13 near r_in where the bracket is small); the peak's
+    radius to the golden-section search's sqrt(eps)-level resolution (1e-8 relative) and
+    its value to 1e-12; inside the ISCO the flux is negative near the edge, as derived."""
+    c = 3.0 / (8.0 * math.pi)
+    for r, v in PT_ISCO.items():
+        assert abs(c * page_thorne_flux(np.float64(r), 6.0, 2.0, np) / v - 1) < 1e-11, r
+    disk = sc.Disk(6.0, 40.0, 6504.0, 2.0)
+    r_pk, f_pk = flux_peak(disk)
+    assert abs(r_pk / PT_PEAK_ISCO[0] - 1) < 1e-8 and abs(c * f_pk / PT_PEAK_ISCO[1] - 1) < 1e-12
+    disk4 = sc.Disk(4.0, 40.0, 6504.0, 2.0)
+    r_pk, f_pk = flux_peak(disk4)
+    assert abs(r_pk / PT_PEAK_4M[0] - 1) < 1e-8 and abs(c * f_pk / PT_PEAK_4M[1] - 1) < 1e-12
+    assert abs(c * page_thorne_flux(np.float64(5.0), 4.0, 2.0, np) / PT_4M_AT_5 - 1) < 1e-11
+    # the temperature: the maximum at the peak, 0 where F <= 0
+    T = sc.page_thorne_temperature(np.array([PT_PEAK_4M[0], 5.0]), disk4, np)
+    assert abs(T[0] / 6504.0 - 1) < 1e-12 and T[1] == 0.0
+
+
+@pytest.mark.parametrize(
+    "disk, obs, match",
+    [
+        ({"r_inner": 1.4, "r_outer": 20.0}, {}, r"disk.r_inner must be finite and > 1.5 R"),
+        ({"r_outer": 2.5}, {}, r"disk.r_outer must be finite and > disk.r_inner = 3.0"),
+        ({"r_outer": 3000.0}, {}, r"disk.r_outer = 3000.0 must be < sky.r_sphere"),
+        ({"r_outer": 20.0, "opacity": "foggy"}, {}, r"disk.opacity must be one of"),
+        ({"r_outer": 20.0, "max_order": 9}, {}, r"disk.max_order must be an integer in \[0, 8\]"),
+        ({"r_outer": 20.0, "temperature": 1e4}, {}, r"disk.temperature applies only to"),
+        ({}, {}, r"disk.r_outer is required"),
+        ({"r_outer": 20.0, "colour": 1}, {}, r"unknown field\(s\) \['disk.colour'\]"),
+        ({"r_outer": 20.0}, {"theta_deg": 0.0, "r": 10.0}, r"sits in the disk's plane"),
+    ],
+)
+def test_disk_table_rules(disk, obs, match):
+    """Each rule the [disk] table breaks is named, with the value and the rule."""
+    kw = {"theta_deg": 60.0, "r": 30.0, **obs}
+    with pytest.raises(ValueError, match=match):
+        _disk_scene(kw.pop("theta_deg"), kw.pop("r"), disk)
+
+
+def test_an_observer_in_the_plane_outside_the_disk_and_inner_orbits_are_accepted():
+    """Outside [r_inner, r_outer] the plane is free; r_inner in (1.5 R, 3 R) (unstable orbits)
+    is accepted."""
+    s = _disk_scene(0.0, 40.0, {"r_inner": 2.0, "r_outer": 20.0})
+    assert float(s.disk.r_inner) == 2.0 and s.disk.max_order == 2
+
+
+def test_face_on_direct_image_g_and_crossing_counts():
+    """A canonic observer on the pole (latitude 90 deg) at 1000 R: every ray has L_z = 0 (its
+    plane contains the axis), so a crossing at r has g = sqrt(1 - 3R/2r) / sqrt(h(r_obs))
+    (the disk's u^t against the observer's energy sqrt h), to rounding (1e-12: E and r each
+    to ~1e-15, L_z ~ 1e-16 |L| from cos(pi/2)); and the crossings a ray makes (radii where it
+    has not ended) follow GHW 2019's published bands in b (M = R/2): one crossing for b <
+    5.015 M or b > 6.168 M (n < 3/4), two within, three or more in 5.188-5.228 M (n > 5/4),
+    none inside the lensed horizon's edge 2.848 M (n < 1/4) - away from each edge by 0.01 M,
+    which the observer's finite distance (phi_total short by ~2 b / r_obs = 1e-2 rad, the sky
+    sphere at 2000 R) cannot cross (|dn/db| >= 0.1 / M)."""
+    r_obs = 1000.0
+    s = _disk_scene(90.0, r_obs, {"r_inner": 1.6, "r_outer": 30.0, "max_order": 4},
+                    size=(81, 81), fov=1.0)  # fmt: skip
+    res = reference.render(s)
+    r = np.asarray(res.disk_radius)
+    hit = np.asarray(res.disk_hit)
+    g = np.asarray(res.disk_g)
+    want = np.sqrt(1.0 - 1.5 / r[hit]) / math.sqrt(1.0 - 1.0 / r_obs)
+    np.testing.assert_allclose(g[hit], want, rtol=1e-12)
+    b_m = 2.0 * np.asarray(res.impact)  # in M
+    count = np.sum(np.isfinite(r), axis=-1)
+    edges = [2.847696331395062, 5.015135494198335, 5.187808174876075, 5.227938608533837,
+             6.167566764768006]  # fmt: skip
+    clear = np.all(np.abs(b_m[..., None] - np.asarray(edges)) > 0.01, axis=-1)
+    expect = np.select(
+        [b_m < edges[0], b_m < edges[1], b_m < edges[2], b_m < edges[3], b_m < edges[4]],
+        [0, 1, 2, 3, 2],
+        1,
+    )
+    got = np.where(count >= 3, 3, count)
+    assert clear.sum() > 5000
+    assert np.array_equal(got[clear], expect[clear]), np.unique(
+        np.stack([got[clear], expect[clear]]), axis=1, return_counts=True
+    )
+    # each band present in the frame (the photon ring's few pixels included)
+    assert {0, 1, 2, 3} <= set(np.unique(got[clear]).tolist())
+
+
+def test_opaque_and_thin_composite():
+    """Thin sums every crossing on the disk and the sky; opaque shows the first crossing on the
+    disk, else the sky: with max_order 0 the two differ only where the sky is added behind
+    the direct image; thin >= opaque wherever the disk is hit (light only adds)."""
+    base = {"r_inner": 3.0, "r_outer": 12.0, "shift": "none"}
+    op = reference.render(_disk_scene(80.0, 30.0, {**base, "opacity": "opaque"}))
+    th = reference.render(_disk_scene(80.0, 30.0, {**base, "opacity": "thin"}))
+    hit = np.asarray(op.disk_hit).any(axis=-1)
+    assert hit.sum() > 50 and (~hit).sum() > 50
+    c_op, c_th = np.asarray(op.colour), np.asarray(th.colour)
+    assert np.array_equal(c_op[~hit], c_th[~hit])  # no crossing on the disk: the sky in both
+    assert np.all(c_th[hit] >= c_op[hit] - 1e-7)
+    assert np.array_equal(np.asarray(op.disk_radius), np.asarray(th.disk_radius), equal_nan=True)
+
+
+def test_sky_only_scene_has_no_disk_fields():
+    s = sc.from_dict({"observer": {"r": 10.0}, "camera": {"width": 8, "height": 6},
+                      "sky": {"texture_width": 64}})  # fmt: skip
+    res = reference.render(s)
+    assert res.disk_radius is None and res.disk_hit is None and s.disk is None
