@@ -8,6 +8,7 @@ the code and in docs/physics.md §5, §18. G = c = 1; lengths in units of R."""
 from ._carlson import rf as rf
 from ._carlson import rf_pair as rf_pair
 from ._elliptic import SweptPlan as SweptPlan
+from ._elliptic import orbit_leg as orbit_leg
 from ._elliptic import swept_angle as swept_angle
 from ._elliptic import swept_legs as swept_legs
 from ._elliptic import swept_plan as swept_plan

@@ -59,6 +59,13 @@ def _leg(y, x, rts, signs, R, rnd, safe):
     return jnp.where(same, 0.0, val)
 
 
+def orbit_leg(y, x, roots, signs, R):
+    """int_y^x du / sqrt|P(u)| for y <= x (arrays), the roots of P as complex arrays and the
+    factors' signs (s_i (u - u_i) taken positive on [y, x]): `_leg` without rounding hooks,
+    for callers that integrate their own legs (`reference.total_swept`)."""
+    return _leg(y, x, roots, signs, R, exact_rounding, False)
+
+
 class SweptPlan(NamedTuple):
     """What `swept_plan` decides for a batch of rays and `swept_legs` integrates: the status,
     the two legs' ends (y, x), each (2, ...), relative to the observer, the turning points

@@ -10,9 +10,8 @@ import jax.numpy as jnp
 import numpy as np
 from scipy.optimize import brentq
 
-from analytic import roots
-from analytic._elliptic import _leg
-from scene import critical_impact, exact_rounding
+from analytic import orbit_leg, roots
+from scene import critical_impact
 
 from ._precision import require_x64
 
@@ -29,7 +28,7 @@ def total_swept(b, R=1.0):
     zero = jnp.zeros_like(b)
     hi = jnp.where(real, x2, 1.0 / R)
     s23 = jnp.where(real, -1.0, 1.0)
-    leg = _leg(zero, hi, rts, (1.0, s23, s23), R, exact_rounding, False)
+    leg = orbit_leg(zero, hi, rts, (1.0, s23, s23), R)
     return np.asarray(jnp.where(real, 2.0 * leg, leg))
 
 

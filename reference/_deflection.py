@@ -12,10 +12,11 @@ import numpy as np
 import scene as sc
 
 from . import _shard
+from ._chunks import run_chunks
 from ._config import ReferenceConfig
 from ._mpmath import DIGITS, deflection_mp
 from ._precision import require_x64
-from ._render import run_chunks, trace_chunk_observers
+from ._render import trace_chunk_observers
 from ._uncertainty import trace_uncertainty_observers, velocity_rounding
 
 _OBSERVERS = ("canonic", "fall", "rain")

@@ -23,9 +23,9 @@ import numpy as np
 
 import scene as sc
 
+from ._chunks import run_chunks
 from ._initial import photon
-from ._radius import photon_orbit, radius_on
-from ._render import run_chunks
+from ._orbit import photon_orbit, radius_on
 from ._shard import chunk_multiple
 
 
@@ -89,9 +89,7 @@ def disk_emission(scene: sc.Scene, r, az, g):
                                          float(scene.R), np))  # fmt: skip
         return sc.exact_colour(g, rgb) if disk.shift == "doppler" else rgb
     T = np.asarray(sc.page_thorne_temperature(r, disk, np))
-    from scene._shift import WHITE_K
-
-    ratio = g * T / WHITE_K
+    ratio = g * T / sc.WHITE_K
     return np.where((ratio > 0)[:, None], sc.exact_colour(ratio, np.ones((r.size, 3))), 0.0)
 
 
@@ -110,3 +108,83 @@ def composite(scene: sc.Scene, sky_colour, r, az, hit, g):
         first = np.argmax(hit, axis=1)
         out = np.where(any_hit[:, None], em[np.arange(n), first], sky_colour)
     return out.astype(np.float32)
+
+
+def _ks_crossings_one(tetrad, x, d, R, r_sphere, energies, cfg, n_orders):
+    """The first n_orders crossings of z = 0 of one ray by the Kerr-Schild ODE (the second,
+    independent path: Hamiltonian flow in Cartesian Kerr-Schild, diffrax, an event at z = 0
+    root-found on the dense output): n_orders solves, each from the last crossing to the
+    next one (z changes sign; its condition sign(z) z with a downcrossing), or to the ray's
+    own end (the sphere, the hole, escape: the formulation's events). Returns (r_k, phi_k):
+    r at each crossing and the swept angle there, NaN where the ray ended first."""
+    import diffrax
+    import optimistix as optx
+
+    from ._geodesic import ks_rhs, ks_velocity
+    from ._trace import _ev_escape, _ev_hole, _ev_sphere, _radii
+
+    ph = photon(tetrad, x, R, d, energies=energies)
+    r_obs = jnp.sqrt(jnp.sum(x * x))
+    r_target, r_trig, r_esc = _radii(r_obs, r_sphere, ph.impact, R, cfg)
+    side = jnp.where(r_obs < r_target, 1.0, -1.0)
+    y = jnp.concatenate([ph.x, ph.p[1:], jnp.zeros((1,))])
+    args = {"R": R, "r_target": r_target, "r_trig": r_trig, "r_esc": r_esc, "side": side,
+            "E": ph.energy, "vel": ks_velocity}  # fmt: skip
+    vz0 = ks_velocity(y, args)[2]
+    s = jnp.where(x[2] != 0, jnp.sign(x[2]), jnp.where(vz0 != 0, jnp.sign(vz0), 1.0))
+
+    def ev_plane(t, y, args, **kw):
+        return args["s"] * y[2]
+
+    event = diffrax.Event(
+        (ev_plane, _ev_sphere, _ev_hole, _ev_escape),
+        root_finder=optx.Newton(rtol=1e-14, atol=1e-14),
+        direction=(False, False, None, None),
+    )
+    t0 = jnp.zeros(())
+    alive = jnp.ones((), bool)
+    rs, phis = [], []
+    for k in range(n_orders):
+        sol = diffrax.diffeqsolve(
+            diffrax.ODETerm(ks_rhs), diffrax.Dopri8(), t0=t0, t1=1e30, dt0=None, y0=y,
+            args=dict(args, s=s * (-1.0) ** k), event=event, max_steps=cfg.max_steps,
+            stepsize_controller=diffrax.PIDController(rtol=cfg.rtol, atol=cfg.atol),
+            throw=False,
+        )  # fmt: skip
+        yf = sol.ys[-1]
+        crossed = sol.event_mask[0] & alive
+        rs.append(jnp.where(crossed, jnp.sqrt(jnp.sum(yf[0:3] ** 2)), jnp.nan))
+        phis.append(jnp.where(crossed, yf[6], jnp.nan))
+        alive = crossed
+        y, t0 = yf, sol.ts[-1]
+    return jnp.stack(rs), jnp.stack(phis)
+
+
+@ft.partial(jax.jit, static_argnames=("cfg", "n_orders"))
+def _ks_chunk(tetrad, x, R, r_sphere, energies, dirs, cfg, n_orders):
+    return jax.vmap(
+        lambda d: _ks_crossings_one(tetrad, x, d, R, r_sphere, energies, cfg, n_orders)
+    )(dirs)
+
+
+def ks_disk_crossings(scene: sc.Scene, config=None, dirs=None):
+    """(r (n, K), phi (n, K)) of the scene's pixels' (or the given directions') crossings of
+    z = 0 by the Kerr-Schild ODE formulation (`_ks_crossings_one`), K = max_order + 1: the
+    check of the analytic crossings (`disk_crossings`) by an independent path."""
+    from ._config import ReferenceConfig
+
+    cfg = config or ReferenceConfig(formulation="kerr_schild", rtol=1e-13, atol=1e-13)
+    if dirs is None:
+        dirs = sc.pixel_directions(scene.camera, jnp.float64).reshape(-1, 3)
+    tetrad = sc.tetrad(scene.observer)
+    energies = sc.tetrad_energies(scene.observer)
+    x = scene.observer.position()
+    K = scene.disk.max_order + 1
+    n = dirs.shape[0]
+    chunk = chunk_multiple(min(cfg.chunk, max(n, 1)))
+
+    def program(te, xx, rr, rs, en, d):
+        return _ks_chunk(te, xx, rr, rs, en, d, cfg, K)
+
+    rep = [tetrad, x, scene.R, scene.r_sphere, energies]
+    return run_chunks(program, rep, [jnp.asarray(dirs, jnp.float64)], n, chunk, desc="ks disk")

@@ -8,42 +8,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from analytic import RayOrbit, ray_orbit, x_at
-
+from ._chunks import run_chunks
 from ._deflection import _bucketed, _directions, _per_ray, _validated
-from ._initial import Photon, photon
+from ._initial import photon
 from ._mpmath import DIGITS, radius_mp
+from ._orbit import photon_orbit, radius_on
 from ._precision import require_x64
-from ._render import run_chunks
 from ._uncertainty import radius_bound_observers, velocity_rounding
-
-
-def photon_orbit(ph: Photon, r_obs, r_sphere, R) -> RayOrbit:
-    """The `RayOrbit` of one backward ray from its photon (the inputs of the elliptic swept
-    angle, `reference._trace._elliptic_plan`: v2 from the radial momentum), with the
-    OTHER_UNIVERSE rays (E <= 0 inside the horizon) flagged."""
-    u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
-    b = ph.impact
-    b_e = jnp.where(jnp.isfinite(b), b, 1e300)
-    u0 = 1.0 / r_obs
-    v0 = u0 * ph.k_r / jnp.where(ph.k_perp > 0, ph.k_perp, 1.0)
-    v2_b = jnp.maximum(1.0 / (b_e * b_e) - u0 * u0 * (1.0 - R * u0), 0.0)
-    v2 = jnp.where(jnp.isfinite(b) & (ph.k_perp > 0), v0 * v0, v2_b)
-    other = (r_obs < R) & (ph.energy <= 0)
-    return ray_orbit(u0, u_s, b_e, ph.outward, R, v2, r_obs, other)
-
-
-def radius_on(orb: RayOrbit, r_obs, phi, R):
-    """The radius of the ray of `orb` at swept angle phi (>= 0): r_obs at phi = 0, inf where
-    the ray has reached u = 0 (ESCAPE's end), NaN beyond the ray's end (phi > phi_end). A
-    radial ray (b = 0) sweeps no angle: r_obs at phi = 0, NaN beyond."""
-    u0 = 1.0 / r_obs
-    x = x_at(orb, phi, R)
-    x = jnp.where(phi == 0, 0.0, x)
-    u = u0 + x
-    r = jnp.where(u > 0, 1.0 / jnp.where(u > 0, u, 1.0), jnp.inf)
-    r = jnp.where(phi == 0, r_obs, r)
-    return jnp.where(jnp.isnan(x), jnp.nan, r)
 
 
 @jax.jit

@@ -52,6 +52,7 @@ from ._scene import load as load
 from ._shift import LOG2_HI as LOG2_HI
 from ._shift import SHIFTS as SHIFTS
 from ._shift import SPECTRA as SPECTRA
+from ._shift import WHITE_K as WHITE_K
 from ._shift import ShiftTable as ShiftTable
 from ._shift import apply_matrix as apply_matrix
 from ._shift import exact_colour as exact_colour

@@ -140,3 +140,58 @@ def test_sky_only_scene_has_no_disk_fields():
                       "sky": {"texture_width": 64}})  # fmt: skip
     res = reference.render(s)
     assert res.disk_radius is None and res.disk_hit is None and s.disk is None
+
+
+def test_kerr_schild_finds_the_same_crossings():
+    """The Kerr-Schild ODE (Hamiltonian flow in Cartesian Kerr-Schild, diffrax Dopri8 at rtol =
+    atol = 1e-13, an event at z = 0 root-found on the dense output to 1e-14) finds every
+    analytic crossing outside 1.5 R to 1e-10 relative (issue 31: the ODE's own error at
+    these tolerances over a few radians, measured <= 3.3e-11), and no other: captured rays
+    stop at 1.5 R there (where their fate is decided), so crossings inside it, which no disk
+    (r_inner > 1.5 R) can hold, are the analytic path's alone. Three views: from above at
+    30 R, nearly in the plane at 15 R, and at 6 R."""
+    from reference._disk import ks_disk_crossings
+
+    for th, r, fov in [(10.0, 30.0, 60.0), (80.0, 15.0, 50.0), (45.0, 6.0, 90.0)]:
+        s = _disk_scene(th, r, {"r_outer": 20.0}, size=(16, 9), fov=fov, r_sphere=1000.0)
+        res = reference.render(s)
+        ra = np.asarray(res.disk_radius).reshape(-1, 3)
+        rk, _ = ks_disk_crossings(s)
+        outside = ~(ra <= 1.5)  # (NaN: the ray ended before crossing k)
+        assert np.array_equal(np.isfinite(ra[outside]), np.isfinite(rk[outside])), (th, r)
+        both = np.isfinite(ra) & np.isfinite(rk)
+        assert both.sum() >= 100 and both[:, 1].sum() >= 2
+        assert np.max(np.abs(ra[both] - rk[both]) / ra[both]) <= 1e-10, (th, r)
+
+
+def test_disk_catalogue_scenes_render():
+    """Every disk scene of the catalogue (benchmarks/scenes/disk/, not in the sky catalogue
+    that compare and regress take) loads and renders, the disk seen in each frame."""
+    import os
+
+    from benchmarks import _catalogue as cat
+
+    folder = os.path.join(cat.SCENE_DIR, "disk")
+    files = sorted(f for f in os.listdir(folder) if f.endswith(".toml"))
+    assert {"face-on.toml", "m87.toml", "inclined-60.toml", "edge-on.toml", "static-10.toml",
+            "fall-inside.toml", "orbit.toml"} <= set(files)  # fmt: skip
+    assert not any(n.startswith("disk") for n in cat.names())
+    for f in files:
+        s = sc.load(os.path.join(folder, f))
+        s = sc.from_dict(
+            {
+                **_toml(os.path.join(folder, f)),
+                "camera": {"width": 24, "height": 14, "fov_deg": float(s.camera.fov_deg)},
+            },
+            name=f,  # fmt: skip
+        )
+        res = reference.render(s)
+        assert np.asarray(res.disk_hit).any(), f
+        assert np.all(np.isfinite(np.asarray(res.colour))), f
+
+
+def _toml(path):
+    import tomllib
+
+    with open(path, "rb") as fh:
+        return tomllib.load(fh)

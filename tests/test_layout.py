@@ -156,9 +156,12 @@ def test_wheel_ships_the_catalogue_and_baselines_and_runs_from_anywhere(tmp_path
     assert p.returncode == 0, p.stderr
     (wheel,) = dist.glob("*.whl")
     names = zipfile.ZipFile(wheel).namelist()
-    scenes = sorted(f for f in os.listdir(os.path.join(ROOT, "benchmarks", "scenes")))
+    scene_dir = os.path.join(ROOT, "benchmarks", "scenes")
+    scenes = sorted(f for f in os.listdir(scene_dir) if f.endswith(".toml"))
+    disk = sorted(os.listdir(os.path.join(scene_dir, "disk")))  # the disk scenes (issue 31)
     baselines = sorted(os.listdir(os.path.join(ROOT, "benchmarks", "baselines")))
     assert {f"benchmarks/scenes/{f}" for f in scenes} <= set(names)
+    assert disk and {f"benchmarks/scenes/disk/{f}" for f in disk} <= set(names)
     assert {f"benchmarks/baselines/{f}" for f in baselines} <= set(names)
     assert "scene/spectra/mallett2019.npz" in names  # the spectral model's data (scene._shift)
     for pkg in ALLOWED:
