@@ -142,6 +142,10 @@ def test_sky_only_scene_has_no_disk_fields():
     assert res.disk_radius is None and res.disk_hit is None and s.disk is None
 
 
+# ~25 s (the Kerr-Schild program's compile and K solves a ray): in make test-all, with the
+# catalogue's renders below; the analytic crossings are checked in make test against the
+# orbit equation, mpmath and GHW's bands (tests/test_radius.py, the tests above)
+@pytest.mark.slow
 def test_kerr_schild_finds_the_same_crossings():
     """The Kerr-Schild ODE (Hamiltonian flow in Cartesian Kerr-Schild, diffrax Dopri8 at rtol =
     atol = 1e-13, an event at z = 0 root-found on the dense output to 1e-14) finds every
@@ -164,6 +168,7 @@ def test_kerr_schild_finds_the_same_crossings():
         assert np.max(np.abs(ra[both] - rk[both]) / ra[both]) <= 1e-10, (th, r)
 
 
+@pytest.mark.slow
 def test_disk_catalogue_scenes_render():
     """Every disk scene of the catalogue (benchmarks/scenes/disk/, not in the sky catalogue
     that compare and regress take) loads and renders, the disk seen in each frame."""

@@ -97,13 +97,13 @@ def test_radius_at_satisfies_the_orbit_equation():
         h = 1.0 - 1.0 / r_obs
         st, dphi = reference.deflection(alpha, r_obs, rs)
         end = float(dphi) if st == Status.SPHERE else 1.5
-        phi0 = np.linspace(2 * s, max(end - 2 * s, 3 * s), 40)
+        phi0 = np.linspace(2 * s, max(end - 2 * s, 3 * s), 150)  # 450 rays: the fixture's bucket
         grid = np.concatenate([phi0 - s, phi0, phi0 + s])
         r = reference.radius_at(np.full(grid.shape, alpha), grid, r_obs, rs)
         u = 1.0 / r
-        um, u0, up = u[:40], u[40:80], u[80:]
+        um, u0, up = u[:150], u[150:300], u[300:]
         keep = np.isfinite(um) & np.isfinite(up)
-        assert keep.sum() >= 30, (r_obs, alpha, rs)
+        assert keep.sum() >= 110, (r_obs, alpha, rs)
         um, u0, up = um[keep], u0[keep], up[keep]
         big = 10.0 * (1.0 + np.abs(u0)) ** 3
         d2 = (up - 2 * u0 + um) / s**2
@@ -133,7 +133,7 @@ def test_the_rays_ends():
     # captured: alpha = 0.1 from 4 R looks into the shadow (HOLE); its radius falls to R
     st, _ = reference.deflection(0.1, 4.0, 50.0)
     assert st == Status.HOLE
-    phis = np.linspace(0.0, 0.5, 2001)
+    phis = np.linspace(0.0, 0.5, 501)  # (501 and 400 rays: one compiled bucket, 512)
     rr = reference.radius_at(np.full(phis.shape, 0.1), phis, 4.0, 50.0)
     last = np.flatnonzero(np.isfinite(rr))[-1]
     assert 1.0 <= rr[last] < 1.0 + 0.05 and np.all(np.diff(rr[: last + 1]) < 0)
