@@ -2,7 +2,10 @@
 embedded default when no file is given), written as the files of every render
 (`diskio.write_render`): image.exr (linear), image.png (sRGB), status.png (colour-coded
 fates), status.exr (the Status codes as floats) and render.json (status counts, timing,
-provenance). Every file is written atomically."""
+provenance). `python -m reference bands --out DIR`: GHW 2019's bands of a face-on far
+observer (`reference.ghw_bands`) as bands.json, bands.csv, bands.tex (a table a paper can
+cite) and the figure bands.pdf / bands.png (n(b) = phi_total/2 pi with the edges; needs
+matplotlib, the [report] extra). Every file is written atomically."""
 
 import argparse
 import dataclasses
@@ -35,7 +38,12 @@ def main(argv=None) -> int:
     r.add_argument("--width", type=int, help="override camera.width")
     r.add_argument("--height", type=int, help="override camera.height")
     r.add_argument("--no-progress", action="store_true")
+    bd = sub.add_parser("bands", help="GHW 2019's bands in b: table and figure")
+    bd.add_argument("--out", default="reports/out/bands", help="output folder")
+    bd.add_argument("--points", type=int, default=2000, help="samples of n(b) in the figure")
     args = ap.parse_args(argv)
+    if args.cmd == "bands":
+        return _bands(args)
 
     try:
         reference.initialize_from_env()  # jax.distributed when BH_COORDINATOR etc. are set
@@ -73,6 +81,79 @@ def main(argv=None) -> int:
         f"({args.formulation}); {res.counts()}; wrote {args.out}/"
         + ", ".join(diskio.IMAGE_FILES + ("render.json",))
     )
+    return 0
+
+
+_BAND_ROWS = (  # (key of ghw_bands, what the edge is, GHW 2019's value in M)
+    ("n=1/4", "lensed horizon's edge, n = 1/4", 2.85),
+    ("n=3/4 below b_c", "direct image / lensing ring, n = 3/4", 5.02),
+    ("n=5/4 below b_c", "lensing ring / photon ring, n = 5/4", 5.19),
+    ("b_c", "critical impact parameter 3 sqrt 3 M", 5.196),
+    ("n=5/4 above b_c", "photon ring / lensing ring, n = 5/4", 5.23),
+    ("n=3/4 above b_c", "lensing ring / direct image, n = 3/4", 6.17),
+)
+
+
+def _bands(args) -> int:
+    """The `bands` command: the edges to float64's resolution, the table, the figure."""
+    import io
+    import os
+
+    import numpy as np
+
+    if args.points < 10:
+        print(f"error: --points must be >= 10, got {args.points}.", file=sys.stderr)
+        return 2
+    try:
+        diskio.check_out_dir(args.out)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    edges = reference.ghw_bands(R=2.0)  # R = 2M: b in units of M
+    rows = [{"edge": key, "meaning": what, "b_over_M": edges[key], "ghw2019_b_over_M": ghw}
+            for key, what, ghw in _BAND_ROWS]  # fmt: skip
+    diskio.write_json(os.path.join(args.out, "bands.json"),
+                      {"edges_b_over_M": {r["edge"]: r["b_over_M"] for r in rows},
+                       "rows": rows, "provenance": diskio.provenance()})  # fmt: skip
+    diskio.write_csv(os.path.join(args.out, "bands.csv"), rows)
+    tex = ["\\begin{tabular}{lrr}", "edge & $b/M$ & GHW 2019 \\\\", "\\hline"]
+    tex += [f"{r['meaning']} & {r['b_over_M']:.12f} & {r['ghw2019_b_over_M']} \\\\" for r in rows]
+    tex += ["\\end{tabular}", ""]
+    diskio.write_text(os.path.join(args.out, "bands.tex"), "\n".join(tex))
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("bands: the table is written; the figure needs matplotlib (pip install "
+              "'bh-validation-suite[report]')", file=sys.stderr)  # fmt: skip
+        return 0
+    b = np.linspace(0.5, 9.0, args.points)
+    n = reference.total_swept(b, R=2.0) / (2 * np.pi)
+    fig, ax = plt.subplots(figsize=(6.0, 3.6))
+    bc = edges["b_c"]
+    ax.plot(b[b < bc], n[b < bc], color="k", lw=1.2)
+    ax.plot(b[b > bc], n[b > bc], color="k", lw=1.2)
+    for level in (0.25, 0.75, 1.25):
+        ax.axhline(level, color="0.6", lw=0.6, ls=":")
+    spans = [(edges["n=3/4 below b_c"], edges["n=5/4 below b_c"], "C0", "lensing ring"),
+             (edges["n=5/4 below b_c"], edges["n=5/4 above b_c"], "C3", "photon ring"),
+             (edges["n=5/4 above b_c"], edges["n=3/4 above b_c"], "C0", None)]  # fmt: skip
+    for lo, hi, c, label in spans:
+        ax.axvspan(lo, hi, color=c, alpha=0.18, lw=0, label=label)
+    ax.axvline(edges["n=1/4"], color="0.3", lw=0.8, ls="--", label="lensed horizon")
+    ax.set(xlabel="impact parameter b / M", ylabel="n = phi_total / 2 pi", ylim=(0, 2.0),
+           title="Face-on far observer, disk to the horizon (GHW 2019)")  # fmt: skip
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    for ext in ("pdf", "png"):
+        buf = io.BytesIO()
+        fig.savefig(buf, format=ext, dpi=150, metadata={"CreationDate": None} if ext == "pdf"
+                    else None)  # fmt: skip
+        diskio.write_bytes(os.path.join(args.out, f"bands.{ext}"), buf.getvalue())
+    plt.close(fig)
+    print(f"bands: wrote {args.out}/bands.json, bands.csv, bands.tex, bands.pdf, bands.png")
     return 0
 
 

@@ -4,8 +4,10 @@ infinity to the horizon (b < b_c) or back to infinity (b > b_c), counts the cros
 equatorial disk that reaches the horizon (a crossing at every phi = pi/2 + k pi seen from the
 pole). docs/physics.md §18. G = c = 1; lengths in units of R = 2M."""
 
+import functools as ft
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 from scipy.optimize import brentq
@@ -22,14 +24,18 @@ def total_swept(b, R=1.0):
     horizon), P = R u^3 - u^2 + 1/b^2, Carlson's R_F on the roots of `analytic.roots` (the
     observer at u = 0 itself: the roots are the x_i of the legs)."""
     require_x64()
-    b = jnp.asarray(b, jnp.float64)
+    return np.asarray(_total_swept(jnp.asarray(b, jnp.float64), float(R)))
+
+
+@ft.partial(jax.jit, static_argnames=("R",))
+def _total_swept(b, R):
     rts, real = roots(b, R)
     x2 = jnp.real(rts[1])
     zero = jnp.zeros_like(b)
     hi = jnp.where(real, x2, 1.0 / R)
     s23 = jnp.where(real, -1.0, 1.0)
     leg = orbit_leg(zero, hi, rts, (1.0, s23, s23), R)
-    return np.asarray(jnp.where(real, 2.0 * leg, leg))
+    return jnp.where(real, 2.0 * leg, leg)
 
 
 def _edge(n, lo, hi, R):

@@ -43,3 +43,29 @@ def test_ghw_band_edges():
     e2 = reference.ghw_bands(R=2.0)
     for k, v in INDEPENDENT.items():
         assert abs(e2[k] - v) <= 1e-13 * v, (k, e2[k], v)
+
+
+def test_bands_command_writes_the_table_and_the_figure(tmp_path, capsys):
+    """`python -m reference bands` writes the edges (the values of `ghw_bands` in M, beside
+    GHW's printed ones) as JSON, CSV and LaTeX, and the figure as PDF and PNG; a bad
+    --points is refused with the value and the rule (exit 2)."""
+    import csv
+    import json
+
+    from reference.__main__ import main
+
+    out = tmp_path / "bands"
+    assert main(["bands", "--out", str(out), "--points", "50"]) == 0
+    for f in ("bands.json", "bands.csv", "bands.tex", "bands.pdf", "bands.png"):
+        assert (out / f).stat().st_size > 0, f
+    e = reference.ghw_bands(R=2.0)
+    with open(out / "bands.json") as fh:
+        doc = json.load(fh)
+    assert doc["edges_b_over_M"] == e
+    with open(out / "bands.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert {r["edge"]: float(r["b_over_M"]) for r in rows} == e
+    assert {r["edge"]: float(r["ghw2019_b_over_M"]) for r in rows} == PUBLISHED
+    assert "5.187808174876" in (out / "bands.tex").read_text()
+    assert main(["bands", "--out", str(out), "--points", "3"]) == 2
+    assert "--points must be >= 10, got 3" in capsys.readouterr().err
