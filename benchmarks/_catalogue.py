@@ -92,6 +92,12 @@ def load(name_or_path: str, *, width: int | None = None, height: int | None = No
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"scene file {path!r} is not valid TOML: {e}") from None
     seq = data.pop("sequence", None)
+    if "disk" in data:  # the harness judges the sky (disk metrics are issue 34)
+        raise ValueError(
+            f"scene {path!r} has a [disk]: the harness does not judge disk scenes yet (their "
+            "metrics, gate and renderers come with issues 33 and 34); render it with "
+            "python -m reference render."
+        )
     for key, val in (("width", width), ("height", height)):
         if val is not None:
             if isinstance(val, bool) or not isinstance(val, int) or val < 1:

@@ -62,6 +62,17 @@ def _prepared(observer, r_sphere, R, cfg: FastConfig, table):
     return pipe, table
 
 
+def _no_disk(scene: sc.Scene):
+    """The fast path draws the sky alone (the disk's tables are issue 33): a disk scene is
+    refused, never drawn without its disk."""
+    if getattr(scene, "disk", None) is not None:
+        raise ValueError(
+            f"scene {scene.name!r} has a [disk]: the fast path draws the sky alone and does "
+            "not take disk scenes yet; render it with reference.render (python -m reference "
+            "render)."
+        )
+
+
 def supports(scene: sc.Scene, config="thesis"):
     """True when the configuration renders the scene, else the reason it declines (a string):
     the thesis's pipeline at r = R exactly, float16 beyond its limits (docs/physics.md §11).
@@ -78,6 +89,7 @@ def table_for(scene: sc.Scene, config="thesis"):
     the configuration's refusals: ValueError with the reason it declines the scene, as
     `supports` gives it. `render(scene, config, table=table_for(scene, config))` is
     `render(scene, config)` bit for bit."""
+    _no_disk(scene)
     cfg = resolve(config)
     return _prepared(scene.observer, scene.r_sphere, scene.R, cfg, None)[1]
 
@@ -86,6 +98,7 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
     """Fast-path render with a named configuration (or a FastConfig); returns the reference's
     result type. Pass `table` (from `make_table`, for the same configuration, r_obs and
     r_sphere) to reuse it."""
+    _no_disk(scene)
     cfg = resolve(config)
     pipe, table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     mu = None
@@ -145,6 +158,7 @@ def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture
     `table` (rebuilt only when r_obs or r_sphere change) and the `pack_texture` result to skip
     that work between frames. Sigma and psi (thesis) tables have a real-time shader; the
     per-pixel analytic variant ("exact", seconds a frame) has none."""
+    _no_disk(scene)
     cfg, pipe = _frame_pipeline(config)
     _, table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     if texture is None:

@@ -155,16 +155,19 @@ def _swept_inputs(rnd, ph, x, r_sphere, R):
     return u0, u_s, b_e, v2, r_c
 
 
-def _fate_uncertain(site, zero, sites, outward, r, R):
+def _fate_uncertain(site, zero, sites, outward, r, R, first_orders=None):
     """Is the fate not certain? The test that decides capture (`analytic.local_roots`'s
     `real`) against its own first-order rounding over the same sites: the local pair's
     discriminant disc_loc > 0 where the observer is near the pair (at the photon sphere,
     say), else b > b_c, b's bound plus STATUS_ULPS ulps of b_c (the roots' test flips within
     one ulp of b_c: measured over +-200 ulps at seven radii, both directions). site(dl, name):
     the site's value under the perturbations dl; sites: the values at 0; outward: the exact
-    photon's direction."""
+    photon's direction; first_orders: {"b": .., "disc_loc": ..} where the caller has the two
+    sites' bounds already (then site and zero are not used)."""
 
     def first_order(name):  # sum |d value / d delta| of a site's value: its rounding bound
+        if first_orders is not None:
+            return first_orders[name]
         g = jax.grad(lambda dl: site(dl, name))(zero)
         return sum(jnp.sum(jnp.abs(x)) for x in jax.tree.leaves(g))
 
@@ -311,10 +314,18 @@ def radius_bound(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, sweep, 
         F, (ph, orb) = values(_perturbing(dl), store)
         return F, (ph, orb, store)
 
-    grad, (ph, orb, sites) = jax.grad(perturbed, has_aux=True)(zero)
-    e_F = jnp.abs(perturbed(zero)[0]) + sum(jnp.sum(jnp.abs(g)) for g in jax.tree.leaves(grad))
-    g_end = jax.grad(lambda dl: perturbed(dl)[1][1].phi_end)(zero)
-    e_end = sum(jnp.sum(jnp.abs(g)) for g in jax.tree.leaves(g_end))
+    # One reverse pass for the four values whose rounding bounds are needed (F, the end
+    # angle, b and the local discriminant): jacrev of the stacked values, whose program
+    # compiles ~2x faster than four separate gradients.
+    def stacked(dl):
+        F, (ph, orb, store) = perturbed(dl)
+        vals = jnp.stack([F, orb.phi_end, store["b"], store["disc_loc"]])
+        return vals, (vals, ph, orb, store)
+
+    jac, (vals, ph, orb, sites) = jax.jacrev(stacked, has_aux=True)(zero)
+    fo = sum(jnp.sum(jnp.abs(g).reshape(4, -1), axis=1) for g in jax.tree.leaves(jac))
+    e_F = jnp.abs(vals[0]) + fo[0]
+    e_end = fo[1]
     near_end = ~(jnp.abs(sweep - orb.phi_end) > e_end)
     xh0 = sites["xh_r"]
     x1c, x2c, x3c = orb.roots
@@ -326,10 +337,8 @@ def radius_bound(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, sweep, 
     bound = jnp.where(denom > 0, r_hat * r_hat * du_ / jnp.where(denom > 0, denom, 1.0), jnp.inf)
     bound = bound + 0.5 * EPS * r_hat
 
-    def site(dl, name):
-        return perturbed(dl)[1][2][name]
-
-    uncertain = _fate_uncertain(site, zero, sites, ph.outward, r, R)
+    uncertain = _fate_uncertain(None, zero, sites, ph.outward, r, R,
+                                {"b": fo[2], "disc_loc": fo[3]})  # fmt: skip
     bound = jnp.where(jnp.isfinite(bound), bound, jnp.inf)
     bound = jnp.where(~finite_r, jnp.where(jnp.isnan(r_hat), jnp.nan, jnp.inf), bound)
     # (a ray asked for within rounding of its end is unknown, inf, even where r_hat is NaN)

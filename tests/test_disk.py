@@ -200,3 +200,21 @@ def _toml(path):
 
     with open(path, "rb") as fh:
         return tomllib.load(fh)
+
+
+def test_the_fast_path_and_the_harness_refuse_disk_scenes():
+    """Until they draw and judge the disk (issues 33, 34), the fast path and the harness
+    refuse a disk scene with the reason, never render it as if it had no disk."""
+    import os
+
+    import fastpath
+    from benchmarks import _catalogue as cat
+
+    s = _disk_scene(60.0, 30.0, {"r_outer": 20.0}, size=(8, 6))
+    for call in (lambda: fastpath.render(s, "sigma"), lambda: fastpath.frame(s, "sigma"),
+                 lambda: fastpath.table_for(s, "thesis")):  # fmt: skip
+        with pytest.raises(ValueError, match=r"has a \[disk\]: the fast path draws the sky"):
+            call()
+    assert "has a [disk]" in fastpath.supports(s, "sigma")
+    with pytest.raises(ValueError, match=r"has a \[disk\]: the harness does not judge"):
+        cat.load(os.path.join(cat.SCENE_DIR, "disk", "m87.toml"))
