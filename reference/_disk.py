@@ -115,8 +115,10 @@ def _ks_crossings_one(tetrad, x, d, R, r_sphere, energies, cfg, n_orders):
     independent path: Hamiltonian flow in Cartesian Kerr-Schild, diffrax, an event at z = 0
     root-found on the dense output): n_orders solves, each from the last crossing to the
     next one (z changes sign; its condition sign(z) z with a downcrossing), or to the ray's
-    own end (the sphere, the hole, escape: the formulation's events). Returns (r_k, phi_k):
-    r at each crossing and the swept angle there, NaN where the ray ended first."""
+    own end (the sphere, the hole, escape: the formulation's events). Returns (r_k, phi_k,
+    azimuth_k, E, L_z): r at each crossing, the swept angle and the global azimuth there (NaN
+    where the ray ended first), and the photon's Killing energy and angular momentum about z
+    (for g)."""
     import diffrax
     import optimistix as optx
 
@@ -143,7 +145,7 @@ def _ks_crossings_one(tetrad, x, d, R, r_sphere, energies, cfg, n_orders):
     )
     t0 = jnp.zeros(())
     alive = jnp.ones((), bool)
-    rs, phis = [], []
+    rs, phis, azs = [], [], []
     for k in range(n_orders):
         sol = diffrax.diffeqsolve(
             diffrax.ODETerm(ks_rhs), diffrax.Dopri8(), t0=t0, t1=1e30, dt0=None, y0=y,
@@ -155,9 +157,10 @@ def _ks_crossings_one(tetrad, x, d, R, r_sphere, energies, cfg, n_orders):
         crossed = sol.event_mask[0] & alive
         rs.append(jnp.where(crossed, jnp.sqrt(jnp.sum(yf[0:3] ** 2)), jnp.nan))
         phis.append(jnp.where(crossed, yf[6], jnp.nan))
+        azs.append(jnp.where(crossed, jnp.arctan2(yf[1], yf[0]), jnp.nan))
         alive = crossed
         y, t0 = yf, sol.ts[-1]
-    return jnp.stack(rs), jnp.stack(phis)
+    return jnp.stack(rs), jnp.stack(phis), jnp.stack(azs), ph.energy, ph.ang_mom[2]
 
 
 @ft.partial(jax.jit, static_argnames=("cfg", "n_orders"))
@@ -168,9 +171,11 @@ def _ks_chunk(tetrad, x, R, r_sphere, energies, dirs, cfg, n_orders):
 
 
 def ks_disk_crossings(scene: sc.Scene, config=None, dirs=None):
-    """(r (n, K), phi (n, K)) of the scene's pixels' (or the given directions') crossings of
-    z = 0 by the Kerr-Schild ODE formulation (`_ks_crossings_one`), K = max_order + 1: the
-    check of the analytic crossings (`disk_crossings`) by an independent path."""
+    """(r (n, K), phi (n, K), azimuth (n, K), E (n,), L_z (n,)) of the scene's pixels' (or
+    the given directions') crossings of z = 0 by the Kerr-Schild ODE formulation
+    (`_ks_crossings_one`), K = max_order + 1: the check of the analytic crossings
+    (`disk_crossings`) by an independent path, and what `reference.render` reads for a disk
+    scene under formulation = "kerr_schild" (`ks_disk_result`)."""
     from ._config import ReferenceConfig
 
     cfg = config or ReferenceConfig(formulation="kerr_schild", rtol=1e-13, atol=1e-13)
@@ -188,3 +193,14 @@ def ks_disk_crossings(scene: sc.Scene, config=None, dirs=None):
 
     rep = [tetrad, x, scene.R, scene.r_sphere, energies]
     return run_chunks(program, rep, [jnp.asarray(dirs, jnp.float64)], n, chunk, desc="ks disk")
+
+
+def ks_disk_result(scene: sc.Scene, config):
+    """(r, azimuth, hit, g), each (n, K), of the scene's pixels by the Kerr-Schild ODE
+    (`ks_disk_crossings` at the render's own tolerances): `disk_crossings`' form."""
+    r, _, az, E, Lz = (np.asarray(v) for v in ks_disk_crossings(scene, config))
+    disk = scene.disk
+    hit = (r >= float(disk.r_inner)) & (r <= float(disk.r_outer))
+    rr = np.where(hit, r, 2.0 * float(scene.R))
+    g = np.asarray(sc.disk_ratio(E[:, None], Lz[:, None], rr, float(scene.R), np))
+    return r, az, hit, np.where(hit, g, 0.0)

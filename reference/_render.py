@@ -155,9 +155,17 @@ def render(
         bound = run_chunks(program, rep, [dirs], n, chunk, desc="uncertainty")
     disk = None
     if scene.disk is not None:
-        from ._disk import disk_crossings
+        from ._disk import disk_crossings, ks_disk_result
 
-        disk = disk_crossings(scene, dirs, tetrad, x, energies)
+        if config.formulation == "kerr_schild":  # its own crossings: events at z = 0
+            disk = ks_disk_result(scene, config)
+        elif config.integrates:
+            raise ValueError(
+                f"formulation {config.formulation!r} finds no disk crossings; a disk scene "
+                "renders with 'elliptic' (the exact crossings) or 'kerr_schild' (z = 0 events)."
+            )
+        else:
+            disk = disk_crossings(scene, dirs, tetrad, x, energies)
     return result_from_rays(ray, scene, bound, disk)
 
 

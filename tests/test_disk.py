@@ -160,12 +160,27 @@ def test_kerr_schild_finds_the_same_crossings():
         s = _disk_scene(th, r, {"r_outer": 20.0}, size=(16, 9), fov=fov, r_sphere=1000.0)
         res = reference.render(s)
         ra = np.asarray(res.disk_radius).reshape(-1, 3)
-        rk, _ = ks_disk_crossings(s)
+        rk, _, az_k, _, _ = ks_disk_crossings(s)
         outside = ~(ra <= 1.5)  # (NaN: the ray ended before crossing k)
         assert np.array_equal(np.isfinite(ra[outside]), np.isfinite(rk[outside])), (th, r)
         both = np.isfinite(ra) & np.isfinite(rk)
         assert both.sum() >= 100 and both[:, 1].sum() >= 2
         assert np.max(np.abs(ra[both] - rk[both]) / ra[both]) <= 1e-10, (th, r)
+        # the azimuths too (rad, the same 1e-10 of the ray's scale)
+        aa = np.asarray(res.disk_phi).reshape(-1, 3)
+        dphi = np.angle(np.exp(1j * (aa[both] - az_k[both])))
+        assert np.max(np.abs(dphi)) <= 1e-9, (th, r)
+    # and reference.render under the Kerr-Schild formulation reads its own crossings
+    from reference import ReferenceConfig
+
+    cfg = ReferenceConfig(formulation="kerr_schild", rtol=1e-13, atol=1e-13)
+    res_ks = reference.render(s, cfg)
+    hit_a, hit_k = np.asarray(res.disk_hit), np.asarray(res_ks.disk_hit)
+    assert np.array_equal(hit_a, hit_k)
+    np.testing.assert_allclose(np.asarray(res_ks.disk_g)[hit_k], np.asarray(res.disk_g)[hit_a],
+                               rtol=1e-9)  # fmt: skip
+    with pytest.raises(ValueError, match="formulation 'binet' finds no disk crossings"):
+        reference.render(s, ReferenceConfig(formulation="binet"))
 
 
 @pytest.mark.slow
