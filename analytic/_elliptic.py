@@ -81,6 +81,15 @@ class SweptPlan(NamedTuple):
     b: jnp.ndarray
 
 
+def nearly_radial(u_obs, u_sphere, b, R):
+    """The rays whose swept angle is b |du| to within eps/2 (`swept_plan`'s comment): b below
+    B_MIN R, or below b_c/2 with b^2 u_m^2 (1 + R u_m) < eps, u_m the leg's largest u."""
+    u_m = jnp.maximum(u_obs, u_sphere)
+    return (b < B_MIN * R) | (
+        (b < 0.5 * critical_impact(R)) & (b * b * u_m * u_m * (1.0 + R * u_m) < _EPS)
+    )
+
+
 def swept_angle(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, rounding=None):
     """Status and total swept orbital angle (windings included) of the backward ray:
     `swept_legs(swept_plan(...))` in one program. Arguments: as `swept_plan`. Returns
@@ -113,10 +122,7 @@ def swept_plan(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, rounding=Non
     # Differentiated (a rounding hook given), such rays take their roots from b_c/2 instead:
     # the same fate (complex roots, decided by the direction and the sphere alone), and
     # finite derivatives in the legs not taken.
-    u_m = jnp.maximum(u_obs, u_sphere)
-    small = (b < B_MIN * R) | (
-        (b < 0.5 * critical_impact(R)) & (b * b * u_m * u_m * (1.0 + R * u_m) < _EPS)
-    )
+    small = nearly_radial(u_obs, u_sphere, b, R)
     b_t = b
     if rounding is not None:  # (the substitution matters only to the derivatives)
         b_t = jnp.where(small, 0.5 * critical_impact(R), b)

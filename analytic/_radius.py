@@ -31,9 +31,9 @@ from typing import NamedTuple
 
 import jax.numpy as jnp
 
-from scene import Status, critical_impact, exact_rounding
+from scene import Status, exact_rounding
 
-from ._elliptic import _leg
+from ._elliptic import _leg, nearly_radial
 from ._fate import B_MIN, fate, turning_points
 from ._jacobi import ellipj
 from ._roots import _EPS
@@ -85,10 +85,7 @@ def ray_orbit(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, r
     rnd = exact_rounding if rounding is None else rounding
     safe = rounding is not None
     a = jnp.abs
-    u_m = jnp.maximum(u_obs, u_sphere)
-    small = (b < B_MIN * R) | (
-        (b < 0.5 * critical_impact(R)) & (b * b * u_m * u_m * (1.0 + R * u_m) < _EPS)
-    )
+    small = nearly_radial(u_obs, u_sphere, b, R)
     rts, real, inner = turning_points(u_obs, jnp.maximum(b, B_MIN * R), R, v2, r_obs, rounding)
     x1c, x2c, x3c = rts
     x1, x2, x3 = jnp.real(x1c), jnp.real(x2c), jnp.real(x3c)

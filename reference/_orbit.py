@@ -7,19 +7,14 @@ import jax.numpy as jnp
 from analytic import RayOrbit, ray_orbit, x_at
 
 from ._initial import Photon
+from ._trace import elliptic_inputs
 
 
 def photon_orbit(ph: Photon, r_obs, r_sphere, R) -> RayOrbit:
     """The `RayOrbit` of one backward ray from its photon (the inputs of the elliptic swept
-    angle, `reference._trace._elliptic_plan`: v2 from the radial momentum), with the
+    angle, `reference._trace.elliptic_inputs`: v2 from the radial momentum), with the
     OTHER_UNIVERSE rays (E <= 0 inside the horizon) flagged."""
-    u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
-    b = ph.impact
-    b_e = jnp.where(jnp.isfinite(b), b, 1e300)
-    u0 = 1.0 / r_obs
-    v0 = u0 * ph.k_r / jnp.where(ph.k_perp > 0, ph.k_perp, 1.0)
-    v2_b = jnp.maximum(1.0 / (b_e * b_e) - u0 * u0 * (1.0 - R * u0), 0.0)
-    v2 = jnp.where(jnp.isfinite(b) & (ph.k_perp > 0), v0 * v0, v2_b)
+    u0, u_s, b_e, v2 = elliptic_inputs(ph, r_obs, ph.impact, r_sphere, R)
     other = (r_obs < R) & (ph.energy <= 0)
     return ray_orbit(u0, u_s, b_e, ph.outward, R, v2, r_obs, other)
 

@@ -168,18 +168,24 @@ ODE_FORMULATIONS = {  # ReferenceConfig.formulation -> its ODE
 }
 
 
-def _elliptic_plan(ph: Photon, r_obs, b, r_sphere, R):
-    """The elliptic solution's first program (`analytic.swept_plan`): fate and legs."""
+def elliptic_inputs(ph: Photon, r_obs, b, r_sphere, R):
+    """(u0, u_s, b_e, v2) of the elliptic solution for a photon: 1/r of observer and sphere (0
+    at infinity), b with inf as 1e300, and (du/dphi)^2 at the observer from the radial
+    momentum, the stable form near the photon sphere (docs/physics.md §12); radial rays
+    (b < 1e-6 R) swept_angle takes from b. Photons with E = 0 (b infinite: at r = R along the
+    horizon's generator) keep the form from b. `reference._orbit.photon_orbit` reads the same."""
     u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
     b_e = jnp.where(jnp.isfinite(b), b, 1e300)
     u0 = 1.0 / r_obs
-    # (du/dphi)^2 at the observer from the radial momentum: the stable form near the photon
-    # sphere (docs/physics.md §12); radial rays (b < 1e-6 R) swept_angle takes from b.
-    # Photons with E = 0 (b infinite: at r = R along the horizon's generator) keep the form
-    # from b.
     v0 = u0 * ph.k_r / jnp.where(ph.k_perp > 0, ph.k_perp, 1.0)
     v2_b = jnp.maximum(1.0 / (b_e * b_e) - u0 * u0 * (1.0 - R * u0), 0.0)
     v2 = jnp.where(jnp.isfinite(b) & (ph.k_perp > 0), v0 * v0, v2_b)
+    return u0, u_s, b_e, v2
+
+
+def _elliptic_plan(ph: Photon, r_obs, b, r_sphere, R):
+    """The elliptic solution's first program (`analytic.swept_plan`): fate and legs."""
+    u0, u_s, b_e, v2 = elliptic_inputs(ph, r_obs, b, r_sphere, R)
     return swept_plan(u0, u_s, b_e, ph.outward, R, v2, r_obs)
 
 

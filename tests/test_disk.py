@@ -51,6 +51,7 @@ def test_page_thorne_flux_is_the_quadratures():
     assert abs(c * page_thorne_flux(np.float64(5.0), 4.0, 2.0, np) / PT_4M_AT_5 - 1) < 1e-11
     # the temperature: the maximum at the peak, 0 where F <= 0
     T = sc.page_thorne_temperature(np.array([PT_PEAK_4M[0], 5.0]), disk4, np)
+    # (at the independent peak F is flat: the peaks' 1e-8 apart moves F by ~1e-16 relative)
     assert abs(T[0] / 6504.0 - 1) < 1e-12 and T[1] == 0.0
 
 
