@@ -17,8 +17,17 @@ from ._fate import capture_status as capture_status
 from ._fate import fate as fate
 from ._fate import turning_points as turning_points
 from ._jacobi import ellipj as ellipj
+from ._radius import OrbitPlan as OrbitPlan
 from ._radius import RayOrbit as RayOrbit
+from ._radius import closed_error as closed_error
+from ._radius import orbit_angles as orbit_angles
+from ._radius import orbit_finish as orbit_finish
+from ._radius import orbit_plan as orbit_plan
 from ._radius import ray_orbit as ray_orbit
 from ._radius import x_at as x_at
+from ._radius import x_clamp as x_clamp
 from ._radius import x_closed as x_closed
+from ._radius import x_ends as x_ends
+from ._radius import x_newton as x_newton
+from ._radius import x_refine as x_refine
 from ._roots import roots as roots

@@ -42,9 +42,46 @@ def rf(x, y, z):
     return _series(dx * dy, -(dx + dy)) / jnp.sqrt(a)
 
 
-def rf_pair(x, y, z):
+# Carlson's stopping rule (DLMF 19.36.1 with Carlson 1995): after n steps the series' relative
+# error is below r once 4^-n Q < |A_n|, Q = (3 r)^(-1/6) max |A_0 - x_i|. r = eps / 4.
+_Q_FACTOR = (3.0 * 2.0**-54) ** (-1.0 / 6.0)
+
+
+def _steps_until_converged(step, c):
+    """rf_pair's real duplication steps from c = (S, P, D, z), each element frozen once it
+    meets Carlson's criterion (at most `_STEPS` - 1 steps, the fixed count's): on the orbit
+    integrals' arguments ~6-12 steps instead of 29, the same value to rounding
+    (tests/test_reference.py). Under vmap or on arrays the loop runs as long as its slowest
+    element."""
+    S, P, D, z = c
+    a0 = (S + z) / 3.0
+    # max |A - x_i| over x, y = S/2 +- sqrt(D)/2 and z
+    spread = jnp.maximum(jnp.abs(a0 - z), jnp.abs(a0 - 0.5 * S) + 0.5 * jnp.sqrt(jnp.abs(D)))
+    q = _Q_FACTOR * spread
+
+    def done(n, c):
+        S, _, _, z = c
+        return jnp.ldexp(q, -2 * n) < jnp.abs((S + z) / 3.0)
+
+    def cond(carry):
+        n, c = carry
+        return (n < _STEPS - 1) & jnp.any(~done(n, c))
+
+    def body(carry):
+        n, c = carry
+        new = step(n, c)
+        keep = done(n, c)
+        return n + 1, tuple(jnp.where(keep, a, b) for a, b in zip(c, new, strict=True))
+
+    _, c = jax.lax.while_loop(cond, body, (jnp.zeros((), jnp.int32), c))
+    return c
+
+
+def rf_pair(x, y, z, adaptive=False):
     """R_F(x, y, z) (real) for x, y complex conjugates (or both real >= 0) and z real >= 0,
-    none on the negative real axis; complex arrays in, real out.
+    none on the negative real axis; complex arrays in, real out. adaptive: each element stops
+    its duplication at Carlson's criterion (`_steps_until_converged`) instead of after the
+    fixed `_STEPS`; not reverse-differentiable (a while loop).
 
     The first duplication step is complex. Afterwards Re x >= 0 (lambda >= |x| >= -Re x), and
     the step acts on the real symmetric functions S = x + y, P = x y, D = (x - y)^2 and z:
@@ -66,7 +103,10 @@ def rf_pair(x, y, z):
         lam = sp + jnp.sqrt(S + 2.0 * sp) * jnp.sqrt(z)
         return (S + 2.0 * lam) * 0.25, (P + lam * (S + lam)) * 0.0625, D * 0.0625, (z + lam) * 0.25
 
-    S, P, D, z = jax.lax.fori_loop(1, _STEPS, step, (S, P, D, z))
+    if adaptive:
+        S, P, D, z = _steps_until_converged(step, (S, P, D, z))
+    else:
+        S, P, D, z = jax.lax.fori_loop(1, _STEPS, step, (S, P, D, z))
     a = (S + z) / 3.0
     dz = (S - 2.0 * z) / (3.0 * a)
     h = 2.0 * z - S

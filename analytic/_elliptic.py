@@ -23,14 +23,15 @@ from ._roots import _EPS, _sqrt0
 C_RF = 8.0  # R_F's own relative rounding, in eps (`_leg`)
 
 
-def _leg(y, x, rts, signs, R, rnd, safe):
+def _leg(y, x, rts, signs, R, rnd, safe, adaptive=False):
     """int_y^x du / sqrt(P(u)) for y <= x, factors s_i (u - u_i) taken positive on [y, x].
     Rounding sites (c in eps): the differences x - u_i (1/2 on the real parts), their complex
     square roots (1.5), the U's (two complex triple products, a sum and a quotient: 5), their
     squares (1.5), R_F (C_RF: Carlson's duplication is stable, each step's rounding damped by
     the next's averaging; 30 steps and the series, taken as 8) and the quotient by sqrt R (1).
     safe (the differentiated path): square roots with a zero derivative at 0 and empty legs
-    fed R_F(1, 1, 1), so that the derivatives of what is not used stay finite."""
+    fed R_F(1, 1, 1), so that the derivatives of what is not used stay finite. adaptive:
+    R_F's duplication stops at Carlson's criterion (`rf_pair`; never with safe)."""
     a = jnp.abs
     same = x <= y
     dx = rnd("dx", jnp.where(same, 1.0, x - y), 0.5, lambda: a(x) + a(y))
@@ -52,7 +53,7 @@ def _leg(y, x, rts, signs, R, rnd, safe):
         Uk = rnd(f"U{k}sq", Uk * Uk, 1.5, lambda Uk=Uk: a(Uk * Uk))
         U.append(jnp.where(same, 1.0, Uk) if safe else Uk)
     # U12, U13 are conjugates (complex pair) or real, U23 is real: rf_pair's real form.
-    val = rf_pair(U[0], U[1], U[2])
+    val = rf_pair(U[0], U[1], U[2], adaptive and not safe)
     val = rnd("rf", val, C_RF, lambda: a(val))
     val = 2.0 * val / jnp.sqrt(R)
     val = rnd("leg", val, 1.0, lambda: a(val))

@@ -35,7 +35,7 @@ from scene import Status, exact_rounding
 
 from ._elliptic import _leg, nearly_radial
 from ._fate import B_MIN, fate, turning_points
-from ._jacobi import ellipj
+from ._jacobi import agm, descend
 from ._roots import _EPS
 
 OUTER, INNER, COMPLEX = 0, 1, 2  # RayOrbit.form
@@ -65,14 +65,35 @@ class RayOrbit(NamedTuple):
     psi_hat: jnp.ndarray | None = None  # Psi(u_hat - u_obs) where `ray_orbit` is given u_hat
 
 
-def _psi(x, orb_form, x_a, rts, R, rnd, safe):
+def _psi(x, orb_form, x_a, rts, R, rnd, safe, adaptive=False):
     """Psi(x): the swept angle from the anchor to x (>= 0), Carlson's leg with the factors
     taken positive on it (outer: [x, x2], signs (1, -1, -1); else [x_a, x], all positive)."""
     outer = orb_form == OUTER
     lo = jnp.where(outer, jnp.minimum(x, x_a), x_a)
     hi = jnp.where(outer, x_a, jnp.maximum(x, x_a))
     s23 = jnp.where(outer, -1.0, 1.0)
-    return _leg(lo, hi, rts, (1.0, s23, s23), R, rnd, safe)
+    return _leg(lo, hi, rts, (1.0, s23, s23), R, rnd, safe, adaptive)
+
+
+class OrbitPlan(NamedTuple):
+    """What `orbit_plan` decides per ray without an elliptic integral: the `RayOrbit` fields
+    up to x_end, which anchor angles are taken after a turning point (before_turn), and the
+    points x (stacked on the first axis: the observer's 0, the end's x_end and, if asked,
+    u_hat's) whose anchor angles `orbit_angles` integrates."""
+
+    status: jnp.ndarray
+    form: jnp.ndarray
+    x_a: jnp.ndarray
+    roots: tuple
+    omega: jnp.ndarray
+    m1: jnp.ndarray
+    coef: jnp.ndarray
+    sigma: jnp.ndarray
+    x_end: jnp.ndarray
+    small: jnp.ndarray
+    b: jnp.ndarray
+    before_turn: jnp.ndarray
+    points: jnp.ndarray
 
 
 def ray_orbit(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, rounding=None,
@@ -81,9 +102,18 @@ def ray_orbit(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, r
     outward, R, v2, r_obs, rounding); other: the OTHER_UNIVERSE mask (E <= 0 inside the
     horizon, the caller's; it ends at its first horizon crossing); u_hat: a point 1/r of the
     ray whose anchor angle Psi the caller wants (`reference.radius_uncertainty`), in the same
-    R_F loop as the observer's and the end's."""
+    R_F loop as the observer's and the end's. `orbit_finish(plan, orbit_angles(plan))` of
+    `orbit_plan`: callers that run many rays run the three as separate programs (on XLA CPU
+    the elliptic integrals fused with the roots cost ~2.5x: docs/performance.md)."""
+    plan = orbit_plan(u_obs, u_sphere, b, outward, R, v2, r_obs, other, rounding, u_hat)
+    return orbit_finish(plan, orbit_angles(plan, R, rounding), rounding)
+
+
+def orbit_plan(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, rounding=None,
+               u_hat=None) -> OrbitPlan:  # fmt: skip
+    """The `OrbitPlan` of each backward ray (arguments as `ray_orbit`): the roots, the status,
+    the Jacobi form and its parameters, the end."""
     rnd = exact_rounding if rounding is None else rounding
-    safe = rounding is not None
     a = jnp.abs
     small = nearly_radial(u_obs, u_sphere, b, R)
     rts, real, inner = turning_points(u_obs, jnp.maximum(b, B_MIN * R), R, v2, r_obs, rounding)
@@ -121,59 +151,111 @@ def ray_orbit(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, r
         ],
         True,
     )
-    zero = jnp.zeros_like(x_a)
-    pts = [zero, x_end]
+    pts = [jnp.zeros_like(x_a), x_end]
     if u_hat is not None:
         pts.append(rnd("xh_r", u_hat - u_obs, 0.5, lambda: a(u_hat) + a(u_obs)))
-    psis = _psi(jnp.stack(pts), form, x_a, rts, R, rnd, safe)  # one R_F loop
+    return OrbitPlan(status, form, x_a, rts, omega, m1, coef, sigma, x_end, small, b,
+                     before_turn, jnp.stack(pts))  # fmt: skip
+
+
+def orbit_angles(plan: OrbitPlan, R, rounding=None, adaptive=False):
+    """The anchor angles Psi of the plan's points (stacked as `OrbitPlan.points`): one R_F
+    loop (adaptive: stopped at Carlson's criterion, `rf_pair`; without rounding hooks)."""
+    rnd = exact_rounding if rounding is None else rounding
+    safe = rounding is not None
+    return _psi(plan.points, plan.form, plan.x_a, plan.roots, R, rnd, safe, adaptive)
+
+
+def orbit_finish(plan: OrbitPlan, psis, rounding=None) -> RayOrbit:
+    """The `RayOrbit` of a plan and its points' anchor angles (`orbit_angles`)."""
+    a = jnp.abs
     psi_obs, psi_e = psis[0], psis[1]
-    psi_end = jnp.where(before_turn, psi_e, -psi_e)
-    phi_end = sigma * (psi_end - psi_obs)
+    psi_end = jnp.where(plan.before_turn, psi_e, -psi_e)
+    phi_end = plan.sigma * (psi_end - psi_obs)
     # the nearly radial rays: dphi = b |du| (`swept_plan`), so x = +-phi/b to the end
-    phi_end = jnp.where(small, b * a(x_end), phi_end)
-    psi_hat = psis[2] if u_hat is not None else None
+    phi_end = jnp.where(plan.small, plan.b * a(plan.x_end), phi_end)
+    psi_hat = psis[2] if plan.points.shape[0] > 2 else None
     # The end angle is a difference of two anchor angles, each to a few eps (C_RF's 8 and the
     # leg's sites); the same ray's `swept_angle` sums its legs from the observer instead. A
     # swept angle within 32 eps of the legs' magnitudes beyond phi_end is taken as the end
     # itself (so that `swept_angle`'s dphi gives the sphere, not NaN).
     slack = 32.0 * _EPS * (a(psi_obs) + a(psi_e) + a(phi_end))
-    return RayOrbit(status, form, x_a, rts, omega, m1, coef, psi_obs, sigma, phi_end, x_end,
-                    small, b, slack, psi_hat)  # fmt: skip
+    p = plan
+    return RayOrbit(p.status, p.form, p.x_a, p.roots, p.omega, p.m1, p.coef, psi_obs, p.sigma,
+                    phi_end, p.x_end, p.small, p.b, slack, psi_hat)  # fmt: skip
 
 
-def x_closed(orb: RayOrbit, phi):
+def x_closed(orb: RayOrbit, phi, error=False):
     """x = u - u_obs at swept angle phi by the Jacobi form alone (no Newton step), and the
-    anchor angle |psi| it was evaluated at."""
+    anchor angle |psi| it was evaluated at; with error, also a bound on the closed form's
+    rounding in x (`closed_error`)."""
     psi = orb.psi_obs + orb.sigma * phi
-    sn, cn, dn = ellipj(orb.omega * psi, orb.m1)
+    jac = descend(orb.omega * psi, agm(orb.m1), error)
+    sn, cn, dn = jac[:3]
     sn2 = sn * sn
     outer = orb.form == OUTER
     inner = orb.form == INNER
     den = jnp.where(outer, dn * dn, jnp.where(inner, cn * cn, (1.0 + cn) ** 2))
     q = sn2 / jnp.where(den > 0, den, jnp.finfo(jnp.float64).tiny)
     x = jnp.where(outer, orb.x_a - orb.coef * q, orb.x_a + orb.coef * q)
-    return x, jnp.abs(psi)
+    if not error:
+        return x, jnp.abs(psi)
+    d = jnp.sqrt(den)  # |D|: dn (outer), |cn| (inner), 1 + cn (complex)
+    return x, jnp.abs(psi), closed_error(orb.coef, orb.x_a, sn, d, jac[3], x)
+
+
+def closed_error(coef, x_a, sn, d, delta, x):
+    """A bound on the closed form's rounding in x: sn and D (dn, cn or 1 + cn) each within
+    delta (`analytic._jacobi.descend`'s running bound), so x = x_a -+ coef sn^2 / D^2 moves
+    by at most 2 coef delta (|sn| / D^2 + sn^2 / |D|^3) to first order (inf where D - delta
+    <= 0: the first order does not hold), plus the rounding of the form itself (3 eps of
+    |x_a| + |x - x_a|). Where D is small it is the eps / |D| loss the Newton step removes."""
+    lin = 2.0 * jnp.abs(coef) * delta * (jnp.abs(sn) / (d * d) + sn * sn / (d * d * d))
+    lin = jnp.where(d > delta, lin, jnp.inf)
+    return lin + 3.0 * _EPS * (jnp.abs(x_a) + jnp.abs(x - x_a))
 
 
 def x_at(orb: RayOrbit, phi, R, newton=True):
     """x = u - u_obs of each ray at swept angle phi >= 0 (broadcast against the rays' shape):
     the closed form (`x_closed`) and, with newton, one Newton step on the exact swept angle
-    (module docstring). At phi >= phi_end the end x_end; NaN beyond phi_end + end_slack (the
-    ray has ended before phi)."""
+    (module docstring; `x_refine`). At phi >= phi_end the end x_end; NaN beyond phi_end +
+    end_slack (the ray has ended before phi)."""
     x, apsi = x_closed(orb, phi)
-    outer = orb.form == OUTER
-    # clamp to the orbit's side of the anchor (rounding can step past a turning point)
-    x = jnp.where(outer, jnp.minimum(x, orb.x_a), jnp.maximum(x, orb.x_a))
-    if newton:
-        form = jnp.broadcast_to(orb.form, jnp.shape(x))
-        x_a = jnp.broadcast_to(orb.x_a, jnp.shape(x))
-        rts = tuple(jnp.broadcast_to(r, jnp.shape(x)) for r in orb.roots)
-        psi_x = _psi(x, form, x_a, rts, R, exact_rounding, False)
-        x = x + (apsi - psi_x) * slope(orb, x, R)
-        x = jnp.where(outer, jnp.minimum(x, orb.x_a), jnp.maximum(x, orb.x_a))
+    return x_refine(orb, phi, x, apsi, R, newton)
+
+
+def x_clamp(orb: RayOrbit, x):
+    """x clamped to the orbit's side of its anchor (rounding can step past a turning point)."""
+    return jnp.where(orb.form == OUTER, jnp.minimum(x, orb.x_a), jnp.maximum(x, orb.x_a))
+
+
+def x_newton(orb: RayOrbit, x, apsi, R, adaptive=False):
+    """One Newton step on the exact swept angle from the clamped closed form x at anchor angle
+    apsi: x + (|psi| - Psi(x)) dx/d|psi|, clamped again (module docstring); adaptive: Psi's
+    R_F stopped at Carlson's criterion (`rf_pair`)."""
+    form = jnp.broadcast_to(orb.form, jnp.shape(x))
+    x_a = jnp.broadcast_to(orb.x_a, jnp.shape(x))
+    rts = tuple(jnp.broadcast_to(r, jnp.shape(x)) for r in orb.roots)
+    psi_x = _psi(x, form, x_a, rts, R, exact_rounding, False, adaptive)
+    return x_clamp(orb, x + (apsi - psi_x) * slope(orb, x, R))
+
+
+def x_ends(orb: RayOrbit, phi, x):
+    """x with the nearly radial rays' form, the end x_end at phi >= phi_end and NaN beyond
+    phi_end + end_slack."""
     x = jnp.where(orb.small, jnp.where(orb.sigma > 0, 1.0, -1.0) * phi / orb.b, x)
     x = jnp.where(phi >= orb.phi_end, orb.x_end, x)
     return jnp.where(phi > orb.phi_end + orb.end_slack, jnp.nan, x)
+
+
+def x_refine(orb: RayOrbit, phi, x, apsi, R, newton=True):
+    """`x_at` from the closed form's x and |psi| (`x_closed`): the clamp to the orbit's side of
+    the anchor, the Newton step (with newton), the nearly radial rays, the end and NaN beyond
+    it (`x_clamp`, `x_newton`, `x_ends`)."""
+    x = x_clamp(orb, x)
+    if newton:
+        x = x_newton(orb, x, apsi, R)
+    return x_ends(orb, phi, x)
 
 
 def q_at(orb: RayOrbit, x, R):

@@ -1,5 +1,5 @@
 """The thin disk per pixel (issue 31, part 3): each pixel's crossings of the plane z = 0, their
-radii from the exact solution (`radius_on`), azimuths, whether they lie on the disk, their
+radii from the exact solution (`reference._orbit`), azimuths, whether they lie on the disk, their
 frequency ratios, and the pixel's colour from the disk's emission (`scene._disk`).
 docs/physics.md §19. G = c = 1; lengths in units of R.
 
@@ -22,65 +22,158 @@ import jax.numpy as jnp
 import numpy as np
 
 import scene as sc
+from analytic import x_clamp, x_ends, x_newton
 
 from ._chunks import run_chunks
 from ._initial import photon
-from ._orbit import photon_orbit, radius_on
+from ._orbit import batch_angles, batch_closed, photon_plan, radius_of, rays_last
 from ._shard import chunk_multiple
 
+_EPS64 = float(np.finfo(np.float64).eps)
 
-def crossings(ph, r_obs, r_sphere, R, n_orders):
-    """(phi_k (K,), r_k (K,), azimuth_k (K,), in_plane) of one ray's first K = n_orders
-    crossings of z = 0 (module docstring); r_k NaN where the ray has ended before phi_k."""
-    x = ph.x
-    r_hat = x / r_obs
+
+def crossing_geometry(ph, r_obs, n_orders):
+    """(phi_k (K,), azimuth_k (K,), in_plane) of one ray's first K = n_orders crossings of
+    z = 0 (module docstring): the swept angles of the line of nodes, the global azimuths of
+    the ray's direction there, and the in-plane rule's mask."""
+    r_hat = ph.x / r_obs
     t = ph.tangent
     rz, tz = r_hat[2], t[2]
     in_plane = (rz == 0) & (tz == 0)
     phi0 = jnp.mod(jnp.arctan2(-rz, tz), math.pi)
     phi0 = jnp.where(rz == 0, math.pi, phi0)
     phis = phi0 + math.pi * jnp.arange(n_orders, dtype=jnp.float64)
-    orb = photon_orbit(ph, r_obs, r_sphere, R)
-    rk = radius_on(orb, r_obs, phis, R)
-    rk = jnp.where(in_plane, jnp.nan, rk)
     n = jnp.cos(phis)[:, None] * r_hat + jnp.sin(phis)[:, None] * t
     az = jnp.arctan2(n[:, 1], n[:, 0])
-    return phis, rk, az, in_plane
+    return phis, az, in_plane
+
+
+# A chunk's crossings run as the orbit's programs (`reference._orbit`: the plan here, with the
+# crossings' geometry; the anchor angles; the closed form at each crossing; the Newton step
+# here, with the disk's tests), rays on the last axis from the plan on.
 
 
 @ft.partial(jax.jit, static_argnames=("n_orders",))
-def _disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_orders):
+def _disk_plan(tetrad, x, R, r_sphere, energies, dirs, n_orders):
     def one(d):
         ph = photon(tetrad, x, R, d, energies=energies)
         r_obs = jnp.sqrt(jnp.sum(x * x))
-        _, rk, az, _ = crossings(ph, r_obs, r_sphere, R, n_orders)
-        hit = (rk >= r_in) & (rk <= r_out)
-        g = sc.disk_ratio(ph.energy, ph.ang_mom[2], jnp.where(hit, rk, 2.0 * R), R)
-        return rk, az, hit, jnp.where(hit, g, 0.0)
+        phis, az, in_plane = crossing_geometry(ph, r_obs, n_orders)
+        plan = photon_plan(ph, r_obs, r_sphere, R)
+        return plan, phis, az, in_plane, ph.energy, ph.ang_mom[2]
 
-    return jax.vmap(one)(dirs)
+    plan, phis, az, in_plane, energy, lz = jax.vmap(one)(dirs)
+    return (*rays_last(plan, phis), az, in_plane, energy, lz)
 
 
-def disk_crossings(scene: sc.Scene, dirs, tetrad, x, energies, chunk=4096):
+@jax.jit
+def _disk_gate(x, orb, xk, err):
+    """The clamped closed form and where the Newton step is taken: where the bound on the
+    closed form's rounding (`analytic.closed_error`) exceeds 8 eps |u|, so that a crossing
+    without the step is within 8 eps of r (in the disk catalogue the step moves those by at
+    most 1.05 eps |u|: tests/test_disk.py) and the step is taken where it matters (near the
+    critical ray, where D is small; 1.4 % of the m87 view's crossings, 59 % of the static
+    observer's at 10 R)."""
+    xc = x_clamp(orb, xk)
+    u = 1.0 / jnp.sqrt(jnp.sum(x * x)) + xc
+    return xc, jnp.isfinite(xc) & ~(err <= 8.0 * _EPS64 * jnp.abs(u))
+
+
+@jax.jit
+def _disk_newton(R, orb, xc, apsi, j):
+    """The Newton step at the gathered crossings j (flat indices into (K, n)), rays last."""
+    n = xc.shape[-1]
+    sub = jax.tree.map(lambda f: f[j % n], orb)
+    return x_newton(sub, xc.reshape(-1)[j], apsi.reshape(-1)[j], R, True)
+
+
+@jax.jit
+def _disk_finish(x, R, r_in, r_out, orb, phis, xc, in_plane, energy, lz):
+    r_obs = jnp.sqrt(jnp.sum(x * x))
+    rk = radius_of(x_ends(orb, phis, xc), r_obs, phis)
+    rk = jnp.where(in_plane, jnp.nan, rk)
+    hit = (rk >= r_in) & (rk <= r_out)
+    g = sc.disk_ratio(energy, lz, jnp.where(hit, rk, 2.0 * R), R)
+    # back to rays first, (n, K); and whether crossing k = K (the next) is reached
+    nxt = phis[-1] + math.pi <= orb.phi_end + orb.end_slack
+    return rk.T, hit.T, jnp.where(hit, g, 0.0).T, nxt & ~in_plane
+
+
+_GATHER = 512  # the Newton step's gathered batch (one compiled size; several calls if more)
+
+
+def _disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_orders):
+    """One chunk's crossings: the orbit's programs, the closed form at every crossing, and the
+    Newton step gathered to the crossings whose closed form is ill-conditioned (few where
+    the observer is far: 3 % of the m87 view's; most where it is near). The gather needs
+    the mask on the host: one small transfer per chunk."""
+    plan, phis, az, in_plane, energy, lz = _disk_plan(tetrad, x, R, r_sphere, energies, dirs,
+                                                      n_orders)  # fmt: skip
+    orb, xk, apsi, err = batch_closed(plan, batch_angles(plan, R, True), phis, True)
+    xc, need = _disk_gate(x, orb, xk, err)
+    j = np.flatnonzero(np.asarray(need))
+    if j.size:
+        jj = np.full(-(-j.size // _GATHER) * _GATHER, j[0])
+        jj[: j.size] = j
+        flat = xc.reshape(-1)
+        for s in range(0, jj.size, _GATHER):
+            js = jnp.asarray(jj[s : s + _GATHER], jnp.int32)
+            flat = flat.at[js].set(_disk_newton(R, orb, xc, apsi, js))
+        xc = flat.reshape(xc.shape)
+    rk, hit, g, nxt = _disk_finish(x, R, r_in, r_out, orb, phis, xc, in_plane, energy, lz)
+    return rk, az, hit, g, nxt
+
+
+# The rays that reach a second crossing (phi_0 + pi within their end) are few (0.3 % of the
+# m87 view's, 6 % of the fall's inside the horizon): every ray's first crossing is found in
+# chunks of `chunk`, then the few rays that go on are gathered and their later crossings
+# found in chunks of `_MORE` (one compiled size whatever their number). Rays that do not
+# reach phi_0 + pi have no later crossing: NaN, as the full computation gives them.
+_MORE = 512
+
+
+def disk_crossings(scene: sc.Scene, dirs, tetrad, x, energies, chunk=16384):
     """(r (n, K), azimuth (n, K), hit (n, K), g (n, K)) of the (n, 3) rest-space directions'
-    crossings k = 0 .. max_order of the scene's disk (numpy arrays; g 0 off the disk)."""
+    crossings k = 0 .. max_order of the scene's disk (numpy arrays; g 0 off the disk; r and
+    the azimuth NaN where the ray has ended before the crossing or lies in the disk's
+    plane). chunk: the first pass's (16384: the crossings' chain of programs and its one
+    transfer per chunk cost ~30 % more in chunks of 4096)."""
     disk = scene.disk
+    dirs = jnp.asarray(dirs, jnp.float64)
     n = dirs.shape[0]
-    chunk = chunk_multiple(min(chunk, max(n, 1)))
     K = disk.max_order + 1
-
-    def program(te, xx, rr, rs, en, ri, ro, d):
-        return _disk_chunk(te, xx, rr, rs, en, ri, ro, d, K)
-
     rep = [tetrad, x, scene.R, scene.r_sphere, energies, disk.r_inner, disk.r_outer]
-    return run_chunks(program, rep, [jnp.asarray(dirs, jnp.float64)], n, chunk, desc="disk")
+
+    def crossings_of(d, n_orders, size, desc):
+        def program(te, xx, rr, rs, en, ri, ro, dd):
+            return _disk_chunk(te, xx, rr, rs, en, ri, ro, dd, n_orders)
+
+        size = chunk_multiple(min(size, max(d.shape[0], 1)))
+        return run_chunks(program, rep, [d], d.shape[0], size, desc=desc)
+
+    r0, az0, hit0, g0, more = crossings_of(dirs, 1, chunk, "disk")
+    r = np.full((n, K), np.nan)
+    az = np.full((n, K), np.nan)
+    hit = np.zeros((n, K), bool)
+    g = np.zeros((n, K))
+    r[:, :1], hit[:, :1], g[:, :1] = r0, hit0, g0
+    az[:, :1] = az0
+    idx = np.flatnonzero(more) if K > 1 else np.zeros(0, np.int64)
+    if idx.size:
+        rk, azk, hitk, gk, _ = crossings_of(dirs[idx], K, _MORE, "disk, more crossings")
+        # (their first crossing stays the first pass's: a program compiled for another
+        # batch size may round differently, and a ray's numbers should not depend on how
+        # many others go on)
+        r[idx, 1:], az[idx, 1:], hit[idx, 1:], g[idx, 1:] = (v[:, 1:] for v in (rk, azk, hitk, gk))
+    az = np.where(np.isnan(r), np.nan, az)  # no crossing, no azimuth
+    return r, az, hit, g
 
 
 def disk_emission(scene: sc.Scene, r, az, g):
     """Linear sRGB (n, 3) float64 of crossings on the disk at radii r, azimuths az with
     frequency ratios g (n,): the emission model of `scene._disk` (texture: the procedural
     pattern, shifted by g with shift = "doppler"; blackbody: a Planck spectrum at g T(r), or T
-    with shift = "none", as a white texel's colour at the ratio g T / WHITE_K)."""
+    with shift = "none", `scene.blackbody_colour` at the ratio g T / WHITE_K)."""
     disk = scene.disk
     r = np.asarray(r, np.float64)
     g = np.asarray(g, np.float64) if disk.shift == "doppler" else np.ones_like(r)
@@ -89,8 +182,7 @@ def disk_emission(scene: sc.Scene, r, az, g):
                                          float(scene.R), np))  # fmt: skip
         return sc.exact_colour(g, rgb) if disk.shift == "doppler" else rgb
     T = np.asarray(sc.page_thorne_temperature(r, disk, np))
-    ratio = g * T / sc.WHITE_K
-    return np.where((ratio > 0)[:, None], sc.exact_colour(ratio, np.ones((r.size, 3))), 0.0)
+    return sc.blackbody_colour(g * T / sc.WHITE_K)
 
 
 def composite(scene: sc.Scene, sky_colour, r, az, hit, g):

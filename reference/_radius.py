@@ -8,24 +8,39 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from analytic import x_refine
+
 from ._chunks import run_chunks
 from ._deflection import _bucketed, _directions, _per_ray, _validated
 from ._initial import photon
 from ._mpmath import DIGITS, radius_mp
-from ._orbit import photon_orbit, radius_on
+from ._orbit import batch_angles, batch_closed, photon_plan, radius_of, rays_last
 from ._precision import require_x64
 from ._uncertainty import radius_bound_observers, velocity_rounding
 
 
 @jax.jit
-def _radius_chunk(tetrads, xs, dirs, R, r_spheres, energies, phis):
-    def one(T, x, d, rs, en, phi):
+def _radius_plan(tetrads, xs, dirs, R, r_spheres, energies, phis):
+    def one(T, x, d, rs, en):
         ph = photon(T, x, R, d, energies=en)
         r_obs = jnp.sqrt(jnp.sum(x * x))
-        orb = photon_orbit(ph, r_obs, rs, R)
-        return radius_on(orb, r_obs, phi, R)
+        return photon_plan(ph, r_obs, rs, R), r_obs
 
-    return jax.vmap(one)(tetrads, xs, dirs, r_spheres, energies, phis)
+    plan, r_obs = jax.vmap(one)(tetrads, xs, dirs, r_spheres, energies)
+    return (*rays_last(plan, phis), r_obs)
+
+
+@jax.jit
+def _radius_refine(orb, phis, x, apsi, r_obs, R):
+    return radius_of(x_refine(orb, phis, x, apsi, R), r_obs, phis)
+
+
+def _radius_chunk(tetrads, xs, dirs, R, r_spheres, energies, phis):
+    """The radius per ray (`radius_on`'s numbers, bit for bit) as four programs: the orbit's
+    plan, its anchor angles, the closed form and the Newton step (`reference._orbit`)."""
+    plan, phis, r_obs = _radius_plan(tetrads, xs, dirs, R, r_spheres, energies, phis)
+    orb, x, apsi = batch_closed(plan, batch_angles(plan, R), phis)
+    return _radius_refine(orb, phis, x, apsi, r_obs, R)
 
 
 def _phi_validated(alpha, phi, r_obs, r_sphere):

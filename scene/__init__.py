@@ -55,6 +55,7 @@ from ._shift import SPECTRA as SPECTRA
 from ._shift import WHITE_K as WHITE_K
 from ._shift import ShiftTable as ShiftTable
 from ._shift import apply_matrix as apply_matrix
+from ._shift import blackbody_colour as blackbody_colour
 from ._shift import exact_colour as exact_colour
 from ._shift import shift_colour as shift_colour
 from ._shift import shift_matrices as shift_matrices

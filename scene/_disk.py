@@ -19,9 +19,10 @@ Emission (I_nu / nu^3 invariant along the ray, as the sky's, docs/physics.md §1
   with shift = "doppler", as it is with shift = "none";
 - "blackbody": the Page-Thorne flux of a Schwarzschild disk with zero torque at r_inner,
   T = temperature (F / F_max)^(1/4) (`page_thorne_temperature`), seen as a blackbody at g T
-  exactly (g^3 B_nu(nu / g, T) = B_nu(nu, g T)): a white texel's colour at the ratio g T /
-  WHITE_K (`scene.exact_colour`: a white texel seen with ratio g' is a Planck spectrum at
-  g' WHITE_K), so that a disk at T = WHITE_K at rest is white, 1. shift = "none": T itself.
+  exactly (g^3 B_nu(nu / g, T) = B_nu(nu, g T)): `scene.blackbody_colour(g T / WHITE_K)`, a
+  Planck spectrum's linear sRGB normalised per channel so that a disk at T = WHITE_K at rest
+  is white, 1 (a white texel's colour at that ratio to the basis's white, 1e-5). shift =
+  "none": T itself.
 
 Opacity: "opaque" (the first crossing k <= max_order that lies on the disk is what the pixel
 shows) or "thin" (no absorption: every crossing on the disk up to max_order adds its light,

@@ -33,9 +33,10 @@ class RenderResult(eqx.Module):
     # The thin disk's crossings k = 0 .. max_order (docs/physics.md §19), each (h, w, K) with
     # K = max_order + 1; None in a scene without a disk. disk_radius: r at the crossing
     # (float64 in the reference; NaN where the ray has ended before it); disk_phi: its global
-    # azimuth atan2(y, x) (rad); disk_hit: whether it lies on the disk (r_inner <= r <=
-    # r_outer); disk_g: the frequency ratio nu_obs / nu_emit of the disk's matter there, 0
-    # off the disk. The colour composites them (opaque: the first hit; thin: every hit).
+    # azimuth atan2(y, x) (rad; NaN where disk_radius is); disk_hit: whether it lies on the
+    # disk (r_inner <= r <= r_outer); disk_g: the frequency ratio nu_obs / nu_emit of the
+    # disk's matter there, 0 off the disk. The colour composites them (opaque: the first
+    # hit; thin: every hit).
     disk_radius: jnp.ndarray | None = None
     disk_phi: jnp.ndarray | None = None
     disk_hit: jnp.ndarray | None = None

@@ -79,6 +79,27 @@ def spectral_data() -> dict:
         return {k: z[k] for k in z.files}
 
 
+def _basis_at(lam, grid, basis):
+    """The basis (n, 3) on its uniform wavelength grid (n,) read linearly at wavelengths lam
+    (...) in JAX: (..., 3), the numbers of jnp.interp(lam, grid, basis[:, j]) per channel, bit
+    for bit, with the cell found once for the three channels by arithmetic on the uniform
+    grid (and one comparison each way, so that it is searchsorted's cell) instead of a
+    binary search per channel (~4x faster; tests/test_shift.py checks the equality). The
+    grid's cells are 0.1 nm wide, so interp's guard for empty cells never acts."""
+    n = len(grid)
+    lo0, step = float(grid[0]), (float(grid[-1]) - float(grid[0])) / (n - 1)
+    grid, basis = jnp.asarray(grid), jnp.asarray(basis)
+    # i: searchsorted(grid, lam, side="right") = the number of nodes <= lam, clipped to
+    # [1, n - 1] as interp does; the estimate is off by at most one either way
+    i = jnp.clip(jnp.floor((lam - lo0) / step).astype(jnp.int32) + 1, 1, n - 1)
+    i = jnp.where((i < n - 1) & (grid[i] <= lam), i + 1, i)
+    i = jnp.where((i > 1) & (grid[i - 1] > lam), i - 1, i)
+    lo, hi, f_lo, f_hi = grid[i - 1], grid[i], basis[i - 1], basis[i]
+    f = f_lo + ((lam - lo) / (hi - lo))[..., None] * (f_hi - f_lo)
+    f = jnp.where((lam < grid[0])[..., None], basis[0], f)
+    return jnp.where((lam > grid[-1])[..., None], basis[-1], f)
+
+
 def _raw_matrices(g, xp):
     """M_XYZ->RGB sum_lambda cmf(lambda) S_j(g lambda) B_lambda(lambda, g T) (1 nm steps), up
     to a constant: (..., 3, 3), float64. g > 0."""
@@ -86,9 +107,12 @@ def _raw_matrices(g, xp):
     lam = xp.asarray(d["wavelengths"])
     g = xp.asarray(g, np.float64)[..., None]
     lam_e = g * lam  # the emitted wavelength of what is seen at lam
-    S = xp.stack(
-        [xp.interp(lam_e, d["basis_wavelengths"], d["basis"][:, j]) for j in range(3)], axis=-1
-    )
+    if xp is np:  # (the fast path's table and the normaliser: NumPy's own interp)
+        S = np.stack(
+            [np.interp(lam_e, d["basis_wavelengths"], d["basis"][:, j]) for j in range(3)], -1
+        )
+    else:
+        S = _basis_at(lam_e, d["basis_wavelengths"], d["basis"])
     # B_lambda(lam, gT) up to 2hc^2: lam^-5 / (exp(c2 / (lam g T)) - 1); 1/inf = 0 far in Wien.
     planck = (1e3 / lam) ** 5 / xp.expm1(C2_NM_K / (lam * (g * WHITE_K)))
     xyz = xp.einsum("li,...l,...lj->...ij", d["cmfs"], planck, S)
@@ -200,6 +224,47 @@ def exact_colour(g, rgb, chunk=4096):
         M = np.asarray(_program()(jnp.asarray(gj)))
         out[j] = np.einsum("nij,nj->ni", M[: j.size], rgb[j])
     return out
+
+
+def _planck_rgb(ratio, xp):
+    """N M_XYZ->RGB sum_lambda cmf(lambda) B_lambda(lambda, ratio WHITE_K) (1 nm steps, up to
+    the constant of `_raw_matrices`; N its normaliser): (..., 3), float64. ratio > 0."""
+    d = spectral_data()
+    lam = xp.asarray(d["wavelengths"])
+    ratio = xp.asarray(ratio, np.float64)[..., None]
+    planck = (1e3 / lam) ** 5 / xp.expm1(C2_NM_K / (lam * (ratio * WHITE_K)))
+    rgb = xp.asarray(_normaliser() @ d["xyz_to_rgb"] @ d["cmfs"].T)  # (3, wavelengths)
+    return xp.einsum("kl,...l->...k", rgb, planck)
+
+
+@ft.cache
+def _planck_white() -> np.ndarray:
+    return _planck_rgb(np.array(1.0), np)
+
+
+def blackbody_colour(ratio, chunk=4096):
+    """The linear sRGB (n, 3), float64, of a Planck spectrum at ratio WHITE_K (beaming
+    included: what a blackbody at T seen with frequency ratio g gives at ratio = g T /
+    WHITE_K, docs/physics.md §19), normalised per channel so that ratio 1 is white, (1, 1, 1);
+    0 where ratio <= 0. It is a white texel's colour at the ratio (`exact_colour(ratio,
+    ones)`) without the basis, whose white is 1 only to 1e-5: a Planck spectrum exactly, and
+    no basis to read (~10x faster). In chunks of `chunk` ratios (one compiled shape)."""
+    ratio = np.asarray(ratio, np.float64)
+    out = np.zeros((ratio.size, 3))
+    idx = np.flatnonzero(ratio > 0)
+    for s in range(0, idx.size, chunk):
+        j = idx[s : s + chunk]
+        rj = np.pad(ratio[j], (0, chunk - j.size), constant_values=1.0)
+        out[j] = np.asarray(_planck_program()(rj))[: j.size]
+    return out
+
+
+@ft.cache
+def _planck_program():
+    import jax
+
+    white = _planck_white()
+    return jax.jit(lambda r: _planck_rgb(r, jnp) / jnp.asarray(white))
 
 
 @ft.cache

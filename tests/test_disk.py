@@ -13,6 +13,8 @@ import reference
 import scene as sc
 from scene._disk import flux_peak, page_thorne_flux
 
+EPS64 = float(np.finfo(np.float64).eps)
+
 # Page & Thorne's F(r) for r_in = 6 M, M = 1, Mdot = 1, by quadrature of
 # -(Mdot/4 pi)(1/r) Omega_r/(E - Omega L)^2 int (E - Omega L) L_r dr (an independent check)
 PT_ISCO = {6.5: 2.363057610175e-6, 7.0: 6.115010273522e-6, 8.0: 1.144749107485e-5,
@@ -134,6 +136,48 @@ def test_opaque_and_thin_composite():
     assert np.array_equal(c_op[~hit], c_th[~hit])  # no crossing on the disk: the sky in both
     assert np.all(c_th[hit] >= c_op[hit] - 1e-7)
     assert np.array_equal(np.asarray(op.disk_radius), np.asarray(th.disk_radius), equal_nan=True)
+    # no crossing, no azimuth
+    assert np.array_equal(np.isnan(np.asarray(op.disk_phi)), np.isnan(np.asarray(op.disk_radius)))
+
+
+def test_the_newton_step_is_skipped_only_where_it_changes_nothing():
+    """The disk's crossings take the Newton step on the exact swept angle only where the bound
+    on the closed form's rounding (`analytic.closed_error`) exceeds 8 eps |u|
+    (`reference._disk._disk_gate`). Where they skip it, taking it would move x = u - u_obs by
+    at most that bound plus the step's own rounding: |dx/dpsi| times Psi's and |psi|'s (16
+    eps of their magnitudes: R_F's 8 and the leg's sites, `analytic._elliptic._leg`), plus
+    2 eps |x|. Three views: far (the step skipped at ~99 % of crossings), near (~40 %), and
+    inside the horizon."""
+    import jax.numpy as jnp
+
+    from analytic import x_clamp, x_ends, x_newton
+    from analytic._radius import slope
+    from reference._disk import _disk_gate, _disk_plan
+    from reference._orbit import batch_angles, batch_closed
+
+    for th, r, fov, kind in [(73.0, 1000.0, 2.6, "canonic"), (80.0, 10.0, 60.0, "canonic"),
+                             (80.0, 0.7, 120.0, "rain")]:  # fmt: skip
+        s = _disk_scene(th, r, {"r_outer": 20.0, "max_order": 2}, size=(64, 36), fov=fov,
+                        r_sphere=np.inf if kind == "canonic" else 1000.0, kind=kind)  # fmt: skip
+        dirs = jnp.asarray(sc.pixel_directions(s.camera, jnp.float64).reshape(-1, 3))
+        x = s.observer.position()
+        plan, phis, *_ = _disk_plan(sc.tetrad(s.observer), x, s.R, s.r_sphere,
+                                    sc.tetrad_energies(s.observer), dirs, 3)  # fmt: skip
+        orb, xk, apsi, err = batch_closed(plan, batch_angles(plan, s.R, True), phis, True)
+        xc, need = (np.asarray(v) for v in _disk_gate(x, orb, xk, err))
+        xn = np.asarray(x_newton(orb, jnp.asarray(xc), apsi, s.R))
+        on = np.isfinite(np.asarray(x_ends(orb, phis, jnp.asarray(xc))))
+        skip = on & ~need
+        assert skip.sum() >= 50 and (on & need).sum() >= 1, (r, skip.sum())
+        step = (
+            np.abs(np.asarray(slope(orb, jnp.asarray(xc), s.R)))
+            * 16
+            * EPS64
+            * (np.asarray(apsi) + np.abs(np.asarray(orb.psi_obs)))
+        )
+        allowed = np.asarray(err) + step + 2 * EPS64 * np.abs(xc)
+        assert np.all(np.abs(xn - xc)[skip] <= allowed[skip]), r
+        assert np.array_equal(np.asarray(x_clamp(orb, jnp.asarray(xc))), xc)
 
 
 def test_sky_only_scene_has_no_disk_fields():

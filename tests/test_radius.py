@@ -25,6 +25,103 @@ def _phis(rng, st, dphi):
     return np.where(st == Status.SPHERE, frac * dphi, rng.uniform(0.0, 2 * math.pi, st.size))
 
 
+def _ellipj_16(z, m1):
+    """DLMF 22.20.ii as written: 16 mean steps and 16 descent steps, whatever m (the form
+    `analytic.ellipj`'s shortened descent must equal)."""
+    import jax
+    import jax.numpy as jnp
+
+    z, m1 = jnp.broadcast_arrays(jnp.asarray(z, jnp.float64), jnp.asarray(m1, jnp.float64))
+    b0, c0 = jnp.sqrt(jnp.maximum(m1, 1e-300)), jnp.sqrt(1.0 - m1)
+
+    def mean(c, _):
+        a, b, cc = c
+        a1 = 0.5 * (a + b)
+        c1 = cc * cc / (4.0 * a1)
+        return (a1, jnp.sqrt(a * b), c1), c1 / a1
+
+    (aN, _, _), ratios = jax.lax.scan(mean, (jnp.ones_like(z), b0, c0), None, length=16)
+
+    def descend(p, r):
+        return 0.5 * (p + jnp.arcsin(jnp.clip(r * jnp.sin(p), -1.0, 1.0))), None
+
+    phi0, _ = jax.lax.scan(descend, (2.0**16) * aN * z, ratios, reverse=True)
+    return jnp.sin(phi0), jnp.cos(phi0)
+
+
+def test_ellipj_against_mpmath_and_its_shortened_descent():
+    """analytic.ellipj against mpmath's Jacobi functions (30 digits) for k'^2 from 1e-300 to 1
+    and |z| <= 40: sn, cn and dn within the descent's own running bound
+    (`analytic._jacobi.descend`, error=True) everywhere, which is at most 16 eps (1 + |z|)
+    for k'^2 >= 1e-4 (the amplitude is found to a few eps relative, ~|z| in size, and
+    arcsin's slope is bounded there) and grows as 1/k' towards k = 1 (arcsin near 1: the
+    error itself reaches 2e6 eps (1 + |z|) at k'^2 = 1e-300, where the Newton step on the
+    exact swept angle, taken where this bound is large, recovers it). And its descent, which
+    stops at the last step whose ratio c_n/a_n is not below 2^-55, gives sn and cn bit for
+    bit as the 16-step descent does (the steps it leaves out are exact halvings), in the
+    same run."""
+    import jax
+    import mpmath
+
+    import analytic
+    from analytic._jacobi import agm, descend
+
+    rng = np.random.default_rng(5)
+    m1 = np.concatenate([[0.0, 1e-300, 1e-100, 1e-30, 1e-16, 1e-10, 1e-4, 0.3, 0.9, 1.0],
+                         rng.uniform(0, 1, 100), 10 ** rng.uniform(-300, 0, 100)])  # fmt: skip
+    z = rng.uniform(-40, 40, m1.size)
+    ours = [np.asarray(v) for v in jax.jit(analytic.ellipj)(z, m1)]
+    full = [np.asarray(v) for v in jax.jit(_ellipj_16)(z, m1)]
+    assert np.array_equal(ours[0], full[0]) and np.array_equal(ours[1], full[1])
+    bound = np.asarray(jax.jit(lambda z, m: descend(z, agm(m), True)[3])(z, m1))
+    scale = EPS * (1 + np.abs(z))
+    assert np.all(bound[m1 >= 1e-4] <= 16 * scale[m1 >= 1e-4])
+    mpmath.mp.dps = 30
+    for i in range(0, m1.size, 2):
+        m = mpmath.mpf(1) - mpmath.mpf(float(m1[i]))
+        for j, name in enumerate(("sn", "cn", "dn")):
+            want = mpmath.ellipfun(name, mpmath.mpf(float(z[i])), m=m)
+            assert abs(float(ours[j][i] - want)) <= bound[i], (name, z[i], m1[i])
+
+
+def test_radius_at_is_one_programs_numbers():
+    """reference.radius_at runs the orbit as four programs, rays last (`reference._orbit`: XLA
+    CPU runs them faster apart); each step is elementwise over the rays, so the numbers are
+    those of the one vmapped program of `radius_on`, bit for bit, in the same run."""
+    import jax
+    import jax.numpy as jnp
+
+    from reference._deflection import _per_ray
+    from reference._initial import photon
+    from reference._orbit import photon_orbit, radius_on
+    from reference._radius import _radius_chunk
+
+    rng = np.random.default_rng(12)
+    n = 512
+    alpha = rng.uniform(0.0, math.pi, n)
+    phi = rng.uniform(0.0, 3.0, n)  # (most rays sweep ~pi or more before they end)
+    r_obs = np.where(rng.uniform(size=n) < 0.5, rng.uniform(1.1, 40.0, n), 1000.0)
+    rs = np.full(n, np.inf)
+
+    @jax.jit
+    def one_program(tetrads, xs, dirs, R, r_spheres, energies, phis):
+        def one(T, x, d, r_s, en, p):
+            ph = photon(T, x, R, d, energies=en)
+            ro = jnp.sqrt(jnp.sum(x * x))
+            return radius_on(photon_orbit(ph, ro, r_s, R), ro, p, R)
+
+        return jax.vmap(one)(tetrads, xs, dirs, r_spheres, energies, phis)
+
+    chain, whole = (
+        np.asarray(
+            _per_ray(f, alpha, r_obs, rs, None, "canonic", 1.0, 4096, extra=(phi,))
+        )  # fmt: skip
+        for f in (_radius_chunk, one_program)
+    )
+    assert np.isfinite(chain).sum() > n // 4
+    assert np.array_equal(chain, whole, equal_nan=True)
+
+
 @pytest.fixture(scope="module")
 def canonic_set():
     """Canonic observers in every regime of `rays_v2` (inside the horizon, the photon sphere,

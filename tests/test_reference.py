@@ -50,6 +50,32 @@ def test_rf_pair_matches_scipy():
         np.testing.assert_allclose(ours, want, rtol=3e-14)
 
 
+def test_rf_pair_adaptive_matches_scipy():
+    """rf_pair stopped at Carlson's criterion (each element after the steps it needs, at
+    most the fixed 29) on the cases above, plus the arguments that need the most steps:
+    two nearly vanishing (the log-singular legs of near-critical rays, R_F(d, d, 1) with d
+    down to 1e-300) and a vanishing conjugate pair. Tolerance: the fixed count's (3e-14: the
+    steps taken are a subset of its, each rounding alike), the truncation below eps/4 by
+    the criterion itself."""
+    from analytic import rf_pair
+
+    rng = np.random.default_rng(1)
+    n = 400
+    x = rng.uniform(1e-3, 1e3, n) * np.exp(1j * rng.uniform(-np.pi + 1e-3, np.pi - 1e-3, n))
+    z = np.concatenate([rng.uniform(0.0, 1e3, n - 1), [0.0]])
+    triples = np.exp(rng.uniform(-40, 40, (3, n)))
+    triples[0, :5] = 0.0
+    d = 10.0 ** -rng.uniform(0, 300, n)
+    w = d * np.exp(1j * rng.uniform(-3.0, 3.0, n))
+    cases = [(x, np.conj(x), z + 0j), tuple(triples + 0j), (d + 0j, d + 0j, np.ones(n) + 0j),
+             (w, np.conj(w), np.ones(n) + 0j)]  # fmt: skip
+    adaptive = jax.jit(lambda a, b, c: rf_pair(a, b, c, adaptive=True))
+    for args in cases:
+        ours = np.asarray(adaptive(*(jnp.asarray(a) for a in args)))
+        want = sps.elliprf(*(np.asarray(a) for a in args)).real
+        np.testing.assert_allclose(ours, want, rtol=3e-14)
+
+
 @pytest.mark.parametrize("b", [0.01, 1.0, 2.5, BC * (1 - 1e-9), BC * (1 + 1e-9), 3.0, 50.0, 1e7])
 def test_roots_solve_the_cubic(b):
     (u1, u2, u3), real = analytic.roots(jnp.asarray(b), 1.0)

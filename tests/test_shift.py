@@ -287,6 +287,69 @@ def test_white_texel_is_a_blackbody_at_g_times_T(g):
     assert np.abs(got - want).max() / np.abs(want).max() <= bound
 
 
+def test_the_basis_reading_is_interps_bit_for_bit():
+    """The reference's reading of the basis (`scene._shift._basis_at`: the cell found once by
+    arithmetic on the uniform 0.1 nm grid, corrected by one comparison each way) gives
+    jnp.interp's numbers per channel, bit for bit, in the same run: on every node, its two
+    neighbouring doubles, random emitted wavelengths across the table's range of g, and
+    outside the grid (held at the end values)."""
+    import jax
+
+    d = sh.spectral_data()
+    grid, basis = d["basis_wavelengths"], d["basis"]
+    rng = np.random.default_rng(8)
+    g = np.exp2(rng.uniform(sh.LOG2_LO, sh.LOG2_HI, 300))
+    lam = np.concatenate([(g[:, None] * d["wavelengths"][None, ::5]).ravel(), grid,
+                          np.nextafter(grid, 0.0), np.nextafter(grid, np.inf),
+                          [0.0, 379.99999, 780.00001, 1e6]])  # fmt: skip
+    got = np.asarray(jax.jit(lambda x: sh._basis_at(x, grid, basis))(jnp.asarray(lam)))
+    want = np.stack([np.asarray(jax.jit(lambda x, j=j: jnp.interp(x, grid, basis[:, j]))(lam))
+                     for j in range(3)], axis=-1)  # fmt: skip
+    assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("ratio", [0.05, 0.3, 0.9, 1.0, 1.6, 5.0, 40.0])
+def test_blackbody_colour_is_a_planck_spectrum(ratio):
+    """scene.blackbody_colour (the disk's blackbody, docs/physics.md §19) against colour-science's
+    own blackbody and integration: the linear sRGB of a Planck spectrum at ratio T_w, normalised
+    per channel by the one at T_w, with the suite's normaliser N in both (a ratio per channel
+    does not depend on N's scale; colour-science's pipeline normaliser is N to 64 eps,
+    test_shift_matrices_are_colour_sciences_spectral_model). Rounding: each channel is a
+    471-term sum of positive terms (gamma_471) and Planck's law per term (a few eps), mixed
+    by N's row with signs (amplified by kappa = (|N| |v|) / |N v| of each side)."""
+    cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
+    shape = colour.SpectralShape(360, 830, 1)
+    d = sh.spectral_data()
+    N = sh._normaliser()
+
+    def v(T):
+        bb = colour.sd_blackbody(T, shape, c2=sh.C2_NM_K * 1e-9)
+        return d["xyz_to_rgb"] @ colour.sd_to_XYZ(bb, cmfs, method="Integration", k=1.0)
+
+    vg, v1 = v(ratio * sh.WHITE_K), v(sh.WHITE_K)
+    want = (N @ vg) / (N @ v1)
+    got = sc.blackbody_colour(np.array([ratio]))[0]
+
+    def kappa(w):
+        return (np.abs(N) @ (np.abs(d["xyz_to_rgb"]) @ np.abs(np.linalg.solve(d["xyz_to_rgb"], w)))
+                / np.abs(N @ w))  # fmt: skip
+
+    bound = (471 + 8) * EPS64 * (kappa(vg) + kappa(v1))
+    assert np.all(np.abs(got - want) <= bound * np.abs(want)), (got, want, bound)
+
+
+def test_blackbody_colour_rules():
+    """0 for ratios <= 0 (a disk at T = 0), white at ratio 1 (to the two sums' rounding), and
+    the white texel's colour (exact_colour of ones) to the basis's white, 1e-5."""
+    r = np.array([-1.0, 0.0, 1.0, 2.0])
+    got = sc.blackbody_colour(r)
+    assert np.all(got[:2] == 0.0)
+    np.testing.assert_allclose(got[2], 1.0, rtol=1e-13)
+    delta = float(np.abs(sh.spectral_data()["basis"].sum(axis=1) - 1.0).max())
+    white = sc.exact_colour(r[2:], np.ones((2, 3)))
+    assert np.all(np.abs(got[2:] - white) <= 4 * delta * np.abs(white))
+
+
 @pytest.mark.parametrize("dtype", ["float64", "float32"])
 def test_table_matches_the_exact_matrices(dtype):
     """The table's linear reading in log2 g of log2 s and M/s is within its interpolation
