@@ -114,6 +114,8 @@ report: $(STAMP)
 	$(BIN)/python -m benchmarks drift --out $(REPORT_DATA)/drift
 	$(BIN)/python -m benchmarks shift --out $(REPORT_DATA)/shift
 	$(BIN)/python -m benchmarks antialias --out $(REPORT_DATA)/antialias
+	$(BIN)/python -m reference bands --out $(REPORT_DATA)/bands
+	$(BIN)/python -m reference luminet --out $(REPORT_DATA)/luminet
 	$(BIN)/python -m reports --data $(REPORT_DATA) --run $(RUN)
 
 lint: $(STAMP)

@@ -18,6 +18,8 @@ from ._sections import fig7_cone as _fig7_cone
 from ._sections import fig9_drift as _fig9_drift
 from ._sections import fig10_shift as _fig10_shift
 from ._sections import fig11_antialias as _fig11_antialias
+from ._sections import fig12_bands as _fig12_bands
+from ._sections import fig13_luminet as _fig13_luminet
 from ._tables import _data, table
 
 PRECISION_FAMILIES = (("thesis-f16", "thesis", "thesis-f64"), ("sigma-f16", "sigma", "sigma-f64"))
@@ -65,6 +67,8 @@ HARNESS = (
     "drift",
     "shift",
     "antialias",
+    "bands",
+    "luminet",
 )
 
 
@@ -83,7 +87,7 @@ def build(data: str, out: str) -> dict:
             f"under {data!r}: run `make report` (or a harness command, e.g. `python -m "
             f"benchmarks compare --images --out {data}/compare`) first."
         )
-    cmp, sweep, hor, geo, timing, cone, drift, shift, aa = (docs[n] for n in HARNESS)
+    cmp, sweep, hor, geo, timing, cone, drift, shift, aa, bands, lum = (docs[n] for n in HARNESS)
     figs_dir, tab_dir, dat_dir = (os.path.join(out, d) for d in ("figures", "tables", "data"))
     for d in (figs_dir, tab_dir, dat_dir):
         os.makedirs(d, exist_ok=True)
@@ -125,6 +129,12 @@ def build(data: str, out: str) -> dict:
     if aa is not None:
         figures += _fig11_antialias(figs_dir, tab_dir, dat_dir, aa, os.path.join(data, "antialias"),
                                     sections)  # fmt: skip
+    if bands is not None:
+        figures += _fig12_bands(figs_dir, tab_dir, dat_dir, bands, os.path.join(data, "bands"),
+                                sections)  # fmt: skip
+    if lum is not None:
+        figures += _fig13_luminet(figs_dir, tab_dir, dat_dir, lum, os.path.join(data, "luminet"),
+                                  sections)  # fmt: skip
     t_md = _timing_table(tab_dir, timing) if timing is not None else ""
     summary = _summary(typ, hor, sweep, timing, geo, res)
     prov = next(d for d in docs.values() if d is not None)["provenance"]

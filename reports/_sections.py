@@ -1,8 +1,10 @@
 """The report's sections of the thesis study, the frequency shift and antialiasing (Fig. 7,
-9, 10, 11): each
-takes a harness command's result, draws its figure (`_figures_thesis`) and writes its table."""
+9, 10, 11) and the disk's published truths (Fig. 12, 13): each takes a command's result,
+draws its figure (`_figures_thesis`; the reference's commands draw their own, copied here)
+and writes its table."""
 
 import os
+import shutil
 
 import numpy as np
 
@@ -131,4 +133,45 @@ def fig11_antialias(figs_dir, tab_dir, dat_dir, aa, aa_dir, sections):
     _data(dat_dir, "fig11_antialias", {"rows": rows, "magnification": mag})
     sections.append(("Fig. 11: a star field's aliasing and flicker along the fall and the orbit",
                      "fig11_antialias", md))  # fmt: skip
+    return figures
+
+
+def _copy_figure(src_dir, stem, figs_dir, name):
+    for ext in ("pdf", "png"):
+        shutil.copyfile(os.path.join(src_dir, f"{stem}.{ext}"),
+                        os.path.join(figs_dir, f"{name}.{ext}"))  # fmt: skip
+    return [f"{name}.pdf", f"{name}.png"]
+
+
+def fig12_bands(figs_dir, tab_dir, dat_dir, bands, bands_dir, sections):
+    """Fig. 12: GHW 2019's bands of a face-on far observer (`python -m reference bands`)."""
+    figures = _copy_figure(bands_dir, "bands", figs_dir, "fig12_bands")
+    rows = [[r["meaning"], r["b_over_M"], r["ghw2019_b_over_M"]] for r in bands["rows"]]
+    md = table(
+        tab_dir, "bands", ["edge", "b / M (here)", "b / M (GHW 2019)"], rows,
+        "The bands of a face-on far observer's image in b (Gralla, Holz & Wald 2019): where "
+        "n = phi_total / 2 pi crosses 1/4, 3/4 and 5/4, to float64's resolution",
+    )  # fmt: skip
+    _data(dat_dir, "fig12_bands", {"rows": rows})
+    sections.append(("Fig. 12: the direct image, lensing ring and photon ring in b (GHW 2019)",
+                     "fig12_bands", md))  # fmt: skip
+    return figures
+
+
+def fig13_luminet(figs_dir, tab_dir, dat_dir, lum, lum_dir, sections):
+    """Fig. 13: Luminet 1979's isoradials beside the reference's (`python -m reference
+    luminet`)."""
+    figures = _copy_figure(lum_dir, "luminet", figs_dir, "fig13_luminet")
+    rows = [[r["image"], r["r_over_M"], r["angles"], r["compared"], r["max_abs_db_over_M"]]
+            for r in lum["rows"]]  # fmt: skip
+    md = table(
+        tab_dir, "luminet",
+        ["image", "r / M", "image angles", "compared with Luminet", "max |db| / M"], rows,
+        f"Luminet 1979's isoradials at {lum['inclination_deg']:g} deg: the image radius b of "
+        "each circle by the reference and by Luminet's eq. 13 (where b > b_c: his form needs a "
+        "periastron)",
+    )  # fmt: skip
+    _data(dat_dir, "fig13_luminet", {"rows": rows})
+    sections.append(("Fig. 13: Luminet 1979's isoradials beside the reference's",
+                     "fig13_luminet", md))  # fmt: skip
     return figures
