@@ -71,48 +71,13 @@ def test_bands_command_writes_the_table_and_the_figure(tmp_path, capsys):
     assert "--points must be >= 10, got 3" in capsys.readouterr().err
 
 
-def test_luminets_form_is_the_reference_radius():
-    """Luminet 1979's eq. 13 (`reference._luminet.luminet_inverse_radius`: his Jacobi form about
-    the negative root, by scipy's ellipkinc and ellipj, nothing of the suite's `analytic`)
-    against `reference.radius_at` from a static observer at 1e9 M (its swept angle gamma -
-    arcsin(b / r_obs) from infinity, exact to (b / r_obs)^3 ~ 1e-25), at 300 (b, gamma) with b
-    in (1.02 b_c, 24 M), r <= 40 M: |r_L - r| within radius_uncertainty's bound plus Luminet's
-    own rounding, 1/r = u1 + (u2 - u1) sn^2 with sn to 2 eps (1 + |z|) (scipy's, measured
-    against mpmath) and each term to 4 eps: (u2 - u1) 4 eps (1 + |z|) + 4 eps (|u1| + u2 -
-    u1), relative to 1/r."""
-    import numpy as np
-
-    from reference._luminet import luminet_inverse_radius, periastron
-
-    eps = float(np.finfo(float).eps)
-    rng = np.random.default_rng(79)
-    bc = 3.0 * math.sqrt(3.0)
-    b = rng.uniform(1.02 * bc, 24.0, 300)
-    g = rng.uniform(0.05, 2 * math.pi, 300)
-    u_l = np.array([luminet_inverse_radius(bi, gi) for bi, gi in zip(b, g, strict=True)])
-    r_obs = 1e9
-    alpha = np.arcsin(b * math.sqrt(1 - 2.0 / r_obs) / r_obs)
-    phi = g - np.arcsin(b / r_obs)
-    r = reference.radius_at(alpha, phi, r_obs, math.inf, R=2.0)
-    ok = (u_l > 1 / 40) & np.isfinite(r)
-    assert ok.sum() >= 100
-    bound = reference.radius_uncertainty(alpha[ok], phi[ok], r_obs, math.inf, R=2.0)
-    P = np.array([periastron(bi) for bi in b[ok]])
-    Q = np.sqrt((P - 2) * (P + 6))
-    u1, du = -(Q - P + 2) / (4 * P), (Q - P + 6) / (4 * P)
-    z = 0.5 * g[ok] * np.sqrt(Q / P) + 3.0  # + F(zeta, k) <= K(k) < 3 for these P
-    e_l = du * 4 * eps * (1 + z) + 4 * eps * (np.abs(u1) + du)
-    r_l = 1 / u_l[ok]
-    err = np.abs(r_l - r[ok])
-    assert np.all(err <= bound + e_l * r_l * r_l), np.max(err / (bound + e_l * r_l * r_l))
-
-
 def test_luminet_command_and_the_reports_disk_sections(tmp_path, capsys):
     """`python -m reference luminet` draws Luminet's isoradials (r = 6, 10, 20, 30 M at 80 deg,
     direct and secondary images) by the reference beside his eq. 13: the curves agree within
-    2e-11 M in b (each radius to radius_uncertainty's bound, <= 3.2e-13 r measured on the test
-    above, i.e. 1e-11 M at 30 M, on either side, over |dr/db| >= 0.99 along these curves
-    (measured); the brackets' own tolerances are 1e-14 M). With the bands command's output
+    2e-11 M in b (each radius to radius_uncertainty's bound, <= 3.2e-13 r measured in
+    tests/test_radius.py's test of Luminet's form, i.e. 1e-11 M at 30 M, on either side,
+    over |dr/db| >= 0.99 along these curves (measured); the brackets' own tolerances are
+    1e-14 M). With the bands command's output
     the report gains its Fig. 12 and 13 and their tables; bad arguments are refused."""
     import json
 

@@ -2,8 +2,9 @@
 swept angle, against the mpmath formulation (40 digits: exact in float64 here) with its bound
 `reference.radius_uncertainty` covering the actual error, against the orbit equation itself
 (u'' + u = 3 R u^2 / 2 and its first integral, by finite differences: nothing of the code's
-closed forms), at the ends of the ray, and on bad input. The certification on >= 10^4 rays
-per observer kind is in tests/test_certify.py (make stress: 5x)."""
+closed forms), against Luminet 1979's own form of the orbit, at the ends of the ray, and on
+bad input; analytic.ellipj against mpmath. The certification on >= 10^4 rays per observer
+kind is in tests/test_certify.py (make stress: 5x)."""
 
 import math
 
@@ -260,3 +261,39 @@ def test_bad_input_names_the_value_and_the_rule(kw, match):
     args.update(kw)
     with pytest.raises(ValueError, match=match):
         reference.radius_at(**args)
+
+
+def test_luminets_form_is_the_reference_radius():
+    """Luminet 1979's eq. 13 (`reference._luminet.luminet_inverse_radius`: his Jacobi form about
+    the negative root, by scipy's ellipkinc and ellipj, nothing of the suite's `analytic`)
+    against `reference.radius_at` from a static observer at 1e9 M (its swept angle gamma -
+    arcsin(b / r_obs) from infinity, exact to (b / r_obs)^3 ~ 1e-25), at 300 (b, gamma) with b
+    in (1.02 b_c, 24 M), r <= 40 M: |r_L - r| within radius_uncertainty's bound plus Luminet's
+    own rounding, 1/r = u1 + (u2 - u1) sn^2 with sn to 2 eps (1 + |z|) (scipy's, measured
+    against mpmath) and each term to 4 eps: (u2 - u1) 4 eps (1 + |z|) + 4 eps (|u1| + u2 -
+    u1), relative to 1/r."""
+    from reference._luminet import luminet_inverse_radius, periastron
+
+    eps = float(np.finfo(float).eps)
+    rng = np.random.default_rng(79)
+    bc = 3.0 * math.sqrt(3.0)
+    b = rng.uniform(1.02 * bc, 24.0, 300)
+    g = rng.uniform(0.05, 2 * math.pi, 300)
+    u_l = np.array([luminet_inverse_radius(bi, gi) for bi, gi in zip(b, g, strict=True)])
+    r_obs = 1e9
+    alpha = np.arcsin(b * math.sqrt(1 - 2.0 / r_obs) / r_obs)
+    phi = g - np.arcsin(b / r_obs)
+    r = reference.radius_at(alpha, phi, r_obs, math.inf, R=2.0)
+    ok = (u_l > 1 / 40) & np.isfinite(r)
+    assert ok.sum() >= 100
+    # (all 300 rays: the bound's program is then the 512-ray one of `canonic_set`, compiled
+    # once in this file's process)
+    bound = reference.radius_uncertainty(alpha, phi, r_obs, math.inf, R=2.0)[ok]
+    P = np.array([periastron(bi) for bi in b[ok]])
+    Q = np.sqrt((P - 2) * (P + 6))
+    u1, du = -(Q - P + 2) / (4 * P), (Q - P + 6) / (4 * P)
+    z = 0.5 * g[ok] * np.sqrt(Q / P) + 3.0  # + F(zeta, k) <= K(k) < 3 for these P
+    e_l = du * 4 * eps * (1 + z) + 4 * eps * (np.abs(u1) + du)
+    r_l = 1 / u_l[ok]
+    err = np.abs(r_l - r[ok])
+    assert np.all(err <= bound + e_l * r_l * r_l), np.max(err / (bound + e_l * r_l * r_l))
