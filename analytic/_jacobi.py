@@ -30,9 +30,10 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from ._roots import _EPS
+
 _STEPS = 16
 _NEGLIGIBLE = 2.0**-55
-_EPS = 2.0**-52
 
 
 class Mean(NamedTuple):

@@ -106,7 +106,7 @@ def ray_orbit(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, r
     `orbit_plan`: callers that run many rays run the three as separate programs (on XLA CPU
     the elliptic integrals fused with the roots cost ~2.5x: docs/performance.md)."""
     plan = orbit_plan(u_obs, u_sphere, b, outward, R, v2, r_obs, other, rounding, u_hat)
-    return orbit_finish(plan, orbit_angles(plan, R, rounding), rounding)
+    return orbit_finish(plan, orbit_angles(plan, R, rounding))
 
 
 def orbit_plan(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, rounding=None,
@@ -166,7 +166,7 @@ def orbit_angles(plan: OrbitPlan, R, rounding=None, adaptive=False):
     return _psi(plan.points, plan.form, plan.x_a, plan.roots, R, rnd, safe, adaptive)
 
 
-def orbit_finish(plan: OrbitPlan, psis, rounding=None) -> RayOrbit:
+def orbit_finish(plan: OrbitPlan, psis) -> RayOrbit:
     """The `RayOrbit` of a plan and its points' anchor angles (`orbit_angles`)."""
     a = jnp.abs
     psi_obs, psi_e = psis[0], psis[1]

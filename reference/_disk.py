@@ -70,10 +70,10 @@ def _disk_plan(tetrad, x, R, r_sphere, energies, dirs, n_orders):
 def _disk_gate(x, orb, xk, err):
     """The clamped closed form and where the Newton step is taken: where the bound on the
     closed form's rounding (`analytic.closed_error`) exceeds 8 eps |u|, so that a crossing
-    without the step is within 8 eps of r (in the disk catalogue the step moves those by at
-    most 1.05 eps |u|: tests/test_disk.py) and the step is taken where it matters (near the
-    critical ray, where D is small; 1.4 % of the m87 view's crossings, 59 % of the static
-    observer's at 10 R)."""
+    without the step is within 8 eps of r (on the disk catalogue at 160x90 the step moves
+    those by at most 2.0 eps |u|; tests/test_disk.py checks its bound) and the step is taken
+    where it matters (near the critical ray, where D is small; 1.4 % of the m87 view's
+    crossings, 59 % of the static observer's at 10 R)."""
     xc = x_clamp(orb, xk)
     u = 1.0 / jnp.sqrt(jnp.sum(x * x)) + xc
     return xc, jnp.isfinite(xc) & ~(err <= 8.0 * _EPS64 * jnp.abs(u))
@@ -105,7 +105,7 @@ _GATHER = 512  # the Newton step's gathered batch (one compiled size; several ca
 def _disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_orders):
     """One chunk's crossings: the orbit's programs, the closed form at every crossing, and the
     Newton step gathered to the crossings whose closed form is ill-conditioned (few where
-    the observer is far: 3 % of the m87 view's; most where it is near). The gather needs
+    the observer is far: 1.4 % of the m87 view's; most where it is near). The gather needs
     the mask on the host: one small transfer per chunk."""
     plan, phis, az, in_plane, energy, lz = _disk_plan(tetrad, x, R, r_sphere, energies, dirs,
                                                       n_orders)  # fmt: skip

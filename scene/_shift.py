@@ -84,8 +84,10 @@ def _basis_at(lam, grid, basis):
     (...) in JAX: (..., 3), the numbers of jnp.interp(lam, grid, basis[:, j]) per channel, bit
     for bit, with the cell found once for the three channels by arithmetic on the uniform
     grid (and one comparison each way, so that it is searchsorted's cell) instead of a
-    binary search per channel (~4x faster; tests/test_shift.py checks the equality). The
-    grid's cells are 0.1 nm wide, so interp's guard for empty cells never acts."""
+    binary search per channel (0.19 -> 0.07 s per 4096 g; tests/test_shift.py checks the
+    equality). The grid's cells are 0.1 nm wide, so interp's guard for empty cells never
+    acts. XLA fuses the sums of `_raw_matrices` differently around it: M(g) moved by rounding
+    (<= 1.2e-13 relative per entry; the float32 colours of 9000 samples unchanged)."""
     n = len(grid)
     lo0, step = float(grid[0]), (float(grid[-1]) - float(grid[0])) / (n - 1)
     grid, basis = jnp.asarray(grid), jnp.asarray(basis)
@@ -98,6 +100,12 @@ def _basis_at(lam, grid, basis):
     f = f_lo + ((lam - lo) / (hi - lo))[..., None] * (f_hi - f_lo)
     f = jnp.where((lam < grid[0])[..., None], basis[0], f)
     return jnp.where((lam > grid[-1])[..., None], basis[-1], f)
+
+
+def _planck(lam, ratio, xp):
+    """B_lambda(lam, ratio WHITE_K) up to 2hc^2 (lam in nm): lam^-5 / (exp(c2 / (lam ratio
+    WHITE_K)) - 1); 1/inf = 0 far in Wien."""
+    return (1e3 / lam) ** 5 / xp.expm1(C2_NM_K / (lam * (ratio * WHITE_K)))
 
 
 def _raw_matrices(g, xp):
@@ -113,9 +121,7 @@ def _raw_matrices(g, xp):
         )
     else:
         S = _basis_at(lam_e, d["basis_wavelengths"], d["basis"])
-    # B_lambda(lam, gT) up to 2hc^2: lam^-5 / (exp(c2 / (lam g T)) - 1); 1/inf = 0 far in Wien.
-    planck = (1e3 / lam) ** 5 / xp.expm1(C2_NM_K / (lam * (g * WHITE_K)))
-    xyz = xp.einsum("li,...l,...lj->...ij", d["cmfs"], planck, S)
+    xyz = xp.einsum("li,...l,...lj->...ij", d["cmfs"], _planck(lam, g, xp), S)
     return xp.einsum("ki,...ij->...kj", d["xyz_to_rgb"], xyz)
 
 
@@ -215,14 +221,23 @@ def exact_colour(g, rgb, chunk=4096):
     (n, 3); in chunks of `chunk` pixels (each holds chunk x 471 x 3 spectral samples)."""
     g = np.asarray(g, np.float64)
     rgb = np.asarray(rgb, np.float64)
+    M = _per_ratio(_program(), g, (3, 3), chunk)
     out = np.zeros(rgb.shape)
     ok = g > 0
-    idx = np.flatnonzero(ok)
+    out[ok] = np.einsum("nij,nj->ni", M[ok], rgb[ok])
+    return out
+
+
+def _per_ratio(program, ratio, shape, chunk):
+    """program's value (shape) per ratio > 0 (n,), 0 elsewhere, float64: in chunks of `chunk`
+    ratios, the last padded with 1 (one compiled shape)."""
+    ratio = np.asarray(ratio, np.float64)
+    out = np.zeros((ratio.size, *shape))
+    idx = np.flatnonzero(ratio > 0)
     for s in range(0, idx.size, chunk):
         j = idx[s : s + chunk]
-        gj = np.pad(g[j], (0, chunk - j.size), constant_values=1.0)  # one compiled shape
-        M = np.asarray(_program()(jnp.asarray(gj)))
-        out[j] = np.einsum("nij,nj->ni", M[: j.size], rgb[j])
+        rj = np.pad(ratio[j], (0, chunk - j.size), constant_values=1.0)
+        out[j] = np.asarray(program(jnp.asarray(rj)))[: j.size]
     return out
 
 
@@ -232,9 +247,8 @@ def _planck_rgb(ratio, xp):
     d = spectral_data()
     lam = xp.asarray(d["wavelengths"])
     ratio = xp.asarray(ratio, np.float64)[..., None]
-    planck = (1e3 / lam) ** 5 / xp.expm1(C2_NM_K / (lam * (ratio * WHITE_K)))
     rgb = xp.asarray(_normaliser() @ d["xyz_to_rgb"] @ d["cmfs"].T)  # (3, wavelengths)
-    return xp.einsum("kl,...l->...k", rgb, planck)
+    return xp.einsum("kl,...l->...k", rgb, _planck(lam, ratio, xp))
 
 
 @ft.cache
@@ -248,15 +262,8 @@ def blackbody_colour(ratio, chunk=4096):
     WHITE_K, docs/physics.md §19), normalised per channel so that ratio 1 is white, (1, 1, 1);
     0 where ratio <= 0. It is a white texel's colour at the ratio (`exact_colour(ratio,
     ones)`) without the basis, whose white is 1 only to 1e-5: a Planck spectrum exactly, and
-    no basis to read (~10x faster). In chunks of `chunk` ratios (one compiled shape)."""
-    ratio = np.asarray(ratio, np.float64)
-    out = np.zeros((ratio.size, 3))
-    idx = np.flatnonzero(ratio > 0)
-    for s in range(0, idx.size, chunk):
-        j = idx[s : s + chunk]
-        rj = np.pad(ratio[j], (0, chunk - j.size), constant_values=1.0)
-        out[j] = np.asarray(_planck_program()(rj))[: j.size]
-    return out
+    no basis to read (~15x faster). In chunks of `chunk` ratios (one compiled shape)."""
+    return _per_ratio(_planck_program(), ratio, (3,), chunk)
 
 
 @ft.cache

@@ -29,20 +29,23 @@ def test_rf_matches_scipy():
         np.testing.assert_allclose(ours, sps.elliprf(*args), rtol=3e-14)
 
 
+def _rf_pair_cases(rng, n=400):
+    """rf_pair's argument sets: conjugate pairs (anywhere off the negative real axis, up to
+    1e-3 rad from it) with real z, and real triples spread over 1e-40 .. 1e40 with zeros."""
+    x = rng.uniform(1e-3, 1e3, n) * np.exp(1j * rng.uniform(-np.pi + 1e-3, np.pi - 1e-3, n))
+    z = np.concatenate([rng.uniform(0.0, 1e3, n - 1), [0.0]])
+    triples = np.exp(rng.uniform(-40, 40, (3, n)))
+    triples[0, :5] = 0.0
+    return [(x, np.conj(x), z + 0j), tuple(triples + 0j)]
+
+
 def test_rf_pair_matches_scipy():
     """The real form for the orbit integrals' arguments: conjugate pairs (arguments anywhere
     off the negative real axis, up to 1e-3 rad from it), real triples spread over 1e-40 ..
     1e40, and zeros (R_F(0, y, z) is finite)."""
     from analytic import rf_pair
 
-    rng = np.random.default_rng(1)
-    n = 400
-    x = rng.uniform(1e-3, 1e3, n) * np.exp(1j * rng.uniform(-np.pi + 1e-3, np.pi - 1e-3, n))
-    z = np.concatenate([rng.uniform(0.0, 1e3, n - 1), [0.0]])
-    triples = np.exp(rng.uniform(-40, 40, (3, n)))
-    triples[0, :5] = 0.0
-    cases = [(x, np.conj(x), z + 0j), tuple(triples + 0j)]
-    for args in cases:
+    for args in _rf_pair_cases(np.random.default_rng(1)):
         ours = np.asarray(rf_pair(*(jnp.asarray(a) for a in args)))
         want = sps.elliprf(*(np.asarray(a) for a in args)).real
         # As rf (30 steps of a few flops: 3e-14), plus one complex step near the negative
@@ -61,14 +64,10 @@ def test_rf_pair_adaptive_matches_scipy():
 
     rng = np.random.default_rng(1)
     n = 400
-    x = rng.uniform(1e-3, 1e3, n) * np.exp(1j * rng.uniform(-np.pi + 1e-3, np.pi - 1e-3, n))
-    z = np.concatenate([rng.uniform(0.0, 1e3, n - 1), [0.0]])
-    triples = np.exp(rng.uniform(-40, 40, (3, n)))
-    triples[0, :5] = 0.0
+    cases = _rf_pair_cases(rng, n)
     d = 10.0 ** -rng.uniform(0, 300, n)
     w = d * np.exp(1j * rng.uniform(-3.0, 3.0, n))
-    cases = [(x, np.conj(x), z + 0j), tuple(triples + 0j), (d + 0j, d + 0j, np.ones(n) + 0j),
-             (w, np.conj(w), np.ones(n) + 0j)]  # fmt: skip
+    cases += [(d + 0j, d + 0j, np.ones(n) + 0j), (w, np.conj(w), np.ones(n) + 0j)]
     adaptive = jax.jit(lambda a, b, c: rf_pair(a, b, c, adaptive=True))
     for args in cases:
         ours = np.asarray(adaptive(*(jnp.asarray(a) for a in args)))

@@ -312,15 +312,16 @@ def test_the_basis_reading_is_interps_bit_for_bit():
 def test_blackbody_colour_is_a_planck_spectrum(ratio):
     """scene.blackbody_colour (the disk's blackbody, docs/physics.md §19) against colour-science's
     own blackbody and integration: the linear sRGB of a Planck spectrum at ratio T_w, normalised
-    per channel by the one at T_w, with the suite's normaliser N in both (a ratio per channel
-    does not depend on N's scale; colour-science's pipeline normaliser is N to 64 eps,
-    test_shift_matrices_are_colour_sciences_spectral_model). Rounding: each channel is a
-    471-term sum of positive terms (gamma_471) and Planck's law per term (a few eps), mixed
-    by N's row with signs (amplified by kappa = (|N| |v|) / |N v| of each side)."""
+    per channel by the one at T_w, through colour-science's pipeline normaliser N (a ratio per
+    channel does not depend on N's scale; the suite's is N to 64 eps of its entries, test_
+    shift_matrices_are_colour_sciences_spectral_model). Rounding: each channel is a 471-term
+    sum of positive terms (gamma_471), Planck's law per term (a few eps) and the two
+    normalisers' 64 eps, mixed by N's row with signs (amplified by kappa = (|N| |v|) / |N v|
+    of each side)."""
     cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
     shape = colour.SpectralShape(360, 830, 1)
     d = sh.spectral_data()
-    N = sh._normaliser()
+    N = np.linalg.inv(_pipeline_matrix(1.0)[0])  # colour-science's pipeline's, not the suite's
 
     def v(T):
         bb = colour.sd_blackbody(T, shape, c2=sh.C2_NM_K * 1e-9)
@@ -334,7 +335,7 @@ def test_blackbody_colour_is_a_planck_spectrum(ratio):
         return (np.abs(N) @ (np.abs(d["xyz_to_rgb"]) @ np.abs(np.linalg.solve(d["xyz_to_rgb"], w)))
                 / np.abs(N @ w))  # fmt: skip
 
-    bound = (471 + 8) * EPS64 * (kappa(vg) + kappa(v1))
+    bound = (471 + 8 + 64) * EPS64 * (kappa(vg) + kappa(v1))
     assert np.all(np.abs(got - want) <= bound * np.abs(want)), (got, want, bound)
 
 
