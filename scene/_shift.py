@@ -81,25 +81,33 @@ def spectral_data() -> dict:
 
 def _basis_at(lam, grid, basis):
     """The basis (n, 3) on its uniform wavelength grid (n,) read linearly at wavelengths lam
-    (...) in JAX: (..., 3), the numbers of jnp.interp(lam, grid, basis[:, j]) per channel, bit
-    for bit, with the cell found once for the three channels by arithmetic on the uniform
-    grid (and one comparison each way, so that it is searchsorted's cell) instead of a
-    binary search per channel (0.19 -> 0.07 s per 4096 g; tests/test_shift.py checks the
-    equality). The grid's cells are 0.1 nm wide, so interp's guard for empty cells never
-    acts. XLA fuses the sums of `_raw_matrices` differently around it: M(g) moved by rounding
-    (<= 1.2e-13 relative per entry; the float32 colours of 9000 samples unchanged)."""
+    (...) in JAX: three arrays (...), one per channel, the numbers of jnp.interp(lam, grid,
+    basis[:, j]), bit for bit (tests/test_shift.py checks the equality), with the cell found
+    once for the three channels by arithmetic on the uniform grid (and one comparison each
+    way, so that it is searchsorted's cell) instead of a binary search per channel (0.19 ->
+    0.07 s per 4096 g), and each channel apart, with no trailing axis of 3 (0.07 -> 0.04 s:
+    XLA CPU writes such an axis slowly; `_raw_matrices` then takes one matrix product per
+    channel, and M(g) is the same as with the (..., 3) reading, bit for bit, on 8192 g of
+    the table's range). The grid's cells are 0.1 nm wide, so interp's guard for empty cells
+    never acts."""
     n = len(grid)
     lo0, step = float(grid[0]), (float(grid[-1]) - float(grid[0])) / (n - 1)
-    grid, basis = jnp.asarray(grid), jnp.asarray(basis)
+    grid = jnp.asarray(grid)
     # i: searchsorted(grid, lam, side="right") = the number of nodes <= lam, clipped to
     # [1, n - 1] as interp does; the estimate is off by at most one either way
     i = jnp.clip(jnp.floor((lam - lo0) / step).astype(jnp.int32) + 1, 1, n - 1)
     i = jnp.where((i < n - 1) & (grid[i] <= lam), i + 1, i)
     i = jnp.where((i > 1) & (grid[i - 1] > lam), i - 1, i)
-    lo, hi, f_lo, f_hi = grid[i - 1], grid[i], basis[i - 1], basis[i]
-    f = f_lo + ((lam - lo) / (hi - lo))[..., None] * (f_hi - f_lo)
-    f = jnp.where((lam < grid[0])[..., None], basis[0], f)
-    return jnp.where((lam > grid[-1])[..., None], basis[-1], f)
+    lo, hi = grid[i - 1], grid[i]
+    t = (lam - lo) / (hi - lo)
+    out = []
+    for j in range(3):
+        col = jnp.asarray(np.ascontiguousarray(basis[:, j]))
+        f_lo, f_hi = col[i - 1], col[i]
+        f = f_lo + t * (f_hi - f_lo)
+        f = jnp.where(lam < grid[0], col[0], f)
+        out.append(jnp.where(lam > grid[-1], col[-1], f))
+    return out
 
 
 def _planck(lam, ratio, xp):
@@ -119,9 +127,12 @@ def _raw_matrices(g, xp):
         S = np.stack(
             [np.interp(lam_e, d["basis_wavelengths"], d["basis"][:, j]) for j in range(3)], -1
         )
-    else:
+        xyz = xp.einsum("li,...l,...lj->...ij", d["cmfs"], _planck(lam, g, xp), S)
+    else:  # a matrix product per channel of the basis (`_basis_at`: no axis of 3 per sample)
+        w = _planck(lam, g, xp)
+        cmfs = xp.asarray(d["cmfs"])
         S = _basis_at(lam_e, d["basis_wavelengths"], d["basis"])
-    xyz = xp.einsum("li,...l,...lj->...ij", d["cmfs"], _planck(lam, g, xp), S)
+        xyz = xp.stack([(w * S_j) @ cmfs for S_j in S], axis=-1)
     return xp.einsum("ki,...ij->...kj", d["xyz_to_rgb"], xyz)
 
 
@@ -216,9 +227,11 @@ def sqrt_h_sphere(r_sphere, R):
     return jnp.where(far, 1.0, jnp.sqrt(h(jnp.where(far, 2.0 * R, rs), R)))
 
 
-def exact_colour(g, rgb, chunk=4096):
+def exact_colour(g, rgb, chunk=1024):
     """M(g) rgb per pixel from `shift_matrices` (float64, the reference's): g (n,), rgb
-    (n, 3); in chunks of `chunk` pixels (each holds chunk x 471 x 3 spectral samples)."""
+    (n, 3); in chunks of `chunk` pixels (each holds chunk x 471 x 3 spectral samples: at
+    1024 they stay in cache, ~14 us per pixel on a 2-core CPU against ~20-25 at 4096; the
+    same numbers, bit for bit)."""
     g = np.asarray(g, np.float64)
     rgb = np.asarray(rgb, np.float64)
     M = _per_ratio(_program(), g, (3, 3), chunk)

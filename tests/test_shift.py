@@ -302,7 +302,7 @@ def test_the_basis_reading_is_interps_bit_for_bit():
     lam = np.concatenate([(g[:, None] * d["wavelengths"][None, ::5]).ravel(), grid,
                           np.nextafter(grid, 0.0), np.nextafter(grid, np.inf),
                           [0.0, 379.99999, 780.00001, 1e6]])  # fmt: skip
-    got = np.asarray(jax.jit(lambda x: sh._basis_at(x, grid, basis))(jnp.asarray(lam)))
+    got = np.stack(jax.jit(lambda x: sh._basis_at(x, grid, basis))(jnp.asarray(lam)), axis=-1)
     want = np.stack([np.asarray(jax.jit(lambda x, j=j: jnp.interp(x, grid, basis[:, j]))(lam))
                      for j in range(3)], axis=-1)  # fmt: skip
     assert np.array_equal(got, want)
