@@ -81,6 +81,7 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks.bench_reference --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench_fastpath --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench_shift --out reports/out/bench
+	$(BIN)/python -m benchmarks.bench_disk --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench_pixel_truth --out reports/out/bench
 	$(BIN)/python -m benchmarks timing --out reports/out/bench/timing
 	$(BIN)/python -m benchmarks.bench_xla_costs --out reports/out/bench

@@ -17,6 +17,7 @@ from ._fate import capture_status as capture_status
 from ._fate import fate as fate
 from ._fate import turning_points as turning_points
 from ._jacobi import ellipj as ellipj
+from ._radius import OUTER as OUTER
 from ._radius import OrbitPlan as OrbitPlan
 from ._radius import RayOrbit as RayOrbit
 from ._radius import closed_error as closed_error

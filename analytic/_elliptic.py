@@ -171,12 +171,14 @@ def swept_plan(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, rounding=Non
     return SweptPlan(status, ys, xs_, rts, s23, small, b)
 
 
-def swept_legs(plan: SweptPlan, R, rounding=None):
+def swept_legs(plan: SweptPlan, R, rounding=None, parts=False):
     """The total swept angle of a `swept_plan`: its two legs (one R_F loop), or b |dx| for
-    the nearly radial rays. rounding: as `swept_angle`."""
+    the nearly radial rays. rounding: as `swept_angle`. parts: also the legs themselves,
+    (2, ...) as `SweptPlan.ys` (a disk scene's crossings read them: `reference._disk`)."""
     rnd = exact_rounding if rounding is None else rounding
     ys, xs, s23, b = plan.ys, plan.xs, plan.s23, plan.b
     legs = _leg(ys, xs, plan.roots, (1.0, s23, s23), R, rnd, rounding is not None)
     dphi = rnd("legs", legs[0] + legs[1], 0.5, lambda: jnp.abs(legs[0]) + jnp.abs(legs[1]))
     radial = rnd("radial", b * jnp.abs(xs[0] - ys[0]), 1.5, lambda: jnp.abs(b * (xs[0] - ys[0])))
-    return jnp.where(plan.small, radial, dphi)
+    dphi = jnp.where(plan.small, radial, dphi)
+    return (dphi, legs) if parts else dphi

@@ -34,7 +34,7 @@ import jax.numpy as jnp
 from scene import Status, exact_rounding
 
 from ._elliptic import _leg, nearly_radial
-from ._fate import B_MIN, fate, turning_points
+from ._fate import fate, turning_points
 from ._jacobi import agm, descend
 from ._roots import _EPS
 
@@ -116,7 +116,9 @@ def orbit_plan(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, 
     rnd = exact_rounding if rounding is None else rounding
     a = jnp.abs
     small = nearly_radial(u_obs, u_sphere, b, R)
-    rts, real, inner = turning_points(u_obs, jnp.maximum(b, B_MIN * R), R, v2, r_obs, rounding)
+    # (the roots of `swept_plan`'s call, argument for argument: in one program with a sky
+    # trace, XLA computes them once; radial rays take b = B_MIN R's inside)
+    rts, real, inner = turning_points(u_obs, b, R, v2, r_obs, rounding)
     x1c, x2c, x3c = rts
     x1, x2, x3 = jnp.real(x1c), jnp.real(x2c), jnp.real(x3c)
     xs = rnd("xs", u_sphere - u_obs, 0.5, lambda: a(u_sphere) + a(u_obs))

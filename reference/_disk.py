@@ -22,12 +22,14 @@ import jax.numpy as jnp
 import numpy as np
 
 import scene as sc
-from analytic import x_clamp, x_ends, x_newton
+from analytic import OUTER, OrbitPlan, orbit_angles, x_clamp, x_ends, x_newton
+from scene import Status
 
 from ._chunks import run_chunks
 from ._initial import photon
 from ._orbit import batch_angles, batch_closed, photon_plan, radius_of, rays_last
 from ._shard import chunk_multiple
+from ._trace import trace_finish_legs, trace_plan
 
 _EPS64 = float(np.finfo(np.float64).eps)
 
@@ -50,20 +52,63 @@ def crossing_geometry(ph, r_obs, n_orders):
 
 # A chunk's crossings run as the orbit's programs (`reference._orbit`: the plan here, with the
 # crossings' geometry; the anchor angles; the closed form at each crossing; the Newton step
-# here, with the disk's tests), rays on the last axis from the plan on.
+# here, with the disk's tests), rays on the last axis from the plan on. In a render the first
+# pass shares the sky's programs (`_sky_disk_chunk`): one photon, the roots once, and the
+# anchor angles from the sky's own legs where they are the same integrals.
+
+
+def _disk_parts(ph, r_obs, r_sphere, R, n_orders):
+    phis, az, in_plane = crossing_geometry(ph, r_obs, n_orders)
+    plan = photon_plan(ph, r_obs, r_sphere, R)
+    return plan, phis, az, in_plane, ph.energy, ph.ang_mom[2]
 
 
 @ft.partial(jax.jit, static_argnames=("n_orders",))
 def _disk_plan(tetrad, x, R, r_sphere, energies, dirs, n_orders):
     def one(d):
         ph = photon(tetrad, x, R, d, energies=energies)
-        r_obs = jnp.sqrt(jnp.sum(x * x))
-        phis, az, in_plane = crossing_geometry(ph, r_obs, n_orders)
-        plan = photon_plan(ph, r_obs, r_sphere, R)
-        return plan, phis, az, in_plane, ph.energy, ph.ang_mom[2]
+        return _disk_parts(ph, jnp.sqrt(jnp.sum(x * x)), r_sphere, R, n_orders)
 
     plan, phis, az, in_plane, energy, lz = jax.vmap(one)(dirs)
     return (*rays_last(plan, phis), az, in_plane, energy, lz)
+
+
+def shared_legs(plan: OrbitPlan, outward):
+    """Where the sky's two legs (`analytic.swept_plan`) are the orbit's anchor angles, the
+    same integrals argument for argument: an inward ray in the outer region that turns at the
+    periapsis x2 on its way out to the sphere (leg 1 = [0, x2] = Psi(0), leg 2 = [x_s, x2] =
+    Psi(x_end)), most of a far observer's rays; elsewhere (the shadow's complex roots, the
+    inner region, outward rays) the legs run from the observer, not the anchor."""
+    return (plan.form == OUTER) & ~outward & (plan.status == Status.SPHERE) & (plan.x_end < 0)
+
+
+@jax.jit
+def _sky_disk_plan(tetrad, x, R, r_sphere, energies, dirs):
+    """The sky's plan (`reference._trace.trace_plan`) and the disk's first crossing's in one
+    program: the photon once, and the roots once (`analytic.orbit_plan` calls
+    `turning_points` as `swept_plan` does, which XLA merges)."""
+
+    def one(d):
+        ep = trace_plan(tetrad, x, d, R, r_sphere, energies)
+        parts = _disk_parts(ep.photon, ep.r_obs, r_sphere, R, 1)
+        return ep, parts, shared_legs(parts[0], ep.photon.outward)
+
+    ep, (plan, phis, *rest), share = jax.vmap(one)(dirs)
+    return ep, (*rays_last(plan, phis), *rest), share
+
+
+@jax.jit
+def _sky_finish_legs(plans, R):
+    """The sky's second program (`reference._trace.trace_finish`) with its legs, rays last."""
+    ray, legs = jax.vmap(lambda p: trace_finish_legs(p, R))(plans)
+    return ray, legs.T
+
+
+@jax.jit
+def _fill_angles(plan, psis, j, R):
+    """psis (P, n) with the anchor angles of rays j computed (`analytic.orbit_angles`)."""
+    sub = jax.tree.map(lambda f: f[..., j], plan)
+    return psis.at[:, j].set(orbit_angles(sub, R))
 
 
 @jax.jit
@@ -72,8 +117,8 @@ def _disk_gate(x, orb, xk, err):
     closed form's rounding (`analytic.closed_error`) exceeds 8 eps |u|, so that a crossing
     without the step is within 8 eps of r (on the disk catalogue at 160x90 the step moves
     those by at most 2.0 eps |u|; tests/test_disk.py checks its bound) and the step is taken
-    where it matters (near the critical ray, where D is small; 1.4 % of the m87 view's
-    crossings, 59 % of the static observer's at 10 R)."""
+    where it matters (near the critical ray, where D is small; 1.0 % of the m87 view's
+    crossings, 57 % of the static observer's at 10 R)."""
     xc = x_clamp(orb, xk)
     u = 1.0 / jnp.sqrt(jnp.sum(x * x)) + xc
     return xc, jnp.isfinite(xc) & ~(err <= 8.0 * _EPS64 * jnp.abs(u))
@@ -99,29 +144,59 @@ def _disk_finish(x, R, r_in, r_out, orb, phis, xc, in_plane, energy, lz):
     return rk.T, hit.T, jnp.where(hit, g, 0.0).T, nxt & ~in_plane
 
 
-_GATHER = 512  # the Newton step's gathered batch (one compiled size; several calls if more)
+_GATHER = 512  # a gathered batch (one compiled size; several calls if more)
 
 
-def _disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_orders):
-    """One chunk's crossings: the orbit's programs, the closed form at every crossing, and the
-    Newton step gathered to the crossings whose closed form is ill-conditioned (few where
-    the observer is far: 1.4 % of the m87 view's; most where it is near). The gather needs
-    the mask on the host: one small transfer per chunk."""
-    plan, phis, az, in_plane, energy, lz = _disk_plan(tetrad, x, R, r_sphere, energies, dirs,
-                                                      n_orders)  # fmt: skip
-    orb, xk, apsi, err = batch_closed(plan, batch_angles(plan, R, True), phis, True)
+def _gathered(mask):
+    """The flat indices where mask (host) holds, padded with the first to a multiple of
+    `_GATHER`, as device batches of `_GATHER`."""
+    j = np.flatnonzero(np.asarray(mask))
+    if not j.size:
+        return []
+    jj = np.full(-(-j.size // _GATHER) * _GATHER, j[0])
+    jj[: j.size] = j
+    return [jnp.asarray(jj[s : s + _GATHER], jnp.int32) for s in range(0, jj.size, _GATHER)]
+
+
+def _crossings(x, R, r_in, r_out, plan, psis, phis, az, in_plane, energy, lz):
+    """A chunk's crossings from its plan and anchor angles: the closed form at every crossing,
+    and the Newton step gathered to the crossings whose closed form is ill-conditioned (few
+    where the observer is far: 1.0 % of the m87 view's; most where it is near). The gather
+    needs the mask on the host: one small transfer per chunk."""
+    orb, xk, apsi, err = batch_closed(plan, psis, phis, True)
     xc, need = _disk_gate(x, orb, xk, err)
-    j = np.flatnonzero(np.asarray(need))
-    if j.size:
-        jj = np.full(-(-j.size // _GATHER) * _GATHER, j[0])
-        jj[: j.size] = j
+    batches = _gathered(need)
+    if batches:
         flat = xc.reshape(-1)
-        for s in range(0, jj.size, _GATHER):
-            js = jnp.asarray(jj[s : s + _GATHER], jnp.int32)
+        for js in batches:
             flat = flat.at[js].set(_disk_newton(R, orb, xc, apsi, js))
         xc = flat.reshape(xc.shape)
     rk, hit, g, nxt = _disk_finish(x, R, r_in, r_out, orb, phis, xc, in_plane, energy, lz)
     return rk, az, hit, g, nxt
+
+
+def _disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_orders):
+    """One chunk's crossings k < n_orders by the disk's own programs (its plan, its anchor
+    angles: `reference._orbit.batch_angles`)."""
+    plan, phis, *rest = _disk_plan(tetrad, x, R, r_sphere, energies, dirs, n_orders)
+    return _crossings(x, R, r_in, r_out, plan, batch_angles(plan, R), phis, *rest)
+
+
+def _sky_disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs):
+    """One chunk's sky (`reference._render._trace_chunk`'s Ray, the same numbers) and first
+    crossings: the sky's two programs with the disk's plan and the legs beside them
+    (`_sky_disk_plan`, `_sky_finish_legs`), the anchor angles of the rays whose legs are
+    not theirs computed apart (`shared_legs`: 0.6 % of the m87 view's rays, the shadow), then
+    `_crossings`. On the m87 view at 960x540 (30 chunks of 16384) the sky's programs take
+    0.54 s, with the disk's first crossings beside them 0.77 s, where the disk's own chain
+    alone takes 0.55 s (docs/performance.md). The anchor angles' R_F runs its fixed 29
+    steps, as the sky's legs do (Carlson's stopping criterion, `analytic.rf_pair`'s
+    adaptive, cost more than it saved on arrays of rays: 10.7 against 8.8 ms per chunk)."""
+    ep, (plan, phis, *rest), share = _sky_disk_plan(tetrad, x, R, r_sphere, energies, dirs)
+    ray, psis = _sky_finish_legs(ep, R)
+    for js in _gathered(~np.asarray(share)):
+        psis = _fill_angles(plan, psis, js, R)
+    return ray, _crossings(x, R, r_in, r_out, plan, psis, phis, *rest)
 
 
 # The rays that reach a second crossing (phi_0 + pi within their end) are few (0.3 % of the
@@ -132,41 +207,67 @@ def _disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_orders):
 _MORE = 512
 
 
-def disk_crossings(scene: sc.Scene, dirs, tetrad, x, energies, chunk=16384):
-    """(r (n, K), azimuth (n, K), hit (n, K), g (n, K)) of the (n, 3) rest-space directions'
-    crossings k = 0 .. max_order of the scene's disk (numpy arrays; g 0 off the disk; r and
-    the azimuth NaN where the ray has ended before the crossing or lies in the disk's
-    plane). chunk: the first pass's (16384: the crossings' chain of programs and its one
-    transfer per chunk cost ~30 % more in chunks of 4096)."""
-    disk = scene.disk
-    dirs = jnp.asarray(dirs, jnp.float64)
-    n = dirs.shape[0]
-    K = disk.max_order + 1
-    rep = [tetrad, x, scene.R, scene.r_sphere, energies, disk.r_inner, disk.r_outer]
+def _rep(scene, tetrad, x, energies):
+    return [tetrad, x, scene.R, scene.r_sphere, energies, scene.disk.r_inner, scene.disk.r_outer]
 
-    def crossings_of(d, n_orders, size, desc):
-        def program(te, xx, rr, rs, en, ri, ro, dd):
-            return _disk_chunk(te, xx, rr, rs, en, ri, ro, dd, n_orders)
 
-        size = chunk_multiple(min(size, max(d.shape[0], 1)))
-        return run_chunks(program, rep, [d], d.shape[0], size, desc=desc)
+def _own_crossings(scene, dirs, tetrad, x, energies, n_orders, size, desc):
+    """The crossings k < n_orders of directions dirs by the disk's own programs
+    (`_disk_chunk`), in chunks of `size`."""
 
-    r0, az0, hit0, g0, more = crossings_of(dirs, 1, chunk, "disk")
+    def program(te, xx, rr, rs, en, ri, ro, dd):
+        return _disk_chunk(te, xx, rr, rs, en, ri, ro, dd, n_orders)
+
+    size = chunk_multiple(min(size, max(dirs.shape[0], 1)))
+    return run_chunks(program, _rep(scene, tetrad, x, energies), [dirs], dirs.shape[0], size,
+                      desc=desc)  # fmt: skip
+
+
+def _with_later(scene, dirs, tetrad, x, energies, first):
+    """The (n, K) arrays (r, azimuth, hit, g) of the first pass's crossings k = 0 (each
+    (n, 1), and whether crossing 1 is reached) with the later ones of the few rays that go on
+    (`_MORE` above)."""
+    r0, az0, hit0, g0, more = first
+    n, K = dirs.shape[0], scene.disk.max_order + 1
     r = np.full((n, K), np.nan)
     az = np.full((n, K), np.nan)
     hit = np.zeros((n, K), bool)
     g = np.zeros((n, K))
-    r[:, :1], hit[:, :1], g[:, :1] = r0, hit0, g0
-    az[:, :1] = az0
+    r[:, :1], hit[:, :1], g[:, :1], az[:, :1] = r0, hit0, g0, az0
     idx = np.flatnonzero(more) if K > 1 else np.zeros(0, np.int64)
     if idx.size:
-        rk, azk, hitk, gk, _ = crossings_of(dirs[idx], K, _MORE, "disk, more crossings")
+        rk, azk, hitk, gk, _ = _own_crossings(scene, dirs[idx], tetrad, x, energies, K, _MORE,
+                                              "disk, more crossings")  # fmt: skip
         # (their first crossing stays the first pass's: a program compiled for another
         # batch size may round differently, and a ray's numbers should not depend on how
         # many others go on)
         r[idx, 1:], az[idx, 1:], hit[idx, 1:], g[idx, 1:] = (v[:, 1:] for v in (rk, azk, hitk, gk))
     az = np.where(np.isnan(r), np.nan, az)  # no crossing, no azimuth
     return r, az, hit, g
+
+
+def disk_crossings(scene: sc.Scene, dirs, tetrad, x, energies, chunk=16384):
+    """(r (n, K), azimuth (n, K), hit (n, K), g (n, K)) of the (n, 3) rest-space directions'
+    crossings k = 0 .. max_order of the scene's disk by the disk's own programs (numpy
+    arrays; g 0 off the disk; r and the azimuth NaN where the ray has ended before the
+    crossing or lies in the disk's plane). chunk: the first pass's (16384: the crossings'
+    chain of programs and its one transfer per chunk cost ~30 % more in chunks of 4096). A
+    render takes `sky_and_disk`, the same crossings beside the sky's trace."""
+    dirs = jnp.asarray(dirs, jnp.float64)
+    first = _own_crossings(scene, dirs, tetrad, x, energies, 1, chunk, "disk")
+    return _with_later(scene, dirs, tetrad, x, energies, first)
+
+
+def sky_and_disk(scene: sc.Scene, dirs, tetrad, x, energies, chunk=16384, progress=False):
+    """(Ray, (r, azimuth, hit, g)) of the (n, 3) directions: the sky's trace (the numbers of
+    `reference.trace_directions`, elliptic) and the disk's crossings (`disk_crossings`'
+    form), the first pass run beside the sky's programs (`_sky_disk_chunk`)."""
+    dirs = jnp.asarray(dirs, jnp.float64)
+    n = dirs.shape[0]
+    size = chunk_multiple(min(chunk, max(n, 1)))
+    ray, first = run_chunks(_sky_disk_chunk, _rep(scene, tetrad, x, energies), [dirs], n, size,
+                            progress, "reference + disk")  # fmt: skip
+    return ray, _with_later(scene, dirs, tetrad, x, energies, first)
 
 
 def disk_emission(scene: sc.Scene, r, az, g):
@@ -188,18 +289,20 @@ def disk_emission(scene: sc.Scene, r, az, g):
 def composite(scene: sc.Scene, sky_colour, r, az, hit, g):
     """The pixel colour (n, 3) float32 of the sky's colour (n, 3) and the disk's crossings
     (n, K): "opaque", the first crossing on the disk (else the sky); "thin", every crossing
-    on the disk summed, plus the sky."""
-    n, K = r.shape
-    em = np.zeros((n, K, 3))
-    if hit.any():
-        em[hit] = disk_emission(scene, r[hit], az[hit], g[hit])
+    on the disk summed, plus the sky. Only the crossings shown are coloured (opaque: the
+    first on the disk of each pixel)."""
+    n = r.shape[0]
+    out = np.asarray(sky_colour, np.float64).copy()
     if scene.disk.opacity == "thin":
-        out = sky_colour + em.sum(axis=1)
+        p, k = np.nonzero(hit)  # (row-major: each pixel's crossings in order of k)
+        em = np.zeros_like(out)
+        np.add.at(em, p, disk_emission(scene, r[p, k], az[p, k], g[p, k]))
+        out += em
     else:
-        any_hit = hit.any(axis=1)
-        first = np.argmax(hit, axis=1)
-        out = np.where(any_hit[:, None], em[np.arange(n), first], sky_colour)
-    return out.astype(np.float32)
+        p = np.flatnonzero(hit.any(axis=1))
+        k = np.argmax(hit[p], axis=1)
+        out[p] = disk_emission(scene, r[p, k], az[p, k], g[p, k])
+    return out.reshape(n, 3).astype(np.float32)
 
 
 def _ks_crossings_one(tetrad, x, d, R, r_sphere, energies, cfg, n_orders):

@@ -134,14 +134,25 @@ def render(
             f"uncertainty=True bounds the elliptic formulation's error; formulation "
             f"{config.formulation!r} has no such bound (compare it with the elliptic one)."
         )
+    if scene.disk is not None and config.integrates and config.formulation != "kerr_schild":
+        raise ValueError(
+            f"formulation {config.formulation!r} finds no disk crossings; a disk scene "
+            "renders with 'elliptic' (the exact crossings) or 'kerr_schild' (z = 0 events)."
+        )
     cam = scene.camera
     dirs = sc.pixel_directions(cam, jnp.float64).reshape(-1, 3)
     tetrad = sc.tetrad(scene.observer)
     energies = sc.tetrad_energies(scene.observer)
     x = scene.observer.position()
-    ray = trace_directions(
-        tetrad, x, dirs, scene.R, scene.r_sphere, config, progress=progress, energies=energies
-    )
+    disk = None
+    if scene.disk is not None and not config.integrates:  # the disk beside the sky's programs
+        from ._disk import sky_and_disk
+
+        ray, disk = sky_and_disk(scene, dirs, tetrad, x, energies, config.chunk, progress)
+    else:
+        ray = trace_directions(
+            tetrad, x, dirs, scene.R, scene.r_sphere, config, progress=progress, energies=energies
+        )
     bound = None
     if uncertainty:
         n = dirs.shape[0]
@@ -153,19 +164,10 @@ def render(
 
         rep = [o.r, o.theta, o.phi, o.u, x, scene.R, scene.r_sphere]
         bound = run_chunks(program, rep, [dirs], n, chunk, desc="uncertainty")
-    disk = None
-    if scene.disk is not None:
-        from ._disk import disk_crossings, ks_disk_result
+    if scene.disk is not None and config.formulation == "kerr_schild":  # events at z = 0
+        from ._disk import ks_disk_result
 
-        if config.formulation == "kerr_schild":  # its own crossings: events at z = 0
-            disk = ks_disk_result(scene, config)
-        elif config.integrates:
-            raise ValueError(
-                f"formulation {config.formulation!r} finds no disk crossings; a disk scene "
-                "renders with 'elliptic' (the exact crossings) or 'kerr_schild' (z = 0 events)."
-            )
-        else:
-            disk = disk_crossings(scene, dirs, tetrad, x, energies)
+        disk = ks_disk_result(scene, config)
     return result_from_rays(ray, scene, bound, disk)
 
 
