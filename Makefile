@@ -35,7 +35,7 @@ test test-gate check-wheel: export JAX_COMPILATION_CACHE_DIR := $(TEST_JAX_CACHE
 test test-gate test-other-isa check-wheel: export JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS := 0.05
 test: $(STAMP)
 	rm -rf $(TEST_JAX_CACHE) $(OTHER_ISA_JAX_CACHE)
-	$(BIN)/python -m pytest -m "not slow and not gpu and not shipped" -q -n $(TEST_WORKERS) \
+	$(BIN)/python -m pytest -m "not slow and not gpu and not shipped" -q -n $(TEST_WORKERS) --durations=25 \
 		--dist loadfile
 	$(MAKE) --no-print-directory -j3 --output-sync=target test-gate test-other-isa check-wheel
 

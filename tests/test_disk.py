@@ -184,32 +184,30 @@ def test_a_disk_render_shares_the_sky_programs_and_changes_no_number():
     """A disk scene's render runs the disk's first crossing beside the sky's programs
     (`reference._disk.sky_and_disk`): its sky (status, landing, dphi, impact, colour off the
     disk) is the same scene's without the disk, and its crossings are the disk's own programs'
-    (`disk_crossings`), bit for bit, both made here in one run. Two views: far (the sky's legs
-    are the anchor angles for most rays) and inside the horizon (for none: the anchor angles
-    computed apart)."""
+    (`disk_crossings`), bit for bit, both made here in one run. One view at 8 R that holds
+    both kinds of ray: those whose anchor angles are the sky's legs (`shared_legs`: inward,
+    turning at the periapsis) and those computed apart (the shadow, the outward rays)."""
     import dataclasses
 
     import jax.numpy as jnp
 
     from reference._disk import _sky_disk_plan, disk_crossings
 
-    for th, r, fov, kind in [(73.0, 1000.0, 2.6, "canonic"), (80.0, 0.7, 120.0, "rain")]:
-        s = _disk_scene(th, r, {"r_outer": 20.0, "max_order": 2}, size=(64, 36), fov=fov,
-                        kind=kind)  # fmt: skip
-        sky = dataclasses.replace(s, disk=None)
-        a, b = reference.render(s), reference.render(sky)
-        for f in ("status", "landing", "dphi", "impact"):
-            assert np.array_equal(np.asarray(getattr(a, f)), np.asarray(getattr(b, f))), (r, f)
-        off = ~np.asarray(a.disk_hit).any(axis=-1)
-        c_a, c_b = np.asarray(a.colour), np.asarray(b.colour)
-        assert off.sum() > 100 and np.array_equal(c_a[off], c_b[off])
-        dirs = jnp.asarray(sc.pixel_directions(s.camera, jnp.float64).reshape(-1, 3))
-        x, te, en = s.observer.position(), sc.tetrad(s.observer), sc.tetrad_energies(s.observer)
-        own = disk_crossings(s, dirs, te, x, en)
-        for got, want in zip((a.disk_radius, a.disk_phi, a.disk_hit, a.disk_g), own, strict=True):
-            assert np.array_equal(np.asarray(got).reshape(want.shape), want, equal_nan=True), r
-        share = np.asarray(_sky_disk_plan(te, x, s.R, s.r_sphere, en, dirs)[2])
-        assert (share.mean() > 0.9) if r > 100 else not share.any(), (r, share.mean())
+    s = _disk_scene(75.0, 8.0, {"r_outer": 20.0, "max_order": 2}, size=(48, 27), fov=60.0)
+    a, b = reference.render(s), reference.render(dataclasses.replace(s, disk=None))
+    for f in ("status", "landing", "dphi", "impact"):
+        assert np.array_equal(np.asarray(getattr(a, f)), np.asarray(getattr(b, f))), f
+    off = ~np.asarray(a.disk_hit).any(axis=-1)
+    c_a, c_b = np.asarray(a.colour), np.asarray(b.colour)
+    assert off.sum() > 100 and np.array_equal(c_a[off], c_b[off])
+    dirs = jnp.asarray(sc.pixel_directions(s.camera, jnp.float64).reshape(-1, 3))
+    x, te, en = s.observer.position(), sc.tetrad(s.observer), sc.tetrad_energies(s.observer)
+    own = disk_crossings(s, dirs, te, x, en)
+    for got, want in zip((a.disk_radius, a.disk_phi, a.disk_hit, a.disk_g), own, strict=True):
+        assert np.array_equal(np.asarray(got).reshape(want.shape), want, equal_nan=True)
+    share = np.asarray(_sky_disk_plan(te, x, s.R, s.r_sphere, en, dirs)[2])
+    assert 50 <= (~share).sum() and 50 <= share.sum(), share.mean()
+    assert np.isfinite(own[0][:, 1]).sum() >= 20  # later crossings too
 
 
 def test_sky_only_scene_has_no_disk_fields():

@@ -154,6 +154,9 @@ def test_wheel_ships_the_catalogue_and_baselines_and_runs_from_anywhere(tmp_path
         capture_output=True, text=True, cwd=tmp_path,
     )  # fmt: skip
     assert p.returncode == 0, p.stderr
+    # every data folder declared (pyproject.toml's packages): setuptools warns of one it
+    # finds undeclared (benchmarks/scenes/disk was, until 2026-12-23)
+    assert "Warning" not in p.stderr + p.stdout, p.stderr
     (wheel,) = dist.glob("*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     scene_dir = os.path.join(ROOT, "benchmarks", "scenes")
