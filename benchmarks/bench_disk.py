@@ -10,6 +10,9 @@ for scale, the same sky with its shift on ("sky, shift doppler", not a pairing):
 spectral sum per pixel (`scene.exact_colour`, ~14 us each on a 2-core CPU) that the
 texture's shift pays per crossing on the disk.
 
+Then (--catalogue) every disk catalogue scene, as the catalogue defines it, against the same
+scene without its disk (two warm runs each).
+
 Writes <out>/disk.json: per frame the first call (compile included) and the warm runs, their
 median, and the ratio of warm medians against the sky alone. The issue's goal: each disk
 frame at most 2x the sky alone."""
@@ -88,6 +91,50 @@ def measure(width, height, repeats, shifted=True):
     return rows
 
 
+def catalogue(width, height, repeats):
+    """Each disk catalogue scene at width x height (its own emission, opacity and shift)
+    against the same scene without its disk: {name: row} as `measure`'s, the sky frame's
+    row beside it ("sky_warm_median_s")."""
+    folder = os.path.join(SCENE_DIR, "disk")
+    rows = {}
+    for f in sorted(x for x in os.listdir(folder) if x.endswith(".toml")):
+        s = sc.load(os.path.join(folder, f))
+        s = dataclasses.replace(s, camera=dataclasses.replace(s.camera, width=width,
+                                                              height=height))  # fmt: skip
+        pair = {"disk": s, "sky": dataclasses.replace(s, disk=None)}
+        first, runs = {}, {k: [] for k in pair}
+        for k, v in pair.items():
+            t0 = time.perf_counter()
+            reference.render(v)
+            first[k] = time.perf_counter() - t0
+        for _ in range(repeats):
+            for k, v in pair.items():
+                t0 = time.perf_counter()
+                reference.render(v)
+                runs[k].append(time.perf_counter() - t0)
+        med = {k: statistics.median(v) for k, v in runs.items()}
+        d = s.disk
+        rows[f[:-5]] = {
+            "disk": {
+                "emission": d.emission,
+                "opacity": d.opacity,
+                "shift": d.shift,
+                "max_order": d.max_order,
+            },  # fmt: skip
+            "first_call_s": first["disk"],
+            "warm_runs_s": runs["disk"],
+            "warm_median_s": med["disk"],
+            "sky_first_call_s": first["sky"],
+            "sky_warm_runs_s": runs["sky"],
+            "sky_warm_median_s": med["sky"],
+            "ratio": med["disk"] / med["sky"],
+            "within_goal": med["disk"] / med["sky"] <= GOAL,
+        }
+        print(f"{f[:-5]:14s} ({d.emission}, {d.shift}) disk {med['disk']:6.2f} s, sky "
+              f"{med['sky']:5.2f} s: {med['disk'] / med['sky']:.2f}x", flush=True)  # fmt: skip
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_disk")
     ap.add_argument("--out", default="reports/out/bench")
@@ -100,6 +147,12 @@ def main(argv=None) -> int:
         default=True,
         help="also the frames with the Doppler shift (~3 min more at 1920x1080)",
     )
+    ap.add_argument(
+        "--catalogue",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="also every disk catalogue scene against its sky (~6 min more at 1920x1080)",
+    )
     args = ap.parse_args(argv)
     diskio.check_out_dir(args.out)
     doc = {
@@ -110,6 +163,8 @@ def main(argv=None) -> int:
         "goal_ratio": GOAL,
         "frames": measure(args.width, args.height, args.repeats, args.shifted),
     }
+    if args.catalogue:
+        doc["catalogue"] = catalogue(args.width, args.height, max(1, args.repeats - 1))
     path = os.path.join(args.out, "disk.json")
     diskio.write_json(path, doc)
     print(f"wrote {path}")

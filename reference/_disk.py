@@ -144,13 +144,36 @@ def _disk_finish(x, R, r_in, r_out, orb, phis, xc, in_plane, energy, lz):
     return rk.T, hit.T, jnp.where(hit, g, 0.0).T, nxt & ~in_plane
 
 
+@jax.jit
+def _disk_newton_where(R, orb, xc, apsi, need):
+    """The Newton step at every crossing (K, n), kept where need holds: the gather's numbers
+    (the step is elementwise), for chunks where most crossings need it."""
+    return jnp.where(need, x_newton(orb, xc, apsi, R, True), xc)
+
+
+@jax.jit
+def _angles_where(plan, psis, share, R):
+    """psis (P, n) where share holds, else the plan's own anchor angles (every ray's computed:
+    for chunks where most rays' legs are not their anchor angles)."""
+    return jnp.where(share, psis, orbit_angles(plan, R))
+
+
 _GATHER = 512  # a gathered batch (one compiled size; several calls if more)
+# Above this fraction of a chunk, compute everywhere instead of gathering: a gathered batch of
+# 512 anchor angles costs ~1.2-1.8 ms, the whole chunk of 16384 ~8.9 ms (m87's, 2-core CPU)
+_DENSE = 1 / 5
 
 
 def _gathered(mask):
     """The flat indices where mask (host) holds, padded with the first to a multiple of
-    `_GATHER`, as device batches of `_GATHER`."""
-    j = np.flatnonzero(np.asarray(mask))
+    `_GATHER`, as device batches of `_GATHER`; None where more than `_DENSE` of the mask
+    holds (then the caller computes everywhere: inside the horizon no ray's legs are its
+    anchor angles, and most crossings near the hole take the Newton step; in batches of 512
+    the fall's view at 960x540 took 4.1 s against the sky's 0.6, computed everywhere 1.3-1.6 s)."""
+    mask = np.asarray(mask)
+    j = np.flatnonzero(mask)
+    if j.size > _DENSE * mask.size:
+        return None
     if not j.size:
         return []
     jj = np.full(-(-j.size // _GATHER) * _GATHER, j[0])
@@ -166,7 +189,9 @@ def _crossings(x, R, r_in, r_out, plan, psis, phis, az, in_plane, energy, lz):
     orb, xk, apsi, err = batch_closed(plan, psis, phis, True)
     xc, need = _disk_gate(x, orb, xk, err)
     batches = _gathered(need)
-    if batches:
+    if batches is None:
+        xc = _disk_newton_where(R, orb, xc, apsi, need)
+    elif batches:
         flat = xc.reshape(-1)
         for js in batches:
             flat = flat.at[js].set(_disk_newton(R, orb, xc, apsi, js))
@@ -194,7 +219,10 @@ def _sky_disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs):
     adaptive, cost more than it saved on arrays of rays: 10.7 against 8.8 ms per chunk)."""
     ep, (plan, phis, *rest), share = _sky_disk_plan(tetrad, x, R, r_sphere, energies, dirs)
     ray, psis = _sky_finish_legs(ep, R)
-    for js in _gathered(~np.asarray(share)):
+    batches = _gathered(~np.asarray(share))
+    if batches is None:
+        psis = _angles_where(plan, psis, share, R)
+    for js in batches or []:
         psis = _fill_angles(plan, psis, js, R)
     return ray, _crossings(x, R, r_in, r_out, plan, psis, phis, *rest)
 

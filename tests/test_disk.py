@@ -152,7 +152,7 @@ def test_the_newton_step_is_skipped_only_where_it_changes_nothing():
 
     from analytic import x_clamp, x_ends, x_newton
     from analytic._radius import slope
-    from reference._disk import _disk_gate, _disk_plan
+    from reference._disk import _disk_gate, _disk_newton, _disk_newton_where, _disk_plan
     from reference._orbit import batch_angles, batch_closed
 
     for th, r, fov, kind in [(73.0, 1000.0, 2.6, "canonic"), (80.0, 10.0, 60.0, "canonic"),
@@ -178,6 +178,11 @@ def test_the_newton_step_is_skipped_only_where_it_changes_nothing():
         allowed = np.asarray(err) + step + 2 * EPS64 * np.abs(xc)
         assert np.all(np.abs(xn - xc)[skip] <= allowed[skip]), r
         assert np.array_equal(np.asarray(x_clamp(orb, jnp.asarray(xc))), xc)
+        # the step gathered (few crossings) and everywhere (most) give the same numbers
+        j = jnp.asarray(np.flatnonzero(need)[:512], jnp.int32)
+        got = np.asarray(_disk_newton(s.R, orb, jnp.asarray(xc), apsi, j))
+        every = np.asarray(_disk_newton_where(s.R, orb, jnp.asarray(xc), apsi, jnp.asarray(need)))
+        assert np.array_equal(got, every.reshape(-1)[np.asarray(j)])
 
 
 def test_a_disk_render_shares_the_sky_programs_and_changes_no_number():
@@ -191,7 +196,14 @@ def test_a_disk_render_shares_the_sky_programs_and_changes_no_number():
 
     import jax.numpy as jnp
 
-    from reference._disk import _sky_disk_plan, disk_crossings
+    from reference._disk import (
+        _DENSE,
+        _angles_where,
+        _fill_angles,
+        _sky_disk_plan,
+        _sky_finish_legs,  # fmt: skip
+        disk_crossings,
+    )
 
     s = _disk_scene(75.0, 8.0, {"r_outer": 20.0, "max_order": 2}, size=(48, 27), fov=60.0)
     a, b = reference.render(s), reference.render(dataclasses.replace(s, disk=None))
@@ -205,8 +217,14 @@ def test_a_disk_render_shares_the_sky_programs_and_changes_no_number():
     own = disk_crossings(s, dirs, te, x, en)
     for got, want in zip((a.disk_radius, a.disk_phi, a.disk_hit, a.disk_g), own, strict=True):
         assert np.array_equal(np.asarray(got).reshape(want.shape), want, equal_nan=True)
-    share = np.asarray(_sky_disk_plan(te, x, s.R, s.r_sphere, en, dirs)[2])
-    assert 50 <= (~share).sum() and 50 <= share.sum(), share.mean()
+    ep, (plan, *_), share = _sky_disk_plan(te, x, s.R, s.r_sphere, en, dirs)
+    share = np.asarray(share)
+    assert 50 <= (~share).sum() <= _DENSE * share.size and 50 <= share.sum(), share.mean()
+    # the anchor angles computed apart, gathered (few rays) or everywhere (most): the same
+    legs = _sky_finish_legs(ep, s.R)[1]
+    j = jnp.asarray(np.flatnonzero(~share), jnp.int32)
+    dense = np.asarray(_angles_where(plan, legs, jnp.asarray(share), s.R))
+    assert np.array_equal(np.asarray(_fill_angles(plan, legs, j, s.R)), dense)
     assert np.isfinite(own[0][:, 1]).sum() >= 20  # later crossings too
 
 
