@@ -117,7 +117,7 @@ def orbit_plan(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, 
     a = jnp.abs
     small = nearly_radial(u_obs, u_sphere, b, R)
     # (the roots of `swept_plan`'s call, argument for argument: in one program with a sky
-    # trace, XLA computes them once; radial rays take b = B_MIN R's inside)
+    # trace, XLA can compute them once; radial rays take b = B_MIN R's inside)
     rts, real, inner = turning_points(u_obs, b, R, v2, r_obs, rounding)
     x1c, x2c, x3c = rts
     x1, x2, x3 = jnp.real(x1c), jnp.real(x2c), jnp.real(x3c)

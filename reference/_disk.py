@@ -85,8 +85,10 @@ def shared_legs(plan: OrbitPlan, outward):
 @jax.jit
 def _sky_disk_plan(tetrad, x, R, r_sphere, energies, dirs):
     """The sky's plan (`reference._trace.trace_plan`) and the disk's first crossing's in one
-    program: the photon once, and the roots once (`analytic.orbit_plan` calls
-    `turning_points` as `swept_plan` does, which XLA merges)."""
+    program: the photon once, and `analytic.orbit_plan` calls `turning_points` argument for
+    argument as `swept_plan` does, so that XLA can compute the roots once (not checked in
+    the compiled program; per 491k rays at 960x540 this program took 0.125 s, the sky's
+    plan alone ~0.08 s and the disk's own ~0.10 s, in separate runs)."""
 
     def one(d):
         ep = trace_plan(tetrad, x, d, R, r_sphere, energies)
@@ -222,8 +224,9 @@ def _sky_disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs):
     batches = _gathered(~np.asarray(share))
     if batches is None:
         psis = _angles_where(plan, psis, share, R)
-    for js in batches or []:
-        psis = _fill_angles(plan, psis, js, R)
+    else:
+        for js in batches:
+            psis = _fill_angles(plan, psis, js, R)
     return ray, _crossings(x, R, r_in, r_out, plan, psis, phis, *rest)
 
 

@@ -189,15 +189,9 @@ def _elliptic_plan(ph: Photon, r_obs, b, r_sphere, R):
     return swept_plan(u0, u_s, b_e, ph.outward, R, v2, r_obs)
 
 
-def _elliptic_finish(ph: Photon, r_obs, plan, R, legs=None):
-    """The elliptic solution's second program (`analytic.swept_legs`): status, landing, dphi,
-    steps and residuals (legs: a list that receives the two legs, `trace_finish_legs`)."""
-    status = plan.status
-    if legs is None:
-        dphi = swept_legs(plan, R)
-    else:
-        dphi, both = swept_legs(plan, R, parts=True)
-        legs.append(both)
+def _elliptic_finish(ph: Photon, r_obs, status, dphi):
+    """The elliptic solution's second program from the swept angle (`analytic.swept_legs`):
+    status, landing, dphi, steps and residuals."""
     # A leg that is not finite (a double root on the path: b exactly at b_c, the ray
     # asymptotic to the circular orbit; docs/physics.md §13) never lands: counted with the
     # shadow, HOLE, never a NaN angle.
@@ -293,7 +287,8 @@ def trace_plan(tetrad, x, direction, R, r_sphere, energies=None) -> EllipticPlan
 
 def trace_finish(plan: EllipticPlan, R) -> Ray:
     """The elliptic formulation's second program: the legs integrated, the landing point."""
-    out = _elliptic_finish(plan.photon, plan.r_obs, plan.swept, R)
+    dphi = swept_legs(plan.swept, R)
+    out = _elliptic_finish(plan.photon, plan.r_obs, plan.swept.status, dphi)
     return _ray(plan.photon, plan.other, *out)
 
 
@@ -301,9 +296,9 @@ def trace_finish_legs(plan: EllipticPlan, R):
     """(`trace_finish`'s Ray, the two legs of its swept angle (2,), `analytic.swept_legs`): a
     disk scene's crossings take the anchor angles of their orbit from them where they are the
     same integrals (`reference._disk`)."""
-    legs = []
-    out = _elliptic_finish(plan.photon, plan.r_obs, plan.swept, R, legs)
-    return _ray(plan.photon, plan.other, *out), legs[0]
+    dphi, legs = swept_legs(plan.swept, R, parts=True)
+    out = _elliptic_finish(plan.photon, plan.r_obs, plan.swept.status, dphi)
+    return _ray(plan.photon, plan.other, *out), legs
 
 
 def _ray(ph, other, status, landing, dphi, steps, null_res, l_res) -> Ray:
