@@ -22,7 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import scene as sc
-from analytic import OUTER, OrbitPlan, orbit_angles, x_clamp, x_ends, x_newton
+from analytic import OUTER, OrbitPlan, orbit_angles, x_clamp, x_closed, x_ends, x_newton
 from scene import Status
 
 from ._chunks import run_chunks
@@ -82,17 +82,18 @@ def shared_legs(plan: OrbitPlan, outward):
     return (plan.form == OUTER) & ~outward & (plan.status == Status.SPHERE) & (plan.x_end < 0)
 
 
-@jax.jit
-def _sky_disk_plan(tetrad, x, R, r_sphere, energies, dirs):
-    """The sky's plan (`reference._trace.trace_plan`) and the disk's first crossing's in one
-    program: the photon once, and `analytic.orbit_plan` calls `turning_points` argument for
-    argument as `swept_plan` does, so that XLA can compute the roots once (not checked in
-    the compiled program; per 491k rays at 960x540 this program took 0.125 s, the sky's
-    plan alone ~0.08 s and the disk's own ~0.10 s, in separate runs)."""
+@ft.partial(jax.jit, static_argnames=("n_orders",))
+def _sky_disk_plan(tetrad, x, R, r_sphere, energies, dirs, n_orders=1):
+    """The sky's plan (`reference._trace.trace_plan`) and the disk's (with the geometry of its
+    n_orders crossings) in one program: the photon once, and `analytic.orbit_plan` calls
+    `turning_points` argument for argument as `swept_plan` does, so that XLA can compute the
+    roots once (not checked in the compiled program; per 491k rays at 960x540 this program
+    took 0.125 s, the sky's plan alone ~0.08 s and the disk's own ~0.10 s, in separate
+    runs)."""
 
     def one(d):
         ep = trace_plan(tetrad, x, d, R, r_sphere, energies)
-        parts = _disk_parts(ep.photon, ep.r_obs, r_sphere, R, 1)
+        parts = _disk_parts(ep.photon, ep.r_obs, r_sphere, R, n_orders)
         return ep, parts, shared_legs(parts[0], ep.photon.outward)
 
     ep, (plan, phis, *rest), share = jax.vmap(one)(dirs)
@@ -135,6 +136,15 @@ def _disk_newton(R, orb, xc, apsi, j):
 
 
 @jax.jit
+def _disk_newton_into(R, orb, xc, apsi, j, out):
+    """out (K, n) with the Newton step from xc taken at the gathered crossings j
+    (`_disk_newton`; a batch padded with a repeated index steps it from xc again, the same
+    number), the gather, step and scatter in one program (an eager scatter per batch cost
+    ~0.9 ms, more than the step on 512 crossings)."""
+    return out.reshape(-1).at[j].set(_disk_newton(R, orb, xc, apsi, j)).reshape(out.shape)
+
+
+@jax.jit
 def _disk_finish(x, R, r_in, r_out, orb, phis, xc, in_plane, energy, lz):
     r_obs = jnp.sqrt(jnp.sum(x * x))
     rk = radius_of(x_ends(orb, phis, xc), r_obs, phis)
@@ -161,20 +171,22 @@ def _angles_where(plan, psis, share, R):
 
 
 _GATHER = 512  # a gathered batch (one compiled size; several calls if more)
-# Above this fraction of a chunk, compute everywhere instead of gathering: a gathered batch of
-# 512 anchor angles costs ~1.2-1.8 ms, the whole chunk of 16384 ~8.9 ms (m87's, 2-core CPU)
+# Above these fractions of a chunk, compute everywhere instead of gathering: a gathered batch
+# of 512 anchor angles costs ~1.2-1.8 ms, the whole chunk of 16384 ~8.9 ms (m87's, 2-core
+# CPU); a batch of 512 Newton steps (`_disk_newton_into`) ~0.6 ms, the chunk's ~7 ms
 _DENSE = 1 / 5
+_DENSE_NEWTON = 1 / 3
 
 
-def _gathered(mask):
+def _gathered(mask, dense=_DENSE):
     """The flat indices where mask (host) holds, padded with the first to a multiple of
-    `_GATHER`, as device batches of `_GATHER`; None where more than `_DENSE` of the mask
+    `_GATHER`, as device batches of `_GATHER`; None where more than the fraction dense of the mask
     holds (then the caller computes everywhere: inside the horizon no ray's legs are its
     anchor angles, and most crossings near the hole take the Newton step; in batches of 512
     the fall's view at 960x540 took 4.1 s against the sky's 0.6, computed everywhere 1.3-1.6 s)."""
     mask = np.asarray(mask)
     j = np.flatnonzero(mask)
-    if j.size > _DENSE * mask.size:
+    if j.size > dense * mask.size:
         return None
     if not j.size:
         return []
@@ -183,23 +195,63 @@ def _gathered(mask):
     return [jnp.asarray(jj[s : s + _GATHER], jnp.int32) for s in range(0, jj.size, _GATHER)]
 
 
-def _crossings(x, R, r_in, r_out, plan, psis, phis, az, in_plane, energy, lz):
-    """A chunk's crossings from its plan and anchor angles: the closed form at every crossing,
-    and the Newton step gathered to the crossings whose closed form is ill-conditioned (few
-    where the observer is far: 1.0 % of the m87 view's; most where it is near). The gather
-    needs the mask on the host: one small transfer per chunk."""
-    orb, xk, apsi, err = batch_closed(plan, psis, phis, True)
-    xc, need = _disk_gate(x, orb, xk, err)
-    batches = _gathered(need)
+def _newton(R, orb, xc, apsi, need):
+    """xc (K, n) with the Newton step taken where need holds: gathered to those crossings
+    where they are few (`_DENSE_NEWTON`), else everywhere and kept where need holds."""
+    batches = _gathered(need, _DENSE_NEWTON)
     if batches is None:
-        xc = _disk_newton_where(R, orb, xc, apsi, need)
-    elif batches:
-        flat = xc.reshape(-1)
-        for js in batches:
-            flat = flat.at[js].set(_disk_newton(R, orb, xc, apsi, js))
-        xc = flat.reshape(xc.shape)
-    rk, hit, g, nxt = _disk_finish(x, R, r_in, r_out, orb, phis, xc, in_plane, energy, lz)
-    return rk, az, hit, g, nxt
+        return _disk_newton_where(R, orb, xc, apsi, need)
+    out = xc
+    for js in batches:
+        out = _disk_newton_into(R, orb, xc, apsi, js, out)
+    return out
+
+
+@jax.jit
+def _later(x, R, r_in, r_out, orb, phis, in_plane, energy, lz, j):
+    """(r, hit, g) (m, K - 1) of the rays j's later crossings phis (K - 1, n), from their
+    orbits gathered from the chunk's (rays last): the closed form and the Newton step at every
+    one (these rays pass near the photon sphere, where most crossings need it), in one
+    program."""
+    sub = jax.tree.map(lambda f: f[..., j], orb)
+    ph = phis[:, j]
+    xk, apsi = x_closed(sub, ph)
+    xc = x_clamp(sub, xk)
+    xc = jnp.where(jnp.isfinite(xc), x_newton(sub, xc, apsi, R, True), xc)
+    return _disk_finish(x, R, r_in, r_out, sub, ph, xc, in_plane[j], energy[j], lz[j])[:3]
+
+
+def _crossings(x, R, r_in, r_out, plan, psis, phis, az, in_plane, energy, lz):
+    """A chunk's crossings (r, azimuth, hit, g), each (n, K), from its plan, anchor angles and
+    crossing geometry (phis (K, n), az (n, K)). Every ray's first crossing: the closed form,
+    and the Newton step gathered to the crossings whose closed form is ill-conditioned (few
+    where the observer is far: 1.0 % of the m87 view's; most where it is near; the gather
+    needs the mask on the host: one small transfer per chunk). Then the crossings k >= 1 of
+    the few rays that reach them (0.3 % of the m87 view's rays, 3 % of the static observer's
+    at 10 R, 7 % of the fall's), gathered in batches of `_MORE` from the same orbits (their
+    plan and anchor angles are not computed again), each with the Newton step (`_later`);
+    NaN for the others, as the full
+    computation gives them, and no azimuth where there is no crossing."""
+    orb, xk, apsi, err = batch_closed(plan, psis, phis[:1], True)
+    xc, need = _disk_gate(x, orb, xk, err)
+    xc = _newton(R, orb, xc, apsi, need)
+    first = _disk_finish(x, R, r_in, r_out, orb, phis[:1], xc, in_plane, energy, lz)
+    rk, hit, g, nxt = (np.asarray(v) for v in first)
+    K = phis.shape[0]
+    n = rk.shape[0]
+    if K > 1:
+        r_all, hit_all, g_all = np.full((n, K), np.nan), np.zeros((n, K), bool), np.zeros((n, K))
+        r_all[:, :1], hit_all[:, :1], g_all[:, :1] = rk, hit, g
+        rk, hit, g = r_all, hit_all, g_all
+        idx = np.flatnonzero(nxt)
+        later = phis[1:]
+        for s in range(0, idx.size, _MORE):
+            j = idx[s : s + _MORE]
+            jj = jnp.asarray(np.pad(j, (0, _MORE - j.size), mode="edge"), jnp.int32)
+            out = _later(x, R, r_in, r_out, orb, later, in_plane, energy, lz, jj)
+            rk[j, 1:], hit[j, 1:], g[j, 1:] = (np.asarray(v)[: j.size] for v in out)
+    az = np.where(np.isnan(rk), np.nan, np.asarray(az))
+    return rk, az, hit, g
 
 
 def _disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_orders):
@@ -209,17 +261,18 @@ def _disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_orders):
     return _crossings(x, R, r_in, r_out, plan, batch_angles(plan, R), phis, *rest)
 
 
-def _sky_disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs):
-    """One chunk's sky (`reference._render._trace_chunk`'s Ray, the same numbers) and first
-    crossings: the sky's two programs with the disk's plan and the legs beside them
-    (`_sky_disk_plan`, `_sky_finish_legs`), the anchor angles of the rays whose legs are
+def _sky_disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_orders=1):
+    """One chunk's sky (`reference._render._trace_chunk`'s Ray, the same numbers) and its
+    crossings k < n_orders: the sky's two programs with the disk's plan and the legs beside
+    them (`_sky_disk_plan`, `_sky_finish_legs`), the anchor angles of the rays whose legs are
     not theirs computed apart (`shared_legs`: 0.6 % of the m87 view's rays, the shadow), then
     `_crossings`. On the m87 view at 960x540 (30 chunks of 16384) the sky's programs take
     0.54 s, with the disk's first crossings beside them 0.77 s, where the disk's own chain
     alone takes 0.55 s (docs/performance.md). The anchor angles' R_F runs its fixed 29
     steps, as the sky's legs do (Carlson's stopping criterion, `analytic.rf_pair`'s
     adaptive, cost more than it saved on arrays of rays: 10.7 against 8.8 ms per chunk)."""
-    ep, (plan, phis, *rest), share = _sky_disk_plan(tetrad, x, R, r_sphere, energies, dirs)
+    ep, (plan, phis, *rest), share = _sky_disk_plan(tetrad, x, R, r_sphere, energies, dirs,
+                                                    n_orders)  # fmt: skip
     ray, psis = _sky_finish_legs(ep, R)
     batches = _gathered(~np.asarray(share))
     if batches is None:
@@ -230,91 +283,65 @@ def _sky_disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs):
     return ray, _crossings(x, R, r_in, r_out, plan, psis, phis, *rest)
 
 
-# The rays that reach a second crossing (phi_0 + pi within their end) are few (0.3 % of the
-# m87 view's, 6 % of the fall's inside the horizon): every ray's first crossing is found in
-# chunks of `chunk`, then the few rays that go on are gathered and their later crossings
-# found in chunks of `_MORE` (one compiled size whatever their number). Rays that do not
-# reach phi_0 + pi have no later crossing: NaN, as the full computation gives them.
-_MORE = 512
+_MORE = 512  # a batch of later crossings (one compiled size whatever their number)
 
 
 def _rep(scene, tetrad, x, energies):
     return [tetrad, x, scene.R, scene.r_sphere, energies, scene.disk.r_inner, scene.disk.r_outer]
 
 
-def _own_crossings(scene, dirs, tetrad, x, energies, n_orders, size, desc):
-    """The crossings k < n_orders of directions dirs by the disk's own programs
-    (`_disk_chunk`), in chunks of `size`."""
-
-    def program(te, xx, rr, rs, en, ri, ro, dd):
-        return _disk_chunk(te, xx, rr, rs, en, ri, ro, dd, n_orders)
-
-    size = chunk_multiple(min(size, max(dirs.shape[0], 1)))
-    return run_chunks(program, _rep(scene, tetrad, x, energies), [dirs], dirs.shape[0], size,
-                      desc=desc)  # fmt: skip
-
-
-def _with_later(scene, dirs, tetrad, x, energies, first):
-    """The (n, K) arrays (r, azimuth, hit, g) of the first pass's crossings k = 0 (each
-    (n, 1), and whether crossing 1 is reached) with the later ones of the few rays that go on
-    (`_MORE` above)."""
-    r0, az0, hit0, g0, more = first
-    n, K = dirs.shape[0], scene.disk.max_order + 1
-    r = np.full((n, K), np.nan)
-    az = np.full((n, K), np.nan)
-    hit = np.zeros((n, K), bool)
-    g = np.zeros((n, K))
-    r[:, :1], hit[:, :1], g[:, :1], az[:, :1] = r0, hit0, g0, az0
-    idx = np.flatnonzero(more) if K > 1 else np.zeros(0, np.int64)
-    if idx.size:
-        rk, azk, hitk, gk, _ = _own_crossings(scene, dirs[idx], tetrad, x, energies, K, _MORE,
-                                              "disk, more crossings")  # fmt: skip
-        # (their first crossing stays the first pass's: a program compiled for another
-        # batch size may round differently, and a ray's numbers should not depend on how
-        # many others go on)
-        r[idx, 1:], az[idx, 1:], hit[idx, 1:], g[idx, 1:] = (v[:, 1:] for v in (rk, azk, hitk, gk))
-    az = np.where(np.isnan(r), np.nan, az)  # no crossing, no azimuth
-    return r, az, hit, g
-
-
 def disk_crossings(scene: sc.Scene, dirs, tetrad, x, energies, chunk=16384):
     """(r (n, K), azimuth (n, K), hit (n, K), g (n, K)) of the (n, 3) rest-space directions'
     crossings k = 0 .. max_order of the scene's disk by the disk's own programs (numpy
     arrays; g 0 off the disk; r and the azimuth NaN where the ray has ended before the
-    crossing or lies in the disk's plane). chunk: the first pass's (16384: the crossings'
-    chain of programs and its one transfer per chunk cost ~30 % more in chunks of 4096). A
-    render takes `sky_and_disk`, the same crossings beside the sky's trace."""
+    crossing or lies in the disk's plane). chunk: 16384 (the crossings' chain of programs
+    and its transfers per chunk cost ~30 % more in chunks of 4096). A render takes
+    `sky_and_disk`, the same crossings beside the sky's trace."""
     dirs = jnp.asarray(dirs, jnp.float64)
-    first = _own_crossings(scene, dirs, tetrad, x, energies, 1, chunk, "disk")
-    return _with_later(scene, dirs, tetrad, x, energies, first)
+    K = scene.disk.max_order + 1
+
+    def program(te, xx, rr, rs, en, ri, ro, dd):
+        return _disk_chunk(te, xx, rr, rs, en, ri, ro, dd, K)
+
+    size = chunk_multiple(min(chunk, max(dirs.shape[0], 1)))
+    return run_chunks(program, _rep(scene, tetrad, x, energies), [dirs], dirs.shape[0], size,
+                      desc="disk")  # fmt: skip
 
 
 def sky_and_disk(scene: sc.Scene, dirs, tetrad, x, energies, chunk=16384, progress=False):
     """(Ray, (r, azimuth, hit, g)) of the (n, 3) directions: the sky's trace (the numbers of
     `reference.trace_directions`, elliptic) and the disk's crossings (`disk_crossings`'
-    form), the first pass run beside the sky's programs (`_sky_disk_chunk`)."""
+    form and numbers), run beside the sky's programs (`_sky_disk_chunk`)."""
     dirs = jnp.asarray(dirs, jnp.float64)
     n = dirs.shape[0]
+    K = scene.disk.max_order + 1
     size = chunk_multiple(min(chunk, max(n, 1)))
-    ray, first = run_chunks(_sky_disk_chunk, _rep(scene, tetrad, x, energies), [dirs], n, size,
-                            progress, "reference + disk")  # fmt: skip
-    return ray, _with_later(scene, dirs, tetrad, x, energies, first)
+
+    def program(te, xx, rr, rs, en, ri, ro, dd):
+        return _sky_disk_chunk(te, xx, rr, rs, en, ri, ro, dd, K)
+
+    return run_chunks(program, _rep(scene, tetrad, x, energies), [dirs], n, size, progress,
+                      "reference + disk")  # fmt: skip
 
 
 def disk_emission(scene: sc.Scene, r, az, g):
     """Linear sRGB (n, 3) float64 of crossings on the disk at radii r, azimuths az with
     frequency ratios g (n,): the emission model of `scene._disk` (texture: the procedural
     pattern, shifted by g with shift = "doppler"; blackbody: a Planck spectrum at g T(r), or T
-    with shift = "none", `scene.blackbody_colour` at the ratio g T / WHITE_K)."""
+    with shift = "none", at the ratio g T / WHITE_K), each read between exact values at
+    nodes 2^-14 apart in log2 of its ratio (`scene.node_colour`, `scene.node_blackbody`: the
+    texture's error <= 1.5e-6 of M(g)'s largest entry, the blackbody's <= 6e-9 of its largest
+    channel for ratios in [1/8, 8]; docs/physics.md §19), ~10x faster than the exact sums per
+    crossing and, like them, a function of each crossing's own ratio only."""
     disk = scene.disk
     r = np.asarray(r, np.float64)
     g = np.asarray(g, np.float64) if disk.shift == "doppler" else np.ones_like(r)
     if disk.emission == "texture":
         rgb = np.asarray(sc.disk_texture(r, az, float(disk.r_inner), float(disk.r_outer),
                                          float(scene.R), np))  # fmt: skip
-        return sc.exact_colour(g, rgb) if disk.shift == "doppler" else rgb
+        return sc.node_colour(g, rgb) if disk.shift == "doppler" else rgb
     T = np.asarray(sc.page_thorne_temperature(r, disk, np))
-    return sc.blackbody_colour(g * T / sc.WHITE_K)
+    return sc.node_blackbody(g * T / sc.WHITE_K)
 
 
 def composite(scene: sc.Scene, sky_colour, r, az, hit, g):

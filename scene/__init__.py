@@ -50,6 +50,8 @@ from ._scene import default as default
 from ._scene import from_dict as from_dict
 from ._scene import load as load
 from ._shift import LOG2_HI as LOG2_HI
+from ._shift import NODE_ERROR as NODE_ERROR
+from ._shift import NODES_PER_OCTAVE as NODES_PER_OCTAVE
 from ._shift import SHIFTS as SHIFTS
 from ._shift import SPECTRA as SPECTRA
 from ._shift import WHITE_K as WHITE_K
@@ -57,6 +59,8 @@ from ._shift import ShiftTable as ShiftTable
 from ._shift import apply_matrix as apply_matrix
 from ._shift import blackbody_colour as blackbody_colour
 from ._shift import exact_colour as exact_colour
+from ._shift import node_blackbody as node_blackbody
+from ._shift import node_colour as node_colour
 from ._shift import shift_colour as shift_colour
 from ._shift import shift_matrices as shift_matrices
 from ._shift import shift_table as shift_table

@@ -516,3 +516,185 @@ def test_compare_says_which_renderers_ignored_the_shift(tmp_path):
         ("typical", "sigma"): None,  # no shift asked for
         ("typical", "bruneton2020"): None,
     }
+
+
+# --- The disk's node readings (scene.node_colour, scene.node_blackbody; docs/physics.md §19) ---
+
+
+def _term_bounds(ratio, per_octave, basis):
+    """Per ratio (n,) and wavelength term l: bounds over the reading's cell [x_a, x_b] (x =
+    log2 ratio, h = 1 / per_octave) on each term g_lj(x) = phi_l(x) S_j(u_l(x)) of the spectral
+    sum (phi_l = Planck at lambda_l and temperature 2^x WHITE_K, u_l = lambda_l 2^x the emitted
+    wavelength, S_j the basis read linearly; basis None: S = 1): (G0, G1, TV) = max |g|, max
+    |g'| and the total variation of g' over the cell, (n, 471, J).
+
+    phi' = phi ln2 q(y) and phi'' = phi ln2^2 (q^2 - y q'(y)) with y = c2 / (lambda T), q = y /
+    (1 - e^-y); phi grows with x, q with y (so falls with x) and 0 < q' < 1 (e^-y > 1 - y), so
+    on the cell phi <= phi(x_b), |phi'| <= phi(x_b) ln2 q(y_a), |phi''| <= phi(x_b) ln2^2 (q(y_a)^2
+    + y_a). On a piece where S is linear with slope sigma (per nm), g'' = phi'' S + 2 phi'
+    sigma u' + phi sigma u'' (u' = u ln2, u'' = u ln2^2); where u crosses a basis node, g' jumps
+    by phi u' |Delta sigma| (the ends of the basis, held outside 380-780 nm, are such nodes).
+    TV(g') <= h max |g''| + the jumps."""
+    d = sh.spectral_data()
+    lam = d["wavelengths"][None, :]
+    x = np.log2(ratio)[:, None]
+    xa = np.floor(x * per_octave) / per_octave
+    xb = xa + 1.0 / per_octave
+    h = 1.0 / per_octave
+    ln2 = math.log(2)
+    y_a = sh.C2_NM_K / (lam * 2.0**xa * sh.WHITE_K)
+    q_a = y_a / -np.expm1(-y_a)
+    phi_b = sh._planck(lam, 2.0**xb, np)
+    d0, d1, d2 = phi_b, phi_b * ln2 * q_a, phi_b * ln2**2 * (q_a**2 + y_a)
+    if basis is None:
+        return d0[..., None], d1[..., None], (h * d2)[..., None]
+    grid, vals = d["basis_wavelengths"], d["basis"]
+    u_a, u_b = lam * 2.0**xa, lam * 2.0**xb
+    # slopes of the reading per cell c = searchsorted(grid, u, "right"): 0 outside the grid
+    slope = np.zeros((grid.size + 1, 3))
+    slope[1:-1] = np.diff(vals, axis=0) / np.diff(grid)[:, None]
+    c_a, c_b = np.searchsorted(grid, u_a, "right"), np.searchsorted(grid, u_b, "right")
+    assert np.all(c_b - c_a <= 2)  # the cell spans at most 2 nodes in u: enumerate them
+    sig = np.abs(slope[c_a])
+    jumps = np.zeros(sig.shape)
+    for off in (1, 2):
+        inside = (c_a + off <= c_b)[..., None]
+        c = np.minimum(c_a + off, grid.size)
+        sig = np.maximum(sig, np.where(inside, np.abs(slope[c]), 0.0))
+        jumps += np.where(inside, np.abs(slope[c] - slope[c - 1]), 0.0)
+    S_ends = np.maximum(
+        np.abs(np.stack([np.interp(u_a, grid, vals[:, j]) for j in range(3)], -1)),
+        np.abs(np.stack([np.interp(u_b, grid, vals[:, j]) for j in range(3)], -1)),
+    )
+    S_max = S_ends + sig * (u_b - u_a)[..., None]
+    ub = (u_b * ln2)[..., None]
+    G0 = d0[..., None] * S_max
+    G1 = d1[..., None] * S_max + d0[..., None] * sig * ub
+    g2 = d2[..., None] * S_max + 2 * d1[..., None] * sig * ub + d0[..., None] * sig * ub * ln2
+    return G0, G1, h * g2 + d0[..., None] * ub * jumps
+
+
+def _node_reading_bound(ratio, per_octave, W, W_s, basis):
+    """The bound on `_node_reading`'s error per ratio and output o, (n, O), for an output
+    f_o = sum_lj W[o, l, j] g_lj and white luminance s = sum_lj W_s[l, j] g_lj. Linear
+    interpolation on a cell of width h is off by at most h/4 TV(f') (f - L = -int G df', 0 <=
+    G <= h/4). The reading interpolates L = log2 s and U = f / s: |L~ - L| <= e_L = h/4 TV(L'),
+    |U~ - U| <= e_U = h/4 TV(U'), so |R - f| <= s_max ((2^e_L - 1)(U_max + e_U) + e_U), with
+    TV(L') <= (TV(s') / s_min + h (s1 / s_min)^2) / ln2 and TV(U') <= TV(f') / s_min + 2 h f1
+    s1 / s_min^2 + f0 TV(s') / s_min^2 + 2 h f0 s1^2 / s_min^3 (d(f'/s) and d(f s'/s^2) term by
+    term); s_min, s_max the end values -/+ h s1 / 2."""
+    G0, G1, TV = _term_bounds(ratio, per_octave, basis)
+    A, A_s = np.abs(W), np.abs(W_s)
+    f0, f1, tf = (np.einsum("olj,nlj->no", A, G) for G in (G0, G1, TV))
+    s1, ts = (np.einsum("lj,nlj->n", A_s, G)[:, None] for G in (G1, TV))
+    h, ln2 = 1.0 / per_octave, math.log(2)
+    x = np.log2(ratio)
+    ends = np.exp2(np.stack([np.floor(x * per_octave), np.floor(x * per_octave) + 1]) / per_octave)
+    s_ends = np.stack([np.einsum("lj,nlj->n", W_s, _terms(e, basis)) for e in ends])
+    s_min = (s_ends.min(axis=0) - h * s1[:, 0] / 2)[:, None]
+    s_max = (s_ends.max(axis=0) + h * s1[:, 0] / 2)[:, None]
+    assert np.all(s_min > 0)
+    e_L = h / 4 * (ts / s_min + h * (s1 / s_min) ** 2) / ln2
+    e_U = h / 4 * (tf / s_min + 2 * h * f1 * s1 / s_min**2 + f0 * ts / s_min**2
+                   + 2 * h * f0 * s1**2 / s_min**3)  # fmt: skip
+    return s_max * (np.expm1(e_L * ln2) * (f0 / s_min + e_U) + e_U), f0
+
+
+def _terms(ratio, basis):
+    """g_lj at the ratios (n,): (n, 471, J)."""
+    d = sh.spectral_data()
+    lam = d["wavelengths"][None, :]
+    phi = sh._planck(lam, ratio[:, None], np)
+    if basis is None:
+        return phi[..., None]
+    u = lam * ratio[:, None]
+    S = np.stack([np.interp(u, d["basis_wavelengths"], d["basis"][:, j]) for j in range(3)], -1)
+    return phi[..., None] * S
+
+
+def _rounding(f0, extra=0):
+    # the exact sums and the nodes' sums: 471 terms each (gamma_471 of the sum of |terms|
+    # bounded by f0), the two normalisers' products (64 eps, as in the tests above), and
+    # the reading: log2 and exp2 of log2 s (|log2 s| <= 300 here, eps each, times ln2), the
+    # blend and products (8 eps)
+    return (2 * (471 + 64) + 300 + 8 + extra) * EPS64 * f0
+
+
+def test_node_colour_is_within_its_derived_bound():
+    """scene.node_colour against the exact sum (`shift_matrices`) over 1/8 < g < 8 and at the
+    nodes, within the interpolation bound derived above from the spectral sum's own terms
+    (`_node_reading_bound`), plus rounding. The bound is checked to be within 30x of the
+    worst error it bounds (so it says something), and the worst error measured relative to
+    M's largest entry is at most NODE_ERROR, the documented figure."""
+    rng = np.random.default_rng(11)
+    nodes = np.exp2(np.arange(-3, 4) / sc.NODES_PER_OCTAVE)
+    g = np.concatenate([np.exp2(rng.uniform(-3.0, 3.0, 800)), nodes, [1.0, 0.5, 2.0]])
+    eye = np.eye(3)
+    got = np.stack([sc.node_colour(g, np.broadcast_to(eye[k], (g.size, 3))) for k in range(3)],
+                   axis=-1)  # fmt: skip
+    exact = sh.shift_matrices(g, np)
+    d = sh.spectral_data()
+    C = sh._normaliser() @ d["xyz_to_rgb"] @ d["cmfs"].T  # (3, 471): M_ij = sum_l C_il g_lj
+    W = np.einsum("il,jk->ijlk", C, eye).reshape(9, C.shape[1], 3)
+    W_s = np.broadcast_to((d["rgb_to_xyz"][1] @ C)[:, None], (C.shape[1], 3))
+    bound, f0 = _node_reading_bound(g, sc.NODES_PER_OCTAVE, W, W_s, "mallett2019")
+    err = np.abs(got - exact).reshape(-1, 9)
+    limit = bound + _rounding(f0)
+    assert np.all(err <= limit), np.max(err / limit)
+    assert np.max(err / limit) > 1 / 30
+    scale = np.abs(exact).reshape(-1, 9).max(axis=1)
+    assert (bound.max(axis=1) / scale).max() <= 5e-6  # the bound's size, as documented
+    assert (err.max(axis=1) / scale).max() <= sc.NODE_ERROR
+
+
+def test_node_blackbody_is_within_its_derived_bound():
+    """scene.node_blackbody against `blackbody_colour` over 1/8 < ratio < 8: the same bound
+    with S = 1 (a Planck spectrum has no kinks: the error is the curvature's, ~h^2)."""
+    rng = np.random.default_rng(12)
+    r = np.exp2(rng.uniform(-3.0, 3.0, 800))
+    got, exact = sc.node_blackbody(r), sc.blackbody_colour(r)
+    d = sh.spectral_data()
+    white = sh._planck_white()
+    C = (sh._normaliser() @ d["xyz_to_rgb"] @ d["cmfs"].T) / white[:, None]
+    W, W_s = C[..., None], (d["rgb_to_xyz"][1] @ C)[:, None]
+    bound, f0 = _node_reading_bound(r, sc.NODES_PER_OCTAVE, W, W_s, None)
+    err = np.abs(got - exact)
+    limit = bound + _rounding(f0, extra=471)  # (the white's own sum divides each channel)
+    assert np.all(err <= limit), np.max(err / limit)
+    rel = err.max(axis=1) / np.abs(exact).max(axis=1)
+    assert rel.max() <= 6e-9  # the documented figure for ratios in [1/8, 8]
+
+
+def test_node_readings_depend_on_their_own_ratio_only():
+    """A crossing's colour is the same whatever else is read beside it (the nodes are fixed,
+    each computed by the same program in chunks of 1024): a subset, a permutation and a
+    single ratio give the numbers of the whole, bit for bit; 0 for ratios <= 0."""
+    rng = np.random.default_rng(13)
+    g = np.concatenate([np.exp2(rng.uniform(-4.0, 4.0, 3000)), [0.0, -1.0]])
+    rgb = rng.uniform(0.0, 1.0, (g.size, 3))
+    whole = sc.node_colour(g, rgb)
+    perm = rng.permutation(g.size)
+    assert np.array_equal(sc.node_colour(g[perm], rgb[perm]), whole[perm])
+    assert np.array_equal(sc.node_colour(g[17:18], rgb[17:18]), whole[17:18])
+    assert np.all(whole[-2:] == 0.0)
+    bb = sc.node_blackbody(g)
+    assert np.array_equal(sc.node_blackbody(g[perm[:500]]), bb[perm[:500]])
+    assert np.all(bb[-2:] == 0.0)
+
+
+def test_node_readings_where_the_luminance_underflows():
+    """Below g ~ 2^-8 the white luminance of M(g) underflows to 0 at the nodes (Wien's
+    exp(-c2 / (lambda g T)) < 1e-308): there the value itself is read linearly between the two
+    nodes, so the reading lies between them (no NaN from log2 0) and is 0 where both are."""
+    N = sc.NODES_PER_OCTAVE
+    g = np.exp2(np.linspace(-9.5, -7.5, 4001))
+    got = sc.node_colour(g, np.ones((g.size, 3)))
+    k = np.floor(np.log2(g) * N)
+    lo = sc.exact_colour(np.exp2(k / N), np.ones((g.size, 3)))
+    hi = sc.exact_colour(np.exp2((k + 1) / N), np.ones((g.size, 3)))
+    assert np.all(np.isfinite(got))
+    y = sh.spectral_data()["rgb_to_xyz"][1]
+    s0 = (lo @ y == 0) | (hi @ y == 0)
+    assert s0.sum() > 100 and (~s0).sum() > 100  # both readings are exercised
+    assert np.all(got[s0] >= np.minimum(lo, hi)[s0]) and np.all(got[s0] <= np.maximum(lo, hi)[s0])
+    assert np.all(got[(lo == 0).all(1) & (hi == 0).all(1)] == 0)
