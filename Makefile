@@ -33,6 +33,8 @@ demo: $(STAMP)
 TEST_JAX_CACHE := $(CURDIR)/$(VENV)/jax-cache
 test test-gate check-wheel: export JAX_COMPILATION_CACHE_DIR := $(TEST_JAX_CACHE)
 test test-gate test-other-isa check-wheel: export JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS := 0.05
+# CI certifies a fifth of the ray set (tests/test_certify.py; test-all and stress: all of it)
+test: export CERTIFY_FRACTION := 0.2
 test: $(STAMP)
 	rm -rf $(TEST_JAX_CACHE) $(OTHER_ISA_JAX_CACHE)
 	$(BIN)/python -m pytest -m "not slow and not gpu and not shipped" -q -n $(TEST_WORKERS) --durations=25 \

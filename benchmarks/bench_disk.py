@@ -7,8 +7,8 @@ the sky alone (the scene without its disk: its sky's shift is "none"), and the d
 texture emission and no shift, blackbody emission with the Doppler shift, and texture with
 the shift (the catalogue's own setting); each disk frame against the sky alone. Beside them,
 for scale, the same sky with its shift on ("sky, shift doppler", not a pairing): the exact
-spectral sum per pixel (`scene.exact_colour`, ~14 us each on a 2-core CPU) that the
-texture's shift pays per crossing on the disk.
+spectral sum per pixel (`scene.exact_colour`, ~14 us each on a 2-core CPU), which the disk's
+crossings do not pay (they read M(g) between exact nodes, `scene.node_colour`).
 
 Then (--catalogue) every disk catalogue scene, as the catalogue defines it, against the same
 scene without its disk (two warm runs each).

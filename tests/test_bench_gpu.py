@@ -7,6 +7,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 import fastpath
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -20,6 +22,7 @@ BLOCK = (
 )
 
 
+@pytest.mark.slow  # every configuration through the script, ~75 s: make test-all
 def test_bench_gpu_runs_without_image_colour_or_progress_libraries(tmp_path):
     env = {**os.environ, "JAX_ENABLE_X64": "1", "PYTHONPATH": ROOT}
     argv = ["--out", str(tmp_path), "--size", "32x18", "--accuracy-size", "32x18"]

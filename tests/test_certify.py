@@ -4,7 +4,7 @@ hole with the sky at infinity and rays within 4 ulps of the shadow's edge among 
 elliptic formulation's dphi against the mpmath formulation (40 digits: exact in float64
 here), with `reference.uncertainty` covering the actual error on every ray, saying inf on
 every ray whose fate float64 decided otherwise than the exact solution, and informative.
-`make stress` runs five times as many rays."""
+`make stress` runs five times as many rays; `make test` (CI) a fifth (FRACTION below)."""
 
 import math
 import os
@@ -17,12 +17,17 @@ from benchmarks._rayset import rays_v2
 from reference import Status
 
 SCALE = 5 if os.environ.get("HYPOTHESIS_PROFILE") == "stress" else 1
+# `make test` (CI) certifies a fifth of the set, every group of every regime still present
+# (the edge-ulps regime whole): CERTIFY_FRACTION=0.2, 2,875 rays, to keep CI near its
+# 12-minute aim; `make test-all` runs the >= 10^4 rays issue 17 asks for and `make stress`
+# five times as many (docs/testing.md).
+FRACTION = float(os.environ.get("CERTIFY_FRACTION", "1"))
 
 
 @pytest.fixture(scope="module")
 def certified(stress_log):
     rng = np.random.default_rng(17)
-    groups = rays_v2(rng, 10_000 * SCALE)
+    groups = rays_v2(rng, 10_000 * SCALE, FRACTION)
     rows = []
     # One call per observer kind (r_obs, r_sphere and r_start broadcast per ray): one compile.
     for kind in ("canonic", "rain", "fall"):
@@ -68,7 +73,7 @@ def certified(stress_log):
 
 def test_certification_covers_every_regime(certified):
     summary, *_ = certified
-    assert summary["rays"] >= 10_000 * SCALE
+    assert summary["rays"] >= 10_000 * SCALE * FRACTION
     assert set(summary["regimes"]) == {
         "far", "photon sphere", "horizon", "interior", "grazing", "turning point", "ordinary",
         "static, sky at inf", "edge ulps",

@@ -108,6 +108,7 @@ def report(tmp_path_factory):
     return data, out, manifest
 
 
+@pytest.mark.slow  # the report's harness run, ~170 s: make test-all
 def test_every_figure_and_table_is_produced(report):
     data, out, manifest = report
     figs = os.path.join(out, "figures")
@@ -161,6 +162,7 @@ def _csv(path):
         return list(csv.DictReader(f))
 
 
+@pytest.mark.slow  # the report's harness run, ~170 s: make test-all
 def test_tables_hold_the_numbers_of_their_json(report):
     data, out, _ = report
     with open(os.path.join(data, "compare", "compare.json")) as f:
@@ -235,6 +237,7 @@ def test_tables_hold_the_numbers_of_their_json(report):
     assert r"\begin{tabular}" in tex and r"\toprule" in tex
 
 
+@pytest.mark.slow  # the report's harness run, ~170 s: make test-all
 def test_figures_are_deterministic(report, tmp_path):
     """The same data gives byte-identical PNG and PDF (no timestamps, fixed backend)."""
     from reports import _figures as F

@@ -63,6 +63,9 @@ def _compare(a, b, exact_elliptic):
     np.testing.assert_array_equal(a["frame"], b["frame"])
 
 
+# ~35 s on 2 cores: in make test-all (make test keeps the two processes below, whose chunks
+# are spread the same way over processes instead of devices)
+@pytest.mark.slow
 def test_two_virtual_devices_give_the_single_device_result(tmp_path, single):
     prefix = str(tmp_path / "two")
     env = _env(XLA_FLAGS="--xla_force_host_platform_device_count=2")
