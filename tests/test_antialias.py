@@ -351,7 +351,7 @@ def test_compare_scores_a_renderers_magnification(tmp_path):
     from benchmarks import _metrics
 
     out = tmp_path / "cmp"
-    argv = ["compare", "typical", "--size", "24x14", "--config", "sigma-footprint",
+    argv = ["compare", "typical", "--size", "16x9", "--config", "sigma-footprint",
             "--config", "sigma", "--out", str(out), "--no-progress"]  # fmt: skip
     assert _cli.main(argv) == 0
     doc = json.loads((out / "compare.json").read_text())
@@ -383,7 +383,7 @@ def test_the_file_route_scores_a_magnification(tmp_path):
     from benchmarks import _files, _harness
 
     ex = str(tmp_path / "ex")
-    assert _cli.main(["export", ex, "typical", "--size", "24x14", "--no-progress"]) == 0
+    assert _cli.main(["export", ex, "typical", "--size", "16x9", "--no-progress"]) == 0
     (_e, _i, s, _h), = list(_files.scored_frames(ex))  # fmt: skip
     r = fastpath.render(s, "sigma-footprint")
     d = os.path.join(ex, _harness.file_stem(s.name))
