@@ -15,11 +15,13 @@ forward photon is k = -K, k . u_obs = -1 and k . u_disk = -u^t (E + Omega L_z), 
 
 Emission (I_nu / nu^3 invariant along the ray, as the sky's, docs/physics.md §16):
 - "texture": a procedural pattern in (r, phi) (`disk_texture`) read as the sky's texels are,
-  its spectrum the Mallett 2019 basis lit at WHITE_K, seen through `scene.exact_colour(g, .)`
-  with shift = "doppler", as it is with shift = "none";
+  its spectrum the Mallett 2019 basis lit at WHITE_K, seen through M(g) with shift =
+  "doppler" (the sky's `scene.exact_colour`, read between exact nodes: `scene.node_colour`),
+  as it is with shift = "none";
 - "blackbody": the Page-Thorne flux of a Schwarzschild disk with zero torque at r_inner,
   T = temperature (F / F_max)^(1/4) (`page_thorne_temperature`), seen as a blackbody at g T
-  exactly (g^3 B_nu(nu / g, T) = B_nu(nu, g T)): `scene.blackbody_colour(g T / WHITE_K)`, a
+  exactly (g^3 B_nu(nu / g, T) = B_nu(nu, g T)): `scene.blackbody_colour(g T / WHITE_K)`
+  (read between exact nodes, `scene.node_blackbody`), a
   Planck spectrum's linear sRGB normalised per channel so that a disk at T = WHITE_K at rest
   is white, 1 (a white texel's colour at that ratio to the basis's white, 1e-5). shift =
   "none": T itself.

@@ -224,8 +224,10 @@ def test_catalogue_bad_input(tmp_path):
 # thesis refusing r = R in both falls, a shifted sky, the sky at infinity, a far observer, a
 # static one near the hole); the whole catalogue goes through the gate in make test, and
 # through compare here under make test-all
-COMPARE_SCENES = ["typical", "fall-crossing", "fall-doppler", "orbit-doppler", "far-1e4",
-                  "asymptotic", "static-edge-on"]  # fmt: skip
+# The scenes make test's compare checks by name (the thesis's refusals in the falls, g on the
+# shifted orbit, the maps); every other catalogue scene goes through regress in make test and
+# through compare in the slow whole-catalogue test below (CI's 12-minute aim).
+COMPARE_SCENES = ["typical", "fall-crossing", "fall-doppler", "orbit-doppler"]
 
 
 def test_compare_and_resume(tmp_path, capsys):
