@@ -87,9 +87,9 @@ def _sky_disk_plan(tetrad, x, R, r_sphere, energies, dirs, n_orders=1):
     """The sky's plan (`reference._trace.trace_plan`) and the disk's (with the geometry of its
     n_orders crossings) in one program: the photon once, and `analytic.orbit_plan` calls
     `turning_points` argument for argument as `swept_plan` does, so that XLA can compute the
-    roots once (not checked in the compiled program; per 491k rays at 960x540 this program
-    took 0.125 s, the sky's plan alone ~0.08 s and the disk's own ~0.10 s, in separate
-    runs)."""
+    roots once (not checked in the compiled program; per 491k rays at 960x540, with the first
+    crossing's geometry only, this program took 0.125 s, the sky's plan alone ~0.08 s and the
+    disk's own ~0.10 s, in separate runs on 2026-12-23)."""
 
     def one(d):
         ep = trace_plan(tetrad, x, d, R, r_sphere, energies)
@@ -183,7 +183,8 @@ def _gathered(mask, dense=_DENSE):
     `_GATHER`, as device batches of `_GATHER`; None where more than the fraction dense of the mask
     holds (then the caller computes everywhere: inside the horizon no ray's legs are its
     anchor angles, and most crossings near the hole take the Newton step; in batches of 512
-    the fall's view at 960x540 took 4.1 s against the sky's 0.6, computed everywhere 1.3-1.6 s)."""
+    the fall's view at 960x540 took 4.1 s against the sky's 0.6, computed everywhere 1.3-1.6 s,
+    on 2026-12-23)."""
     mask = np.asarray(mask)
     j = np.flatnonzero(mask)
     if j.size > dense * mask.size:
@@ -230,8 +231,8 @@ def _crossings(x, R, r_in, r_out, plan, psis, phis, az, in_plane, energy, lz):
     the few rays that reach them (0.3 % of the m87 view's rays, 3 % of the static observer's
     at 10 R, 7 % of the fall's), gathered in batches of `_MORE` from the same orbits (their
     plan and anchor angles are not computed again), each with the Newton step (`_later`);
-    NaN for the others, as the full
-    computation gives them, and no azimuth where there is no crossing."""
+    NaN for the others, as the full computation gives them, and no azimuth where there is no
+    crossing."""
     orb, xk, apsi, err = batch_closed(plan, psis, phis[:1], True)
     xc, need = _disk_gate(x, orb, xk, err)
     xc = _newton(R, orb, xc, apsi, need)

@@ -292,7 +292,7 @@ def _node_reading(program, ratio, shape, per_octave, rgb=None):
     nodes, a, b = _nodes_used(k)
     V = _per_ratio(program, np.exp2(nodes / per_octave), shape, 1024)
     y = spectral_data()["rgb_to_xyz"][1]
-    s = V @ y if len(shape) == 1 else np.einsum("i,nij->n", y, V)  # white luminance
+    s = V @ y if len(shape) == 1 else white_luminance(V, np)
     pos = s > 0
     one = np.where(pos, s, 1.0)
     log_s, U = np.log2(one), V / one.reshape(-1, *(1,) * len(shape))
