@@ -220,10 +220,6 @@ def test_catalogue_bad_input(tmp_path):
 
 
 # ---------------------------------------------------------------------------- CLI
-# compare's CI subset: every observer kind and sky the assertions below single out (the
-# thesis refusing r = R in both falls, a shifted sky, the sky at infinity, a far observer, a
-# static one near the hole); the whole catalogue goes through the gate in make test, and
-# through compare here under make test-all
 # The scenes make test's compare checks by name (the thesis's refusals in the falls, g on the
 # shifted orbit, the maps); every other catalogue scene goes through regress in make test and
 # through compare in the slow whole-catalogue test below (CI's 12-minute aim).
