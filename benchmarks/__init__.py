@@ -15,8 +15,10 @@ script can set XLA's CPU device count before JAX starts):
 - `catalogue_names()`: the catalogue's scene names;
 - `compare(reference, candidate, *, band=2, scene=None, maps=False)`: the per-pixel
   comparison of two renders, partial results (status + landing) included;
-- `benchmarks.renderers`: the renderer interface (`load`, `check_result`, `render_frame`,
-  `RendererError`, `Declined`)."""
+- `benchmarks.renderers`: the renderer interface as types (`Renderer`, `FrameRenderer`,
+  `RayRenderer`, `SupportsScenes`, `Configurable`, `Precomputes`: runtime-checkable
+  protocols; `RendererResult`: what `render` returns) and its machinery (`load`,
+  `check_result`, `render_frame`, `RendererError`, `Declined`)."""
 
 _LAZY = {
     "catalogue": ("_api", "catalogue"),

@@ -198,10 +198,10 @@ def _check(args):
                          f"{args.frames}.")  # fmt: skip
     cfg = hz.fast_config(args.config)
     fcfg = hz.fast_config(args.footprint_config, "--footprint-config")
-    if cfg.footprint != "none":
+    if getattr(cfg, "footprint", "none") != "none":  # only sigma configurations filter
         raise ValueError(f"--config {args.config!r} filters its footprint; name an unfiltered "
                          "configuration (the footprint method is --footprint-config).")  # fmt: skip
-    if fcfg.footprint == "none":
+    if getattr(fcfg, "footprint", "none") == "none":
         raise ValueError(f"--footprint-config {args.footprint_config!r} has footprint='none'; "
                          "name one with footprint='aniso' (sigma-footprint).")  # fmt: skip
     reference.pixel_strata(args.spp)  # the spp rule, before any work

@@ -199,7 +199,7 @@ def run(args) -> int:
                      "height": args.wide[1], "fov_deg": WIDE_FOV_DEG}  # fmt: skip
             results.append(
                 {"scene": scene_name, "what": what, "config_name": n,
-                 "config": dataclasses.asdict(cfg), "cone": cone, "frame": frame}
+                 "config": cfg.settings(), "cone": cone, "frame": frame}
             )  # fmt: skip
             rows.append(
                 {

@@ -29,6 +29,7 @@ import numpy as np
 
 import diskio
 import reference
+import scene as sc
 from scene import Status
 
 from . import _metrics as metrics
@@ -77,7 +78,11 @@ def write_set(folder=SET_DIR, name=SET_NAME) -> dict:
         alpha = np.concatenate([g[5] for g in mine])
         r = np.concatenate([np.full(len(g[5]), g[3]) for g in mine])
         rs = np.concatenate([np.full(len(g[5]), g[4]) for g in mine])
-        rst = np.concatenate([np.full(len(g[5]), g[2]) for g in mine]) if kind == "fall" else None
+        rst = (
+            np.concatenate([np.full(len(g[5]), g[2]) for g in mine])
+            if sc.radial_kind(kind).needs_r_start
+            else None
+        )
         kw = {"observer": kind, "r_start": rst}
         st, dp = reference.deflection(alpha, r, rs, formulation="mpmath", digits=40, **kw)
         bound = reference.uncertainty(alpha, r, rs, **kw)
@@ -188,7 +193,8 @@ def _call(rend, cols, kind, m):
     """One deflection call on the rays m: (status, dphi) checked for shape and codes, or a
     RendererError."""
     n = int(m.sum())
-    kw = {"observer": kind, "R": 1.0, "r_start": cols["r_start"][m] if kind == "fall" else None}
+    rst = cols["r_start"][m] if sc.radial_kind(kind).needs_r_start else None
+    kw = {"observer": kind, "R": 1.0, "r_start": rst}
     st, dp = rend.deflection(cols["alpha"][m], cols["r_obs"][m], cols["r_sphere"][m], **kw)
     st, dp = np.asarray(st), np.asarray(dp, np.float64)
     if st.shape != (n,) or dp.shape != (n,):

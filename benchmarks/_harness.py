@@ -145,7 +145,8 @@ def fast_config(name, flag="--config"):
 
 
 def config_dict(cfg) -> dict:
-    return dataclasses.asdict(cfg)
+    """A configuration's fields as recorded (a FastConfig's with its family as `table`)."""
+    return cfg.settings() if callable(getattr(cfg, "settings", None)) else dataclasses.asdict(cfg)
 
 
 _ref_mem: dict = {}

@@ -23,7 +23,7 @@ def horizon_scene(kind, r, size, R=1.0):
     out at the sky's cap, of half-angle asin(b_c sqrt|h|/r) (the field fits it to 1.2 cap
     diameters); rain observers keep the default scene's view."""
     w, h = size
-    if kind == "canonic":
+    if sc.radial_kind(kind) is sc.CANONIC:
         hr = abs(sc.h(r, R))
         cap = math.asin(min(1.0, sc.critical_impact(R) * math.sqrt(hr) / r))
         fov = min(120.0, max(1e-3, math.degrees(2.4 * cap)))

@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 
+import scene as sc
+
 BC = 1.5 * math.sqrt(3.0)
 
 
@@ -17,13 +19,19 @@ def _n(x):
 
 
 def observer_state(kind, r, r_start):
-    """(E_o, u_r) of the radial observer (docs/physics.md §2)."""
-    h = 1 - 1 / r
-    if kind == "canonic":
-        return (math.sqrt(h), 0.0) if h > 0 else (0.0, -math.sqrt(-h))
-    if kind == "rain":
-        return 1.0, -math.sqrt(1 / r)
-    return math.sqrt(1 - 1 / r_start), -math.sqrt(max(1 / r - 1 / r_start, 0.0))
+    """(E_o, u_r) of the radial observer (docs/physics.md §2; R = 1), in Python floats."""
+    return _STATES[sc.radial_kind(kind)](1 - 1 / r, r, r_start)
+
+
+# each radial kind's (E_o, u_r) in Python floats (the sets' rays are made from these)
+_STATES = {
+    sc.CANONIC: lambda h, r, r_start: (math.sqrt(h), 0.0) if h > 0 else (0.0, -math.sqrt(-h)),
+    sc.RAIN: lambda h, r, r_start: (1.0, -math.sqrt(1 / r)),
+    sc.FALL: lambda h, r, r_start: (
+        math.sqrt(1 - 1 / r_start),
+        -math.sqrt(max(1 / r - 1 / r_start, 0.0)),
+    ),
+}
 
 
 def _bisect(g, lo, hi):
@@ -116,9 +124,9 @@ def rays(rng, n, fraction=1.0):
         if abs(rs - r) < 1e-3 * r:
             rs = math.inf
         kind = ["canonic", "rain", "fall"][j % 3]
-        if kind == "canonic" and r == 1.0:
+        if sc.radial_kind(kind) is sc.CANONIC and r == 1.0:
             r = 1.01
-        r_start = max(2.0 * r, 1.5) if kind == "fall" else None
+        r_start = max(2.0 * r, 1.5) if sc.radial_kind(kind).needs_r_start else None
         out.append(("ordinary", kind, r_start, r, rs, rng.uniform(0, math.pi, _n(75 * k))))
     return out
 

@@ -236,8 +236,16 @@ def config_changes(base_config, renderer) -> tuple:
     defaults = (
         {f.name: f.default for f in dataclasses.fields(c)} if dataclasses.is_dataclass(c) else {}
     )
+    # A fastpath.FastConfig's family holds only its own fields; a baseline written when every
+    # configuration held all of them (one record) also records the others, each at the
+    # default it then had, where it never changed a number (`FastConfig.former_defaults`).
+    former = getattr(c, "former_defaults", None) or {}
+    renamed = getattr(c, "renamed_fields", None) or {}
+    b = {renamed.get(k, k): v for k, v in b.items()}
     diff, added = {}, {}
     for k in sorted(set(b) | set(now)):
+        if k not in now and k in former and b[k] == former[k]:
+            continue
         if k not in b and k in defaults and now.get(k) == defaults[k]:
             added[k] = now[k]
         elif b.get(k) != now.get(k):

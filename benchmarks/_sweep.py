@@ -6,7 +6,6 @@ time around "thesis" and "sigma" (table_size, step, scheme, root, interp, gradin
 sweep.json, sweep.csv."""
 
 import contextlib
-import dataclasses
 import math
 import os
 import typing
@@ -90,7 +89,7 @@ def sweep_points(factors, extra=()):
             for fam, base, values in grid[f]:
                 for v in values:
                     label = f"{fam}-{f}={v:.4g}" if isinstance(v, float) else f"{fam}-{f}={v}"
-                    pts.append(SweepPoint(label, fam, f, v, dataclasses.replace(base, **{f: v})))
+                    pts.append(SweepPoint(label, fam, f, v, base.replace(**{f: v})))
     return pts
 
 

@@ -1,7 +1,10 @@
 """Renderers the harness validates: the interface, how renderers are named and found, and
 the checks of what they return (README, "Validating your renderer").
 
-A renderer is any object with
+The interface is typed: `Renderer` (name, version), `FrameRenderer` (render) and `RayRenderer`
+(deflection), the optional `SupportsScenes`, `Configurable` and `Precomputes`, all
+runtime-checkable `typing.Protocol`s a type checker holds a renderer against, and
+`RendererResult`, the typed record `render` returns. In words, a renderer is any object with
 
 - `name` (str of letters, digits, ".", "_", "-": it names result files and baselines) and
   `version` (str, recorded with every result and baseline);
@@ -45,6 +48,7 @@ import os
 import re
 import sys
 import time
+import typing
 
 import numpy as np
 
@@ -54,6 +58,94 @@ _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 # half an ulp (2^-11 = 4.9e-4) per component, so its norm may be off by ~1e-3; anything
 # further is not a unit vector (a position, an unnormalised direction).
 UNIT_TOL = 2e-3
+
+
+# ---------------------------------------------------------------- the interface as types
+@dataclasses.dataclass(frozen=True)
+class RendererResult:
+    """What a renderer's `render(scene)` returns, as a typed record (any object with these
+    attributes, or a mapping with these keys, is read the same way: `check_result`). H, W:
+    the scene's camera height and width.
+
+    **Fields:**
+    - `status`: (H, W) integer `scene.Status` codes;
+    - `landing`: (H, W, 3) unit vectors, global Cartesian as `reference.render`'s, read where
+      status is SPHERE;
+    - `colour`: optional (H, W, 3) linear sRGB (else the harness samples the sky at landing);
+    - `dphi`: optional (H, W) swept angle (rad);
+    - `g`: optional (H, W) frequency ratio nu_observed / nu_emitted, finite and > 0 where
+      SPHERE, scored where the sky has shift = "doppler";
+    - `magnification`: optional (H, W) signed lensing magnification, finite where SPHERE."""
+
+    status: np.ndarray
+    landing: np.ndarray
+    colour: np.ndarray | None = None
+    dphi: np.ndarray | None = None
+    g: np.ndarray | None = None
+    magnification: np.ndarray | None = None
+
+
+@typing.runtime_checkable
+class Renderer(typing.Protocol):
+    """What every renderer has: `name` (letters, digits, ".", "_", "-": it names result files
+    and baselines) and `version` (recorded with every result and baseline). A renderer is
+    also a `FrameRenderer`, a `RayRenderer` or both; the optional capabilities are
+    `SupportsScenes`, `Configurable` and `Precomputes`."""
+
+    name: str
+    version: str
+
+
+@typing.runtime_checkable
+class FrameRenderer(Renderer, typing.Protocol):
+    """A renderer of whole frames: `render(scene)` -> a `RendererResult` (or an object or
+    mapping with its fields). Raise `Declined(reason)` to decline the scene."""
+
+    def render(self, scene: typing.Any) -> typing.Any: ...
+
+
+@typing.runtime_checkable
+class RayRenderer(Renderer, typing.Protocol):
+    """A renderer of rays: `deflection(alpha, r_obs, r_sphere, *, observer, r_start, R)` ->
+    (status, dphi) arrays broadcast over the inputs, as `reference.deflection`. Raise
+    `Declined(reason)` to decline a call's rays (one observer kind, one sky sphere, one side
+    of the horizon per call)."""
+
+    def deflection(
+        self,
+        alpha: typing.Any,
+        r_obs: typing.Any,
+        r_sphere: typing.Any,
+        *,
+        observer: str = "canonic",
+        r_start: typing.Any = None,
+        R: float = 1.0,
+    ) -> tuple[typing.Any, typing.Any]: ...
+
+
+@typing.runtime_checkable
+class SupportsScenes(typing.Protocol):
+    """Optional: `supports(scene)` -> True, or the reason (str) the renderer declines it."""
+
+    def supports(self, scene: typing.Any) -> bool | str: ...
+
+
+@typing.runtime_checkable
+class Configurable(typing.Protocol):
+    """Optional: `config` (a dataclass or a dict of settings, recorded with each result) and
+    `with_config(**fields)`, the renderer with those settings changed (`--set`)."""
+
+    config: typing.Any
+
+    def with_config(self, **fields: typing.Any) -> typing.Any: ...
+
+
+@typing.runtime_checkable
+class Precomputes(typing.Protocol):
+    """Optional: `precompute()` builds what every frame reuses (a table), so that `bench_gpu`
+    times it apart from the frame."""
+
+    def precompute(self) -> None: ...
 
 
 class RendererError(Exception):
@@ -129,7 +221,7 @@ class FastRenderer:
             raise Declined(str(e)) from None
 
     def with_config(self, **fields):
-        return dataclasses.replace(self, config=dataclasses.replace(self.config, **fields))
+        return dataclasses.replace(self, config=self.config.replace(**fields))
 
     def table_coordinate(self, scene):
         """The table coordinate per pixel (`fastpath.table_coordinate`), for blockiness."""
@@ -224,7 +316,7 @@ def validate(obj, spec: str):
         )
     if not isinstance(version, str) or not version:
         raise ValueError(f"renderer {spec!r}: version must be a non-empty str, got {version!r}.")
-    if not (callable(getattr(obj, "render", None)) or callable(getattr(obj, "deflection", None))):
+    if not (isinstance(obj, FrameRenderer) or isinstance(obj, RayRenderer)):
         raise ValueError(
             f"renderer {spec!r} ({name}) has neither render(scene) nor deflection(...): "
             "it must have one of them."
@@ -260,6 +352,8 @@ def config_of(renderer) -> dict | None:
     c = getattr(renderer, "config", None)
     if c is None:
         return None
+    if callable(getattr(c, "settings", None)):  # a fastpath.FastConfig: its family's fields
+        return c.settings()
     if dataclasses.is_dataclass(c):
         return dataclasses.asdict(c)
     if isinstance(c, dict):

@@ -7,13 +7,18 @@ thesis's own polar arithmetic with the table read as a GPU texture, `_psi_polar`
 observer-frame table (`_sigma_table`, `_sigma`), regular through r = R and exact at the shadow
 edge; "exact" solves each pixel analytically (`_exact`). `render` returns the reference's
 `RenderResult`; `frame` is the real-time shader (RGBA8) of the table configurations, through
-the texture path of `_texture`. A new variant is a new pipeline module (`_pipeline.Pipeline`)
-and one entry in `_render.PIPELINES`."""
+the texture path of `_texture`. Each family is a configuration class implementing
+`FastConfig`'s interface (`_families`: `PsiConfig`, `SigmaConfig`, `ExactConfig`), and the
+names are its instances; `FastConfig(**fields)` builds one from the former record's fields."""
 
 from scene import Status as Status
 
 from ._config import FastConfig as FastConfig
-from ._config import configurations as configurations
+from ._families import ExactConfig as ExactConfig
+from ._families import PsiConfig as PsiConfig
+from ._families import SigmaConfig as SigmaConfig
+from ._families import configurations as configurations
+from ._families import resolve as resolve
 from ._psi import aberrate as aberrate
 from ._psi import frame_angles as frame_angles
 from ._psi import lookup as lookup

@@ -1,5 +1,10 @@
-"""Named fast-path configurations (static: each compiles its own program)."""
+"""The fast path's configurations as types (issue 32): one abstract interface, `FastConfig`,
+and one frozen class per pipeline family holding only its own fields (`fastpath._families`:
+`PsiConfig`, `SigmaConfig`, `ExactConfig`), as diffrax gives each solver its class. The
+named configurations are instances, resolved once at the edge (`resolve`). Static: each
+instance compiles its own programs."""
 
+import abc
 import dataclasses
 import math
 
@@ -20,176 +25,223 @@ FRAMES = ("boost", "thesis")
 FOOTPRINTS = ("none", "aniso")
 
 
-@dataclasses.dataclass(frozen=True)
-class FastConfig:
-    """table_size: N geodesics subdividing psi in [0, pi] uniformly (thesis §4: 2000).
-    step: integration step in phi (thesis: pi/100). scheme: rk4 (thesis), rk2, verlet.
-    root: crossing of u_sphere by Newton on a redone step (thesis) or linear interpolation
-    (thesis Fig. 4.3's artefact). newton_iters: thesis "about 5". max_phi: integration stops
-    there (rays still uncrossed get MAX_STEPS). dtype: precision of the per-pixel pipeline
-    (the table itself is built in float64 where x64 is on).
-
-    table: "psi" (the thesis: N angles of the canonic observer, integrated with scheme/step/
-    root, reached through the aberration), "sigma" (beyond the thesis: the observer-frame
-    table of `fastpath._sigma`, exact node values, graded toward the critical ray; scheme,
-    step and root do not apply) or "exact" (no table: the elliptic solution per pixel).
-    interp: how a sigma table is read (linear or Catmull-Rom cubic); grading: p of its node
-    map (1 = uniform in sigma). tilt: for observers with angular motion on a psi table, the
-    thesis's tilt gamma = zeta cos(phi) (5.3.7), or the exact sin(gamma) = sin(zeta) cos(phi).
-
-    The program as it ran (issue 19; docs/physics.md §15), for psi tables only; the defaults
-    are the port's best case, bit for bit what "thesis" always was:
-    arithmetic: "vector" (the port: the aberration as a boost of the direction vector) or
-    "polar" (the thesis's own per-pixel chain, Fig. 5.3.5: its polar <-> Cartesian steps with
-    arcsin(z) at the axis of motion, the aberration (5.2.1) on latitudes, its matrices, all in
-    dtype: where §7.3's artifact comes from). storage: how the table's dphi is held,
-    "pipeline" (cast to dtype), "r32f" or "r16f" (a 32- or 16-bit float texture). filtering:
-    the read between two samples, "exact" or "8bit" (hardware linear filtering: the weight
-    truncated to 8 fractional bits). addressing: "samples" (sample i read at psi_i = i pi/(N-1))
-    or "texel-centres" (the table as an N-texel texture read at psi/pi, whose texel i has its
-    centre at (i + 1/2)/N: a shift of up to half a texel at the ends). frame: the moving
-    observer's standard frame, "boost" (the boosted canonic frame, which the reference uses)
-    or "thesis" (forward = the observer's own radial unit vector, the angle alpha of (5.3.6));
-    the two differ only for motion with both radial and tangential parts.
-
-    footprint (issue 21, sigma tables only; docs/physics.md §17): "none" (one bilinear read
-    of the sky per pixel, the thesis's shader) or "aniso": the sky filtered over the pixel's
-    lensed footprint from the landing direction's exact Jacobian by the pixel coordinates
-    (forward-mode autodiff through the pipeline), up to `probes` trilinear mip reads along
-    its major axis, and the magnification per pixel (`fastpath._footprint`)."""
-
-    table_size: int = 2000
-    step: float = math.pi / 100
-    scheme: str = "rk4"
-    root: str = "newton"
-    newton_iters: int = 5
-    max_phi: float = 12 * math.pi
-    dtype: str = "float32"
-    table: str = "psi"
-    interp: str = "linear"
-    grading: int = 4
-    tilt: str = "thesis"
-    arithmetic: str = "vector"
-    storage: str = "pipeline"
-    filtering: str = "exact"
-    addressing: str = "samples"
-    frame: str = "boost"
-    footprint: str = "none"
-    probes: int = 8
-
-    def __post_init__(self):
-        if (
-            isinstance(self.table_size, bool)
-            or not isinstance(self.table_size, int)
-            or self.table_size < 2
-        ):
-            raise ValueError(f"table_size must be an integer >= 2, got {self.table_size!r}.")
-        if not (isinstance(self.step, float) and 0 < self.step <= math.pi / 4):
-            raise ValueError(f"step must be a float in (0, pi/4], got {self.step!r}.")
-        if self.scheme not in SCHEMES:
-            raise ValueError(f"scheme must be one of {SCHEMES}, got {self.scheme!r}.")
-        if self.root not in ROOTS:
-            raise ValueError(f"root must be one of {ROOTS}, got {self.root!r}.")
-        if not (isinstance(self.newton_iters, int) and 1 <= self.newton_iters <= 50):
-            raise ValueError(
-                f"newton_iters must be an integer in [1, 50], got {self.newton_iters!r}."
-            )
-        if not (isinstance(self.max_phi, float) and self.step < self.max_phi <= 100 * math.pi):
-            raise ValueError(f"max_phi must be a float in (step, 100 pi], got {self.max_phi!r}.")
-        if self.dtype not in DTYPES:
-            raise ValueError(f"dtype must be one of {DTYPES}, got {self.dtype!r}.")
-        if self.table not in TABLES:
-            raise ValueError(f"table must be one of {TABLES}, got {self.table!r}.")
-        if self.interp not in INTERPS:
-            raise ValueError(f"interp must be one of {INTERPS}, got {self.interp!r}.")
-        if self.grading not in GRADINGS or isinstance(self.grading, bool):
-            raise ValueError(f"grading must be one of {GRADINGS}, got {self.grading!r}.")
-        if self.tilt not in TILTS:
-            raise ValueError(f"tilt must be 'thesis' or 'exact', got {self.tilt!r}.")
-        for field, allowed in (
-            ("arithmetic", ARITHMETICS),
-            ("storage", STORAGES),
-            ("filtering", FILTERINGS),
-            ("addressing", ADDRESSINGS),
-            ("frame", FRAMES),
-        ):
-            value = getattr(self, field)
-            if value not in allowed:
-                raise ValueError(f"{field} must be one of {allowed}, got {value!r}.")
-            if self.table != "psi" and value != allowed[0]:
-                raise ValueError(
-                    f"{field}={value!r} models the thesis's program reading its psi table; "
-                    f"table={self.table!r} takes {field}={allowed[0]!r}."
-                )
-        if self.footprint not in FOOTPRINTS:
-            raise ValueError(f"footprint must be one of {FOOTPRINTS}, got {self.footprint!r}.")
-        if self.footprint != "none" and self.table != "sigma":
-            raise ValueError(
-                f"footprint={self.footprint!r} differentiates the sigma pipeline's landing "
-                f"direction; table={self.table!r} takes footprint='none'."
-            )
-        if isinstance(self.probes, bool) or not isinstance(self.probes, int):
-            raise ValueError(f"probes must be an integer in [1, 32], got {self.probes!r}.")
-        if not 1 <= self.probes <= 32:
-            raise ValueError(f"probes must be an integer in [1, 32], got {self.probes!r}.")
-        if self.table == "psi" and self.interp != "linear":
-            raise ValueError(
-                f"interp={self.interp!r} applies to sigma tables; the thesis's psi table is "
-                "read linearly with the nearest sample's status."
-            )
-
-    @property
-    def pipeline(self) -> str:
-        """The name of the `Pipeline` that runs this configuration (`_render.PIPELINES`)."""
-        return "psi-polar" if self.arithmetic == "polar" else self.table
-
-    @property
-    def n_steps(self) -> int:
-        return int(math.ceil(self.max_phi / self.step))
-
-
-# the program as it ran (issue 19): its polar arithmetic, the table as a texture read by the
-# sampler at psi/pi with 8-bit weights, its alpha frame; float32 (a GeForce), and float16
-# arithmetic with an R16F table (the Intel HD 520 of Fig. 7.2.1)
-_THESIS_GPU = FastConfig(
-    arithmetic="polar", storage="r32f", filtering="8bit", addressing="texel-centres", frame="thesis"
-)
-_CONFIGS = {
-    "thesis": FastConfig(),
-    "thesis-linear": FastConfig(root="linear"),
-    "thesis-rk2": FastConfig(scheme="rk2"),
-    "thesis-verlet": FastConfig(scheme="verlet"),
-    "thesis-f16": FastConfig(dtype="float16"),
-    "thesis-f64": FastConfig(dtype="float64"),
-    "thesis-tilt-exact": FastConfig(tilt="exact"),
-    "thesis-frame": FastConfig(frame="thesis"),
-    "thesis-gpu": _THESIS_GPU,
-    "thesis-gpu-f16": dataclasses.replace(_THESIS_GPU, storage="r16f", dtype="float16"),
-    "sigma": FastConfig(table="sigma", table_size=2048),
-    "sigma-cubic": FastConfig(table="sigma", table_size=2048, interp="cubic"),
-    "sigma-uniform": FastConfig(table="sigma", table_size=2048, grading=1),
-    "sigma-f16": FastConfig(table="sigma", table_size=2048, dtype="float16"),
-    "sigma-f64": FastConfig(table="sigma", table_size=8192, interp="cubic", dtype="float64"),
-    # the sky filtered over each pixel's lensed footprint (issue 21); cubic, so that the
-    # Jacobian is continuous across the table's nodes
-    "sigma-footprint": FastConfig(
-        table="sigma", table_size=2048, interp="cubic", footprint="aniso", probes=8
-    ),
-    "exact": FastConfig(table="exact", dtype="float64"),
+# What FastConfig(...) took before the families (one 18-field record): each field's default.
+# `FastConfig(**fields)` still builds a configuration from them (`from_fields`), and a
+# baseline that recorded a field a family does not hold at this default stays valid
+# (`benchmarks._regress.config_changes`): at its default the field never changed a number.
+LEGACY_DEFAULTS = {
+    "table_size": 2000,
+    "step": math.pi / 100,
+    "scheme": "rk4",
+    "root": "newton",
+    "newton_iters": 5,
+    "max_phi": 12 * math.pi,
+    "dtype": "float32",
+    "table": "psi",
+    "interp": "linear",
+    "grading": 4,
+    "tilt": "thesis",
+    "arithmetic": "vector",
+    "storage": "pipeline",
+    "filtering": "exact",
+    "addressing": "samples",
+    "standard_frame": "boost",  # `frame` before (`FastConfig.renamed_fields`)
+    "footprint": "none",
+    "probes": 8,
 }
 
 
-def configurations() -> dict:
-    """Named configurations: name -> FastConfig. "thesis" is the faithful port (§4-§5)."""
-    return dict(_CONFIGS)
+# The families by name, filled by `fastpath._families` (which imports this module): the
+# abstract interface knows its families without importing them.
+FAMILIES: dict = {}
 
 
-def resolve(config) -> FastConfig:
-    if isinstance(config, FastConfig):
-        return config
-    if config not in _CONFIGS:
-        raise ValueError(f"unknown fast-path configuration {config!r}; known: {sorted(_CONFIGS)}.")
-    return _CONFIGS[config]
+class _Families(abc.ABCMeta):
+    """`FastConfig(**fields)` (the abstract class called with the former record's fields)
+    builds the family's configuration the fields name (`table`, default "psi"); a family's
+    class is called as any dataclass."""
+
+    def __call__(cls, *args, **fields):
+        if cls is FastConfig:
+            if args:
+                raise TypeError("FastConfig(...) takes keyword fields only.")
+            return from_fields(**fields)
+        return super().__call__(*args, **fields)
+
+
+class FastConfig(abc.ABC, metaclass=_Families):
+    """A fast-path pipeline: its configuration and its program. One subclass per family,
+    each a frozen dataclass of only its own fields (`PsiConfig`, `SigmaConfig`,
+    `ExactConfig`); every capability is a method, and what a family cannot do it refuses
+    with the reason (`frame_refusal`, `coordinate_refusal`), never a missing function.
+
+    **The interface** (observer: a `scene.Observer`; table: what `make_table` returned):
+    - `refusal(observer) -> str | None`: why the pipeline declines an observer, before any
+      table is built (None: it accepts);
+    - `make_table(r_obs, r_sphere, R)`: the table it reads (None for a family without one);
+    - `table_refusal(table, observer) -> str | None`: why it declines once the table is known;
+    - `render(scene, table)`: (status, landing, colour, dphi, magnification) per pixel
+      (magnification None unless the family filters the pixel's footprint);
+    - `deflection(observer, d, r_sphere, table)`: (status, dphi) of unit rest-space
+      directions d (n, 3) (right, up, forward);
+    - `ratio(scene, table)`: the frequency ratio g per pixel in the pipeline's dtype;
+    - `frame(scene, table, texture)` and `texel_words(...)`: the real-time shader (RGBA8) and
+      its texture read, where `frame_refusal()` is None;
+    - `coordinate(scene, table)`: the continuous table coordinate per pixel, where
+      `coordinate_refusal()` is None.
+
+    `FastConfig(**fields)` builds a configuration from the former single record's fields
+    (`table` picks the family; a field the family does not hold is accepted only at its
+    former default, `LEGACY_DEFAULTS`)."""
+
+    family = "?"  # the family's name: "psi", "sigma", "exact" (FastConfig.table before)
+    # every field of the former single record, at its default then (`LEGACY_DEFAULTS`), and
+    # the fields renamed since: what a baseline written before the families recorded
+    former_defaults = LEGACY_DEFAULTS
+    renamed_fields = {"frame": "standard_frame"}
+
+    @property
+    def table(self) -> str:
+        """The family's name (the former `table` field)."""
+        return self.family
+
+    @property
+    def pipeline(self) -> str:
+        """The per-pixel program's name (the family's, or "psi-polar")."""
+        return self.family
+
+    @property
+    def reads_table(self) -> bool:
+        """Whether the configuration reads a table built per (r_obs, r_sphere)."""
+        return True
+
+    def settings(self) -> dict:
+        """The fields as a JSON-able dict, with the family as `table` (what results and
+        baselines record)."""
+        return {"table": self.family, **dataclasses.asdict(self)}
+
+    def replace(self, **fields) -> "FastConfig":
+        """This configuration with fields changed (`--set`): fields of its own family, or
+        `table` with fields of another family (as `FastConfig(**fields)` takes them). A field
+        the family does not hold is refused with the family's fields."""
+        fields = {self.renamed_fields.get(k, k): v for k, v in fields.items()}
+        if "table" in fields and fields["table"] != self.family:
+            legacy = {k: v for k, v in self.settings().items() if k in LEGACY_DEFAULTS}
+            return from_fields(**{**legacy, **fields})
+        fields = {k: v for k, v in fields.items() if k != "table"}
+        own = {f.name for f in dataclasses.fields(self)}
+        for k in fields:
+            if k not in own:
+                raise ValueError(
+                    f"{k}={fields[k]!r}: a {self.family} configuration has no field {k!r} "
+                    f"(its fields: {sorted(own)}); {k!r} belongs to "
+                    f"{_owner(k)}."
+                )
+        return dataclasses.replace(self, **fields)
+
+    # -- the interface ------------------------------------------------------------------
+    def refusal(self, observer) -> str | None:
+        return None
+
+    @abc.abstractmethod
+    def make_table(self, r_obs, r_sphere, R): ...
+
+    def table_refusal(self, table, observer) -> str | None:
+        return None
+
+    @abc.abstractmethod
+    def render(self, scene, table): ...
+
+    @abc.abstractmethod
+    def deflection(self, observer, d, r_sphere, table): ...
+
+    @abc.abstractmethod
+    def ratio(self, scene, table): ...
+
+    @abc.abstractmethod
+    def frame_refusal(self) -> str | None: ...
+
+    @abc.abstractmethod
+    def frame(self, scene, table, texture): ...
+
+    @abc.abstractmethod
+    def texel_words(self, scene, table, texture): ...
+
+    @abc.abstractmethod
+    def coordinate_refusal(self) -> str | None: ...
+
+    @abc.abstractmethod
+    def coordinate(self, scene, table): ...
+
+
+def _owner(field) -> str:
+    owners = [n for n in FAMILIES if field in _fields_of(n)]
+    if not owners:
+        return "no family"
+    return f"the {' and '.join(owners)} famil{'ies' if len(owners) > 1 else 'y'}"
+
+
+def check_choice(name, value, allowed):
+    if value not in allowed or isinstance(value, bool):
+        raise ValueError(f"{name} must be one of {allowed}, got {value!r}.")
+
+
+def check_table_size(n):
+    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+        raise ValueError(f"table_size must be an integer >= 2, got {n!r}.")
+
+
+# The former record's rules for a field another family holds, kept word for word where a
+# caller could meet them (`FastConfig(**fields)`, `--set`).
+_PSI_PROGRAM = ("arithmetic", "storage", "filtering", "addressing", "standard_frame")
+
+
+def _fields_of(table) -> set:
+    return {f.name for f in dataclasses.fields(FAMILIES[table])}
+
+
+def _not_held(field, value, table):
+    if field in _PSI_PROGRAM:
+        return (
+            f"{field}={value!r} models the thesis's program reading its psi table; "
+            f"table={table!r} takes {field}={LEGACY_DEFAULTS[field]!r}."
+        )
+    if field == "footprint":
+        return (
+            f"footprint={value!r} differentiates the sigma pipeline's landing direction; "
+            f"table={table!r} takes footprint='none'."
+        )
+    if field == "interp" and table == "psi":
+        return (
+            f"interp={value!r} applies to sigma tables; the thesis's psi table is read "
+            "linearly with the nearest sample's status."
+        )
+    owners = [n for n in FAMILIES if field in _fields_of(n)]
+    return (
+        f"{field}={value!r} applies to {' and '.join(owners)} tables; table={table!r} has no "
+        f"{field} (its fields: {sorted(_fields_of(table))})."
+    )
+
+
+def from_fields(**fields) -> FastConfig:
+    """A configuration from the former single record's fields (`FastConfig(**fields)`):
+    `table` picks the family ("psi" by default); the family's fields take the given values or
+    the former defaults (`LEGACY_DEFAULTS`, so that `FastConfig(table="sigma")` is what it
+    was); a field of another family is accepted only at its former default."""
+    fields = {FastConfig.renamed_fields.get(k, k): v for k, v in fields.items()}
+    unknown = sorted(set(fields) - set(LEGACY_DEFAULTS))
+    if unknown:
+        raise ValueError(
+            f"FastConfig has no field(s) {unknown}; its fields: {sorted(LEGACY_DEFAULTS)}."
+        )
+    table = fields.pop("table", LEGACY_DEFAULTS["table"])
+    check_choice("table", table, TABLES)
+    own = _fields_of(table)
+    for k, v in fields.items():
+        d = LEGACY_DEFAULTS[k]
+        if k not in own and not (type(v) is type(d) and v == d):
+            raise ValueError(_not_held(k, v, table))
+    return FAMILIES[table](**{k: fields.get(k, LEGACY_DEFAULTS[k]) for k in own})
 
 
 def pixel_dtype(dt):

@@ -1,6 +1,6 @@
-"""The per-pixel analytic variant (no table) as the "exact" `Pipeline`: per pixel the momenta
-from the observer's own tetrad (`_momenta`, float64), b = r |k_perp| / |E| and the ray's plane
-from them, the status and swept angle from the elliptic solution (`analytic.swept_angle`,
+"""The per-pixel analytic variant (no table) as `ExactConfig`'s program (`_families`): per pixel the
+momenta from the observer's own tetrad (`_momenta`, float64), b = r |k_perp| / |E| and the ray's
+plane from them, the status and swept angle from the elliptic solution (`analytic.swept_angle`,
 Carlson's R_F), the landing point by cos/sin. The fast path's exact end: its error against the
 reference is rounding only; seconds a frame, so it has no real-time shader.
 G = c = 1; lengths in units of R."""
@@ -16,8 +16,6 @@ from scene import Status
 
 from ._config import FastConfig
 from ._momenta import direction_momenta, pixel_momenta
-from ._pipeline import Pipeline, accepts
-from ._shift import momentum_ratio
 
 
 def _fates(k, e, basis, obs, r_sphere):
@@ -77,17 +75,3 @@ def _deflection_rays(observer, d, r_sphere, cfg: FastConfig):
 def deflection(observer, d, r_sphere, cfg: FastConfig, table):
     """(status, dphi) of unit rest-space directions d (n, 3), analytically."""
     return _deflection_rays(observer, d, jnp.asarray(r_sphere), cfg)
-
-
-PIPELINE = Pipeline(
-    name="exact",
-    refusal=accepts,
-    make_table=None,
-    table_refusal=accepts,
-    render=render,
-    deflection=deflection,
-    frame=None,
-    texel_words=None,
-    coordinate=None,
-    ratio=momentum_ratio,
-)

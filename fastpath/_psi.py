@@ -1,11 +1,11 @@
-"""The thesis's per-pixel pipeline (§5.1-§5.3) for its psi table (`_psi_table`), as the
-"psi" `Pipeline`.
+"""The thesis's per-pixel pipeline (§5.1-§5.3) for its psi table (`_psi_table`), the program of
+`PsiConfig` (`_families`) in its vector arithmetic.
 
 Per pixel: rest-space direction of the moving observer (the shared camera model) -> aberration
 into the canonic observer's rest space (5.2.1, with beta from psi = <O_can, O_moving>^2,
 5.2.2-5.2.3; written as the boost of the direction, which is what the thesis's rotation to
 the direction of motion, aberration and rotation back compute for radial and circular motion;
-FastConfig.frame = "thesis" adds its alpha frame (5.3.6) for the rest, docs/physics.md §15)
+PsiConfig.standard_frame = "thesis" adds its alpha frame (5.3.6) for the rest, docs/physics.md §15)
 -> angle psi to C_can -> table lookup -> landing point rotated by dphi in the plane of the ray
 -> texture.
 Orbiting observers: the tilt (5.3.7), `thesis_tilt`. The displayed frame takes the same
@@ -23,7 +23,6 @@ from scene import Status
 
 from . import _shift, _texture
 from ._config import FastConfig, pixel_dtype
-from ._pipeline import Pipeline, accepts
 from ._psi_table import Table, build_table
 
 
@@ -222,7 +221,7 @@ def _canonic_directions(obs, camera, cfg: FastConfig, doppler=False):
     beta = TILT_RULES[cfg.tilt](relative_velocity(obs.r, obs.u, obs.R), obs)
     dt = jnp.dtype(cfg.dtype)
     dirs = sc.pixel_direction_components(camera, pixel_dtype(dt))
-    if cfg.frame == "thesis":
+    if cfg.standard_frame == "thesis":
         dirs = mat_components(thesis_frame(beta), dirs)
     d, den = aberrate_doppler([c.astype(dt) for c in dirs], beta.astype(dt))
     return (d, den) if doppler else d
@@ -236,7 +235,7 @@ def _ratio_program(obs, camera, r_sphere, cfg: FastConfig):
 
 
 def ratio(scene: sc.Scene, cfg: FastConfig, table):
-    """g per pixel (`Pipeline.ratio`): the Doppler factor of the pipeline's own aberration
+    """g per pixel (`FastConfig.ratio`): the Doppler factor of the pipeline's own aberration
     times the canonic observer's ratio (`_shift`)."""
     return _ratio_program(scene.observer, scene.camera, scene.r_sphere, cfg)
 
@@ -375,7 +374,7 @@ def deflection(observer, d, r_sphere, cfg: FastConfig, table: Table):
     """(status, dphi) of unit rest-space directions d (n, 3): aberration and lookup."""
     dt = jnp.dtype(cfg.dtype)
     beta = relative_velocity(observer.r, observer.u, observer.R)
-    if cfg.frame == "thesis":
+    if cfg.standard_frame == "thesis":
         d = d @ thesis_frame(beta).T.astype(d.dtype)
     d = aberrate(d.astype(dt), beta.astype(dt))
     return lookup(table, jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0)), cfg)
@@ -383,17 +382,3 @@ def deflection(observer, d, r_sphere, cfg: FastConfig, table: Table):
 
 def make_table(r_obs, r_sphere, R, cfg: FastConfig) -> Table:
     return build_table(r_obs, r_sphere, R, cfg)
-
-
-PIPELINE = Pipeline(
-    name="psi",
-    refusal=refusal,
-    make_table=make_table,
-    table_refusal=accepts,
-    render=render,
-    deflection=deflection,
-    frame=frame,
-    texel_words=texel_words,
-    coordinate=coordinate,
-    ratio=ratio,
-)

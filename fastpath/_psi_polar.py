@@ -1,5 +1,5 @@
 """The thesis's per-pixel arithmetic as it ran (Fig. 5.1.3 and 5.3.5), for its psi table: the
-"psi-polar" `Pipeline` (FastConfig.arithmetic = "polar"; issue 19, docs/physics.md §15).
+program of `PsiConfig` with arithmetic = "polar" (`_families`; issue 19, docs/physics.md §15).
 
 The port ("psi", `_psi`) carries each direction as a vector and applies the aberration as a
 boost of it. The thesis's program instead switches between Cartesian and polar coordinates
@@ -10,8 +10,8 @@ precision (here FastConfig.dtype):
 1. the pixel's polar form (atan2(y, x), arctan |(x, y)|) and its Cartesian direction in the
    camera's axes (the shared camera model, docs/physics.md §3);
 2. M1 (computed per frame in float64, as the C++ side would, then cast): camera axes -> the
-   moving observer's standard frame (FastConfig.frame) -> the frame of the direction of motion
-   (z along it); there arcsin(z) gives the latitude theta, the aberration (5.2.1)
+   moving observer's standard frame (PsiConfig.standard_frame) -> the frame of the direction
+   of motion (z along it); there arcsin(z) gives the latitude theta, the aberration (5.2.1)
    sin theta' = (sin theta - beta)/(1 - beta sin theta), arcsin again and back to Cartesian:
    this arcsin near z = +-1, i.e. around the direction of motion and its opposite, is §7.3's
    artifact, an error ~ sqrt(eps/2) at the axis (2.2e-2 rad in float16, 2.4e-4 in float32);
@@ -37,13 +37,10 @@ from scene import Status
 
 from . import _shift
 from ._config import FastConfig, pixel_dtype
-from ._pipeline import Pipeline, accepts
 from ._psi import (
     TILT_RULES,
     lookup,
-    make_table,
     mat_components,
-    refusal,
     relative_velocity,
     thesis_frame,
 )
@@ -66,7 +63,7 @@ def _motion(obs, cfg: FastConfig):
     """The velocity relative to the canonic observer after the tilt rule, the frame turn
     (`_psi.thesis_frame`, or the identity) and |beta|, float64."""
     beta = TILT_RULES[cfg.tilt](relative_velocity(obs.r, obs.u, obs.R), obs)
-    F = thesis_frame(beta) if cfg.frame == "thesis" else jnp.eye(3)
+    F = thesis_frame(beta) if cfg.standard_frame == "thesis" else jnp.eye(3)
     return beta, F, jnp.sqrt(jnp.sum(beta * beta))
 
 
@@ -102,7 +99,7 @@ def matrices(obs, cfg: FastConfig, camera_rotation):
 
 def motion_axis(obs, cfg: FastConfig):
     """The direction of motion as the pipeline uses it (after FastConfig.tilt), in the moving
-    observer's standard frame (right, up, forward; FastConfig.frame), float64: the axis of
+    observer's standard frame (right, up, forward; PsiConfig.standard_frame), float64: the axis of
     §7.3's cone (and its opposite). None-like zeros for a static observer."""
     beta, F, bm = _motion(obs, cfg)
     return jnp.where(bm > STATIC_BETA, F.T @ (beta / jnp.where(bm > 0, bm, 1.0)), 0.0)
@@ -234,19 +231,5 @@ def _ratio(obs, camera, r_sphere, cfg: FastConfig):
 
 
 def ratio(scene: sc.Scene, cfg: FastConfig, table):
-    """g per pixel (`Pipeline.ratio`)."""
+    """g per pixel (`FastConfig.ratio`)."""
     return _ratio(scene.observer, scene.camera, scene.r_sphere, cfg)
-
-
-PIPELINE = Pipeline(
-    name="psi-polar",
-    refusal=refusal,
-    make_table=make_table,
-    table_refusal=accepts,
-    render=render,
-    deflection=deflection,
-    frame=None,
-    texel_words=None,
-    coordinate=coordinate,
-    ratio=ratio,
-)

@@ -1,7 +1,8 @@
-"""The fast path's public entry points, dispatched by configuration to its pipeline: the
-thesis's psi table (`_psi`), the observer-frame sigma table (`_sigma`) or the per-pixel
-analytic variant (`_exact`). Only here is a configuration's table kind looked up; each
-pipeline is a `Pipeline` record of functions. G = c = 1; lengths in units of R."""
+"""The fast path's public entry points. Each resolves its configuration once (a name or a
+`FastConfig`: `_families.resolve`) and calls the family's own methods (`FastConfig`'s
+interface): the thesis's psi table (`PsiConfig`), the observer-frame sigma table
+(`SigmaConfig`) or the per-pixel analytic variant (`ExactConfig`). G = c = 1; lengths in
+units of R."""
 
 import math
 
@@ -11,55 +12,42 @@ import numpy as np
 import scene as sc
 from scene import RenderResult
 
-from . import _exact, _psi, _psi_polar, _shift, _sigma
-from ._config import FastConfig, resolve
-from ._pipeline import Pipeline
+from . import _shift
+from ._config import FastConfig
+from ._families import PsiConfig, resolve
 from ._texture import PackedTexture, pack_texture
-
-PIPELINES = {
-    p.name: p for p in (_psi.PIPELINE, _psi_polar.PIPELINE, _sigma.PIPELINE, _exact.PIPELINE)
-}
-_SUPPORTED = ("canonic", "fall", "rain")  # the radial observers of the per-ray API
-
-
-def pipeline(config) -> Pipeline:
-    """The `Pipeline` of a configuration (name or FastConfig)."""
-    return PIPELINES[resolve(config).pipeline]
 
 
 def reads_table(config) -> bool:
     """Whether the configuration reads a table (built per (r_obs, r_sphere) by `make_table`)."""
-    return pipeline(config).make_table is not None
+    return resolve(config).reads_table
 
 
 def has_frame(config) -> bool:
     """Whether the configuration has a real-time shader (`frame`): table pipelines without a
     footprint filter (the footprint is `render`'s, in float arithmetic, not the 8-bit
     sampler's)."""
-    return pipeline(config).frame is not None and resolve(config).footprint == "none"
+    return resolve(config).frame_refusal() is None
 
 
 def make_table(r_obs, r_sphere, R, config="thesis"):
     """The table a configuration reads for (r_obs, r_sphere): a psi `Table`, a `SigmaTable`,
     or None for a configuration without one ("exact")."""
-    cfg = resolve(config)
-    build = PIPELINES[cfg.pipeline].make_table
-    return None if build is None else build(r_obs, r_sphere, R, cfg)
+    return resolve(config).make_table(r_obs, r_sphere, R)
 
 
 def _prepared(observer, r_sphere, R, cfg: FastConfig, table):
-    """The pipeline's refusals (before the table, then with it), raised as ValueError, and the
-    table: the one passed in, or a new one for the observer's radius."""
-    pipe = PIPELINES[cfg.pipeline]
-    reason = pipe.refusal(observer, cfg)
+    """The configuration's refusals (before the table, then with it), raised as ValueError,
+    and the table: the one passed in, or a new one for the observer's radius."""
+    reason = cfg.refusal(observer)
     if reason:
         raise ValueError(reason)
     if table is None:
-        table = make_table(float(observer.r), float(r_sphere), float(R), cfg)
-    reason = pipe.table_refusal(table, cfg, observer)
+        table = cfg.make_table(float(observer.r), float(r_sphere), float(R))
+    reason = cfg.table_refusal(table, observer)
     if reason:
         raise ValueError(reason)
-    return pipe, table
+    return table
 
 
 def _no_disk(scene: sc.Scene):
@@ -91,7 +79,7 @@ def table_for(scene: sc.Scene, config="thesis"):
     `render(scene, config)` bit for bit."""
     _no_disk(scene)
     cfg = resolve(config)
-    return _prepared(scene.observer, scene.r_sphere, scene.R, cfg, None)[1]
+    return _prepared(scene.observer, scene.r_sphere, scene.R, cfg, None)
 
 
 def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
@@ -100,15 +88,11 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
     r_sphere) to reuse it."""
     _no_disk(scene)
     cfg = resolve(config)
-    pipe, table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
-    mu = None
-    if cfg.footprint == "none":
-        status, landing, colour, dphi = pipe.render(scene, cfg, table)
-    else:  # FastConfig allows a footprint only where the pipeline has one
-        status, landing, colour, dphi, mu = pipe.footprint(scene, cfg, table)
+    table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
+    status, landing, colour, dphi, mu = cfg.render(scene, table)
     g = None
     if scene.sky.shift == "doppler":  # "none" runs none of this (bit for bit as before)
-        colour, g = _shift.shifted(status, colour, pipe.ratio(scene, cfg, table), cfg.dtype)
+        colour, g = _shift.shifted(status, colour, cfg.ratio(scene, table), cfg.dtype)
         on = np.asarray(status) == sc.Status.SPHERE
         gh = np.asarray(g)[on]
         bad = int(np.sum(~(np.isfinite(gh) & (gh > 0))))
@@ -134,21 +118,13 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
     )
 
 
-def _frame_pipeline(config):
+def _framed(config) -> FastConfig:
+    """The configuration, refused with its reason where it has no real-time shader."""
     cfg = resolve(config)
-    pipe = PIPELINES[cfg.pipeline]
-    if cfg.footprint != "none":
-        raise ValueError(
-            f"frame() is the real-time shader's 8-bit bilinear read; config {config!r} filters "
-            f"each pixel's footprint (footprint={cfg.footprint!r}), which fastpath.render does."
-        )
-    if pipe.frame is None:
-        raise ValueError(
-            f"frame() is the real-time shader of table configurations (sigma or psi); config "
-            f"{config!r} (table={cfg.table!r}, arithmetic={cfg.arithmetic!r}) has none: use "
-            "fastpath.render for it."
-        )
-    return cfg, pipe
+    reason = cfg.frame_refusal()
+    if reason:
+        raise ValueError(f"config {config!r}: {reason}")
+    return cfg
 
 
 def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture | None = None):
@@ -159,13 +135,13 @@ def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture
     that work between frames. Sigma and psi (thesis) tables have a real-time shader; the
     per-pixel analytic variant ("exact", seconds a frame) has none."""
     _no_disk(scene)
-    cfg, pipe = _frame_pipeline(config)
-    _, table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
+    cfg = _framed(config)
+    table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     if texture is None:
         texture = pack_texture(scene.sky.texture)
-    rgba = pipe.frame(scene, cfg, table, texture)
+    rgba = cfg.frame(scene, table, texture)
     if scene.sky.shift == "doppler":  # g, then M(g), tone map and sRGB8 (`_shift`)
-        rgba = _shift.shift_frame(rgba, pipe.ratio(scene, cfg, table))
+        rgba = _shift.shift_frame(rgba, cfg.ratio(scene, table))
     return rgba
 
 
@@ -173,11 +149,11 @@ def texel_words(scene: sc.Scene, config="sigma", *, table=None, texture=None):
     """Per pixel (height, width) the packed-texture index k and the weights word w (int32)
     that `frame` gathers and blends with: what the shader reads from the sky texture, for
     benchmarks of that read (`benchmarks.bench_xla_costs`) and inspection."""
-    cfg, _ = _frame_pipeline(config)
-    pipe, table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
+    cfg = _framed(config)
+    table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     if texture is None:
         texture = pack_texture(scene.sky.texture)
-    return pipe.texel_words(scene, cfg, table, texture)
+    return cfg.texel_words(scene, table, texture)
 
 
 def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
@@ -186,18 +162,18 @@ def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
     table interval. Its pixel-to-pixel differences say how many table samples cover a pixel
     (the thesis's blockiness where few samples cover many pixels, §5.2)."""
     cfg = resolve(config)
-    if PIPELINES[cfg.pipeline].coordinate is None:
-        raise ValueError(f"config table={cfg.table!r} reads no table; it has no table coordinate.")
-    pipe, table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
-    return pipe.coordinate(scene, cfg, table)
+    reason = cfg.coordinate_refusal()
+    if reason:
+        raise ValueError(f"config {config!r}: {reason}")
+    table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
+    return cfg.coordinate(scene, table)
 
 
 def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r_start=None, R=1.0):
     """Per-ray fast path mirroring `reference.deflection`: (status, dphi) through the table.
     One table is built per distinct (r_obs, r_sphere, r_start)."""
     cfg = resolve(config)
-    if observer not in _SUPPORTED:
-        raise ValueError(f"observer must be one of {_SUPPORTED}, got {observer!r}.")
+    kind = sc.radial_kind(observer)  # the radial observers of the per-ray API
     a, ro, rs = np.broadcast_arrays(
         np.asarray(alpha, float), np.asarray(r_obs, float), np.asarray(r_sphere, float)
     )
@@ -209,47 +185,47 @@ def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r
     keys = np.stack([ro.ravel(), rs.ravel(), rst.ravel()], axis=-1)
     uniq, inv = np.unique(keys, axis=0, return_inverse=True)
     inv = inv.reshape(a.shape)
-    pipe = PIPELINES[cfg.pipeline]
     for j, (r0, r1, r2) in enumerate(uniq):
-        o = sc.radial_observer(observer, r0, r2 if observer == "fall" else None, R=R)
-        reason = pipe.refusal(o, cfg)
+        o = kind.observer(r0, r2 if kind.needs_r_start else None, R=R)
+        reason = cfg.refusal(o)
         if reason:
             raise ValueError(reason)
         if not (r1 > R) or r1 == r0:
             raise ValueError(f"r_sphere must be > R = {R} and differ from r_obs, got {r1}.")
-        _, table = _prepared(o, r1, R, cfg, None)
+        table = _prepared(o, r1, R, cfg, None)
         m = inv == j
         d = jnp.stack([jnp.sin(a[m]), jnp.zeros(m.sum()), jnp.cos(a[m])], axis=-1)
-        st_, dp = pipe.deflection(o, d, r1, cfg, table)
+        st_, dp = cfg.deflection(o, d, r1, table)
         status[m], dphi[m] = np.asarray(st_), np.asarray(dp, float)
     return status, dphi
 
 
-_CANONIC = {"psi": _psi.canonic_directions, "psi-polar": _psi_polar.canonic_directions}
+def _psi_config(config, what) -> PsiConfig:
+    cfg = resolve(config)
+    if not isinstance(cfg, PsiConfig):
+        raise ValueError(
+            f"{what} is defined for psi-table configurations (the thesis's); {config!r} has "
+            f"table={cfg.family!r}."
+        )
+    return cfg
 
 
 def canonic_directions(scene: sc.Scene, config="thesis"):
     """Per pixel (height, width, 3) the canonic observer's viewing direction (right, up,
     forward) of the photon, as a psi-table configuration computes it before its table read
     (aberration, tilt, frame; in its arithmetic and dtype): where the polar arithmetic's
-    arcsin steps leave §7.3's error (benchmarks `cone`). Only psi-table pipelines have one."""
-    cfg = resolve(config)
-    if cfg.pipeline not in _CANONIC:
-        raise ValueError(
-            f"canonic_directions is defined for psi-table configurations (the thesis's); "
-            f"{config!r} has table={cfg.table!r}."
-        )
-    reason = PIPELINES[cfg.pipeline].refusal(scene.observer, cfg)
+    arcsin steps leave §7.3's error (benchmarks `cone`). Only psi-table configurations have one."""
+    cfg = _psi_config(config, "canonic_directions")
+    reason = cfg.refusal(scene.observer)
     if reason:
         raise ValueError(reason)
-    return _CANONIC[cfg.pipeline](scene.observer, scene.camera, cfg)
+    return cfg.canonic_directions(scene.observer, scene.camera)
 
 
 def motion_axis(scene: sc.Scene, config="thesis"):
     """The direction of motion relative to the canonic observer, as a psi-table configuration
     uses it (after its tilt rule), in the observer's standard frame (right, up, forward; its
-    FastConfig.frame): the axis of §7.3's cone. Zero for a static observer."""
-    cfg = resolve(config)
-    if cfg.pipeline not in _CANONIC:
-        raise ValueError(f"motion_axis is defined for psi-table configurations; got {config!r}.")
-    return np.asarray(_psi_polar.motion_axis(scene.observer, cfg))
+    PsiConfig.standard_frame): the axis of §7.3's cone. Zero for a static observer."""
+    from ._psi_polar import motion_axis as axis
+
+    return np.asarray(axis(scene.observer, _psi_config(config, "motion_axis")))

@@ -73,7 +73,7 @@ def _momentum_ratio_program(ec, x1, y1):
 
 
 def momentum_ratio(scene: sc.Scene, cfg, table):
-    """The sigma and exact pipelines' g per pixel (`Pipeline.ratio`): the photon's energy
+    """The sigma and exact pipelines' g per pixel (`FastConfig.ratio`): the photon's energy
     linear in the NDC, like its momenta, from the tetrad's closed-form energies."""
     obs, cam = scene.observer, scene.camera
     dt = jnp.dtype(cfg.dtype)

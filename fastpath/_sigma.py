@@ -1,6 +1,6 @@
 """The observer-frame sigma table's per-pixel pipeline (beyond the thesis; the table and its
-derivation: `_sigma_table`, docs/physics.md §9), as the "sigma" `Pipeline`: per pixel the
-momenta from the observer's own tetrad (`_momenta`), sigma, omega and p = k_perp/|k|, the
+derivation: `_sigma_table`, docs/physics.md §9), as `SigmaConfig`'s program (`_families`): per pixel
+the momenta from the observer's own tetrad (`_momenta`), sigma, omega and p = k_perp/|k|, the
 exact status from thresholds on omega, the graded node coordinate, and the landing direction
 A r_hat + Q (p_theta theta_hat + p_phi phi_hat) read from the table; no trig per pixel.
 
@@ -29,8 +29,6 @@ from ._momenta import (
     momentum_coefficients,
     pixel_momenta,
 )
-from ._pipeline import Pipeline, accepts
-from ._shift import momentum_ratio
 from ._sigma_table import (
     SigmaConstants,
     SigmaTable,
@@ -318,18 +316,3 @@ def deflection(observer, d, r_sphere, cfg: FastConfig, table: SigmaTable):
 
 def make_table(r_obs, r_sphere, R, cfg: FastConfig) -> SigmaTable:
     return build_sigma_table(r_obs, r_sphere, R, table_size=cfg.table_size, grading=cfg.grading)
-
-
-PIPELINE = Pipeline(
-    name="sigma",
-    refusal=accepts,
-    make_table=make_table,
-    table_refusal=table_refusal,
-    render=render,
-    deflection=deflection,
-    frame=frame,
-    texel_words=texel_words,
-    coordinate=coordinate,
-    ratio=momentum_ratio,
-    footprint=footprint_render,
-)

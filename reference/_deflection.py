@@ -19,14 +19,12 @@ from ._precision import require_x64
 from ._render import trace_chunk_observers
 from ._uncertainty import trace_uncertainty_observers, velocity_rounding
 
-_OBSERVERS = ("canonic", "fall", "rain")
-
 
 def _validated(alpha, r_obs, r_sphere, observer, r_start, R):
     """The per-ray APIs' inputs, checked (errors name the value and the rule) and flattened:
-    (shape, alpha, r_obs, r_sphere, r_start or None, R)."""
-    if observer not in _OBSERVERS:
-        raise ValueError(f"observer must be one of {_OBSERVERS}, got {observer!r}.")
+    (shape, alpha, r_obs, r_sphere, r_start or None, R, kind), kind the observer's
+    `scene.RadialKind` (the name resolved once, here)."""
+    kind = sc.radial_kind(observer)
     R = float(R)
     if not (math.isfinite(R) and R > 0):
         raise ValueError(f"R must be finite and > 0, got R={R!r}.")
@@ -52,7 +50,7 @@ def _validated(alpha, r_obs, r_sphere, observer, r_start, R):
     if np.any(rs == ro):
         raise ValueError("r_obs must differ from r_sphere (the observer cannot sit on the sphere).")
     rst = None
-    if observer == "canonic":
+    if kind is sc.CANONIC:
         if np.any(ro == R):
             raise ValueError(
                 f"canonic observer exactly on the horizon (r_obs = R = {R}) is "
@@ -60,7 +58,7 @@ def _validated(alpha, r_obs, r_sphere, observer, r_start, R):
             )
         if r_start is not None:
             raise ValueError("r_start applies only to observer='fall'.")
-    elif observer == "fall":
+    elif kind.needs_r_start:
         if r_start is None:
             raise ValueError("observer='fall' needs r_start (the radius of rest).")
         rst = np.broadcast_to(np.asarray(r_start, np.float64), shape).ravel()
@@ -73,7 +71,7 @@ def _validated(alpha, r_obs, r_sphere, observer, r_start, R):
             )
     elif r_start is not None:
         raise ValueError("r_start applies only to observer='fall'.")
-    return shape, a, ro, rs, rst, R
+    return shape, a, ro, rs, rst, R, kind
 
 
 _MIN_BUCKET = 64
@@ -98,7 +96,7 @@ def _bucketed(chunk, a, *more):
     return n, m, [pad(v) for v in (a, *more)]
 
 
-def _per_ray(program, a, ro, rs, rst, observer, R, chunk, extra=()):
+def _per_ray(program, a, ro, rs, rst, kind, R, chunk, extra=()):
     """program(tetrads, xs, dirs, R, r_spheres, energies, *extra) over the flat rays in padded
     chunks (extra: more per-ray arrays, as `reference.radius_at`'s swept angles)
     (split over the local devices and the processes, `reference._shard`; `_bucketed`): each
@@ -106,7 +104,7 @@ def _per_ray(program, a, ro, rs, rst, observer, R, chunk, extra=()):
     in the (right = +phi-hat, forward = centre) plane; energies: the tetrads' Killing
     energies."""
     n, chunk, (a, ro, rs, rst, *extra) = _bucketed(chunk, a, ro, rs, rst, *extra)
-    u = sc.radial_velocity(observer, ro, rst, R=R)
+    u = sc.radial_velocity(kind, ro, rst, R=R)
     zeros = np.zeros_like(ro)
     tetrads = jax.vmap(lambda r, uu: sc.tetrad_at(r, 0.0, 0.0, uu, R, True))(
         jnp.asarray(ro), jnp.asarray(u)
@@ -152,13 +150,13 @@ def deflection(
     "mpmath": the same orbit integrals in mpmath at `digits` significant digits, the float
     inputs converted exactly (`reference._mpmath`; slow, for spot checks of any ray)."""
     require_x64()
-    shape, a, ro, rs, rst, R = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
+    shape, a, ro, rs, rst, R, kind = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
     if formulation == "mpmath":
         if config is not None:
             raise ValueError("formulation='mpmath' takes no config (it has no solver).")
         if isinstance(digits, bool) or not isinstance(digits, int) or not 16 <= digits <= 10_000:
             raise ValueError(f"digits must be an integer in [16, 10000], got {digits!r}.")
-        st, dp = deflection_mp(a, ro, rs, observer, rst, R, digits)
+        st, dp = deflection_mp(a, ro, rs, kind, rst, R, digits)
         return st.reshape(shape), dp.reshape(shape)
     cfg = config or ReferenceConfig(formulation=formulation)
     if config is not None and formulation != "elliptic" and config.formulation != formulation:
@@ -171,7 +169,7 @@ def deflection(
         ro,
         rs,
         rst,
-        observer,
+        kind,
         R,
         cfg.chunk,
     )
@@ -186,15 +184,15 @@ def uncertainty(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1
     docs/physics.md §13). 0 where the ray does not reach the sphere; inf where it cannot be
     bounded (a singular derivative). Arguments as `deflection`."""
     require_x64()
-    shape, a, ro, rs, rst, R = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
+    shape, a, ro, rs, rst, R, kind = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
     if a.size == 0:
         return np.zeros(shape)
     rst_ = np.ones_like(ro) if rst is None else rst
     n, chunk, (a, ro, rs, rst_) = _bucketed(4096, a, ro, rs, rst_)
-    du = velocity_rounding(observer, ro, rst_, R)
+    du = velocity_rounding(kind, ro, rst_, R)
 
     def run(rr, r, r_st, d_u, d, r_s):
-        return trace_uncertainty_observers(r, r_st, d_u, d, rr, r_s, observer)[0]
+        return trace_uncertainty_observers(r, r_st, d_u, d, rr, r_s, kind)[0]
 
     per_ray = [ro, rst_, du, _directions(a), rs]
     bound = run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="uncertainty")

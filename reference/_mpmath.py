@@ -33,12 +33,23 @@ DIGITS = 40  # default: 25 digits are tested against closed forms (tests/test_mp
 def observer_mp(kind, r, r_start, R):
     """(E_o, u_r) of a radial observer ("canonic", "rain", "fall" from rest at r_start) at
     radius r, mp numbers (docs/physics.md §2)."""
-    h = 1 - R / r
-    if kind == "canonic":
-        return (mp.sqrt(h), mp.mpf(0)) if h > 0 else (mp.mpf(0), -mp.sqrt(-h))
-    if kind == "rain":
-        return mp.mpf(1), -mp.sqrt(R / r)
+    return _OBSERVERS_MP[sc.radial_kind(kind)](mp.mpf(1) - R / r, r, r_start, R)
+
+
+def _canonic_mp(h, r, r_start, R):
+    return (mp.sqrt(h), mp.mpf(0)) if h > 0 else (mp.mpf(0), -mp.sqrt(-h))
+
+
+def _rain_mp(h, r, r_start, R):
+    return mp.mpf(1), -mp.sqrt(R / r)
+
+
+def _fall_mp(h, r, r_start, R):
     return mp.sqrt(1 - R / r_start), -mp.sqrt(R / r - R / r_start)
+
+
+# each radial kind's (E_o, u_r) in mpmath, as `scene.RadialKind.energy_and_velocity` in floats
+_OBSERVERS_MP = {sc.CANONIC: _canonic_mp, sc.RAIN: _rain_mp, sc.FALL: _fall_mp}
 
 
 def _fate(outward, real, inner, x_s, x2, x3):

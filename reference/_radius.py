@@ -89,15 +89,15 @@ def radius_at(
     bracketed root finding on each monotone leg; slow, for checks)."""
     require_x64()
     a, p, ro, rs = _phi_validated(alpha, phi, r_obs, r_sphere)
-    shape, a, ro, rs, rst, R = _validated(a, ro, rs, observer, r_start, R)
+    shape, a, ro, rs, rst, R, kind = _validated(a, ro, rs, observer, r_start, R)
     if formulation == "mpmath":
         if isinstance(digits, bool) or not isinstance(digits, int) or not 16 <= digits <= 10_000:
             raise ValueError(f"digits must be an integer in [16, 10000], got {digits!r}.")
         out = np.empty(a.size)
         for i in range(a.size):
             r_st = None if rst is None else float(rst[i])
-            out[i] = radius_mp(float(a[i]), float(p[i]), float(ro[i]), float(rs[i]), observer,
-                               r_st, R, digits)  # fmt: skip
+            out[i] = radius_mp(float(a[i]), float(p[i]), float(ro[i]), float(rs[i]), kind, r_st,
+                               R, digits)  # fmt: skip
         return out.reshape(shape)
     if formulation != "elliptic":
         raise ValueError(
@@ -105,7 +105,7 @@ def radius_at(
         )
     if a.size == 0:
         return np.zeros(shape)
-    r = _per_ray(_radius_chunk, a, ro, rs, rst, observer, R, 4096, extra=(p,))
+    r = _per_ray(_radius_chunk, a, ro, rs, rst, kind, R, 4096, extra=(p,))
     return np.asarray(r).reshape(shape)
 
 
@@ -121,16 +121,16 @@ def radius_uncertainty(alpha, phi, r_obs, r_sphere, *, observer="canonic", r_sta
     `radius_at`."""
     require_x64()
     a, p, ro, rs = _phi_validated(alpha, phi, r_obs, r_sphere)
-    shape, a, ro, rs, rst, R = _validated(a, ro, rs, observer, r_start, R)
+    shape, a, ro, rs, rst, R, kind = _validated(a, ro, rs, observer, r_start, R)
     if a.size == 0:
         return np.zeros(shape)
-    r_hat = radius_at(a, p, ro, rs, observer=observer, r_start=rst, R=R).ravel()
+    r_hat = radius_at(a, p, ro, rs, observer=kind, r_start=rst, R=R).ravel()
     rst_ = np.ones_like(ro) if rst is None else rst
     n, chunk, (a, ro, rs, rst_, p, r_hat) = _bucketed(4096, a, ro, rs, rst_, p, r_hat)
-    du = velocity_rounding(observer, ro, rst_, R)
+    du = velocity_rounding(kind, ro, rst_, R)
 
     def run(rr, r, r_st, d_u, d, r_s, sw, rh):
-        return radius_bound_observers(r, r_st, d_u, d, rr, r_s, sw, rh, observer)
+        return radius_bound_observers(r, r_st, d_u, d, rr, r_s, sw, rh, kind)
 
     per_ray = [ro, rst_, du, _directions(a), rs, p, r_hat]
     bound = run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="radius bound")

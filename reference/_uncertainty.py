@@ -97,9 +97,10 @@ def velocity_rounding(kind, r, r_start, R):
     its value, w = 1/(E - u_r) the larger plus EPS."""
     r = np.asarray(r, np.float64)
     zero = np.zeros_like(r)
-    if kind == "canonic":
+    kind = sc.radial_kind(kind)
+    if kind is sc.CANONIC:
         w, ur = zero + EPS, zero + 0.5 * EPS
-    elif kind == "rain":
+    elif kind is sc.RAIN:
         w, ur = zero + 2.0 * EPS, zero + EPS
     else:
         rs = np.asarray(r_start, np.float64)

@@ -24,7 +24,12 @@ from ._disk import disk_ratio as disk_ratio
 from ._disk import disk_texture as disk_texture
 from ._disk import page_thorne_flux as page_thorne_flux
 from ._disk import page_thorne_temperature as page_thorne_temperature
+from ._observer import CANONIC as CANONIC
+from ._observer import FALL as FALL
+from ._observer import RADIAL_KINDS as RADIAL_KINDS
+from ._observer import RAIN as RAIN
 from ._observer import Observer as Observer
+from ._observer import RadialKind as RadialKind
 from ._observer import canonic as canonic
 from ._observer import canonic_vectors as canonic_vectors
 from ._observer import ef_inner as ef_inner
@@ -32,6 +37,7 @@ from ._observer import fall as fall
 from ._observer import generic as generic
 from ._observer import orbit as orbit
 from ._observer import orbit_state as orbit_state
+from ._observer import radial_kind as radial_kind
 from ._observer import radial_observer as radial_observer
 from ._observer import radial_vectors as radial_vectors
 from ._observer import radial_velocity as radial_velocity

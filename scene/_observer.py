@@ -105,7 +105,7 @@ class Observer(eqx.Module):
     @property
     def radial(self) -> bool:
         """True when the observer has no angular velocity (closed-form, horizon-regular tetrad)."""
-        if self.kind in _RADIAL_KINDS:
+        if self.kind in RADIAL_KINDS:
             return True
         u = np.asarray(self.u)
         return bool(u[2] == 0 and u[3] == 0)
@@ -128,28 +128,95 @@ def _check_R(R):
     return R
 
 
-def radial_velocity(kind: str, r, r_start=None, *, R=1.0, xp=np, hr=None) -> np.ndarray:
-    """4-velocities (..., 4), (v, r, theta-hat, phi-hat) components, of the radial observers
-    at radii r (numpy float64, broadcasting; validated by the caller): "canonic" (thesis Def.
-    10: at rest outside, E = sqrt(h); E = 0 and dr/dtau = -sqrt(-h) inside), "rain" (from rest
-    at infinity: E = 1, dr/dtau = -sqrt(R/r)) or "fall" (from rest at r_start: E =
-    sqrt(h(r_start)), dr/dtau = -sqrt(R/r - R/r_start), written without cancellation). With
-    energy E and u_r = dr/dtau, u^v = (E + u^r)/h is rewritten as 1/(E - u^r), regular at
-    h = 0 (docs/physics.md §2). xp: numpy, or jax.numpy to trace it; hr: h(r) as the caller
-    has it (`reference.uncertainty` perturbs it), by default `h`."""
-    r = xp.asarray(r, np.float64)
-    hr = h(r, R) if hr is None else hr
-    if kind == "canonic":
+class RadialKind:
+    """A radial observer's construction (issue 32: the kinds as types inside the library; the
+    names "canonic", "rain", "fall" stay at the public API and in scene files, resolved once
+    by `radial_kind`). `energy_and_velocity(r, r_start, R, xp, hr)`: its Killing energy E and
+    u_r = dr/dtau at radii r (docs/physics.md §2); `observer(r, r_start, R)`: the `Observer`
+    at (r, 0, 0); `needs_r_start`: whether it falls from rest at r_start."""
+
+    name = "?"
+    needs_r_start = False
+
+    def energy_and_velocity(self, r, r_start, R, xp, hr):
+        raise NotImplementedError
+
+    def observer(self, r, r_start=None, *, R=1.0) -> "Observer":
+        raise NotImplementedError
+
+    def __repr__(self):
+        return f"RadialKind({self.name!r})"
+
+
+class _Canonic(RadialKind):
+    """Thesis Def. 10: at rest outside, E = sqrt(h); E = 0 and dr/dtau = -sqrt(-h) inside."""
+
+    name = "canonic"
+
+    def energy_and_velocity(self, r, r_start, R, xp, hr):
         E = xp.where(hr > 0, xp.sqrt(xp.abs(hr)), 0.0)
         u_r = xp.where(hr > 0, 0.0, -xp.sqrt(xp.abs(hr)))
-    elif kind == "rain":
-        E = xp.ones_like(r)
-        u_r = -xp.sqrt(R / r)
-    elif kind == "fall":
+        return E, u_r
+
+    def observer(self, r, r_start=None, *, R=1.0):
+        return canonic(r, R=R)
+
+
+class _Rain(RadialKind):
+    """From rest at infinity: E = 1, dr/dtau = -sqrt(R/r)."""
+
+    name = "rain"
+
+    def energy_and_velocity(self, r, r_start, R, xp, hr):
+        return xp.ones_like(r), -xp.sqrt(R / r)
+
+    def observer(self, r, r_start=None, *, R=1.0):
+        return rain(r, R=R)
+
+
+class _Fall(RadialKind):
+    """From rest at r_start: E = sqrt(h(r_start)), dr/dtau = -sqrt(R/r - R/r_start), written
+    without cancellation."""
+
+    name = "fall"
+    needs_r_start = True
+
+    def energy_and_velocity(self, r, r_start, R, xp, hr):
         E = xp.sqrt(h(xp.asarray(r_start, np.float64), R))
         u_r = -xp.sqrt(xp.maximum(R / r - R / r_start, 0.0))
-    else:
-        raise ValueError(f"observer must be one of {_RADIAL_KINDS}, got {kind!r}.")
+        return E, u_r
+
+    def observer(self, r, r_start=None, *, R=1.0):
+        if r_start is None or not math.isfinite(float(r_start)):
+            raise ValueError("observer='fall' needs r_start (the radius of rest).")
+        return fall(r, r_start, R=R)
+
+
+CANONIC, RAIN, FALL = _Canonic(), _Rain(), _Fall()
+RADIAL_KINDS = {k.name: k for k in (CANONIC, FALL, RAIN)}  # name -> kind, the API's order
+
+
+def radial_kind(kind) -> RadialKind:
+    """The radial kind a name ("canonic", "fall", "rain") stands for (a RadialKind is
+    returned as it is); ValueError naming the names otherwise."""
+    if isinstance(kind, RadialKind):
+        return kind
+    if isinstance(kind, str) and kind in RADIAL_KINDS:
+        return RADIAL_KINDS[kind]
+    raise ValueError(f"observer must be one of {_RADIAL_KINDS}, got {kind!r}.")
+
+
+def radial_velocity(kind, r, r_start=None, *, R=1.0, xp=np, hr=None) -> np.ndarray:
+    """4-velocities (..., 4), (v, r, theta-hat, phi-hat) components, of the radial observers
+    of a kind (a name or a `RadialKind`: "canonic", "rain", "fall" from rest at r_start) at
+    radii r (numpy float64, broadcasting; validated by the caller). With energy E and u_r =
+    dr/dtau, u^v = (E + u^r)/h is rewritten as 1/(E - u^r), regular at h = 0 (docs/physics.md
+    §2). xp: numpy, or jax.numpy to trace it; hr: h(r) as the caller has it
+    (`reference.uncertainty` perturbs it), by default `h`."""
+    k = radial_kind(kind)
+    r = xp.asarray(r, np.float64)
+    hr = h(r, R) if hr is None else hr
+    E, u_r = k.energy_and_velocity(r, r_start, R, xp, hr)
     w = 1.0 / (E - u_r)
     zero = xp.zeros_like(w)
     return xp.stack(xp.broadcast_arrays(w, u_r, zero, zero), axis=-1)
@@ -167,7 +234,7 @@ def canonic(r, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
             "because h(R) = 0. Use r = R*(1 + 1e-6) or R*(1 - 1e-6), or a falling "
             "observer, which is regular there."
         )
-    u = radial_velocity("canonic", r, R=R).tolist()
+    u = radial_velocity(CANONIC, r, R=R).tolist()
     return Observer(r, theta, phi, u, R, kind="canonic")
 
 
@@ -185,7 +252,7 @@ def fall(r, r_start, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
             f"observer.r must lie in (0, r_start] for free fall from rest at "
             f"r_start={r_start}, got r={r!r} (the observer falls inward)."
         )
-    u = radial_velocity("fall", r, r_start, R=R).tolist()
+    u = radial_velocity(FALL, r, r_start, R=R).tolist()
     return Observer(r, theta, phi, u, R, kind="fall")
 
 
@@ -195,21 +262,13 @@ def rain(r, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
     r = float(r)
     if not (math.isfinite(r) and r > 0):
         raise ValueError(f"observer.r must be finite and > 0, got r={r!r}.")
-    return Observer(r, theta, phi, radial_velocity("rain", r, R=R).tolist(), R, kind="rain")
+    return Observer(r, theta, phi, radial_velocity(RAIN, r, R=R).tolist(), R, kind="rain")
 
 
-def radial_observer(kind: str, r, r_start=None, *, R=1.0) -> Observer:
-    """A radial observer by name at (r, theta = 0, phi = 0): "canonic", "rain" or "fall"
-    (from rest at r_start) -- the observers of the per-ray deflection APIs."""
-    if kind == "canonic":
-        return canonic(r, R=R)
-    if kind == "rain":
-        return rain(r, R=R)
-    if kind == "fall":
-        if r_start is None or not math.isfinite(float(r_start)):
-            raise ValueError("observer='fall' needs r_start (the radius of rest).")
-        return fall(r, r_start, R=R)
-    raise ValueError(f"observer must be one of {_RADIAL_KINDS}, got {kind!r}.")
+def radial_observer(kind, r, r_start=None, *, R=1.0) -> Observer:
+    """A radial observer by name (or `RadialKind`) at (r, theta = 0, phi = 0): "canonic",
+    "rain" or "fall" (from rest at r_start) -- the observers of the per-ray deflection APIs."""
+    return radial_kind(kind).observer(r, r_start, R=R)
 
 
 def orbit_position(psi, zeta):

@@ -313,33 +313,65 @@ def test_reference_cli_bad_input(capsys, tmp_path):
 
 # ------------------------------------------------------------------------- API arguments
 @pytest.mark.parametrize(
-    "field, value, rule",
+    "family, field, value, rule",
     [
-        ("table_size", 1, "integer >= 2"),
-        ("table_size", True, "integer >= 2"),
-        ("step", 0.0, "(0, pi/4]"),
-        ("step", 1, "(0, pi/4]"),
-        ("scheme", "euler", "one of"),
-        ("root", "bisect", "one of"),
-        ("newton_iters", 0, "[1, 50]"),
-        ("max_phi", 1e9, "(step, 100 pi]"),
-        ("dtype", "bfloat16", "one of"),
-        ("table", "grid", "one of"),
-        ("interp", "quintic", "one of"),
-        ("grading", 3, "one of"),
-        ("tilt", "none", "'thesis' or 'exact'"),
-        ("arithmetic", "simd", "one of"),
-        ("storage", "r8", "one of"),
-        ("filtering", "4bit", "one of"),
-        ("addressing", "corners", "one of"),
-        ("frame", "lab", "one of"),
+        ("psi", "table_size", 1, "integer >= 2"),
+        ("psi", "table_size", True, "integer >= 2"),
+        ("psi", "step", 0.0, "(0, pi/4]"),
+        ("psi", "step", 1, "(0, pi/4]"),
+        ("psi", "scheme", "euler", "one of"),
+        ("psi", "root", "bisect", "one of"),
+        ("psi", "newton_iters", 0, "[1, 50]"),
+        ("psi", "max_phi", 1e9, "(step, 100 pi]"),
+        ("psi", "dtype", "bfloat16", "one of"),
+        ("psi", "tilt", "none", "one of"),
+        ("psi", "arithmetic", "simd", "one of"),
+        ("psi", "storage", "r8", "one of"),
+        ("psi", "filtering", "4bit", "one of"),
+        ("psi", "addressing", "corners", "one of"),
+        ("psi", "standard_frame", "lab", "one of"),
+        ("sigma", "table_size", 1, "integer >= 2"),
+        ("sigma", "dtype", "bfloat16", "one of"),
+        ("sigma", "interp", "quintic", "one of"),
+        ("sigma", "grading", 3, "one of"),
+        ("sigma", "footprint", "iso", "one of"),
+        ("sigma", "probes", 0, "[1, 32]"),
+        ("exact", "dtype", "bfloat16", "one of"),
     ],
 )
-def test_fast_config_fields(field, value, rule):
+def test_fast_config_fields(family, field, value, rule):
+    """Each family's class validates its own fields, named with the value and the rule; the
+    former record's constructor (`FastConfig(table=..., **fields)`) reaches the same rules."""
+    cls = {"psi": fastpath.PsiConfig, "sigma": fastpath.SigmaConfig, "exact": fastpath.ExactConfig}
+    for make in (lambda: cls[family](**{field: value}),
+                 lambda: fastpath.FastConfig(table=family, **{field: value})):  # fmt: skip
+        with pytest.raises(ValueError) as e:
+            make()
+        msg = str(e.value)
+        assert field in msg and rule in msg and repr(value) in msg, msg
+
+
+@pytest.mark.parametrize(
+    "fields, rule",
+    [
+        ({"table": "grid"}, "one of"),
+        ({"colour": 1}, "no field"),
+        ({"frame": "lab"}, "one of"),  # the former name of standard_frame
+        ({"table": "sigma", "arithmetic": "polar"}, "psi table"),
+        ({"table": "sigma", "step": 0.1}, "has no step"),
+        ({"table": "psi", "interp": "cubic"}, "applies to sigma tables"),
+        ({"table": "exact", "footprint": "aniso"}, "takes footprint='none'"),
+    ],
+)
+def test_fast_config_fields_of_another_family_are_refused(fields, rule):
+    """A field another family holds is refused unless at its former default (where it never
+    changed a number), with the family and the rule; so is an unknown field."""
     with pytest.raises(ValueError) as e:
-        fastpath.FastConfig(**{field: value})
-    msg = str(e.value)
-    assert field in msg and rule in msg and repr(value) in msg, msg
+        fastpath.FastConfig(**fields)
+    assert rule in str(e.value), str(e.value)
+    with pytest.raises(ValueError) as e:
+        fastpath.configurations()["thesis"].replace(interp="cubic")
+    assert "no field 'interp'" in str(e.value) and "sigma" in str(e.value), str(e.value)
 
 
 @pytest.mark.parametrize(

@@ -123,11 +123,15 @@ def test_library_files_stay_small():
 def test_dispatch_tables_cover_their_configuration_fields():
     """Variants are chosen by tables of functions; each table has exactly the values its
     FastConfig field accepts (a value without a function would fail only when used)."""
-    from fastpath import _config, _psi, _psi_table, _render, _sigma_table
+    from fastpath import _config, _families, _psi, _psi_table, _sigma_table
 
-    # one pipeline per table kind, and the thesis's polar arithmetic on its psi table
-    arith = {_config.FastConfig(arithmetic=a).pipeline for a in _config.ARITHMETICS}
-    assert set(_render.PIPELINES) == set(_config.TABLES) | arith
+    # one configuration class per table kind, each a FastConfig with every capability a method
+    # (none abstract left), and the thesis's polar arithmetic a program of the psi family
+    assert set(_families.FAMILIES) == set(_config.TABLES)
+    for cls in _families.FAMILIES.values():
+        assert issubclass(cls, _config.FastConfig) and not cls.__abstractmethods__, cls
+    arith = {_families.PsiConfig(arithmetic=a).pipeline for a in _config.ARITHMETICS}
+    assert arith == {"psi", "psi-polar"}
     assert set(_psi._STORAGE) | {"pipeline"} == set(_config.STORAGES)
     assert set(_psi_table.STEPS) == set(_config.SCHEMES)
     assert set(_psi_table.CROSSINGS) == set(_config.ROOTS)

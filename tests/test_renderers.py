@@ -6,6 +6,8 @@ import csv
 import json
 import os
 import shutil
+import subprocess
+import sys
 import textwrap
 
 import numpy as np
@@ -16,6 +18,8 @@ import scene as sc
 from benchmarks import _cli, _harness, _metrics, renderers
 from peers.weak_field import renderer as weak
 from scene import Status
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 SIZE = "16x9"  # as tests/test_harness.py: the compiled programs are shared
 W, H = 16, 9
@@ -155,10 +159,10 @@ def test_a_builtin_builds_its_table_once_a_frame(monkeypatch):
     built to the second (bit for bit the frame of a table of its own), for that scene object
     and that render only."""
     import fastpath
-    from fastpath import _render
 
-    real, calls = _render.make_table, []
-    monkeypatch.setattr(_render, "make_table", lambda *a, **k: calls.append(1) or real(*a, **k))
+    real, calls = fastpath.SigmaConfig.make_table, []
+    monkeypatch.setattr(fastpath.SigmaConfig, "make_table",
+                        lambda *a, **k: calls.append(1) or real(*a, **k))  # fmt: skip
     s = _scene()
     rend = renderers.builtins()["sigma"]
     res, refused, err = renderers.render_frame(rend, s)
@@ -505,3 +509,63 @@ def test_sweep_takes_a_renderers_knobs(capsys, tmp_path, user_module):
     med = {k: pts[k]["summary"]["error_rad"]["all"]["median"] for k in pts if k.startswith("mine")}
     assert len(set(med.values())) == 3, med
     assert all(pts[k]["timing"]["frame_ms"] > 0 for k in med)
+
+
+def test_the_interface_is_a_type_the_builtins_and_peers_satisfy():
+    """`benchmarks.renderers`' protocols hold at run time: every built-in is a frame and a ray
+    renderer that declines scenes and takes --set; the peers are what their docs say; an
+    object without render or deflection is neither, and `load` refuses it."""
+    from peers import bruneton, weak_field
+
+    for rend in renderers.builtins().values():
+        for proto in (renderers.FrameRenderer, renderers.RayRenderer,
+                      renderers.SupportsScenes, renderers.Configurable):  # fmt: skip
+            assert isinstance(rend, proto), (rend.name, proto)
+    assert isinstance(weak_field.renderer, renderers.FrameRenderer)
+    assert isinstance(weak_field.renderer, renderers.RayRenderer)
+    assert isinstance(bruneton.renderer, renderers.FrameRenderer)
+
+    class NameOnly:
+        name, version = "name-only", "1"
+
+    assert isinstance(NameOnly(), renderers.Renderer)
+    assert not isinstance(NameOnly(), renderers.FrameRenderer)
+    assert not isinstance(NameOnly(), renderers.RayRenderer)
+    with pytest.raises(ValueError, match="neither render"):
+        renderers.validate(NameOnly(), "name-only")
+
+
+def test_a_type_checker_accepts_a_conforming_renderer_and_names_what_is_missing(tmp_path):
+    """mypy, on a user's file written from the README: a class with name, version, render and
+    deflection is a FrameRenderer and a RayRenderer; one without render is refused at the
+    assignment, naming the missing member (and nothing else in the file is an error)."""
+    user = tmp_path / "user_renderer.py"
+    user.write_text(
+        "import numpy as np\n"
+        "from benchmarks.renderers import FrameRenderer, RayRenderer, RendererResult\n\n"
+        "class Mine:\n"
+        "    name = 'mine'\n"
+        "    version = '1.0'\n\n"
+        "    def render(self, scene) -> RendererResult:\n"
+        "        h, w = scene.camera.height, scene.camera.width\n"
+        "        return RendererResult(status=np.zeros((h, w), np.int32),\n"
+        "                              landing=np.zeros((h, w, 3)))\n\n"
+        "    def deflection(self, alpha, r_obs, r_sphere, *, observer='canonic', r_start=None,\n"
+        "                   R=1.0):\n"
+        "        return np.zeros(np.shape(alpha), np.int32), np.zeros(np.shape(alpha))\n\n"
+        "class NoRender:\n"
+        "    name = 'bad'\n"
+        "    version = '1.0'\n\n"
+        "ok: FrameRenderer = Mine()\n"
+        "rays: RayRenderer = Mine()\n"
+        "bad: FrameRenderer = NoRender()\n"
+    )
+    env = dict(os.environ, MYPYPATH=ROOT)
+    run = subprocess.run(
+        [sys.executable, "-m", "mypy", "--follow-imports=silent", "--ignore-missing-imports",
+         "--no-error-summary", "--cache-dir", str(tmp_path / "cache"), str(user)],
+        capture_output=True, text=True, env=env, cwd=tmp_path,
+    )  # fmt: skip
+    errors = [ln for ln in run.stdout.splitlines() if ": error:" in ln]
+    assert len(errors) == 1 and "user_renderer.py:23:" in errors[0], run.stdout + run.stderr
+    assert '"NoRender"' in errors[0] and "render" in run.stdout, run.stdout
