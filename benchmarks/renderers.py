@@ -388,6 +388,8 @@ def resolve(names, overrides=()) -> dict:
         cfg = config_of(r)
         if cfg is None or not callable(getattr(r, "with_config", None)):
             raise ValueError(f"--set {item!r}: renderer {name!r} has no settable config.")
+        # a field renamed since (FastConfig's `frame`, now `standard_frame`) keeps its name
+        field = (getattr(r.config, "renamed_fields", None) or {}).get(field, field)
         if field not in cfg:
             raise ValueError(f"--set {item!r}: {name!r} has no field {field!r}; {sorted(cfg)}.")
         try:

@@ -103,6 +103,21 @@ def test_renderers_are_found_by_entry_point_module_and_file(user_module):
     assert renderers.resolve(["sigma"], ["sigma.grading=1"])["sigma"].config.grading == 1
 
 
+def test_set_works_on_the_families_as_before():
+    """--set on a family's own field, on a field under its former name (FastConfig's `frame`,
+    now `standard_frame`), and on `table` (another family, from the former record's fields);
+    a field another family holds is refused naming that family."""
+    import fastpath
+
+    got = renderers.resolve(["thesis"], ["thesis.frame=thesis"])["thesis"].config
+    assert got == fastpath.configurations()["thesis-frame"]
+    got = renderers.resolve(["thesis"], ["thesis.table=sigma"])["thesis"].config
+    assert got == fastpath.FastConfig(table="sigma")  # thesis's table_size, as before
+    assert isinstance(got, fastpath.SigmaConfig) and got.table_size == 2000
+    with pytest.raises(ValueError, match="has no field 'interp'"):
+        renderers.resolve(["thesis"], ["thesis.interp=cubic"])
+
+
 @pytest.mark.parametrize(
     "spec, expect",
     [
