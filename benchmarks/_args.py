@@ -20,6 +20,35 @@ SWEEP_FACTORS = (
 )
 
 
+def common_arguments(p, out, size=None, configs=True):
+    """The arguments the harness's commands share: --out (default reports/out/<out>), --size,
+    --no-progress and, with configs, the renderers (--config, --renderer, --set)."""
+    p.add_argument("--out", default=f"reports/out/{out}", help="output folder")
+    p.add_argument(
+        "--size",
+        type=parse_size,
+        default=size,
+        help="WIDTHxHEIGHT, overrides the scenes' own size",
+    )
+    p.add_argument("--no-progress", dest="progress", action="store_false")
+    if configs:
+        p.add_argument("--config", action="append", help="built-in renderer by name (repeatable)")
+        p.add_argument(
+            "--renderer",
+            action="append",
+            metavar="M:O",
+            help="renderer as package.module:object, file.py:object or a name registered "
+            "in the entry-point group bh_validation.renderers (repeatable; "
+            "README, 'Validating your renderer')",
+        )
+        p.add_argument(
+            "--set",
+            action="append",
+            metavar="NAME.FIELD=VALUE",
+            help="override one field of a configuration (repeatable)",
+        )
+
+
 def parse_size(text):
     """argparse type: "WIDTHxHEIGHT" -> (width, height), positive integers."""
     try:

@@ -137,11 +137,10 @@ def fast_config(name, flag="--config"):
     """The built-in fast-path configuration a command that calls the fast path itself (not
     through the renderer interface) was given, or ValueError naming the flag, the value and
     the known names (before any work)."""
-    known = fastpath.configurations()
-    if name not in known:
-        raise ValueError(f"{flag}: unknown fast-path configuration {name!r}; known: "
-                         f"{sorted(known)}.")  # fmt: skip
-    return known[name]
+    try:
+        return fastpath.resolve(name)  # the one resolver of configuration names
+    except ValueError as e:
+        raise ValueError(f"{flag}: {e}") from None
 
 
 def config_dict(cfg) -> dict:

@@ -90,6 +90,36 @@ def test_no_package_imports_another_packages_private_modules():
     assert not bad, "\n".join(bad)
 
 
+def test_each_command_is_a_module_of_benchmarks_commands_owning_its_arguments():
+    """The commands' room (issue 32): one module per command in `benchmarks.commands`, each with
+    HELP, arguments(parser) and run(args); at module level they import only the argument
+    types (`benchmarks._args`), never JAX or the harness, so that the parser is built before
+    XLA's device count is set; the CLI's parser is exactly their subcommands."""
+    from benchmarks import _cli
+    from benchmarks.commands import COMMANDS
+
+    folder = os.path.join(ROOT, "benchmarks", "commands")
+    files = sorted(f[:-3] for f in os.listdir(folder) if f.endswith(".py") and f != "__init__.py")
+    assert sorted(COMMANDS) == files
+    for name in COMMANDS:
+        path = os.path.join(folder, f"{name}.py")
+        tree = ast.parse(_read(path), path)
+        top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
+        assert all(isinstance(n, ast.ImportFrom) and n.level == 2 and n.module == "_args"
+                   for n in top), (name, [ast.dump(n) for n in top])  # fmt: skip
+        defs = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+        assert {"arguments", "run"} <= defs, name
+        assert any(isinstance(n, ast.Assign) and n.targets[0].id == "HELP" for n in tree.body)
+    sub = next(a for a in _cli.parser()._actions if a.dest == "cmd")
+    assert list(sub.choices) == list(COMMANDS)
+    probe = subprocess.run(
+        [sys.executable, "-c", "import sys; from benchmarks import _cli; _cli.parser(); "
+         "print('jax' in sys.modules)"],
+        capture_output=True, text=True, cwd=ROOT, check=True,
+    )  # fmt: skip
+    assert probe.stdout.strip() == "False", probe.stdout + probe.stderr
+
+
 def test_no_import_cycle_between_modules():
     mods = _modules()
     graph = {
