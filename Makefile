@@ -80,18 +80,18 @@ test-all: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)
-	$(BIN)/python -m benchmarks.bench_reference --out reports/out/bench
-	$(BIN)/python -m benchmarks.bench_fastpath --out reports/out/bench
-	$(BIN)/python -m benchmarks.bench_shift --out reports/out/bench
-	$(BIN)/python -m benchmarks.bench_disk --out reports/out/bench
-	$(BIN)/python -m benchmarks.bench_pixel_truth --out reports/out/bench
+	$(BIN)/python -m benchmarks.bench.formulations --out reports/out/bench
+	$(BIN)/python -m benchmarks.bench.fast_configs --out reports/out/bench
+	$(BIN)/python -m benchmarks.bench.shift --out reports/out/bench
+	$(BIN)/python -m benchmarks.bench.disk --out reports/out/bench
+	$(BIN)/python -m benchmarks.bench.pixel_truth --out reports/out/bench
 	$(BIN)/python -m benchmarks timing --out reports/out/bench/timing
-	$(BIN)/python -m benchmarks.bench_xla_costs --out reports/out/bench
+	$(BIN)/python -m benchmarks.bench.xla_costs --out reports/out/bench
 
 # The GPU benchmark: runs with the machine's own python (jax with CUDA, diffrax, equinox,
 # numpy, scipy), installs nothing and needs no .venv; < 5 min on one GPU.
 bench-gpu:
-	PYTHONPATH=. $(PY) -m benchmarks.bench_gpu --out reports/out/bench-gpu
+	PYTHONPATH=. $(PY) -m benchmarks.bench.gpu --out reports/out/bench-gpu
 
 # Figures and tables for papers (reports/out/$(RUN)/): the harness at a reduced size, then
 # the report. REPORT_SIZE and the harness folders can be overridden.

@@ -32,7 +32,20 @@ def _step(xyz):
 
 
 def rf(x, y, z):
-    """R_F(x, y, z) = 1/2 int_0^inf dt / sqrt((t+x)(t+y)(t+z)); complex or real arrays."""
+    """Carlson's R_F(x, y, z) = 1/2 int_0^inf dt / sqrt((t+x)(t+y)(t+z)), complex or real.
+
+    For complex or real arguments off the negative real axis: a fixed number `_STEPS` = 30 of
+    duplication steps (a rolled loop, branch-free under jit/vmap) and the fifth-order series
+    (DLMF 19.36.1; module docstring).
+
+    **Arguments:**
+
+    - `x`, `y`, `z`: the three arguments, complex or real arrays of any shapes that broadcast.
+
+    **Returns:**
+
+    R_F, an array of the broadcast shape in the arguments' (promoted) dtype.
+    """
     x, y, z = jnp.broadcast_arrays(x, y, z)
     # A rolled loop: unrolled, XLA's CPU fusion duplicates the shared subexpressions and the
     # compile takes minutes.
@@ -78,10 +91,9 @@ def _steps_until_converged(step, c):
 
 
 def rf_pair(x, y, z, adaptive=False):
-    """R_F(x, y, z) (real) for x, y complex conjugates (or both real >= 0) and z real >= 0,
-    none on the negative real axis; complex arrays in, real out. adaptive: each element stops
-    its duplication at Carlson's criterion (`_steps_until_converged`) instead of after the
-    fixed `_STEPS`; not reverse-differentiable (a while loop).
+    """R_F(x, y, z), real, for x, y complex conjugates (or both real >= 0) and z real >= 0.
+
+    None of the arguments on the negative real axis; complex arrays in, real out.
 
     The first duplication step is complex. Afterwards Re x >= 0 (lambda >= |x| >= -Re x), and
     the step acts on the real symmetric functions S = x + y, P = x y, D = (x - y)^2 and z:
@@ -91,7 +103,22 @@ def rf_pair(x, y, z, adaptive=False):
         P' = (P + lambda S + lambda^2)/16,   D' = D/16,   z' = (z + lambda)/4,
 
     every term non-negative (no cancellation). At the end A = (S + z)/3, dz = (S - 2z)/(3A)
-    and dx dy = (A - x)(A - y)/A^2 = ((2z - S)^2/36 - D/4)/A^2 (x, y = S/2 +- sqrt(D)/2)."""
+    and dx dy = (A - x)(A - y)/A^2 = ((2z - S)^2/36 - D/4)/A^2 (x, y = S/2 +- sqrt(D)/2).
+
+    **Arguments:**
+
+    - `x`, `y`: complex conjugates (or both real >= 0), complex arrays.
+    - `z`: real >= 0 (a real array, or a complex one with zero imaginary part).
+    - `adaptive`: if True, each element stops its duplication at Carlson's criterion
+      (`_steps_until_converged`) instead of after the fixed `_STEPS`; not
+      reverse-differentiable (a while loop). Default False.
+
+    All three broadcast.
+
+    **Returns:**
+
+    R_F, a real (float64) array of the broadcast shape.
+    """
     x, y, z = jnp.broadcast_arrays(x, y, z)
     x, y, z = _step((x, y, z))
     S, P, D = jnp.real(x + y), jnp.real(x * y), jnp.real((x - y) * (x - y))

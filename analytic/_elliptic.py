@@ -61,17 +61,43 @@ def _leg(y, x, rts, signs, R, rnd, safe, adaptive=False):
 
 
 def orbit_leg(y, x, roots, signs, R):
-    """int_y^x du / sqrt|P(u)| for y <= x (arrays), the roots of P as complex arrays and the
-    factors' signs (s_i (u - u_i) taken positive on [y, x]): `_leg` without rounding hooks,
-    for callers that integrate their own legs (`reference.total_swept`)."""
+    """The leg int_y^x du / sqrt|P(u)| for y <= x: `_leg` without rounding hooks.
+
+    For callers that integrate their own legs (`reference.total_swept`).
+
+    **Arguments:**
+
+    - `y`, `x`: the leg's ends (y <= x), float64 arrays in the variable of the roots (u, or
+      x = u - u_obs with roots relative to the observer).
+    - `roots`: the roots of P, a tuple of three complex arrays.
+    - `signs`: the factors' signs s_i, a tuple of three (+-1, floats or arrays), such that
+      s_i (u - u_i) is positive on [y, x].
+    - `R`: the Schwarzschild radius.
+
+    All arrays broadcast.
+
+    **Returns:**
+
+    The leg's swept angle (rad), a float64 array of the broadcast shape; 0 where x <= y.
+    """
     return _leg(y, x, roots, signs, R, exact_rounding, False)
 
 
 class SweptPlan(NamedTuple):
-    """What `swept_plan` decides for a batch of rays and `swept_legs` integrates: the status,
-    the two legs' ends (y, x), each (2, ...), relative to the observer, the turning points
-    relative to it (complex), the sign of the (x - x2), (x - x3) factors, the nearly radial
-    rays' mask and b."""
+    """What `swept_plan` decides for a batch of rays and `swept_legs` integrates.
+
+    **Fields:**
+
+    - `status`: int32 array of the rays' shape, `scene.Status` codes.
+    - `ys`, `xs`: the two legs' ends (y, x), each (2, ...) float64, relative to the observer
+      (x = u - u_obs); a leg with y == x adds nothing.
+    - `roots`: the turning points relative to the observer, a tuple of three complex arrays of
+      the rays' shape (`turning_points`).
+    - `s23`: the sign of the (x - x2), (x - x3) factors (-1 in the outer region, else +1),
+      float64 of the rays' shape.
+    - `small`: the nearly radial rays' mask, bool (their swept angle is b |dx|).
+    - `b`: the impact parameter, as given.
+    """
 
     status: jnp.ndarray
     ys: jnp.ndarray
@@ -92,28 +118,66 @@ def nearly_radial(u_obs, u_sphere, b, R):
 
 
 def swept_angle(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, rounding=None):
-    """Status and total swept orbital angle (windings included) of the backward ray:
-    `swept_legs(swept_plan(...))` in one program. Arguments: as `swept_plan`. Returns
-    (status, dphi)."""
+    """Status and total swept orbital angle (windings included) of the backward ray.
+
+    `swept_legs(swept_plan(...))` in one program.
+
+    **Arguments:**
+
+    As `swept_plan`:
+
+    - `u_obs`, `u_sphere`: 1/r of the observer and of the sky sphere (0 for r_sphere = inf).
+    - `b`: the impact parameter |L|/|E| >= 0.
+    - `outward`: bool, the backward ray starts with dr >= 0.
+    - `R`: the Schwarzschild radius.
+    - `v2`: (du/dphi)^2 at the observer, from the photon's radial momentum (default None:
+      from b).
+    - `r_obs`: 1/u_obs as the caller has it exactly (default None).
+    - `rounding`: the rounding hook (default None: `scene.exact_rounding`).
+
+    The arrays broadcast (float64, except `outward`).
+
+    **Returns:**
+
+    `(status, dphi)`: `status` int32 array of the broadcast shape, `scene.Status` codes;
+    `dphi` float64 array of the same shape, the total swept angle (rad).
+    """
     plan = swept_plan(u_obs, u_sphere, b, outward, R, v2, r_obs, rounding)
     return plan.status, swept_legs(plan, R, rounding)
 
 
 def swept_plan(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, rounding=None) -> SweptPlan:
-    """The status of the backward ray and the legs of its swept orbital angle (`SweptPlan`;
-    `swept_legs` integrates them). Two programs, plan then legs, run the swept angle ~25 %
+    """The status of the backward ray and the legs of its swept orbital angle (`SweptPlan`).
+
+    `swept_legs` integrates the legs. Two programs, plan then legs, run the swept angle ~25 %
     faster on XLA CPU than one that fuses them (docs/performance.md): renders call them so.
 
-    u_obs, u_sphere: 1/r of observer and sphere (u_sphere = 0 for r_sphere = inf); b >= 0:
-    impact parameter |L|/|E|; outward: the backward ray starts with dr >= 0; v2: (du/dphi)^2
-    at the observer, from the photon's radial momentum (u_obs^2 k_r^2 / k_perp^2), which keeps
-    the rays that start near the photon sphere accurate (`turning_points`; by default it
-    follows from b, 1/b^2 - u_obs^2 (1 - R u_obs), which cancels there); r_obs: 1/u_obs as the
-    caller has it exactly, for the cubic's linear coefficient (`local_coefficients`). Everything is
-    computed relative to the observer, x = u - u_obs: the roots, the sphere x_s = u_sphere -
-    u_obs and the legs' ends. Rays with E <= 0 inside the horizon (OTHER_UNIVERSE) are the
-    caller's to flag. rounding: the hook at each rounding site (`scene.exact_rounding`; the
-    sites of `analytic.roots`, `_leg` and the sums here)."""
+    Everything is computed relative to the observer, x = u - u_obs: the roots, the sphere
+    x_s = u_sphere - u_obs and the legs' ends. Rays with E <= 0 inside the horizon
+    (OTHER_UNIVERSE) are the caller's to flag.
+
+    **Arguments:**
+
+    - `u_obs`: 1/r of the observer; float64 array.
+    - `u_sphere`: 1/r of the sky sphere (u_sphere = 0 for r_sphere = inf); float64 array.
+    - `b`: the impact parameter |L|/|E| >= 0; float64 array.
+    - `outward`: bool array, the backward ray starts with dr >= 0.
+    - `R`: the Schwarzschild radius.
+    - `v2`: (du/dphi)^2 at the observer, from the photon's radial momentum
+      (u_obs^2 k_r^2 / k_perp^2), which keeps the rays that start near the photon sphere
+      accurate (`turning_points`); by default (None) it follows from b,
+      1/b^2 - u_obs^2 (1 - R u_obs), which cancels there.
+    - `r_obs`: 1/u_obs as the caller has it exactly, for the cubic's linear coefficient
+      (`local_coefficients`); default None.
+    - `rounding`: the hook at each rounding site (default None: `scene.exact_rounding`; the
+      sites of `analytic.roots`, `_leg` and the sums here).
+
+    The arrays broadcast.
+
+    **Returns:**
+
+    A `SweptPlan` for the broadcast shape.
+    """
     rnd = exact_rounding if rounding is None else rounding
     # b -> 0 (nearly radial rays, b < b_c/2: no turning point at u > 0, so the leg runs
     # monotonically between u_obs and u_sphere): dphi = int b du / sqrt(1 - b^2 u^2 + R b^2 u^3)
@@ -172,9 +236,23 @@ def swept_plan(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, rounding=Non
 
 
 def swept_legs(plan: SweptPlan, R, rounding=None, parts=False):
-    """The total swept angle of a `swept_plan`: its two legs (one R_F loop), or b |dx| for
-    the nearly radial rays. rounding: as `swept_angle`. parts: also the legs themselves,
-    (2, ...) as `SweptPlan.ys` (a disk scene's crossings read them: `reference._disk`)."""
+    """The total swept angle of a `swept_plan`.
+
+    Its two legs (one R_F loop), or b |dx| for the nearly radial rays.
+
+    **Arguments:**
+
+    - `plan`: the `SweptPlan`.
+    - `R`: the Schwarzschild radius.
+    - `rounding`: as `swept_angle` (default None).
+    - `parts`: if True, also return the legs themselves (a disk scene's crossings read them:
+      `reference._disk`). Default False.
+
+    **Returns:**
+
+    `dphi`, float64 of the rays' shape (rad); with `parts`, `(dphi, legs)`, `legs` of shape
+    (2, ...) as `SweptPlan.ys`.
+    """
     rnd = exact_rounding if rounding is None else rounding
     ys, xs, s23, b = plan.ys, plan.xs, plan.s23, plan.b
     legs = _leg(ys, xs, plan.roots, (1.0, s23, s23), R, rnd, rounding is not None)

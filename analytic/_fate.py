@@ -32,12 +32,27 @@ from ._roots import local_roots
 
 
 def fate(outward, real, inner, sphere_out, sphere_in, below_periapsis, beyond_apoapsis):
-    """Status codes (int32) of the turning-point analysis (module docstring) from its
-    predicates, boolean arrays that broadcast: outward (the backward ray starts with dr >= 0),
-    real (b > b_c), inner (real and the observer beyond the photon sphere), sphere_out
-    (u_sphere < u_obs), sphere_in (u_obs < u_sphere), below_periapsis (u_sphere <= u2),
-    beyond_apoapsis (u_sphere >= u3). Each caller computes the predicates in its own
-    variables (roots, or thresholds on omega); the tree is the same."""
+    """Status codes of the turning-point analysis (module docstring) from its predicates.
+
+    Each caller computes the predicates in its own variables (roots, or thresholds on omega);
+    the tree is the same.
+
+    **Arguments:**
+
+    - `outward`: the backward ray starts with dr >= 0.
+    - `real`: b > b_c (three real roots).
+    - `inner`: real and the observer beyond the photon sphere (the inner region).
+    - `sphere_out`: u_sphere < u_obs.
+    - `sphere_in`: u_obs < u_sphere.
+    - `below_periapsis`: u_sphere <= u2.
+    - `beyond_apoapsis`: u_sphere >= u3.
+
+    Boolean arrays that broadcast.
+
+    **Returns:**
+
+    An int32 array of the broadcast shape, `scene.Status` codes (SPHERE, HOLE or ESCAPE).
+    """
     S, H, X = int(Status.SPHERE), int(Status.HOLE), int(Status.ESCAPE)
     away = jnp.where(sphere_out, S, X)  # outward, no turning point on the way
     complex_ = jnp.where(outward, away, jnp.where(sphere_in, S, H))
@@ -51,15 +66,30 @@ B_MIN = 1e-60  # impact parameters below B_MIN R are radial rays (turning_points
 
 
 def turning_points(u_obs, b, R, v2=None, r_obs=None, rounding=None):
-    """(roots, real, inner): the orbit's turning points relative to the observer
-    (`local_roots`: x_i = u_i - u_obs, complex arrays), whether they are real (b > b_c), and
-    whether the observer is in the inner region (beyond the apoapsis: x3 <= 0). v2 = (du/dphi)^2
-    at the observer, from the photon's radial momentum where the caller has it (the stable
-    form); by default 1/b^2 - u_obs^2 (1 - R u_obs), floored at 0 (an impact parameter no ray
-    at u_obs can have puts the observer at its turning point). Radial rays (b < B_MIN R) take
-    the roots of b = B_MIN R (whose 1/b^4 still does not overflow in the cubic's Cardano form):
-    they have no turning point at u > 0 either way. r_obs (= 1/u_obs, when the caller has it
-    exactly): see `local_coefficients`; rounding: as `roots`."""
+    """The orbit's turning points relative to the observer, whether they are real, and the region.
+
+    Radial rays (b < B_MIN R) take the roots of b = B_MIN R (whose 1/b^4 still does not
+    overflow in the cubic's Cardano form): they have no turning point at u > 0 either way.
+
+    **Arguments:**
+
+    - `u_obs`: 1/r of the observer; float64 array.
+    - `b`: the impact parameter (>= 0); float64 array.
+    - `R`: the Schwarzschild radius.
+    - `v2`: (du/dphi)^2 at the observer, from the photon's radial momentum where the caller
+      has it (the stable form); by default (None) 1/b^2 - u_obs^2 (1 - R u_obs), floored at 0
+      (an impact parameter no ray at u_obs can have puts the observer at its turning point).
+    - `r_obs`: 1/u_obs when the caller has it exactly: see `local_coefficients` (default None).
+    - `rounding`: as `roots` (default None).
+
+    The arrays broadcast.
+
+    **Returns:**
+
+    `(roots, real, inner)`: `roots` the tuple (x1, x2, x3) of complex arrays of the broadcast
+    shape, x_i = u_i - u_obs (`local_roots`); `real` bool, b > b_c; `inner` bool, the
+    observer is in the inner region (beyond the apoapsis: x3 <= 0).
+    """
     rnd = exact_rounding if rounding is None else rounding
     b_safe = jnp.maximum(b, B_MIN * R)
     v2_b = 1.0 / (b_safe * b_safe) - u_obs * u_obs * (1.0 - R * u_obs)
@@ -73,10 +103,25 @@ def turning_points(u_obs, b, R, v2=None, r_obs=None, rounding=None):
 
 
 def capture_status(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None):
-    """Status (int32) of the backward ray with impact parameter b >= 0 from u_obs = 1/r_obs to
-    the sphere at u_sphere (0 for r_sphere = inf) by the turning-point analysis alone, no
-    integration (thesis §4): the statuses of `swept_angle`, exactly. v2, r_obs: as in
-    `turning_points`."""
+    """Status of the backward ray by the turning-point analysis alone, no integration (thesis §4).
+
+    The statuses of `swept_angle`, exactly.
+
+    **Arguments:**
+
+    - `u_obs`: 1/r_obs of the observer; float64 array.
+    - `u_sphere`: 1/r of the sky sphere (0 for r_sphere = inf); float64 array.
+    - `b`: the impact parameter, >= 0; float64 array.
+    - `outward`: bool array, the backward ray starts with dr >= 0.
+    - `R`: the Schwarzschild radius.
+    - `v2`, `r_obs`: as in `turning_points` (default None).
+
+    The arrays broadcast.
+
+    **Returns:**
+
+    An int32 array of the broadcast shape, `scene.Status` codes.
+    """
     rts, real, inner = turning_points(u_obs, b, R, v2, r_obs)
     x_s = u_sphere - u_obs
     x2, x3 = jnp.real(rts[1]), jnp.real(rts[2])

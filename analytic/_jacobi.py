@@ -113,7 +113,19 @@ def descend(z, mean: Mean, error=False):
 
 
 def ellipj(z, m1):
-    """(sn, cn, dn)(z | m) for real z and m = 1 - m1, 0 <= m1 <= 1 (m1 = k'^2, the complementary
-    parameter, given accurately). Arrays broadcast; the mean is taken on m1's own shape
-    (`agm`), the descent on the broadcast shape (`descend`)."""
+    """Jacobi's elliptic functions (sn, cn, dn)(z | m) for real z and m = 1 - m1.
+
+    The mean is taken on m1's own shape (`agm`), the descent on the broadcast shape
+    (`descend`).
+
+    **Arguments:**
+
+    - `z`: the real argument; array of any shape (converted to float64).
+    - `m1`: the complementary parameter k'^2 = 1 - m, 0 <= m1 <= 1, given accurately
+      (clipped to [0, 1]); array broadcasting with `z`.
+
+    **Returns:**
+
+    `(sn, cn, dn)`: three float64 arrays of the broadcast shape.
+    """
     return descend(z, agm(m1))

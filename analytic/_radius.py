@@ -42,11 +42,29 @@ OUTER, INNER, COMPLEX = 0, 1, 2  # RayOrbit.form
 
 
 class RayOrbit(NamedTuple):
-    """What `ray_orbit` decides once per ray and `x_at` reads per swept angle (arrays of the
-    rays' shape): the status, the Jacobi form (OUTER, INNER, COMPLEX) and its anchor x_a,
-    the roots relative to the observer (complex), omega, m1 = k'^2, the form's coefficient
-    (OUTER (x3 - x2) k^2, INNER x3 - x2, COMPLEX A), psi_obs, sigma, phi_end (the swept angle
-    where the ray ends), x_end (x there), small (the nearly radial rays, x = +-phi/b) and b."""
+    """What `ray_orbit` decides once per ray and `x_at` reads per swept angle.
+
+    **Fields:**
+
+    All arrays of the rays' shape.
+
+    - `status`: int32, `scene.Status` codes.
+    - `form`: the Jacobi form, integer: OUTER (0), INNER (1) or COMPLEX (2).
+    - `x_a`: its anchor (relative to the observer), float64.
+    - `roots`: the roots relative to the observer, a tuple of three complex arrays.
+    - `omega`: the Jacobi argument's scale, z = omega psi.
+    - `m1`: k'^2.
+    - `coef`: the form's coefficient (OUTER (x3 - x2) k^2, INNER x3 - x2, COMPLEX A).
+    - `psi_obs`: the observer's anchor angle Psi(0).
+    - `sigma`: +-1, psi = psi_obs + sigma phi.
+    - `phi_end`: the swept angle where the ray ends.
+    - `x_end`: x there.
+    - `small`: bool, the nearly radial rays (x = +-phi/b).
+    - `b`: the impact parameter.
+    - `end_slack`: phi in (phi_end, phi_end + end_slack] counts as the end (`orbit_finish`
+      sets it); default None.
+    - `psi_hat`: Psi(u_hat - u_obs) where `ray_orbit` is given u_hat; default None.
+    """
 
     status: jnp.ndarray
     form: jnp.ndarray
@@ -76,10 +94,17 @@ def _psi(x, orb_form, x_a, rts, R, rnd, safe, adaptive=False):
 
 
 class OrbitPlan(NamedTuple):
-    """What `orbit_plan` decides per ray without an elliptic integral: the `RayOrbit` fields
-    up to x_end, which anchor angles are taken after a turning point (before_turn), and the
-    points x (stacked on the first axis: the observer's 0, the end's x_end and, if asked,
-    u_hat's) whose anchor angles `orbit_angles` integrates."""
+    """What `orbit_plan` decides per ray without an elliptic integral.
+
+    **Fields:**
+
+    The `RayOrbit` fields up to x_end (`status`, `form`, `x_a`, `roots`, `omega`, `m1`, `coef`,
+    `sigma`, `x_end`, `small`, `b`: arrays of the rays' shape), and:
+
+    - `before_turn`: bool, which anchor angles are taken after a turning point.
+    - `points`: the points x whose anchor angles `orbit_angles` integrates, stacked on the first
+      axis, (P, ...): the observer's 0, the end's x_end and, if asked, u_hat's (P = 2 or 3).
+    """
 
     status: jnp.ndarray
     form: jnp.ndarray
@@ -98,21 +123,44 @@ class OrbitPlan(NamedTuple):
 
 def ray_orbit(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, rounding=None,
               u_hat=None):  # fmt: skip
-    """The `RayOrbit` of each backward ray. Arguments as `swept_plan` (u_obs, u_sphere, b,
-    outward, R, v2, r_obs, rounding); other: the OTHER_UNIVERSE mask (E <= 0 inside the
-    horizon, the caller's; it ends at its first horizon crossing); u_hat: a point 1/r of the
-    ray whose anchor angle Psi the caller wants (`reference.radius_uncertainty`), in the same
-    R_F loop as the observer's and the end's. `orbit_finish(plan, orbit_angles(plan))` of
-    `orbit_plan`: callers that run many rays run the three as separate programs (on XLA CPU
-    the elliptic integrals fused with the roots cost ~2.5x: docs/performance.md)."""
+    """The `RayOrbit` of each backward ray.
+
+    `orbit_finish(plan, orbit_angles(plan))` of `orbit_plan`: callers that run many rays run
+    the three as separate programs (on XLA CPU the elliptic integrals fused with the roots cost
+    ~2.5x: docs/performance.md).
+
+    **Arguments:**
+
+    - `u_obs`, `u_sphere`, `b`, `outward`, `R`, `v2`, `r_obs`, `rounding`: as `swept_plan`.
+    - `other`: the OTHER_UNIVERSE mask, bool (E <= 0 inside the horizon, the caller's; such a
+      ray ends at its first horizon crossing); default None.
+    - `u_hat`: a point 1/r of the ray whose anchor angle Psi the caller wants
+      (`reference.radius_uncertainty`), in the same R_F loop as the observer's and the end's;
+      default None.
+
+    The arrays broadcast.
+
+    **Returns:**
+
+    The `RayOrbit`, fields of the broadcast shape.
+    """
     plan = orbit_plan(u_obs, u_sphere, b, outward, R, v2, r_obs, other, rounding, u_hat)
     return orbit_finish(plan, orbit_angles(plan, R, rounding))
 
 
 def orbit_plan(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, rounding=None,
                u_hat=None) -> OrbitPlan:  # fmt: skip
-    """The `OrbitPlan` of each backward ray (arguments as `ray_orbit`): the roots, the status,
-    the Jacobi form and its parameters, the end."""
+    """The `OrbitPlan` of each backward ray: the roots, the status, the Jacobi form and its
+    parameters, the end.
+
+    **Arguments:**
+
+    As `ray_orbit`.
+
+    **Returns:**
+
+    The `OrbitPlan`, fields of the broadcast shape (`points`: (P, ...)).
+    """
     rnd = exact_rounding if rounding is None else rounding
     a = jnp.abs
     small = nearly_radial(u_obs, u_sphere, b, R)
@@ -161,15 +209,37 @@ def orbit_plan(u_obs, u_sphere, b, outward, R, v2=None, r_obs=None, other=None, 
 
 
 def orbit_angles(plan: OrbitPlan, R, rounding=None, adaptive=False):
-    """The anchor angles Psi of the plan's points (stacked as `OrbitPlan.points`): one R_F
-    loop (adaptive: stopped at Carlson's criterion, `rf_pair`; without rounding hooks)."""
+    """The anchor angles Psi of the plan's points (stacked as `OrbitPlan.points`): one R_F loop.
+
+    **Arguments:**
+
+    - `plan`: the `OrbitPlan`.
+    - `R`: the Schwarzschild radius.
+    - `rounding`: the rounding hook (default None: `scene.exact_rounding`).
+    - `adaptive`: if True, R_F stopped at Carlson's criterion (`rf_pair`; without rounding
+      hooks). Default False.
+
+    **Returns:**
+
+    Psi, float64 of shape (P, ...) as `plan.points`.
+    """
     rnd = exact_rounding if rounding is None else rounding
     safe = rounding is not None
     return _psi(plan.points, plan.form, plan.x_a, plan.roots, R, rnd, safe, adaptive)
 
 
 def orbit_finish(plan: OrbitPlan, psis) -> RayOrbit:
-    """The `RayOrbit` of a plan and its points' anchor angles (`orbit_angles`)."""
+    """The `RayOrbit` of a plan and its points' anchor angles (`orbit_angles`).
+
+    **Arguments:**
+
+    - `plan`: the `OrbitPlan`.
+    - `psis`: the anchor angles of `plan.points`, (P, ...).
+
+    **Returns:**
+
+    The `RayOrbit` (with `end_slack`, and `psi_hat` when the plan has u_hat's point).
+    """
     a = jnp.abs
     psi_obs, psi_e = psis[0], psis[1]
     psi_end = jnp.where(plan.before_turn, psi_e, -psi_e)
@@ -188,9 +258,20 @@ def orbit_finish(plan: OrbitPlan, psis) -> RayOrbit:
 
 
 def x_closed(orb: RayOrbit, phi, error=False):
-    """x = u - u_obs at swept angle phi by the Jacobi form alone (no Newton step), and the
-    anchor angle |psi| it was evaluated at; with error, also a bound on the closed form's
-    rounding in x (`closed_error`)."""
+    """x = u - u_obs at swept angle phi by the Jacobi form alone (no Newton step).
+
+    **Arguments:**
+
+    - `orb`: the `RayOrbit`.
+    - `phi`: the swept angle (rad); float64 array broadcasting against the rays' shape.
+    - `error`: if True, also return a bound on the closed form's rounding in x
+      (`closed_error`). Default False.
+
+    **Returns:**
+
+    `(x, apsi)`: x and the anchor angle |psi| it was evaluated at, float64 arrays of the
+    broadcast shape; with `error`, `(x, apsi, err)`.
+    """
     psi = orb.psi_obs + orb.sigma * phi
     jac = descend(orb.omega * psi, agm(orb.m1), error)
     sn, cn, dn = jac[:3]
@@ -207,34 +288,87 @@ def x_closed(orb: RayOrbit, phi, error=False):
 
 
 def closed_error(coef, x_a, sn, d, delta, x):
-    """A bound on the closed form's rounding in x: sn and D (dn, cn or 1 + cn) each within
-    delta (`analytic._jacobi.descend`'s running bound), so x = x_a -+ coef sn^2 / D^2 moves
-    by at most 2 coef delta (|sn| / D^2 + sn^2 / |D|^3) to first order (inf where D - delta
-    <= 0: the first order does not hold), plus the rounding of the form itself (3 eps of
-    |x_a| + |x - x_a|). Where D is small it is the eps / |D| loss the Newton step removes."""
+    """A bound on the closed form's rounding in x.
+
+    sn and D (dn, cn or 1 + cn) are each within delta (`analytic._jacobi.descend`'s running
+    bound), so x = x_a -+ coef sn^2 / D^2 moves by at most 2 coef delta (|sn| / D^2 +
+    sn^2 / |D|^3) to first order (inf where D - delta <= 0: the first order does not hold),
+    plus the rounding of the form itself (3 eps of |x_a| + |x - x_a|). Where D is small it is
+    the eps / |D| loss the Newton step removes.
+
+    **Arguments:**
+
+    - `coef`: the form's coefficient (`RayOrbit.coef`).
+    - `x_a`: the anchor.
+    - `sn`: sn at the point.
+    - `d`: |D|: dn (outer), |cn| (inner) or 1 + cn (complex).
+    - `delta`: the absolute error bound on sn and D.
+    - `x`: the closed form's x.
+
+    Float64 arrays that broadcast.
+
+    **Returns:**
+
+    The bound, a float64 array of the broadcast shape (inf where d <= delta).
+    """
     lin = 2.0 * jnp.abs(coef) * delta * (jnp.abs(sn) / (d * d) + sn * sn / (d * d * d))
     lin = jnp.where(d > delta, lin, jnp.inf)
     return lin + 3.0 * _EPS * (jnp.abs(x_a) + jnp.abs(x - x_a))
 
 
 def x_at(orb: RayOrbit, phi, R, newton=True):
-    """x = u - u_obs of each ray at swept angle phi >= 0 (broadcast against the rays' shape):
-    the closed form (`x_closed`) and, with newton, one Newton step on the exact swept angle
+    """x = u - u_obs of each ray at swept angle phi >= 0.
+
+    The closed form (`x_closed`) and, with newton, one Newton step on the exact swept angle
     (module docstring; `x_refine`). At phi >= phi_end the end x_end; NaN beyond phi_end +
-    end_slack (the ray has ended before phi)."""
+    end_slack (the ray has ended before phi).
+
+    **Arguments:**
+
+    - `orb`: the `RayOrbit`.
+    - `phi`: the swept angle (rad), >= 0; float64 array broadcast against the rays' shape.
+    - `R`: the Schwarzschild radius.
+    - `newton`: whether to take the Newton step (default True).
+
+    **Returns:**
+
+    x, a float64 array of the broadcast shape.
+    """
     x, apsi = x_closed(orb, phi)
     return x_refine(orb, phi, x, apsi, R, newton)
 
 
 def x_clamp(orb: RayOrbit, x):
-    """x clamped to the orbit's side of its anchor (rounding can step past a turning point)."""
+    """x clamped to the orbit's side of its anchor (rounding can step past a turning point).
+
+    **Arguments:**
+
+    - `orb`: the `RayOrbit`.
+    - `x`: float64 array broadcasting against the rays' shape.
+
+    **Returns:**
+
+    The clamped x, of the broadcast shape.
+    """
     return jnp.where(orb.form == OUTER, jnp.minimum(x, orb.x_a), jnp.maximum(x, orb.x_a))
 
 
 def x_newton(orb: RayOrbit, x, apsi, R, adaptive=False):
     """One Newton step on the exact swept angle from the clamped closed form x at anchor angle
-    apsi: x + (|psi| - Psi(x)) dx/d|psi|, clamped again (module docstring); adaptive: Psi's
-    R_F stopped at Carlson's criterion (`rf_pair`)."""
+    apsi: x + (|psi| - Psi(x)) dx/d|psi|, clamped again (module docstring).
+
+    **Arguments:**
+
+    - `orb`: the `RayOrbit`.
+    - `x`: the clamped closed form's x; float64 array whose shape the rays' fields broadcast to.
+    - `apsi`: the anchor angle |psi| (`x_closed`), of x's shape.
+    - `R`: the Schwarzschild radius.
+    - `adaptive`: if True, Psi's R_F stopped at Carlson's criterion (`rf_pair`). Default False.
+
+    **Returns:**
+
+    The refined x, of x's shape.
+    """
     form = jnp.broadcast_to(orb.form, jnp.shape(x))
     x_a = jnp.broadcast_to(orb.x_a, jnp.shape(x))
     rts = tuple(jnp.broadcast_to(r, jnp.shape(x)) for r in orb.roots)
@@ -244,16 +378,43 @@ def x_newton(orb: RayOrbit, x, apsi, R, adaptive=False):
 
 def x_ends(orb: RayOrbit, phi, x):
     """x with the nearly radial rays' form, the end x_end at phi >= phi_end and NaN beyond
-    phi_end + end_slack."""
+    phi_end + end_slack.
+
+    **Arguments:**
+
+    - `orb`: the `RayOrbit` (with `end_slack`, as `orbit_finish` makes it).
+    - `phi`: the swept angle (rad); float64 array.
+    - `x`: x at phi; float64 array.
+
+    Both broadcast against the rays' shape.
+
+    **Returns:**
+
+    x, of the broadcast shape.
+    """
     x = jnp.where(orb.small, jnp.where(orb.sigma > 0, 1.0, -1.0) * phi / orb.b, x)
     x = jnp.where(phi >= orb.phi_end, orb.x_end, x)
     return jnp.where(phi > orb.phi_end + orb.end_slack, jnp.nan, x)
 
 
 def x_refine(orb: RayOrbit, phi, x, apsi, R, newton=True):
-    """`x_at` from the closed form's x and |psi| (`x_closed`): the clamp to the orbit's side of
-    the anchor, the Newton step (with newton), the nearly radial rays, the end and NaN beyond
-    it (`x_clamp`, `x_newton`, `x_ends`)."""
+    """`x_at` from the closed form's x and |psi| (`x_closed`).
+
+    The clamp to the orbit's side of the anchor, the Newton step (with newton), the nearly
+    radial rays, the end and NaN beyond it (`x_clamp`, `x_newton`, `x_ends`).
+
+    **Arguments:**
+
+    - `orb`: the `RayOrbit`.
+    - `phi`: the swept angle (rad); float64 array broadcast against the rays' shape.
+    - `x`, `apsi`: the closed form's x and |psi| at phi (`x_closed`), of the broadcast shape.
+    - `R`: the Schwarzschild radius.
+    - `newton`: whether to take the Newton step (default True).
+
+    **Returns:**
+
+    x, a float64 array of the broadcast shape.
+    """
     x = x_clamp(orb, x)
     if newton:
         x = x_newton(orb, x, apsi, R)

@@ -29,9 +29,21 @@ def roots(b, R, rounding=None):
     Real case: trigonometric form with cos(th) = 1 - 2 (b_c/b)^2, i.e. th = 2 arcsin(b_c/b),
     which keeps full precision as b -> inf; the two small roots come from Vieta's relations
     (sum 1/R, product -1/(R b^2)) rather than by differencing O(1) numbers. Complex case: the
-    real root by the cancellation-free Cardano form, the pair by Vieta. rounding: the hook at
-    each rounding site (`scene.exact_rounding`; c in eps: a correctly rounded operation 1/2,
-    XLA's arcsin, cos, sin and cbrt 1 ulp, i.e. up to 1)."""
+    real root by the cancellation-free Cardano form, the pair by Vieta.
+
+    **Arguments:**
+
+    - `b`: the impact parameter, > 0; float64 array of any shape.
+    - `R`: the Schwarzschild radius.
+    - `rounding`: the hook at each rounding site (default None: `scene.exact_rounding`; c in
+      eps: a correctly rounded operation 1/2, XLA's arcsin, cos, sin and cbrt 1 ulp, i.e. up
+      to 1).
+
+    **Returns:**
+
+    `((u1, u2, u3), real)`: three complex128 arrays of b's shape (real case u1 < 0 < u2 < u3;
+    complex case u1 real and u2, u3 conjugates), and `real`, bool of b's shape, b > b_c.
+    """
     rnd = exact_rounding if rounding is None else rounding
     a = jnp.abs
     bc = critical_impact(R)

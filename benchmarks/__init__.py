@@ -1,5 +1,5 @@
 """The harness (`python -m benchmarks <command>`, one module per command, listed in
-`benchmarks._cli.COMMANDS`), the scene catalogue (`benchmarks/scenes/`), the CI baselines
+`benchmarks.commands.COMMANDS`), the scene catalogue (`benchmarks/scenes/`), the CI baselines
 (`benchmarks/baselines/`) and the `make bench` scripts. Speed goals live here, never in unit
 tests.
 

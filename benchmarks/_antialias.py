@@ -43,6 +43,7 @@ from scene import Status
 from . import _catalogue as cat
 from . import _harness as hz
 from . import _metrics as metrics
+from ._output import write_results
 from ._timing import time_calls
 
 STARS_SKY = {"texture": "stars", "texture_width": 2048, "stars": 200_000, "star_seed": 1}
@@ -283,9 +284,7 @@ def run(args) -> int:
             print(f"{name:6s} magnification |mu/mu_ref - 1| median {a['median']:.1e} p99 "
                   f"{a['p99']:.1e} ({mg['pixels']} px, first frame), parity mismatches "
                   f"{mg['parity_mismatch']}")  # fmt: skip
-    diskio.write_json(os.path.join(args.out, "antialias.json"), doc)
-    diskio.write_csv(os.path.join(args.out, "antialias.csv"), rows)
-    print(f"wrote {args.out}/antialias.json, antialias.csv")
+    write_results(args.out, "antialias", doc, rows)
     return 0
 
 

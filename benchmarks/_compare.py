@@ -10,6 +10,7 @@ import os
 import diskio
 
 from . import _harness as hz
+from ._output import write_results
 
 
 def fmt(v):
@@ -97,8 +98,7 @@ def report(out_dir, results, store, cmd) -> int:
         "format_version": hz.FORMAT_VERSION,
         "results": results,
     }
-    diskio.write_json(os.path.join(out_dir, f"{cmd}.json"), doc)
-    diskio.write_csv(os.path.join(out_dir, f"{cmd}.csv"), rows)
+    write_results(out_dir, cmd, doc, rows, say=False)
     _print_table(rows)
     errors = sum(1 for r in results if r["error"])
     print(

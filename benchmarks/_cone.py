@@ -42,6 +42,7 @@ import scene as sc
 
 from . import _harness as hz
 from . import _metrics
+from ._output import write_results
 
 DEFAULT_CONFIGS = ("thesis", "thesis-f16", "thesis-gpu", "thesis-gpu-f16")
 CONE_SCENES = {  # name -> (observer table, +1 ahead / -1 behind, what it shows)
@@ -238,7 +239,5 @@ def run(args) -> int:
         "sky": SKY,
         "results": results,
     }
-    diskio.write_json(os.path.join(args.out, "cone.json"), out)
-    diskio.write_csv(os.path.join(args.out, "cone.csv"), rows)
-    print(f"wrote {args.out}/cone.json, cone.csv, maps/")
+    write_results(args.out, "cone", out, rows, also=["maps/"])
     return 0

@@ -34,6 +34,7 @@ from scene import Status
 
 from . import _metrics as metrics
 from . import _rayset, renderers
+from ._output import write_results
 
 SET_DIR = os.path.join(os.path.dirname(__file__), "conformance")  # package data
 # name -> (version, generator): each set is `generator(np.random.default_rng(SEED), 0,
@@ -354,9 +355,8 @@ def run(args) -> int:
                         f"{name} {regime}: tier {r['tier'] or '- (none met)'} < required "
                         f"{args.require}"
                     )
-    diskio.write_json(os.path.join(args.out, "conformance.json"), doc)
     public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows]
-    diskio.write_csv(os.path.join(args.out, "conformance.csv"), public)
+    write_results(args.out, "conformance", doc, public, say=False)
     from ._compare import fmt
 
     print(

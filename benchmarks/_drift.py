@@ -28,7 +28,6 @@ and from the exact state at the same tau_k; per pixel the angle between the two 
 points and the pixels whose status differs."""
 
 import math
-import os
 
 import numpy as np
 
@@ -39,6 +38,7 @@ import scene as sc
 
 from . import _catalogue as cat
 from . import _harness as hz
+from ._output import write_results
 
 DEFAULT_DTAU = (0.1, 0.05)  # proper time per frame, units of R
 
@@ -252,8 +252,5 @@ def run(args) -> int:
         "rows": rows,
         "frames": frames,
     }
-    diskio.write_json(os.path.join(args.out, "drift.json"), doc)
-    diskio.write_csv(os.path.join(args.out, "drift.csv"), rows)
-    diskio.write_csv(os.path.join(args.out, "frames.csv"), frames)
-    print(f"wrote {args.out}/drift.json, drift.csv, frames.csv")
+    write_results(args.out, "drift", doc, rows, tables={"frames.csv": frames})
     return 0

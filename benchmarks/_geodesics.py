@@ -3,7 +3,6 @@ Verlet, RK2, RK4 (pi/100) and RK4 (pi/400) along typical geodesics of the canoni
 (`fastpath.orbit_path` against `reference.orbit_u`). geodesics.json, geodesics.csv."""
 
 import math
-import os
 
 import jax.numpy as jnp
 import numpy as np
@@ -13,6 +12,7 @@ import fastpath
 import reference
 
 from . import _harness as hz
+from ._output import write_results
 
 GEODESIC_SCHEMES = (  # (label, scheme, steps per pi): the thesis's three at pi/100, and finer
     ("verlet pi/100", "verlet", 100),
@@ -91,7 +91,5 @@ def run(args) -> int:
         "truth": "reference.orbit_u (diffrax Dopri8, rtol 1e-13)",
         "rays": rays,
     }
-    diskio.write_json(os.path.join(args.out, "geodesics.json"), out)
-    diskio.write_csv(os.path.join(args.out, "geodesics.csv"), rows)
-    print(f"wrote {args.out}/geodesics.json, geodesics.csv")
+    write_results(args.out, "geodesics", out, rows)
     return 0

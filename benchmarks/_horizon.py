@@ -16,6 +16,7 @@ from . import _harness as hz
 from . import _metrics as metrics
 from . import renderers
 from ._compare import fmt
+from ._output import write_results
 
 
 def horizon_scene(kind, r, size, R=1.0):
@@ -91,9 +92,8 @@ def run(args) -> int:
         "points": results,
         "shadow_trajectory": traj,
     }
-    diskio.write_json(os.path.join(args.out, "horizon.json"), out)
-    diskio.write_csv(os.path.join(args.out, "horizon.csv"), rows)
-    diskio.write_csv(os.path.join(args.out, "shadow.csv"), traj["frames"])
+    write_results(args.out, "horizon", out, rows, tables={"shadow.csv": traj["frames"]},
+                  say=False)  # fmt: skip
     for row in rows:
         print(
             f"{row['observer']:8s} r/R-1 = {row['r_over_R_minus_1']:+.0e} {row['config']:8s} "

@@ -91,7 +91,7 @@ class Configurable(typing.Protocol):
 
 @typing.runtime_checkable
 class Precomputes(typing.Protocol):
-    """Optional: `precompute()` builds what every frame reuses (a table), so that `bench_gpu`
+    """Optional: `precompute()` builds what every frame reuses (a table), so that `bench.gpu`
     times it apart from the frame."""
 
     def precompute(self) -> None: ...

@@ -25,6 +25,7 @@ from scene import Status
 
 from . import _harness as hz
 from . import _metrics as metrics
+from ._output import write_results
 
 R_START = 3.0
 R_SPHERE = 50.0
@@ -147,7 +148,5 @@ def run(args) -> int:
         "r_start": R_START,
         "r_sphere": R_SPHERE,
     }
-    diskio.write_json(os.path.join(args.out, "shift.json"), doc)
-    diskio.write_csv(os.path.join(args.out, "shift.csv"), rows)
-    print(f"wrote {args.out}/shift.json, shift.csv")
+    write_results(args.out, "shift", doc, rows)
     return 0

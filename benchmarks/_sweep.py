@@ -23,6 +23,7 @@ from . import _metrics as metrics
 from . import renderers
 from ._args import SWEEP_FACTORS
 from ._compare import fmt
+from ._output import write_results
 from ._timing import time_calls, time_frame, time_renderer
 
 
@@ -229,8 +230,7 @@ def run(args) -> int:
         "pareto_p99": [r["label"] for r in results if r["pareto_p99"]],
         "pareto_max": [r["label"] for r in results if r["pareto_max"]],
     }
-    diskio.write_json(os.path.join(args.out, "sweep.json"), out)
-    diskio.write_csv(os.path.join(args.out, "sweep.csv"), rows)
+    write_results(args.out, "sweep", out, rows, say=False)
     for r in rows:
         mark = "*" if r["pareto_p99"] else " "
         print(

@@ -1,19 +1,17 @@
-"""Timing: the helpers every benchmark times with (the first call, trace + compile + run,
-apart from warm runs; every timed call ends in block_until_ready), and the `timing` command:
-ms and fps per frame against the 16 ms budget, table build and per-pixel work apart and the
-whole frame as one. timing.json, timing.csv."""
+"""Timing: the helpers every benchmark and command times with (the first call, trace +
+compile + run, apart from warm runs; every timed call ends in block_until_ready): a call, a
+fast-path frame (table build and per-pixel work apart and the whole frame as one), any
+renderer's frame, and the frequency shift's cost paired. The `timing` command is
+`benchmarks._budget`."""
 
-import os
 import statistics
 import time
 
 import jax
 import numpy as np
 
-import diskio
 import fastpath
 
-from . import _harness as hz
 from . import renderers
 from ._memory import Peak
 
@@ -141,69 +139,6 @@ def _blocked(res):
     """A render's status and landing, finished (a JAX renderer's work is asynchronous)."""
     get = renderers.result_field
     return jax.block_until_ready([get(res, "status"), get(res, "landing")])
-
-
-def run(args) -> int:
-    """`timing [--scene S] [--config C]... [--renderer M:O]...`: `time_renderer` per renderer
-    (every built-in by default); one that declines the scene is listed under "refused" with
-    its reason, one that fails under "errors"."""
-    cfgs = hz.resolve_renderers(args, default=list(fastpath.configurations()))
-    (entry,) = hz.catalogue_entries([args.scene], args.size)
-    s = entry.frames[0]
-    prov = diskio.provenance()
-    rows, results, refused, errors = [], {}, {}, {}
-    for name, rend in hz.progress(list(cfgs.items()), args.progress, "timing", len(cfgs)):
-        ok = rend.supports(s) if callable(getattr(rend, "supports", None)) else True
-        if ok is not True:
-            refused[name] = ok
-            print(f"{name:18s} not supported, {ok}")
-            continue
-        if not callable(getattr(rend, "render", None)):
-            refused[name] = "the renderer has no render(scene) (deflection only)"
-            print(f"{name:18s} not supported, {refused[name]}")
-            continue
-        try:
-            t = time_renderer(rend, s, args.repeats)
-        except Exception as e:  # a renderer's failure is its row's, the run goes on
-            errors[name] = f"{type(e).__name__}: {e}"
-            print(f"{name:18s} ERROR {errors[name]}")
-            continue
-        t["within_budget"] = t["frame_ms"] <= BUDGET_MS
-        t["renderer"] = renderers.identity(rend)
-        results[name] = t
-        rows.append(
-            {
-                "config": name,
-                "renderer_version": rend.version,
-                **{k: v for k, v in t.items() if not k.endswith("runs_ms") and k != "renderer"},
-            }
-        )
-        print(
-            f"{name:18s} table {t['table_build_ms']:7.2f} ms  per-pixel {t['shade_ms']:8.2f} ms"
-            f"  frame {t['frame_ms']:8.2f} ms [p10 {t['frame_p10_ms']:.1f}, p90 "
-            f"{t['frame_p90_ms']:.1f}] = {t['fps']:6.1f} fps "
-            f"{'within' if t['within_budget'] else 'over'} {BUDGET_MS:g} ms "
-            f"(first calls {t['shade_first_call_s']:.1f} s)"
-        )
-    out = {
-        "provenance": prov,
-        "format_version": hz.FORMAT_VERSION,
-        "scene": entry.name,
-        "scene_hash": entry.hashes[0],
-        "width": s.camera.width,
-        "height": s.camera.height,
-        "budget_ms": BUDGET_MS,
-        "configs": results,
-        "refused": refused,
-        "errors": errors,
-    }
-    diskio.write_json(os.path.join(args.out, "timing.json"), out)
-    diskio.write_csv(os.path.join(args.out, "timing.csv"), rows)
-    print(
-        f"device {prov['device']} ({prov['device_kind']}, {prov['local_devices']} local "
-        f"device(s)); wrote {args.out}/timing.json, timing.csv"
-    )
-    return 0
 
 
 def time_shift_pair(s, cfg, repeats: int = 15) -> dict:

@@ -27,7 +27,7 @@ runtime-checkable `typing.Protocol`s a type checker holds a renderer against, an
 - optionally `config`: a dataclass or a dict of its settings, recorded with each result,
   and `with_config(**fields)` returning the renderer with those settings changed (`--set`);
 - optionally `precompute()`: builds what all its frames reuse (a table), so that
-  `bench_gpu` times it apart from the frame (on the host).
+  `benchmarks.bench.gpu` times it apart from the frame (on the host).
 
 Renderers are named on the command line as `--renderer package.module:object` (or
 `path/to/file.py:object`; the object may also be a callable that returns the renderer when

@@ -25,10 +25,24 @@ def temporary_path(path: str) -> str:
 
 
 def check_out_dir(path: str, flag: str = "--out") -> str:
-    """Make sure `path` is (or can be made) a folder this process can write files into, before
-    any work: creates it and a temporary file in it (removed again). ValueError naming the
-    path and the reason (a file in the way, no permission, a read-only or virtual file
-    system such as /proc). Returns the absolute path."""
+    """Make sure a folder exists and this process can write files into it, before any work.
+
+    Creates it and a temporary file in it (removed again).
+
+    **Arguments:**
+
+    - `path`: the folder.
+    - `flag`: the command-line option the errors name (default "--out").
+
+    **Returns:**
+
+    The folder's absolute path.
+
+    **Raises:**
+
+    - `ValueError` naming the path and the reason (a file in the way, no permission, a
+      read-only or virtual file system such as /proc).
+    """
     p = os.path.abspath(path)
     try:
         os.makedirs(p, exist_ok=True)
@@ -51,7 +65,13 @@ def publish(tmp: str, path: str) -> None:
 
 
 def write_bytes(path: str, data: bytes) -> None:
-    """Atomic write of bytes."""
+    """Atomic write of bytes (a temporary file beside `path`, then `os.replace`; made 0644).
+
+    **Arguments:**
+
+    - `path`: the file to write (its folder is created when missing).
+    - `data`: the bytes.
+    """
     tmp = temporary_path(path)
     try:
         with open(tmp, "wb") as f:
@@ -63,7 +83,13 @@ def write_bytes(path: str, data: bytes) -> None:
 
 
 def write_text(path: str, text: str) -> None:
-    """Atomic write of UTF-8 text."""
+    """Atomic write of UTF-8 text (`write_bytes`).
+
+    **Arguments:**
+
+    - `path`: the file to write.
+    - `text`: the text.
+    """
     write_bytes(path, text.encode())
 
 
@@ -102,9 +128,22 @@ def _nonfinite(obj, where="$"):
 
 
 def write_json(path: str, obj) -> None:
-    """Atomic, strict JSON (sorted keys, indent 2): numpy scalars and arrays are converted;
-    NaN and infinities are refused, naming where they are (JSON has no such numbers: write
-    None for a value that is undefined)."""
+    """Atomic, strict JSON (sorted keys, indent 2, a final newline).
+
+    numpy scalars and arrays are converted; NaN and infinities are refused, naming where they
+    are (JSON has no such numbers: write None for a value that is undefined).
+
+    **Arguments:**
+
+    - `path`: the file to write.
+    - `obj`: the JSON-like object (dicts, lists, tuples, strings, numbers, None, numpy scalars
+      and arrays).
+
+    **Raises:**
+
+    - `ValueError` naming the first NaN or infinity in `obj`.
+    - `TypeError` for a value JSON cannot hold.
+    """
     bad = _nonfinite(obj)
     if bad:
         raise ValueError(
@@ -124,8 +163,16 @@ def _cell(v):
 
 
 def write_csv(path: str, rows: list) -> None:
-    """Atomic CSV of dict rows; the columns are the union of the rows' keys, in first-seen
-    order; None is an empty cell, floats are written exactly (repr)."""
+    """Atomic CSV of dict rows.
+
+    The columns are the union of the rows' keys, in first-seen order; None is an empty cell,
+    floats are written exactly (repr).
+
+    **Arguments:**
+
+    - `path`: the file to write.
+    - `rows`: a list of dicts, one per row.
+    """
     cols = []
     for r in rows:
         cols += [k for k in r if k not in cols]

@@ -12,11 +12,18 @@ INTEGER_FORMATS = ("uint8", "uint16", "int8", "int16")
 
 
 def colour_science():
-    """colour-science, imported once for the suite. Its `import colour` also imports
-    `colour.plotting`, which warns (ColourUsageWarning) when matplotlib is not installed: a
-    supported install without the [report] extra (`[reference,io]`, a user's CI) would print
-    it on every command. The suite does not use colour-science's plotting, so that one
-    warning is filtered, here only; any other warning of colour-science is kept."""
+    """colour-science, imported once for the suite.
+
+    Its `import colour` also imports `colour.plotting`, which warns (ColourUsageWarning) when
+    matplotlib is not installed: a supported install without the [report] extra
+    (`[reference,io]`, a user's CI) would print it on every command. The suite does not use
+    colour-science's plotting, so that one warning is filtered, here only; any other warning of
+    colour-science is kept.
+
+    **Returns:**
+
+    The `colour` module.
+    """
     import warnings
 
     with warnings.catch_warnings():
@@ -28,10 +35,27 @@ def colour_science():
 
 
 def write_image(path: str, pixels: np.ndarray, *, channels=None, metadata=None) -> None:
-    """Write (h, w) or (h, w, c) pixels. EXR/HDR get float32 as given (linear); PNG, JPEG and
-    TIFF get 8-bit sRGB (colour-science's sRGB encoding of the clipped linear values), except
-    integer arrays, which are written as they are (uint8/uint16). channels: names of the c
-    channels (EXR keeps them, e.g. "error_rad"); metadata: string attributes for the header."""
+    """Write an image atomically through OpenImageIO; the format follows the extension.
+
+    EXR/HDR get float32 as given (linear); PNG, JPEG and TIFF get 8-bit sRGB (colour-science's
+    sRGB encoding of the clipped linear values), except integer arrays, which are written as
+    they are (uint8/uint16).
+
+    **Arguments:**
+
+    - `path`: the file to write.
+    - `pixels`: (h, w) or (h, w, c) pixels.
+    - `channels` (keyword-only): names of the c channels (EXR keeps them, e.g. "error_rad");
+      None (default): OpenImageIO's.
+    - `metadata` (keyword-only): string attributes for the header (values converted with str);
+      None (default): none.
+
+    **Raises:**
+
+    - `ValueError` when OpenImageIO cannot write the format, or when the number of channel
+      names is not c.
+    - `OSError` when the file cannot be opened or written.
+    """
     import OpenImageIO as oiio
 
     arr = np.asarray(pixels)
@@ -72,10 +96,22 @@ def write_image(path: str, pixels: np.ndarray, *, channels=None, metadata=None) 
 
 
 def read_image(path: str):
-    """(pixels, channel_names, format) of an image file: pixels (height, width, channels)
-    float32 as OpenImageIO converts them (integer formats scaled to [0, 1], still
-    sRGB-encoded), the file's channel names and its pixel format (e.g. "uint8", "half").
-    Unreadable files raise ValueError naming the path and OpenImageIO's reason."""
+    """Read an image file through OpenImageIO.
+
+    **Arguments:**
+
+    - `path`: the image file.
+
+    **Returns:**
+
+    A tuple `(pixels, channel_names, format)`: pixels (height, width, channels) float32 as
+    OpenImageIO converts them (integer formats scaled to [0, 1], still sRGB-encoded), the file's
+    channel names (a list of str) and its pixel format (a str, e.g. "uint8", "half").
+
+    **Raises:**
+
+    - `ValueError` naming the path and OpenImageIO's reason for a missing or unreadable file.
+    """
     import OpenImageIO as oiio
 
     if not os.path.isfile(path):
@@ -96,24 +132,53 @@ def read_image(path: str):
 
 
 def srgb_decode(encoded) -> np.ndarray:
-    """sRGB-encoded values in [0, 1] -> linear (IEC 61966-2-1, colour-science)."""
+    """sRGB-encoded values in [0, 1] -> linear (IEC 61966-2-1, colour-science).
+
+    **Arguments:**
+
+    - `encoded`: encoded values, any shape.
+
+    **Returns:**
+
+    The linear values, a numpy array of the same shape.
+    """
     colour = colour_science()
     return colour.cctf_decoding(np.asarray(encoded), function="sRGB")
 
 
 def srgb_encode(linear) -> np.ndarray:
-    """Linear values -> sRGB encoding of the values clipped to [0, 1] (colour-science)."""
+    """Linear values -> sRGB encoding of the values clipped to [0, 1] (colour-science).
+
+    **Arguments:**
+
+    - `linear`: linear values, any shape.
+
+    **Returns:**
+
+    The encoded values in [0, 1], a float64 numpy array of the same shape.
+    """
     colour = colour_science()
     return colour.cctf_encoding(np.clip(np.asarray(linear, np.float64), 0.0, 1.0), function="sRGB")
 
 
 def tone_map(linear, exposure_ev=0.0) -> np.ndarray:
-    """Linear sRGB (..., 3) -> display-linear values in [0, 1] for high-dynamic-range renders
-    (a frequency-shifted sky, whose beaming scales intensity by g^4): scaled by
-    2^exposure_ev, then Reinhard's L/(1 + L) on the luminance L (sRGB's Y row, colour-
-    science), the colour scaled by 1/(1 + L) so that its chromaticity stays, negative
-    (out-of-gamut) components clipped to 0 and the result to 1. `fastpath.frame` applies the
-    same map in float32 (`fastpath._shift`)."""
+    """Tone map linear sRGB to display-linear values in [0, 1] for high-dynamic-range renders.
+
+    For a frequency-shifted sky, whose beaming scales intensity by g^4: scaled by
+    2^exposure_ev, then Reinhard's L/(1 + L) on the luminance L (sRGB's Y row, colour-science),
+    the colour scaled by 1/(1 + L) so that its chromaticity stays, negative (out-of-gamut)
+    components clipped to 0 and the result to 1. `fastpath.frame` applies the same map in
+    float32 (`fastpath._shift`).
+
+    **Arguments:**
+
+    - `linear`: (..., 3) linear sRGB.
+    - `exposure_ev`: the exposure in stops (default 0.0).
+
+    **Returns:**
+
+    (..., 3) float64 numpy array in [0, 1].
+    """
     colour = colour_science()
 
     rgb = np.asarray(linear, np.float64) * 2.0**exposure_ev

@@ -9,9 +9,16 @@ import subprocess
 
 
 def cpu_description() -> dict:
-    """The host CPU as Linux reports it (model name, family/model numbers, and which of the
-    vector extensions that change XLA CPU's code and float32 rounding it has); empty
-    fields where /proc/cpuinfo is unavailable. Timings and float32 results depend on it."""
+    """The host CPU as Linux reports it.
+
+    Its model name, family/model numbers, and which of the vector extensions that change XLA
+    CPU's code and float32 rounding it has. Timings and float32 results depend on it.
+
+    **Returns:**
+
+    A dict with "model_name", "family", "model" (str, None where /proc/cpuinfo is unavailable)
+    and "extensions" (a list of "avx2", "fma", "avx512f" present).
+    """
     info = {}
     try:
         with open("/proc/cpuinfo") as f:
@@ -32,7 +39,15 @@ def cpu_description() -> dict:
 
 
 def provenance() -> dict:
-    """Commit, package versions, device, host CPU: recorded in every JSON result."""
+    """Where a result was made: recorded in every JSON result.
+
+    **Returns:**
+
+    A JSON-able dict: "commit" (None outside a git checkout), "uncommitted_changes" (whether
+    the tracked files differ from it), "versions" of the suite's packages (None where not
+    installed), "python", "device", "device_kind", "platform", "local_devices", "cpu_count",
+    "cpu" (`cpu_description`) and "compilation_cache" (whether JAX's is on).
+    """
     import jax  # here, not at import: diskio is also used where JAX has not started yet
 
     try:

@@ -40,15 +40,36 @@ IMAGE_FILES = ("image.exr", "image.png", "status.png", "status.exr")
 
 
 def status_image(status) -> np.ndarray:
-    """Status map (h, w) of codes -> display-ready RGB (h, w, 3) in [0, 1], float32."""
+    """A status map in the legend's colours (`STATUS_COLOURS`), for viewing.
+
+    **Arguments:**
+
+    - `status`: (h, w) `scene.Status` codes.
+
+    **Returns:**
+
+    (h, w, 3) float32 display-ready RGB in [0, 1].
+    """
     return _LEGEND[np.asarray(status)]
 
 
 def write_render(folder: str, result, info: dict) -> list:
-    """Write one render's files into folder (module docstring); result: anything with
-    `status` (h, w) codes and `colour` (h, w, 3) linear RGB, and optionally `steps`,
-    `null_residual`, `ang_mom_residual` (reported as maxima); None for a refused render.
-    Returns the paths written, render.json last."""
+    """Write one render's files into a folder (module docstring).
+
+    **Arguments:**
+
+    - `folder`: the render folder.
+    - `result`: anything with `status` (h, w) codes and `colour` (h, w, 3) linear RGB, and
+      optionally `g` (h, w) (then image.png is tone mapped and g.exr written), `steps`,
+      `null_residual`, `ang_mom_residual` (reported as maxima); None for a refused render
+      (render.json alone).
+    - `info`: what the caller records (a dict, copied); the status counts, the image size, the
+      PNG's tone map (with `g`) and the solver diagnostics are added.
+
+    **Returns:**
+
+    The list of the paths written, render.json last.
+    """
     info = dict(info)
     paths = []
     if result is not None:

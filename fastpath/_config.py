@@ -70,12 +70,14 @@ class _Families(abc.ABCMeta):
 
 
 class FastConfig(abc.ABC, metaclass=_Families):
-    """A fast-path pipeline: its configuration and its program. One subclass per family,
-    each a frozen dataclass of only its own fields (`PsiConfig`, `SigmaConfig`,
-    `ExactConfig`); every capability is a method, and what a family cannot do it refuses
-    with the reason (`frame_refusal`, `coordinate_refusal`), never a missing function.
+    """A fast-path pipeline: its configuration and its program (the abstract interface).
+
+    One subclass per family, each a frozen dataclass of only its own fields (`PsiConfig`,
+    `SigmaConfig`, `ExactConfig`); every capability is a method, and what a family cannot do it
+    refuses with the reason (`frame_refusal`, `coordinate_refusal`), never a missing function.
 
     **The interface** (observer: a `scene.Observer`; table: what `make_table` returned):
+
     - `refusal(observer) -> str | None`: why the pipeline declines an observer, before any
       table is built (None: it accepts);
     - `make_table(r_obs, r_sphere, R)`: the table it reads (None for a family without one);
@@ -90,9 +92,35 @@ class FastConfig(abc.ABC, metaclass=_Families):
     - `coordinate(scene, table)`: the continuous table coordinate per pixel, where
       `coordinate_refusal()` is None.
 
-    `FastConfig(**fields)` builds a configuration from the former single record's fields
-    (`table` picks the family; a field the family does not hold is accepted only at its
-    former default, `LEGACY_DEFAULTS`)."""
+    **Class attributes:**
+
+    - `family`: the family's name, "psi", "sigma" or "exact" (`FastConfig.table` before).
+    - `former_defaults`: every field of the former single record at its default then
+      (`LEGACY_DEFAULTS`).
+    - `renamed_fields`: the fields renamed since ({"frame": "standard_frame"}): with
+      `former_defaults`, what a baseline written before the families recorded.
+
+    **Arguments:**
+
+    `FastConfig(**fields)` (keyword fields only) builds a configuration from the former single
+    record's fields:
+
+    - `table`: picks the family, "psi" (default), "sigma" or "exact";
+    - any other field of the former record (`LEGACY_DEFAULTS`; `frame` as the renamed
+      `standard_frame`): the family's fields take the given values or the former defaults; a
+      field the family does not hold is accepted only at its former default.
+
+    **Returns:**
+
+    `FastConfig(**fields)` returns the family's instance (`PsiConfig`, `SigmaConfig` or
+    `ExactConfig`).
+
+    **Raises:**
+
+    - `TypeError` for positional arguments to `FastConfig(...)`.
+    - `ValueError` for an unknown field or table, for a field the family does not hold at a
+      value other than its former default, and for values the family refuses.
+    """
 
     family = "?"  # the family's name: "psi", "sigma", "exact" (FastConfig.table before)
     # every field of the former single record, at its default then (`LEGACY_DEFAULTS`), and
@@ -121,9 +149,23 @@ class FastConfig(abc.ABC, metaclass=_Families):
         return {"table": self.family, **dataclasses.asdict(self)}
 
     def replace(self, **fields) -> "FastConfig":
-        """This configuration with fields changed (`--set`): fields of its own family, or
-        `table` with fields of another family (as `FastConfig(**fields)` takes them). A field
-        the family does not hold is refused with the family's fields."""
+        """This configuration with fields changed (`--set`).
+
+        **Arguments:**
+
+        - `**fields`: fields of its own family (`frame` as the renamed `standard_frame`), or
+          `table` with fields of another family (as `FastConfig(**fields)` takes them, the other
+          fields starting from this configuration's former-record fields).
+
+        **Returns:**
+
+        A new `FastConfig` (this one is frozen).
+
+        **Raises:**
+
+        - `ValueError` for a field the family does not hold, naming the family's fields and the
+          family that holds it.
+        """
         fields = {self.renamed_fields.get(k, k): v for k, v in fields.items()}
         if "table" in fields and fields["table"] != self.family:
             legacy = {k: v for k, v in self.settings().items() if k in LEGACY_DEFAULTS}

@@ -42,25 +42,45 @@ from ._shift import momentum_ratio
 
 @dataclasses.dataclass(frozen=True)
 class PsiConfig(FastConfig):
-    """The thesis's table (§4-§5): `table_size` geodesics of the canonic observer subdividing
-    psi in [0, pi] uniformly (thesis: 2000), integrated in phi with `step` (pi/100) by `scheme`
-    ("rk4", "rk2", "verlet"), the crossing of u_sphere by `root` ("newton" on a redone step,
-    `newton_iters` times, or "linear" interpolation, Fig. 4.3's artefact); `max_phi`: rays
-    still uncrossed there get MAX_STEPS. `dtype`: the per-pixel pipeline's precision (the
-    table is built in float64 where x64 is on). `tilt`: for observers with angular motion, the
-    thesis's gamma = zeta cos(phi) (5.3.7, "thesis") or the exact sin(gamma) = sin(zeta)
-    cos(phi) ("exact").
+    """The thesis's psi-table pipeline (§4-§5), and the program as it ran (issue 19).
 
-    The program as it ran (issue 19; docs/physics.md §15); the defaults are the port's best
-    case, bit for bit what "thesis" always was: `arithmetic` "vector" (the aberration as a
-    boost of the direction vector) or "polar" (the thesis's own chain, Fig. 5.3.5, with
-    arcsin(z) at the axis of motion: §7.3's artifact); `storage` of the table's dphi,
-    "pipeline" (cast to dtype), "r32f" or "r16f"; `filtering` of the read between two samples,
-    "exact" or "8bit" (the weight truncated to 8 fractional bits); `addressing` "samples"
-    (sample i at psi_i = i pi/(N-1)) or "texel-centres" (texel i centred at (i + 1/2)/N);
-    `standard_frame` (the former field `frame`), the moving observer's standard frame, "boost"
-    (the boosted canonic frame, the reference's) or "thesis" (forward = its own radial unit
-    vector, (5.3.6))."""
+    The table: `table_size` geodesics of the canonic observer subdividing psi in [0, pi]
+    uniformly, integrated in phi with `step` by `scheme`, the crossing of u_sphere found by
+    `root`; read through the aberration (`_psi`), or in the thesis's own polar arithmetic with
+    the table read as a GPU texture (`_psi_polar`). The fields from `arithmetic` on model the
+    program as it ran (docs/physics.md §15); the defaults are the port's best case, bit for bit
+    what "thesis" always was.
+
+    **Fields:**
+
+    - `table_size`: the number of geodesics, an integer >= 2 (default 2000, the thesis's).
+    - `step`: the fixed integration step in phi, a float in (0, pi/4] (default pi/100).
+    - `scheme`: the integrator, "rk4" (default), "rk2" or "verlet".
+    - `root`: the crossing of u_sphere, "newton" (default; Newton's method on a redone step,
+      `newton_iters` times) or "linear" interpolation (Fig. 4.3's artefact).
+    - `newton_iters`: an integer in [1, 50] (default 5).
+    - `max_phi`: rays still uncrossed there get MAX_STEPS; a float in (step, 100 pi] (default
+      12 pi).
+    - `dtype`: the per-pixel pipeline's precision, "float16", "float32" (default) or "float64"
+      (the table is built in float64 where x64 is on).
+    - `tilt`: for observers with angular motion, the thesis's gamma = zeta cos(phi) (5.3.7,
+      "thesis", default) or the exact sin(gamma) = sin(zeta) cos(phi) ("exact").
+    - `arithmetic`: "vector" (default; the aberration as a boost of the direction vector) or
+      "polar" (the thesis's own chain, Fig. 5.3.5, with arcsin(z) at the axis of motion: §7.3's
+      artifact).
+    - `storage`: of the table's dphi, "pipeline" (default; cast to dtype), "r32f" or "r16f".
+    - `filtering`: of the read between two samples, "exact" (default) or "8bit" (the weight
+      truncated to 8 fractional bits).
+    - `addressing`: "samples" (default; sample i at psi_i = i pi/(N-1)) or "texel-centres"
+      (texel i centred at (i + 1/2)/N).
+    - `standard_frame` (the former field `frame`): the moving observer's standard frame,
+      "boost" (default; the boosted canonic frame, the reference's) or "thesis" (forward = its
+      own radial unit vector, (5.3.6)).
+
+    **Raises:**
+
+    - `ValueError` naming the field and its rule for a value outside the above.
+    """
 
     family = "psi"
 
@@ -168,13 +188,28 @@ class PsiConfig(FastConfig):
 
 @dataclasses.dataclass(frozen=True)
 class SigmaConfig(FastConfig):
-    """The observer-frame table (beyond the thesis, `fastpath._sigma_table`): `table_size`
-    exact node values graded toward the critical ray by the node map of power `grading` (1:
-    uniform in sigma), read by `interp` ("linear" or "cubic", Catmull-Rom); `dtype` the
-    per-pixel pipeline's precision. `footprint` (issue 21; docs/physics.md §17): "none" (one
-    bilinear read of the sky per pixel, the thesis's shader) or "aniso" (the sky filtered over
-    the pixel's lensed footprint from the landing direction's exact Jacobian, up to `probes`
-    trilinear mip reads along its major axis, and the magnification per pixel)."""
+    """The observer-frame sigma-table pipeline (beyond the thesis, `fastpath._sigma_table`).
+
+    Exact node values graded toward the critical ray, read linearly or by Catmull-Rom,
+    optionally filtered over each pixel's footprint (`_sigma`).
+
+    **Fields:**
+
+    - `table_size`: the number of exact node values, an integer >= 2 (default 2048).
+    - `dtype`: the per-pixel pipeline's precision, "float16", "float32" (default) or "float64".
+    - `interp`: the read between nodes, "linear" (default) or "cubic" (Catmull-Rom).
+    - `grading`: the power p of the node map grading the nodes toward the critical ray, 1
+      (uniform in sigma), 2 or 4 (default).
+    - `footprint` (issue 21; docs/physics.md §17): "none" (default; one bilinear read of the sky
+      per pixel, the thesis's shader) or "aniso" (the sky filtered over the pixel's lensed
+      footprint from the landing direction's exact Jacobian, up to `probes` trilinear mip reads
+      along its major axis, and the magnification per pixel).
+    - `probes`: an integer in [1, 32] (default 8).
+
+    **Raises:**
+
+    - `ValueError` naming the field and its rule for a value outside the above.
+    """
 
     family = "sigma"
 
@@ -244,9 +279,19 @@ class SigmaConfig(FastConfig):
 
 @dataclasses.dataclass(frozen=True)
 class ExactConfig(FastConfig):
-    """No table: per pixel the elliptic solution (`fastpath._exact`, float64 throughout);
-    `dtype` is the precision of the frequency shift's colour arithmetic. Seconds a frame: it
-    has no real-time shader and no table coordinate."""
+    """No table: per pixel the elliptic solution (`fastpath._exact`, float64 throughout).
+
+    Seconds a frame: it has no real-time shader and no table coordinate.
+
+    **Fields:**
+
+    - `dtype`: the precision of the frequency shift's colour arithmetic, "float16", "float32"
+      or "float64" (default).
+
+    **Raises:**
+
+    - `ValueError` for another `dtype`.
+    """
 
     family = "exact"
 
@@ -329,14 +374,30 @@ _CONFIGS = {
 
 
 def configurations() -> dict:
-    """Named configurations: name -> its family's instance. "thesis" is the faithful port
-    (§4-§5)."""
+    """The named configurations. "thesis" is the faithful port (§4-§5).
+
+    **Returns:**
+
+    A new dict, name -> its family's instance (`PsiConfig`, `SigmaConfig` or `ExactConfig`).
+    """
     return dict(_CONFIGS)
 
 
 def resolve(config) -> FastConfig:
-    """The configuration a name (or a FastConfig, returned as it is) stands for; ValueError
-    naming the known names otherwise."""
+    """The configuration a name stands for (a `FastConfig` is returned as it is).
+
+    **Arguments:**
+
+    - `config`: a name of `configurations()` or a `FastConfig`.
+
+    **Returns:**
+
+    The `FastConfig`.
+
+    **Raises:**
+
+    - `ValueError` naming the known names for anything else.
+    """
     if isinstance(config, FastConfig):
         return config
     if not isinstance(config, str) or config not in _CONFIGS:

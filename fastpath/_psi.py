@@ -27,12 +27,23 @@ from ._psi_table import Table, build_table
 
 
 def thesis_tilt(beta, obs):
-    """The thesis's tilt (5.3.7) applied to the velocity relative to the canonic observer
-    (right = phi-hat, up = theta-hat, forward): the pipeline orients the plane of motion with
-    gamma = zeta cos(phi), the small-zeta form of the exact sin(gamma) = sin(zeta) cos(phi)
-    (zeta: inclination of the orbit plane, phi: azimuth from its ascending node). The net
-    effect is the tangential velocity turned about the direction of centre by the difference;
-    docs/physics.md §9."""
+    """The thesis's tilt (5.3.7) applied to the velocity relative to the canonic observer.
+
+    The pipeline orients the plane of motion with gamma = zeta cos(phi), the small-zeta form of
+    the exact sin(gamma) = sin(zeta) cos(phi) (zeta: inclination of the orbit plane, phi:
+    azimuth from its ascending node). The net effect is the tangential velocity turned about the
+    direction of centre by the difference; docs/physics.md §9.
+
+    **Arguments:**
+
+    - `beta`: (3,) the velocity relative to the canonic observer (right = phi-hat, up =
+      theta-hat, forward), e.g. `relative_velocity`.
+    - `obs`: the `scene.Observer` (its theta and phi).
+
+    **Returns:**
+
+    The tilted velocity, (3,) in the same components (unchanged where the motion is radial).
+    """
     r_hat, th_hat, ph_hat = sc.unit_vectors(obs.theta, obs.phi)
     vt = beta[0] * ph_hat + beta[1] * th_hat
     n = jnp.cross(r_hat, vt)
@@ -48,10 +59,20 @@ def thesis_tilt(beta, obs):
 
 
 def relative_velocity(r, u, R):
-    """Velocity (right, up, forward components of the canonic observer's standard basis) of
-    an observer with 4-velocity u ((v, r, th, ph) components) relative to the canonic
-    observer at r.
-    gamma = -<u, O_can> (the thesis's psi = gamma^2); undefined at r = R."""
+    """The velocity of an observer relative to the canonic observer at its radius.
+
+    gamma = -<u, O_can> (the thesis's psi = gamma^2); undefined at r = R.
+
+    **Arguments:**
+
+    - `r`: the radius, a scalar.
+    - `u`: (4,) the observer's 4-velocity in (v, r, th, ph) components.
+    - `R`: the horizon radius, a scalar.
+
+    **Returns:**
+
+    beta, (3,): right, up, forward components of the canonic observer's standard basis.
+    """
     hr = sc.h(r, R)
     O, N = sc.canonic_vectors(hr)
     gamma = -sc.ef_inner(u, O, hr)
@@ -59,10 +80,21 @@ def relative_velocity(r, u, R):
 
 
 def aberrate(d, beta):
-    """Viewing direction d (..., 3) of an observer moving with velocity beta relative to the
-    canonic one -> the canonic observer's viewing direction of the same photon (5.2.1).
+    """The thesis's aberration (5.2.1): a moving observer's viewing direction to the canonic one's.
+
     With n = -d the propagation direction: n_can = (n + ((gamma - 1) n.b_hat + gamma |beta|)
-    b_hat) / (gamma (1 + beta.n))."""
+    b_hat) / (gamma (1 + beta.n)).
+
+    **Arguments:**
+
+    - `d`: (..., 3) viewing directions of an observer moving with velocity beta relative to the
+      canonic one (right, up, forward).
+    - `beta`: (3,) that velocity (`relative_velocity`).
+
+    **Returns:**
+
+    (..., 3) the canonic observer's unit viewing directions of the same photons.
+    """
     return jnp.stack(aberrate_components([d[..., k] for k in range(3)], beta), axis=-1)
 
 
@@ -91,11 +123,24 @@ def aberrate_doppler(d, beta):
 
 
 def lookup(table: Table, psi, cfg: FastConfig | None = None):
-    """Status and dphi at angles psi from the table: dphi interpolated linearly between the
-    two neighbouring samples where both reach the sphere; otherwise the nearest sample's
-    status (the thesis's ring "vibration" comes from this switch, §4). With cfg, the read
-    follows its storage, filtering and addressing (`texture_read`); the defaults are this
-    ideal read, bit for bit."""
+    """Status and dphi at angles psi from the thesis's table.
+
+    dphi is interpolated linearly between the two neighbouring samples where both reach the
+    sphere; otherwise the nearest sample's status (the thesis's ring "vibration" comes from
+    this switch, §4). With cfg, the read follows its storage, filtering and addressing
+    (`texture_read`); the defaults are this ideal read, bit for bit.
+
+    **Arguments:**
+
+    - `table`: the psi `Table` (N samples).
+    - `psi`: angles to the direction of centre (rad), any shape, in the pipeline's dtype.
+    - `cfg`: the `PsiConfig` whose read to model; None (default): the ideal read.
+
+    **Returns:**
+
+    A tuple `(status, dphi)` of the shape of `psi`: `status` int32 `scene.Status` codes, `dphi`
+    in psi's dtype (0 off the sphere).
+    """
     if cfg is not None and (cfg.storage, cfg.filtering, cfg.addressing) != (
         "pipeline",
         "exact",
@@ -125,8 +170,10 @@ _STORAGE = {"r32f": jnp.float32, "r16f": jnp.float16}  # FastConfig.storage -> t
 
 
 def texture_read(table: Table, psi, cfg: FastConfig):
-    """The table read as a GPU reads a 1-D texture of N texels (thesis §5.1: "interpolating a
-    one dimensional function (using a texture)"; docs/physics.md §15):
+    """The table read as a GPU reads a 1-D texture of N texels.
+
+    Thesis §5.1: "interpolating a one dimensional function (using a texture)"; docs/physics.md
+    §15:
 
     - addressing "texel-centres": the shader's texture(table, psi/pi) puts the coordinate
       x = N psi/pi - 1/2 in texels (texel i's centre at (i + 1/2)/N), clamped to the edge
@@ -140,7 +187,19 @@ def texture_read(table: Table, psi, cfg: FastConfig):
       one half ulp in ~1 value in 15,000.)
 
     How the program stored the fates is not in the thesis: the port's rule is kept (both
-    neighbours SPHERE: blend; else the nearer texel's status), on the texture's texel pair."""
+    neighbours SPHERE: blend; else the nearer texel's status), on the texture's texel pair.
+
+    **Arguments:**
+
+    - `table`: the psi `Table` (N samples).
+    - `psi`: angles (rad), any shape, in the pipeline's dtype.
+    - `cfg`: the `PsiConfig` (its `storage`, `filtering` and `addressing`).
+
+    **Returns:**
+
+    A tuple `(status, dphi)` of the shape of `psi`: `status` int32 `scene.Status` codes, `dphi`
+    in psi's dtype (0 off the sphere).
+    """
     N = table.psi.shape[0]
     dt = psi.dtype
     if cfg.addressing == "texel-centres":
@@ -184,11 +243,22 @@ def mat_components(M, v):
 
 
 def frame_angles(beta):
-    """(alpha_hat, alpha): the angle between the direction of centre and the direction of
-    motion in the canonic observer's rest space (5.3.4-5.3.5), and the thesis's angle between
-    the moving observer's own radial unit vector C_moving and D_moving (5.3.6). With
-    w = beta.C_can and s the tangential speed (docs/physics.md §15):
-    cos alpha_hat = w/|beta|, cos alpha = cos alpha_hat / sqrt(1 + gamma^2 s^2)."""
+    """The angles alpha_hat and alpha of the thesis's frame of a moving observer.
+
+    alpha_hat: the angle between the direction of centre and the direction of motion in the
+    canonic observer's rest space (5.3.4-5.3.5); alpha: the thesis's angle between the moving
+    observer's own radial unit vector C_moving and D_moving (5.3.6). With w = beta.C_can and s
+    the tangential speed (docs/physics.md §15): cos alpha_hat = w/|beta|, cos alpha =
+    cos alpha_hat / sqrt(1 + gamma^2 s^2).
+
+    **Arguments:**
+
+    - `beta`: (3,) the velocity relative to the canonic observer (right, up, forward).
+
+    **Returns:**
+
+    A tuple `(alpha_hat, alpha)` of scalars () (rad).
+    """
     b2 = jnp.sum(beta * beta)
     bm = jnp.sqrt(b2)
     safe = jnp.where(bm > 0, bm, 1.0)
@@ -199,12 +269,23 @@ def frame_angles(beta):
 
 
 def thesis_frame(beta):
-    """The rotation taking a direction's components in the thesis's standard frame of the
-    moving observer (forward = C_moving, its own radial unit vector, at the angle alpha of
-    (5.3.6) from the direction of motion) to its components in the boosted canonic frame
-    (forward at alpha_hat), both as (right, up, forward): a turn by alpha_hat - alpha about
-    the normal of the plane of motion. The identity for radial and circular motion (and for
-    beta = 0), where alpha = alpha_hat."""
+    """The rotation from the thesis's standard frame of a moving observer to the boosted one.
+
+    The thesis's frame has forward = C_moving, its own radial unit vector, at the angle alpha of
+    (5.3.6) from the direction of motion; the boosted canonic frame has forward at alpha_hat
+    (`frame_angles`); both as (right, up, forward). The rotation is a turn by alpha_hat - alpha
+    about the normal of the plane of motion: the identity for radial and circular motion (and
+    for beta = 0), where alpha = alpha_hat.
+
+    **Arguments:**
+
+    - `beta`: (3,) the velocity relative to the canonic observer (right, up, forward).
+
+    **Returns:**
+
+    The (3, 3) rotation matrix M: components in the boosted canonic frame = M @ components in
+    the thesis's frame.
+    """
     a_hat, a = frame_angles(beta)
     n = jnp.stack([-beta[1], beta[0], jnp.zeros_like(beta[0])])  # forward x beta
     nn = jnp.sqrt(jnp.sum(n * n))

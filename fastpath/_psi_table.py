@@ -24,8 +24,15 @@ from ._config import SCHEMES, FastConfig
 
 
 class Table(eqx.Module):
-    """psi: (N,) sample angles; status: (N,) int32; dphi: (N,) swept angle (0 off SPHERE);
-    r_obs, r_sphere, R: what it was built for."""
+    """The thesis's deflection table (`build_table`), float64 where x64 is on.
+
+    **Fields:**
+
+    - `psi`: (N,) sample angles, uniform in [0, pi].
+    - `status`: (N,) int32 `scene.Status` codes.
+    - `dphi`: (N,) swept angle (0 off SPHERE).
+    - `r_obs`, `r_sphere`, `R`: () what it was built for.
+    """
 
     psi: jnp.ndarray
     status: jnp.ndarray
@@ -73,8 +80,21 @@ def scheme_step(u, v, ds, R, scheme):
 
 
 def initial_data(psi, r_obs, R, inside: bool):
-    """(b, u'(0), outward, energy ok) for the canonic observer at r_obs, per psi; inside
-    (static) says whether r_obs < R."""
+    """The thesis's initial data of the canonic observer's rays, per angle psi (module doc).
+
+    **Arguments:**
+
+    - `psi`: angles to the direction of centre (rad), any shape.
+    - `r_obs`: the observer's radius, a scalar.
+    - `R`: the horizon radius, a scalar.
+    - `inside` (static): whether r_obs < R.
+
+    **Returns:**
+
+    A tuple `(b, du0, outward, energy_ok)` of the shape of `psi`: the impact parameter b and
+    u'(0) in psi's dtype, and bool arrays: whether the backward ray starts outward, and whether
+    its energy is positive (always outside; E <= 0 inside is OTHER_UNIVERSE).
+    """
     hr = sc.h(r_obs, R)
     # sin(pi) rounds to 1.2e-16, not 0: the radial ray psi = pi would otherwise start with
     # u'(0) ~ 1e16 and be integrated (RK2 and Verlet then placed its crossing a whole step
@@ -96,8 +116,27 @@ def initial_data(psi, r_obs, R, inside: bool):
 
 
 def build_table(r_obs, r_sphere, R, cfg: FastConfig) -> Table:
-    """Table for the canonic observer at r_obs (r_sphere may be inf). Compiled once per
-    (cfg, inside/outside); r_obs, r_sphere and R are traced, so a moving observer reuses it."""
+    """The thesis's table for the canonic observer at r_obs.
+
+    Compiled once per (cfg, inside/outside); r_obs, r_sphere and R are traced, so a moving
+    observer reuses it.
+
+    **Arguments:**
+
+    - `r_obs`: the observer's radius (not exactly R).
+    - `r_sphere`: the sky sphere's radius (may be inf).
+    - `R`: the horizon radius.
+    - `cfg`: the `PsiConfig` (`table_size`, `step`, `scheme`, `root`, `newton_iters`,
+      `max_phi`).
+
+    **Returns:**
+
+    A `Table` of N = cfg.table_size samples, in JAX's default float dtype (float64 under x64).
+
+    **Raises:**
+
+    - `ValueError` at r_obs = R (the canonic observer is undefined there).
+    """
     r_obs, R = float(r_obs), float(R)
     if r_obs == R:
         raise ValueError(
@@ -177,9 +216,28 @@ def _integrate(u0, v0, us, run, R, cfg: FastConfig):
 
 
 def orbit_path(u0, du0, step, n_steps, scheme="rk4", R=1.0):
-    """u at phi = 0, step, ..., n_steps * step of the orbit equation (4.1) integrated with a
-    fixed step by one of the table's schemes (rk4, rk2, verlet): the table's integrator
-    along a whole geodesic, for the thesis's Fig. 4.2. Returns a (n_steps + 1,) array."""
+    """The orbit equation (4.1) integrated with a fixed step by one of the table's schemes.
+
+    The table's integrator along a whole geodesic, for the thesis's Fig. 4.2.
+
+    **Arguments:**
+
+    - `u0`, `du0`: u and du/dphi at phi = 0.
+    - `step`: the step in phi, finite and > 0.
+    - `n_steps`: the number of steps, an integer >= 1.
+    - `scheme`: "rk4" (default), "rk2" or "verlet".
+    - `R`: the horizon radius (default 1.0).
+
+    **Returns:**
+
+    u at phi = 0, step, ..., n_steps * step: a (n_steps + 1,) array in JAX's default float
+    dtype.
+
+    **Raises:**
+
+    - `ValueError` for an unknown scheme, an n_steps that is not an integer >= 1, or a step
+      that is not finite and positive.
+    """
     if scheme not in SCHEMES:
         raise ValueError(f"scheme must be one of {SCHEMES}, got {scheme!r}.")
     if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 1:

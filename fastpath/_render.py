@@ -19,20 +19,54 @@ from ._texture import PackedTexture, pack_texture
 
 
 def reads_table(config) -> bool:
-    """Whether the configuration reads a table (built per (r_obs, r_sphere) by `make_table`)."""
+    """Whether the configuration reads a table (built per (r_obs, r_sphere) by `make_table`).
+
+    **Arguments:**
+
+    - `config`: a configuration name (`configurations()`) or a `FastConfig`.
+
+    **Returns:**
+
+    A bool.
+    """
     return resolve(config).reads_table
 
 
 def has_frame(config) -> bool:
-    """Whether the configuration has a real-time shader (`frame`): table pipelines without a
-    footprint filter (the footprint is `render`'s, in float arithmetic, not the 8-bit
-    sampler's)."""
+    """Whether the configuration has a real-time shader (`frame`).
+
+    Table pipelines without a footprint filter have one (the footprint is `render`'s, in float
+    arithmetic, not the 8-bit sampler's).
+
+    **Arguments:**
+
+    - `config`: a configuration name (`configurations()`) or a `FastConfig`.
+
+    **Returns:**
+
+    A bool.
+    """
     return resolve(config).frame_refusal() is None
 
 
 def make_table(r_obs, r_sphere, R, config="thesis"):
-    """The table a configuration reads for (r_obs, r_sphere): a psi `Table`, a `SigmaTable`,
-    or None for a configuration without one ("exact")."""
+    """The table a configuration reads for (r_obs, r_sphere).
+
+    **Arguments:**
+
+    - `r_obs`: the observer's radius.
+    - `r_sphere`: the sky sphere's radius (may be inf).
+    - `R`: the horizon radius.
+    - `config`: a configuration name (`configurations()`; default "thesis") or a `FastConfig`.
+
+    **Returns:**
+
+    A psi `Table`, a `SigmaTable`, or None for a configuration without one ("exact").
+
+    **Raises:**
+
+    - `ValueError` for an unknown configuration, and for a psi table at r_obs = R.
+    """
     return resolve(config).make_table(r_obs, r_sphere, R)
 
 
@@ -62,9 +96,21 @@ def _no_disk(scene: sc.Scene):
 
 
 def supports(scene: sc.Scene, config="thesis"):
-    """True when the configuration renders the scene, else the reason it declines (a string):
-    the thesis's pipeline at r = R exactly, float16 beyond its limits (docs/physics.md §11).
-    Builds the table when the reason depends on it (`table_for` keeps it)."""
+    """Whether the configuration renders the scene.
+
+    The reasons it declines include the thesis's pipeline at r = R exactly and float16 beyond
+    its limits (docs/physics.md §11). Builds the table when the reason depends on it
+    (`table_for` keeps it).
+
+    **Arguments:**
+
+    - `scene`: the `scene.Scene`.
+    - `config`: a configuration name (`configurations()`; default "thesis") or a `FastConfig`.
+
+    **Returns:**
+
+    True when it renders the scene, else the reason it declines (a string).
+    """
     try:
         table_for(scene, config)
     except ValueError as e:
@@ -73,19 +119,58 @@ def supports(scene: sc.Scene, config="thesis"):
 
 
 def table_for(scene: sc.Scene, config="thesis"):
-    """The table `render` reads for this scene (None for a configuration without one), after
-    the configuration's refusals: ValueError with the reason it declines the scene, as
-    `supports` gives it. `render(scene, config, table=table_for(scene, config))` is
-    `render(scene, config)` bit for bit."""
+    """The table `render` reads for this scene, after the configuration's refusals.
+
+    `render(scene, config, table=table_for(scene, config))` is `render(scene, config)` bit for
+    bit.
+
+    **Arguments:**
+
+    - `scene`: the `scene.Scene`.
+    - `config`: a configuration name (`configurations()`; default "thesis") or a `FastConfig`.
+
+    **Returns:**
+
+    A psi `Table`, a `SigmaTable`, or None for a configuration without one.
+
+    **Raises:**
+
+    - `ValueError` with the reason it declines the scene, as `supports` gives it (a disk scene,
+      a refusal of the observer or of the table, an unknown configuration).
+    """
     _no_disk(scene)
     cfg = resolve(config)
     return _prepared(scene.observer, scene.r_sphere, scene.R, cfg, None)
 
 
 def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
-    """Fast-path render with a named configuration (or a FastConfig); returns the reference's
-    result type. Pass `table` (from `make_table`, for the same configuration, r_obs and
-    r_sphere) to reuse it."""
+    """Fast-path render with a named configuration (or a `FastConfig`).
+
+    Returns the reference's result type. The fast path draws the sky alone: scenes with a disk
+    are refused.
+
+    **Arguments:**
+
+    - `scene`: the `scene.Scene` to render (camera H x W pixels).
+    - `config`: a configuration name (`configurations()`; default "thesis") or a `FastConfig`.
+    - `table` (keyword-only): the table to reuse (from `make_table` or `table_for`, for the same
+      configuration, r_obs and r_sphere); None (default): built here.
+
+    **Returns:**
+
+    A `scene.RenderResult`: `status` (H, W) int32 `scene.Status` codes, `landing` (H, W, 3)
+    unit directions (0 off the sphere) and `dphi` (H, W) in the configuration's dtype
+    ("exact": float64), `colour` (H, W, 3) float32 linear RGB (black off the sphere);
+    `impact`, `null_residual`, `ang_mom_residual` (H, W) float64 zeros and `steps` (H, W) int32
+    zeros; `g` (H, W) in the configuration's dtype where the sky has shift = "doppler" (0 off
+    the sphere), else None; `magnification` (H, W) for footprint="aniso", else None.
+
+    **Raises:**
+
+    - `ValueError` for a disk scene, with the reason the configuration declines the scene
+      (`supports`), and where the frequency ratio g is not finite and positive on a SPHERE
+      pixel (the dtype cannot hold the observer's Doppler factor).
+    """
     _no_disk(scene)
     cfg = resolve(config)
     table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
@@ -128,12 +213,31 @@ def _framed(config) -> FastConfig:
 
 
 def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture | None = None):
-    """One displayable frame: (height, width) uint32 RGBA8 (R in the low byte), sRGB; with a
-    sky shift = "doppler", the colour shifted by each pixel's g and tone mapped (Reinhard on
-    the luminance at 0 EV, `diskio.tone_map`). Pass the
-    `table` (rebuilt only when r_obs or r_sphere change) and the `pack_texture` result to skip
-    that work between frames. Sigma and psi (thesis) tables have a real-time shader; the
-    per-pixel analytic variant ("exact", seconds a frame) has none."""
+    """One displayable frame: the real-time shader of the table configurations.
+
+    sRGB; with a sky shift = "doppler", the colour shifted by each pixel's g and tone mapped
+    (Reinhard on the luminance at 0 EV, `diskio.tone_map`). Sigma and psi (thesis) tables have a
+    real-time shader; the per-pixel analytic variant ("exact", seconds a frame) has none
+    (`has_frame`).
+
+    **Arguments:**
+
+    - `scene`: the `scene.Scene` (camera H x W pixels).
+    - `config`: a configuration name (`configurations()`; default "sigma") or a `FastConfig`.
+    - `table` (keyword-only): the table to reuse (rebuilt only when r_obs or r_sphere change);
+      None (default): built here.
+    - `texture` (keyword-only): the `pack_texture` result of the scene's sky texture, to skip
+      that work between frames; None (default): packed here.
+
+    **Returns:**
+
+    (H, W) uint32 RGBA8 pixels (R in the low byte; `rgba8` splits them).
+
+    **Raises:**
+
+    - `ValueError` for a disk scene, a configuration without a real-time shader, a refusal of
+      the scene (`supports`), and without JAX x64 (64-bit packed texels).
+    """
     _no_disk(scene)
     cfg = _framed(config)
     table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
@@ -146,9 +250,24 @@ def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture
 
 
 def texel_words(scene: sc.Scene, config="sigma", *, table=None, texture=None):
-    """Per pixel (height, width) the packed-texture index k and the weights word w (int32)
-    that `frame` gathers and blends with: what the shader reads from the sky texture, for
-    benchmarks of that read (`benchmarks.bench_xla_costs`) and inspection."""
+    """Per pixel the packed-texture index and weights word that `frame` gathers and blends with.
+
+    What the shader reads from the sky texture, for benchmarks of that read
+    (`benchmarks.bench.xla_costs`) and inspection.
+
+    **Arguments:**
+
+    - `scene`, `config` (default "sigma"), `table`, `texture` (keyword-only): as `frame`.
+
+    **Returns:**
+
+    A tuple `(k, w)` of (H, W) int32 arrays: k the packed texel index (bilinear footprint k,
+    k+1, k+W, k+W+1), w = tx | ty << 9 | on_sphere << 18 (8-bit weights in 256ths, 0..256).
+
+    **Raises:**
+
+    - `ValueError` as `frame` (a configuration without a real-time shader, a refusal).
+    """
     cfg = _framed(config)
     table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     if texture is None:
@@ -157,10 +276,27 @@ def texel_words(scene: sc.Scene, config="sigma", *, table=None, texture=None):
 
 
 def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
-    """Per pixel (height, width), the continuous table coordinate the configuration reads:
-    psi/dpsi (psi tables) or the graded node coordinate x (sigma tables), in units of one
-    table interval. Its pixel-to-pixel differences say how many table samples cover a pixel
-    (the thesis's blockiness where few samples cover many pixels, §5.2)."""
+    """Per pixel the continuous table coordinate the configuration reads.
+
+    psi/dpsi (psi tables) or the graded node coordinate x (sigma tables), in units of one table
+    interval. Its pixel-to-pixel differences say how many table samples cover a pixel (the
+    thesis's blockiness where few samples cover many pixels, §5.2).
+
+    **Arguments:**
+
+    - `scene`: the `scene.Scene` (camera H x W pixels).
+    - `config`: a configuration name (`configurations()`; default "thesis") or a `FastConfig`.
+    - `table` (keyword-only): the table to reuse; None (default): built here.
+
+    **Returns:**
+
+    An (H, W) float array.
+
+    **Raises:**
+
+    - `ValueError` for a configuration without a table coordinate ("exact") and for a refusal
+      of the scene.
+    """
     cfg = resolve(config)
     reason = cfg.coordinate_refusal()
     if reason:
@@ -171,7 +307,33 @@ def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
 
 def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r_start=None, R=1.0):
     """Per-ray fast path mirroring `reference.deflection`: (status, dphi) through the table.
-    One table is built per distinct (r_obs, r_sphere, r_start)."""
+
+    One table is built per distinct (r_obs, r_sphere, r_start). `alpha`, `r_obs` and `r_sphere`
+    broadcast against each other.
+
+    **Arguments:**
+
+    - `alpha`: angle (rad, in [0, pi]) between the viewing direction and the direction of the
+      centre in the observer's rest space.
+    - `r_obs`: the observers' radii.
+    - `r_sphere`: the sky sphere's radii (> R, different from `r_obs`).
+    - `config` (keyword-only): a configuration name (`configurations()`; default "thesis") or a
+      `FastConfig`.
+    - `observer` (keyword-only): "canonic" (default), "fall" (from rest at `r_start`) or "rain".
+    - `r_start` (keyword-only): the radius of rest of observer="fall", broadcast to the shape
+      of the other inputs; None (default) otherwise.
+    - `R` (keyword-only): the horizon radius (default 1.0).
+
+    **Returns:**
+
+    A tuple `(status, dphi)` of numpy arrays of the broadcast shape: `status` int32
+    `scene.Status` codes, `dphi` float64 (0 off the sphere).
+
+    **Raises:**
+
+    - `ValueError` for alpha outside [0, pi], an r_sphere not > R or equal to r_obs, and the
+      configuration's refusals.
+    """
     cfg = resolve(config)
     kind = sc.radial_kind(observer)  # the radial observers of the per-ray API
     a, ro, rs = np.broadcast_arrays(
@@ -211,10 +373,26 @@ def _psi_config(config, what) -> PsiConfig:
 
 
 def canonic_directions(scene: sc.Scene, config="thesis"):
-    """Per pixel (height, width, 3) the canonic observer's viewing direction (right, up,
-    forward) of the photon, as a psi-table configuration computes it before its table read
-    (aberration, tilt, frame; in its arithmetic and dtype): where the polar arithmetic's
-    arcsin steps leave §7.3's error (benchmarks `cone`). Only psi-table configurations have one."""
+    """Per pixel the canonic observer's viewing direction of the photon, before the table read.
+
+    As a psi-table configuration computes it (aberration, tilt, frame; in its arithmetic and
+    dtype): where the polar arithmetic's arcsin steps leave §7.3's error (benchmarks `cone`).
+    Only psi-table configurations have one.
+
+    **Arguments:**
+
+    - `scene`: the `scene.Scene` (camera H x W pixels).
+    - `config`: a psi-table configuration's name (default "thesis") or a `PsiConfig`.
+
+    **Returns:**
+
+    An (H, W, 3) float64 array of unit (right, up, forward) components.
+
+    **Raises:**
+
+    - `ValueError` for a configuration that is not a psi table's, and for its refusal of the
+      observer (r = R).
+    """
     cfg = _psi_config(config, "canonic_directions")
     reason = cfg.refusal(scene.observer)
     if reason:
@@ -223,9 +401,24 @@ def canonic_directions(scene: sc.Scene, config="thesis"):
 
 
 def motion_axis(scene: sc.Scene, config="thesis"):
-    """The direction of motion relative to the canonic observer, as a psi-table configuration
-    uses it (after its tilt rule), in the observer's standard frame (right, up, forward; its
-    PsiConfig.standard_frame): the axis of §7.3's cone. Zero for a static observer."""
+    """The direction of motion relative to the canonic observer, as the psi pipeline uses it.
+
+    After its tilt rule, in the observer's standard frame (right, up, forward; its
+    PsiConfig.standard_frame): the axis of §7.3's cone.
+
+    **Arguments:**
+
+    - `scene`: the `scene.Scene`.
+    - `config`: a psi-table configuration's name (default "thesis") or a `PsiConfig`.
+
+    **Returns:**
+
+    A (3,) numpy array (float64 under x64): the unit direction, zero for a static observer.
+
+    **Raises:**
+
+    - `ValueError` for a configuration that is not a psi table's.
+    """
     from ._psi_polar import motion_axis as axis
 
     return np.asarray(axis(scene.observer, _psi_config(config, "motion_axis")))

@@ -53,17 +53,50 @@ def _sigma_of(k):
 
 
 def sigma_rays(obs, camera, dt, rows=None, radial=None):
-    """(sigma, omega, p, E > 0, basis) per pixel; see `_sigma_of` and `fastpath._sigma`."""
+    """The sigma pipeline's rays per pixel: sigma, omega, p, the energy's sign and the basis.
+
+    See `_sigma_of` and `fastpath._sigma`: sigma = -k_r/|k|, omega = |k_perp|^2/|k|^2 =
+    1 - sigma^2 without cancellation, p = k_perp/|k|, from the momenta of the observer's own
+    tetrad (`_momenta.pixel_momenta`).
+
+    **Arguments:**
+
+    - `obs`: the `scene.Observer`.
+    - `camera`: the `scene.Camera` (H x W pixels).
+    - `dt`: the pixel dtype.
+    - `rows`: optional NDC y values of some rows instead of the whole image (None: all H).
+    - `radial`: static, as in `scene.tetrad` (None: the observer's).
+
+    **Returns:**
+
+    A tuple `(sigma, omega, p, e_pos, basis)`: `sigma`, `omega` (H, W) in dt, `p` a list of 2
+    (H, W) arrays (the theta and phi components), `e_pos` (H, W) bool (E > 0), and `basis`
+    (3, 3) in dt, rows r_hat, theta_hat, phi_hat. With `rows`, (len(rows), W) in place of
+    (H, W).
+    """
     k, e, basis = pixel_momenta(obs, camera, dt, rows, radial)
     sigma, omega, p = _sigma_of(k)
     return sigma, omega, p, e > 0, basis
 
 
 def sigma_landing(table: SigmaTable, sigma, omega, p, e_pos, basis, interp):
-    """Status, node coordinate x, and the landing direction's 3 Cartesian components
-    A r_hat + Q (p_theta theta_hat + p_phi phi_hat) (unit up to the interpolation error),
-    read from the table, for rays given by `sigma_rays` (one program; `render` and the
-    real-time shader use the same arithmetic from per-frame constants, `sigma_uniforms`)."""
+    """Status, node coordinate and landing direction of rays, read from the sigma table.
+
+    The landing direction's 3 Cartesian components are A r_hat + Q (p_theta theta_hat + p_phi
+    phi_hat) (unit up to the interpolation error). One program; `render` and the real-time
+    shader use the same arithmetic from per-frame constants (`sigma_uniforms`).
+
+    **Arguments:**
+
+    - `table`: the `SigmaTable`.
+    - `sigma`, `omega`, `p`, `e_pos`, `basis`: the rays, as `sigma_rays` returns them.
+    - `interp`: "linear" or "cubic" (`SigmaConfig.interp`).
+
+    **Returns:**
+
+    A tuple `(status, x, landing)`: `status` int32 `scene.Status` codes and `x` the fractional
+    node coordinate, both of sigma's shape, and `landing` a list of 3 arrays of that shape.
+    """
     status = sigma_status(sigma, e_pos, table, omega)
     x = sigma_coordinate(sigma, table, omega)
     A = interpolate(table.A, x, interp)

@@ -41,11 +41,23 @@ from scene import Status
 
 
 class SigmaTable(eqx.Module):
-    """A (N,), Q (N,), dphi (N,) at the nodes (non-SPHERE nodes carry their nearest SPHERE
-    node's values so that interpolation next to a status edge stays continuous); node_status
-    (N,); w_lo, inv_dw, s_star: the node map; om_c, om_s: thresholds on omega = 1 - sigma^2
-    (z = z_c and z = f(u_sphere)), om_c = omega* of the critical ray; r_obs, r_sphere, R: what
-    it was built for; grading: p (static)."""
+    """The observer-frame table (`build_sigma_table`) and its node map.
+
+    **Fields:**
+
+    - `A`, `Q`, `dphi`: (N,) the values at the nodes (non-SPHERE nodes carry their nearest
+      SPHERE node's values so that interpolation next to a status edge stays continuous).
+    - `node_status`: (N,) int32 `scene.Status` codes of the nodes.
+    - `w_lo`, `inv_dw`, `s_star`: () the node map.
+    - `om_c`, `om_s`: () thresholds on omega = 1 - sigma^2 (z = z_c and z = f(u_sphere)),
+      om_c = omega* of the critical ray.
+    - `r_obs`, `r_sphere`, `R`: () what it was built for.
+    - `grading`: the node map's power p (static; default 4).
+    - `c`: () the split scale of far observers (`split_scale`), else None. Then nodes
+      [0, n_far] cover s in [s_lo, -c] graded toward -c, nodes [n_far, N - 1] cover [-c, s_hi]
+      with the node map scaled by c.
+    - `n_far`: the number of far nodes (static; default 0: no split).
+    """
 
     A: jnp.ndarray
     Q: jnp.ndarray
@@ -114,9 +126,23 @@ def split_scale(r_obs, R) -> float | None:
 
 
 def build_sigma_table(r_obs, r_sphere, R, *, table_size=4096, grading=4) -> SigmaTable:
-    """Exact node values (float64) of the observer-frame table for r_obs (any r > 0, r = R
-    included) and r_sphere (may be inf). Compiled once per (table_size, grading) and per
-    whether the observer is far enough for the split node map (`split_scale`)."""
+    """The exact node values of the observer-frame table for r_obs and r_sphere.
+
+    Compiled once per (table_size, grading) and per whether the observer is far enough for the
+    split node map (`split_scale`).
+
+    **Arguments:**
+
+    - `r_obs`: the observer's radius (any r > 0, r = R included).
+    - `r_sphere`: the sky sphere's radius (may be inf).
+    - `R`: the horizon radius.
+    - `table_size` (keyword-only): the number of nodes N (default 4096).
+    - `grading` (keyword-only): the node map's power p (default 4).
+
+    **Returns:**
+
+    A `SigmaTable` of N nodes, float64 (float32 when JAX's x64 is off).
+    """
     r_obs, R = float(r_obs), float(R)
     # numpy scalars, not jnp arrays: each jnp.asarray (and jnp.zeros for the dtype) is a
     # dispatch of its own (measured: docs/performance.md).
@@ -244,12 +270,25 @@ def sigma_constants(tab: SigmaTable, dt) -> SigmaConstants:
 
 
 def sigma_status(sigma, e_pos, tab: SigmaTable, omega=None):
-    """Exact per-pixel status from sigma and omega = 1 - sigma^2 (computed from sigma when
-    not given), and the sign of the photon's energy, which only matters inside the horizon:
-    E <= 0 there is OTHER_UNIVERSE. The turning-point analysis (`analytic.fate`) with b
-    replaced by z = 1/b^2, which is decreasing in omega: b > b_c <=> omega > om_c;
-    u_s <= u2 (periapsis) <=> u_s <= 2/(3R) and omega <= om_s; u_s >= u3 (apoapsis) <=>
-    u_s >= 2/(3R) and omega <= om_s."""
+    """Exact per-pixel status from sigma, omega and the sign of the photon's energy.
+
+    The energy's sign only matters inside the horizon: E <= 0 there is OTHER_UNIVERSE. The
+    turning-point analysis (`analytic.fate`) with b replaced by z = 1/b^2, which is decreasing
+    in omega: b > b_c <=> omega > om_c; u_s <= u2 (periapsis) <=> u_s <= 2/(3R) and omega <=
+    om_s; u_s >= u3 (apoapsis) <=> u_s >= 2/(3R) and omega <= om_s.
+
+    **Arguments:**
+
+    - `sigma`: sigma = -k_r/|k|, any shape, in the pixel dtype.
+    - `e_pos`: bool, E > 0 (broadcasting with sigma).
+    - `tab`: the `SigmaTable`.
+    - `omega`: omega = 1 - sigma^2 (more accurate from k_perp); None (default): computed from
+      sigma.
+
+    **Returns:**
+
+    int32 `scene.Status` codes of the broadcast shape.
+    """
     om = 1.0 - sigma * sigma if omega is None else omega
     return status_of(sigma_constants(tab, sigma.dtype), sigma, om, e_pos)
 

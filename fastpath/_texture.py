@@ -42,7 +42,18 @@ _ATAN = _fit_atan()
 
 
 def atan2_poly(y, x):
-    """arctan2 from one division and a degree-7 polynomial in t^2 (t = min/max of |x|, |y|)."""
+    """arctan2 from one division and a degree-7 polynomial in t^2 (t = min/max of |x|, |y|).
+
+    |error| <= 1e-7 rad (module doc).
+
+    **Arguments:**
+
+    - `y`, `x`: arrays (broadcasting).
+
+    **Returns:**
+
+    The angle (rad, in [-pi, pi]) of the broadcast shape, in the inputs' dtype.
+    """
     ax, ay = jnp.abs(x), jnp.abs(y)
     mx, mn = jnp.maximum(ax, ay), jnp.minimum(ax, ay)
     t = mn / jnp.where(mx > 0, mx, 1.0)
@@ -57,10 +68,21 @@ def atan2_poly(y, x):
 
 
 def srgb_encode(linear, xp=np):
-    """IEC 61966-2-1 sRGB encoding of linear values in [0, 1] (clipped): numpy in float64
-    once per texture, or jax.numpy in the values' dtype (the shifted frame, `_shift`);
+    """IEC 61966-2-1 sRGB encoding of linear values in [0, 1] (clipped).
+
     fastpath must run where colour-science is not installed, and the tests compare this with
-    colour.cctf_encoding."""
+    colour.cctf_encoding.
+
+    **Arguments:**
+
+    - `linear`: linear values, any shape.
+    - `xp`: numpy (default; in float64, once per texture) or jax.numpy (in the values' dtype:
+      the shifted frame, `_shift`).
+
+    **Returns:**
+
+    The encoded values in [0, 1], of the shape of `linear`.
+    """
     c = xp.clip(np.asarray(linear, np.float64) if xp is np else linear, 0.0, 1.0)
     return xp.where(
         c <= 0.0031308, 12.92 * c, 1.055 * xp.power(xp.maximum(c, 0.0031308), 1 / 2.4) - 0.055
@@ -68,8 +90,15 @@ def srgb_encode(linear, xp=np):
 
 
 class PackedTexture(eqx.Module):
-    """texels: ((H + 1) * W,) uint64, word k = texel k | texel k+1 << 32 (RGB8 each), rows of
-    the (H + 1) x (W + 1) texture with the wrap column and a copy of the last row."""
+    """The sky texture packed for the real-time shader (`pack_texture`).
+
+    **Fields:**
+
+    - `texels`: ((H + 1) * W,) uint64, word k = texel k | texel k+1 << 32 (RGB8 each): rows of
+      the (H + 1) x (W + 1) texture with the wrap column and a copy of the last row.
+    - `height`: H, the texture's height (static).
+    - `width`: W, the texture's width (static).
+    """
 
     texels: jnp.ndarray
     height: int = eqx.field(static=True)
@@ -77,7 +106,20 @@ class PackedTexture(eqx.Module):
 
 
 def pack_texture(texture) -> PackedTexture:
-    """Linear float (H, W, 3) texture -> `PackedTexture` (needs 64-bit integers: JAX x64)."""
+    """Pack a linear float texture into sRGB8 texel pairs for the real-time shader.
+
+    **Arguments:**
+
+    - `texture`: (H, W, 3) linear float RGB (cast to float32).
+
+    **Returns:**
+
+    A `PackedTexture` of H x W texels, replicated on every local device.
+
+    **Raises:**
+
+    - `ValueError` without JAX x64 (64-bit integers are needed).
+    """
     if not jax.config.read("jax_enable_x64"):
         raise ValueError("fastpath.frame needs JAX_ENABLE_X64=1 (64-bit packed texels).")
     t = np.asarray(texture, np.float32)
@@ -183,5 +225,14 @@ def texels_to_pixels(texels, k, w, tex: PackedTexture, mesh):
 
 
 def rgba8(framebuffer):
-    """(height, width) uint32 frame -> (height, width, 4) uint8 (R, G, B, A)."""
+    """Split a frame's uint32 pixels into bytes.
+
+    **Arguments:**
+
+    - `framebuffer`: (H, W) uint32 RGBA8 pixels (R in the low byte; `frame`).
+
+    **Returns:**
+
+    An (H, W, 4) uint8 numpy array, channels (R, G, B, A).
+    """
     return np.asarray(framebuffer).view(np.uint8).reshape(*np.shape(framebuffer), 4)

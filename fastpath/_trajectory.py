@@ -13,8 +13,26 @@ import scene as sc
 
 
 def fall_verlet(r_start, dtau, n_frames, *, R=1.0):
-    """Radii and dr/dtau at tau = k dtau, k = 0..n_frames-1 (velocity Verlet, thesis §6.2).
-    Frames after the singularity would be reached are cut: the simulation ends there."""
+    """Central free fall from rest at r_start by velocity Verlet (thesis §6.2), one state a frame.
+
+    r'' = -R / (2 r^2) in proper time, at tau = k dtau, k = 0..n_frames-1. Frames after the
+    singularity would be reached are cut: the simulation ends there.
+
+    **Arguments:**
+
+    - `r_start`: the radius of rest, finite and > R.
+    - `dtau`: the proper-time step, finite and > 0.
+    - `n_frames`: the number of frames, an integer >= 1.
+    - `R` (keyword-only): the horizon radius (default 1.0).
+
+    **Returns:**
+
+    A tuple `(r, dr_dtau)` of (m,) float64 numpy arrays, m <= n_frames.
+
+    **Raises:**
+
+    - `ValueError` for arguments outside the ranges above.
+    """
     r_start, dtau, R = float(r_start), float(dtau), float(R)
     if not (math.isfinite(r_start) and r_start > R):
         raise ValueError(f"r_start must be finite and > R = {R}, got {r_start!r}.")
@@ -34,10 +52,26 @@ def fall_verlet(r_start, dtau, n_frames, *, R=1.0):
 
 
 def fall_exact(r_start, tau, *, R=1.0):
-    """Exact radial fall from rest: r = (r_start/2)(1 + cos eta), tau = sqrt(r_start^3/(4R))
-    (eta + sin eta) (the cycloid, M = R/2), eta found by Newton (tau is increasing in eta on
-    [0, pi], d tau/d eta = sqrt(r0^3/4R)(1 + cos eta) >= 0). Valid for tau up to the crunch
-    tau_c = pi sqrt(r_start^3/(4R))."""
+    """Exact radial fall from rest: the cycloid.
+
+    r = (r_start/2)(1 + cos eta), tau = sqrt(r_start^3/(4R)) (eta + sin eta) (M = R/2), eta
+    found by Newton (tau is increasing in eta on [0, pi], d tau/d eta = sqrt(r0^3/4R)(1 + cos
+    eta) >= 0). Valid for tau up to the crunch tau_c = pi sqrt(r_start^3/(4R)).
+
+    **Arguments:**
+
+    - `r_start`: the radius of rest.
+    - `tau`: proper times, any shape, in [0, tau_c].
+    - `R` (keyword-only): the horizon radius (default 1.0).
+
+    **Returns:**
+
+    r at the times `tau`: a float64 numpy array of tau's shape.
+
+    **Raises:**
+
+    - `ValueError` unless every tau lies in [0, tau_c].
+    """
     tau = np.asarray(tau, float)
     k = math.sqrt(r_start**3 / (4 * R))
     if np.any(tau < 0) or np.any(tau > math.pi * k):
@@ -51,9 +85,23 @@ def fall_exact(r_start, tau, *, R=1.0):
 
 
 def controlled_fall(radii, r_start, *, theta=0.0, phi=0.0, R=1.0):
-    """Thesis §6.3: the user moves freely; at each radius the observer is the one falling from
-    rest at r_start passing there (energy sqrt(h(r_start))), and the canonic observer above
-    r_start (a continuous transition: both are at rest at r_start). One observer per frame."""
+    """The observers of the thesis's controlled fall (§6.3), one per frame.
+
+    The user moves freely; at each radius the observer is the one falling from rest at r_start
+    passing there (energy sqrt(h(r_start))), and the canonic observer at and above r_start (a
+    continuous transition: both are at rest at r_start).
+
+    **Arguments:**
+
+    - `radii`: the frames' radii, a scalar or any shape (flattened in order).
+    - `r_start`: the radius of rest.
+    - `theta`, `phi` (keyword-only): the observers' latitude and longitude (default 0.0).
+    - `R` (keyword-only): the horizon radius (default 1.0).
+
+    **Returns:**
+
+    A list of `scene.Observer`, one per radius.
+    """
     out = []
     for r in np.atleast_1d(np.asarray(radii, float)):
         if r >= r_start:
@@ -80,11 +128,30 @@ def _rk4(u, v, h, R, L):
 
 
 def orbit_rk4(r_turn, L, dtau, n_frames, *, R=1.0):
-    """Thesis §6.4: free fall with angular momentum L from rest in r at r_turn, one state per
-    proper-time step dtau. Per frame: dphi0 = L u^2 dtau (Euler, from r^2 phi' = L), one RK4
-    step of (6.4.2) of size dphi0 gives u_trial, dphi1 = L dtau (u^2 + u_trial^2)/2
-    (trapezoid), and the RK4 step of size dphi1 is kept. Returns (r, phi, dr/dtau) arrays,
-    phi the orbital angle from the start; cut before r would reach 0 (the thesis's end)."""
+    """Free fall with angular momentum L by the thesis's scheme (§6.4), one state a frame.
+
+    From rest in r at r_turn, one state per proper-time step dtau. Per frame: dphi0 = L u^2
+    dtau (Euler, from r^2 phi' = L), one RK4 step of (6.4.2) of size dphi0 gives u_trial, dphi1
+    = L dtau (u^2 + u_trial^2)/2 (trapezoid), and the RK4 step of size dphi1 is kept. Cut before
+    r would reach 0 (the thesis's end). The exact worldline is `reference.orbit_exact`.
+
+    **Arguments:**
+
+    - `r_turn`: the starting radius, finite and > R.
+    - `L`: the specific angular momentum, finite and > 0.
+    - `dtau`: the proper-time step, finite and > 0.
+    - `n_frames`: the number of frames, an integer >= 1.
+    - `R` (keyword-only): the horizon radius (default 1.0).
+
+    **Returns:**
+
+    A tuple `(r, phi, dr_dtau)` of (m,) float64 numpy arrays, m <= n_frames, phi the orbital
+    angle from the start.
+
+    **Raises:**
+
+    - `ValueError` for arguments outside the ranges above.
+    """
     r_turn, L, dtau, R = float(r_turn), float(L), float(dtau), float(R)
     if not (math.isfinite(r_turn) and r_turn > R):
         raise ValueError(f"r_turn must be finite and > R = {R}, got {r_turn!r}.")
@@ -111,7 +178,21 @@ def orbit_rk4(r_turn, L, dtau, n_frames, *, R=1.0):
 
 
 def orbit_observer(r, phi, dr_dtau, L, zeta, *, R=1.0):
-    """The observer of one `orbit_rk4` (or exact) state in the plane through the x axis
-    inclined by zeta (`scene.orbit_state`: u^v from the state's own energy, so a drifted
-    integrator state is still a valid observer). Accepted by both renderers."""
+    """The observer of one `orbit_rk4` (or exact) state.
+
+    In the plane through the x axis inclined by zeta (`scene.orbit_state`: u^v from the state's
+    own energy, so a drifted integrator state is still a valid observer). Accepted by both
+    renderers.
+
+    **Arguments:**
+
+    - `r`, `phi`, `dr_dtau`: the state's radius, orbital angle and dr/dtau.
+    - `L`: the specific angular momentum.
+    - `zeta`: the inclination of the orbit's plane.
+    - `R` (keyword-only): the horizon radius (default 1.0).
+
+    **Returns:**
+
+    A `scene.Observer`.
+    """
     return sc.orbit_state(r, phi, zeta, dr_dtau, L, R=R)

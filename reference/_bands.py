@@ -19,10 +19,26 @@ from ._precision import require_x64
 
 
 def total_swept(b, R=1.0):
-    """phi_total(b) of the backward ray from infinity (float64 array): 2 int_0^{u2} du / sqrt(P)
-    for b > b_c (periapsis u2, back to infinity), int_0^{1/R} du / sqrt(P) for b < b_c (to the
-    horizon), P = R u^3 - u^2 + 1/b^2, Carlson's R_F on the roots of `analytic.roots` (the
-    observer at u = 0 itself: the roots are the x_i of the legs)."""
+    """The total swept angle phi_total(b) of the backward ray from infinity.
+
+    2 int_0^{u2} du / sqrt(P) for b > b_c (periapsis u2, back to infinity), int_0^{1/R} du /
+    sqrt(P) for b < b_c (to the horizon), P = R u^3 - u^2 + 1/b^2, Carlson's R_F on the
+    roots of `analytic.roots` (the observer at u = 0 itself: the roots are the x_i of the
+    legs). n(b) = phi_total(b) / 2 pi counts the crossings of an equatorial disk (module doc).
+
+    **Arguments:**
+
+    - `b`: impact parameters (units of R), any shape (a scalar gives shape `()`).
+    - `R`: the horizon radius (default 1.0).
+
+    **Returns:**
+
+    phi_total (rad) as a numpy float64 array of the shape of `b`.
+
+    **Raises:**
+
+    - `RuntimeError` unless JAX runs in float64 (`require_x64`).
+    """
     require_x64()
     return np.asarray(_total_swept(jnp.asarray(b, jnp.float64), float(R)))
 
@@ -44,13 +60,23 @@ def _edge(n, lo, hi, R):
 
 
 def ghw_bands(R=1.0):
-    """The edges in b (units of R; b/M = 2 b/R) of GHW 2019's bands for a face-on far observer
-    and a disk reaching the horizon, where n(b) = phi_total/2 pi crosses 1/4 (the lensed
-    horizon's edge), 3/4 and 5/4 on each side of b_c: {"b_c", "n=1/4", "n=3/4 below b_c",
-    "n=5/4 below b_c", "n=5/4 above b_c", "n=3/4 above b_c"}, each by Brent's method on
-    `total_swept` to float64's resolution (n is monotone on each side of b_c: increasing
-    below, decreasing above). Direct image: n < 3/4; lensing ring: 3/4 < n < 5/4; photon
-    ring: n > 5/4."""
+    """The edges in b of Gralla, Holz & Wald 2019's bands for a face-on far observer.
+
+    The edges (units of R; b/M = 2 b/R) for a disk reaching the horizon, where n(b) =
+    phi_total/2 pi crosses 1/4 (the lensed horizon's edge), 3/4 and 5/4 on each side of b_c,
+    each by Brent's method on `total_swept` to float64's resolution (n is monotone on each
+    side of b_c: increasing below, decreasing above). Direct image: n < 3/4; lensing ring:
+    3/4 < n < 5/4; photon ring: n > 5/4.
+
+    **Arguments:**
+
+    - `R`: the horizon radius (default 1.0).
+
+    **Returns:**
+
+    A dict of Python floats (units of R) with the keys "b_c", "n=1/4", "n=3/4 below b_c",
+    "n=5/4 below b_c", "n=5/4 above b_c" and "n=3/4 above b_c".
+    """
     bc = critical_impact(R)
     d = 1e-9 * R
     return {

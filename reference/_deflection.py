@@ -140,15 +140,46 @@ def deflection(
     config: ReferenceConfig | None = None,
     digits: int = DIGITS,
 ):
-    """Per-ray reference: (status, dphi), arrays broadcast over the inputs.
+    """Per-ray reference: the fate and swept angle of backward rays from radial observers.
 
-    alpha: angle (rad) between the viewing direction and the direction of the centre in the
-    observer's rest space; r_obs, r_sphere: radii (r_sphere may be inf); observer: "canonic",
-    "fall" (from rest at r_start) or "rain". dphi: total orbital angle swept from the observer
-    to the landing point, windings included, not reduced mod 2 pi; meaningful where status ==
-    Status.SPHERE (0 elsewhere). formulation selects the integrator (see ReferenceConfig), or
-    "mpmath": the same orbit integrals in mpmath at `digits` significant digits, the float
-    inputs converted exactly (`reference._mpmath`; slow, for spot checks of any ray)."""
+    Each ray's radial observer sits at (r_obs, 0, 0) on the x axis; the ray is traced by the same
+    `trace_ray` as a render's pixels, in the chunks of `reference.render`. `alpha`, `r_obs`,
+    `r_sphere` (and `r_start`) broadcast against each other.
+
+    **Arguments:**
+
+    - `alpha`: angle (rad, in [0, pi]) between the viewing direction and the direction of the
+      centre in the observer's rest space.
+    - `r_obs`: the observers' radii (finite, > 0; a canonic observer not exactly at R).
+    - `r_sphere`: the sky sphere's radii (> R, or inf), different from `r_obs`.
+    - `observer` (keyword-only): "canonic" (default), "fall" (from rest at `r_start`) or "rain"
+      (or a `scene.RadialKind`).
+    - `r_start` (keyword-only): the radius of rest of observer="fall" (finite, > R and >=
+      `r_obs`); None (default) for the other observers.
+    - `R` (keyword-only): the horizon radius (finite, > 0; default 1.0).
+    - `formulation` (keyword-only): the integrator, "elliptic" (default), "kerr_schild" or
+      "binet" (see `ReferenceConfig`), or "mpmath": the same orbit integrals in mpmath at
+      `digits` significant digits, the float inputs converted exactly (`reference._mpmath`;
+      slow, for spot checks of any ray).
+    - `config` (keyword-only): a `ReferenceConfig` (its formulation is used); None (default):
+      `ReferenceConfig(formulation=formulation)`.
+    - `digits` (keyword-only): mpmath's working precision for formulation="mpmath", an integer
+      in [16, 10000] (default 40).
+
+    **Returns:**
+
+    A tuple `(status, dphi)` of numpy arrays of the broadcast shape: `status` int32
+    `scene.Status` codes; `dphi` float64, the total orbital angle swept from the observer to the
+    landing point, windings included, not reduced mod 2 pi; meaningful where status ==
+    Status.SPHERE (0 elsewhere).
+
+    **Raises:**
+
+    - `ValueError` naming the value and the rule for inputs outside the ranges above, r_start
+      given for an observer other than "fall" (or missing for it), a `config` with
+      formulation="mpmath", or a `formulation` that differs from `config`'s.
+    - `RuntimeError` unless JAX runs in float64 (`require_x64`).
+    """
     require_x64()
     shape, a, ro, rs, rst, R, kind = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
     if formulation == "mpmath":
@@ -177,12 +208,27 @@ def deflection(
 
 
 def uncertainty(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
-    """Per-ray bound (rad, float64, broadcast over the inputs) on |dphi - exact| of the
-    elliptic formulation's `deflection`, exact meaning the result for the float inputs taken
-    exactly: first-order propagation of the rounding of every float64 quantity the elliptic
-    path computes, by reverse-mode autodiff over its rounding sites (`reference._uncertainty`,
-    docs/physics.md §13). 0 where the ray does not reach the sphere; inf where it cannot be
-    bounded (a singular derivative). Arguments as `deflection`."""
+    """Per-ray bound on |dphi - exact| of the elliptic formulation's `deflection`.
+
+    Exact means the result for the float inputs taken exactly: first-order propagation of the
+    rounding of every float64 quantity the elliptic path computes, by reverse-mode autodiff over
+    its rounding sites (`reference._uncertainty`, docs/physics.md §13).
+
+    **Arguments:**
+
+    As `deflection` (`alpha`, `r_obs`, `r_sphere`, broadcasting; keyword-only `observer`,
+    `r_start`, `R`), with the same rules.
+
+    **Returns:**
+
+    The bound (rad) as a numpy float64 array of the broadcast shape: 0 where the ray does not
+    reach the sphere; inf where it cannot be bounded (a singular derivative).
+
+    **Raises:**
+
+    - `ValueError` for inputs `deflection` refuses.
+    - `RuntimeError` unless JAX runs in float64 (`require_x64`).
+    """
     require_x64()
     shape, a, ro, rs, rst, R, kind = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
     if a.size == 0:

@@ -15,8 +15,20 @@ import scene as sc
 
 
 def ks_metric(x, R):
-    """Kerr-Schild (ingoing) metric and inverse at Cartesian x: g = eta + (R/r) l l with
-    l_mu = (1, x/r), g^-1 = eta - (R/r) l^ l^ with l^mu = (-1, x/r). Regular at r = R."""
+    """The Kerr-Schild (ingoing) metric and its inverse at a Cartesian position.
+
+    g = eta + (R/r) l l with l_mu = (1, x/r), g^-1 = eta - (R/r) l^ l^ with l^mu = (-1, x/r).
+    Regular at r = R.
+
+    **Arguments:**
+
+    - `x`: the position, (3,) Cartesian (x, y, z).
+    - `R`: the horizon radius, a scalar.
+
+    **Returns:**
+
+    A tuple `(g, g_inv)`, each (4, 4) in `x`'s dtype, in (t, x, y, z) components.
+    """
     r = jnp.sqrt(jnp.sum(x * x))
     f = R / r
     eta = jnp.diag(jnp.array([-1.0, 1.0, 1.0, 1.0], dtype=x.dtype))
@@ -26,7 +38,21 @@ def ks_metric(x, R):
 
 
 class Photon(eqx.Module):
-    """Initial data of one backward ray (all float64 arrays)."""
+    """Initial data of one backward ray (float64 arrays; a leading batch axis under vmap).
+
+    **Fields:**
+
+    - `x`: (3,) Cartesian position of the observer.
+    - `k`: (4,) backward tangent K^mu, Kerr-Schild (t, x, y, z).
+    - `p`: (4,) covariant p_mu = g K.
+    - `energy`: () E = p_t.
+    - `ang_mom`: (3,) L = x cross p.
+    - `impact`: () b = |L| / |E| (inf when E = 0).
+    - `outward`: () bool, the backward ray starts with dr/dlambda >= 0.
+    - `tangent`: (3,) unit in-plane direction perpendicular to x toward the motion.
+    - `k_r`: () dr/dlambda = k . r_hat (spatial Kerr-Schild components of K).
+    - `k_perp`: () |k - k_r r_hat| = r dphi/dlambda, >= 0.
+    """
 
     x: jnp.ndarray  # (3,) Cartesian position of the observer
     k: jnp.ndarray  # (4,) backward tangent K^mu, Kerr-Schild (t, x, y, z)
@@ -58,21 +84,34 @@ def _norm_jvp(primals, tangents):
 
 
 def photon(tetrad, x, R, direction, rounding=None, energies=None):
-    """tetrad: (4, 4) rows (u, e_right, e_up, e_forward) (`scene.tetrad`); direction: (3,)
-    unit (right, up, forward) components. Returns the `Photon`.
+    """The `Photon` (initial data) of one pixel direction, from the observer's tetrad alone.
 
-    energies: the rows' Killing energies (`scene.tetrad_energies`), from which E = p_t is
-    formed without the cancellation of g K's Kerr-Schild components (without them, from p =
-    g K: 4.6e6 eps relative for an observer falling from 2 R at r = 1e-3 R, where both terms
-    of p_t are ~30 and E = 0.007; docs/physics.md §13).
+    The backward tangent is K = d - u; E = p_t and L = x cross p from its covariant components
+    (module doc).
 
-    rounding (static; None in every render): the hook at each rounding site
-    (`scene.exact_rounding`), with c counted as in `scene.tetrad_at`: a sum of n nonzero
-    products gamma_n = n eps/2 on the terms' magnitudes (K and E by their nonzero terms, k_r
-    1.5, L 1), p = g K 5 (the
-    4-term sum 2 and g's entries eta + (R/r) l l 3), a norm sqrt(sum v^2) 1.25 (3/4 from the
-    squares' sum, halved by the root, and the root's 1/2), a quotient 1/2, r_hat 1.75 (|x|
-    and the quotient; exact when x has one nonzero component, sqrt(fl(x^2)) = |x|), t 1."""
+    **Arguments:**
+
+    - `tetrad`: (4, 4), rows (u, e_right, e_up, e_forward) in Kerr-Schild components
+      (`scene.tetrad`).
+    - `x`: (3,) Cartesian position of the observer.
+    - `R`: the horizon radius, a scalar.
+    - `direction`: (3,) unit (right, up, forward) components.
+    - `rounding` (static; None in every render): the hook at each rounding site
+      (`scene.exact_rounding`), with c counted as in `scene.tetrad_at`: a sum of n nonzero
+      products gamma_n = n eps/2 on the terms' magnitudes (K and E by their nonzero terms, k_r
+      1.5, L 1), p = g K 5 (the 4-term sum 2 and g's entries eta + (R/r) l l 3), a norm
+      sqrt(sum v^2) 1.25 (3/4 from the squares' sum, halved by the root, and the root's 1/2), a
+      quotient 1/2, r_hat 1.75 (|x| and the quotient; exact when x has one nonzero component,
+      sqrt(fl(x^2)) = |x|), t 1.
+    - `energies`: (4,) the rows' Killing energies (`scene.tetrad_energies`), from which E = p_t
+      is formed without the cancellation of g K's Kerr-Schild components (without them, from
+      p = g K: 4.6e6 eps relative for an observer falling from 2 R at r = 1e-3 R, where both
+      terms of p_t are ~30 and E = 0.007; docs/physics.md §13); None (default): E from p.
+
+    **Returns:**
+
+    The `Photon`, in the dtype of the inputs.
+    """
     rnd = sc.exact_rounding if rounding is None else rounding
     a = jnp.abs
     k = direction[0] * tetrad[1] + direction[1] * tetrad[2] + direction[2] * tetrad[3] - tetrad[0]

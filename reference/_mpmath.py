@@ -273,8 +273,24 @@ def pixel_mp(r, theta, phi, u, radial, direction, r_sphere, R, digits=DIGITS):
 
 
 def pixels_mpmath(scene, index, digits=DIGITS):
-    """`pixel_mp` for the flat pixel indices (row-major) of a scene's frame: (status (n,)
-    int32, dphi (n,), landing (n, 3)) as float64 arrays."""
+    """`pixel_mp` (mpmath, the float inputs taken exactly) for chosen pixels of a scene's frame.
+
+    **Arguments:**
+
+    - `scene`: the `scene.Scene` (camera H x W pixels).
+    - `index`: (n,) integer array of flat pixel indices (row-major), each in [0, H W).
+    - `digits`: mpmath's working precision in decimal digits (default 40).
+
+    **Returns:**
+
+    A tuple `(status, dphi, landing)`: `status` (n,) int32 `scene.Status` codes, `dphi` (n,)
+    float64 (0 off the sphere) and `landing` (n, 3) float64 unit landing directions (0 off the
+    sphere).
+
+    **Raises:**
+
+    - `ValueError` unless `index` is a 1-D integer array of pixels in range.
+    """
     dirs = np.asarray(sc.pixel_directions(scene.camera, np.float64)).reshape(-1, 3)
     index = np.asarray(index)
     if index.ndim != 1 or not np.issubdtype(index.dtype, np.integer):

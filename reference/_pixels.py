@@ -10,7 +10,7 @@ estimator's variance (a pair's squared difference holds twice the strata's varia
 square of their means' difference): conservative in expectation, and so summed over pixels,
 not per pixel. se is itself an estimate from the same samples, heavy-tailed where the sky has
 features smaller than a stratum: a star that no sample hits gives se = 0 and a low mean, one
-that a single sample hits a large se. Measured (benchmarks.bench_pixel_truth, 10,240 pixels
+that a single sample hits a large se. Measured (benchmarks.bench.pixel_truth, 10,240 pixels
 against a 1024-sample estimate, docs/physics.md §17): at spp 64, 89% of the lit
 pixel-channels lie within 2 se on the star field (90% on the procedural sky; 95% would be a
 Gaussian's), 1.1% of the pixels have se = 0 yet differ, while the summed squared error is 0.68
@@ -39,10 +39,17 @@ from ._render import ray_colour, trace_directions
 
 @dataclasses.dataclass(frozen=True)
 class PixelTruth:
-    """colour (H, W, 3) float64: the pixel's mean linear colour; colour_se (H, W, 3): its
-    standard error (conservative in expectation, not per pixel: module doc); coverage (H,
-    W): the fraction of samples that reached the sky sphere (SPHERE); spp, seed: how it was
-    sampled."""
+    """The ground truth of a frame's pixels (`render_pixels`).
+
+    **Fields:**
+
+    - `colour`: (H, W, 3) float64, the pixel's mean linear colour.
+    - `colour_se`: (H, W, 3) float64, its standard error (conservative in expectation, not per
+      pixel: module doc).
+    - `coverage`: (H, W) float64, the fraction of samples that reached the sky sphere (SPHERE).
+    - `spp`: the samples per pixel (how it was sampled).
+    - `seed`: the jitter's seed (how it was sampled).
+    """
 
     colour: np.ndarray
     colour_se: np.ndarray
@@ -52,9 +59,21 @@ class PixelTruth:
 
 
 def pixel_strata(spp) -> int:
-    """n of the n x n jittered strata that `render_pixels` takes spp samples a pixel in;
-    ValueError naming spp unless it is the square of an even integer (the strata are paired
-    side by side for the standard error)."""
+    """The n of the n x n jittered strata in which `render_pixels` takes spp samples a pixel.
+
+    **Arguments:**
+
+    - `spp`: samples per pixel; the square of an even integer (the strata are paired side by
+      side for the standard error): 4, 16, 36, 64, ...
+
+    **Returns:**
+
+    n = sqrt(spp), an int.
+
+    **Raises:**
+
+    - `ValueError` naming spp unless it is the square of an even integer.
+    """
     n = math.isqrt(spp) if isinstance(spp, int) and not isinstance(spp, bool) else 0
     if n < 2 or n * n != spp or n % 2:
         raise ValueError(
@@ -104,9 +123,31 @@ def render_pixels(
     seed: int = 0,
     progress: bool = False,
 ) -> PixelTruth:
-    """The pixel integral of the scene's sky colour with its standard error (module doc):
-    spp stratified samples per pixel (the square of an even integer), jittered from `seed`.
-    Costs spp reference renders of the frame."""
+    """The pixel integral of the scene's sky colour, with its standard error (module doc).
+
+    spp stratified samples per pixel, jittered from `seed`, each traced by the reference and
+    coloured as `reference.render` colours a ray. Costs spp reference renders of the frame.
+
+    **Arguments:**
+
+    - `scene`: the `scene.Scene` (camera H x W pixels).
+    - `spp`: samples per pixel, the square of an even integer (default 16; `pixel_strata`).
+    - `config` (keyword-only): the `ReferenceConfig` of the traces; None (default):
+      `ReferenceConfig()`.
+    - `seed` (keyword-only): the seed of the jitter (numpy's default_rng; default 0).
+    - `progress` (keyword-only): accepted (default False); the samples' traces show no
+      progress bar.
+
+    **Returns:**
+
+    A `PixelTruth`: `colour` and `colour_se` (H, W, 3) float64, `coverage` (H, W) float64,
+    `spp` and `seed`.
+
+    **Raises:**
+
+    - `ValueError` for an spp `pixel_strata` refuses.
+    - `RuntimeError` unless JAX runs in float64 (`require_x64`).
+    """
     require_x64()
     n = pixel_strata(spp)
     config = config or ReferenceConfig()
@@ -140,9 +181,15 @@ def render_pixels(
 
 @dataclasses.dataclass(frozen=True)
 class Magnification:
-    """mu (H, W) float64 signed magnification (module doc), 0 where not ok; error (H, W):
-    the Richardson difference bounding |mu - mu_true| (0 where not ok); ok (H, W): every
-    ray of the pixel's stencil reached the sky sphere."""
+    """The reference's magnification per pixel (`magnification`).
+
+    **Fields:**
+
+    - `mu`: (H, W) float64 signed magnification (module doc), 0 where not ok.
+    - `error`: (H, W) float64, the Richardson difference bounding |mu - mu_true| (0 where not
+      ok).
+    - `ok`: (H, W) bool, every ray of the pixel's stencil reached the sky sphere.
+    """
 
     mu: np.ndarray
     error: np.ndarray
@@ -158,11 +205,30 @@ def solid_angle_rate(v, vx, vy):
 def magnification(
     scene: sc.Scene, *, step: float = 1e-3, config: ReferenceConfig | None = None
 ) -> Magnification:
-    """The reference's magnification per pixel (module doc) from central differences at
-    steps `step` and step/2 (in pixels; 9 rays a pixel with the centre's). Where the landing
-    direction varies on scales of a pixel, rounding (~1e-16 / step) and truncation (~step^2)
-    are both far below 1e-6 relative; near the critical curve the Richardson difference says
-    so."""
+    """The reference's magnification per pixel (module doc), from central differences.
+
+    Central differences at steps `step` and step/2 (in pixels; 9 rays a pixel with the
+    centre's), Richardson-extrapolated. Where the landing direction varies on scales of a pixel,
+    rounding (~1e-16 / step) and truncation (~step^2) are both far below 1e-6 relative; near the
+    critical curve the Richardson difference says so.
+
+    **Arguments:**
+
+    - `scene`: the `scene.Scene` (camera H x W pixels).
+    - `step` (keyword-only): the difference step in pixels, a float in [1e-6, 0.1] (default
+      1e-3).
+    - `config` (keyword-only): the `ReferenceConfig` of the traces; None (default):
+      `ReferenceConfig()`.
+
+    **Returns:**
+
+    A `Magnification`: `mu` and `error` (H, W) float64, `ok` (H, W) bool.
+
+    **Raises:**
+
+    - `ValueError` unless `step` is a float in [1e-6, 0.1].
+    - `RuntimeError` unless JAX runs in float64 (`require_x64`).
+    """
     require_x64()
     if not (isinstance(step, float) and 1e-6 <= step <= 0.1):
         raise ValueError(f"step must be a float in [1e-6, 0.1] pixels, got {step!r}.")

@@ -71,22 +71,40 @@ def radius_at(
     formulation="elliptic",
     digits: int = DIGITS,
 ):
-    """The radius (float64, broadcast over the inputs) of the backward ray of `deflection`'s
-    (alpha, r_obs, r_sphere, observer, r_start, R) after it has swept the in-plane orbital
-    angle phi >= 0 from the observer (rad, windings included): the inverse of the swept angle.
+    """The radius along a backward ray after it has swept the orbital angle phi.
 
-    The ray is followed to the point where its status is decided: the sky sphere for SPHERE,
-    the horizon r = R for HOLE (the past horizon: after its turn at the apoapsis for a ray
-    that starts inside 1.5 R outward) and for OTHER_UNIVERSE (its first crossing), u = 0 for
-    ESCAPE (r = inf at its end). NaN where phi exceeds the angle swept to that point (the ray
-    has ended before phi). phi = 0 gives r_obs. A radial ray (alpha = 0 or pi) sweeps no
-    angle: r_obs at phi = 0, NaN beyond.
+    The ray is `deflection`'s (alpha, r_obs, r_sphere, observer, r_start, R), and phi >= 0 is
+    the in-plane orbital angle swept from the observer (rad, windings included): this is the
+    inverse of the swept angle. The ray is followed to the point where its status is decided:
+    the sky sphere for SPHERE, the horizon r = R for HOLE (the past horizon: after its turn at
+    the apoapsis for a ray that starts inside 1.5 R outward) and for OTHER_UNIVERSE (its first
+    crossing), u = 0 for ESCAPE (r = inf at its end). phi = 0 gives r_obs. A radial ray (alpha =
+    0 or pi) sweeps no angle: r_obs at phi = 0, NaN beyond.
 
-    formulation: "elliptic" (the exact solution in float64: Jacobi's closed form about the
-    orbit's turning point, or its real root for b < b_c, and one Newton step on Carlson's
-    swept angle; `analytic.x_at`, docs/physics.md §18) or "mpmath" (the same orbit in
-    mpmath at `digits` digits: the point where Carlson's swept angle equals phi, found by
-    bracketed root finding on each monotone leg; slow, for checks)."""
+    **Arguments:**
+
+    - `alpha`, `r_obs`, `r_sphere`: as `deflection` (broadcasting with `phi`).
+    - `phi`: the swept angle (rad), finite and >= 0.
+    - `observer`, `r_start`, `R` (keyword-only): as `deflection`.
+    - `formulation` (keyword-only): "elliptic" (default; the exact solution in float64:
+      Jacobi's closed form about the orbit's turning point, or its real root for b < b_c, and
+      one Newton step on Carlson's swept angle; `analytic.x_at`, docs/physics.md §18) or
+      "mpmath" (the same orbit in mpmath at `digits` digits: the point where Carlson's swept
+      angle equals phi, found by bracketed root finding on each monotone leg; slow, for checks).
+    - `digits` (keyword-only): mpmath's working precision, an integer in [16, 10000] (default
+      40).
+
+    **Returns:**
+
+    The radius (units of R) as a numpy float64 array of the broadcast shape; NaN where phi
+    exceeds the angle swept to the ray's end (the ray has ended before phi).
+
+    **Raises:**
+
+    - `ValueError` unless phi is finite and >= 0, for inputs `deflection` refuses, for `digits`
+      out of range, and for a formulation other than "elliptic" or "mpmath".
+    - `RuntimeError` unless JAX runs in float64 (`require_x64`).
+    """
     require_x64()
     a, p, ro, rs = _phi_validated(alpha, phi, r_obs, r_sphere)
     shape, a, ro, rs, rst, R, kind = _validated(a, ro, rs, observer, r_start, R)
@@ -110,15 +128,30 @@ def radius_at(
 
 
 def radius_uncertainty(alpha, phi, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
-    """Per-ray bound (float64, broadcast over the inputs, in units of R) on |r - exact| of the
-    elliptic formulation's `radius_at`, exact meaning the radius for the float inputs taken
-    exactly: a posteriori, from the swept angle's residual at the computed point and the
-    first-order rounding of every float64 quantity from the observer's input to that swept
-    angle (`reference._uncertainty.radius_bound`, docs/physics.md §18). 0 at phi = 0; inf
-    where the ray's fate is not certain, where phi lies within rounding of the ray's end
-    angle (whether or not radius_at says NaN there), and at ESCAPE's end; NaN where radius_at
-    is NaN otherwise (the ray has certainly ended). Arguments as
-    `radius_at`."""
+    """Per-ray bound on |r - exact| of the elliptic formulation's `radius_at`.
+
+    Exact means the radius for the float inputs taken exactly: a posteriori, from the swept
+    angle's residual at the computed point and the first-order rounding of every float64
+    quantity from the observer's input to that swept angle
+    (`reference._uncertainty.radius_bound`, docs/physics.md §18).
+
+    **Arguments:**
+
+    As `radius_at` (`alpha`, `phi`, `r_obs`, `r_sphere`, broadcasting; keyword-only `observer`,
+    `r_start`, `R`).
+
+    **Returns:**
+
+    The bound (units of R) as a numpy float64 array of the broadcast shape: 0 at phi = 0; inf
+    where the ray's fate is not certain, where phi lies within rounding of the ray's end angle
+    (whether or not radius_at says NaN there), and at ESCAPE's end; NaN where radius_at is NaN
+    otherwise (the ray has certainly ended).
+
+    **Raises:**
+
+    - `ValueError` for inputs `radius_at` refuses.
+    - `RuntimeError` unless JAX runs in float64 (`require_x64`).
+    """
     require_x64()
     a, p, ro, rs = _phi_validated(alpha, phi, r_obs, r_sphere)
     shape, a, ro, rs, rst, R, kind = _validated(a, ro, rs, observer, r_start, R)

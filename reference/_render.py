@@ -90,10 +90,36 @@ def trace_directions(
     desc="reference",
     energies=None,
 ):
-    """Trace (n, 3) rest-space directions (right, up, forward components) from one observer,
-    given by its tetrad (`scene.tetrad`), position x and the tetrad's Killing energies
-    (`scene.tetrad_energies`; without them E = p_t comes from g K, which cancels deep inside
-    the horizon: `reference.photon`); returns a Ray of numpy arrays."""
+    """Trace rest-space directions from one observer: the reference's rays, in chunks.
+
+    Rays run in chunks of `config.chunk` (split over the local devices and the processes,
+    `reference._shard`); the ODE formulations sort the rays by |b - b_c| first when there is
+    more than one chunk, and the result is returned in the order of `dirs`.
+
+    **Arguments:**
+
+    - `tetrad`: (4, 4), the observer's tetrad (`scene.tetrad`).
+    - `x`: (3,) the observer's Cartesian position.
+    - `dirs`: (n, 3) unit rest-space directions (right, up, forward components); cast to
+      float64.
+    - `R`: the horizon radius, a scalar.
+    - `r_sphere`: the sky sphere's radius, a scalar (may be inf).
+    - `config`: the `ReferenceConfig`.
+    - `progress` (keyword-only): show a progress bar over the chunks (default False).
+    - `desc` (keyword-only): the progress bar's label (default "reference").
+    - `energies` (keyword-only): (4,) the tetrad's Killing energies
+      (`scene.tetrad_energies`); without them (None, the default) E = p_t comes from g K, which
+      cancels deep inside the horizon (`reference.photon`).
+
+    **Returns:**
+
+    A `Ray` of numpy arrays with leading axis n: `status` (n,) int32, `landing` (n, 3), the
+    other fields (n,) (`steps` int32, the rest float64).
+
+    **Raises:**
+
+    - `RuntimeError` unless JAX runs in float64 (`require_x64`).
+    """
     require_x64()
     dirs = jnp.asarray(dirs, jnp.float64)
     n = dirs.shape[0]
@@ -124,9 +150,34 @@ def render(
     uncertainty: bool = False,
 ) -> RenderResult:
     """Reference render of a scene: one backward null geodesic per pixel, float64.
-    config defaults to ReferenceConfig() (elliptic). uncertainty: also bound each pixel's
-    landing error (`RenderResult.uncertainty`, `reference._uncertainty`; elliptic only: it
-    costs about as much again as the render)."""
+
+    A scene with a disk renders with the elliptic formulation (the exact crossings) or
+    "kerr_schild" (z = 0 events).
+
+    **Arguments:**
+
+    - `scene`: the `scene.Scene` to render (camera H x W pixels).
+    - `config`: the `ReferenceConfig`; None (default): `ReferenceConfig()` (elliptic).
+    - `progress` (keyword-only): show a progress bar over the chunks (default False).
+    - `uncertainty` (keyword-only): also bound each pixel's landing error
+      (`RenderResult.uncertainty`, `reference._uncertainty`; elliptic only: it costs about as
+      much again as the render). Default False.
+
+    **Returns:**
+
+    A `scene.RenderResult` of numpy arrays: `status` (H, W) int32 `scene.Status` codes,
+    `landing` (H, W, 3) float64 unit directions (0 off the sphere), `colour` (H, W, 3) float32
+    linear RGB, `dphi`, `impact`, `null_residual`, `ang_mom_residual` (H, W) float64, `steps`
+    (H, W) int32; `uncertainty` (H, W) float64 or None; `g` (H, W) float64 where the sky has
+    shift = "doppler", else None; with a disk, `disk_radius`, `disk_phi`, `disk_hit`, `disk_g`
+    (H, W, K).
+
+    **Raises:**
+
+    - `ValueError` for uncertainty=True with an ODE formulation, and for a disk scene with
+      formulation "binet".
+    - `RuntimeError` unless JAX runs in float64 (`require_x64`).
+    """
     require_x64()
     config = config or ReferenceConfig()
     if uncertainty and config.integrates:
@@ -172,8 +223,23 @@ def render(
 
 
 def result_from_rays(ray: Ray, scene: sc.Scene, uncertainty=None, disk=None) -> RenderResult:
-    """The (height, width) RenderResult of a frame's rays (and their uncertainty bounds, and
-    the disk's crossings (r, azimuth, hit, g), each (n, K), `reference._disk`)."""
+    """The (height, width) `scene.RenderResult` of a frame's rays: reshaped and coloured.
+
+    **Arguments:**
+
+    - `ray`: a `Ray` of the frame's n = H W rays in row-major pixel order (leading axis n).
+    - `scene`: the `scene.Scene` (camera H x W pixels; its sky colours the rays).
+    - `uncertainty`: the rays' uncertainty bounds, (n,), or None (default).
+    - `disk`: the disk's crossings `(r, azimuth, hit, g)`, each (n, K) (`reference._disk`), or
+      None (default); with them the colour composites the disk.
+
+    **Returns:**
+
+    A `scene.RenderResult`: the ray's fields reshaped to (H, W) and (H, W, 3) (`landing`),
+    `colour` (H, W, 3) float32, `g` (H, W) float64 or None (sky shift "none"), `uncertainty`
+    (H, W) or None, and with `disk` the fields `disk_radius`, `disk_phi`, `disk_hit`, `disk_g`
+    (H, W, K).
+    """
     H, W = scene.camera.height, scene.camera.width
     shaped = jax.tree.map(lambda a: np.asarray(a).reshape(H, W, *np.shape(a)[1:]), ray)
     colour, g = ray_colour(shaped.status, shaped.landing, shaped.energy, scene)

@@ -58,9 +58,11 @@ _LOCAL = [False]
 
 @contextlib.contextmanager
 def process_local():
-    """Within this block renders stay in this process (no chunk exchange): for work that is
-    itself spread over processes, e.g. sweep points, where processes render different
-    frames at the same time."""
+    """A context manager within which renders stay in this process (no chunk exchange).
+
+    For work that is itself spread over processes, e.g. sweep points, where processes render
+    different frames at the same time. Nests; the previous setting returns on exit.
+    """
     prev, _LOCAL[0] = _LOCAL[0], True
     try:
         yield
@@ -85,10 +87,21 @@ ENV = ("BH_COORDINATOR", "BH_NUM_PROCESSES", "BH_PROCESS_ID")
 
 
 def initialize_from_env() -> bool:
-    """jax.distributed.initialize from BH_COORDINATOR (host:port of process 0),
-    BH_NUM_PROCESSES and BH_PROCESS_ID when all three are set (README, "Many devices, many
-    hosts"); CPU processes exchange chunks through JAX's gloo collectives. Returns whether it
-    initialised. Call before anything touches a device."""
+    """`jax.distributed.initialize` from the environment, when it asks for several processes.
+
+    Reads BH_COORDINATOR (host:port of process 0), BH_NUM_PROCESSES and BH_PROCESS_ID and
+    initialises when all three are set (README, "Many devices, many hosts"); CPU processes
+    exchange chunks through JAX's gloo collectives. Call before anything touches a device.
+
+    **Returns:**
+
+    Whether it initialised (False when none of the three is set).
+
+    **Raises:**
+
+    - `ValueError` when only some are set, when BH_NUM_PROCESSES or BH_PROCESS_ID is not an
+      integer, or unless 0 <= BH_PROCESS_ID < BH_NUM_PROCESSES.
+    """
     vals = [os.environ.get(k) for k in ENV]
     if not any(vals):
         return False
@@ -108,7 +121,12 @@ def initialize_from_env() -> bool:
 
 
 def barrier(name: str) -> None:
-    """Wait for every process (no-op for one)."""
+    """Wait for every process (a no-op for one).
+
+    **Arguments:**
+
+    - `name`: the barrier's name (`multihost_utils.sync_global_devices`).
+    """
     if jax.process_count() > 1:
         from jax.experimental import multihost_utils
 

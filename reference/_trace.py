@@ -26,7 +26,19 @@ from ._initial import Photon, photon
 
 
 class Ray(eqx.Module):
-    """Per-ray result; a leading batch axis under vmap."""
+    """The result of one backward ray (`trace_ray`); a leading batch axis under vmap.
+
+    **Fields:**
+
+    - `status`: () int32 `scene.Status`.
+    - `landing`: (3,) unit direction of the landing point (global Cartesian).
+    - `dphi`: () swept orbital angle, windings included.
+    - `impact`: () b = |L| / |E|.
+    - `energy`: () E of the backward tangent (unit local energy at the observer).
+    - `steps`: () int32 accepted solver steps (0 for the elliptic formulation).
+    - `null_residual`: () |2H| / (E^2 + |p|^2) (Kerr-Schild), |C - C0| / C0 (Binet) at the end.
+    - `ang_mom_residual`: () ||L| - |L0|| / max(|L0|, |E| R).
+    """
 
     status: jnp.ndarray  # int32 Status
     landing: jnp.ndarray  # (3,) unit direction of the landing point (global Cartesian)
@@ -244,13 +256,27 @@ def _integrated(form: OdeFormulation, ph: Photon, tetrad, r_obs, b, r_sphere, R,
 
 
 def trace_ray(tetrad, x, direction, R, r_sphere, cfg: ReferenceConfig, energies=None) -> Ray:
-    """Trace the backward ray of one rest-space direction (right, up, forward components).
+    """Trace the backward ray of one rest-space direction to its fate.
 
-    tetrad: (4, 4) rows (u, e_right, e_up, e_forward) in Kerr-Schild components
-    (`scene.tetrad`); x: (3,) observer position; R, r_sphere: scalars (r_sphere may be inf);
-    energies: the rows' Killing energies (`scene.tetrad_energies`; `photon`), which every
-    render passes. The elliptic formulation is `trace_finish(trace_plan(...))`, which renders
-    run as two programs (`analytic.swept_plan`: faster on XLA CPU than one)."""
+    The elliptic formulation is `trace_finish(trace_plan(...))`, which renders run as two
+    programs (`analytic.swept_plan`: faster on XLA CPU than one); the ODE formulations integrate
+    with diffrax (module doc: the events).
+
+    **Arguments:**
+
+    - `tetrad`: (4, 4) rows (u, e_right, e_up, e_forward) in Kerr-Schild components
+      (`scene.tetrad`).
+    - `x`: (3,) the observer's position.
+    - `direction`: (3,) unit (right, up, forward) components.
+    - `R`, `r_sphere`: scalars (r_sphere may be inf).
+    - `cfg`: the `ReferenceConfig` (static).
+    - `energies`: (4,) the rows' Killing energies (`scene.tetrad_energies`; `photon`), which
+      every render passes; None (default): E from g K.
+
+    **Returns:**
+
+    A `Ray` of one ray: `status` () int32, `landing` (3,), the other fields ().
+    """
     form = ODE_FORMULATIONS.get(cfg.formulation)
     if form is None:  # "elliptic"
         return trace_finish(trace_plan(tetrad, x, direction, R, r_sphere, energies), R)

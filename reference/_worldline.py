@@ -11,9 +11,28 @@ from ._precision import require_x64
 
 
 def orbit_exact(r_turn, L, tau, *, R=1.0, rtol=1e-12):
-    """(r, phi, dr/dtau) at proper times tau (increasing, from 0) of the geodesic with angular
-    momentum L starting at rest in r at r_turn: r'' = -R/(2r^2) + L^2/r^3 - 3RL^2/(2r^4),
-    phi' = L/r^2 (the second-order form is regular at turning points)."""
+    """The exact timelike geodesic from rest in r at r_turn with angular momentum L.
+
+    r'' = -R/(2r^2) + L^2/r^3 - 3RL^2/(2r^4), phi' = L/r^2 (the second-order form is regular at
+    turning points), integrated in proper time with diffrax Dopri8 at rtol = atol = `rtol`.
+
+    **Arguments:**
+
+    - `r_turn`: the starting radius (at rest in r there).
+    - `L`: the specific angular momentum.
+    - `tau`: (n,) proper times, increasing, from >= 0.
+    - `R` (keyword-only): the horizon radius (default 1.0).
+    - `rtol` (keyword-only): the solver's tolerance (default 1e-12).
+
+    **Returns:**
+
+    A tuple `(r, phi, dr_dtau)` of (n,) float64 numpy arrays at the times `tau`.
+
+    **Raises:**
+
+    - `ValueError` unless `tau` is a 1-D increasing array starting at >= 0.
+    - `RuntimeError` unless JAX runs in float64 (`require_x64`).
+    """
     require_x64()
     tau = np.asarray(tau, float)
     if tau.ndim != 1 or tau.size < 1 or tau[0] < 0 or np.any(np.diff(tau) <= 0):
@@ -39,11 +58,32 @@ def orbit_exact(r_turn, L, tau, *, R=1.0, rtol=1e-12):
 
 
 def orbit_u(phi, u0, du0, *, R=1.0, rtol=1e-13, u_min=0.0, u_max=None):
-    """Exact photon orbit u(phi) = 1/r of the thesis's orbit equation (4.1),
-    u'' + u = (3/2) R u^2, from u(0) = u0, u'(0) = du0, at the angles phi (1-D, increasing,
-    from 0): diffrax Dopri8 at rtol = atol = 1e-13, the truth the thesis's fixed-step
-    schemes are measured against (Fig. 4.2). The solve stops where u leaves [u_min, u_max]
-    (default u_max = 2/R: past the horizon u diverges in finite phi); angles beyond are NaN."""
+    """The exact photon orbit u(phi) = 1/r of the thesis's orbit equation (4.1).
+
+    u'' + u = (3/2) R u^2 from u(0) = u0, u'(0) = du0, by diffrax Dopri8 at rtol = atol = `rtol`
+    (1e-13 by default): the truth the thesis's fixed-step schemes are measured against
+    (Fig. 4.2). The solve stops where u leaves [u_min, u_max].
+
+    **Arguments:**
+
+    - `phi`: (n,) angles, increasing, from >= 0.
+    - `u0`, `du0`: u and du/dphi at phi = 0 (finite).
+    - `R` (keyword-only): the horizon radius (finite; default 1.0).
+    - `rtol` (keyword-only): the solver's tolerance (default 1e-13).
+    - `u_min` (keyword-only): the lower end of the solve's range of u (default 0.0).
+    - `u_max` (keyword-only): its upper end; None (default): 2/R (past the horizon u diverges
+      in finite phi).
+
+    **Returns:**
+
+    u at the angles `phi`, a (n,) float64 numpy array; NaN at angles beyond the stop.
+
+    **Raises:**
+
+    - `ValueError` unless `phi` is a 1-D increasing array starting at >= 0 and u0, du0, R are
+      finite.
+    - `RuntimeError` unless JAX runs in float64 (`require_x64`).
+    """
     require_x64()
     phi = np.asarray(phi, float)
     if phi.ndim != 1 or phi.size < 1 or phi[0] < 0 or np.any(np.diff(phi) <= 0):

@@ -18,10 +18,29 @@ from ._errors import SceneError
 
 
 class Camera(eqx.Module):
-    """Image size is static (it sizes arrays); angles are traced. Angles in degrees.
+    """A pinhole camera in the observer's rest space (thesis §5.1; module docstring).
+
+    Image size is static (it sizes arrays); angles are traced. Angles in degrees.
 
     yaw > 0 turns the view toward the right, pitch > 0 up, roll > 0 turns the camera's right
-    axis toward its up axis (the image content turns clockwise)."""
+    axis toward its up axis (the image content turns clockwise).
+
+    **Fields:**
+
+    - `width`: the image width in pixels, a static int >= 1.
+    - `height`: the image height in pixels, a static int >= 1.
+    - `fov_deg`: the vertical field of view, in (0, 180) degrees (default 60).
+    - `yaw_deg`: the turn about the up axis, finite (default 0).
+    - `pitch_deg`: the turn about the right axis, finite (default 0).
+    - `roll_deg`: the turn about the forward axis, finite (default 0).
+
+    The angles are scalar arrays (converted with `jnp.asarray`).
+
+    **Raises:**
+
+    `SceneError` (a ValueError) naming every broken rule: width and height integers >= 1,
+    fov_deg in (0, 180), the three angles finite.
+    """
 
     width: int = eqx.field(static=True)
     height: int = eqx.field(static=True)
@@ -51,7 +70,19 @@ class Camera(eqx.Module):
 
 
 def rotation(camera: Camera):
-    """Matrix taking camera (right, up, forward) components to standard-basis components."""
+    """Matrix taking camera (right, up, forward) components to standard-basis components.
+
+    Public as `scene.camera_rotation`. It is yaw @ pitch @ roll; its columns are the images of
+    the right, up and forward axes.
+
+    **Arguments:**
+
+    - `camera`: the `Camera` (its yaw_deg, pitch_deg and roll_deg).
+
+    **Returns:**
+
+    A (3, 3) array in the angles' dtype.
+    """
     y, p, r = (jnp.deg2rad(a) for a in (camera.yaw_deg, camera.pitch_deg, camera.roll_deg))
     cy, sy, cp, sp, cr, sr = jnp.cos(y), jnp.sin(y), jnp.cos(p), jnp.sin(p), jnp.cos(r), jnp.sin(r)
     o, z = jnp.ones_like(cy), jnp.zeros_like(cy)
@@ -63,14 +94,36 @@ def rotation(camera: Camera):
 
 
 def ndc(camera: Camera, dtype=None):
-    """Normalised device coordinates of the pixel centres, scaled by aspect and tan(fov/2):
-    returns (x, y), each (height, width)."""
+    """Normalised device coordinates of the pixel centres, scaled by aspect and tan(fov/2).
+
+    The grids of `ndc_axes` (module docstring: x = 2 (i + 1/2)/W - 1, y = 1 - 2 (j + 1/2)/H).
+
+    **Arguments:**
+
+    - `camera`: the `Camera`.
+    - `dtype`: the dtype of the result (default None: `camera.fov_deg`'s).
+
+    **Returns:**
+
+    `(x, y)`: two (height, width) arrays in `dtype`.
+    """
     return jnp.meshgrid(*ndc_axes(camera, dtype))
 
 
 def ndc_axes(camera: Camera, dtype=None):
-    """The separable form of `ndc`: x (width,) and y (height,), same values, so that a
-    per-pixel program can broadcast them instead of materialising two full grids."""
+    """The separable form of `ndc`: same values, as one axis each.
+
+    So that a per-pixel program can broadcast them instead of materialising two full grids.
+
+    **Arguments:**
+
+    - `camera`: the `Camera`.
+    - `dtype`: the dtype of the result (default None: `camera.fov_deg`'s).
+
+    **Returns:**
+
+    `(x, y)`: x of shape (width,) and y of shape (height,), in `dtype`.
+    """
     dtype = dtype or camera.fov_deg.dtype
     W, H = camera.width, camera.height
     x = (2.0 * (jnp.arange(W, dtype=dtype) + 0.5) / W - 1.0) * (W / H)
@@ -80,12 +133,24 @@ def ndc_axes(camera: Camera, dtype=None):
 
 
 def ndc_at(camera: Camera, px, py):
-    """Scaled normalised device coordinates (x, y) at continuous pixel coordinates: px the
-    distance from the image's left edge and py from its top edge, in pixels (pixel (i, j)'s
-    centre is (i + 1/2, j + 1/2), so `ndc` is this at the centres): x = (2 px/W - 1)(W/H)
-    tan(fov/2), y = (1 - 2 py/H) tan(fov/2). For sub-pixel samples (the reference's pixel
-    integral, supersampling) and for derivatives by pixel (d x/d px = 2 tan(fov/2)/H =
-    -d y/d py: `ndc_per_pixel`)."""
+    """Scaled normalised device coordinates (x, y) at continuous pixel coordinates.
+
+    x = (2 px/W - 1)(W/H) tan(fov/2), y = (1 - 2 py/H) tan(fov/2). Pixel (i, j)'s centre is
+    (i + 1/2, j + 1/2), so `ndc` is this at the centres. For sub-pixel samples (the reference's
+    pixel integral, supersampling) and for derivatives by pixel (d x/d px = 2 tan(fov/2)/H =
+    -d y/d py: `ndc_per_pixel`).
+
+    **Arguments:**
+
+    - `camera`: the `Camera`.
+    - `px`: the distance from the image's left edge, in pixels; float array of any shape.
+    - `py`: the distance from the image's top edge, in pixels; float array broadcasting with
+      `px`.
+
+    **Returns:**
+
+    `(x, y)`: two arrays of the broadcast shape, in `jnp.result_type(px, py)`.
+    """
     W, H = camera.width, camera.height
     dt = jnp.result_type(px, py)
     t = jnp.tan(jnp.deg2rad(camera.fov_deg.astype(dt)) / 2)
@@ -93,25 +158,58 @@ def ndc_at(camera: Camera, px, py):
 
 
 def ndc_per_pixel(camera: Camera, dtype=None):
-    """d x/d px (= -d y/d py) of `ndc_at`: 2 tan(fov/2)/H, the NDC width of one pixel."""
+    """d x/d px (= -d y/d py) of `ndc_at`: 2 tan(fov/2)/H, the NDC width of one pixel.
+
+    **Arguments:**
+
+    - `camera`: the `Camera`.
+    - `dtype`: the dtype of the result (default None: `camera.fov_deg`'s).
+
+    **Returns:**
+
+    A scalar array, shape (), in `dtype`.
+    """
     dtype = dtype or camera.fov_deg.dtype
     return 2.0 * jnp.tan(jnp.deg2rad(camera.fov_deg.astype(dtype)) / 2) / camera.height
 
 
 def view_rate(camera: Camera, X, Y):
-    """The viewing directions' solid angle per unit pixel area at NDC (X, Y), in their dtype,
-    signed as (d_px x d_py) . d: a pinhole at NDC (x, y) sweeps s^2 / (1 + x^2 + y^2)^(3/2)
+    """The viewing directions' solid angle per unit pixel area at NDC (X, Y).
+
+    Signed as (d_px x d_py) . d: a pinhole at NDC (x, y) sweeps s^2 / (1 + x^2 + y^2)^(3/2)
     (s = `ndc_per_pixel`), positive because the camera's (right, up, forward) is a
     left-handed triad (right x up = -forward, the graphics convention) and py runs down, so
-    that an unlensed view has magnification > 0 (docs/physics.md §17)."""
+    that an unlensed view has magnification > 0 (docs/physics.md §17).
+
+    **Arguments:**
+
+    - `camera`: the `Camera`.
+    - `X`, `Y`: scaled NDC (`ndc`, `ndc_at`), float arrays that broadcast.
+
+    **Returns:**
+
+    An array of the broadcast shape, in their dtype.
+    """
     s = ndc_per_pixel(camera, X.dtype).astype(X.dtype)
     return (s * s) / (1.0 + X * X + Y * Y) ** 1.5
 
 
 def directions_at(camera: Camera, px, py):
-    """Unit rest-space viewing directions at continuous pixel coordinates (`ndc_at`), as
-    three arrays (right, up, forward components of the observer's standard basis) shaped
-    like px and py; at the pixel centres the same rays as `pixel_direction_components`."""
+    """Unit rest-space viewing directions at continuous pixel coordinates (`ndc_at`).
+
+    At the pixel centres the same rays as `pixel_direction_components`.
+
+    **Arguments:**
+
+    - `camera`: the `Camera`.
+    - `px`, `py`: continuous pixel coordinates from the left and top edges, as `ndc_at`;
+      float arrays that broadcast.
+
+    **Returns:**
+
+    A list of three arrays shaped like px and py (their broadcast shape), in their dtype: the
+    right, up and forward components of the observer's standard basis.
+    """
     X, Y = ndc_at(camera, px, py)
     return _rotated(camera, X, Y)
 
@@ -124,17 +222,39 @@ def _rotated(camera: Camera, X, Y):
 
 
 def pixel_directions(camera: Camera, dtype=None):
-    """Unit rest-space viewing directions, (height, width, 3), as (right, up, forward)
-    components of the observer's standard basis."""
+    """Unit rest-space viewing directions of the pixel centres.
+
+    As (right, up, forward) components of the observer's standard basis.
+
+    **Arguments:**
+
+    - `camera`: the `Camera`.
+    - `dtype`: the dtype of the result (default None: `camera.fov_deg`'s).
+
+    **Returns:**
+
+    A (height, width, 3) array in `dtype`.
+    """
     return jnp.stack(pixel_direction_components(camera, dtype), axis=-1)
 
 
 def pixel_direction_components(camera: Camera, dtype=None):
     """`pixel_directions` as three (height, width) arrays (right, up, forward components).
+
     Per-pixel programs should carry vectors this way: on XLA CPU a trailing axis of 3 defeats
     vectorisation, small-axis reductions (norms, dot products) and (pixels x 3) @ (3 x 3)
     products go to YNNPACK fusions, and building the (..., 3) array evaluates each
     component's whole chain separately (measured: docs/performance.md, "Why the per-pixel
-    programs are shaped as they are")."""
+    programs are shaped as they are").
+
+    **Arguments:**
+
+    - `camera`: the `Camera`.
+    - `dtype`: the dtype of the result (default None: `camera.fov_deg`'s).
+
+    **Returns:**
+
+    A list of three (height, width) arrays in `dtype`: the right, up and forward components.
+    """
     X, Y = ndc(camera, dtype)
     return _rotated(camera, X, Y)

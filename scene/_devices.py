@@ -14,5 +14,10 @@ MESH_AXIS = "rays"
 
 @ft.cache
 def local_mesh() -> Mesh:
-    """One-axis mesh (MESH_AXIS) over `jax.local_devices()`."""
+    """One-axis mesh (axis `MESH_AXIS`) over `jax.local_devices()`; built once (cached).
+
+    **Returns:**
+
+    A `jax.sharding.Mesh` of shape (number of local devices,).
+    """
     return Mesh(np.asarray(jax.local_devices()), (MESH_AXIS,))

@@ -43,8 +43,27 @@ MAX_ORDER = 8  # the most crossings a disk scene may ask for (k = 0 .. 8)
 
 
 class Disk(eqx.Module):
-    """The thin disk of a scene: r_inner, r_outer (R), temperature (K, the blackbody's maximum)
-    as arrays; emission, opacity, shift and max_order static."""
+    """The thin disk of a scene, in the global equatorial plane z = 0 (module docstring).
+
+    Radii and temperature are arrays; emission, opacity, shift and max_order static.
+
+    **Fields:**
+
+    - `r_inner`: the inner edge (units of R), finite and > 1.5 R (inside the photon sphere
+      there is no circular orbit for the disk's matter); scalar array.
+    - `r_outer`: the outer edge (R), finite and > r_inner; scalar array.
+    - `temperature`: the blackbody's maximum (K), finite and > 0; scalar array.
+    - `R`: the Schwarzschild radius; scalar array.
+    - `emission`: "texture" (default) or "blackbody" (`EMISSIONS`).
+    - `opacity`: "opaque" (default) or "thin" (`OPACITIES`).
+    - `shift`: "doppler" (default) or "none" (`DISK_SHIFTS`).
+    - `max_order`: the last crossing k shown (k = 0 .. max_order), an integer in
+      [0, `MAX_ORDER` = 8] (default 2).
+
+    **Raises:**
+
+    ValueError naming every rule above that the fields break (`disk_problems`).
+    """
 
     r_inner: jnp.ndarray = eqx.field(converter=jnp.asarray)
     r_outer: jnp.ndarray = eqx.field(converter=jnp.asarray)
@@ -91,21 +110,64 @@ def disk_problems(r_inner, r_outer, temperature, R, emission, opacity, shift, ma
 
 
 def disk_matter(r, R, xp=jnp):
-    """(u^t, Omega) of the prograde circular geodesic at r > 1.5 R."""
+    """(u^t, Omega) of the prograde circular geodesic at r > 1.5 R.
+
+    u^t = 1/sqrt(1 - 3R/2r) and Omega = dphi/dt = sqrt(R / 2 r^3) (module docstring).
+
+    **Arguments:**
+
+    - `r`: the orbit's radius, > 1.5 R; float array of any shape.
+    - `R`: the Schwarzschild radius.
+    - `xp`: the array module, jax.numpy (default) or numpy.
+
+    **Returns:**
+
+    `(ut, omega)`: two arrays of r's shape (broadcast with R).
+    """
     return 1.0 / xp.sqrt(1.0 - 1.5 * R / r), xp.sqrt(0.5 * R / (r * r * r))
 
 
 def disk_ratio(energy, L_z, r, R, xp=jnp):
-    """g = 1 / (u^t (E + Omega L_z)) of a crossing at r (module docstring): E, L_z the backward
-    tangent's Killing energy and angular momentum about z (`reference.photon`)."""
+    """g = 1 / (u^t (E + Omega L_z)) of a crossing at r (module docstring).
+
+    **Arguments:**
+
+    - `energy`: E, the backward tangent's Killing energy (`reference.photon`); float array.
+    - `L_z`: the backward tangent's angular momentum about z; float array.
+    - `r`: the crossing's radius, > 1.5 R; float array.
+    - `R`: the Schwarzschild radius.
+    - `xp`: the array module, jax.numpy (default) or numpy.
+
+    The arrays broadcast.
+
+    **Returns:**
+
+    g = nu_obs / nu_emit, an array of the broadcast shape.
+    """
     ut, om = disk_matter(r, R, xp)
     return 1.0 / (ut * (energy + om * L_z))
 
 
 def disk_texture(r, phi, r_inner, r_outer, R, xp=jnp):
-    """The procedural disk (linear sRGB, (..., 3)): a warm gradient from r_inner (pale
-    yellow) to r_outer (deep orange), rings one R wide and 16 azimuthal sectors in a checker
-    (the sectors darker by 0.55), so that a crossing's r and phi both show."""
+    """The procedural disk's colour at (r, phi), linear sRGB.
+
+    A warm gradient from r_inner (pale yellow) to r_outer (deep orange), rings one R wide
+    (counted from r_inner) and 16 azimuthal sectors in a checker (the sectors darker by 0.55),
+    so that a crossing's r and phi both show.
+
+    **Arguments:**
+
+    - `r`: the crossings' radii; float array (...).
+    - `phi`: their azimuths (rad); float array broadcasting with `r`.
+    - `r_inner`, `r_outer`: the disk's edges (the gradient's ends; outside them it is held at
+      its end colours).
+    - `R`: the Schwarzschild radius (the rings' width).
+    - `xp`: the array module, jax.numpy (default) or numpy.
+
+    **Returns:**
+
+    A (..., 3) array, ... the broadcast shape of r and phi.
+    """
     t = xp.clip((r - r_inner) / (r_outer - r_inner), 0.0, 1.0)
     inner = xp.asarray([1.0, 0.85, 0.55])
     outer = xp.asarray([0.75, 0.3, 0.08])
@@ -117,13 +179,27 @@ def disk_texture(r, phi, r_inner, r_outer, R, xp=jnp):
 
 
 def page_thorne_flux(r, r_inner, R, xp=jnp):
-    """The Page-Thorne (1974) flux of a Schwarzschild disk with zero torque at r_inner, in
-    units of 3 Mdot / (8 pi) (F -> 3 M Mdot / (8 pi r^3) far out). With M = R/2, x = sqrt(r/M),
-    x0 = sqrt(r_inner/M) and L = ln((x - sqrt 3)(x0 + sqrt 3) / ((x0 - sqrt 3)(x + sqrt 3))):
+    """The Page-Thorne (1974) flux of a Schwarzschild disk with zero torque at r_inner.
+
+    In units of 3 Mdot / (8 pi) (F -> 3 M Mdot / (8 pi r^3) far out). With M = R/2,
+    x = sqrt(r/M), x0 = sqrt(r_inner/M) and
+    L = ln((x - sqrt 3)(x0 + sqrt 3) / ((x0 - sqrt 3)(x + sqrt 3))):
     F = [x - x0 - (sqrt 3 / 2) L] / (x^4 (x^3 - 3x)) / M^2, 0 at r_inner and inside it. With
     r_inner inside the ISCO (3 R) the torque integral is negative near the edge (L decreases
     outward there) and so is F, out to ~2.65 r_inner at r_inner = 2 R: the blackbody emission
-    takes max(F, 0)."""
+    takes max(F, 0).
+
+    **Arguments:**
+
+    - `r`: the radii; float array of any shape.
+    - `r_inner`: the zero-torque inner edge, > 1.5 R; scalar.
+    - `R`: the Schwarzschild radius.
+    - `xp`: the array module, jax.numpy (default) or numpy.
+
+    **Returns:**
+
+    F, an array of r's shape; 0 where r <= r_inner.
+    """
     M = 0.5 * R
     s3 = math.sqrt(3.0)
     x = xp.sqrt(xp.maximum(r, r_inner) / M)
@@ -150,7 +226,22 @@ def _flux_peak(r_inner, R):
 
 
 def page_thorne_temperature(r, disk: Disk, xp=jnp):
-    """T(r) = temperature (F / F_max)^(1/4) (K), 0 at and inside r_inner."""
+    """T(r) = temperature (F / F_max)^(1/4) (K), 0 at and inside r_inner.
+
+    F is `page_thorne_flux` floored at 0 and F_max its maximum over r > r_inner (found in
+    float64 with NumPy, on each call).
+
+    **Arguments:**
+
+    - `r`: the radii; float array of any shape.
+    - `disk`: the `Disk` (its r_inner, R and temperature, read as Python floats: concrete,
+      not traced).
+    - `xp`: the array module, jax.numpy (default) or numpy.
+
+    **Returns:**
+
+    T (K), an array of r's shape.
+    """
     ri, R = float(disk.r_inner), float(disk.R)
     _, f_max = _flux_peak(ri, R)
     f = page_thorne_flux(r, ri, R, xp)

@@ -5,7 +5,13 @@ class SceneError(ValueError):
     """Every problem of one scene, found in one pass (`problems`, one message each).
 
     A ValueError, so callers that catch ValueError keep working; with one problem its message
-    is that problem's message (after the source, where one is named)."""
+    is that problem's message (after the source, where one is named).
+
+    **Fields:**
+
+    - `problems`: the messages, a tuple of str (built from the iterable given first).
+    - `source`: where the scene came from (e.g. `"scene 'name'"`), or None (the default).
+    """
 
     def __init__(self, problems, source=None):
         self.problems = tuple(problems)

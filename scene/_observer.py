@@ -12,14 +12,27 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from ._spacetime import exact_rounding, h
+from ._spacetime import h
 
 _RADIAL_KINDS = ("canonic", "fall", "rain")
 _KINDS = _RADIAL_KINDS + ("orbit", "generic")
 
 
 def unit_vectors(theta, phi, xp=jnp):
-    """Euclidean r-hat, theta-hat (north), phi-hat (east) at latitude theta, longitude phi."""
+    """Euclidean r-hat, theta-hat (north), phi-hat (east) at latitude theta, longitude phi.
+
+    **Arguments:**
+
+    - `theta`: the latitude (rad); scalar or array.
+    - `phi`: the longitude (rad); of theta's shape (the components are stacked, not
+      broadcast).
+    - `xp`: the array module, jax.numpy (default) or numpy.
+
+    **Returns:**
+
+    `(r_hat, th_hat, ph_hat)`: each of shape (3, *theta.shape), the Cartesian (x, y, z)
+    components on the first axis.
+    """
     ct, st, cp, sp = xp.cos(theta), xp.sin(theta), xp.cos(phi), xp.sin(phi)
     r_hat = xp.stack([ct * cp, ct * sp, st])
     th_hat = xp.stack([-st * cp, -st * sp, ct])
@@ -28,17 +41,44 @@ def unit_vectors(theta, phi, xp=jnp):
 
 
 def ef_inner(a, b, h):
-    """<a, b> for vectors given as (v, r, theta-hat, phi-hat) components; ds^2 = -h dv^2 +
-    2 dv dr + r^2 dOmega^2, so g_vv = -h, g_vr = 1, g_rr = 0."""
+    """<a, b> for vectors given as (v, r, theta-hat, phi-hat) components.
+
+    ds^2 = -h dv^2 + 2 dv dr + r^2 dOmega^2, so g_vv = -h, g_vr = 1, g_rr = 0.
+
+    **Arguments:**
+
+    - `a`, `b`: the vectors, components on the first axis: (4,) or (4, ...) arrays.
+    - `h`: h(r) at their point, broadcasting with a component.
+
+    **Returns:**
+
+    The inner product, of the components' broadcast shape.
+    """
     return -h * a[0] * b[0] + a[0] * b[1] + a[1] * b[0] + a[2] * b[2] + a[3] * b[3]
 
 
 class Observer(eqx.Module):
     """An instantaneous observer: position and unit future-pointing 4-velocity.
 
-    r, theta (latitude), phi: position. u: 4-velocity as (v, r, theta-hat, phi-hat)
-    components. kind: which construction made it (static). Build with `canonic`, `fall`,
-    `rain`, `orbit` or `generic`, which validate; the raw constructor validates too.
+    Build with `canonic`, `fall`, `rain`, `orbit` or `generic`, which validate; the raw
+    constructor validates too.
+
+    **Fields:**
+
+    - `r`: the radius (units of R), finite and > 0; scalar array.
+    - `theta`: the latitude (rad), in [-pi/2, pi/2]; scalar array.
+    - `phi`: the longitude (rad), finite; scalar array.
+    - `u`: the 4-velocity as (v, r, theta-hat, phi-hat) components, a (4,) array: finite,
+      unit timelike (<u, u> = -1 to max(1e-9, 50 eps of its dtype) times max(1, max |u_i|^2))
+      and future-pointing (<u, u_rain> < 0).
+    - `R`: the Schwarzschild radius; scalar array.
+    - `kind`: which construction made it (static): "canonic", "fall", "rain", "orbit" or
+      "generic" (the default).
+
+    **Raises:**
+
+    ValueError naming the rule when a field breaks one above, and for a canonic observer, or
+    one with angular motion, exactly at r = R (h(R) = 0: no tetrad there).
     """
 
     r: jnp.ndarray = eqx.field(converter=jnp.asarray)
@@ -105,7 +145,7 @@ class Observer(eqx.Module):
     @property
     def radial(self) -> bool:
         """True when the observer has no angular velocity (closed-form, horizon-regular tetrad)."""
-        if self.kind in RADIAL_KINDS:
+        if self.kind in _RADIAL_KINDS:
             return True
         u = np.asarray(self.u)
         return bool(u[2] == 0 and u[3] == 0)
@@ -128,149 +168,6 @@ def _check_R(R):
     return R
 
 
-class RadialKind:
-    """A radial observer's construction (issue 32: the kinds as types inside the library; the
-    names "canonic", "rain", "fall" stay at the public API and in scene files, resolved once
-    by `radial_kind`). `energy_and_velocity(r, r_start, R, xp, hr)`: its Killing energy E and
-    u_r = dr/dtau at radii r (docs/physics.md §2); `observer(r, r_start, R)`: the `Observer`
-    at (r, 0, 0); `needs_r_start`: whether it falls from rest at r_start."""
-
-    name = "?"
-    needs_r_start = False
-
-    def energy_and_velocity(self, r, r_start, R, xp, hr):
-        raise NotImplementedError
-
-    def observer(self, r, r_start=None, *, R=1.0) -> "Observer":
-        raise NotImplementedError
-
-    def __repr__(self):
-        return f"RadialKind({self.name!r})"
-
-
-class _Canonic(RadialKind):
-    """Thesis Def. 10: at rest outside, E = sqrt(h); E = 0 and dr/dtau = -sqrt(-h) inside."""
-
-    name = "canonic"
-
-    def energy_and_velocity(self, r, r_start, R, xp, hr):
-        E = xp.where(hr > 0, xp.sqrt(xp.abs(hr)), 0.0)
-        u_r = xp.where(hr > 0, 0.0, -xp.sqrt(xp.abs(hr)))
-        return E, u_r
-
-    def observer(self, r, r_start=None, *, R=1.0):
-        return canonic(r, R=R)
-
-
-class _Rain(RadialKind):
-    """From rest at infinity: E = 1, dr/dtau = -sqrt(R/r)."""
-
-    name = "rain"
-
-    def energy_and_velocity(self, r, r_start, R, xp, hr):
-        return xp.ones_like(r), -xp.sqrt(R / r)
-
-    def observer(self, r, r_start=None, *, R=1.0):
-        return rain(r, R=R)
-
-
-class _Fall(RadialKind):
-    """From rest at r_start: E = sqrt(h(r_start)), dr/dtau = -sqrt(R/r - R/r_start), written
-    without cancellation."""
-
-    name = "fall"
-    needs_r_start = True
-
-    def energy_and_velocity(self, r, r_start, R, xp, hr):
-        E = xp.sqrt(h(xp.asarray(r_start, np.float64), R))
-        u_r = -xp.sqrt(xp.maximum(R / r - R / r_start, 0.0))
-        return E, u_r
-
-    def observer(self, r, r_start=None, *, R=1.0):
-        if r_start is None or not math.isfinite(float(r_start)):
-            raise ValueError("observer='fall' needs r_start (the radius of rest).")
-        return fall(r, r_start, R=R)
-
-
-CANONIC, RAIN, FALL = _Canonic(), _Rain(), _Fall()
-RADIAL_KINDS = {k.name: k for k in (CANONIC, FALL, RAIN)}  # name -> kind, the API's order
-
-
-def radial_kind(kind) -> RadialKind:
-    """The radial kind a name ("canonic", "fall", "rain") stands for (a RadialKind is
-    returned as it is); ValueError naming the names otherwise."""
-    if isinstance(kind, RadialKind):
-        return kind
-    if isinstance(kind, str) and kind in RADIAL_KINDS:
-        return RADIAL_KINDS[kind]
-    raise ValueError(f"observer must be one of {_RADIAL_KINDS}, got {kind!r}.")
-
-
-def radial_velocity(kind, r, r_start=None, *, R=1.0, xp=np, hr=None) -> np.ndarray:
-    """4-velocities (..., 4), (v, r, theta-hat, phi-hat) components, of the radial observers
-    of a kind (a name or a `RadialKind`: "canonic", "rain", "fall" from rest at r_start) at
-    radii r (numpy float64, broadcasting; validated by the caller). With energy E and u_r =
-    dr/dtau, u^v = (E + u^r)/h is rewritten as 1/(E - u^r), regular at h = 0 (docs/physics.md
-    §2). xp: numpy, or jax.numpy to trace it; hr: h(r) as the caller has it
-    (`reference.uncertainty` perturbs it), by default `h`."""
-    k = radial_kind(kind)
-    r = xp.asarray(r, np.float64)
-    hr = h(r, R) if hr is None else hr
-    E, u_r = k.energy_and_velocity(r, r_start, R, xp, hr)
-    w = 1.0 / (E - u_r)
-    zero = xp.zeros_like(w)
-    return xp.stack(xp.broadcast_arrays(w, u_r, zero, zero), axis=-1)
-
-
-def canonic(r, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
-    """Thesis Def. 10: static e_t/sqrt(h) outside, -e_r sqrt(-h) inside; undefined at r = R."""
-    R = _check_R(R)
-    r = float(r)
-    if not (math.isfinite(r) and r > 0):
-        raise ValueError(f"observer.r must be finite and > 0, got r={r!r}.")
-    if r == R:
-        raise ValueError(
-            f"Canonic observer exactly on the horizon (r = R = {R}) is undefined "
-            "because h(R) = 0. Use r = R*(1 + 1e-6) or R*(1 - 1e-6), or a falling "
-            "observer, which is regular there."
-        )
-    u = radial_velocity(CANONIC, r, R=R).tolist()
-    return Observer(r, theta, phi, u, R, kind="canonic")
-
-
-def fall(r, r_start, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
-    """Radial free fall from rest at r_start (thesis §6.2): E = sqrt(h(r_start)), falling in."""
-    R = _check_R(R)
-    r, r_start = float(r), float(r_start)
-    if not (math.isfinite(r_start) and r_start > R):
-        raise ValueError(
-            f"observer.r_start must be finite and > R = {R} (free fall from rest "
-            f"starts outside the horizon), got r_start={r_start!r}."
-        )
-    if not (math.isfinite(r) and 0 < r <= r_start):
-        raise ValueError(
-            f"observer.r must lie in (0, r_start] for free fall from rest at "
-            f"r_start={r_start}, got r={r!r} (the observer falls inward)."
-        )
-    u = radial_velocity(FALL, r, r_start, R=R).tolist()
-    return Observer(r, theta, phi, u, R, kind="fall")
-
-
-def rain(r, theta=0.0, phi=0.0, *, R=1.0) -> Observer:
-    """Radial free fall from rest at infinity: E = 1, dr/dtau = -sqrt(R/r)."""
-    R = _check_R(R)
-    r = float(r)
-    if not (math.isfinite(r) and r > 0):
-        raise ValueError(f"observer.r must be finite and > 0, got r={r!r}.")
-    return Observer(r, theta, phi, radial_velocity(RAIN, r, R=R).tolist(), R, kind="rain")
-
-
-def radial_observer(kind, r, r_start=None, *, R=1.0) -> Observer:
-    """A radial observer by name (or `RadialKind`) at (r, theta = 0, phi = 0): "canonic",
-    "rain" or "fall" (from rest at r_start) -- the observers of the per-ray deflection APIs."""
-    return radial_kind(kind).observer(r, r_start, R=R)
-
-
 def orbit_position(psi, zeta):
     """Unit position and unit direction of motion at orbital angle psi in the plane through
     the x axis inclined by zeta to the equator (thesis §5.3: node at phi = 0)."""
@@ -280,9 +177,34 @@ def orbit_position(psi, zeta):
 
 
 def orbit(r, psi, zeta, r_turn, L, *, outgoing=False, R=1.0) -> Observer:
-    """Geodesic observer with specific angular momentum L in the orbit plane of inclination zeta
-    (thesis §5.3, §6.4), at radius r and orbital angle psi, with r' = 0 at r_turn (so that
-    E^2 = h(r_turn)(1 + L^2/r_turn^2)). outgoing selects the sign of dr/dtau."""
+    """Geodesic observer with specific angular momentum L in the orbit plane of inclination zeta.
+
+    Thesis §5.3, §6.4: at radius r and orbital angle psi, with r' = 0 at r_turn (so that
+    E^2 = h(r_turn)(1 + L^2/r_turn^2)). The plane passes through the x axis (node at
+    phi = 0); the state is built by `orbit_state`.
+
+    **Arguments:**
+
+    - `r`: the radius, > 0.
+    - `psi`: the orbital angle (rad).
+    - `zeta`: the plane's inclination to the equator (rad).
+    - `r_turn`: the radius where r' = 0, > R (the orbit starts at rest in r outside the
+      horizon).
+    - `L`: the specific angular momentum.
+    - `outgoing`: selects the sign of dr/dtau (True: outward; not allowed at r < R);
+      keyword-only (default False).
+    - `R`: the Schwarzschild radius, finite and > 0; keyword-only (default 1).
+
+    All finite numbers; r must be reachable, E^2 >= h(r)(1 + L^2/r^2) (to 1e-12 max(1, E^2)).
+
+    **Returns:**
+
+    The `Observer`, kind "orbit".
+
+    **Raises:**
+
+    ValueError when a rule above is broken.
+    """
     R = _check_R(R)
     r, psi, zeta, r_turn, L = map(float, (r, psi, zeta, r_turn, L))
     for name, val in (("r", r), ("psi", psi), ("zeta", zeta), ("r_turn", r_turn), ("L", L)):
@@ -312,10 +234,32 @@ def orbit(r, psi, zeta, r_turn, L, *, outgoing=False, R=1.0) -> Observer:
 
 
 def orbit_state(r, psi, zeta, u_r, L, *, R=1.0) -> Observer:
-    """The geodesic observer at radius r and orbital angle psi of the plane through the x axis
-    inclined by zeta, with dr/dtau = u_r and specific angular momentum L; its energy follows
-    from the state, E^2 = u_r^2 + h (1 + L^2/r^2), so any state of an orbit integrator
-    (thesis §6.4) gives a unit, future-pointing 4-velocity."""
+    """The geodesic observer at a state (r, psi, u_r, L) of the plane inclined by zeta.
+
+    At radius r and orbital angle psi of the plane through the x axis inclined by zeta, with
+    dr/dtau = u_r and specific angular momentum L; its energy follows from the state,
+    E^2 = u_r^2 + h (1 + L^2/r^2), so any state of an orbit integrator (thesis §6.4) gives a
+    unit, future-pointing 4-velocity.
+
+    **Arguments:**
+
+    - `r`: the radius, > 0.
+    - `psi`: the orbital angle (rad).
+    - `zeta`: the plane's inclination to the equator (rad).
+    - `u_r`: dr/dtau; < 0 inside the horizon, with u_r^2 >= -h (1 + L^2/r^2).
+    - `L`: the specific angular momentum.
+    - `R`: the Schwarzschild radius, finite and > 0; keyword-only (default 1).
+
+    All finite numbers.
+
+    **Returns:**
+
+    The `Observer`, kind "orbit".
+
+    **Raises:**
+
+    ValueError when a rule above is broken.
+    """
     R = _check_R(R)
     r, psi, zeta, u_r, L = map(float, (r, psi, zeta, u_r, L))
     for name, val in (("r", r), ("psi", psi), ("zeta", zeta), ("u_r", u_r), ("L", L)):
@@ -346,149 +290,24 @@ def orbit_state(r, psi, zeta, u_r, L, *, R=1.0) -> Observer:
 
 
 def generic(r, theta, phi, u, *, R=1.0) -> Observer:
-    """Any observer from its 4-velocity components (v, r, theta-hat, phi-hat)."""
+    """Any observer from its 4-velocity components (v, r, theta-hat, phi-hat).
+
+    **Arguments:**
+
+    - `r`: the radius.
+    - `theta`: the latitude (rad).
+    - `phi`: the longitude (rad).
+    - `u`: the 4-velocity, 4 numbers (v, r, theta-hat, phi-hat).
+    - `R`: the Schwarzschild radius, finite and > 0; keyword-only (default 1).
+
+    **Returns:**
+
+    The `Observer`, kind "generic".
+
+    **Raises:**
+
+    ValueError on a bad R or a broken `Observer` rule (u unit timelike, future-pointing, ...).
+    """
     return Observer(
         float(r), float(theta), float(phi), [float(x) for x in u], _check_R(R), kind="generic"
     )
-
-
-def _ef_to_ks(a, r_hat, th_hat, ph_hat):
-    """(v, r, th-hat, ph-hat) components -> Cartesian Kerr-Schild (t, x, y, z); t = v - r."""
-    spatial = a[1] * r_hat + a[2] * th_hat + a[3] * ph_hat
-    return jnp.concatenate([jnp.reshape(a[0] - a[1], (1,)), spatial])
-
-
-def radial_vectors(E, u_r):
-    """4-velocity and outward unit vector, (v, r, th, ph) components, of a radial observer with
-    Killing energy E and dr/dtau = u_r: u = (w, u_r), e_out = (w, E), w = 1/(E - u_r). The
-    form (E + u_r)/h of u^v is rewritten so that nothing divides by h (docs/physics.md §2)."""
-    w = 1.0 / (E - u_r)
-    zero = jnp.zeros_like(w)
-    return jnp.stack([w, u_r, zero, zero]), jnp.stack([w, E, zero, zero])
-
-
-def canonic_vectors(hr):
-    """The canonic observer's 4-velocity O and outward unit vector N (thesis Def. 10), (v, r,
-    th, ph) components, at h = hr != 0: outside O = e_t/sqrt(h) = (1/s, 0), N = (1/s, s);
-    inside O = -e_r sqrt(-h) = (1/s, -s), N = (1/s, 0), s = sqrt|h| (traceable)."""
-    s = jnp.sqrt(jnp.abs(hr))
-    zero = jnp.zeros_like(s)
-    outside = hr > 0
-    O = jnp.where(outside, jnp.stack([1 / s, zero, zero, zero]), jnp.stack([1 / s, -s, zero, zero]))
-    N = jnp.where(outside, jnp.stack([1 / s, s, zero, zero]), jnp.stack([1 / s, zero, zero, zero]))
-    return O, N
-
-
-def tetrad(observer: Observer, radial: bool | None = None):
-    """The observer's tetrad: its 4-velocity and the standard rest-space basis (thesis Remark
-    3), in Kerr-Schild Cartesian contravariant components: rows (u, e_right, e_up, e_forward),
-    shape (4, 4).
-
-    At zero yaw/pitch/roll, forward is the direction of the centre (Def. 13) and up the
-    projection of +theta-hat. Radial observers (canonic, fall, rain) use the closed form,
-    regular at r = R; others the pure boost of the canonic tetrad (thesis §5.3), which is what
-    the thesis's rotation-aberration-rotation pipeline implements for radial and circular
-    motion (its alpha of (5.3.6) turns the camera otherwise: docs/physics.md §15,
-    `fastpath.thesis_frame`)."""
-    if radial is None:
-        radial = observer.radial
-    return tetrad_at(observer.r, observer.theta, observer.phi, observer.u, observer.R, radial)
-
-
-def tetrad_at(r, theta, phi, u, R, radial: bool, hr=None, rounding=None):
-    """`tetrad` from raw arrays (traceable, vmappable); radial is static. hr: h(r) as the
-    caller has it, by default `h`; rounding: a hook at each rounding site (`exact_rounding`;
-    `reference.uncertainty` perturbs hr and the sites)."""
-    rows, _, hats = _ef_tetrad(r, theta, phi, u, R, radial, hr, rounding)
-    ks = [_ef_to_ks(v, *hats) for v in rows]
-    if rounding is not None:
-        # t = a^v - a^r (1/2 on |a^v| + |a^r|); spatial: up to three products with the unit
-        # vectors, each entry of which is a product of trigonometric values good to 1 ulp
-        # (2.5), summed (1.5): 4 on the terms' magnitudes (an exact 0 stays 0), or exact when
-        # the unit vectors are the coordinate axes (theta = phi = 0: one term per entry, x 1).
-        axes = jnp.all(jnp.isin(jnp.stack(hats), jnp.array([-1.0, 0.0, 1.0])))
-        c = jnp.concatenate([jnp.array([0.5]), jnp.where(axes, 0.0, 4.0) * jnp.ones(3)])
-        ks = [
-            rounding(f"ks{k}", v, c, lambda e=e: _ef_to_ks_magnitude(e, *hats))  # fmt: skip
-            for k, (v, e) in enumerate(zip(ks, rows, strict=True))
-        ]
-    return jnp.stack(ks)
-
-
-def _ef_to_ks_magnitude(a, r_hat, th_hat, ph_hat):
-    """The magnitudes the rounding of `_ef_to_ks` scales with, per component."""
-    b = jnp.abs
-    spatial = b(a[1]) * b(r_hat) + b(a[2]) * b(th_hat) + b(a[3]) * b(ph_hat)
-    return jnp.concatenate([jnp.reshape(b(a[0]) + b(a[1]), (1,)), spatial])
-
-
-def tetrad_energies(observer: Observer, radial: bool | None = None):
-    """The Killing energies -g(d/dt, e) of the rows e of `tetrad` (u, e_right, e_up,
-    e_forward), shape (4,), in closed form: a photon's E = p_t with backward tangent K = sum
-    d_i e_i - u is then E(u) - sum d_i E(e_i), with no cancellation of Kerr-Schild components
-    (which from an observer falling at r = 1e-3 R costs 5e6 eps in p_t; docs/physics.md §13).
-    Radial observers: E(u) = E, E(e_forward) = -E(e_out) = -u^r, 0 across; boosted ones:
-    linear in the boost, from E(O) and E(N) of the canonic vectors."""
-    if radial is None:
-        radial = observer.radial
-    o = observer
-    return tetrad_energies_at(o.r, o.theta, o.phi, o.u, o.R, radial)
-
-
-def tetrad_energies_at(r, theta, phi, u, R, radial: bool, hr=None, rounding=None):
-    """`tetrad_energies` from raw arrays (traceable, vmappable), as `tetrad_at`."""
-    _, energies, _ = _ef_tetrad(r, theta, phi, u, R, radial, hr, rounding)
-    return jnp.stack(energies)
-
-
-def _ef_tetrad(r, theta, phi, u, R, radial, hr, rounding):
-    """The tetrad's rows in (v, r, th-hat, ph-hat) components, their Killing energies
-    -g(d/dv, a) = h a^v - a^r in closed form, and the unit vectors. Rounding sites (c in eps,
-    on the magnitude given): E = h u^v - u^r (1: two roundings of eps/2), w = 1/(E - u^r)
-    (1, a sum of non-negative terms and a division); boosted: gamma = -<u, O> (2.5: five
-    terms), each row's coefficient <u, e>/(1 + gamma) (3.5) and the row and energy it forms
-    (1)."""
-    rnd = exact_rounding if rounding is None else rounding
-    a = jnp.abs
-    hr = h(r, R) if hr is None else hr
-    r_hat, th_hat, ph_hat = unit_vectors(theta, phi)
-    zero = jnp.zeros_like(r)
-    one = jnp.ones_like(r)
-    e_th = jnp.stack([zero, zero, one, zero])
-    e_ph = jnp.stack([zero, zero, zero, one])
-    if radial:
-        E = rnd("E_obs", hr * u[0] - u[1], 1.0, lambda: a(hr * u[0]) + a(u[1]))
-        uu, e_out = radial_vectors(E, u[1])
-        if rounding is not None:  # w = 1/(E - u^r), shared by both rows
-            w = rnd("w", uu[0], 1.0, lambda: a(uu[0]))
-            uu, e_out = uu.at[0].set(w), e_out.at[0].set(w)
-        # h w - u_r = E and, with h w = E + u_r (normalisation), h w - E = u_r.
-        en_u, en_out, en_th, en_ph = E, u[1], zero, zero
-    else:
-        O, N = canonic_vectors(hr)
-
-        def inner_terms(x, y):  # |terms| of ef_inner(x, y)
-            return (a(hr * x[0] * y[0]) + a(x[0] * y[1]) + a(x[1] * y[0]) + a(x[2] * y[2])
-                    + a(x[3] * y[3]))  # fmt: skip
-
-        gamma = rnd("gamma", -ef_inner(u, O, hr), 2.5, lambda: inner_terms(u, O))
-        s = jnp.sqrt(jnp.abs(hr))
-        outside = hr > 0
-        en_O, en_N = jnp.where(outside, s, zero), jnp.where(outside, zero, -s)
-        en_u = rnd("E_obs", hr * u[0] - u[1], 1.0, lambda: a(hr * u[0]) + a(u[1]))
-
-        def boost(k, e, en_e):
-            c = ef_inner(u, e, hr) / (1.0 + gamma)
-            c = rnd(f"coef{k}", c, 3.5, lambda: inner_terms(u, e) / a(1.0 + gamma))
-            row = rnd(f"row{k}", e + c * (u + O), 1.0, lambda: a(e) + a(c) * (a(u) + a(O)))
-            en = rnd(f"en{k}", en_e + c * (en_u + en_O), 1.0,
-                     lambda: a(en_e) + a(c) * (a(en_u) + a(en_O)))  # fmt: skip
-            return row, en
-
-        (e_out, en_out), (e_th, en_th), (e_ph, en_ph) = (
-            boost(0, N, en_N), boost(1, e_th, zero), boost(2, e_ph, zero)
-        )  # fmt: skip
-        uu = u
-    rows = (uu, e_ph, e_th, -e_out)
-    energies = (en_u, en_ph, en_th, -en_out)
-    return rows, energies, (r_hat, th_hat, ph_hat)

@@ -21,7 +21,26 @@ from ._stars import star_catalogue, star_texture
 
 
 class Scene(eqx.Module):
-    """Everything that may change between frames, as arrays (traced); image size is static."""
+    """Everything that may change between frames, as arrays (traced); image size is static.
+
+    Spacetime + observer + sky + camera (+ an optional thin disk); build one with `from_dict`,
+    `load` or `default`.
+
+    **Fields:**
+
+    - `spacetime`: the `Schwarzschild` spacetime.
+    - `observer`: the `Observer`, built for the spacetime's R.
+    - `sky`: the `Sky`; its r_sphere must be > R, and the observer must not sit on it.
+    - `camera`: the `Camera`.
+    - `name`: the scene's name (static; default "scene").
+    - `disk`: the thin disk in z = 0 (`scene._disk`), or None (the default): the sky alone.
+      It must lie inside the sky sphere (r_outer < r_sphere), with the observer inside the
+      sphere too and off the disk itself (not in the plane z = 0 within [r_inner, r_outer]).
+
+    **Raises:**
+
+    ValueError naming the rule when the parts break one above.
+    """
 
     spacetime: Schwarzschild
     observer: obs.Observer
@@ -55,10 +74,12 @@ class Scene(eqx.Module):
 
     @property
     def R(self):
+        """The spacetime's Schwarzschild radius R (a scalar array)."""
         return self.spacetime.R
 
     @property
     def r_sphere(self):
+        """The sky sphere's radius (a scalar array; inf for the sphere at infinity)."""
         return self.sky.r_sphere
 
 
@@ -357,7 +378,25 @@ def from_dict(data: dict, *, base_dir: str = ".", name: str | None = None) -> Sc
 
     Every field is checked before anything is built, and every problem found is reported at
     once in one SceneError (a ValueError); a field that depends on a bad one (the observer on a
-    bad R, say) is not judged."""
+    bad R, say) is not judged.
+
+    **Arguments:**
+
+    - `data`: the parsed TOML, a dict of the tables name, spacetime, sky, observer, camera and
+      (optionally) disk.
+    - `base_dir`: the directory a relative sky.texture path is read from; keyword-only
+      (default ".").
+    - `name`: the scene's name where data has none, and the source named in the SceneError;
+      keyword-only (default None: "scene", no source).
+
+    **Returns:**
+
+    The `Scene`.
+
+    **Raises:**
+
+    `SceneError` (a ValueError) listing every problem.
+    """
     if not isinstance(data, dict):
         raise SceneError([f"scene must be a table, got {type(data).__name__}."])
     problems = _Problems()
@@ -398,7 +437,21 @@ def from_dict(data: dict, *, base_dir: str = ".", name: str | None = None) -> Sc
 
 
 def load(path: str) -> Scene:
-    """Read and validate a TOML scene file."""
+    """Read and validate a TOML scene file (its name defaults to the file's stem; relative
+    texture paths are read from the file's directory, `from_dict`).
+
+    **Arguments:**
+
+    - `path`: the TOML file.
+
+    **Returns:**
+
+    The `Scene`.
+
+    **Raises:**
+
+    ValueError when the file does not exist; `SceneError` (a ValueError) when it is not valid
+    TOML or its fields break rules."""
     if not os.path.isfile(path):
         raise ValueError(f"scene file not found: {path!r}.")
     try:
@@ -439,5 +492,9 @@ roll_deg = 0.0
 
 
 def default() -> Scene:
-    """The embedded default scene (DEFAULT_TOML)."""
+    """The embedded default scene (DEFAULT_TOML).
+
+    **Returns:**
+
+    The `Scene` named "default"."""
     return from_dict(tomllib.loads(DEFAULT_TOML), name="default")

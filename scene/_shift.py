@@ -74,7 +74,15 @@ def spectral_data_from_colour() -> dict:
 
 @ft.cache
 def spectral_data() -> dict:
-    """The shipped spectral data (`spectral_data_from_colour`, as written to DATA)."""
+    """The shipped spectral data (`spectral_data_from_colour`, as written to DATA); read once.
+
+    **Returns:**
+
+    A dict of float64 NumPy arrays: `wavelengths` (471,) nm (360-830 at 1 nm), `cmfs`
+    (471, 3) the CIE 1931 2 deg CMFs there, `basis_wavelengths` (4001,) nm (380-780 at
+    0.1 nm), `basis` (4001, 3) Mallett 2019's sRGB basis there, and the (3, 3) sRGB matrices
+    `xyz_to_rgb` and `rgb_to_xyz`.
+    """
     with np.load(DATA) as z:
         return {k: z[k] for k in z.files}
 
@@ -142,8 +150,19 @@ def _normaliser() -> np.ndarray:
 
 
 def shift_matrices(g, xp=jnp):
-    """M(g) (..., 3, 3), float64, for ratios g > 0 (...): the observed linear sRGB is
-    M(g) @ (texel's linear sRGB); M(1) = I to rounding. xp: numpy or jax.numpy."""
+    """M(g), for ratios g > 0: the observed linear sRGB is M(g) @ (texel's linear sRGB).
+
+    M(1) = I to rounding (module docstring).
+
+    **Arguments:**
+
+    - `g`: the frequency ratios, > 0; array (...), converted to float64.
+    - `xp`: numpy or jax.numpy (the default).
+
+    **Returns:**
+
+    A (..., 3, 3) float64 array.
+    """
     return xp.einsum("ki,...ij->...kj", xp.asarray(_normaliser()), _raw_matrices(g, xp))
 
 
@@ -154,10 +173,20 @@ def white_luminance(M, xp=jnp):
 
 
 class ShiftTable(eqx.Module):
-    """M(g) at nodes log2 g = lo + k / per_octave, as log2 of the white texel's luminance s(g)
-    (interpolated linearly: log s is smooth where s spans 250 octaves) and the matrix M / s
-    (bounded), in the fast path's dtype; M / s is stored by entry (9 rows of n nodes), so that
-    a reading gathers each entry from a contiguous row."""
+    """M(g) at nodes log2 g = lo + k / per_octave, for the fast path.
+
+    As log2 of the white texel's luminance s(g) (interpolated linearly: log s is smooth where s
+    spans 250 octaves) and the matrix M / s (bounded), in the fast path's dtype; M / s is
+    stored by entry (9 rows of n nodes), so that a reading gathers each entry from a
+    contiguous row.
+
+    **Fields:**
+
+    - `log2_s`: (n,) log2 s at the nodes.
+    - `m`: (9, n): entry k = 3 row + column of M / s at each node.
+    - `lo`: log2 g of node 0 (static).
+    - `per_octave`: nodes per octave of g (static).
+    """
 
     log2_s: jnp.ndarray  # (n,)
     m: jnp.ndarray  # (9, n): entry k = 3 row + column of M / s at each node
@@ -176,7 +205,18 @@ def _table_nodes():
 
 @ft.cache
 def shift_table(dtype="float32") -> ShiftTable:
-    """The fast path's `ShiftTable` in dtype (built once per dtype in float64, then cast)."""
+    """The fast path's `ShiftTable` in dtype (built once per dtype in float64, then cast).
+
+    Nodes at log2 g = LOG2_LO + k / PER_OCTAVE up to LOG2_HI (module constants).
+
+    **Arguments:**
+
+    - `dtype`: the table's dtype (default "float32").
+
+    **Returns:**
+
+    The `ShiftTable` (cached).
+    """
     log2_s, m = _table_nodes()
     return ShiftTable(
         jnp.asarray(log2_s, dtype), jnp.asarray(m.T, dtype), lo=LOG2_LO, per_octave=PER_OCTAVE
@@ -184,9 +224,19 @@ def shift_table(dtype="float32") -> ShiftTable:
 
 
 def table_reading(table: ShiftTable, g):
-    """Where ratios g (> 0, in the reading's dtype) read the table: the node index i, the
-    weight t towards node i + 1 (linear in log2 g), and the scale of the reading: 0 below
-    the table (black), g / g_hi above it (Rayleigh-Jeans, module docstring), else 1."""
+    """Where ratios g read the table.
+
+    **Arguments:**
+
+    - `table`: the `ShiftTable`.
+    - `g`: the ratios, > 0, in the reading's dtype; array (...).
+
+    **Returns:**
+
+    `(i, t, scale)`, each of g's shape: the node index i (int32), the weight t towards node
+    i + 1 (linear in log2 g, g's dtype), and the scale of the reading: 0 below the table
+    (black), g / g_hi above it (Rayleigh-Jeans, module docstring), else 1.
+    """
     dt = g.dtype
     n = table.log2_s.shape[0]
     x = (jnp.log2(jnp.maximum(g, jnp.finfo(dt).tiny)) - table.lo) * table.per_octave
@@ -197,22 +247,59 @@ def table_reading(table: ShiftTable, g):
 
 
 def table_matrix(table: ShiftTable, i, t, scale, dt):
-    """M(g)'s 9 entries (row-major) per pixel at a `table_reading`, in dt: each entry's row
-    of the table gathered at i and i + 1 and blended, times the blended luminance."""
+    """M(g)'s 9 entries (row-major) per pixel at a `table_reading`, in dt.
+
+    Each entry's row of the table gathered at i and i + 1 and blended, times the blended
+    luminance.
+
+    **Arguments:**
+
+    - `table`: the `ShiftTable`.
+    - `i`, `t`, `scale`: a `table_reading`, arrays of one shape (...).
+    - `dt`: the dtype of the arithmetic and of the result.
+
+    **Returns:**
+
+    A list of 9 arrays (...), entry k = 3 row + column of M(g).
+    """
     ls, m = table.log2_s.astype(dt), table.m.astype(dt)
     s = jnp.exp2(ls[i] + t * (ls[i + 1] - ls[i])) * scale
     return [s * (m[k][i] + t * (m[k][i + 1] - m[k][i])) for k in range(9)]
 
 
 def apply_matrix(M, c):
-    """M's 9 entries (row-major) applied to a colour given as 3 arrays; 3 arrays."""
+    """M's 9 entries (row-major) applied to a colour given as 3 arrays.
+
+    **Arguments:**
+
+    - `M`: a list of 9 arrays (`table_matrix`), entry k = 3 row + column.
+    - `c`: the colour, a list of 3 arrays (r, g, b).
+
+    All broadcasting.
+
+    **Returns:**
+
+    A list of 3 arrays of the broadcast shape, the colour M c.
+    """
     return [M[3 * k] * c[0] + M[3 * k + 1] * c[1] + M[3 * k + 2] * c[2] for k in range(3)]
 
 
 def shift_colour(table: ShiftTable, g, rgb):
-    """The observed colour M(g) rgb per pixel from the table, in rgb's dtype: g (...),
-    rgb (..., 3). Linear in log2 g between nodes; black below the table, M(g_hi) g / g_hi
-    above it (module docstring)."""
+    """The observed colour M(g) rgb per pixel from the table, in rgb's dtype.
+
+    Linear in log2 g between nodes; black below the table, M(g_hi) g / g_hi above it (module
+    docstring).
+
+    **Arguments:**
+
+    - `table`: the `ShiftTable`.
+    - `g`: the ratios, array (...) (cast to rgb's dtype).
+    - `rgb`: the texels' linear sRGB, (..., 3).
+
+    **Returns:**
+
+    A (..., 3) array in rgb's dtype.
+    """
     c = [rgb[..., k] for k in range(3)]
     dt = rgb.dtype
     M = table_matrix(table, *table_reading(table, g.astype(dt)), dt)
@@ -220,18 +307,41 @@ def shift_colour(table: ShiftTable, g, rgb):
 
 
 def sqrt_h_sphere(r_sphere, R):
-    """sqrt(h(r_sphere)) of the sky sphere (r_sphere > R; float64), 1 for the sphere at
-    infinity: a static emitter's factor in g (docs/physics.md §16)."""
+    """sqrt(h(r_sphere)) of the sky sphere, 1 for the sphere at infinity.
+
+    A static emitter's factor in g (docs/physics.md §16).
+
+    **Arguments:**
+
+    - `r_sphere`: the sphere's radius, > R or inf; array (converted to float64).
+    - `R`: the Schwarzschild radius.
+
+    **Returns:**
+
+    A float64 array of r_sphere's shape (broadcast with R).
+    """
     rs = jnp.asarray(r_sphere, jnp.float64)
     far = jnp.isinf(rs)
     return jnp.where(far, 1.0, jnp.sqrt(h(jnp.where(far, 2.0 * R, rs), R)))
 
 
 def exact_colour(g, rgb, chunk=1024):
-    """M(g) rgb per pixel from `shift_matrices` (float64, the reference's): g (n,), rgb
-    (n, 3); in chunks of `chunk` pixels (each holds chunk x 471 x 3 spectral samples: at
-    1024 they stay in cache, ~14 us per pixel on a 2-core CPU against ~20-25 at 4096; the
-    same numbers, bit for bit)."""
+    """M(g) rgb per pixel from `shift_matrices` (float64, the reference's).
+
+    In chunks of `chunk` pixels (each holds chunk x 471 x 3 spectral samples: at 1024 they stay
+    in cache, ~14 us per pixel on a 2-core CPU against ~20-25 at 4096; the same numbers, bit for
+    bit).
+
+    **Arguments:**
+
+    - `g`: the ratios, (n,) (converted to float64).
+    - `rgb`: the texels' linear sRGB, (n, 3).
+    - `chunk`: pixels per compiled call (default 1024).
+
+    **Returns:**
+
+    A (n, 3) NumPy float64 array; 0 where g <= 0.
+    """
     g = np.asarray(g, np.float64)
     rgb = np.asarray(rgb, np.float64)
     M = _per_ratio(_program(), g, (3, 3), chunk)
@@ -239,97 +349,6 @@ def exact_colour(g, rgb, chunk=1024):
     ok = g > 0
     out[ok] = np.einsum("nij,nj->ni", M[ok], rgb[ok])
     return out
-
-
-# The disk's colours read exact values at fixed nodes log2 g = k / NODES_PER_OCTAVE (integer k),
-# between them linearly in log2 g (`node_colour`, `node_blackbody`): every reading depends only
-# on its own g, never on the frame it is in. NODE_ERROR: the texture's largest error measured
-# (4e4 g in 1/8 < g < 8), relative to the largest entry of M(g); the derived bound that the
-# tests hold it to is below 5e-6 (docs/physics.md §19).
-NODES_PER_OCTAVE = 2**14
-NODE_ERROR = 1.5e-6
-
-
-def node_colour(g, rgb, per_octave=NODES_PER_OCTAVE):
-    """M(g) rgb per pixel (the disk's texture with its shift), float64: M read between its
-    exact values (`shift_matrices`) at the two nodes log2 g = k / per_octave around each g
-    (`_node_reading`), each node computed once for all the pixels that use it (at most two
-    per pixel, ~per_octave per octave of the frame's g). g (n,), rgb (n, 3); 0 where g <= 0.
-    M is rough at the basis's 0.1 nm cells (every wavelength's term kinks where g lambda
-    crosses a basis node; the steep ones dominate), so the error falls only ~as h at the
-    worst: against `exact_colour` on 4e4 g in 1/8 < g < 8, relative to M's largest entry,
-    median ~1e-8, p99 3.8e-7, max 1.4e-6 (NODE_ERROR); the bound derived from the sum's own
-    terms (h/4 of the variation of M' over the cell, tests/test_shift.py) is below 5e-6 and
-    within 3x of the worst error. At 1920x1080 ~10x faster than the exact sum per pixel."""
-    return _node_reading(_program(), g, (3, 3), per_octave, rgb)
-
-
-def node_blackbody(ratio, per_octave=NODES_PER_OCTAVE):
-    """`blackbody_colour` (n, 3) read between its exact values at the nodes log2 ratio = k /
-    per_octave (as `node_colour`). A Planck spectrum's colour is smooth in the ratio, so the
-    error is the curvature's (~h^2): measured relative to the largest channel, at most
-    5.6e-9 for ratios in [1/8, 8] and 6.3e-7 in [1/256, 256] (Wien's tail steepens below);
-    the derived bound (tests/test_shift.py) is below 3e-6."""
-    return _node_reading(_planck_program(), ratio, (3,), per_octave)
-
-
-def _node_reading(program, ratio, shape, per_octave, rgb=None):
-    """program's value (shape) per ratio > 0 (n,), 0 elsewhere, float64, from its values at
-    the nodes log2 ratio = k / per_octave (k integer) either side, each node computed once
-    (`_per_ratio` in chunks of 1024: a node's value does not depend on the others computed
-    beside it, tests/test_shift.py). As the fast path's `ShiftTable`, the reading is linear in
-    log2 ratio of log2 of the white luminance s (which spans hundreds of octaves in Wien's
-    tail) and of the value / s (bounded); where s is 0 at either node, of the value itself.
-    rgb (n, 3), for values (3, 3): the values applied to rgb, (n, 3), each node's matrix
-    applied before the blend (the same reading, to rounding, without (n, 3, 3) arrays)."""
-    ratio = np.asarray(ratio, np.float64)
-    out = np.zeros((ratio.size, *(shape if rgb is None else shape[:1])))
-    ok = np.flatnonzero(ratio > 0)
-    if ok.size == 0:
-        return out
-    x = np.log2(ratio[ok]) * per_octave
-    k = np.floor(x)
-    nodes, a, b = _nodes_used(k)
-    V = _per_ratio(program, np.exp2(nodes / per_octave), shape, 1024)
-    y = spectral_data()["rgb_to_xyz"][1]
-    s = V @ y if len(shape) == 1 else white_luminance(V, np)
-    pos = s > 0
-    one = np.where(pos, s, 1.0)
-    log_s, U = np.log2(one), V / one.reshape(-1, *(1,) * len(shape))
-    t = x - k
-    s_t = np.exp2(log_s[a] + t * (log_s[b] - log_s[a]))
-    if rgb is None:
-        Ua, Ub = U[a], U[b]
-        t = t.reshape(-1, *(1,) * len(shape))
-        s_t = s_t.reshape(t.shape)
-    else:
-        c = np.asarray(rgb, np.float64)[ok]
-        Ua, Ub = (np.einsum("nij,nj->ni", U[i], c) for i in (a, b))
-        t, s_t = t[:, None], s_t[:, None]
-    out[ok] = s_t * (Ua + t * (Ub - Ua))
-    lin = np.flatnonzero(~(pos[a] & pos[b]))  # (s = 0 at a node: far below the table's use)
-    if lin.size:
-        Va, Vb = V[a[lin]], V[b[lin]]
-        if rgb is not None:
-            Va, Vb = (np.einsum("nij,nj->ni", v, c[lin]) for v in (Va, Vb))
-        out[ok[lin]] = Va + t[lin] * (Vb - Va)
-    return out
-
-
-def _nodes_used(k):
-    """The sorted node indices that floor values k (n,) read (k and k + 1 of each), and where
-    each k's two are in them: (nodes, a, b). By counting over k's range where it is at most
-    a few times n (O(n)), else by sorting (the same numbers)."""
-    k0, k1 = float(k.min()), float(k.max())
-    if k1 - k0 <= 4 * k.size + 1024:
-        ki = (k - k0).astype(np.int64)
-        used = np.zeros(int(k1 - k0) + 2, bool)
-        used[ki] = True
-        used[ki + 1] = True
-        pos = np.cumsum(used) - 1
-        return k0 + np.flatnonzero(used), pos[ki], pos[ki + 1]
-    nodes = np.union1d(k, k + 1)
-    return nodes, np.searchsorted(nodes, k), np.searchsorted(nodes, k + 1)
 
 
 def _per_ratio(program, ratio, shape, chunk):
@@ -361,12 +380,23 @@ def _planck_white() -> np.ndarray:
 
 
 def blackbody_colour(ratio, chunk=4096):
-    """The linear sRGB (n, 3), float64, of a Planck spectrum at ratio WHITE_K (beaming
-    included: what a blackbody at T seen with frequency ratio g gives at ratio = g T /
-    WHITE_K, docs/physics.md §19), normalised per channel so that ratio 1 is white, (1, 1, 1);
-    0 where ratio <= 0. It is a white texel's colour at the ratio (`exact_colour(ratio,
-    ones)`) without the basis, whose white is 1 only to 1e-5: a Planck spectrum exactly, and
-    no basis to read (~15x faster). In chunks of `chunk` ratios (one compiled shape)."""
+    """The linear sRGB of a Planck spectrum at ratio WHITE_K, normalised so that ratio 1 is white.
+
+    Beaming included: what a blackbody at T seen with frequency ratio g gives at
+    ratio = g T / WHITE_K (docs/physics.md §19); normalised per channel so that ratio 1 is
+    white, (1, 1, 1). It is a white texel's colour at the ratio (`exact_colour(ratio, ones)`)
+    without the basis, whose white is 1 only to 1e-5: a Planck spectrum exactly, and no basis
+    to read (~15x faster).
+
+    **Arguments:**
+
+    - `ratio`: the ratios, (n,).
+    - `chunk`: ratios per compiled call (one compiled shape; default 4096).
+
+    **Returns:**
+
+    A (n, 3) NumPy float64 array; 0 where ratio <= 0.
+    """
     return _per_ratio(_planck_program(), ratio, (3,), chunk)
 
 

@@ -20,11 +20,25 @@ from ._shift import SHIFTS, SPECTRA
 
 
 class Sky(eqx.Module):
-    """The static sky sphere: radius, equirectangular texture (linear sRGB), and how its light
-    is seen: shift "none" (the texture as it is, the thesis) or "doppler" (each pixel's
-    frequency ratio g applied to the texel's spectrum, `scene._shift`, docs/physics.md §16)
-    with the spectral model `spectrum` (static: a scene without the shift does no spectral
-    work)."""
+    """The static sky sphere: radius, equirectangular texture (linear sRGB), and how its light is
+    seen.
+
+    shift "none" (the texture as it is, the thesis) or "doppler" (each pixel's frequency ratio
+    g applied to the texel's spectrum, `scene._shift`, docs/physics.md §16) with the spectral
+    model `spectrum` (static: a scene without the shift does no spectral work).
+
+    **Fields:**
+
+    - `r_sphere`: the sphere's radius, > 0 or inf (the asymptotic direction); scalar array.
+    - `texture`: the (height, width, 3) texture (layout: module docstring), height and
+      width >= 2.
+    - `shift`: "none" (default) or "doppler" (`SHIFTS`); static.
+    - `spectrum`: the spectral model, "mallett2019" (default; `SPECTRA`); static.
+
+    **Raises:**
+
+    ValueError naming the rule when a field breaks one above.
+    """
 
     r_sphere: jnp.ndarray = eqx.field(converter=jnp.asarray)
     texture: jnp.ndarray = eqx.field(converter=jnp.asarray)
@@ -47,9 +61,21 @@ class Sky(eqx.Module):
 
 
 def procedural_texture(width: int = 2048, height: int = 1024, seed: int = 7) -> np.ndarray:
-    """Deterministic default sky: a colour per octant (signs of x, y, z), a 15-degree
-    latitude/longitude grid, the equator and prime meridian brighter, and a star field.
-    Linear RGB, float32, (height, width, 3)."""
+    """Deterministic default sky.
+
+    A colour per octant (signs of x, y, z), a 15-degree latitude/longitude grid, the equator
+    and prime meridian brighter, and a star field (width height / 400 stars from `seed`).
+
+    **Arguments:**
+
+    - `width`: texels in longitude (default 2048).
+    - `height`: texels in latitude (default 1024).
+    - `seed`: the star field's seed (default 7).
+
+    **Returns:**
+
+    A (height, width, 3) float32 NumPy array, linear RGB.
+    """
     lon = (np.arange(width) + 0.5) / width * 2 * np.pi - np.pi
     lat = np.pi / 2 - (np.arange(height) + 0.5) / height * np.pi
     LON, LAT = np.meshgrid(lon, lat)
@@ -92,11 +118,25 @@ def procedural_texture(width: int = 2048, height: int = 1024, seed: int = 7) -> 
 
 
 def load_texture(path: str) -> np.ndarray:
-    """Read an equirectangular texture (`diskio.read_image`, OpenImageIO) as linear float RGB
-    (h, w, 3).
+    """Read an equirectangular texture (`diskio.read_image`, OpenImageIO) as linear float RGB.
 
     8-bit and 16-bit integer files (PNG, JPEG, TIFF) are taken as sRGB-encoded and decoded to
-    linear with colour-science; float files (EXR, HDR) are taken as linear."""
+    linear with colour-science; float files (EXR, HDR) are taken as linear. One or two
+    channels are repeated from the first as grey; beyond three, the first three are kept.
+
+    **Arguments:**
+
+    - `path`: the image file.
+
+    **Returns:**
+
+    A (h, w, 3) float32 NumPy array.
+
+    **Raises:**
+
+    ValueError when the file does not exist or cannot be read, is smaller than 2x2 texels, or
+    holds NaN or Inf texels.
+    """
     if not os.path.isfile(path):
         raise ValueError(f"sky.texture: no such file {path!r}.")
     try:
@@ -119,7 +159,16 @@ def load_texture(path: str) -> np.ndarray:
 
 
 def direction_to_uv(direction):
-    """Unit direction (..., 3) -> (longitude, latitude) in radians."""
+    """Unit direction -> (longitude, latitude) in radians.
+
+    **Arguments:**
+
+    - `direction`: unit vectors, (..., 3).
+
+    **Returns:**
+
+    `(lon, lat)`: two arrays (...), lon = atan2(y, x) in [-pi, pi] and lat in [-pi/2, pi/2].
+    """
     x, y, z = direction[..., 0], direction[..., 1], direction[..., 2]
     lon = jnp.arctan2(y, x)
     lat = jnp.arctan2(z, jnp.hypot(x, y))
@@ -127,7 +176,19 @@ def direction_to_uv(direction):
 
 
 def sample(texture, direction):
-    """Bilinear texture lookup at unit directions (..., 3) -> linear RGB (..., 3)."""
+    """Bilinear texture lookup at unit directions -> linear RGB.
+
+    Periodic in longitude and clamped in latitude (module docstring).
+
+    **Arguments:**
+
+    - `texture`: the (H, W, 3) equirectangular texture.
+    - `direction`: unit vectors, (..., 3).
+
+    **Returns:**
+
+    A (..., 3) array in the texture's dtype.
+    """
     H, W = texture.shape[0], texture.shape[1]
     lon, lat = direction_to_uv(direction)
     fx = (lon + jnp.pi) / (2 * jnp.pi) * W - 0.5

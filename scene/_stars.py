@@ -37,9 +37,17 @@ REF_FLUX = 64.0 * (2 * np.pi / 2048) * (np.pi / 1024)
 
 @dataclasses.dataclass(frozen=True)
 class StarCatalogue:
-    """directions (n, 3) unit vectors (global Cartesian, the texture's axes: longitude from
-    +x toward +y, latitude toward +z); magnitude (n,); temperature_k (n,); flux (n, 3) linear
-    sRGB times steradians (luminance 10^(-0.4 m) REF_FLUX). float64."""
+    """A deterministic catalogue of n point stars (`star_catalogue`); arrays float64.
+
+    **Fields:**
+
+    - `directions`: (n, 3) unit vectors (global Cartesian, the texture's axes: longitude from
+      +x toward +y, latitude toward +z).
+    - `magnitude`: (n,).
+    - `temperature_k`: (n,).
+    - `flux`: (n, 3) linear sRGB times steradians (luminance 10^(-0.4 m) REF_FLUX).
+    - `seed`: the seed it was drawn from (int).
+    """
 
     directions: np.ndarray
     magnitude: np.ndarray
@@ -60,7 +68,24 @@ def _star_colours(temperature_k):
 
 @ft.lru_cache(maxsize=4)
 def star_catalogue(count: int = 200_000, seed: int = 1) -> StarCatalogue:
-    """The deterministic catalogue of `count` stars from `seed` (numpy's PCG64)."""
+    """The deterministic catalogue of `count` stars from `seed` (numpy's PCG64).
+
+    Module docstring: uniform on the sphere, magnitudes in [0, MAG_LIMIT], Planck colours.
+    Cached (up to 4 catalogues).
+
+    **Arguments:**
+
+    - `count`: the number of stars, an integer >= 1 (default 200_000).
+    - `seed`: the generator's seed (default 1).
+
+    **Returns:**
+
+    The `StarCatalogue`.
+
+    **Raises:**
+
+    ValueError when count is not an integer >= 1.
+    """
     if isinstance(count, bool) or not isinstance(count, int) or count < 1:
         raise ValueError(f"sky.stars must be an integer >= 1, got {count!r}.")
     rng = np.random.default_rng(seed)
@@ -89,15 +114,34 @@ def texel_of(directions, width, height):
 
 
 def texel_solid_angles(width, height):
-    """(height,) the solid angle of one texel in each row: (2 pi / W)(sin lat_top - sin
-    lat_bottom)."""
+    """The solid angle of one texel in each row: (2 pi / W)(sin lat_top - sin lat_bottom).
+
+    **Arguments:**
+
+    - `width`, `height`: the texture's size W and H in texels.
+
+    **Returns:**
+
+    A (height,) NumPy float64 array (sr).
+    """
     edges = np.pi / 2 - np.arange(height + 1) * np.pi / height
     return (2 * np.pi / width) * (np.sin(edges[:-1]) - np.sin(edges[1:]))
 
 
 def star_texture(catalogue: StarCatalogue, width: int, height: int) -> np.ndarray:
-    """The catalogue rendered into a black (height, width, 3) float32 equirectangular texture:
-    each star's flux over its texel's solid angle, summed where stars share a texel."""
+    """The catalogue rendered into a black equirectangular texture.
+
+    Each star's flux over its texel's solid angle, summed where stars share a texel.
+
+    **Arguments:**
+
+    - `catalogue`: the `StarCatalogue`.
+    - `width`, `height`: the texture's size in texels.
+
+    **Returns:**
+
+    A (height, width, 3) float32 NumPy array.
+    """
     row, col = texel_of(catalogue.directions, width, height)
     img = np.zeros((height, width, 3), np.float64)
     np.add.at(img, (row, col), catalogue.flux / texel_solid_angles(width, height)[row, None])

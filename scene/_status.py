@@ -6,6 +6,8 @@ import enum
 class Status(enum.IntEnum):
     """Where the backward ray of a pixel ends.
 
+    An IntEnum: the renderers' int32 status arrays hold these codes.
+
     SPHERE: lands on the sky sphere (landing direction is meaningful).
     HOLE: reaches r = R moving inward from an exterior, i.e. the photon came out of the
         hole's past (white-hole) horizon, never from the sky.

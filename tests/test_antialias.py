@@ -169,10 +169,10 @@ def test_pixel_truth_error_bar_is_conservative():
 
 
 def test_the_pixel_truths_coverage_is_measured():
-    """benchmarks.bench_pixel_truth's measure (make bench, 10,240 pixels) at a tiny size: the
+    """benchmarks.bench.pixel_truth's measure (make bench, 10,240 pixels) at a tiny size: the
     coverage fractions are fractions, nested in k, and a zero se that hides a difference is
     counted (docs/physics.md §17 has the full-size figures)."""
-    from benchmarks import bench_pixel_truth as bpt
+    from benchmarks.bench import pixel_truth as bpt
 
     out = bpt.measure((12, 7), spps=(4,), dense_spp=16, skies=("stars",),
                       sky_fields={"texture_width": 256, "stars": 5000})  # fmt: skip

@@ -17,7 +17,7 @@ BLOCK = (
     "import sys\n"
     "for m in ('OpenImageIO', 'colour', 'tqdm'):\n"
     "    sys.modules[m] = None  # import raises ImportError\n"
-    "from benchmarks.bench_gpu import main\n"
+    "from benchmarks.bench.gpu import main\n"
     "sys.exit(main(sys.argv[1:]))\n"
 )
 

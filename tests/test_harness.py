@@ -482,12 +482,12 @@ def test_timing_command(tmp_path, capsys):
 
 
 def test_xla_costs_benchmark_records_every_unit_cost(tmp_path):
-    """`benchmarks.bench_xla_costs` (the unit costs behind docs/performance.md) at a small
+    """`benchmarks.bench.xla_costs` (the unit costs behind docs/performance.md) at a small
     size: every operation and gather is present with how it was measured, and the directly
     timed quantities (a copy, the gathers, a dispatch) are positive; chain differences may
     come out at or below zero at this size (noise against a few microseconds), so they are
     only required to be finite."""
-    from benchmarks import bench_xla_costs as bx
+    from benchmarks.bench import xla_costs as bx
 
     argv = ["--out", str(tmp_path), "--width", "64", "--height", "36", "--repeats", "2"]
     assert bx.main(argv) == 0

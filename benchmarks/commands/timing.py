@@ -22,6 +22,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._timing import run as timing
+    from .._budget import run as timing
 
     return timing(args)

@@ -16,9 +16,9 @@ jax.config.update("jax_enable_x64", True)
 import diskio  # noqa: E402
 import fastpath  # noqa: E402
 
-from . import _catalogue as cat  # noqa: E402
-from ._args import parse_size  # noqa: E402
-from ._timing import time_shift_pair  # noqa: E402
+from .. import _catalogue as cat  # noqa: E402
+from .._args import parse_size  # noqa: E402
+from .._timing import time_shift_pair  # noqa: E402
 
 CONFIGS = ("sigma", "thesis")
 
@@ -37,7 +37,7 @@ def measure(size, repeats, configs=CONFIGS) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_shift")
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench.shift")
     ap.add_argument("--out", default="reports/out/bench")
     ap.add_argument("--size", type=parse_size, default=(1920, 1080), help="WIDTHxHEIGHT")
     ap.add_argument("--repeats", type=int, default=15)

@@ -28,12 +28,12 @@ import reference
 import scene as sc
 from reference import Status
 
-from ._compare import fmt
-from ._timing import time_frame
+from .._compare import fmt
+from .._timing import time_frame
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_fastpath")
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench.fast_configs")
     ap.add_argument("--out", default="reports/out/bench")
     ap.add_argument("--repeats", type=int, default=15)
     args = ap.parse_args(argv)

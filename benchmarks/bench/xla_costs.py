@@ -96,7 +96,7 @@ def _frame_indices(width, height):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_xla_costs")
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench.xla_costs")
     ap.add_argument("--out", default="reports/out/bench")
     ap.add_argument("--width", type=int, default=1920)
     ap.add_argument("--height", type=int, default=1080)

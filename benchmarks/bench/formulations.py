@@ -10,7 +10,7 @@ import os
 import sys
 import time
 
-from ._args import cpu_devices
+from .._args import cpu_devices
 
 # One XLA CPU device per core: the reference splits each chunk of rays over the local
 # devices; XLA_FLAGS=--xla_force_host_platform_device_count=1 keeps one.
@@ -27,12 +27,12 @@ import reference
 import scene as sc
 from reference import ReferenceConfig, Status
 
-from ._memory import Peak
-from ._timing import time_calls
+from .._memory import Peak
+from .._timing import time_calls
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_reference")
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench.formulations")
     ap.add_argument("--out", default="reports/out/bench")
     ap.add_argument("--width", type=int, default=1920)
     ap.add_argument("--height", type=int, default=1080)

@@ -23,9 +23,9 @@ import os
 import statistics
 import time
 
-from ._args import cpu_devices
+from .._args import cpu_devices
 
-cpu_devices(os.cpu_count() or 1)  # as bench_reference: one XLA CPU device per core
+cpu_devices(os.cpu_count() or 1)  # as bench.formulations: one XLA CPU device per core
 
 import jax  # noqa: E402
 
@@ -35,7 +35,7 @@ import diskio  # noqa: E402
 import reference  # noqa: E402
 import scene as sc  # noqa: E402
 
-from ._catalogue import SCENE_DIR  # noqa: E402
+from .._catalogue import SCENE_DIR  # noqa: E402
 
 GOAL = 2.0  # issue 31: the disk frame at most 2x the sky-only frame of the same view
 
@@ -136,7 +136,7 @@ def catalogue(width, height, repeats):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_disk")
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench.disk")
     ap.add_argument("--out", default="reports/out/bench")
     ap.add_argument("--width", type=int, default=1920)
     ap.add_argument("--height", type=int, default=1080)

@@ -9,7 +9,7 @@ tqdm, nothing installed), finishes in under 5 minutes on one GPU, and writes
 - reference: rays/s of the elliptic formulation on a full frame, and of Kerr-Schild on a
   sample of rays;
 - the frequency shift's cost: sigma's and thesis's frames with sky.shift "doppler" against
-  "none", paired (`benchmarks.bench_shift`);
+  "none", paired (`benchmarks.bench.shift`);
 - accuracy of both on the same scene at --accuracy-size (default 640x360): every fast
   configuration and Kerr-Schild (rtol 1e-10) against the elliptic reference, median / p99 /
   max landing error (rad) and misclassified pixels;
@@ -42,11 +42,11 @@ import reference
 import scene as sc
 from reference import Status
 
-from . import renderers
-from ._args import parse_size
-from ._memory import Peak
-from ._timing import time_calls, time_frame, time_renderer
-from .bench_shift import measure as measure_shift
+from .. import renderers
+from .._args import parse_size
+from .._memory import Peak
+from .._timing import time_calls, time_frame, time_renderer
+from .shift import measure as measure_shift
 
 PEERS = ("peers.bruneton:sphere", "peers.bruneton:renderer")  # the published method
 GOAL_MS = 1.0  # a 1920x1080 fast-path frame on one H100 (the module docstring)
@@ -113,7 +113,7 @@ def _peer_row(rend, s_t, s_a, ref, repeats) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_gpu")
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench.gpu")
     ap.add_argument("--out", default="reports/out/bench-gpu")
     ap.add_argument("--size", type=parse_size, default=(1920, 1080), help="WIDTHxHEIGHT timed")
     ap.add_argument("--accuracy-size", type=parse_size, default=(640, 360))

@@ -22,8 +22,8 @@ import diskio  # noqa: E402
 import reference  # noqa: E402
 import scene as sc  # noqa: E402
 
-from ._antialias import STARS_SKY  # noqa: E402
-from ._args import parse_size  # noqa: E402
+from .._antialias import STARS_SKY  # noqa: E402
+from .._args import parse_size  # noqa: E402
 
 SKIES = {"stars": STARS_SKY, "procedural": {"texture": "procedural", "texture_width": 2048}}
 KS = (1.0, 2.0, 3.0)
@@ -89,7 +89,7 @@ def measure(size, spps=(16, 64), dense_spp=1024, skies=tuple(SKIES), sky_fields=
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_pixel_truth")
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench.pixel_truth")
     ap.add_argument("--out", default="reports/out/bench", help="output folder")
     ap.add_argument("--size", type=parse_size, default=(128, 80), help="WIDTHxHEIGHT (>= 1e4 px)")
     ap.add_argument("--dense-spp", type=int, default=1024, help="the dense estimate's spp")

@@ -1,0 +1,121 @@
+"""The disk's colours read between exact nodes (issue 31, docs/physics.md §19): the texture's
+shifted colour M(g) rgb (`scene._shift`'s spectral sum) and the blackbody's Planck colour,
+each exact at fixed nodes log2 g = k / NODES_PER_OCTAVE and read linearly in log2 g between
+them, so that a reading depends on its own g only."""
+
+import numpy as np
+
+from ._shift import _per_ratio, _planck_program, _program, spectral_data, white_luminance
+
+# The disk's colours read exact values at fixed nodes log2 g = k / NODES_PER_OCTAVE (integer k),
+# between them linearly in log2 g (`node_colour`, `node_blackbody`): every reading depends only
+# on its own g, never on the frame it is in. NODE_ERROR: the texture's largest error measured
+# (4e4 g in 1/8 < g < 8), relative to the largest entry of M(g); the derived bound that the
+# tests hold it to is below 5e-6 (docs/physics.md §19).
+NODES_PER_OCTAVE = 2**14
+NODE_ERROR = 1.5e-6
+
+
+def node_colour(g, rgb, per_octave=NODES_PER_OCTAVE):
+    """M(g) rgb per pixel (the disk's texture with its shift), float64, read between nodes.
+
+    M is read between its exact values (`shift_matrices`) at the two nodes
+    log2 g = k / per_octave around each g (`_node_reading`), each node computed once for all
+    the pixels that use it (at most two per pixel, ~per_octave per octave of the frame's g).
+    M is rough at the basis's 0.1 nm cells (every wavelength's term kinks where g lambda
+    crosses a basis node; the steep ones dominate), so the error falls only ~as h at the
+    worst: against `exact_colour` on 4e4 g in 1/8 < g < 8, relative to M's largest entry,
+    median ~1e-8, p99 3.8e-7, max 1.4e-6 (NODE_ERROR); the bound derived from the sum's own
+    terms (h/4 of the variation of M' over the cell, tests/test_shift.py) is below 5e-6 and
+    within 3x of the worst error. At 1920x1080 ~10x faster than the exact sum per pixel.
+
+    **Arguments:**
+
+    - `g`: the ratios, (n,).
+    - `rgb`: the texels' linear sRGB, (n, 3).
+    - `per_octave`: nodes per octave of g (default `NODES_PER_OCTAVE` = 2^14).
+
+    **Returns:**
+
+    A (n, 3) NumPy float64 array; 0 where g <= 0.
+    """
+    return _node_reading(_program(), g, (3, 3), per_octave, rgb)
+
+
+def node_blackbody(ratio, per_octave=NODES_PER_OCTAVE):
+    """`blackbody_colour` read between its exact values at the nodes log2 ratio = k / per_octave.
+
+    As `node_colour`. A Planck spectrum's colour is smooth in the ratio, so the error is the
+    curvature's (~h^2): measured relative to the largest channel, at most 5.6e-9 for ratios in
+    [1/8, 8] and 6.3e-7 in [1/256, 256] (Wien's tail steepens below); the derived bound
+    (tests/test_shift.py) is below 3e-6.
+
+    **Arguments:**
+
+    - `ratio`: the ratios T / WHITE_K, (n,).
+    - `per_octave`: nodes per octave (default `NODES_PER_OCTAVE` = 2^14).
+
+    **Returns:**
+
+    A (n, 3) NumPy float64 array of linear sRGB; 0 where ratio <= 0.
+    """
+    return _node_reading(_planck_program(), ratio, (3,), per_octave)
+
+
+def _node_reading(program, ratio, shape, per_octave, rgb=None):
+    """program's value (shape) per ratio > 0 (n,), 0 elsewhere, float64, from its values at
+    the nodes log2 ratio = k / per_octave (k integer) either side, each node computed once
+    (`_per_ratio` in chunks of 1024: a node's value does not depend on the others computed
+    beside it, tests/test_shift.py). As the fast path's `ShiftTable`, the reading is linear in
+    log2 ratio of log2 of the white luminance s (which spans hundreds of octaves in Wien's
+    tail) and of the value / s (bounded); where s is 0 at either node, of the value itself.
+    rgb (n, 3), for values (3, 3): the values applied to rgb, (n, 3), each node's matrix
+    applied before the blend (the same reading, to rounding, without (n, 3, 3) arrays)."""
+    ratio = np.asarray(ratio, np.float64)
+    out = np.zeros((ratio.size, *(shape if rgb is None else shape[:1])))
+    ok = np.flatnonzero(ratio > 0)
+    if ok.size == 0:
+        return out
+    x = np.log2(ratio[ok]) * per_octave
+    k = np.floor(x)
+    nodes, a, b = _nodes_used(k)
+    V = _per_ratio(program, np.exp2(nodes / per_octave), shape, 1024)
+    y = spectral_data()["rgb_to_xyz"][1]
+    s = V @ y if len(shape) == 1 else white_luminance(V, np)
+    pos = s > 0
+    one = np.where(pos, s, 1.0)
+    log_s, U = np.log2(one), V / one.reshape(-1, *(1,) * len(shape))
+    t = x - k
+    s_t = np.exp2(log_s[a] + t * (log_s[b] - log_s[a]))
+    if rgb is None:
+        Ua, Ub = U[a], U[b]
+        t = t.reshape(-1, *(1,) * len(shape))
+        s_t = s_t.reshape(t.shape)
+    else:
+        c = np.asarray(rgb, np.float64)[ok]
+        Ua, Ub = (np.einsum("nij,nj->ni", U[i], c) for i in (a, b))
+        t, s_t = t[:, None], s_t[:, None]
+    out[ok] = s_t * (Ua + t * (Ub - Ua))
+    lin = np.flatnonzero(~(pos[a] & pos[b]))  # (s = 0 at a node: far below the table's use)
+    if lin.size:
+        Va, Vb = V[a[lin]], V[b[lin]]
+        if rgb is not None:
+            Va, Vb = (np.einsum("nij,nj->ni", v, c[lin]) for v in (Va, Vb))
+        out[ok[lin]] = Va + t[lin] * (Vb - Va)
+    return out
+
+
+def _nodes_used(k):
+    """The sorted node indices that floor values k (n,) read (k and k + 1 of each), and where
+    each k's two are in them: (nodes, a, b). By counting over k's range where it is at most
+    a few times n (O(n)), else by sorting (the same numbers)."""
+    k0, k1 = float(k.min()), float(k.max())
+    if k1 - k0 <= 4 * k.size + 1024:
+        ki = (k - k0).astype(np.int64)
+        used = np.zeros(int(k1 - k0) + 2, bool)
+        used[ki] = True
+        used[ki + 1] = True
+        pos = np.cumsum(used) - 1
+        return k0 + np.flatnonzero(used), pos[ki], pos[ki + 1]
+    nodes = np.union1d(k, k + 1)
+    return nodes, np.searchsorted(nodes, k), np.searchsorted(nodes, k + 1)
