@@ -62,6 +62,10 @@ def process_local():
 
     For work that is itself spread over processes, e.g. sweep points, where processes render
     different frames at the same time. Nests; the previous setting returns on exit.
+
+    **Returns:**
+
+    A context manager (`with reference.process_local(): ...`); it yields nothing.
     """
     prev, _LOCAL[0] = _LOCAL[0], True
     try:

@@ -11,6 +11,7 @@ import equinox as eqx
 import numpy as np
 
 from . import _observer as obs
+from . import _radial as radial
 from ._camera import Camera
 from ._disk import DISK_SHIFTS, EMISSIONS, OPACITIES, Disk, disk_problems
 from ._errors import SceneError
@@ -299,12 +300,10 @@ def _observer(problems, ob, R):
     if len(problems.items) > n0 or R is _BAD:
         return _BAD
     th, ph = math.radians(v.get("theta_deg", 0.0)), math.radians(v.get("phi_deg", 0.0))
-    if kind == "canonic":
-        return problems.check(obs.canonic, v["r"], th, ph, R=R)
-    if kind == "rain":
-        return problems.check(obs.rain, v["r"], th, ph, R=R)
+    if kind in ("canonic", "rain"):  # the scene file's name of the constructor
+        return problems.check(getattr(radial, kind), v["r"], th, ph, R=R)
     if kind == "fall":
-        return problems.check(obs.fall, v["r"], v["r_start"], th, ph, R=R)
+        return problems.check(radial.fall, v["r"], v["r_start"], th, ph, R=R)
     if kind == "orbit":
         return problems.check(
             obs.orbit,
