@@ -7,9 +7,24 @@ from . import renderers
 
 
 def catalogue(name_or_path=None, *, size=None, width=None, height=None):
-    """A catalogue scene (name, or a TOML file) as an `Entry` (its frames, sequence values and
-    hashes), or, without a name, the whole catalogue as a list of Entries; at size (w, h) or
-    width/height, else the scenes' own size."""
+    """A catalogue scene, or the whole catalogue, at a size.
+
+    **Arguments:**
+
+    - `name_or_path`: a catalogue name (`catalogue_names()`) or a TOML file; None for the
+      whole catalogue.
+    - `size`: (width, height) in pixels, or `width` and `height` apart; None: the scenes' own.
+
+    **Returns:**
+
+    An `Entry` (its `frames`, one `scene.Scene` each, the sequence `values` and the frames'
+    `hashes`), or without a name a list of Entries, one per catalogue scene (a sequence is one
+    Entry with several frames).
+
+    **Raises:**
+
+    ValueError for an unknown name, a size given both ways, or a size that is not a pair.
+    """
     if size is not None:
         if width is not None or height is not None:
             raise ValueError("give size=(width, height) or width/height, not both.")
@@ -23,10 +38,20 @@ def catalogue(name_or_path=None, *, size=None, width=None, height=None):
 
 
 def catalogue_frames(names=None, *, size=None, width=None, height=None) -> list:
-    """Every frame of the catalogue (or of the scenes `names`, catalogue names or TOML files)
-    as a `scene.Scene`, in catalogue order: a scene of one frame gives one, a sequence one
-    per value; each frame's `.name` is how results name it ("typical", "fall-crossing[4]").
-    Size as `catalogue`."""
+    """Every frame of the catalogue (or of some of its scenes), in catalogue order.
+
+    A scene of one frame gives one, a sequence one per value; each frame's `.name` is how
+    results name it ("typical", "fall-crossing[4]").
+
+    **Arguments:**
+
+    - `names`: catalogue names or TOML files (a str for one); None for the whole catalogue.
+    - `size`, `width`, `height`: as `catalogue`.
+
+    **Returns:**
+
+    A list of `scene.Scene`.
+    """
     if isinstance(names, str):
         names = [names]
     entries = (
@@ -48,8 +73,26 @@ def compare(reference, candidate, *, band: int = 2, scene=None, maps: bool = Fal
     RendererError on bad shapes, codes or landings) and a missing colour is sampled from the
     sky; without it, missing colours leave the colour metrics None. The reference's
     uncertainty (`uncertainty`, else estimated from `dphi`, else unknown: every pixel counts as
-    ill-conditioned) sets the "conditioned" band. Returns the summary, and the per-pixel maps
-    too when maps=True."""
+    ill-conditioned) sets the "conditioned" band.
+
+    **Arguments:**
+
+    - `reference`: the reference's render (`status` (H, W), `landing` (H, W, 3); optionally
+      `colour` (H, W, 3), `dphi` (H, W), `uncertainty` (H, W)).
+    - `candidate`: the render to judge, the same fields (a renderer's answer).
+    - `band`: the width in pixels of the band around status edges (default 2).
+    - `scene`: the `scene.Scene` both render, to check the candidate and sample its sky.
+    - `maps`: also return the per-pixel maps.
+
+    **Returns:**
+
+    The summary (a dict of the statistics), or `(summary, maps)` when `maps` is True.
+
+    **Raises:**
+
+    ValueError for a result without status or landing; `renderers.RendererError` for a
+    candidate the checks refuse (given `scene`).
+    """
     ref, cand = _Partial(reference), _Partial(candidate)
     if scene is not None:
         cand = renderers.check_result(scene, candidate)

@@ -41,7 +41,12 @@ class Entry:
 
 
 def names() -> list:
-    """Catalogue scene names, sorted."""
+    """The catalogue's scene names (`benchmarks.catalogue_names`).
+
+    **Returns:**
+
+    The names (str), sorted: the TOML files of `benchmarks/scenes/` without their suffix.
+    """
     return sorted(f[:-5] for f in os.listdir(SCENE_DIR) if f.endswith(".toml"))
 
 

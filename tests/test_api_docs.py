@@ -1,7 +1,8 @@
 """The public API documented as diffrax documents its own (issue 32, part 5): every public
 function of the library packages (the names their `__init__` re-exports) says what it takes
 under **Arguments:** and what it gives under **Returns:** (unless it returns nothing), every
-public class lists its **Fields:** (an abstract class, its interface); shapes are written as tuples, e.g. (H, W, 3)."""
+public class lists its **Fields:** (an abstract class, its interface); shapes are written as
+tuples, e.g. (H, W, 3)."""
 
 import enum
 import importlib
@@ -9,12 +10,13 @@ import inspect
 
 import pytest
 
-PACKAGES = ("scene", "analytic", "reference", "fastpath", "diskio")
+PACKAGES = ("scene", "analytic", "reference", "fastpath", "diskio", "benchmarks")
 
 
 def _public(pkg):
     mod = importlib.import_module(pkg)
-    for name in sorted(vars(mod)):
+    names = getattr(mod, "_LAZY", None) or vars(mod)  # benchmarks: its lazy public functions
+    for name in sorted(names):
         obj = getattr(mod, name)
         if name.startswith("_") or inspect.ismodule(obj):
             continue
