@@ -19,7 +19,7 @@ from ._image import tone_map as tone_map
 from ._image import write_image as write_image
 from ._provenance import cpu_description as cpu_description
 from ._provenance import provenance as provenance
-from ._render import IMAGE_FILES as IMAGE_FILES
-from ._render import STATUS_COLOURS as STATUS_COLOURS
-from ._render import status_image as status_image
-from ._render import write_render as write_render
+from ._render_files import IMAGE_FILES as IMAGE_FILES
+from ._render_files import STATUS_COLOURS as STATUS_COLOURS
+from ._render_files import status_image as status_image
+from ._render_files import write_render as write_render

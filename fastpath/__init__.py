@@ -13,6 +13,18 @@ names are its instances; `FastConfig(**fields)` builds one from the former recor
 
 from scene import Status as Status
 
+from ._api import canonic_directions as canonic_directions
+from ._api import deflection as deflection
+from ._api import frame as frame
+from ._api import has_frame as has_frame
+from ._api import make_table as make_table
+from ._api import motion_axis as motion_axis
+from ._api import reads_table as reads_table
+from ._api import render as render
+from ._api import supports as supports
+from ._api import table_coordinate as table_coordinate
+from ._api import table_for as table_for
+from ._api import texel_words as texel_words
 from ._config import FastConfig as FastConfig
 from ._families import ExactConfig as ExactConfig
 from ._families import PsiConfig as PsiConfig
@@ -30,18 +42,6 @@ from ._psi_table import Table as Table
 from ._psi_table import build_table as build_table
 from ._psi_table import initial_data as initial_data
 from ._psi_table import orbit_path as orbit_path
-from ._render import canonic_directions as canonic_directions
-from ._render import deflection as deflection
-from ._render import frame as frame
-from ._render import has_frame as has_frame
-from ._render import make_table as make_table
-from ._render import motion_axis as motion_axis
-from ._render import reads_table as reads_table
-from ._render import render as render
-from ._render import supports as supports
-from ._render import table_coordinate as table_coordinate
-from ._render import table_for as table_for
-from ._render import texel_words as texel_words
 from ._sigma import sigma_landing as sigma_landing
 from ._sigma import sigma_rays as sigma_rays
 from ._sigma_table import SigmaTable as SigmaTable

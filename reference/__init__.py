@@ -14,10 +14,13 @@ from ._config import FORMULATIONS as FORMULATIONS
 from ._config import ReferenceConfig as ReferenceConfig
 from ._deflection import deflection as deflection
 from ._deflection import uncertainty as uncertainty
+from ._image import render as render
+from ._image import result_from_rays as result_from_rays
+from ._image import trace_directions as trace_directions
 from ._initial import Photon as Photon
 from ._initial import ks_metric as ks_metric
 from ._initial import photon as photon
-from ._mpmath import pixels_mpmath as pixels_mpmath
+from ._multiprecision import pixels_mpmath as pixels_mpmath
 from ._pixels import Magnification as Magnification
 from ._pixels import PixelTruth as PixelTruth
 from ._pixels import magnification as magnification
@@ -26,9 +29,6 @@ from ._pixels import render_pixels as render_pixels
 from ._precision import require_x64 as require_x64
 from ._radius import radius_at as radius_at
 from ._radius import radius_uncertainty as radius_uncertainty
-from ._render import render as render
-from ._render import result_from_rays as result_from_rays
-from ._render import trace_directions as trace_directions
 from ._shard import barrier as barrier
 from ._shard import initialize_from_env as initialize_from_env
 from ._shard import process_local as process_local

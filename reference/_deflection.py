@@ -1,6 +1,6 @@
 """The per-ray reference API (issue 2's contract): `deflection(alpha, r_obs, r_sphere, *,
 observer, r_start, R)` -> (status, dphi) for radial observers on the x axis, each ray traced
-by the same `trace_ray` as a render's pixels, in the chunks of `_render`.
+by the same `trace_ray` as a render's pixels, in the chunks of `_image`.
 G = c = 1; lengths in units of R."""
 
 import math
@@ -14,9 +14,9 @@ import scene as sc
 from . import _shard
 from ._chunks import run_chunks
 from ._config import ReferenceConfig
-from ._mpmath import DIGITS, deflection_mp
+from ._image import trace_chunk_observers
+from ._multiprecision import DIGITS, deflection_mp
 from ._precision import require_x64
-from ._render import trace_chunk_observers
 from ._uncertainty import trace_uncertainty_observers, velocity_rounding
 
 
@@ -159,7 +159,7 @@ def deflection(
     - `R` (keyword-only): the horizon radius (finite, > 0; default 1.0).
     - `formulation` (keyword-only): the integrator, "elliptic" (default), "kerr_schild" or
       "binet" (see `ReferenceConfig`), or "mpmath": the same orbit integrals in mpmath at
-      `digits` significant digits, the float inputs converted exactly (`reference._mpmath`;
+      `digits` significant digits, the float inputs converted exactly (`reference._multiprecision`;
       slow, for spot checks of any ray).
     - `config` (keyword-only): a `ReferenceConfig` (its formulation is used); None (default):
       `ReferenceConfig(formulation=formulation)`.

@@ -263,7 +263,7 @@ def _disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_orders):
 
 
 def _sky_disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_orders=1):
-    """One chunk's sky (`reference._render._trace_chunk`'s Ray, the same numbers) and its
+    """One chunk's sky (`reference._image._trace_chunk`'s Ray, the same numbers) and its
     crossings k < n_orders: the sky's two programs with the disk's plan and the legs beside
     them (`_sky_disk_plan`, `_sky_finish_legs`), the anchor angles of the rays whose legs are
     not theirs computed apart (`shared_legs`: 0.6 % of the m87 view's rays, the shadow), then

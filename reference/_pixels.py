@@ -33,8 +33,8 @@ import scene as sc
 from scene import Status
 
 from ._config import ReferenceConfig
+from ._image import ray_colour, trace_directions
 from ._precision import require_x64
-from ._render import ray_colour, trace_directions
 
 
 @dataclasses.dataclass(frozen=True)

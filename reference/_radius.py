@@ -13,7 +13,7 @@ from analytic import x_refine
 from ._chunks import run_chunks
 from ._deflection import _bucketed, _directions, _per_ray, _validated
 from ._initial import photon
-from ._mpmath import DIGITS, radius_mp
+from ._multiprecision import DIGITS, radius_mp
 from ._orbit import batch_angles, batch_closed, photon_plan, radius_of, rays_last
 from ._precision import require_x64
 from ._uncertainty import radius_bound_observers, velocity_rounding

@@ -380,11 +380,11 @@ def test_the_file_route_scores_a_magnification(tmp_path):
     """An outside renderer's magnification through answer.exr (float32) and answer.npz
     (float64) is scored as compare scores sigma-footprint's."""
     import diskio
-    from benchmarks import _files, _harness
+    from benchmarks import _file_route, _harness
 
     ex = str(tmp_path / "ex")
     assert _cli.main(["export", ex, "typical", "--size", "16x9", "--no-progress"]) == 0
-    (_e, _i, s, _h), = list(_files.scored_frames(ex))  # fmt: skip
+    (_e, _i, s, _h), = list(_file_route.scored_frames(ex))  # fmt: skip
     r = fastpath.render(s, "sigma-footprint")
     d = os.path.join(ex, _harness.file_stem(s.name))
     st_ = np.asarray(r.status, np.float64)[..., None]

@@ -10,7 +10,7 @@ import pytest
 
 import reference
 from reference import Status
-from reference import _mpmath as M
+from reference import _multiprecision as M
 
 R = mp.mpf(1)
 DPS = 45  # working digits of these tests; each closed form below loses at most a few

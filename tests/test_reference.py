@@ -309,7 +309,7 @@ def test_a_rays_answer_does_not_depend_on_the_call_it_came_in():
     in any other call (rays are independent; the padding repeats a valid ray), and calls of 1
     to 64 rays run one compiled program. (uncertainty's padding is held by the certification,
     tests/test_certify.py: its bound must cover each of 1e4 rays' own error.)"""
-    from reference import _render
+    from reference import _image as _render
 
     rng = np.random.default_rng(0)
     a, ro = rng.uniform(0.0, math.pi, 100), rng.uniform(1.6, 30.0, 100)

@@ -305,9 +305,9 @@ def _answer(folder, rend, exr_frames=()):
     answer.npz (float64), answer.exr (float32, with the camera's dir.* channels) for the
     frames in exr_frames, unsupported.txt where it declines."""
     import diskio
-    from benchmarks import _files
+    from benchmarks import _file_route
 
-    for _e, _i, s, _h in _files.scored_frames(folder):
+    for _e, _i, s, _h in _file_route.scored_frames(folder):
         d = os.path.join(folder, _harness.file_stem(s.name))
         ok = rend.supports(s)
         if ok is not True:

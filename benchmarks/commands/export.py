@@ -14,6 +14,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._files import run_export
+    from .._file_route import run_export
 
     return run_export(args)

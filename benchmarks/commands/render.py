@@ -19,6 +19,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._render import run as render
+    from .._rendercmd import run as render
 
     return render(args)
