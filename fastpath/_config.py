@@ -209,8 +209,15 @@ class FastConfig(abc.ABC, metaclass=_Families):
     @abc.abstractmethod
     def texel_words(self, scene, table, texture): ...
 
-    @abc.abstractmethod
-    def coordinate_refusal(self) -> str | None: ...
+    def coordinate_refusal(self) -> str | None:
+        """Why the configuration has no table coordinate (None: it has one)."""
+        return None
+
+    def _framed(self):
+        """Raise the frame's refusal, where the configuration has no real-time shader."""
+        reason = self.frame_refusal()
+        if reason:
+            raise ValueError(reason)
 
     @abc.abstractmethod
     def coordinate(self, scene, table): ...

@@ -162,11 +162,6 @@ class PsiConfig(FastConfig):
             )
         return None
 
-    def _framed(self):
-        reason = self.frame_refusal()
-        if reason:
-            raise ValueError(reason)
-
     def frame(self, scene, table, texture):
         self._framed()
         return _psi.frame(scene, self, table, texture)
@@ -174,9 +169,6 @@ class PsiConfig(FastConfig):
     def texel_words(self, scene, table, texture):
         self._framed()
         return _psi.texel_words(scene, self, table, texture)
-
-    def coordinate_refusal(self):
-        return None
 
     def coordinate(self, scene, table):
         return self._program.coordinate(scene, self, table)
@@ -257,11 +249,6 @@ class SigmaConfig(FastConfig):
             )
         return None
 
-    def _framed(self):
-        reason = self.frame_refusal()
-        if reason:
-            raise ValueError(reason)
-
     def frame(self, scene, table, texture):
         self._framed()
         return _sigma.frame(scene, self, table, texture)
@@ -269,9 +256,6 @@ class SigmaConfig(FastConfig):
     def texel_words(self, scene, table, texture):
         self._framed()
         return _sigma.texel_words(scene, self, table, texture)
-
-    def coordinate_refusal(self):
-        return None
 
     def coordinate(self, scene, table):
         return _sigma.coordinate(scene, self, table)
