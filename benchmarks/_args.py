@@ -75,7 +75,7 @@ def positive_int(text):
 
 def cpu_devices(n):
     """Ask XLA CPU for n devices (it runs one device's program on one core; the reference and
-    fastpath.frame split their work over the local devices). XLA reads the flag when JAX
+    fastpath.display split their work over the local devices). XLA reads the flag when JAX
     starts, so it is set only in a process that has not imported JAX yet (`python -m
     benchmarks timing`, the bench scripts; not a caller's process); XLA_FLAGS already naming a
     count wins."""

@@ -47,7 +47,7 @@ def time_calls(fn, repeats: int = 3) -> dict:
 def time_frame(s, cfg, repeats: int = 15) -> dict:
     """A fast-path frame of scene s, each timing a warm median with its first call (trace +
     compile + run) apart: the table build for (r_obs, r_sphere) alone, the per-pixel work
-    alone (the RGBA8 shader `fastpath.frame` for table configurations, what a real-time
+    alone (the RGBA8 shader `fastpath.display` for table configurations, what a real-time
     frame displays, or `fastpath.render` for "exact"), and the whole frame as a moving observer's
     loop runs it, table build then per-pixel work, timed as one: frame_ms is that median
     (with p10, p90 and min), parts_ms the sum of the two parts' medians. Without a table
@@ -61,11 +61,11 @@ def time_frame(s, cfg, repeats: int = 15) -> dict:
 
     tb = time_calls(build, repeats) if fastpath.reads_table(cfg) else None
     table = fastpath.make_table(r_obs, r_sphere, R, cfg)
-    if fastpath.has_frame(cfg):
+    if fastpath.has_display(cfg):
         tex = fastpath.pack_texture(s.sky.texture)
 
         def shade(t):
-            return fastpath.frame(s, cfg, table=t, texture=tex)
+            return fastpath.display(s, cfg, table=t, texture=tex)
 
         kind = "frame (RGBA8 shader)"
     else:
@@ -143,7 +143,7 @@ def _blocked(res):
 
 def time_shift_pair(s, cfg, repeats: int = 15) -> dict:
     """The cost of sky.shift = "doppler" on a fast-path frame, paired: the shader
-    (`fastpath.frame` for table configurations, else `fastpath.render`) of scene s with its
+    (`fastpath.display` for table configurations, else `fastpath.render`) of scene s with its
     sky's shift "none" and "doppler", the same table and texture, warm runs interleaved
     (none, doppler, none, ...) so that both see the same machine state; first calls apart.
     Returns both medians (ms), the median of the paired differences and their ratio."""
@@ -158,11 +158,11 @@ def time_shift_pair(s, cfg, repeats: int = 15) -> dict:
     scenes = {k: with_shift(k) for k in ("none", "doppler")}
     obs = s.observer
     table = fastpath.make_table(float(obs.r), float(s.r_sphere), float(s.R), cfg)
-    tex = fastpath.pack_texture(s.sky.texture) if fastpath.has_frame(cfg) else None
+    tex = fastpath.pack_texture(s.sky.texture) if fastpath.has_display(cfg) else None
 
     def shade(k):
         if tex is not None:
-            return fastpath.frame(scenes[k], cfg, table=table, texture=tex)
+            return fastpath.display(scenes[k], cfg, table=table, texture=tex)
         return fastpath.render(scenes[k], cfg, table=table).colour
 
     first = {}

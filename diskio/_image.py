@@ -167,7 +167,7 @@ def tone_map(linear, exposure_ev=0.0) -> np.ndarray:
     For a frequency-shifted sky, whose beaming scales intensity by g^4: scaled by
     2^exposure_ev, then Reinhard's L/(1 + L) on the luminance L (sRGB's Y row, colour-science),
     the colour scaled by 1/(1 + L) so that its chromaticity stays, negative (out-of-gamut)
-    components clipped to 0 and the result to 1. `fastpath.frame` applies the same map in
+    components clipped to 0 and the result to 1. `fastpath.display` applies the same map in
     float32 (`fastpath._shift`).
 
     **Arguments:**

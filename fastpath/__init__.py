@@ -1,22 +1,22 @@
-"""The thesis's pseudo ray tracer (§4-§6) in JAX, and variants beyond it: a deflection table
-plus a per-pixel pipeline. Imports and runs without diffrax. G = c = 1; lengths in units of R.
+"""The thesis's pseudo ray tracer (§4-§6) in JAX, and variants beyond it: a deflection table plus a
+per-pixel pipeline. Imports and runs without diffrax. G = c = 1; lengths in units of R.
 
-Configurations (`configurations()`): "thesis" and its study variants read the thesis's psi
-table of the canonic observer through the aberration (`_psi_table`, `_psi`; "thesis-gpu*" in the
-thesis's own polar arithmetic with the table read as a GPU texture, `_psi_polar`); "sigma*" read the
-observer-frame table (`_sigma_table`, `_sigma`), regular through r = R and exact at the shadow
-edge; "exact" solves each pixel analytically (`_exact`). `render` returns the reference's
-`RenderResult`; `frame` is the real-time shader (RGBA8) of the table configurations, through
-the texture path of `_texture`. Each family is a configuration class implementing
-`FastConfig`'s interface (`_families`: `PsiConfig`, `SigmaConfig`, `ExactConfig`), and the
-names are its instances; `FastConfig(**fields)` builds one from the former record's fields."""
+Configurations (`configurations()`): "thesis" and its study variants read the thesis's psi table of
+the canonic observer through the aberration (`_psi_table`, `_psi`; "thesis-gpu*" in the thesis's own
+polar arithmetic with the table read as a GPU texture, `_psi_polar`); "sigma*" read the
+observer-frame table (`_sigma_table`, `_sigma`), regular through r = R and exact at the shadow edge;
+"exact" solves each pixel analytically (`_exact`). `render` returns the reference's `RenderResult`;
+`display` (`frame` before) is the real-time shader (RGBA8) of the table configurations, through the
+texture path of `_texture`. Each family is a configuration class implementing `FastConfig`'s
+interface (`_families`: `PsiConfig`, `SigmaConfig`, `ExactConfig`), and the names are its instances;
+`FastConfig(**fields)` builds one from the former record's fields."""
 
 from scene import Status as Status
 
 from ._api import canonic_directions as canonic_directions
 from ._api import deflection as deflection
-from ._api import frame as frame
-from ._api import has_frame as has_frame
+from ._api import display as display
+from ._api import has_display as has_display
 from ._api import make_table as make_table
 from ._api import motion_axis as motion_axis
 from ._api import reads_table as reads_table
@@ -36,7 +36,7 @@ from ._psi import frame_angles as frame_angles
 from ._psi import lookup as lookup
 from ._psi import relative_velocity as relative_velocity
 from ._psi import texture_read as texture_read
-from ._psi import thesis_frame as thesis_frame
+from ._psi import thesis_basis as thesis_basis
 from ._psi import thesis_tilt as thesis_tilt
 from ._psi_table import Table as Table
 from ._psi_table import build_table as build_table
@@ -57,3 +57,10 @@ from ._trajectory import fall_exact as fall_exact
 from ._trajectory import fall_verlet as fall_verlet
 from ._trajectory import orbit_observer as orbit_observer
 from ._trajectory import orbit_rk4 as orbit_rk4
+
+# Former names, kept (issue 32: "frame" names an image of a sequence only): `frame` is
+# `display` (issue 33 spells `fastpath.frame`), `has_frame` is `has_display`, `thesis_frame`
+# is `thesis_basis`.
+frame = display
+has_frame = has_display
+thesis_frame = thesis_basis

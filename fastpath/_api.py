@@ -32,8 +32,8 @@ def reads_table(config) -> bool:
     return resolve(config).reads_table
 
 
-def has_frame(config) -> bool:
-    """Whether the configuration has a real-time shader (`frame`).
+def has_display(config) -> bool:
+    """Whether the configuration has a real-time shader (`display`).
 
     Table pipelines without a footprint filter have one (the footprint is `render`'s, in float
     arithmetic, not the 8-bit sampler's).
@@ -46,7 +46,7 @@ def has_frame(config) -> bool:
 
     A bool.
     """
-    return resolve(config).frame_refusal() is None
+    return resolve(config).display_refusal() is None
 
 
 def make_table(r_obs, r_sphere, R, config="thesis"):
@@ -203,22 +203,22 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
     )
 
 
-def _framed(config) -> FastConfig:
+def _displayed(config) -> FastConfig:
     """The configuration, refused with its reason where it has no real-time shader."""
     cfg = resolve(config)
-    reason = cfg.frame_refusal()
+    reason = cfg.display_refusal()
     if reason:
         raise ValueError(f"config {config!r}: {reason}")
     return cfg
 
 
-def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture | None = None):
-    """One displayable frame: the real-time shader of the table configurations.
+def display(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture | None = None):
+    """One displayable image: the real-time shader of the table configurations (`frame` before).
 
     sRGB; with a sky shift = "doppler", the colour shifted by each pixel's g and tone mapped
     (Reinhard on the luminance at 0 EV, `diskio.tone_map`). Sigma and psi (thesis) tables have a
     real-time shader; the per-pixel analytic variant ("exact", seconds a frame) has none
-    (`has_frame`).
+    (`has_display`).
 
     **Arguments:**
 
@@ -239,25 +239,25 @@ def frame(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture
       the scene (`supports`), and without JAX x64 (64-bit packed texels).
     """
     _no_disk(scene)
-    cfg = _framed(config)
+    cfg = _displayed(config)
     table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     if texture is None:
         texture = pack_texture(scene.sky.texture)
-    rgba = cfg.frame(scene, table, texture)
+    rgba = cfg.display(scene, table, texture)
     if scene.sky.shift == "doppler":  # g, then M(g), tone map and sRGB8 (`_shift`)
         rgba = _shift.shift_frame(rgba, cfg.ratio(scene, table))
     return rgba
 
 
 def texel_words(scene: sc.Scene, config="sigma", *, table=None, texture=None):
-    """Per pixel the packed-texture index and weights word that `frame` gathers and blends with.
+    """Per pixel the packed-texture index and weights word that `display` gathers and blends with.
 
     What the shader reads from the sky texture, for benchmarks of that read
     (`benchmarks.bench.xla_costs`) and inspection.
 
     **Arguments:**
 
-    - `scene`, `config` (default "sigma"), `table`, `texture` (keyword-only): as `frame`.
+    - `scene`, `config` (default "sigma"), `table`, `texture` (keyword-only): as `display`.
 
     **Returns:**
 
@@ -266,9 +266,9 @@ def texel_words(scene: sc.Scene, config="sigma", *, table=None, texture=None):
 
     **Raises:**
 
-    - `ValueError` as `frame` (a configuration without a real-time shader, a refusal).
+    - `ValueError` as `display` (a configuration without a real-time shader, a refusal).
     """
-    cfg = _framed(config)
+    cfg = _displayed(config)
     table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     if texture is None:
         texture = pack_texture(scene.sky.texture)

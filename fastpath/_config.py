@@ -74,7 +74,7 @@ class FastConfig(abc.ABC, metaclass=_Families):
 
     One subclass per family, each a frozen dataclass of only its own fields (`PsiConfig`,
     `SigmaConfig`, `ExactConfig`); every capability is a method, and what a family cannot do it
-    refuses with the reason (`frame_refusal`, `coordinate_refusal`), never a missing function.
+    refuses with the reason (`display_refusal`, `coordinate_refusal`), never a missing function.
 
     **The interface** (observer: a `scene.Observer`; table: what `make_table` returned):
 
@@ -88,7 +88,7 @@ class FastConfig(abc.ABC, metaclass=_Families):
       directions d (n, 3) (right, up, forward);
     - `ratio(scene, table)`: the frequency ratio g per pixel in the pipeline's dtype;
     - `frame(scene, table, texture)` and `texel_words(...)`: the real-time shader (RGBA8) and
-      its texture read, where `frame_refusal()` is None;
+      its texture read, where `display_refusal()` is None;
     - `coordinate(scene, table)`: the continuous table coordinate per pixel, where
       `coordinate_refusal()` is None.
 
@@ -201,10 +201,10 @@ class FastConfig(abc.ABC, metaclass=_Families):
     def ratio(self, scene, table): ...
 
     @abc.abstractmethod
-    def frame_refusal(self) -> str | None: ...
+    def display_refusal(self) -> str | None: ...
 
     @abc.abstractmethod
-    def frame(self, scene, table, texture): ...
+    def display(self, scene, table, texture): ...
 
     @abc.abstractmethod
     def texel_words(self, scene, table, texture): ...
@@ -213,9 +213,9 @@ class FastConfig(abc.ABC, metaclass=_Families):
         """Why the configuration has no table coordinate (None: it has one)."""
         return None
 
-    def _framed(self):
+    def _displayed(self):
         """Raise the frame's refusal, where the configuration has no real-time shader."""
-        reason = self.frame_refusal()
+        reason = self.display_refusal()
         if reason:
             raise ValueError(reason)
 

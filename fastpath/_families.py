@@ -153,21 +153,21 @@ class PsiConfig(FastConfig):
     def ratio(self, scene, table):
         return self._program.ratio(scene, self, table)
 
-    def frame_refusal(self):
+    def display_refusal(self):
         if self.polar:
             return (
-                "frame() is the real-time shader of the vector port's psi table and of sigma "
+                "display() is the real-time shader of the vector port's psi table and of sigma "
                 "tables; this psi configuration runs the thesis's polar arithmetic "
                 "(arithmetic='polar'), which has none: use fastpath.render for it."
             )
         return None
 
-    def frame(self, scene, table, texture):
-        self._framed()
-        return _psi.frame(scene, self, table, texture)
+    def display(self, scene, table, texture):
+        self._displayed()
+        return _psi.display(scene, self, table, texture)
 
     def texel_words(self, scene, table, texture):
-        self._framed()
+        self._displayed()
         return _psi.texel_words(scene, self, table, texture)
 
     def coordinate(self, scene, table):
@@ -240,21 +240,21 @@ class SigmaConfig(FastConfig):
     def ratio(self, scene, table):
         return momentum_ratio(scene, self, table)
 
-    def frame_refusal(self):
+    def display_refusal(self):
         if self.footprint != "none":
             return (
-                "frame() is the real-time shader's 8-bit bilinear read; this sigma "
+                "display() is the real-time shader's 8-bit bilinear read; this sigma "
                 f"configuration filters each pixel's footprint (footprint={self.footprint!r}), "
                 "which fastpath.render does."
             )
         return None
 
-    def frame(self, scene, table, texture):
-        self._framed()
-        return _sigma.frame(scene, self, table, texture)
+    def display(self, scene, table, texture):
+        self._displayed()
+        return _sigma.display(scene, self, table, texture)
 
     def texel_words(self, scene, table, texture):
-        self._framed()
+        self._displayed()
         return _sigma.texel_words(scene, self, table, texture)
 
     def coordinate(self, scene, table):
@@ -300,18 +300,18 @@ class ExactConfig(FastConfig):
     def ratio(self, scene, table):
         return momentum_ratio(scene, self, table)
 
-    def frame_refusal(self):
+    def display_refusal(self):
         return (
-            "frame() is the real-time shader of table configurations (sigma or psi); the "
+            "display() is the real-time shader of table configurations (sigma or psi); the "
             "exact configuration (the elliptic solution per pixel, seconds a frame) has none: "
             "use fastpath.render for it."
         )
 
-    def frame(self, scene, table, texture):
-        raise ValueError(self.frame_refusal())
+    def display(self, scene, table, texture):
+        raise ValueError(self.display_refusal())
 
     def texel_words(self, scene, table, texture):
-        raise ValueError(self.frame_refusal())
+        raise ValueError(self.display_refusal())
 
     def coordinate_refusal(self):
         return "the exact configuration reads no table; it has no table coordinate."

@@ -268,7 +268,7 @@ def frame_angles(beta):
     return jnp.arccos(ca_hat), jnp.arccos(ca)
 
 
-def thesis_frame(beta):
+def thesis_basis(beta):
     """The rotation from the thesis's standard frame of a moving observer to the boosted one.
 
     The thesis's frame has forward = C_moving, its own radial unit vector, at the angle alpha of
@@ -303,7 +303,7 @@ def _canonic_directions(obs, camera, cfg: FastConfig, doppler=False):
     dt = jnp.dtype(cfg.dtype)
     dirs = sc.pixel_direction_components(camera, pixel_dtype(dt))
     if cfg.standard_frame == "thesis":
-        dirs = mat_components(thesis_frame(beta), dirs)
+        dirs = mat_components(thesis_basis(beta), dirs)
     d, den = aberrate_doppler([c.astype(dt) for c in dirs], beta.astype(dt))
     return (d, den) if doppler else d
 
@@ -434,7 +434,7 @@ def texel_words(scene: sc.Scene, cfg: FastConfig, table, tex: _texture.PackedTex
     return _texture.texel_program(lon, lat, on, tex.height, tex.width, None)
 
 
-def frame(scene: sc.Scene, cfg: FastConfig, table, tex: _texture.PackedTexture):
+def display(scene: sc.Scene, cfg: FastConfig, table, tex: _texture.PackedTexture):
     """The displayed frame: `texel_words`, then the gathers and integer blend of `_texture`
     instead of `scene.sample` (whose two XLA arctan2 are far dearer, docs/performance.md)."""
     k, w = texel_words(scene, cfg, table, tex)
@@ -456,7 +456,7 @@ def deflection(observer, d, r_sphere, cfg: FastConfig, table: Table):
     dt = jnp.dtype(cfg.dtype)
     beta = relative_velocity(observer.r, observer.u, observer.R)
     if cfg.standard_frame == "thesis":
-        d = d @ thesis_frame(beta).T.astype(d.dtype)
+        d = d @ thesis_basis(beta).T.astype(d.dtype)
     d = aberrate(d.astype(dt), beta.astype(dt))
     return lookup(table, jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0)), cfg)
 

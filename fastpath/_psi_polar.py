@@ -42,7 +42,7 @@ from ._psi import (
     lookup,
     mat_components,
     relative_velocity,
-    thesis_frame,
+    thesis_basis,
 )
 
 STATIC_BETA = 1e-12  # |beta| below which an observer is static here (matrices)
@@ -61,9 +61,9 @@ def _to_cartesian(phi, theta):
 
 def _motion(obs, cfg: FastConfig):
     """The velocity relative to the canonic observer after the tilt rule, the frame turn
-    (`_psi.thesis_frame`, or the identity) and |beta|, float64."""
+    (`_psi.thesis_basis`, or the identity) and |beta|, float64."""
     beta = TILT_RULES[cfg.tilt](relative_velocity(obs.r, obs.u, obs.R), obs)
-    F = thesis_frame(beta) if cfg.standard_frame == "thesis" else jnp.eye(3)
+    F = thesis_basis(beta) if cfg.standard_frame == "thesis" else jnp.eye(3)
     return beta, F, jnp.sqrt(jnp.sum(beta * beta))
 
 
@@ -71,7 +71,7 @@ def matrices(obs, cfg: FastConfig, camera_rotation):
     """The per-frame uniforms, float64: (M1, M2, M3, beta, moving).
 
     A = F R_cam takes camera axes to the boosted canonic frame's components (F the thesis's
-    frame turn, `_psi.thesis_frame`, or the identity); with B the motion frame's axes as
+    frame turn, `_psi.thesis_basis`, or the identity); with B the motion frame's axes as
     columns (z along the velocity, x the normal of the plane of motion), M1 = B^T A and
     M2 = B; a static observer has M1 = A, M2 = I. M3's columns are the landing frame's axes
     (phi-hat, -theta-hat, r-hat) in global components."""

@@ -115,7 +115,7 @@ class SigmaUniforms(eqx.Module):
     per-pixel sigma pipeline reads: the momenta's coefficients, the table's scalars and its
     interpolation columns (`_sigma_table.node_columns`) for A, Q and dphi. Built by its own
     program (`sigma_uniforms`) and passed to the per-pixel ones, which `render` and
-    `fastpath.frame` share: fused into a per-pixel program, XLA CPU evaluates such scalar
+    `fastpath.display` share: fused into a per-pixel program, XLA CPU evaluates such scalar
     work (tan of the field of view, casts, 1/r_obs) inside every per-pixel loop, at a cost and
     with results that depend on the fusion (1-2 float32 ulp in k)."""
 
@@ -270,7 +270,7 @@ def texel_words(scene: sc.Scene, cfg: FastConfig, table: SigmaTable, tex):
     return _words(sf, tex, cfg, mesh)
 
 
-def frame(scene: sc.Scene, cfg: FastConfig, table: SigmaTable, tex):
+def display(scene: sc.Scene, cfg: FastConfig, table: SigmaTable, tex):
     """The displayed frame in seven compiled programs: the uniforms (`sigma_uniforms`), then
     per pixel the geometry (node coordinate with the status in its sign, p), the table lookup
     (A, Q), the angles (lon, lat), the texel words (k, w), the gathers and the blend. Each

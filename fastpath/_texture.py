@@ -1,4 +1,4 @@
-"""The real-time texture path of the displayed frame (`fastpath.frame`): per pixel, from a
+"""The real-time texture path of the displayed frame (`fastpath.display`): per pixel, from a
 landing direction to an RGBA8 sRGB pixel, as a fixed-function GPU sampler would do it, shared
 by every pipeline that has a frame (sigma and the thesis's psi):
 
@@ -121,7 +121,7 @@ def pack_texture(texture) -> PackedTexture:
     - `ValueError` without JAX x64 (64-bit integers are needed).
     """
     if not jax.config.read("jax_enable_x64"):
-        raise ValueError("fastpath.frame needs JAX_ENABLE_X64=1 (64-bit packed texels).")
+        raise ValueError("fastpath.display needs JAX_ENABLE_X64=1 (64-bit packed texels).")
     t = np.asarray(texture, np.float32)
     q = np.clip(np.round(srgb_encode(t) * 255.0), 0, 255).astype(np.uint64)
     u = q[..., 0] | (q[..., 1] << np.uint64(8)) | (q[..., 2] << np.uint64(16))

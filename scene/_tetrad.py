@@ -68,7 +68,7 @@ def tetrad(observer: Observer, radial: bool | None = None):
     regular at r = R; others the pure boost of the canonic tetrad (thesis §5.3), which is what
     the thesis's rotation-aberration-rotation pipeline implements for radial and circular
     motion (its alpha of (5.3.6) turns the camera otherwise: docs/physics.md §15,
-    `fastpath.thesis_frame`).
+    `fastpath.thesis_basis`).
 
     **Arguments:**
 

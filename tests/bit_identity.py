@@ -7,7 +7,7 @@ at the commit before and the commit after, then compare the two files bit for bi
 What it holds, at 24x14 pixels on every catalogue scene's frames (disk scenes: the reference
 only, the fast path refuses them):
 - `fastpath.render` of every named configuration that accepts the frame (every field it
-  returns), `fastpath.frame` where the configuration has one, its table's arrays, the table
+  returns), `fastpath.display` where the configuration has one, its table's arrays, the table
   coordinate, the texel words;
 - `fastpath.deflection` and `reference.deflection` on one ray set per radial observer kind,
   and `reference.uncertainty`;
@@ -65,8 +65,8 @@ def snapshot(path):
                 table = fastpath.table_for(scn, name)
                 _put(out, f"fast/{tag}/{name}/table", table)
                 _put(out, f"fast/{tag}/{name}/render", fastpath.render(scn, name, table=table))
-                if fastpath.has_frame(name):
-                    _put(out, f"fast/{tag}/{name}/frame", fastpath.frame(scn, name, table=table))
+                if fastpath.has_display(name):
+                    _put(out, f"fast/{tag}/{name}/frame", fastpath.display(scn, name, table=table))
                     words = fastpath.texel_words(scn, name, table=table)
                     _put(out, f"fast/{tag}/{name}/texel", words)
                 if fastpath.reads_table(name):

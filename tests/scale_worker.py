@@ -37,7 +37,7 @@ def results() -> dict:
     st, d = reference.deflection(np.linspace(0.1, 3.0, 37), 4.0, 50.0, formulation="kerr_schild")
     out["deflection_status"], out["deflection_dphi"] = np.asarray(st), np.asarray(d)
     # The real-time shader splits rows over the local devices (height 14: 7 rows each).
-    out["frame"] = np.asarray(fastpath.frame(s, "sigma"))
+    out["frame"] = np.asarray(fastpath.display(s, "sigma"))
     out["devices"] = np.asarray([len(jax.local_devices()), jax.process_count()])
     return out
 

@@ -315,9 +315,9 @@ def test_footprint_configuration_rules():
         fastpath.FastConfig(footprint="aniso")
     with pytest.raises(ValueError, match=r"probes must be an integer in \[1, 32\], got 0"):
         fastpath.FastConfig(table="sigma", footprint="aniso", probes=0)
-    assert not fastpath.has_frame("sigma-footprint") and fastpath.has_frame("sigma")
+    assert not fastpath.has_display("sigma-footprint") and fastpath.has_display("sigma")
     with pytest.raises(ValueError, match="filters each pixel's footprint"):
-        fastpath.frame(_stars_scene(), "sigma-footprint")
+        fastpath.display(_stars_scene(), "sigma-footprint")
 
 
 @pytest.mark.parametrize(

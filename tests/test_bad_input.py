@@ -397,8 +397,8 @@ def test_api_arguments():
     s = sc.default()
     with pytest.raises(ValueError, match="unknown fast-path configuration 'nope'"):
         fastpath.render(s, "nope")
-    with pytest.raises(ValueError, match="frame\\(\\) is the real-time shader"):
-        fastpath.frame(s, "exact")
+    with pytest.raises(ValueError, match="display\\(\\) is the real-time shader"):
+        fastpath.display(s, "exact")
     with pytest.raises(ValueError, match="no table coordinate"):
         fastpath.table_coordinate(s, "exact")
     with pytest.raises(ValueError, match=r"alpha must lie in \[0, pi\]"):

@@ -319,7 +319,7 @@ def test_the_fast_path_and_the_harness_refuse_disk_scenes():
     from benchmarks import _catalogue as cat
 
     s = _disk_scene(60.0, 30.0, {"r_outer": 20.0}, size=(8, 6))
-    for call in (lambda: fastpath.render(s, "sigma"), lambda: fastpath.frame(s, "sigma"),
+    for call in (lambda: fastpath.render(s, "sigma"), lambda: fastpath.display(s, "sigma"),
                  lambda: fastpath.table_for(s, "thesis")):  # fmt: skip
         with pytest.raises(ValueError, match=r"has a \[disk\]: the fast path draws the sky"):
             call()

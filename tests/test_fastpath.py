@@ -226,3 +226,14 @@ def test_fall_verlet_against_the_cycloid():
     # The exact solution itself: r(0) = r0 and r = 0 at the crunch.
     assert fastpath.fall_exact(r0, 0.0) == pytest.approx(r0)
     assert fastpath.fall_exact(r0, crunch) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_former_names_are_the_renamed_functions():
+    """Issue 32 renamed what "frame" meant besides an image of a sequence; the former public
+    names stay, as the same objects (issue 33 and outside scripts call `fastpath.frame`)."""
+    assert fastpath.frame is fastpath.display
+    assert fastpath.has_frame is fastpath.has_display
+    assert fastpath.thesis_frame is fastpath.thesis_basis
+    thesis = fastpath.configurations()["thesis"]
+    assert fastpath.FastConfig(frame="thesis") == fastpath.configurations()["thesis-frame"]
+    assert thesis.replace(frame="thesis") == fastpath.configurations()["thesis-frame"]

@@ -264,7 +264,7 @@ def test_frame_equals_the_render_it_displays(config):
     ).astype(np.float32)
     s = _scene(sc.fall(2.0, 6.0), w=80, h=45)
     s = dataclasses.replace(s, sky=sc.Sky(r_sphere=50.0, texture=tex))
-    fb = fastpath.rgba8(fastpath.frame(s, config))
+    fb = fastpath.rgba8(fastpath.display(s, config))
     ref = fastpath.render(s, config)
     want = np.round(
         colour.cctf_encoding(np.clip(np.asarray(ref.colour), 0, 1), function="sRGB") * 255
@@ -320,10 +320,10 @@ def test_integer_blend_equals_the_float_bilinear_form_exactly():
 def test_frame_is_only_for_table_configs_and_configs_validate():
     s = _scene(sc.canonic(4.0), w=8, h=4)
     with pytest.raises(ValueError, match="real-time shader of table configurations"):
-        fastpath.frame(s, "exact")
+        fastpath.display(s, "exact")
     # The thesis's frame refuses what its render refuses (the canonic observer at r = R).
     with pytest.raises(ValueError, match="undefined at r = R"):
-        fastpath.frame(_scene(sc.rain(1.0), w=8, h=4), "thesis")
+        fastpath.display(_scene(sc.rain(1.0), w=8, h=4), "thesis")
     with pytest.raises(ValueError, match="interp must be"):
         fastpath.FastConfig(table="sigma", interp="quintic")
     with pytest.raises(ValueError, match="grading must be"):

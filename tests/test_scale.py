@@ -58,7 +58,7 @@ def _compare(a, b, exact_elliptic):
         assert np.all(d <= tol), (form, d.max())
     np.testing.assert_array_equal(a["deflection_status"], b["deflection_status"])
     assert np.max(np.abs(a["deflection_dphi"] - b["deflection_dphi"])) <= 1e-10
-    # fastpath.frame on each device's rows runs the same per-row program (rows are
+    # fastpath.display on each device's rows runs the same per-row program (rows are
     # independent): bit-identical pixels.
     np.testing.assert_array_equal(a["frame"], b["frame"])
 
@@ -79,7 +79,7 @@ def test_two_virtual_devices_give_the_single_device_result(tmp_path, single):
 
 def test_timing_uses_one_cpu_device_per_core(tmp_path):
     """`python -m benchmarks timing --cpu-devices 2` starts JAX with two CPU devices (one
-    core each), over which fastpath.frame splits the rows, and records the count."""
+    core each), over which fastpath.display splits the rows, and records the count."""
     out = tmp_path / "t"
     env = _env()
     env.pop("XLA_FLAGS", None)

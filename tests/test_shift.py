@@ -425,14 +425,14 @@ def test_table_ends():
 
 
 def test_frame_shift_is_the_tone_mapped_render_of_its_own_sampler():
-    """fastpath.frame with the shift: its unshifted sampler's sRGB8, decoded, shifted by the
+    """fastpath.display with the shift: its unshifted sampler's sRGB8, decoded, shifted by the
     pipeline's g (float64 here), tone mapped and encoded, to within one 8-bit level (the
     float32 table's and tone map's rounding moves a value across at most one rounding
     boundary)."""
     s = _scene(ORBIT, width=48, height=27)
     s0 = _scene(ORBIT, width=48, height=27, shift="none")
-    rgba0 = np.asarray(fastpath.frame(s0, "sigma"))
-    rgba1 = np.asarray(fastpath.frame(s, "sigma"))
+    rgba0 = np.asarray(fastpath.display(s0, "sigma"))
+    rgba1 = np.asarray(fastpath.display(s, "sigma"))
     g = np.asarray(fastpath.render(s, "sigma").g, np.float64)
     st = np.asarray(fastpath.render(s0, "sigma").status)
     c8 = np.stack([(rgba0 >> (8 * k)) & 255 for k in range(3)], -1)

@@ -58,7 +58,7 @@ def test_frame_angles_are_the_thesis_formulas_on_the_issue_example():
 def test_thesis_frame_looks_along_the_observers_own_radial_unit_vector(observer):
     """The thesis's forward C_moving is the unit vector of the observer's rest space in the
     (t, r) plane, toward the centre; built here from the Kerr-Schild metric and the reference's
-    tetrad, it is the third column of `thesis_frame` (its components in the boosted frame)."""
+    tetrad, it is the third column of `thesis_basis` (its components in the boosted frame)."""
     g, _ = reference.ks_metric(jnp.asarray(observer.position()), 1.0)
     g = np.asarray(g)
     T = np.asarray(sc.tetrad(observer))  # rows u, right, up, forward (boosted frame)
@@ -72,7 +72,7 @@ def test_thesis_frame_looks_along_the_observers_own_radial_unit_vector(observer)
     C = -X
     want = np.array([C @ g @ T[k] for k in (1, 2, 3)])
     beta = fastpath.relative_velocity(observer.r, observer.u, observer.R)
-    got = np.asarray(fastpath.thesis_frame(beta))[:, 2]
+    got = np.asarray(fastpath.thesis_basis(beta))[:, 2]
     # float64 through the tetrad (a few products of O(1) terms) and one rotation: 1e-13
     np.testing.assert_allclose(got, want, atol=1e-13)
     assert abs(np.linalg.norm(want) - 1) < 1e-13  # C_moving is in the rest space
@@ -85,7 +85,7 @@ def test_thesis_frame_looks_along_the_observers_own_radial_unit_vector(observer)
 def test_thesis_frame_is_the_boost_for_radial_and_circular_motion(observer):
     # alpha = alpha_hat when the motion has no tangential part (the rotation's normal is 0) or
     # no radial one (both 90 deg): F = I up to the rounding of arccos near 90 deg (~1e-16)
-    F = np.asarray(fastpath.thesis_frame(
+    F = np.asarray(fastpath.thesis_basis(
         fastpath.relative_velocity(observer.r, observer.u, observer.R)))  # fmt: skip
     np.testing.assert_allclose(F, np.eye(3), atol=4 * EPS64)
 

@@ -14,7 +14,7 @@ def arguments(p):
         "--cpu-devices",
         type=positive_int,
         default=1,
-        help="XLA CPU devices over which fastpath.frame splits a sigma frame's rows "
+        help="XLA CPU devices over which fastpath.display splits a sigma frame's rows "
         "(default 1: XLA already spreads one device's loops over the cores, and a program "
         "that is not split, such as the thesis's frame, runs slower on several; measured in "
         "docs/performance.md; applies when this command starts JAX)",
