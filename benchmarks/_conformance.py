@@ -78,21 +78,21 @@ def write_set(folder=SET_DIR, name=SET_NAME) -> dict:
         mine = [g for g in groups if g[1] == kind]
         alpha = np.concatenate([g[5] for g in mine])
         r = np.concatenate([np.full(len(g[5]), g[3]) for g in mine])
-        rs = np.concatenate([np.full(len(g[5]), g[4]) for g in mine])
+        r_sph = np.concatenate([np.full(len(g[5]), g[4]) for g in mine])
         rst = (
             np.concatenate([np.full(len(g[5]), g[2]) for g in mine])
             if sc.radial_kind(kind).needs_r_start
             else None
         )
         kw = {"observer": kind, "r_start": rst}
-        st, dp = reference.deflection(alpha, r, rs, formulation="mpmath", digits=40, **kw)
-        bound = reference.uncertainty(alpha, r, rs, **kw)
+        st, dp = reference.deflection(alpha, r, r_sph, formulation="mpmath", digits=40, **kw)
+        bound = reference.uncertainty(alpha, r, r_sph, **kw)
         regime = np.concatenate([[g[0]] * len(g[5]) for g in mine])
         for j in range(alpha.size):
             on = int(st[j]) == Status.SPHERE
             rows.append(
                 (rid, regime[j], kind, _f(None if rst is None else rst[j]), _f(r[j]),
-                 _f(rs[j]), _f(alpha[j]), int(st[j]), _f(dp[j] if on else 0.0),
+                 _f(r_sph[j]), _f(alpha[j]), int(st[j]), _f(dp[j] if on else 0.0),
                  _f(bound[j]))
             )  # fmt: skip
             rid += 1
@@ -173,18 +173,18 @@ def _groups(cols, regime):
     the horizon and of the sphere, share a call (a renderer declines what it cannot take per
     call, by raising `renderers.Declined`, and keeps the rest of the regime)."""
     m = cols["regime"] == regime
-    side = {"kind": cols["observer"], "rs": cols["r_sphere"], "out": cols["r_obs"] > 1.0,
+    side = {"kind": cols["observer"], "r_sph": cols["r_sphere"], "out": cols["r_obs"] > 1.0,
             "below": cols["r_obs"] < cols["r_sphere"]}  # fmt: skip
     keys = sorted({
-        (k, float(rs), bool(o), bool(b))
-        for k, rs, o, b in zip(side["kind"][m], side["rs"][m], side["out"][m], side["below"][m],
-                               strict=True)
+        (k, float(r_sph), bool(o), bool(b))
+        for k, r_sph, o, b in zip(side["kind"][m], side["r_sph"][m], side["out"][m],
+                                  side["below"][m], strict=True)
     }, key=repr)  # fmt: skip
-    for kind, rs, outside, below in keys:
-        sel = m & (side["kind"] == kind) & (side["rs"] == rs)
+    for kind, r_sph, outside, below in keys:
+        sel = m & (side["kind"] == kind) & (side["r_sph"] == r_sph)
         sel &= (side["out"] == outside) & (side["below"] == below)
         label = (
-            f"{kind}, r_sphere {rs:g} {'outside' if below else 'inside'} the observer, "
+            f"{kind}, r_sphere {r_sph:g} {'outside' if below else 'inside'} the observer, "
             f"{'outside' if outside else 'inside'} the horizon"
         )
         yield str(kind), label, sel

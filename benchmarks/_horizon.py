@@ -119,12 +119,12 @@ def _shadow_trajectory(cfgs, args, store, cache):
     radius per frame for the reference and each configuration, and the jitter."""
     r0, r1, n = 6.0, 1.6, args.frames
     eta = np.linspace(0.0, np.arccos(2 * r1 / r0 - 1), n)  # r = r0 (1 + cos eta) / 2
-    rs = r0 * (1 + np.cos(eta)) / 2
+    radii = r0 * (1 + np.cos(eta)) / 2
     w, h = args.trajectory_size or args.size
     frames = []
     notes = {}  # renderer -> why its series has gaps (first frame that failed)
     series = {"reference": []} | {k: [] for k in cfgs}
-    for i, r in enumerate(rs):
+    for i, r in enumerate(radii):
         data = {
             "sky": {"r_sphere": 50.0},
             "observer": {"kind": "fall", "r": float(r), "r_start": r0},

@@ -139,25 +139,25 @@ def compare(ref, fast, *, band: int = 2, ref_magnification=None) -> tuple:
     a magnification and ref_magnification (a `reference.Magnification`) is given.
     maps: error_rad (NaN where not both SPHERE), misclassified (bool), delta_e (0 without
     colours), edge (bool), g_rel where both carry g, mu_rel where it is scored."""
-    rs, fs = np.asarray(ref.status), np.asarray(fast.status)
-    if rs.shape != fs.shape:
-        raise ValueError(f"status maps differ in shape: {rs.shape} vs {fs.shape}.")
-    both = (rs == Status.SPHERE) & (fs == Status.SPHERE)
+    s_ref, s_fast = np.asarray(ref.status), np.asarray(fast.status)
+    if s_ref.shape != s_fast.shape:
+        raise ValueError(f"status maps differ in shape: {s_ref.shape} vs {s_fast.shape}.")
+    both = (s_ref == Status.SPHERE) & (s_fast == Status.SPHERE)
     err = angular_error(ref.landing, fast.landing, both)
-    edge = edge_band(rs, fs, band)
+    edge = edge_band(s_ref, s_fast, band)
     unc = reference_bound(ref)
     # pixels whose fate the reference cannot certify (a certified bound of inf, any status:
     # `reference.uncertainty`, |b - b_c| within rounding) are ill-conditioned too
     raw = getattr(ref, "uncertainty", None)
-    fate_unknown = np.zeros(rs.shape, bool) if raw is None else ~np.isfinite(np.asarray(raw))
-    ill = ((rs == Status.SPHERE) & ~(unc <= CONDITIONED_RAD)) | fate_unknown  # inf: ill
-    cm = confusion(rs, fs)
+    fate_unknown = np.zeros(s_ref.shape, bool) if raw is None else ~np.isfinite(np.asarray(raw))
+    ill = ((s_ref == Status.SPHERE) & ~(unc <= CONDITIONED_RAD)) | fate_unknown  # inf: ill
+    cm = confusion(s_ref, s_fast)
     colours = getattr(ref, "colour", None) is not None and getattr(fast, "colour", None) is not None
-    de = delta_e_2000(ref.colour, fast.colour) if colours else np.zeros(rs.shape)
+    de = delta_e_2000(ref.colour, fast.colour) if colours else np.zeros(s_ref.shape)
     summary = {
-        "pixels": int(rs.size),
-        "width": int(rs.shape[1]),
-        "height": int(rs.shape[0]),
+        "pixels": int(s_ref.size),
+        "width": int(s_ref.shape[1]),
+        "height": int(s_ref.shape[0]),
         "status_names": STATUS_NAMES,
         "status_counts_reference": {
             n: int(v) for n, v in zip(STATUS_NAMES, cm.sum(1), strict=True)
@@ -189,7 +189,7 @@ def compare(ref, fast, *, band: int = 2, ref_magnification=None) -> tuple:
             "edge": stats(g_rel[both & edge]),
             "interior": stats(g_rel[both & ~edge]),
         }
-    maps = {"error_rad": err, "misclassified": rs != fs, "delta_e": de, "edge": edge}
+    maps = {"error_rad": err, "misclassified": s_ref != s_fast, "delta_e": de, "edge": edge}
     if g_rel is not None:
         maps["g_rel"] = g_rel
     summary["mu_rel"] = None

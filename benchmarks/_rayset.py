@@ -89,8 +89,8 @@ def rays(rng, n, fraction=1.0):
 
     k = max(1, n // 10_000) * fraction
     for r in (1e2, 1e3, 1e4, 1e5, 1e6, 1e7):  # far observers, spheres at infinity and inside
-        for rs in (math.inf, r / 2):
-            out.append(("far", "canonic", None, r, rs, near("canonic", r, None, _n(90 * k))))
+        for r_sph in (math.inf, r / 2):
+            out.append(("far", "canonic", None, r, r_sph, near("canonic", r, None, _n(90 * k))))
     ps = [1.5] + [1.5 * (1 + s * 10.0**-j) for j in range(1, 13) for s in (1, -1)]
     for kind, r_start in (("canonic", None), ("rain", None), ("fall", 10.0)):
         for r in ps:  # the photon sphere, exactly and 1e-1 ... 1e-12 either side
@@ -120,14 +120,14 @@ def rays(rng, n, fraction=1.0):
             out.append(("turning point", kind, r_start, r, 50.0, alpha))
     for j in range(40):  # ordinary rays anywhere, spheres inside and outside the observer
         r = 10.0 ** rng.uniform(-3, 7)
-        rs = float(rng.choice([math.inf, 1.0 + 10.0 ** rng.uniform(-2, 7)]))
-        if abs(rs - r) < 1e-3 * r:
-            rs = math.inf
+        r_sph = float(rng.choice([math.inf, 1.0 + 10.0 ** rng.uniform(-2, 7)]))
+        if abs(r_sph - r) < 1e-3 * r:
+            r_sph = math.inf
         kind = ["canonic", "rain", "fall"][j % 3]
         if sc.radial_kind(kind) is sc.CANONIC and r == 1.0:
             r = 1.01
         r_start = max(2.0 * r, 1.5) if sc.radial_kind(kind).needs_r_start else None
-        out.append(("ordinary", kind, r_start, r, rs, rng.uniform(0, math.pi, _n(75 * k))))
+        out.append(("ordinary", kind, r_start, r, r_sph, rng.uniform(0, math.pi, _n(75 * k))))
     return out
 
 
@@ -173,6 +173,6 @@ def rays_v2(rng, n, fraction=1.0):
         out.append(("static, sky at inf", "canonic", None, r, math.inf, np.clip(alpha, 0, math.pi)))
     for kind, r_start, r in EDGE_OBSERVERS:
         alpha = np.concatenate([edge_ulps(a) for a in critical_alphas(kind, r, r_start)])
-        for rs in (100.0 if r < 50.0 else 1e3, math.inf):
-            out.append(("edge ulps", kind, r_start, r, rs, alpha))
+        for r_sph in (100.0 if r < 50.0 else 1e3, math.inf):
+            out.append(("edge ulps", kind, r_start, r, r_sph, alpha))
     return out

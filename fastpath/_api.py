@@ -336,7 +336,7 @@ def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r
     """
     cfg = resolve(config)
     kind = sc.radial_kind(observer)  # the radial observers of the per-ray API
-    a, ro, rs = np.broadcast_arrays(
+    a, ro, r_sph = np.broadcast_arrays(
         np.asarray(alpha, float), np.asarray(r_obs, float), np.asarray(r_sphere, float)
     )
     rst = np.broadcast_to(np.asarray(r_start if r_start is not None else np.nan, float), a.shape)
@@ -344,7 +344,7 @@ def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r
         raise ValueError("alpha must lie in [0, pi] rad.")
     status = np.zeros(a.shape, np.int32)
     dphi = np.zeros(a.shape)
-    keys = np.stack([ro.ravel(), rs.ravel(), rst.ravel()], axis=-1)
+    keys = np.stack([ro.ravel(), r_sph.ravel(), rst.ravel()], axis=-1)
     uniq, inv = np.unique(keys, axis=0, return_inverse=True)
     inv = inv.reshape(a.shape)
     for j, (r0, r1, r2) in enumerate(uniq):

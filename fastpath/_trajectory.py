@@ -162,7 +162,7 @@ def orbit_rk4(r_turn, L, dtau, n_frames, *, R=1.0):
     if isinstance(n_frames, bool) or not isinstance(n_frames, int) or n_frames < 1:
         raise ValueError(f"n_frames must be an integer >= 1, got {n_frames!r}.")
     u, v, ph = 1.0 / r_turn, 0.0, 0.0
-    rs, phis, vrs = [r_turn], [0.0], [0.0]
+    radii, phis, vrs = [r_turn], [0.0], [0.0]
     for _ in range(n_frames - 1):
         d0 = L * u * u * dtau
         ut, _ = _rk4(u, v, d0, R, L)
@@ -171,10 +171,10 @@ def orbit_rk4(r_turn, L, dtau, n_frames, *, R=1.0):
         if not (u1 > 0 and math.isfinite(u1)) or u1 > 1e6 / R:
             break
         u, v, ph = u1, v1, ph + d1
-        rs.append(1.0 / u)
+        radii.append(1.0 / u)
         phis.append(ph)
         vrs.append(-L * v)  # dr/dtau = -(1/u^2) u' dphi/dtau = -L u'
-    return np.array(rs), np.array(phis), np.array(vrs)
+    return np.array(radii), np.array(phis), np.array(vrs)
 
 
 def orbit_observer(r, phi, dr_dtau, L, zeta, *, R=1.0):

@@ -306,19 +306,19 @@ class Bruneton:
         return Bruneton(dataclasses.replace(self.config, **fields))
 
     def supports(self, scene):
-        r, R, rs = float(scene.observer.r), float(scene.R), float(scene.r_sphere)
+        r, R, r_sph = float(scene.observer.r), float(scene.R), float(scene.r_sphere)
         if not r > R:
             return (
                 f"the paper's camera is defined outside the horizon only (its static basis, eq. "
                 f"2); the observer is at r = {r:g} R"
             )
-        if self.config.sky == "infinity" and math.isfinite(rs):
+        if self.config.sky == "infinity" and math.isfinite(r_sph):
             return (
                 f"the paper's table gives escape directions at infinity; the sky sphere is at "
-                f"r = {rs:g} R (the 'sphere' extension, bruneton2020-sphere, takes it)"
+                f"r = {r_sph:g} R (the 'sphere' extension, bruneton2020-sphere, takes it)"
             )
-        if not rs > r:
-            return f"the sky sphere (r = {rs:g} R) must lie outside the observer (r = {r:g} R)"
+        if not r_sph > r:
+            return f"the sky sphere (r = {r_sph:g} R) must lie outside the observer (r = {r:g} R)"
         return True
 
     def _table(self):
@@ -332,16 +332,16 @@ class Bruneton:
         deflection_table(c.width, c.height, c.dphi)
 
     def deflection(self, alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
-        a, ro, rs = np.broadcast_arrays(
+        a, ro, r_sph = np.broadcast_arrays(
             *(np.asarray(v, np.float64) for v in (alpha, r_obs, r_sphere))
         )
         if np.any(ro <= R):
             raise Declined("bruneton2020: observers outside the horizon only")
-        if self.config.sky == "infinity" and np.any(np.isfinite(rs)):
+        if self.config.sky == "infinity" and np.any(np.isfinite(r_sph)):
             raise Declined("bruneton2020: the sky at infinity only (the paper's table)")
-        if np.any(rs <= ro):
+        if np.any(r_sph <= ro):
             raise Declined("bruneton2020: the sky sphere must lie outside the observer")
-        if len(set(np.unique(rs).tolist())) > 1:
+        if len(set(np.unique(r_sph).tolist())) > 1:
             raise Declined("bruneton2020: one sky sphere per call")
         h = 1.0 - R / ro
         if observer == "canonic":
@@ -359,7 +359,7 @@ class Bruneton:
         k_r = -(E_o * np.cos(a) + u_r)
         k_perp = np.sin(a)
         dt = jnp.dtype(self.config.dtype)
-        u_s = float(R / rs.flat[0]) if rs.size else 0.0
+        u_s = float(R / r_sph.flat[0]) if r_sph.size else 0.0
         cap, dphi = trace(self._table(), jnp.asarray(R / ro, dt), jnp.asarray(k_r, dt),
                           jnp.asarray(k_perp, dt), self.config.weight_bits, u_s,
                           self.config.sky == "sphere")  # fmt: skip

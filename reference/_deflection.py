@@ -28,13 +28,13 @@ def _validated(alpha, r_obs, r_sphere, observer, r_start, R):
     R = float(R)
     if not (math.isfinite(R) and R > 0):
         raise ValueError(f"R must be finite and > 0, got R={R!r}.")
-    a, ro, rs = np.broadcast_arrays(
+    a, ro, r_sph = np.broadcast_arrays(
         np.asarray(alpha, np.float64),
         np.asarray(r_obs, np.float64),
         np.asarray(r_sphere, np.float64),
     )
     shape = a.shape
-    a, ro, rs = a.ravel(), ro.ravel(), rs.ravel()
+    a, ro, r_sph = a.ravel(), ro.ravel(), r_sph.ravel()
     if not np.all(np.isfinite(a)):
         raise ValueError(f"alpha must be finite, got {a[~np.isfinite(a)][:3]}.")
     if np.any((a < 0) | (a > math.pi)):
@@ -43,11 +43,10 @@ def _validated(alpha, r_obs, r_sphere, observer, r_start, R):
         raise ValueError(
             f"r_obs must be finite and > 0, got {ro[~(np.isfinite(ro) & (ro > 0))][:3]}."
         )
-    if np.any(np.isnan(rs) | ~(rs > R)):
-        raise ValueError(
-            f"r_sphere must be > R = {R} (or inf), got {rs[np.isnan(rs) | ~(rs > R)][:3]}."
-        )
-    if np.any(rs == ro):
+    bad = np.isnan(r_sph) | ~(r_sph > R)
+    if np.any(bad):
+        raise ValueError(f"r_sphere must be > R = {R} (or inf), got {r_sph[bad][:3]}.")
+    if np.any(r_sph == ro):
         raise ValueError("r_obs must differ from r_sphere (the observer cannot sit on the sphere).")
     rst = None
     if kind is sc.CANONIC:
@@ -71,7 +70,7 @@ def _validated(alpha, r_obs, r_sphere, observer, r_start, R):
             )
     elif r_start is not None:
         raise ValueError("r_start applies only to observer='fall'.")
-    return shape, a, ro, rs, rst, R, kind
+    return shape, a, ro, r_sph, rst, R, kind
 
 
 _MIN_BUCKET = 64
@@ -96,14 +95,14 @@ def _bucketed(chunk, a, *more):
     return n, m, [pad(v) for v in (a, *more)]
 
 
-def _per_ray(program, a, ro, rs, rst, kind, R, chunk, extra=()):
+def _per_ray(program, a, ro, r_sph, rst, kind, R, chunk, extra=()):
     """program(tetrads, xs, dirs, R, r_spheres, energies, *extra) over the flat rays in padded
     chunks (extra: more per-ray arrays, as `reference.radius_at`'s swept angles)
     (split over the local devices and the processes, `reference._shard`; `_bucketed`): each
     ray's radial observer at (r_obs, 0, 0), looking at alpha from the direction of the centre
     in the (right = +phi-hat, forward = centre) plane; energies: the tetrads' Killing
     energies."""
-    n, chunk, (a, ro, rs, rst, *extra) = _bucketed(chunk, a, ro, rs, rst, *extra)
+    n, chunk, (a, ro, r_sph, rst, *extra) = _bucketed(chunk, a, ro, r_sph, rst, *extra)
     u = sc.radial_velocity(kind, ro, rst, R=R)
     zeros = np.zeros_like(ro)
     tetrads = jax.vmap(lambda r, uu: sc.tetrad_at(r, 0.0, 0.0, uu, R, True))(
@@ -117,7 +116,7 @@ def _per_ray(program, a, ro, rs, rst, kind, R, chunk, extra=()):
     def run(rr, f, xx, d, r_s, en, *ex):
         return program(f, xx, d, rr, r_s, en, *ex)
 
-    per_ray = [tetrads, xs, _directions(a), rs, energies, *extra]
+    per_ray = [tetrads, xs, _directions(a), r_sph, energies, *extra]
     ray = run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="per ray")
     return jax.tree.map(lambda v: v[:n], ray)
 
@@ -181,13 +180,13 @@ def deflection(
     - `RuntimeError` unless JAX runs in float64 (`require_x64`).
     """
     require_x64()
-    shape, a, ro, rs, rst, R, kind = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
+    shape, a, ro, r_sph, rst, R, kind = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
     if formulation == "mpmath":
         if config is not None:
             raise ValueError("formulation='mpmath' takes no config (it has no solver).")
         if isinstance(digits, bool) or not isinstance(digits, int) or not 16 <= digits <= 10_000:
             raise ValueError(f"digits must be an integer in [16, 10000], got {digits!r}.")
-        st, dp = deflection_mp(a, ro, rs, kind, rst, R, digits)
+        st, dp = deflection_mp(a, ro, r_sph, kind, rst, R, digits)
         return st.reshape(shape), dp.reshape(shape)
     cfg = config or ReferenceConfig(formulation=formulation)
     if config is not None and formulation != "elliptic" and config.formulation != formulation:
@@ -198,7 +197,7 @@ def deflection(
         lambda f, xx, d, rr, r_s, en: trace_chunk_observers(f, xx, d, rr, r_s, cfg, en),
         a,
         ro,
-        rs,
+        r_sph,
         rst,
         kind,
         R,
@@ -230,16 +229,16 @@ def uncertainty(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1
     - `RuntimeError` unless JAX runs in float64 (`require_x64`).
     """
     require_x64()
-    shape, a, ro, rs, rst, R, kind = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
+    shape, a, ro, r_sph, rst, R, kind = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
     if a.size == 0:
         return np.zeros(shape)
     rst_ = np.ones_like(ro) if rst is None else rst
-    n, chunk, (a, ro, rs, rst_) = _bucketed(4096, a, ro, rs, rst_)
+    n, chunk, (a, ro, r_sph, rst_) = _bucketed(4096, a, ro, r_sph, rst_)
     du = velocity_rounding(kind, ro, rst_, R)
 
     def run(rr, r, r_st, d_u, d, r_s):
         return trace_uncertainty_observers(r, r_st, d_u, d, rr, r_s, kind)[0]
 
-    per_ray = [ro, rst_, du, _directions(a), rs]
+    per_ray = [ro, rst_, du, _directions(a), r_sph]
     bound = run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="uncertainty")
     return np.asarray(bound)[:n].reshape(shape)

@@ -301,8 +301,8 @@ def disk_crossings(scene: sc.Scene, dirs, tetrad, x, energies, chunk=16384):
     dirs = jnp.asarray(dirs, jnp.float64)
     K = scene.disk.max_order + 1
 
-    def program(te, xx, rr, rs, en, ri, ro, dd):
-        return _disk_chunk(te, xx, rr, rs, en, ri, ro, dd, K)
+    def program(te, xx, rr, r_sph, en, ri, ro, dd):
+        return _disk_chunk(te, xx, rr, r_sph, en, ri, ro, dd, K)
 
     size = chunk_multiple(min(chunk, max(dirs.shape[0], 1)))
     return run_chunks(program, _rep(scene, tetrad, x, energies), [dirs], dirs.shape[0], size,
@@ -318,8 +318,8 @@ def sky_and_disk(scene: sc.Scene, dirs, tetrad, x, energies, chunk=16384, progre
     K = scene.disk.max_order + 1
     size = chunk_multiple(min(chunk, max(n, 1)))
 
-    def program(te, xx, rr, rs, en, ri, ro, dd):
-        return _sky_disk_chunk(te, xx, rr, rs, en, ri, ro, dd, K)
+    def program(te, xx, rr, r_sph, en, ri, ro, dd):
+        return _sky_disk_chunk(te, xx, rr, r_sph, en, ri, ro, dd, K)
 
     return run_chunks(program, _rep(scene, tetrad, x, energies), [dirs], n, size, progress,
                       "reference + disk")  # fmt: skip
@@ -399,7 +399,7 @@ def _ks_crossings_one(tetrad, x, d, R, r_sphere, energies, cfg, n_orders):
     )
     t0 = jnp.zeros(())
     alive = jnp.ones((), bool)
-    rs, phis, azs = [], [], []
+    radii, phis, azs = [], [], []
     for k in range(n_orders):
         sol = diffrax.diffeqsolve(
             diffrax.ODETerm(ks_rhs), diffrax.Dopri8(), t0=t0, t1=1e30, dt0=None, y0=y,
@@ -409,12 +409,12 @@ def _ks_crossings_one(tetrad, x, d, R, r_sphere, energies, cfg, n_orders):
         )  # fmt: skip
         yf = sol.ys[-1]
         crossed = sol.event_mask[0] & alive
-        rs.append(jnp.where(crossed, jnp.sqrt(jnp.sum(yf[0:3] ** 2)), jnp.nan))
+        radii.append(jnp.where(crossed, jnp.sqrt(jnp.sum(yf[0:3] ** 2)), jnp.nan))
         phis.append(jnp.where(crossed, yf[6], jnp.nan))
         azs.append(jnp.where(crossed, jnp.arctan2(yf[1], yf[0]), jnp.nan))
         alive = crossed
         y, t0 = yf, sol.ts[-1]
-    return jnp.stack(rs), jnp.stack(phis), jnp.stack(azs), ph.energy, ph.ang_mom[2]
+    return jnp.stack(radii), jnp.stack(phis), jnp.stack(azs), ph.energy, ph.ang_mom[2]
 
 
 @ft.partial(jax.jit, static_argnames=("cfg", "n_orders"))
@@ -442,8 +442,8 @@ def ks_disk_crossings(scene: sc.Scene, config=None, dirs=None):
     n = dirs.shape[0]
     chunk = chunk_multiple(min(cfg.chunk, max(n, 1)))
 
-    def program(te, xx, rr, rs, en, d):
-        return _ks_chunk(te, xx, rr, rs, en, d, cfg, K)
+    def program(te, xx, rr, r_sph, en, d):
+        return _ks_chunk(te, xx, rr, r_sph, en, d, cfg, K)
 
     rep = [tetrad, x, scene.R, scene.r_sphere, energies]
     return run_chunks(program, rep, [jnp.asarray(dirs, jnp.float64)], n, chunk, desc="ks disk")

@@ -37,7 +37,7 @@ def _plan_chunk(tetrad, x, dirs, R, r_sphere, energies=None):
 
 @jax.jit
 def _plan_chunk_observers(tetrads, xs, dirs, R, r_spheres, energies=None):
-    return jax.vmap(lambda f, x, d, rs, en: trace_plan(f, x, d, R, rs, en))(
+    return jax.vmap(lambda f, x, d, r_sph, en: trace_plan(f, x, d, R, r_sph, en))(
         tetrads, xs, dirs, r_spheres, energies
     )
 
@@ -59,7 +59,7 @@ def _trace_chunk(tetrad, x, dirs, R, r_sphere, cfg, energies=None):
 
 @ft.partial(jax.jit, static_argnames=("cfg",))
 def _trace_chunk_observers_ode(tetrads, xs, dirs, R, r_spheres, cfg, energies=None):
-    return jax.vmap(lambda f, x, d, rs, en: trace_ray(f, x, d, R, rs, cfg, en))(
+    return jax.vmap(lambda f, x, d, r_sph, en: trace_ray(f, x, d, R, r_sph, cfg, en))(
         tetrads, xs, dirs, r_spheres, energies
     )
 
@@ -131,8 +131,8 @@ def trace_directions(
         order = np.argsort(key, kind="stable")
         dirs = dirs[order]
 
-    def program(te, xx, rr, rs, en, d):
-        return _trace_chunk(te, xx, d, rr, rs, config, en)
+    def program(te, xx, rr, r_sph, en, d):
+        return _trace_chunk(te, xx, d, rr, r_sph, config, en)
 
     ray = run_chunks(program, [tetrad, x, R, r_sphere, energies], [dirs], n, chunk, progress, desc)
     if order is not None:
@@ -210,8 +210,8 @@ def render(
         chunk = _shard.chunk_multiple(min(config.chunk, max(n, 1)))
         o = scene.observer
 
-        def program(r, th, ph, u, xx, rr, rs, d):
-            return trace_uncertainty(r, th, ph, u, xx, d, rr, rs, o.radial)[1]
+        def program(r, th, ph, u, xx, rr, r_sph, d):
+            return trace_uncertainty(r, th, ph, u, xx, d, rr, r_sph, o.radial)[1]
 
         rep = [o.r, o.theta, o.phi, o.u, x, scene.R, scene.r_sphere]
         bound = run_chunks(program, rep, [dirs], n, chunk, desc="uncertainty")

@@ -185,14 +185,14 @@ def ray_mp(alpha, r_obs, r_sphere, kind, r_start, R, digits=DIGITS):
         return st, float(dphi)
 
 
-def deflection_mp(a, ro, rs, observer, rst, R, digits):
+def deflection_mp(a, ro, r_sph, observer, rst, R, digits):
     """`ray_mp` over flat arrays (validated by the caller); rst None unless observer = fall."""
     status = np.zeros(a.shape, np.int32)
     dphi = np.zeros(a.shape)
     for i in range(a.size):
         r_start = None if rst is None else float(rst[i])
         status[i], dphi[i] = ray_mp(
-            float(a[i]), float(ro[i]), float(rs[i]), observer, r_start, float(R), digits
+            float(a[i]), float(ro[i]), float(r_sph[i]), observer, r_start, float(R), digits
         )
     return status, dphi
 

@@ -21,10 +21,10 @@ from ._uncertainty import radius_bound_observers, velocity_rounding
 
 @jax.jit
 def _radius_plan(tetrads, xs, dirs, R, r_spheres, energies, phis):
-    def one(T, x, d, rs, en):
+    def one(T, x, d, r_sph, en):
         ph = photon(T, x, R, d, energies=en)
         r_obs = jnp.sqrt(jnp.sum(x * x))
-        return photon_plan(ph, r_obs, rs, R), r_obs
+        return photon_plan(ph, r_obs, r_sph, R), r_obs
 
     plan, r_obs = jax.vmap(one)(tetrads, xs, dirs, r_spheres, energies)
     return (*rays_last(plan, phis), r_obs)
@@ -44,7 +44,7 @@ def _radius_chunk(tetrads, xs, dirs, R, r_spheres, energies, phis):
 
 
 def _phi_validated(alpha, phi, r_obs, r_sphere):
-    a, p, ro, rs = np.broadcast_arrays(
+    a, p, ro, r_sph = np.broadcast_arrays(
         np.asarray(alpha, np.float64),
         np.asarray(phi, np.float64),
         np.asarray(r_obs, np.float64),
@@ -56,7 +56,7 @@ def _phi_validated(alpha, phi, r_obs, r_sphere):
             f"phi must be finite and >= 0 (the swept angle from the observer, rad), got "
             f"{p[bad][:3]}."
         )
-    return a, p.ravel(), ro, rs
+    return a, p.ravel(), ro, r_sph
 
 
 def radius_at(
@@ -106,15 +106,15 @@ def radius_at(
     - `RuntimeError` unless JAX runs in float64 (`require_x64`).
     """
     require_x64()
-    a, p, ro, rs = _phi_validated(alpha, phi, r_obs, r_sphere)
-    shape, a, ro, rs, rst, R, kind = _validated(a, ro, rs, observer, r_start, R)
+    a, p, ro, r_sph = _phi_validated(alpha, phi, r_obs, r_sphere)
+    shape, a, ro, r_sph, rst, R, kind = _validated(a, ro, r_sph, observer, r_start, R)
     if formulation == "mpmath":
         if isinstance(digits, bool) or not isinstance(digits, int) or not 16 <= digits <= 10_000:
             raise ValueError(f"digits must be an integer in [16, 10000], got {digits!r}.")
         out = np.empty(a.size)
         for i in range(a.size):
             r_st = None if rst is None else float(rst[i])
-            out[i] = radius_mp(float(a[i]), float(p[i]), float(ro[i]), float(rs[i]), kind, r_st,
+            out[i] = radius_mp(float(a[i]), float(p[i]), float(ro[i]), float(r_sph[i]), kind, r_st,
                                R, digits)  # fmt: skip
         return out.reshape(shape)
     if formulation != "elliptic":
@@ -123,7 +123,7 @@ def radius_at(
         )
     if a.size == 0:
         return np.zeros(shape)
-    r = _per_ray(_radius_chunk, a, ro, rs, rst, kind, R, 4096, extra=(p,))
+    r = _per_ray(_radius_chunk, a, ro, r_sph, rst, kind, R, 4096, extra=(p,))
     return np.asarray(r).reshape(shape)
 
 
@@ -153,18 +153,18 @@ def radius_uncertainty(alpha, phi, r_obs, r_sphere, *, observer="canonic", r_sta
     - `RuntimeError` unless JAX runs in float64 (`require_x64`).
     """
     require_x64()
-    a, p, ro, rs = _phi_validated(alpha, phi, r_obs, r_sphere)
-    shape, a, ro, rs, rst, R, kind = _validated(a, ro, rs, observer, r_start, R)
+    a, p, ro, r_sph = _phi_validated(alpha, phi, r_obs, r_sphere)
+    shape, a, ro, r_sph, rst, R, kind = _validated(a, ro, r_sph, observer, r_start, R)
     if a.size == 0:
         return np.zeros(shape)
-    r_hat = radius_at(a, p, ro, rs, observer=kind, r_start=rst, R=R).ravel()
+    r_hat = radius_at(a, p, ro, r_sph, observer=kind, r_start=rst, R=R).ravel()
     rst_ = np.ones_like(ro) if rst is None else rst
-    n, chunk, (a, ro, rs, rst_, p, r_hat) = _bucketed(4096, a, ro, rs, rst_, p, r_hat)
+    n, chunk, (a, ro, r_sph, rst_, p, r_hat) = _bucketed(4096, a, ro, r_sph, rst_, p, r_hat)
     du = velocity_rounding(kind, ro, rst_, R)
 
     def run(rr, r, r_st, d_u, d, r_s, sw, rh):
         return radius_bound_observers(r, r_st, d_u, d, rr, r_s, sw, rh, kind)
 
-    per_ray = [ro, rst_, du, _directions(a), rs, p, r_hat]
+    per_ray = [ro, rst_, du, _directions(a), r_sph, p, r_hat]
     bound = run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="radius bound")
     return np.asarray(bound)[:n].reshape(shape)

@@ -103,11 +103,11 @@ def velocity_rounding(kind, r, r_start, R):
     elif kind is sc.RAIN:
         w, ur = zero + 2.0 * EPS, zero + EPS
     else:
-        rs = np.asarray(r_start, np.float64)
+        r_st0 = np.asarray(r_start, np.float64)
         e_E = EPS
-        D = R / r - R / rs
+        D = R / r - R / r_st0
         with np.errstate(divide="ignore", invalid="ignore"):
-            e_ur = np.where(D > 0, 0.25 * EPS * (R / r + R / rs + D) / D + 0.5 * EPS, 0.0)
+            e_ur = np.where(D > 0, 0.25 * EPS * (R / r + R / r_st0 + D) / D + 0.5 * EPS, 0.0)
         w, ur = np.maximum(e_E, e_ur) + EPS, e_ur
     return np.stack(np.broadcast_arrays(w, ur, zero, zero), axis=-1)
 
@@ -265,11 +265,11 @@ def trace_uncertainty_observers(r, r_start, du, dirs, R, r_spheres, kind):
     """`ray_uncertainty` per ray, each from its own radial observer of the given kind at
     (r, 0, 0) (the per-ray API), looking along dirs (sin alpha, 0, cos alpha)."""
 
-    def one(r, rst, du, d, rs):
+    def one(r, rst, du, d, r_sph):
         x = jnp.stack([r, 0.0 * r, 0.0 * r])
         u = sc.radial_velocity(kind, r, rst, R=R, xp=jnp)
         d_err = EPS * jnp.abs(d)
-        return ray_uncertainty(r, 0.0, 0.0, u, du, x, d, d_err, R, rs, kind=kind, r_start=rst,
+        return ray_uncertainty(r, 0.0, 0.0, u, du, x, d, d_err, R, r_sph, kind=kind, r_start=rst,
                                radial=True)  # fmt: skip
 
     return jax.vmap(one)(r, r_start, du, dirs, r_spheres)
@@ -352,11 +352,11 @@ def radius_bound_observers(r, r_start, du, dirs, R, r_spheres, sweeps, r_hats, k
     """`radius_bound` per ray, each from its own radial observer of the given kind at (r, 0,
     0) (the per-ray API), looking along dirs (sin alpha, 0, cos alpha)."""
 
-    def one(r, rst, du, d, rs, sw, rh):
+    def one(r, rst, du, d, r_sph, sw, rh):
         x = jnp.stack([r, 0.0 * r, 0.0 * r])
         u = sc.radial_velocity(kind, r, rst, R=R, xp=jnp)
         d_err = EPS * jnp.abs(d)
-        return radius_bound(r, 0.0, 0.0, u, du, x, d, d_err, R, rs, sw, rh, kind=kind,
+        return radius_bound(r, 0.0, 0.0, u, du, x, d, d_err, R, r_sph, sw, rh, kind=kind,
                             r_start=rst, radial=True)  # fmt: skip
 
     return jax.vmap(one)(r, r_start, du, dirs, r_spheres, sweeps, r_hats)

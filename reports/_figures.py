@@ -98,10 +98,10 @@ MISCLASSIFIED_RGB = np.array([0.84, 0.37, 0.0])  # Okabe-Ito vermillion
 def confusion_overlay(ref_status, fast_status):
     """The reference's status colours, washed out toward white, with every misclassified
     pixel in solid vermillion, so that disagreements stand out at any size."""
-    rs = ref_status.astype(int)
-    fs = fast_status.astype(int)
-    rgb = 0.45 * STATUS_RGB[rs] + 0.55
-    rgb[rs != fs] = MISCLASSIFIED_RGB
+    s_ref = ref_status.astype(int)
+    s_fast = fast_status.astype(int)
+    rgb = 0.45 * STATUS_RGB[s_ref] + 0.55
+    rgb[s_ref != s_fast] = MISCLASSIFIED_RGB
     return np.clip(rgb, 0, 1)
 
 

@@ -57,19 +57,19 @@ class Scene(eqx.Module):
                 f"observer was built for R={float(self.observer.R)} but the "
                 f"spacetime has R={R}; build both with the same R."
             )
-        rs = float(self.sky.r_sphere)
-        if not rs > R:
+        r_sph = float(self.sky.r_sphere)
+        if not r_sph > R:
             raise ValueError(
                 f"sky.r_sphere must be > R = {R} (a static sphere cannot exist at "
-                f"or inside the horizon), got r_sphere={rs}."
+                f"or inside the horizon), got r_sphere={r_sph}."
             )
-        if float(self.observer.r) == rs:
+        if float(self.observer.r) == r_sph:
             raise ValueError(
-                f"observer.r = sky.r_sphere = {rs}: the observer must not sit on "
+                f"observer.r = sky.r_sphere = {r_sph}: the observer must not sit on "
                 "the sky sphere (which side it sees is undefined)."
             )
         if self.disk is not None:
-            problems = disk_scene_problems(self.disk, self.observer, rs)
+            problems = disk_scene_problems(self.disk, self.observer, r_sph)
             if problems:
                 raise ValueError(" ".join(problems))
 

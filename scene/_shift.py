@@ -320,9 +320,9 @@ def sqrt_h_sphere(r_sphere, R):
 
     A float64 array of r_sphere's shape (broadcast with R).
     """
-    rs = jnp.asarray(r_sphere, jnp.float64)
-    far = jnp.isinf(rs)
-    return jnp.where(far, 1.0, jnp.sqrt(h(jnp.where(far, 2.0 * R, rs), R)))
+    r_sph = jnp.asarray(r_sphere, jnp.float64)
+    far = jnp.isinf(r_sph)
+    return jnp.where(far, 1.0, jnp.sqrt(h(jnp.where(far, 2.0 * R, r_sph), R)))
 
 
 def exact_colour(g, rgb, chunk=1024):

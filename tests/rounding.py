@@ -91,9 +91,9 @@ def sprague_rounding_bound(xp, yp, x) -> np.ndarray:
     i = np.searchsorted(xe, x) - 1
     X = (x - xe[i]) / (xe[i + 1] - xe[i])
     idx = i[None, :] + np.arange(-2, 4)[:, None]  # r[i-2] ... r[i+3] (negative wraps, as there)
-    rs, drs = r[idx], dr[idx]
-    a = SPRAGUE_W @ rs / 24.0
-    a_mag = np.abs(SPRAGUE_W) @ np.abs(rs) / 24.0
+    r_win, drs = r[idx], dr[idx]
+    a = SPRAGUE_W @ r_win / 24.0
+    a_mag = np.abs(SPRAGUE_W) @ np.abs(r_win) / 24.0
     da = 2.0 * gamma(6) * a_mag + np.abs(SPRAGUE_W) @ drs / 24.0
     Xk = X[None, :] ** np.arange(1, 6)[:, None]
     terms = np.abs(a) * Xk

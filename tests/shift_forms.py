@@ -82,8 +82,8 @@ def closed_form(s):
     (`static_frame_velocity`)."""
     o = s.observer
     r, R = float(o.r), float(o.R)
-    rs = float(s.r_sphere)
-    hs = 1.0 if math.isinf(rs) else 1.0 - R / rs
+    r_sph = float(s.r_sphere)
+    hs = 1.0 if math.isinf(r_sph) else 1.0 - R / r_sph
     d = pixel_directions(s.camera)
     if o.radial:
         E, ur, h = _radial_energy(o)

@@ -34,14 +34,14 @@ def certified(stress_log):
         mine = [g for g in groups if g[1] == kind]
         alpha = np.concatenate([g[5] for g in mine])
         r = np.concatenate([np.full(len(g[5]), g[3]) for g in mine])
-        rs = np.concatenate([np.full(len(g[5]), g[4]) for g in mine])
+        r_sph = np.concatenate([np.full(len(g[5]), g[4]) for g in mine])
         r_start = (
             np.concatenate([np.full(len(g[5]), g[2]) for g in mine]) if kind == "fall" else None
         )
         kw = {"observer": kind, "r_start": r_start}
-        st_e, d_e = reference.deflection(alpha, r, rs, **kw)
-        bound = reference.uncertainty(alpha, r, rs, **kw)
-        st_m, d_m = reference.deflection(alpha, r, rs, formulation="mpmath", **kw)
+        st_e, d_e = reference.deflection(alpha, r, r_sph, **kw)
+        bound = reference.uncertainty(alpha, r, r_sph, **kw)
+        st_m, d_m = reference.deflection(alpha, r, r_sph, formulation="mpmath", **kw)
         regime = np.concatenate([[g[0]] * len(g[5]) for g in mine])
         rows.append((regime, alpha, st_e, d_e, bound, st_m, d_m))
     regime, st_e, d_e, bound, st_m, d_m = (
@@ -126,18 +126,18 @@ def test_radius_bound_certified_on_every_regime(stress_log):
         groups = [g for g in every if g[1] == kind]
         alpha = np.concatenate([g[5] for g in groups])
         r = np.concatenate([np.full(len(g[5]), g[3]) for g in groups])
-        rs = np.concatenate([np.full(len(g[5]), g[4]) for g in groups])
+        r_sph = np.concatenate([np.full(len(g[5]), g[4]) for g in groups])
         r_start = (
             np.concatenate([np.full(len(g[5]), g[2]) for g in groups]) if kind == "fall" else None
         )
         regime = np.concatenate([[g[0]] * len(g[5]) for g in groups])
         kw = {"observer": kind, "r_start": r_start}
-        st, dphi = reference.deflection(alpha, r, rs, **kw)
+        st, dphi = reference.deflection(alpha, r, r_sph, **kw)
         frac = rng.uniform(0.0, 1.02, st.size)
         phi = np.where(st == Status.SPHERE, frac * dphi, rng.uniform(0.0, 2 * math.pi, st.size))
-        r_e = reference.radius_at(alpha, phi, r, rs, **kw)
-        bound = reference.radius_uncertainty(alpha, phi, r, rs, **kw)
-        r_m = reference.radius_at(alpha, phi, r, rs, formulation="mpmath", **kw)
+        r_e = reference.radius_at(alpha, phi, r, r_sph, **kw)
+        bound = reference.radius_uncertainty(alpha, phi, r, r_sph, **kw)
+        r_m = reference.radius_at(alpha, phi, r, r_sph, formulation="mpmath", **kw)
         flagged = np.isinf(bound)
         nan_mismatch = (np.isnan(r_e) != np.isnan(r_m)) & ~flagged
         ok = np.isfinite(r_e) & np.isfinite(r_m) & np.isfinite(bound) & (phi > 0)

@@ -40,9 +40,9 @@ def scenes(draw, centred=False):
             psi_deg=draw(st.floats(0, 360)),
             zeta_deg=draw(st.floats(0, 90)),
         )
-    rs = draw(st.one_of(st.just(math.inf), st.floats(1.1, 1e3)))
-    if abs(rs - r) < 1e-6 * r:
-        rs = 2.0 * r + 1.0
+    r_sph = draw(st.one_of(st.just(math.inf), st.floats(1.1, 1e3)))
+    if abs(r_sph - r) < 1e-6 * r:
+        r_sph = 2.0 * r + 1.0
     cam = {"width": W, "height": H, "fov_deg": draw(st.floats(5.0, 150.0))}
     if not centred:
         cam.update(
@@ -50,7 +50,7 @@ def scenes(draw, centred=False):
             pitch_deg=draw(st.floats(-89, 89)),
             roll_deg=draw(st.floats(-180, 180)),
         )
-    return {"observer": obs, "sky": {"r_sphere": rs, "texture_width": 64}, "camera": cam}
+    return {"observer": obs, "sky": {"r_sphere": r_sph, "texture_width": 64}, "camera": cam}
 
 
 def _check_finite(res):

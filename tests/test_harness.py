@@ -188,9 +188,9 @@ def test_catalogue_covers_the_required_scenes():
         "asymptotic",
     ):
         assert needed in names
-    rs = {n: float(cat.load(n).frames[0].observer.r) for n in names}
-    assert rs["far-1e6"] == 1e6 and rs["photon-sphere"] == 1.5 and rs["interior-0.1"] == 0.1
-    assert rs["horizon-in-1e-6"] == 1 - 1e-6 and rs["horizon-out-1e-2"] == 1 + 1e-2
+    r_of = {n: float(cat.load(n).frames[0].observer.r) for n in names}
+    assert r_of["far-1e6"] == 1e6 and r_of["photon-sphere"] == 1.5 and r_of["interior-0.1"] == 0.1
+    assert r_of["horizon-in-1e-6"] == 1 - 1e-6 and r_of["horizon-out-1e-2"] == 1 + 1e-2
     assert math.isinf(float(cat.load("asymptotic").frames[0].r_sphere))
     s = cat.load("sphere-inside").frames[0]
     assert float(s.r_sphere) < float(s.observer.r)

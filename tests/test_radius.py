@@ -102,7 +102,7 @@ def test_radius_at_is_one_programs_numbers():
     alpha = rng.uniform(0.0, math.pi, n)
     phi = rng.uniform(0.0, 3.0, n)  # (most rays sweep ~pi or more before they end)
     r_obs = np.where(rng.uniform(size=n) < 0.5, rng.uniform(1.1, 40.0, n), 1000.0)
-    rs = np.full(n, np.inf)
+    r_sph = np.full(n, np.inf)
 
     @jax.jit
     def one_program(tetrads, xs, dirs, R, r_spheres, energies, phis):
@@ -115,7 +115,7 @@ def test_radius_at_is_one_programs_numbers():
 
     chain, whole = (
         np.asarray(
-            _per_ray(f, alpha, r_obs, rs, None, "canonic", 1.0, 4096, extra=(phi,))
+            _per_ray(f, alpha, r_obs, r_sph, None, "canonic", 1.0, 4096, extra=(phi,))
         )  # fmt: skip
         for f in (_radius_chunk, one_program)
     )
@@ -133,15 +133,15 @@ def canonic_set():
     groups = [(*g[:5], g[5][:: max(1, len(g[5]) // 4)][:4]) for g in groups]
     alpha = np.concatenate([g[5] for g in groups])
     r = np.concatenate([np.full(len(g[5]), g[3]) for g in groups])
-    rs = np.concatenate([np.full(len(g[5]), g[4]) for g in groups])
+    r_sph = np.concatenate([np.full(len(g[5]), g[4]) for g in groups])
     regime = np.concatenate([[g[0]] * len(g[5]) for g in groups])
-    st, dphi = reference.deflection(alpha, r, rs)
+    st, dphi = reference.deflection(alpha, r, r_sph)
     phi = _phis(rng, st, dphi)
     phi[::10] = np.where(st[::10] == Status.SPHERE, dphi[::10], phi[::10])  # the ends exactly
-    r_e = reference.radius_at(alpha, phi, r, rs)
-    r_m = reference.radius_at(alpha, phi, r, rs, formulation="mpmath")
-    bound = reference.radius_uncertainty(alpha, phi, r, rs)
-    return regime, alpha, r, rs, phi, st, dphi, r_e, r_m, bound
+    r_e = reference.radius_at(alpha, phi, r, r_sph)
+    r_m = reference.radius_at(alpha, phi, r, r_sph, formulation="mpmath")
+    bound = reference.radius_uncertainty(alpha, phi, r, r_sph)
+    return regime, alpha, r, r_sph, phi, st, dphi, r_e, r_m, bound
 
 
 def test_radius_at_is_mpmaths_within_its_bound(canonic_set):
@@ -149,7 +149,7 @@ def test_radius_at_is_mpmaths_within_its_bound(canonic_set):
     (the bound is first order in the rounding; the error it must cover is the exact answer's
     distance, resolvable to half an ulp of it); NaN exactly where mpmath says the ray has
     ended (outside the flagged rays: inf where the fate or the end is within rounding)."""
-    regime, alpha, r, rs, phi, st, dphi, r_e, r_m, bound = canonic_set
+    regime, alpha, r, r_sph, phi, st, dphi, r_e, r_m, bound = canonic_set
     assert r_e.size >= 400 and len(set(regime.tolist())) >= 8
     flagged = np.isinf(bound)
     assert np.all(flagged[np.isnan(r_e) != np.isnan(r_m)])
@@ -171,11 +171,11 @@ def test_radius_at_is_mpmaths_within_its_bound(canonic_set):
     at_end = (st == Status.SPHERE) & (phi == dphi) & (phi > 0)
     assert at_end.sum() >= 20 and np.all(flagged[at_end])
     assert set(regime[flagged & ~at_end].tolist()) <= {"edge ulps"}
-    fin = at_end & np.isfinite(rs)
-    np.testing.assert_allclose(r_e[fin], rs[fin], rtol=1e-12)
+    fin = at_end & np.isfinite(r_sph)
+    np.testing.assert_allclose(r_e[fin], r_sph[fin], rtol=1e-12)
     # (the sky at infinity: dr/dphi = r^2 sqrt(P) -> r^2 / b there, so a dphi 1e-15 short of
     # the end is at r ~ b / 1e-15)
-    assert np.all(r_e[at_end & ~np.isfinite(rs)] > 1e12)
+    assert np.all(r_e[at_end & ~np.isfinite(r_sph)] > 1e12)
 
 
 def test_radius_at_satisfies_the_orbit_equation():
@@ -191,22 +191,22 @@ def test_radius_at_satisfies_the_orbit_equation():
         (10.0, 0.6, 50.0), (10.0, 2.5, 50.0), (4.0, 1.2, 50.0), (1.3, 1.4, 50.0),
         (1.3, 2.0, 50.0), (30.0, 0.1, math.inf), (0.6, 2.0, 50.0), (3.0, 0.3, 2.0),
     ]  # fmt: skip
-    for r_obs, alpha, rs in cases:
+    for r_obs, alpha, r_sph in cases:
         h = 1.0 - 1.0 / r_obs
-        st, dphi = reference.deflection(alpha, r_obs, rs)
+        st, dphi = reference.deflection(alpha, r_obs, r_sph)
         end = float(dphi) if st == Status.SPHERE else 1.5
         phi0 = np.linspace(2 * s, max(end - 2 * s, 3 * s), 150)  # 450 rays: the fixture's bucket
         grid = np.concatenate([phi0 - s, phi0, phi0 + s])
-        r = reference.radius_at(np.full(grid.shape, alpha), grid, r_obs, rs)
+        r = reference.radius_at(np.full(grid.shape, alpha), grid, r_obs, r_sph)
         u = 1.0 / r
         um, u0, up = u[:150], u[150:300], u[300:]
         keep = np.isfinite(um) & np.isfinite(up)
-        assert keep.sum() >= 110, (r_obs, alpha, rs)
+        assert keep.sum() >= 110, (r_obs, alpha, r_sph)
         um, u0, up = um[keep], u0[keep], up[keep]
         big = 10.0 * (1.0 + np.abs(u0)) ** 3
         d2 = (up - 2 * u0 + um) / s**2
         tol2 = s**2 / 12 * big + 4 * EPS * np.abs(u0) / s**2 * 4
-        assert np.all(np.abs(d2 + u0 - 1.5 * u0**2) <= tol2), (r_obs, alpha, rs)
+        assert np.all(np.abs(d2 + u0 - 1.5 * u0**2) <= tol2), (r_obs, alpha, r_sph)
         if h > 0:
             b = r_obs * math.sin(alpha) / math.sqrt(h)
             d1 = (up - um) / (2 * s)

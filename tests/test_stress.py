@@ -175,11 +175,11 @@ def test_grazing_rays_near_the_critical_angle(r_obs, stress_log):
     growing like -ln(delta) (each decade of delta adds ln(10)/2 = 1.15 rad in the limit: the
     """
     ac = _critical_alpha(r_obs)
-    rs = 50.0 if r_obs < 50.0 else math.inf  # a sphere inside the observer would catch all
+    r_sph = 50.0 if r_obs < 50.0 else math.inf  # a sphere inside the observer would catch all
     js = np.arange(3, 13)
     alpha = np.concatenate([ac * (1 - 10.0**-js), ac * (1 + 10.0**-js)])
     want = np.concatenate([np.full(js.size, Status.HOLE), np.full(js.size, Status.SPHERE)])
-    st, dphi = reference.deflection(alpha, r_obs, rs)
+    st, dphi = reference.deflection(alpha, r_obs, r_sph)
     assert np.array_equal(st, want)
     d_out = dphi[js.size :]
     assert np.all(np.isfinite(d_out))
@@ -191,7 +191,7 @@ def test_grazing_rays_near_the_critical_angle(r_obs, stress_log):
     assert np.all(np.abs(per_decade - math.log(10.0)) < 1e-3), per_decade
     t0 = time.perf_counter()
     cfg = reference.ReferenceConfig(formulation="kerr_schild")
-    st_ks, dphi_ks = reference.deflection(alpha, r_obs, rs, config=cfg)
+    st_ks, dphi_ks = reference.deflection(alpha, r_obs, r_sph, config=cfg)
     t_ks = time.perf_counter() - t0
     # The ODE at rtol 1e-12 tells the sides apart where delta >= 100 rtol (j <= 10); beyond,
     # its statuses are recorded, not asserted. MAX_STEPS, if any, is reported, never a hang.
@@ -204,7 +204,7 @@ def test_grazing_rays_near_the_critical_angle(r_obs, stress_log):
         "kerr_schild_misclassified": int((st_ks != want).sum()),
     }
     for name in ("sigma", "sigma-f64", "exact"):
-        st_f, d_f = fastpath.deflection(alpha, r_obs, rs, config=name)
+        st_f, d_f = fastpath.deflection(alpha, r_obs, r_sph, config=name)
         assert np.all(np.isfinite(d_f))
         # float32 sigma resolves alpha_c (1 +- delta) only where delta exceeds its rounding
         # of omega (~1e-7 relative): the statuses are asserted from j = 3 to 6 there.
