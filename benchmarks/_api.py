@@ -1,9 +1,9 @@
 """The public functions of `benchmarks` (its docstring lists them): the catalogue at any size
 and the comparison of two renders, partial results included."""
 
-from . import _catalogue as cat
-from . import _metrics as metrics
 from . import renderers
+from .harness import _catalogue as cat
+from .harness import _metrics as metrics
 
 
 def catalogue(name_or_path=None, *, size=None, width=None, height=None):
@@ -64,7 +64,7 @@ def catalogue_frames(names=None, *, size=None, width=None, height=None) -> list:
 
 def compare(reference, candidate, *, band: int = 2, scene=None, maps: bool = False):
     """Per-pixel comparison of a candidate render with a reference render of the same scene
-    (`benchmarks._metrics.compare`: angular error statistics overall, near status edges and
+    (`benchmarks.harness._metrics.compare`: angular error statistics overall, near status edges and
     where the reference is well conditioned, the status confusion, CIEDE2000, NMSE, DSSIM).
 
     Either may be partial: anything with `status` (H, W) and `landing` (H, W, 3), as

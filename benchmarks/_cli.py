@@ -15,8 +15,8 @@ import importlib
 import os
 import sys
 
-from ._args import cpu_devices
 from .commands import COMMANDS
+from .harness._args import cpu_devices
 
 
 def _command(name):

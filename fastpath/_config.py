@@ -28,7 +28,7 @@ FOOTPRINTS = ("none", "aniso")
 # What FastConfig(...) took before the families (one 18-field record): each field's default.
 # `FastConfig(**fields)` still builds a configuration from them (`from_fields`), and a
 # baseline that recorded a field a family does not hold at this default stays valid
-# (`benchmarks._regress.config_changes`): at its default the field never changed a number.
+# (`benchmarks.commands._regress.config_changes`): at its default the field never changed a number.
 LEGACY_DEFAULTS = {
     "table_size": 2000,
     "step": math.pi / 100,

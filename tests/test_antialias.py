@@ -14,8 +14,8 @@ import pytest
 import fastpath
 import reference
 import scene as sc
-from benchmarks import _antialias as aa
 from benchmarks import _cli
+from benchmarks.commands import _antialias as aa
 from fastpath import _footprint as fp
 from scene import Status
 from scene import _stars as st
@@ -214,7 +214,7 @@ def _magnification_case():
     f = fastpath.render(s, "sigma-footprint")
     st_ = np.asarray(f.status)
     ok = m.ok & (st_ == Status.SPHERE)
-    from benchmarks import _metrics
+    from benchmarks.harness import _metrics
 
     interior = ok & ~_metrics.edge_band(np.where(m.ok, 0, 1), st_, 2)
     return s, m, f, ok, interior
@@ -229,7 +229,7 @@ def test_fast_magnification_agrees_with_the_reference_away_from_edges():
     being a cross product of two such derivatives over their magnitudes: measured p99
     6.7e-5 and max 2.8e-4 (560 and 2400 eps32), which another CPU's float32 rounding (XLA's
     vector width and FMA contraction) moves by tens of percent (the gate's 2 r term,
-    benchmarks/_regress.py): asserted below 3e-4 at p99 and 1.5e-3 at most, 5x the largest
+    benchmarks/commands/_regress.py): asserted below 3e-4 at p99 and 1.5e-3 at most, 5x the largest
     seen. The parity agrees everywhere both exist."""
     s, m, f, ok, interior = _magnification_case()
     assert interior.sum() > 300
@@ -348,7 +348,7 @@ def test_compare_scores_a_renderers_magnification(tmp_path):
     without one is not scored."""
     import csv
 
-    from benchmarks import _metrics
+    from benchmarks.harness import _metrics
 
     out = tmp_path / "cmp"
     argv = ["compare", "typical", "--size", "16x9", "--config", "sigma-footprint",
@@ -380,13 +380,14 @@ def test_the_file_route_scores_a_magnification(tmp_path):
     """An outside renderer's magnification through answer.exr (float32) and answer.npz
     (float64) is scored as compare scores sigma-footprint's."""
     import diskio
-    from benchmarks import _file_route, _harness
+    from benchmarks.commands import _file_route
+    from benchmarks.harness import _core
 
     ex = str(tmp_path / "ex")
     assert _cli.main(["export", ex, "typical", "--size", "16x9", "--no-progress"]) == 0
     (_e, _i, s, _h), = list(_file_route.scored_frames(ex))  # fmt: skip
     r = fastpath.render(s, "sigma-footprint")
-    d = os.path.join(ex, _harness.file_stem(s.name))
+    d = os.path.join(ex, _core.file_stem(s.name))
     st_ = np.asarray(r.status, np.float64)[..., None]
     img = np.concatenate([st_, np.asarray(r.landing), np.asarray(r.magnification)[..., None]],
                          axis=-1)  # fmt: skip

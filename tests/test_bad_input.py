@@ -13,9 +13,9 @@ import pytest
 import fastpath
 import reference
 import scene as sc
-from benchmarks import _catalogue as cat
 from benchmarks import _cli
-from benchmarks import _regress as rg
+from benchmarks.commands import _regress as rg
+from benchmarks.harness import _catalogue as cat
 
 # ------------------------------------------------------------------ scene files, every field
 BASE = {

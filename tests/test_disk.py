@@ -282,7 +282,7 @@ def test_disk_catalogue_scenes_render():
     that compare and regress take) loads and renders, the disk seen in each frame."""
     import os
 
-    from benchmarks import _catalogue as cat
+    from benchmarks.harness import _catalogue as cat
 
     folder = os.path.join(cat.SCENE_DIR, "disk")
     files = sorted(f for f in os.listdir(folder) if f.endswith(".toml"))
@@ -316,7 +316,7 @@ def test_the_fast_path_and_the_harness_refuse_disk_scenes():
     import os
 
     import fastpath
-    from benchmarks import _catalogue as cat
+    from benchmarks.harness import _catalogue as cat
 
     s = _disk_scene(60.0, 30.0, {"r_outer": 20.0}, size=(8, 6))
     for call in (lambda: fastpath.render(s, "sigma"), lambda: fastpath.display(s, "sigma"),

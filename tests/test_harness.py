@@ -15,9 +15,10 @@ import pytest
 import analytic
 import fastpath
 import scene as sc
-from benchmarks import _catalogue as cat
-from benchmarks import _cli, _harness, _metrics, renderers
-from benchmarks import _regress as rg
+from benchmarks import _cli, renderers
+from benchmarks.commands import _regress as rg
+from benchmarks.harness import _catalogue as cat
+from benchmarks.harness import _core, _metrics
 from scene import RenderResult, Status
 
 SIZE = "16x9"  # one size for every CLI test: the compiled programs are shared
@@ -304,7 +305,7 @@ def _compare_and_resume(tmp_path, capsys, scenes):
 
 def test_interrupted_compare_resumes(tmp_path, capsys, monkeypatch):
     out = str(tmp_path / "cmp")
-    real = _harness.compare_frame
+    real = _core.compare_frame
     calls = []
 
     def flaky(*a, **k):
@@ -313,11 +314,11 @@ def test_interrupted_compare_resumes(tmp_path, capsys, monkeypatch):
             raise KeyboardInterrupt
         return real(*a, **k)
 
-    monkeypatch.setattr(_harness, "compare_frame", flaky)
+    monkeypatch.setattr(_core, "compare_frame", flaky)
     rc, _, err = _run(capsys, "compare", "typical", "orbit", "--size", SIZE, "--out", out)
     assert rc == 130 and "rerun the same command to resume" in err
     assert len(os.listdir(os.path.join(out, "results"))) == 2
-    monkeypatch.setattr(_harness, "compare_frame", real)
+    monkeypatch.setattr(_core, "compare_frame", real)
     rc, text, _ = _run(capsys, "compare", "typical", "orbit", "--size", SIZE, "--out", out)
     assert rc == 0 and "2 computed, 2 reused" in text
 
@@ -329,7 +330,7 @@ def test_edited_code_is_never_scored_from_an_earlier_runs_units(tmp_path, capsys
     out = str(tmp_path / "cmp")
     rc, text, _ = _run(capsys, "compare", "typical", "--size", SIZE, "--out", out)
     assert rc == 0 and "2 computed, 0 reused" in text
-    monkeypatch.setattr(_harness, "code_fingerprint", lambda packages=(): f"edited{packages}")
+    monkeypatch.setattr(_core, "code_fingerprint", lambda packages=(): f"edited{packages}")
     rc, text, _ = _run(capsys, "compare", "typical", "--size", SIZE, "--out", out)
     assert rc == 0 and "2 computed, 0 reused" in text
     # one reference render per version of the reference's code, none overwritten
@@ -340,23 +341,23 @@ def test_edited_code_is_never_scored_from_an_earlier_runs_units(tmp_path, capsys
     (root / "scene").mkdir(parents=True)
     (root / "scene" / "a.py").write_text("x = 1\n")
     monkeypatch.undo()
-    monkeypatch.setattr(_harness, "_SUITE_ROOT", str(root))
-    _harness.code_fingerprint.cache_clear()
+    monkeypatch.setattr(_core, "_SUITE_ROOT", str(root))
+    _core.code_fingerprint.cache_clear()
     try:
-        before = _harness.code_fingerprint(("scene",))
-        _harness.code_fingerprint.cache_clear()
+        before = _core.code_fingerprint(("scene",))
+        _core.code_fingerprint.cache_clear()
         (root / "scene" / "a.py").write_text("x = 2\n")
-        assert _harness.code_fingerprint(("scene",)) != before
+        assert _core.code_fingerprint(("scene",)) != before
     finally:
         monkeypatch.undo()
-        _harness.code_fingerprint.cache_clear()
+        _core.code_fingerprint.cache_clear()
 
     plugin = tmp_path / "mine.py"
     plugin.write_text("from peers.weak_field import WeakField\nclass Mine(WeakField):\n"
                       "    name = 'mine'\nrenderer = Mine()\n")  # fmt: skip
-    first = _harness.renderer_code(renderers.load(f"{plugin}:renderer"))
+    first = _core.renderer_code(renderers.load(f"{plugin}:renderer"))
     plugin.write_text(plugin.read_text() + "# an edit, same version\n")
-    again = _harness.renderer_code(renderers.load(f"{plugin}:renderer"))
+    again = _core.renderer_code(renderers.load(f"{plugin}:renderer"))
     assert first is not None and again != first
 
 
@@ -655,7 +656,8 @@ def test_settings_added_after_a_baseline_leave_it_valid_at_their_defaults():
     older baselines: at its default it is a note, not a change; set otherwise it is a change."""
     import dataclasses
 
-    from benchmarks import _regress, renderers
+    from benchmarks import renderers
+    from benchmarks.commands import _regress
 
     thesis = renderers.builtins()["thesis"]
     old = {k: v for k, v in renderers.config_of(thesis).items() if k != "arithmetic"}

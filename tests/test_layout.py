@@ -93,19 +93,20 @@ def test_no_package_imports_another_packages_private_modules():
 def test_each_command_is_a_module_of_benchmarks_commands_owning_its_arguments():
     """The commands' room (issue 32): one module per command in `benchmarks.commands`, each with
     HELP, arguments(parser) and run(args); at module level they import only the argument
-    types (`benchmarks._args`), never JAX or the harness, so that the parser is built before
-    XLA's device count is set; the CLI's parser is exactly their subcommands."""
+    types (`benchmarks.harness._args`), never JAX or the rest of the harness, so that the parser
+    is built before XLA's device count is set; the CLI's parser is exactly their subcommands.
+    A command's logic, where it is long, is the private module beside it (`_regress.py`)."""
     from benchmarks import _cli
     from benchmarks.commands import COMMANDS
 
     folder = os.path.join(ROOT, "benchmarks", "commands")
-    files = sorted(f[:-3] for f in os.listdir(folder) if f.endswith(".py") and f != "__init__.py")
+    files = sorted(f[:-3] for f in os.listdir(folder) if f.endswith(".py") and f[0] != "_")
     assert sorted(COMMANDS) == files
     for name in COMMANDS:
         path = os.path.join(folder, f"{name}.py")
         tree = ast.parse(_read(path), path)
         top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
-        assert all(isinstance(n, ast.ImportFrom) and n.level == 2 and n.module == "_args"
+        assert all(isinstance(n, ast.ImportFrom) and n.level == 2 and n.module == "harness._args"
                    for n in top), (name, [ast.dump(n) for n in top])  # fmt: skip
         defs = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
         assert {"arguments", "run"} <= defs, name
@@ -118,6 +119,47 @@ def test_each_command_is_a_module_of_benchmarks_commands_owning_its_arguments():
         capture_output=True, text=True, cwd=ROOT, check=True,
     )  # fmt: skip
     assert probe.stdout.strip() == "False", probe.stdout + probe.stderr
+
+
+# The rooms of `benchmarks` (issue 32) and the rooms each may import: the interface imports
+# none; the machinery the commands share imports the interface; the commands import both; the
+# `make bench` scripts, the CLI and the public functions sit on top. `_rayset` is machinery
+# (the certification's and the conformance sets' rays) kept at benchmarks._rayset because the
+# frozen conformance manifests (benchmarks/conformance/rays-v*.json) name it as their generator.
+ROOMS = {
+    "interface": ({"benchmarks.renderers", "benchmarks._interface"}, set()),
+    "harness": ({"benchmarks.harness", "benchmarks._rayset"}, {"interface"}),
+    "commands": ({"benchmarks.commands"}, {"harness", "interface"}),
+    "bench": ({"benchmarks.bench"}, {"commands", "harness", "interface", "api"}),
+    "cli": ({"benchmarks._cli", "benchmarks.__main__"}, {"commands", "harness"}),
+    "api": ({"benchmarks", "benchmarks._api"}, {"harness", "interface"}),
+}
+
+
+def _room(module):
+    for room, (members, _) in ROOMS.items():
+        if any(module == m or module.startswith(m + ".") and m != "benchmarks" for m in members):
+            return room
+    return None
+
+
+def test_benchmarks_rooms_import_only_the_rooms_below():
+    """Every module of `benchmarks` is in one room, and imports only the rooms below its own."""
+    mods = _modules()
+    bench_mods = [n for n in mods if n.split(".")[0] == "benchmarks"]
+    homeless = [n for n in bench_mods if _room(n) is None]
+    assert not homeless, homeless
+    bad = []
+    for name in bench_mods:
+        room = _room(name)
+        for mod, line in _imports(name, mods[name], mods):
+            if mod in mods and mod.split(".")[0] == "benchmarks":
+                other = _room(mod)
+                if other != room and other not in ROOMS[room][1]:
+                    bad.append(f"{mods[name]}:{line} ({room}) imports {mod} ({other})")
+    assert not bad, "\n".join(bad)
+    # and the test sees the rooms: each holds modules, and the commands do import the machinery
+    assert {_room(n) for n in bench_mods} == set(ROOMS)
 
 
 def test_no_import_cycle_between_modules():

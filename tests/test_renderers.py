@@ -15,7 +15,8 @@ import pytest
 
 import benchmarks
 import scene as sc
-from benchmarks import _cli, _harness, _metrics, renderers
+from benchmarks import _cli, renderers
+from benchmarks.harness import _core, _metrics
 from peers.weak_field import renderer as weak
 from scene import Status
 
@@ -226,7 +227,7 @@ def test_the_cli_and_the_python_api_score_alike(capsys, tmp_path):
     for name in ("far-1e4", "asymptotic"):
         e = benchmarks.catalogue(name, size=(W, H))
         s, h = e.frames[0], e.hashes[0]
-        ref = _harness.reference_result(s, h, cache_dir=os.path.join(out, "reference-cache"))
+        ref = _core.reference_result(s, h, cache_dir=os.path.join(out, "reference-cache"))
         api = benchmarks.compare(ref, weak.render(s), scene=s)
         api = json.loads(json.dumps(api))  # as stored
         cli[name].pop("reference_check")
@@ -305,10 +306,10 @@ def _answer(folder, rend, exr_frames=()):
     answer.npz (float64), answer.exr (float32, with the camera's dir.* channels) for the
     frames in exr_frames, unsupported.txt where it declines."""
     import diskio
-    from benchmarks import _file_route
+    from benchmarks.commands import _file_route
 
     for _e, _i, s, _h in _file_route.scored_frames(folder):
-        d = os.path.join(folder, _harness.file_stem(s.name))
+        d = os.path.join(folder, _core.file_stem(s.name))
         ok = rend.supports(s)
         if ok is not True:
             with open(os.path.join(d, "unsupported.txt"), "w") as f:
@@ -400,7 +401,7 @@ def test_the_shipped_conformance_sets_and_the_reference_on_them(name):
     mpmath): its error within 1e-10 rad plus its certified bound on each ray, which holds on
     any CPU (the bound covers the rounding of any correct float64 evaluation, docs/physics.md
     §13), and no status differs where the set's bound says the fate is certain."""
-    from benchmarks import _conformance as cf
+    from benchmarks.commands import _conformance as cf
 
     manifest, cols = cf.load_set(name=name)
     assert manifest["name"] == name and manifest["rays"] == cols["alpha"].size >= 2000
@@ -422,7 +423,7 @@ def test_the_shipped_conformance_sets_and_the_reference_on_them(name):
 
 
 def test_conformance_set_is_checksummed_and_scores_renderers(capsys, tmp_path):
-    from benchmarks import _conformance as cf
+    from benchmarks.commands import _conformance as cf
 
     # a tampered set is refused
     d = tmp_path / "set"
@@ -472,7 +473,7 @@ def test_declining_is_declined_and_any_other_exception_an_error(capsys, tmp_path
     """`Declined` from deflection declines the call's rays (the rest is scored); a plain
     ValueError is an ERROR that says how to decline; from render, Declined is "not
     supported", another exception an error."""
-    from benchmarks import _conformance as cf
+    from benchmarks.commands import _conformance as cf
 
     class Picky:
         name, version = "picky", "1"

@@ -7,8 +7,9 @@ import os
 
 import pytest
 
-from benchmarks import _catalogue as cat
-from benchmarks import _cli, _harness
+from benchmarks import _cli
+from benchmarks.harness import _catalogue as cat
+from benchmarks.harness import _core
 
 SIZE = "16x9"  # the harness tests' size: compiled programs are shared
 # The report's scenes here: what its figures single out (typical: Fig. 2-4, 7b; fall-crossing:
@@ -127,7 +128,7 @@ def test_every_figure_and_table_is_produced(report):
     ]
     for name in REPORT_SCENES:
         e = cat.load(name)
-        stems += [f"fig3_{_harness.file_stem(f.name)}" for f in e.frames]
+        stems += [f"fig3_{_core.file_stem(f.name)}" for f in e.frames]
     for stem in stems:
         for ext in ("pdf", "png"):
             p = os.path.join(figs, f"{stem}.{ext}")
@@ -218,7 +219,7 @@ def test_tables_hold_the_numbers_of_their_json(report):
         aa = json.load(f)
     # the command itself (tests/test_antialias.py has its rules): every method measured on
     # every frame, with flicker, a frame time, the magnification and the middle frame's images
-    from benchmarks import _antialias
+    from benchmarks.commands import _antialias
 
     t = aa["trajectories"]["orbit"]
     assert aa["methods"] == list(_antialias.METHODS) and set(t["methods"]) == set(aa["methods"])

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import scale_worker  # tests/ is on sys.path (pytest's rootdir conftest)
 
-from benchmarks._metrics import reference_uncertainty
+from benchmarks.harness._metrics import reference_uncertainty
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)

@@ -24,7 +24,8 @@ import diskio
 import fastpath
 import reference
 import scene as sc
-from benchmarks import _metrics, renderers
+from benchmarks import renderers
+from benchmarks.harness import _metrics
 from scene import Status
 from scene import _shift as sh
 

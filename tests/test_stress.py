@@ -35,7 +35,7 @@ import pytest
 import fastpath
 import reference
 import scene as sc
-from benchmarks import _metrics
+from benchmarks.harness import _metrics
 from scene import Status
 
 FULL = os.environ.get("HYPOTHESIS_PROFILE") == "stress"

@@ -10,8 +10,8 @@ import pytest
 import fastpath
 import reference
 import scene as sc
-from benchmarks import _catalogue as cat
-from benchmarks import _cone
+from benchmarks.commands import _cone
+from benchmarks.harness import _catalogue as cat
 from fastpath import FastConfig
 from reference import Status
 
@@ -241,7 +241,7 @@ def test_trajectory_drift_is_second_order_and_zero_where_it_must_be():
     dtau divides the drift by ~4 (3-5: the orders' next terms); the circular orbit is a fixed
     point of the scheme (u' = 0, u'' = 0 exactly) and the controlled fall has no integrator:
     both drift by rounding only."""
-    from benchmarks import _drift
+    from benchmarks.commands import _drift
 
     ecc = {dt: _drift.orbit_drift(20.0, 2.0528388868009904, dt) for dt in (0.2, 0.1)}
     ratio = np.abs(ecc[0.2]["dr"]).max() / np.abs(ecc[0.1]["dr"]).max()

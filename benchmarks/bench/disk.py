@@ -23,7 +23,7 @@ import os
 import statistics
 import time
 
-from .._args import cpu_devices
+from ..harness._args import cpu_devices
 
 cpu_devices(os.cpu_count() or 1)  # as bench.formulations: one XLA CPU device per core
 
@@ -35,7 +35,7 @@ import diskio  # noqa: E402
 import reference  # noqa: E402
 import scene as sc  # noqa: E402
 
-from .._catalogue import SCENE_DIR  # noqa: E402
+from ..harness._catalogue import SCENE_DIR  # noqa: E402
 
 GOAL = 2.0  # issue 31: the disk frame at most 2x the sky-only frame of the same view
 

@@ -10,7 +10,7 @@ import os
 import sys
 import time
 
-from .._args import cpu_devices
+from ..harness._args import cpu_devices
 
 # One XLA CPU device per core: the reference splits each chunk of rays over the local
 # devices; XLA_FLAGS=--xla_force_host_platform_device_count=1 keeps one.
@@ -27,8 +27,8 @@ import reference
 import scene as sc
 from reference import ReferenceConfig, Status
 
-from .._memory import Peak
-from .._timing import time_calls
+from ..harness._memory import Peak
+from ..harness._timing import time_calls
 
 
 def main(argv=None) -> int:

@@ -43,9 +43,9 @@ import scene as sc
 from reference import Status
 
 from .. import renderers
-from .._args import parse_size
-from .._memory import Peak
-from .._timing import time_calls, time_frame, time_renderer
+from ..harness._args import parse_size
+from ..harness._memory import Peak
+from ..harness._timing import time_calls, time_frame, time_renderer
 from .shift import measure as measure_shift
 
 PEERS = ("peers.bruneton:sphere", "peers.bruneton:renderer")  # the published method

@@ -22,8 +22,8 @@ import diskio  # noqa: E402
 import reference  # noqa: E402
 import scene as sc  # noqa: E402
 
-from .._antialias import STARS_SKY  # noqa: E402
-from .._args import parse_size  # noqa: E402
+from ..commands._antialias import STARS_SKY  # noqa: E402
+from ..harness._args import parse_size  # noqa: E402
 
 SKIES = {"stars": STARS_SKY, "procedural": {"texture": "procedural", "texture_width": 2048}}
 KS = (1.0, 2.0, 3.0)

@@ -1,7 +1,7 @@
 """The cost of the frequency shift (`make bench`, issue 20): per configuration with a
 real-time shader (sigma, thesis) the 1920x1080 frame of the catalogue's orbit-doppler scene
 with sky.shift "none" and "doppler", same table and texture, warm runs interleaved and paired
-(`benchmarks._timing.time_shift_pair`): both medians, the median extra per frame and the
+(`benchmarks.harness._timing.time_shift_pair`): both medians, the median extra per frame and the
 ratio. Needs only the fast path (runs where colour-science is not installed). Writes
 <out>/shift.json."""
 
@@ -16,9 +16,9 @@ jax.config.update("jax_enable_x64", True)
 import diskio  # noqa: E402
 import fastpath  # noqa: E402
 
-from .. import _catalogue as cat  # noqa: E402
-from .._args import parse_size  # noqa: E402
-from .._timing import time_shift_pair  # noqa: E402
+from ..harness import _catalogue as cat  # noqa: E402
+from ..harness._args import parse_size  # noqa: E402
+from ..harness._timing import time_shift_pair  # noqa: E402
 
 CONFIGS = ("sigma", "thesis")
 

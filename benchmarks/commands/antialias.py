@@ -1,7 +1,7 @@
 """`antialias`: a star field's aliasing and flicker along trajectories, against the pixel
 integral."""
 
-from .._args import parse_size, positive_int
+from ..harness._args import parse_size, positive_int
 
 HELP = "a star field's aliasing and flicker along trajectories, against the pixel integral"
 
@@ -25,6 +25,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._antialias import run as antialias
+    from ._antialias import run as antialias
 
     return antialias(args)

@@ -1,7 +1,7 @@
 """`compare [SCENE...] [--config C]... [--renderer M:O]... [--band K] [--images]`: renderers
 against the reference, per pixel, on catalogue frames."""
 
-from .._args import common_arguments
+from ..harness._args import common_arguments
 
 HELP = "fast path against the reference, per pixel"
 
@@ -19,6 +19,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._compare import run as compare
+    from ..harness._compare import run as compare
 
     return compare(args)

@@ -1,7 +1,7 @@
 """`cone [--config C]... [--size N] [--wide WxH]`: the thesis's §7.3 artifact, the error cone
 around the direction of motion."""
 
-from .._args import parse_size
+from ..harness._args import parse_size
 
 HELP = "the thesis's §7.3 artifact: the error cone around the motion"
 
@@ -20,6 +20,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._cone import run as cone
+    from ._cone import run as cone
 
     return cone(args)

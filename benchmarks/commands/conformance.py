@@ -22,6 +22,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._conformance import run as conformance
+    from ._conformance import run as conformance
 
     return conformance(args)

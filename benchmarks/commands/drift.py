@@ -1,7 +1,7 @@
 """`drift [--dtau X]... [--size WxH] [--config C]`: the thesis's §6 trajectories against the
 exact worldlines."""
 
-from .._args import parse_size
+from ..harness._args import parse_size
 
 HELP = "the §6 trajectories against the exact worldlines"
 
@@ -17,6 +17,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._drift import run as drift
+    from ._drift import run as drift
 
     return drift(args)

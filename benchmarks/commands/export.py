@@ -1,7 +1,7 @@
 """`export FOLDER [SCENE...]`: the frames' rays and conventions, for renderers outside Python
 (the file route; `score` reads the answers back)."""
 
-from .._args import parse_size
+from ..harness._args import parse_size
 
 HELP = "the frames' rays and conventions, for renderers outside Python"
 
@@ -14,6 +14,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._file_route import run_export
+    from ._file_route import run_export
 
     return run_export(args)

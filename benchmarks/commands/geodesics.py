@@ -18,6 +18,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._geodesics import run as geodesics
+    from ._geodesics import run as geodesics
 
     return geodesics(args)

@@ -1,6 +1,6 @@
 """`horizon [--max-k K] [--frames F]`: errors against r/R - 1, blockiness, shadow jitter."""
 
-from .._args import common_arguments, parse_size, positive_int
+from ..harness._args import common_arguments, parse_size, positive_int
 
 HELP = "errors against r/R - 1, blockiness, shadow jitter"
 
@@ -17,6 +17,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._horizon import run as horizon
+    from ._horizon import run as horizon
 
     return horizon(args)

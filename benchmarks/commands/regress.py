@@ -1,7 +1,7 @@
 """`regress [SCENE...] [--baselines DIR] [--update]`: the CI gate, the baselines recomputed,
 exit 1 on a regression."""
 
-from .._args import common_arguments
+from ..harness._args import common_arguments
 
 HELP = "CI gate: recompute the baselines, fail on regressions"
 
@@ -18,6 +18,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._regress import run as regress
+    from ._regress import run as regress
 
     return regress(args)

@@ -1,6 +1,6 @@
 """`render SCENE [--renderer reference|fast|M:O] [--config C]`: every frame of one scene."""
 
-from .._args import common_arguments
+from ..harness._args import common_arguments
 
 HELP = "render one scene (catalogue name or TOML file)"
 
@@ -19,6 +19,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._rendercmd import run as render
+    from ._rendercmd import run as render
 
     return render(args)

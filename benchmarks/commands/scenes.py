@@ -8,6 +8,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._catalogue import run as scenes
+    from ..harness._catalogue import run as scenes
 
     return scenes(args)

@@ -14,6 +14,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._file_route import run_score
+    from ._file_route import run_score
 
     return run_score(args)

@@ -1,7 +1,7 @@
 """`shift [SCENE...]`: the frequency shift along the fall through the horizon, g and
 CIEDE2000."""
 
-from .._args import parse_size
+from ..harness._args import parse_size
 
 HELP = "the frequency shift along the fall: g and CIEDE2000"
 
@@ -21,6 +21,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._shiftcmd import run as shift
+    from ._shiftcmd import run as shift
 
     return shift(args)

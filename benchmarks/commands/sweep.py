@@ -1,7 +1,7 @@
 """`sweep [--scene S] [--factors ...] [--timing-size WxH]`: work-precision and its Pareto
 front."""
 
-from .._args import SWEEP_FACTORS, common_arguments, parse_size, positive_int
+from ..harness._args import SWEEP_FACTORS, common_arguments, parse_size, positive_int
 
 HELP = "work-precision sweep and its Pareto front"
 
@@ -28,6 +28,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._sweep import run as sweep
+    from ._sweep import run as sweep
 
     return sweep(args)

@@ -1,7 +1,7 @@
 """`timing [--scene S] [--repeats N] [--cpu-devices K]`: ms and fps per frame against the
 16 ms budget."""
 
-from .._args import common_arguments, positive_int
+from ..harness._args import common_arguments, positive_int
 
 HELP = "ms and fps per frame against the 16 ms budget"
 
@@ -22,6 +22,6 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from .._budget import run as timing
+    from ._budget import run as timing
 
     return timing(args)

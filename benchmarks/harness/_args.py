@@ -5,8 +5,8 @@ import argparse
 import os
 import sys
 
-# The factors `sweep --factors` varies (benchmarks._sweep): FastConfig fields one at a time,
-# the per-pixel "exact" variant, and the reference's rtol.
+# The factors `sweep --factors` varies (benchmarks.commands._sweep): FastConfig fields one at a
+# time, the per-pixel "exact" variant, and the reference's rtol.
 SWEEP_FACTORS = (
     "table_size",
     "step",

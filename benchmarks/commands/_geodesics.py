@@ -11,8 +11,8 @@ import diskio
 import fastpath
 import reference
 
-from . import _harness as hz
-from ._output import write_results
+from ..harness import _core as hz
+from ..harness._output import write_results
 
 GEODESIC_SCHEMES = (  # (label, scheme, steps per pi): the thesis's three at pi/100, and finer
     ("verlet pi/100", "verlet", 100),

@@ -32,11 +32,12 @@ import reference
 import scene as sc
 from scene import Status
 
-from . import _metrics as metrics
-from . import _rayset, renderers
-from ._output import write_results
+from .. import _rayset, renderers
+from ..harness import _metrics as metrics
+from ..harness._catalogue import BENCHMARKS_DIR
+from ..harness._output import write_results
 
-SET_DIR = os.path.join(os.path.dirname(__file__), "conformance")  # package data
+SET_DIR = os.path.join(BENCHMARKS_DIR, "conformance")  # package data
 # name -> (version, generator): each set is `generator(np.random.default_rng(SEED), 0,
 # fraction=FRACTION)`, traced as `write_set` traces it
 SETS = {"rays-v1": (1, _rayset.rays), "rays-v2": (2, _rayset.rays_v2)}
@@ -68,7 +69,7 @@ def write_set(folder=SET_DIR, name=SET_NAME) -> dict:
     if name in FROZEN and folder == SET_DIR:
         raise ValueError(
             f"{name} is frozen (its sha256 is what users pinned): add a new version to "
-            "benchmarks._conformance.SETS instead."
+            "benchmarks.commands._conformance.SETS instead."
         )
     version, generator = SETS[name]
     rng = np.random.default_rng(SEED)
@@ -357,7 +358,7 @@ def run(args) -> int:
                     )
     public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows]
     write_results(args.out, "conformance", doc, public, say=False)
-    from ._compare import fmt
+    from ..harness._compare import fmt
 
     print(
         f"conformance set {manifest['name']} ({manifest['rays']} rays, sha256 "

@@ -21,9 +21,10 @@ import reference
 import scene as sc
 from scene import RenderResult
 
+from .. import renderers
 from . import _catalogue as cat
 from . import _metrics as metrics
-from . import _truth, renderers
+from . import _truth
 
 FORMAT_VERSION = 2  # of every JSON the harness writes; bumped when fields change meaning
 DEFAULT_CONFIGS = ("thesis", "sigma")
@@ -38,7 +39,7 @@ def key_id(key: dict) -> str:
 # built-ins carry the suite's version, which does not move with every commit)
 REFERENCE_CODE = ("scene", "analytic", "reference")
 HARNESS_CODE = (*REFERENCE_CODE, "fastpath", "benchmarks", "diskio")
-_SUITE_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+_SUITE_ROOT = os.path.dirname(cat.BENCHMARKS_DIR)
 
 
 @functools.cache
@@ -319,7 +320,7 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
     render (`diskio.write_render`) in <images_dir>/<renderer>/<file stem>/, for figures.
     A renderer that declines the frame is recorded with its reason ("refused"), one that
     raises or returns what the interface does not allow with the error ("error").
-    gate=True computes only what the gate judges (benchmarks/_regress.py): no check of the
+    gate=True computes only what the gate judges (benchmarks/commands/_regress.py): no check of the
     reference through mpmath (~0.3 s a frame), no per-pixel bound of the reference (its
     compile and run are most of a frame's cost at CI size; the "conditioned" band then uses
     the estimate from dphi), no warm second render."""

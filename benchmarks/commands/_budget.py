@@ -1,14 +1,14 @@
 """The `timing` command: ms and fps per frame against the 16 ms budget (`BUDGET_MS`), for
-every renderer given (every built-in by default), through `benchmarks._timing`'s helpers.
+every renderer given (every built-in by default), through `benchmarks.harness._timing`'s helpers.
 timing.json, timing.csv."""
 
 import diskio
 import fastpath
 
-from . import _harness as hz
-from . import renderers
-from ._output import write_results
-from ._timing import BUDGET_MS, time_renderer
+from .. import renderers
+from ..harness import _core as hz
+from ..harness._output import write_results
+from ..harness._timing import BUDGET_MS, time_renderer
 
 
 def run(args) -> int:

@@ -18,7 +18,8 @@ import numpy as np
 
 import scene as sc
 
-SCENE_DIR = os.path.join(os.path.dirname(__file__), "scenes")
+BENCHMARKS_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # benchmarks/
+SCENE_DIR = os.path.join(BENCHMARKS_DIR, "scenes")  # package data
 
 
 @dataclasses.dataclass(frozen=True)

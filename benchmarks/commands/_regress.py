@@ -54,13 +54,14 @@ import fastpath
 import reference
 from scene import Status
 
-from . import _catalogue as cat
-from . import _harness as hz
-from . import _metrics as metrics
-from . import renderers
+from .. import renderers
+from ..harness import _catalogue as cat
+from ..harness import _core as hz
+from ..harness import _metrics as metrics
+from ..harness._catalogue import BENCHMARKS_DIR
 
 CI_SIZE = (48, 27)
-DEFAULT_BASELINES = os.path.join(os.path.dirname(__file__), "baselines")  # package data
+DEFAULT_BASELINES = os.path.join(BENCHMARKS_DIR, "baselines")  # package data
 TOLERANCES = {  # metric: (rel, abs rad); derivation in the module docstring
     "median": (0.02, 1e-6),
     "p90": (0.02, 1e-6),

@@ -11,7 +11,7 @@
   unsupported.txt (its reason);
 - `score DIR --name NAME [--version V] [--out OUT]` scores the answers as `compare` scores a
   renderer in the process (`FileRenderer` is a renderer of the interface, and the frames go
-  through `_harness.compare_frame`), after checking the camera: returned dir.* channels must
+  through `harness._core.compare_frame`), after checking the camera: returned dir.* channels must
   match the export within `DIR_TOL` before any geodesic is judged."""
 
 import io
@@ -26,8 +26,8 @@ import diskio
 import scene as sc
 from scene import Status
 
-from . import _harness as hz
-from . import renderers
+from .. import renderers
+from ..harness import _core as hz
 
 FORMAT = "bh-validation-files"
 FORMAT_VERSION = 1
@@ -327,7 +327,7 @@ def run_export(args) -> int:
 
 
 def run_score(args) -> int:
-    from . import _compare
+    from ..harness import _compare
 
     rend = renderers.validate(FileRenderer(args.folder, args.name, args.version), args.name)
     units = list(scored_frames(args.folder))

@@ -36,9 +36,9 @@ import fastpath
 import reference
 import scene as sc
 
-from . import _catalogue as cat
-from . import _harness as hz
-from ._output import write_results
+from ..harness import _catalogue as cat
+from ..harness import _core as hz
+from ..harness._output import write_results
 
 DEFAULT_DTAU = (0.1, 0.05)  # proper time per frame, units of R
 

@@ -23,9 +23,9 @@ import reference
 import scene as sc
 from scene import Status
 
-from . import _harness as hz
-from . import _metrics as metrics
-from ._output import write_results
+from ..harness import _core as hz
+from ..harness import _metrics as metrics
+from ..harness._output import write_results
 
 R_START = 3.0
 R_SPHERE = 50.0

@@ -40,11 +40,11 @@ import reference
 import scene as sc
 from scene import Status
 
-from . import _catalogue as cat
-from . import _harness as hz
-from . import _metrics as metrics
-from ._output import write_results
-from ._timing import time_calls
+from ..harness import _catalogue as cat
+from ..harness import _core as hz
+from ..harness import _metrics as metrics
+from ..harness._output import write_results
+from ..harness._timing import time_calls
 
 STARS_SKY = {"texture": "stars", "texture_width": 2048, "stars": 200_000, "star_seed": 1}
 # base catalogue scene, the field a trajectory moves, its first and last value

@@ -18,13 +18,13 @@ import fastpath
 import reference
 from reference import ReferenceConfig
 
-from . import _harness as hz
-from . import _metrics as metrics
-from . import renderers
-from ._args import SWEEP_FACTORS
-from ._compare import fmt
-from ._output import write_results
-from ._timing import time_calls, time_frame, time_renderer
+from .. import renderers
+from ..harness import _core as hz
+from ..harness import _metrics as metrics
+from ..harness._args import SWEEP_FACTORS
+from ..harness._compare import fmt
+from ..harness._output import write_results
+from ..harness._timing import time_calls, time_frame, time_renderer
 
 
 class SweepPoint(typing.NamedTuple):

@@ -1,5 +1,5 @@
 """`compare [SCENE...] [--config C]... [--renderer M:O]... [--band K] [--images]`: renderers
-against the reference per pixel (`_harness.compare_frame`), on the whole catalogue by
+against the reference per pixel (`harness._core.compare_frame`), on the whole catalogue by
 default, the built-in "thesis" and "sigma" by default (`benchmarks.renderers`);
 compare.json, compare.csv, maps/<renderer>/<frame>.exr. Each row also says how well its
 truth is known: the reference's actual error on sampled pixels checked through mpmath
@@ -9,7 +9,7 @@ import os
 
 import diskio
 
-from . import _harness as hz
+from . import _core as hz
 from ._output import write_results
 
 

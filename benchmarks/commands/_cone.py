@@ -40,9 +40,9 @@ import fastpath
 import reference
 import scene as sc
 
-from . import _harness as hz
-from . import _metrics
-from ._output import write_results
+from ..harness import _core as hz
+from ..harness import _metrics
+from ..harness._output import write_results
 
 DEFAULT_CONFIGS = ("thesis", "thesis-f16", "thesis-gpu", "thesis-gpu-f16")
 CONE_SCENES = {  # name -> (observer table, +1 ahead / -1 behind, what it shows)

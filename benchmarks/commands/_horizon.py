@@ -11,12 +11,12 @@ import numpy as np
 import diskio
 import scene as sc
 
-from . import _catalogue as cat
-from . import _harness as hz
-from . import _metrics as metrics
-from . import renderers
-from ._compare import fmt
-from ._output import write_results
+from .. import renderers
+from ..harness import _catalogue as cat
+from ..harness import _core as hz
+from ..harness import _metrics as metrics
+from ..harness._compare import fmt
+from ..harness._output import write_results
 
 
 def horizon_scene(kind, r, size, R=1.0):

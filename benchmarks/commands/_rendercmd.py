@@ -8,8 +8,8 @@ import time
 import diskio
 import reference
 
-from . import _harness as hz
-from . import renderers
+from .. import renderers
+from ..harness import _core as hz
 
 
 def run(args) -> int:

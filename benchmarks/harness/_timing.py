@@ -2,7 +2,7 @@
 compile + run, apart from warm runs; every timed call ends in block_until_ready): a call, a
 fast-path frame (table build and per-pixel work apart and the whole frame as one), any
 renderer's frame, and the frequency shift's cost paired. The `timing` command is
-`benchmarks._budget`."""
+`benchmarks.commands._budget`."""
 
 import statistics
 import time
@@ -12,7 +12,7 @@ import numpy as np
 
 import fastpath
 
-from . import renderers
+from .. import renderers
 from ._memory import Peak
 
 BUDGET_MS = 16.0  # the thesis's real-time frame budget (60 fps)
@@ -20,7 +20,7 @@ BUDGET_MS = 16.0  # the thesis's real-time frame budget (60 fps)
 
 def time_calls(fn, repeats: int = 3) -> dict:
     """fn() -> result (blocked). Returns first-call seconds and warm min/p10/median/p90/all,
-    and the peak host (and device) memory over all the calls (`benchmarks._memory`). The
+    and the peak host (and device) memory over all the calls (`benchmarks.harness._memory`). The
     spread matters on a shared machine (docs/performance.md: warm runs of one frame spread
     over +-15-30% there), hence the percentiles."""
     with Peak() as peak:
