@@ -23,7 +23,7 @@ script can set XLA's CPU device count before JAX starts):
 _LAZY = {
     "catalogue": ("_api", "catalogue"),
     "catalogue_frames": ("_api", "catalogue_frames"),
-    "catalogue_names": ("_catalogue", "names"),
+    "catalogue_names": ("harness._catalogue", "names"),
     "compare": ("_api", "compare"),
 }
 

@@ -36,10 +36,13 @@ class RendererResult:
 
 @typing.runtime_checkable
 class Renderer(typing.Protocol):
-    """What every renderer has: `name` (letters, digits, ".", "_", "-": it names result files
-    and baselines) and `version` (recorded with every result and baseline). A renderer is
-    also a `FrameRenderer`, a `RayRenderer` or both; the optional capabilities are
-    `SupportsScenes`, `Configurable` and `Precomputes`."""
+    """The interface every renderer has. A renderer is also a `FrameRenderer`, a
+    `RayRenderer` or both; the optional capabilities are `SupportsScenes`, `Configurable` and
+    `Precomputes`.
+
+    **Members:**
+    - `name`: str of letters, digits, ".", "_", "-" (it names result files and baselines);
+    - `version`: non-empty str, recorded with every result and baseline."""
 
     name: str
     version: str
@@ -47,18 +50,27 @@ class Renderer(typing.Protocol):
 
 @typing.runtime_checkable
 class FrameRenderer(Renderer, typing.Protocol):
-    """A renderer of whole frames: `render(scene)` -> a `RendererResult` (or an object or
-    mapping with its fields). Raise `Declined(reason)` to decline the scene."""
+    """The interface of a renderer of whole frames.
+
+    **Members:**
+    - `name`, `version`: as `Renderer`;
+    - `render(scene)`: takes a `scene.Scene` and returns a `RendererResult` (or any object
+      or mapping with its fields); raises `Declined(reason)` to decline the scene."""
 
     def render(self, scene: typing.Any) -> typing.Any: ...
 
 
 @typing.runtime_checkable
 class RayRenderer(Renderer, typing.Protocol):
-    """A renderer of rays: `deflection(alpha, r_obs, r_sphere, *, observer, r_start, R)` ->
-    (status, dphi) arrays broadcast over the inputs, as `reference.deflection`. Raise
-    `Declined(reason)` to decline a call's rays (one observer kind, one sky sphere, one side
-    of the horizon per call)."""
+    """The interface of a renderer of rays.
+
+    **Members:**
+    - `name`, `version`: as `Renderer`;
+    - `deflection(alpha, r_obs, r_sphere, *, observer, r_start, R)`: alpha (N,) viewing
+      angles (rad), r_obs and r_sphere broadcast to (N,), observer "canonic" | "rain" |
+      "fall"; returns (status (N,) `scene.Status` codes, dphi (N,) swept angle, rad) as
+      `reference.deflection`; raises `Declined(reason)` to decline the call's rays (one
+      observer kind, one sky sphere, one side of the horizon per call)."""
 
     def deflection(
         self,
@@ -74,15 +86,22 @@ class RayRenderer(Renderer, typing.Protocol):
 
 @typing.runtime_checkable
 class SupportsScenes(typing.Protocol):
-    """Optional: `supports(scene)` -> True, or the reason (str) the renderer declines it."""
+    """The optional interface of a renderer that says which scenes it takes.
+
+    **Members:**
+    - `supports(scene)`: True, or the reason (non-empty str) it declines the scene (reported
+      as "not supported, <reason>", never as a failure)."""
 
     def supports(self, scene: typing.Any) -> bool | str: ...
 
 
 @typing.runtime_checkable
 class Configurable(typing.Protocol):
-    """Optional: `config` (a dataclass or a dict of settings, recorded with each result) and
-    `with_config(**fields)`, the renderer with those settings changed (`--set`)."""
+    """The optional interface of a renderer with settings.
+
+    **Members:**
+    - `config`: a dataclass or a dict of its settings, recorded with each result;
+    - `with_config(**fields)`: the renderer with those settings changed (`--set`)."""
 
     config: typing.Any
 
@@ -91,8 +110,11 @@ class Configurable(typing.Protocol):
 
 @typing.runtime_checkable
 class Precomputes(typing.Protocol):
-    """Optional: `precompute()` builds what every frame reuses (a table), so that `bench.gpu`
-    times it apart from the frame."""
+    """The optional interface of a renderer with a precomputation.
+
+    **Members:**
+    - `precompute()`: builds what every frame reuses (a table), so that `bench.gpu` times it
+      apart from the frame; returns nothing."""
 
     def precompute(self) -> None: ...
 
@@ -110,7 +132,12 @@ class Declined(ValueError):  # noqa: N818 (what a renderer says, not a failure)
 
 def decline_hint(e: BaseException) -> str:
     """A renderer's exception as the harness reports it: type and message, and for a plain
-    ValueError the way to decline instead (a ValueError is an error unless it is Declined)."""
+    ValueError the way to decline instead (a ValueError is an error unless it is Declined).
+
+    **Arguments:**
+    - `e`: the exception the renderer raised.
+
+    **Returns:** the message (str), "<type>: <message>[ (hint)]"."""
     hint = (
         " (to decline a scene or rays, raise benchmarks.renderers.Declined)"
         if type(e) is ValueError

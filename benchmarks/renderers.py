@@ -47,9 +47,6 @@ import math
 import os
 import re
 import sys
-import time
-
-import numpy as np
 
 # the interface as types (`_interface`), re-exported: this is their public home
 from ._interface import Configurable as Configurable
@@ -62,13 +59,14 @@ from ._interface import RendererError as RendererError
 from ._interface import RendererResult as RendererResult
 from ._interface import SupportsScenes as SupportsScenes
 from ._interface import decline_hint as decline_hint
+from ._results import UNIT_TOL as UNIT_TOL
+from ._results import check_result as check_result
+from ._results import render_frame as render_frame
+from ._results import rerender_seconds as rerender_seconds
+from ._results import result_field as result_field
 
 GROUP = "bh_validation.renderers"
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
-# |landing| may differ from 1 by this much: a float16 renderer's unit vector carries up to
-# half an ulp (2^-11 = 4.9e-4) per component, so its norm may be off by ~1e-3; anything
-# further is not a unit vector (a position, an unnormalised direction).
-UNIT_TOL = 2e-3
 
 
 def _suite_version() -> str:
@@ -80,7 +78,13 @@ def _suite_version() -> str:
 
 @dataclasses.dataclass(frozen=True)
 class FastRenderer:
-    """A built-in fast-path configuration as a renderer (`fastpath.render` and friends)."""
+    """A built-in fast-path configuration as a renderer (`fastpath.render` and friends): a
+    `FrameRenderer`, `RayRenderer`, `SupportsScenes` and `Configurable`.
+
+    **Fields:**
+    - `name`: the configuration's name ("sigma", "thesis", ...);
+    - `config`: its `fastpath.FastConfig` (a family's instance);
+    - `version` (property): the suite's version."""
 
     name: str
     config: object  # fastpath.FastConfig
@@ -132,7 +136,9 @@ class FastRenderer:
 
 
 def builtins() -> dict:
-    """name -> FastRenderer for every built-in fast-path configuration."""
+    """The built-in fast-path configurations as renderers.
+
+    **Returns:** dict name -> `FastRenderer`, one per `fastpath.configurations()` entry."""
     import fastpath
 
     return {n: FastRenderer(n, c) for n, c in fastpath.configurations().items()}
@@ -150,8 +156,12 @@ def __getattr__(attr):
 
 
 def registered() -> dict:
-    """name -> entry point (or built-in renderer, when the group lacks it: a checkout run
-    without installing) of every renderer registered in `GROUP`."""
+    """Every renderer registered in the entry-point group `GROUP`, and the built-ins.
+
+    **Returns:** dict name -> `importlib.metadata.EntryPoint` (not loaded), or the built-in
+    `FastRenderer` where the group lacks it (a checkout run without installing).
+
+    **Raises:** ValueError when one name is registered twice with different objects."""
     found = {}
     for ep in importlib.metadata.entry_points(group=GROUP):
         if ep.name in found and found[ep.name].value != ep.value:
@@ -199,8 +209,18 @@ def _import_object(spec: str):
 
 
 def validate(obj, spec: str):
-    """obj as a renderer (a callable without the interface is called once to make one);
-    ValueError naming what is missing."""
+    """An object checked as a renderer (a callable without the interface is called once, with
+    no arguments, to make one).
+
+    **Arguments:**
+    - `obj`: the renderer, or a callable that returns it;
+    - `spec`: how the user named it (for the messages).
+
+    **Returns:** the renderer: a `Renderer` that is a `FrameRenderer`, a `RayRenderer` or
+    both.
+
+    **Raises:** ValueError naming what is missing or wrong (name, version, neither render
+    nor deflection, the callable's failure)."""
     if not hasattr(obj, "name") and callable(obj):
         try:
             obj = obj()
@@ -226,8 +246,16 @@ def validate(obj, spec: str):
 
 
 def load(spec: str):
-    """A renderer from a `--renderer`/`--config` value: a registered name, module:object
-    or file.py:object. ValueError (exit 2) naming the problem."""
+    """A renderer from a `--renderer`/`--config` value: the one lookup of renderer names.
+
+    **Arguments:**
+    - `spec`: a registered name ("sigma", "bruneton2020"), `package.module:object` or
+      `path/to/file.py:object`.
+
+    **Returns:** the renderer, checked by `validate`.
+
+    **Raises:** ValueError (the commands' exit 2) naming the problem: an unknown name, an
+    import or entry point that failed, a missing attribute, an object that is no renderer."""
     if ":" not in spec:
         reg = registered()
         if spec not in reg:
@@ -249,7 +277,15 @@ def load(spec: str):
 
 
 def config_of(renderer) -> dict | None:
-    """The renderer's settings as a JSON-able dict (its `config`), or None."""
+    """A renderer's settings, as recorded with its results.
+
+    **Arguments:**
+    - `renderer`: any renderer.
+
+    **Returns:** a JSON-able dict of its `config` (a `fastpath.FastConfig`: its family's
+    fields; a dataclass: its fields; a dict: a copy), or None when it has no config.
+
+    **Raises:** ValueError when `config` is neither a dataclass nor a dict."""
     c = getattr(renderer, "config", None)
     if c is None:
         return None
@@ -263,14 +299,28 @@ def config_of(renderer) -> dict | None:
 
 
 def identity(renderer) -> dict:
-    """What identifies a renderer's results: name, version and settings."""
+    """What identifies a renderer's results (the key of its stored results and baselines).
+
+    **Arguments:**
+    - `renderer`: any renderer.
+
+    **Returns:** dict with "name", "version" and "config" (`config_of`)."""
     return {"name": renderer.name, "version": renderer.version, "config": config_of(renderer)}
 
 
 def resolve(names, overrides=()) -> dict:
-    """`--config`/`--renderer` values -> {name: renderer}, checked before any work, with the
-    --set overrides NAME.FIELD=VALUE applied through the renderer's `with_config` (ints,
-    floats, "pi/K", strings: the type of the current value)."""
+    """The renderers a command runs, loaded and checked before any work.
+
+    **Arguments:**
+    - `names`: `--config`/`--renderer` values (see `load`);
+    - `overrides`: `--set` values NAME.FIELD=VALUE, applied through the renderer's
+      `with_config` (ints, floats, "pi/K", strings: the type of the current value; a
+      renamed field, FastConfig's former `frame`, by its former name too).
+
+    **Returns:** dict name -> renderer, in the order given.
+
+    **Raises:** ValueError naming the problem: two renderers of one name, a malformed
+    --set, a renderer without a settable config, an unknown field or a bad value."""
     out = {}
     for spec in names:
         r = load(spec)
@@ -316,172 +366,3 @@ def _parse_value(item, value, current):
         raise ValueError(
             f"--set {item!r}: {value!r} is not a valid {type(current).__name__}."
         ) from None
-
-
-def result_field(res, key):
-    """A result's field, as an attribute or a mapping key (None when absent)."""
-    if isinstance(res, dict):
-        return res.get(key)
-    return getattr(res, key, None)
-
-
-def check_result(scene, res):
-    """A renderer's render of scene as a `scene.RenderResult` (status int32, landing float64,
-    colour float32, dphi or None; the reference-only fields None), or RendererError saying
-    what is wrong: a missing field, a shape other than (H, W) / (H, W, 3), a status code
-    outside `scene.Status`, a landing that is not a finite unit vector (within UNIT_TOL)
-    where the status is SPHERE, a non-finite colour."""
-    import jax.numpy as jnp
-
-    import scene as sc
-    from scene import RenderResult, Status
-
-    H, W = scene.camera.height, scene.camera.width
-    got = {}
-    for key, shape in (("status", (H, W)), ("landing", (H, W, 3))):
-        v = result_field(res, key)
-        if v is None:
-            raise RendererError(f"the result has no {key!r} (it must have status and landing).")
-        try:
-            v = np.asarray(v)
-        except Exception as e:
-            raise RendererError(f"{key!r} is not an array: {type(e).__name__}: {e}") from None
-        if v.shape != shape:
-            raise RendererError(f"{key!r} has shape {v.shape}; the scene needs {shape}.")
-        got[key] = v
-    st = got["status"]
-    if st.dtype.kind not in "iu":
-        if st.dtype.kind != "f" or not np.all(np.isfinite(st) & (st == np.round(st))):
-            raise RendererError(f"status must hold integer Status codes, got dtype {st.dtype}.")
-    codes = {int(s) for s in Status}
-    bad = ~np.isin(st, list(codes))
-    if bad.any():
-        i = tuple(int(k) for k in np.argwhere(bad)[0])
-        raise RendererError(
-            f"status holds {int(bad.sum())} unknown code(s), e.g. {st[i]!r} at pixel (row, "
-            f"col) {i}; the codes are {{{', '.join(f'{s.name}: {int(s)}' for s in Status)}}}."
-        )
-    st = st.astype(np.int32)
-    land = got["landing"].astype(np.float64)
-    on = st == Status.SPHERE
-    n = np.linalg.norm(land, axis=-1)
-    badl = on & ~(np.all(np.isfinite(land), axis=-1) & (np.abs(n - 1.0) <= UNIT_TOL))
-    if badl.any():
-        i = tuple(int(k) for k in np.argwhere(badl)[0])
-        raise RendererError(
-            f"landing must be a finite unit vector where status is SPHERE: {int(badl.sum())} "
-            f"pixel(s) are not, e.g. {land[i].tolist()} (norm {n[i]:.6g}) at pixel {i}."
-        )
-    land = np.where(on[..., None], land, 0.0)
-    colour = result_field(res, "colour")
-    if colour is not None:
-        colour = np.asarray(colour)
-        if colour.shape != (H, W, 3):
-            raise RendererError(f"'colour' has shape {colour.shape}; the scene needs {(H, W, 3)}.")
-        if not np.all(np.isfinite(colour)):
-            bad = int(np.sum(~np.isfinite(colour)))
-            raise RendererError(f"'colour' has {bad} non-finite values.")
-    # optional: the frequency ratio, scored on shifted skies (docs/physics.md §16)
-    g = _sphere_field(res, "g", (H, W), on, lambda v: np.isfinite(v) & (v > 0),
-                      "(nu_observed / nu_emitted) must be finite and > 0")  # fmt: skip
-    if colour is None:  # the sky at the landing point; shifted by g as the reference shifts it
-        sky = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(land)))
-        colour = np.zeros(sky.shape)
-        shift = g is not None and scene.sky.shift == "doppler"
-        colour[on] = sc.exact_colour(g[on], sky[on]) if shift else sky[on]
-    dphi = result_field(res, "dphi")
-    if dphi is not None:
-        dphi = np.asarray(dphi, np.float64)
-        if dphi.shape != (H, W):
-            raise RendererError(f"'dphi' has shape {dphi.shape}; the scene needs {(H, W)}.")
-    # optional: the signed lensing magnification (docs/physics.md §17)
-    mu = _sphere_field(res, "magnification", (H, W), on, np.isfinite, "must be finite")
-    return RenderResult(
-        status=st,
-        landing=land,
-        colour=colour.astype(np.float32),
-        dphi=dphi,
-        impact=None,
-        steps=None,
-        null_residual=None,
-        ang_mom_residual=None,
-        g=g,
-        magnification=mu,
-    )
-
-
-def _sphere_field(res, key, shape, on, valid, rule):
-    """An optional per-pixel field of a result (float64, 0 off the sphere), or None; a
-    RendererError naming the first pixel where status is SPHERE and valid(value) fails."""
-    v = result_field(res, key)
-    if v is None:
-        return None
-    v = np.asarray(v, np.float64)
-    if v.shape != shape:
-        raise RendererError(f"{key!r} has shape {v.shape}; the scene needs {shape}.")
-    bad = on & ~valid(v)
-    if bad.any():
-        i = tuple(int(k) for k in np.argwhere(bad)[0])
-        raise RendererError(
-            f"{key!r} {rule} where status is SPHERE: {int(bad.sum())} pixel(s) are not, e.g. "
-            f"{v[i]!r} at pixel {i}."
-        )
-    return np.where(on, v, 0.0)
-
-
-def _materialise(res):
-    """Every array field of a result on the host (a JAX renderer's work ends here)."""
-    for key in ("status", "landing", "colour", "dphi", "g", "magnification"):
-        v = result_field(res, key)
-        if v is not None:
-            np.asarray(v)
-
-
-def render_frame(renderer, scene, timing=None):
-    """(RenderResult, None, None), (None, reason, None) when the renderer declines the scene,
-    or (None, None, error) when it raises or returns what the interface does not allow.
-    timing: a dict that gets "render_s", the wall time of `render(scene)` until its arrays
-    are on the host (the first call of a JIT renderer includes its compilation)."""
-    sup = getattr(renderer, "supports", None)
-    if callable(sup):
-        try:
-            ok = sup(scene)
-        except Declined as e:  # declining by raising works here too
-            return None, str(e) or "declined (no reason given)", None
-        except Exception as e:
-            return None, None, f"supports() raised {type(e).__name__}: {e}"
-        if ok is not True:
-            if isinstance(ok, str) and ok:
-                return None, ok, None
-            return None, None, f"supports() must return True or a reason (str), got {ok!r}"
-    if not callable(getattr(renderer, "render", None)):
-        return None, "the renderer has no render(scene) (deflection only)", None
-    try:
-        t0 = time.perf_counter()
-        res = renderer.render(scene)
-        _materialise(res)
-        if timing is not None:
-            timing["render_s"] = time.perf_counter() - t0
-    except Declined as e:
-        return None, str(e) or "declined (no reason given)", None
-    except RendererError as e:  # the renderer's own account of what is wrong (the file route)
-        return None, None, str(e)
-    except Exception as e:
-        return None, None, f"render() raised {decline_hint(e)}"
-    try:
-        return check_result(scene, res), None, None
-    except RendererError as e:
-        return None, None, str(e)
-
-
-def rerender_seconds(renderer, scene) -> float | None:
-    """The wall time of one more `render(scene)` until its arrays are on the host (a warm
-    call: compiled programs and caches of the first are kept; `supports` is not asked again,
-    so what a renderer prepares there, a built-in's table, is made inside this call), or
-    None when it raises."""
-    try:
-        t0 = time.perf_counter()
-        _materialise(renderer.render(scene))
-        return time.perf_counter() - t0
-    except Exception:
-        return None

@@ -1,8 +1,8 @@
 """The public API documented as diffrax documents its own (issue 32, part 5): every public
 function of the library packages (the names their `__init__` re-exports) says what it takes
 under **Arguments:** and what it gives under **Returns:** (unless it returns nothing), every
-public class lists its **Fields:** (an abstract class, its interface); shapes are written as
-tuples, e.g. (H, W, 3)."""
+public class lists its **Fields:** (an abstract class, its interface; a protocol, its
+**Members:**); shapes are written as tuples, e.g. (H, W, 3)."""
 
 import enum
 import importlib
@@ -10,7 +10,15 @@ import inspect
 
 import pytest
 
-PACKAGES = ("scene", "analytic", "reference", "fastpath", "diskio", "benchmarks")
+PACKAGES = (
+    "scene",
+    "analytic",
+    "reference",
+    "fastpath",
+    "diskio",
+    "benchmarks",
+    "benchmarks.renderers",
+)
 
 
 def _public(pkg):
@@ -47,7 +55,10 @@ def test_every_public_function_and_class_is_documented(pkg):
                 if not doc:
                     missing.append(f"{pkg}.{name}: no docstring")
                 continue
-            if inspect.isabstract(obj):  # an interface: its methods, not fields
+            if getattr(obj, "_is_protocol", False):  # a typing.Protocol: its members
+                if "**Members:**" not in doc:
+                    missing.append(f"{pkg}.{name}: a protocol without **Members:**")
+            elif inspect.isabstract(obj):  # an interface: its methods, not fields
                 if "interface" not in doc.lower():
                     missing.append(f"{pkg}.{name}: an abstract class that states no interface")
             elif "**Fields:**" not in doc:

@@ -127,7 +127,7 @@ def test_each_command_is_a_module_of_benchmarks_commands_owning_its_arguments():
 # (the certification's and the conformance sets' rays) kept at benchmarks._rayset because the
 # frozen conformance manifests (benchmarks/conformance/rays-v*.json) name it as their generator.
 ROOMS = {
-    "interface": ({"benchmarks.renderers", "benchmarks._interface"}, set()),
+    "interface": ({"benchmarks.renderers", "benchmarks._interface", "benchmarks._results"}, set()),
     "harness": ({"benchmarks.harness", "benchmarks._rayset"}, {"interface"}),
     "commands": ({"benchmarks.commands"}, {"harness", "interface"}),
     "bench": ({"benchmarks.bench"}, {"commands", "harness", "interface", "api"}),
