@@ -223,8 +223,13 @@ class FastConfig(abc.ABC, metaclass=_Families):
     def coordinate(self, scene, table): ...
 
 
+def _owners(field) -> list:
+    """The families that hold a field, in registry order."""
+    return [n for n in FAMILIES if field in _fields_of(n)]
+
+
 def _owner(field) -> str:
-    owners = [n for n in FAMILIES if field in _fields_of(n)]
+    owners = _owners(field)
     if not owners:
         return "no family"
     return f"the {' and '.join(owners)} famil{'ies' if len(owners) > 1 else 'y'}"
@@ -265,10 +270,9 @@ def _not_held(field, value, table):
             f"interp={value!r} applies to sigma tables; the thesis's psi table is read "
             "linearly with the nearest sample's status."
         )
-    owners = [n for n in FAMILIES if field in _fields_of(n)]
     return (
-        f"{field}={value!r} applies to {' and '.join(owners)} tables; table={table!r} has no "
-        f"{field} (its fields: {sorted(_fields_of(table))})."
+        f"{field}={value!r} applies to {' and '.join(_owners(field))} tables; table={table!r} "
+        f"has no {field} (its fields: {sorted(_fields_of(table))})."
     )
 
 

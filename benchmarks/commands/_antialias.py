@@ -214,7 +214,7 @@ def _check(args):
 def run(args) -> int:
     _check(args)
     names = args.trajectory or list(TRAJECTORIES)
-    doc = {"provenance": diskio.provenance(), "size": list(args.size), "spp": args.spp,
+    doc = {"size": list(args.size), "spp": args.spp,
            "frames": args.frames, "config": args.config,
            "footprint_config": args.footprint_config, "sky": STARS_SKY, "band": args.band,
            "methods": list(METHODS), "trajectories": {}}  # fmt: skip

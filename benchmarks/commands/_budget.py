@@ -54,7 +54,6 @@ def run(args) -> int:
             f"(first calls {t['shade_first_call_s']:.1f} s)"
         )
     out = {
-        "provenance": prov,
         "format_version": hz.FORMAT_VERSION,
         "scene": entry.name,
         "scene_hash": entry.hashes[0],
@@ -65,7 +64,7 @@ def run(args) -> int:
         "refused": refused,
         "errors": errors,
     }
-    write_results(args.out, "timing", out, rows, say=False)
+    write_results(args.out, "timing", out, rows, say=False, provenance=prov)
     print(
         f"device {prov['device']} ({prov['device_kind']}, {prov['local_devices']} local "
         f"device(s)); wrote {args.out}/timing.json, timing.csv"

@@ -229,7 +229,6 @@ def run(args) -> int:
                 f"landing peak {r['landing_peak_rad']:.1e}; frame p99 {r['frame_p99_rad']:.1e}"
             )
     out = {
-        "provenance": diskio.provenance(),
         "format_version": hz.FORMAT_VERSION,
         "bins_in_predicted": list(BINS),
         "scenes": {

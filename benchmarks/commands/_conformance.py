@@ -318,7 +318,7 @@ def run(args) -> int:
         raise ValueError("conformance needs --renderer M:O (or --config NAME).")
     rends = renderers.resolve(names, args.set)
     manifest, cols = load_set(name=set_name)
-    doc = {"provenance": diskio.provenance(), "set": manifest, "tiers": TIERS, "renderers": {}}
+    doc = {"set": manifest, "tiers": TIERS, "renderers": {}}
     failed, rows = [], []
     for name, rend in rends.items():
         if not callable(getattr(rend, "deflection", None)):

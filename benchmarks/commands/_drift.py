@@ -31,7 +31,6 @@ import math
 
 import numpy as np
 
-import diskio
 import fastpath
 import reference
 import scene as sc
@@ -243,7 +242,6 @@ def run(args) -> int:
                 f"{f['p99_rad']:.1e} max {f['max_rad']:.1e} rad, {f['status_differs']} status"
             )
     doc = {
-        "provenance": diskio.provenance(),
         "format_version": hz.FORMAT_VERSION,
         "dtau": dtaus,
         "renderer": cfg_name,

@@ -7,7 +7,6 @@ import math
 import jax.numpy as jnp
 import numpy as np
 
-import diskio
 import fastpath
 import reference
 
@@ -83,7 +82,6 @@ def run(args) -> int:
             + ", ".join(f"{k} max |du| {v['max']:.1e}" for k, v in ray["error"].items())
         )
     out = {
-        "provenance": diskio.provenance(),
         "format_version": hz.FORMAT_VERSION,
         "r_obs": args.r_obs,
         "r_sphere": args.r_sphere,

@@ -8,7 +8,6 @@ import os
 
 import numpy as np
 
-import diskio
 import scene as sc
 
 from .. import renderers
@@ -85,7 +84,6 @@ def run(args) -> int:
             row[f"block_{k}"] = v
         rows.append(row)
     out = {
-        "provenance": diskio.provenance(),
         "format_version": hz.FORMAT_VERSION,
         "width": args.size[0],
         "height": args.size[1],

@@ -59,6 +59,7 @@ from ..harness import _catalogue as cat
 from ..harness import _core as hz
 from ..harness import _metrics as metrics
 from ..harness._catalogue import BENCHMARKS_DIR
+from ..harness._output import write_results
 
 CI_SIZE = (48, 27)
 DEFAULT_BASELINES = os.path.join(BENCHMARKS_DIR, "baselines")  # package data
@@ -281,7 +282,7 @@ def regress(
     store = hz.Store(out, fresh=True)  # the gate always recomputes
     cache = os.path.join(out, "reference-cache")
     entries = [cat.load(n, width=size[0], height=size[1]) for n in (scenes or cat.names())]
-    failures, frames, notes = [], [], []
+    failures, frames, notes, rows = [], [], [], []
     renderer_failures, failed_frames, checked, missing, unsure = [], set(), 0, {}, {}
     skip = set()  # renderers whose baseline cannot be compared at all (another size)
     for name, rend in cfgs.items():
@@ -324,21 +325,27 @@ def regress(
             rec.update(own_rounding(s, cfg))
         new[name][s.name] = rec
         frames.append((s.name, name))
+        row = {"frame": s.name, "renderer": name, "refused": r["refused"] or "",
+               "error": r["error"] or ""}  # fmt: skip
         if update:
             if s.name not in unsure:
                 unsure[s.name] = uncertain_fates(s)
+            rows.append(dict(row, result="baseline", failures=0, first_failure=""))
             continue
         checked += 1
         base = bases[name]
         if s.name not in base["frames"]:
             missing.setdefault(name, []).append(s.name)
             failed_frames.add((s.name, name))
+            rows.append(dict(row, result="no baseline", failures=1, first_failure=""))
             continue
         else:
             f = check_frame(s.name, name, base["frames"][s.name], rec)
         if f:
             failed_frames.add((s.name, name))
         failures += f
+        rows.append(dict(row, result="fail" if f else "pass", failures=len(f),
+                         first_failure=f[0] if f else ""))  # fmt: skip
     for name, fr in missing.items():  # once per renderer: a subset's baselines, or new frames
         has = len(bases[name]["frames"])
         renderer_failures.append(
@@ -347,8 +354,8 @@ def regress(
             "those scenes to check them alone, or add these with --update SCENE..."
         )
     failures = renderer_failures + failures
+    prov = diskio.provenance()
     report = {
-        "provenance": diskio.provenance(),
         "format_version": hz.FORMAT_VERSION,
         "size": list(size),
         "tolerances": TOLERANCES,
@@ -371,7 +378,6 @@ def regress(
                 "decide otherwise and fail the gate: turn the camera (a degree of yaw) or "
                 "change the size; no baseline was written."
             )
-        prov = report["provenance"]
         for name, cfg in cfgs.items():
             path = _baseline_path(baselines, name)
             doc = {
@@ -396,8 +402,8 @@ def regress(
                     {"provenance": prov, "frames": sorted(new[name])}
                 ]
             diskio.write_json(path, doc)
-    diskio.write_json(os.path.join(out, "regress.json"), report)
-    return failures, report
+    write_results(out, "regress", report, rows, say=False, provenance=prov)
+    return failures, {"provenance": prov, **report}
 
 
 def run(args) -> int:
@@ -439,6 +445,6 @@ def run(args) -> int:
             if rfail
             else ""
         )
-        + f"; report {args.out}/regress.json"
+        + f"; report {args.out}/regress.json, regress.csv (one row per frame x renderer)"
     )
     return 1 if failures else 0

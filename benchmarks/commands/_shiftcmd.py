@@ -138,7 +138,6 @@ def run(args) -> int:
             )
     traj = trajectory(configs, args.points)
     doc = {
-        "provenance": diskio.provenance(),
         "format_version": hz.FORMAT_VERSION,
         "size": list(size) if size else None,
         "configs": configs,

@@ -13,7 +13,6 @@ import typing
 import jax
 import numpy as np
 
-import diskio
 import fastpath
 import reference
 from reference import ReferenceConfig
@@ -218,7 +217,6 @@ def run(args) -> int:
         for r in results
     ]
     out = {
-        "provenance": diskio.provenance(),
         "format_version": hz.FORMAT_VERSION,
         "scene": entry.name,
         "scene_hash": hsh,

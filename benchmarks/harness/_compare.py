@@ -7,8 +7,6 @@ truth is known: the reference's actual error on sampled pixels checked through m
 
 import os
 
-import diskio
-
 from . import _core as hz
 from ._output import write_results
 
@@ -94,7 +92,6 @@ def report(out_dir, results, store, cmd) -> int:
         for r in results
     ]
     doc = {
-        "provenance": diskio.provenance(),
         "format_version": hz.FORMAT_VERSION,
         "results": results,
     }
