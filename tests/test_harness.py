@@ -514,6 +514,25 @@ def test_cli_bad_input(capsys):
     assert "WIDTHxHEIGHT" in capsys.readouterr().err
 
 
+def test_one_writer_of_a_commands_results(tmp_path, capsys):
+    """write_results: <name>.json with the provenance (the writer's alone: a document with
+    its own is refused), <name>.csv and the further tables, and the line saying so."""
+    from benchmarks.harness._output import write_results
+
+    out = str(tmp_path / "o")
+    paths = write_results(out, "cmd", {"a": 1}, [{"x": 1, "y": 2.5}],
+                          tables={"more.csv": [{"z": "q"}]}, also=["maps/"])  # fmt: skip
+    assert [os.path.basename(p) for p in paths] == ["cmd.json", "cmd.csv", "more.csv"]
+    with open(paths[0]) as f:
+        doc = json.load(f)
+    assert set(doc) == {"provenance", "a"} and doc["provenance"]["versions"]["jax"]
+    with open(paths[1]) as f:
+        assert list(csv.DictReader(f)) == [{"x": "1", "y": "2.5"}]
+    assert capsys.readouterr().out.strip().endswith("cmd.json, cmd.csv, more.csv, maps/")
+    with pytest.raises(ValueError, match="its own 'provenance'"):
+        write_results(out, "cmd", {"provenance": {}}, [])
+
+
 # ---------------------------------------------------------------------------- gate
 def test_regress_gate(tmp_path, capsys):
     base = str(tmp_path / "baselines")
@@ -549,6 +568,16 @@ def test_regress_gate(tmp_path, capsys):
     assert err.count("settings differ") == 1 and "table_size: 2000 -> 250" in err
     assert "regress: 4 frame x renderer checks, 2 passed, 2 failed;" in text
     assert "1 of them renderer-level" in text
+    # regress.csv: the same verdicts, one row per frame x renderer, beside regress.json
+    with open(tmp_path / "rg" / "regress.csv") as f:
+        verdict = {(r["frame"], r["renderer"]): r for r in csv.DictReader(f)}
+    assert {k: r["result"] for k, r in verdict.items()} == {
+        ("typical", "thesis"): "fail", ("orbit", "thesis"): "fail",
+        ("typical", "sigma"): "pass", ("orbit", "sigma"): "pass",
+    }  # fmt: skip
+    assert "metric error" in verdict[("typical", "thesis")]["first_failure"]
+    with open(tmp_path / "rg" / "regress.json") as f:
+        assert json.load(f)["provenance"]["versions"]["jax"]  # the one writer's
     # frames the baselines do not hold: one failure of the renderer, naming them
     rc, text, err = _run(capsys, "regress", "typical", "orbit", "far-1e4", *common[2:])
     assert rc == 1 and err.count("have no baseline") == 2  # thesis and sigma, once each

@@ -16,7 +16,7 @@ def write_results(
 
     - `out_dir`: the command's --out folder (made if missing).
     - `name`: the command's name: `<name>.json` and `<name>.csv` are written.
-    - `doc`: the JSON document (a dict without "provenance": the writer puts it first).
+    - `doc`: the JSON document (a dict without "provenance": the writer adds it).
     - `rows`: the CSV's rows (dicts; `diskio.write_csv`'s columns).
     - `tables`: further CSVs, {file name: rows} (e.g. {"shadow.csv": frames}).
     - `also`: further things written before (file or folder names), named in the line.
