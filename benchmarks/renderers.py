@@ -237,7 +237,10 @@ def validate(obj, spec: str):
         )
     if not isinstance(version, str) or not version:
         raise ValueError(f"renderer {spec!r}: version must be a non-empty str, got {version!r}.")
-    if not (isinstance(obj, FrameRenderer) or isinstance(obj, RayRenderer)):
+    # by the methods themselves, not isinstance against the protocols: from Python 3.12 that
+    # looks attributes up statically, and would refuse a proxy that forwards through
+    # __getattr__ (and accept a `render` that is not callable)
+    if not (callable(getattr(obj, "render", None)) or callable(getattr(obj, "deflection", None))):
         raise ValueError(
             f"renderer {spec!r} ({name}) has neither render(scene) nor deflection(...): "
             "it must have one of them."

@@ -331,8 +331,8 @@ def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r
 
     **Raises:**
 
-    - `ValueError` for alpha outside [0, pi], an r_sphere not > R or equal to r_obs, and the
-      configuration's refusals.
+    - `ValueError` for an observer other than "canonic", "rain" or "fall", alpha outside
+      [0, pi], an r_sphere not > R or equal to r_obs, and the configuration's refusals.
     """
     cfg = resolve(config)
     kind = sc.radial_kind(observer)  # the radial observers of the per-ray API

@@ -73,8 +73,10 @@ class FastConfig(abc.ABC, metaclass=_Families):
     """A fast-path pipeline: its configuration and its program (the abstract interface).
 
     One subclass per family, each a frozen dataclass of only its own fields (`PsiConfig`,
-    `SigmaConfig`, `ExactConfig`); every capability is a method, and what a family cannot do it
-    refuses with the reason (`display_refusal`, `coordinate_refusal`), never a missing function.
+    `SigmaConfig`, `ExactConfig`); every capability of the interface is a method, and what a
+    family cannot do it refuses with the reason (`display_refusal`, `coordinate_refusal`),
+    never a missing function. (What only the thesis's family has, its canonic directions and
+    `fastpath.motion_axis`, is `PsiConfig`'s own, outside the interface.)
 
     **The interface** (observer: a `scene.Observer`; table: what `make_table` returned):
 
@@ -87,8 +89,9 @@ class FastConfig(abc.ABC, metaclass=_Families):
     - `deflection(observer, d, r_sphere, table)`: (status, dphi) of unit rest-space
       directions d (n, 3) (right, up, forward);
     - `ratio(scene, table)`: the frequency ratio g per pixel in the pipeline's dtype;
-    - `frame(scene, table, texture)` and `texel_words(...)`: the real-time shader (RGBA8) and
-      its texture read, where `display_refusal()` is None;
+    - `display(scene, table, texture)` and `texel_words(...)`: the real-time shader (RGBA8) and
+      its texture read, called where `display_refusal()` is None (`fastpath.display` and
+      `fastpath.texel_words` ask it once, at the edge);
     - `coordinate(scene, table)`: the continuous table coordinate per pixel, where
       `coordinate_refusal()` is None.
 
@@ -168,8 +171,12 @@ class FastConfig(abc.ABC, metaclass=_Families):
         """
         fields = {self.renamed_fields.get(k, k): v for k, v in fields.items()}
         if "table" in fields and fields["table"] != self.family:
-            legacy = {k: v for k, v in self.settings().items() if k in LEGACY_DEFAULTS}
-            return from_fields(**{**legacy, **fields})
+            # another family: it keeps the settings it holds too (dtype, table_size, ...),
+            # the rest at their defaults (as the former record's other fields did nothing)
+            check_choice("table", fields["table"], TABLES)
+            held = _fields_of(fields["table"])
+            kept = {k: v for k, v in self.settings().items() if k in held}
+            return from_fields(**{**kept, **fields})
         fields = {k: v for k, v in fields.items() if k != "table"}
         own = {f.name for f in dataclasses.fields(self)}
         for k in fields:
@@ -212,12 +219,6 @@ class FastConfig(abc.ABC, metaclass=_Families):
     def coordinate_refusal(self) -> str | None:
         """Why the configuration has no table coordinate (None: it has one)."""
         return None
-
-    def _displayed(self):
-        """Raise the frame's refusal, where the configuration has no real-time shader."""
-        reason = self.display_refusal()
-        if reason:
-            raise ValueError(reason)
 
     @abc.abstractmethod
     def coordinate(self, scene, table): ...

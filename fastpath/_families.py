@@ -111,7 +111,8 @@ class PsiConfig(FastConfig):
         if not (isinstance(self.max_phi, float) and self.step < self.max_phi <= 100 * math.pi):
             raise ValueError(f"max_phi must be a float in (step, 100 pi], got {self.max_phi!r}.")
         check_choice("dtype", self.dtype, DTYPES)
-        check_choice("tilt", self.tilt, TILTS)
+        if self.tilt not in TILTS:  # the former record's message, word for word
+            raise ValueError(f"tilt must be 'thesis' or 'exact', got {self.tilt!r}.")
         for name, allowed in (
             ("arithmetic", ARITHMETICS),
             ("storage", STORAGES),
@@ -163,11 +164,9 @@ class PsiConfig(FastConfig):
         return None
 
     def display(self, scene, table, texture):
-        self._displayed()
         return _psi.display(scene, self, table, texture)
 
     def texel_words(self, scene, table, texture):
-        self._displayed()
         return _psi.texel_words(scene, self, table, texture)
 
     def coordinate(self, scene, table):
@@ -250,11 +249,9 @@ class SigmaConfig(FastConfig):
         return None
 
     def display(self, scene, table, texture):
-        self._displayed()
         return _sigma.display(scene, self, table, texture)
 
     def texel_words(self, scene, table, texture):
-        self._displayed()
         return _sigma.texel_words(scene, self, table, texture)
 
     def coordinate(self, scene, table):

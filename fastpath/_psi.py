@@ -166,7 +166,7 @@ def _blend(status_, texel, i, t, dt):
     return status, jnp.where(status == Status.SPHERE, dphi, 0.0)
 
 
-_STORAGE = {"r32f": jnp.float32, "r16f": jnp.float16}  # FastConfig.storage -> texel type
+_STORAGE = {"r32f": jnp.float32, "r16f": jnp.float16}  # PsiConfig.storage -> texel type
 
 
 def texture_read(table: Table, psi, cfg: FastConfig):
@@ -234,7 +234,7 @@ def exact_tilt(beta, obs):
     return beta
 
 
-TILT_RULES = {"thesis": thesis_tilt, "exact": exact_tilt}  # FastConfig.tilt -> rule
+TILT_RULES = {"thesis": thesis_tilt, "exact": exact_tilt}  # PsiConfig.tilt -> rule
 
 
 def mat_components(M, v):

@@ -5,7 +5,7 @@ The port ("psi", `_psi`) carries each direction as a vector and applies the aber
 boost of it. The thesis's program instead switches between Cartesian and polar coordinates
 (Def. 14: (phi, theta) -> (cos theta cos phi, cos theta sin phi, sin theta), theta the
 latitude, back by atan2 and arcsin(z)) around three matrix products, all in the GPU's
-precision (here FastConfig.dtype):
+precision (here PsiConfig.dtype):
 
 1. the pixel's polar form (atan2(y, x), arctan |(x, y)|) and its Cartesian direction in the
    camera's axes (the shared camera model, docs/physics.md §3);
@@ -17,7 +17,7 @@ precision (here FastConfig.dtype):
    artifact, an error ~ sqrt(eps/2) at the axis (2.2e-2 rad in float16, 2.4e-4 in float32);
 3. M2: the motion frame -> the canonic observer's frame of the direction of centre (the
    rotation by alpha_hat and the untilt); the angle psi to C_can = pi/2 - arcsin(z);
-4. the table read (FastConfig.storage, filtering, addressing: `_psi.texture_read`);
+4. the table read (PsiConfig.storage, filtering, addressing: `_psi.texture_read`);
 5. the landing point in polar form in the frame introduced by the observer's position (its y
    inverted, Fig. 5.1.2): (-phi_c, pi/2 - dphi); M3 to the global axes; arcsin(z) and atan2
    for the texture's latitude and longitude.
@@ -98,7 +98,7 @@ def matrices(obs, cfg: FastConfig, camera_rotation):
 
 
 def motion_axis(obs, cfg: FastConfig):
-    """The direction of motion as the pipeline uses it (after FastConfig.tilt), in the moving
+    """The direction of motion as the pipeline uses it (after PsiConfig.tilt), in the moving
     observer's standard frame (right, up, forward; PsiConfig.standard_frame), float64: the axis of
     §7.3's cone (and its opposite). None-like zeros for a static observer."""
     beta, F, bm = _motion(obs, cfg)

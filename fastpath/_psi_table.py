@@ -70,12 +70,12 @@ def _verlet(u, v, ds, R):
     return u1, v + 0.5 * ds * (a0 + _f(u1, R))
 
 
-STEPS = {"rk4": _rk4, "rk2": _rk2, "verlet": _verlet}  # FastConfig.scheme -> one step
+STEPS = {"rk4": _rk4, "rk2": _rk2, "verlet": _verlet}  # PsiConfig.scheme -> one step
 
 
 def scheme_step(u, v, ds, R, scheme):
     """One step of size ds (any sign or size) of u' = v, v' = -u + (3/2) R u^2 by the scheme
-    (FastConfig.scheme: rk4, the thesis's; rk2; verlet)."""
+    (PsiConfig.scheme: rk4, the thesis's; rk2; verlet)."""
     return STEPS[scheme](u, v, ds, R)
 
 
@@ -183,7 +183,7 @@ def _newton_crossing(u, v, u1, v1, us, ds, R, cfg: FastConfig):
     return s
 
 
-CROSSINGS = {"newton": _newton_crossing, "linear": _linear_crossing}  # FastConfig.root
+CROSSINGS = {"newton": _newton_crossing, "linear": _linear_crossing}  # PsiConfig.root
 
 
 def _integrate(u0, v0, us, run, R, cfg: FastConfig):

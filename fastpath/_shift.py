@@ -12,7 +12,7 @@ none of this: its programs are the ones it ran before the shift existed.
   1 / (gamma (1 - beta . d)) = 1 / its denominator (`_psi.aberrate_components`), times the
   canonic observer's own ratio sqrt(h_s) / (E(O) - d_c,forward E(e_forward)): sqrt(h_s / h)
   outside, sqrt(h_s) / (-d_c,forward sqrt(-h)) inside the horizon. Its velocity is the one
-  the pipeline uses (after FastConfig.tilt), so the thesis's tilt shows in g as it does in
+  the pipeline uses (after PsiConfig.tilt), so the thesis's tilt shows in g as it does in
   the landing point.
 
 G = c = 1; lengths in units of R."""

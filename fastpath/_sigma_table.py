@@ -371,7 +371,7 @@ def _root(a, p: int):
     return a ** (1.0 / p)
 
 
-# Reading a table between its nodes (FastConfig.interp). Each interpolant is written three
+# Reading a table between its nodes (SigmaConfig.interp). Each interpolant is written three
 # ways with the same arithmetic in the same dtype, so that they agree bit for bit: from the
 # node values (`interpolate`), as per-interval coefficient columns (`node_columns`), and from
 # the columns gathered with one index (`interpolate_columns`, what the per-pixel programs do).
@@ -418,7 +418,7 @@ def _cubic_read(v, i, t):
     return _cubic_poly((v0, *_cubic_coefficients(vm, v0, v[i + 1], v2)), t)
 
 
-INTERPOLANTS = {  # FastConfig.interp -> (columns, polynomial in t, read from node values)
+INTERPOLANTS = {  # SigmaConfig.interp -> (columns, polynomial in t, read from node values)
     "linear": (_linear_columns, _linear_poly, _linear_read),
     "cubic": (_cubic_columns, _cubic_poly, _cubic_read),
 }

@@ -120,6 +120,8 @@ class _Fall(RadialKind):
 
 CANONIC, RAIN, FALL = _Canonic(), _Rain(), _Fall()
 RADIAL_KINDS = {k.name: k for k in (CANONIC, FALL, RAIN)}  # name -> kind, the API's order
+# the Observer's own list of radial kinds (scene._observer, which cannot import this module)
+assert tuple(RADIAL_KINDS) == _RADIAL_KINDS, (tuple(RADIAL_KINDS), _RADIAL_KINDS)
 
 
 def radial_kind(kind) -> RadialKind:
@@ -141,7 +143,7 @@ def radial_kind(kind) -> RadialKind:
         return kind
     if isinstance(kind, str) and kind in RADIAL_KINDS:
         return RADIAL_KINDS[kind]
-    raise ValueError(f"observer must be one of {_RADIAL_KINDS}, got {kind!r}.")
+    raise ValueError(f"observer must be one of {tuple(RADIAL_KINDS)}, got {kind!r}.")
 
 
 def radial_velocity(kind, r, r_start=None, *, R=1.0, xp=np, hr=None) -> np.ndarray:

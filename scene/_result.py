@@ -29,7 +29,7 @@ class RenderResult(eqx.Module):
       when the scene's sky has shift = "none" (docs/physics.md §16).
     - `magnification`: (h, w) the signed lensing magnification dOmega_view / dOmega_sky of each
       SPHERE pixel (negative where the image is mirrored), 0 elsewhere; from the fast path's
-      footprint Jacobian (FastConfig.footprint); None when not computed (docs/physics.md §17).
+      footprint Jacobian (SigmaConfig.footprint); None when not computed (docs/physics.md §17).
     - `disk_radius`, `disk_phi`, `disk_hit`, `disk_g`: the thin disk's crossings
       k = 0 .. max_order (docs/physics.md §19), each (h, w, K) with K = max_order + 1; None in
       a scene without a disk. disk_radius: r at the crossing (float64 in the reference; NaN

@@ -84,10 +84,6 @@ class Scene(eqx.Module):
         return self.sky.r_sphere
 
 
-# The radial observers a scene file builds from (r, theta, phi) alone, by the file's name.
-_AT_REST_OR_RAIN = {"canonic": radial.canonic, "rain": radial.rain}
-
-
 def disk_scene_problems(disk: Disk, observer, r_sphere):
     """The rules a disk breaks in its scene: inside the sky sphere, with the observer inside
     the sphere too (a sphere between them would hide it), and the observer off the disk
@@ -304,8 +300,9 @@ def _observer(problems, ob, R):
     if len(problems.items) > n0 or R is _BAD:
         return _BAD
     th, ph = math.radians(v.get("theta_deg", 0.0)), math.radians(v.get("phi_deg", 0.0))
-    if kind in _AT_REST_OR_RAIN:  # the scene file's names of the constructors
-        return problems.check(_AT_REST_OR_RAIN[kind], v["r"], th, ph, R=R)
+    by_name = {"canonic": radial.canonic, "rain": radial.rain}  # built from (r, theta, phi)
+    if kind in by_name:  # the scene file's names of the constructors
+        return problems.check(by_name[kind], v["r"], th, ph, R=R)
     if kind == "fall":
         return problems.check(radial.fall, v["r"], v["r_start"], th, ph, R=R)
     if kind == "orbit":

@@ -324,7 +324,7 @@ def test_reference_cli_bad_input(capsys, tmp_path):
         ("psi", "newton_iters", 0, "[1, 50]"),
         ("psi", "max_phi", 1e9, "(step, 100 pi]"),
         ("psi", "dtype", "bfloat16", "one of"),
-        ("psi", "tilt", "none", "one of"),
+        ("psi", "tilt", "none", "'thesis' or 'exact'"),
         ("psi", "arithmetic", "simd", "one of"),
         ("psi", "storage", "r8", "one of"),
         ("psi", "filtering", "4bit", "one of"),

@@ -79,13 +79,21 @@ def test_packages_import_only_the_layers_below():
     assert not bad, "\n".join(bad)
 
 
+# Subpackages private to their package though their names have no underscore: the rooms of
+# benchmarks (its public API is `benchmarks` and `benchmarks.renderers`).
+PRIVATE_SUBPACKAGES = ("benchmarks.harness", "benchmarks.commands", "benchmarks.bench")
+
+
 def test_no_package_imports_another_packages_private_modules():
     bad = []
     for name, path in _modules().items():
         top = name.split(".")[0]
         for mod, line in _imports(name, path):
             parts = mod.split(".")
-            if parts[0] in ALLOWED and parts[0] != top and any(p.startswith("_") for p in parts):
+            private = any(p.startswith("_") for p in parts) or any(
+                mod == s or mod.startswith(s + ".") for s in PRIVATE_SUBPACKAGES
+            )
+            if parts[0] in ALLOWED and parts[0] != top and private:
                 bad.append(f"{path}:{line} imports {mod}")
     assert not bad, "\n".join(bad)
 

@@ -94,6 +94,24 @@ def _run(capsys, *argv):
     return rc, out.out, out.err
 
 
+def test_every_named_configuration_is_an_entry_point_of_the_installed_suite():
+    """A named configuration is registered in pyproject.toml's renderer group (README, "Where
+    new work goes": the fourth place a new family touches), as the object
+    `benchmarks.renderers:<name with _ for ->`, which is that configuration's FastRenderer."""
+    import tomllib
+
+    import fastpath
+
+    with open(os.path.join(os.path.dirname(os.path.dirname(__file__)), "pyproject.toml"),
+              "rb") as f:  # fmt: skip
+        group = tomllib.load(f)["project"]["entry-points"][renderers.GROUP]
+    built_in = {n: v for n, v in group.items() if v.startswith("benchmarks.renderers:")}
+    assert set(built_in) == set(fastpath.configurations())
+    for name, value in built_in.items():
+        obj = getattr(renderers, value.partition(":")[2])
+        assert obj.name == name and obj.config == fastpath.resolve(name), name
+
+
 def test_renderers_are_found_by_entry_point_module_and_file(user_module):
     r = renderers.load("sigma")
     assert isinstance(r, renderers.FastRenderer) and r.config.table == "sigma"

@@ -19,6 +19,31 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from ..harness._compare import run as compare
+    """Every (frame, renderer) of the scenes named (default: the catalogue) against the
+    reference: compare.json, compare.csv, maps/<renderer>/<frame>.exr (images/ with
+    --images); a rerun reuses what is stored."""
+    import os
 
-    return compare(args)
+    from ..harness import _core as hz
+    from ..harness._compare import report
+
+    cfgs = hz.resolve_renderers(args)
+    entries = hz.catalogue_entries(args.scene, args.size)
+    store = hz.Store(args.out, fresh=args.fresh)
+    cache = os.path.join(args.out, "reference-cache")
+    units = [(e, s, h, n, c) for e, _, s, h in hz.frames(entries) for n, c in cfgs.items()]
+    results = []
+    for e, s, h, n, c in hz.progress(units, args.progress, "compare", len(units)):
+        r = hz.compare_frame(
+            store,
+            s,
+            h,
+            n,
+            c,
+            args.band,
+            cache,
+            os.path.join(args.out, "maps"),
+            os.path.join(args.out, "images") if args.images else None,
+        )
+        results.append(dict(r, scene=e.name))
+    return report(args.out, results, store, "compare")

@@ -8,6 +8,12 @@ def arguments(p):
 
 
 def run(args) -> int:
-    from ..harness._catalogue import run as scenes
+    """The catalogue, each scene with its frames and description."""
+    from ..harness._catalogue import load, names
 
-    return scenes(args)
+    for n in names():
+        e = load(n)
+        over = e.field if isinstance(e.field, str) else " and ".join(e.field or ())
+        seq = f" ({len(e.frames)} frames over {over})" if e.is_sequence else ""
+        print(f"{n:22s}{seq}\n    {e.description}")
+    return 0

@@ -162,13 +162,3 @@ def load(name_or_path: str, *, width: int | None = None, height: int | None = No
         )
     data = tuple(copy.deepcopy(d) for d in variants)
     return Entry(name, _description(path), tuple(frames), field, values, tuple(hashes), data)
-
-
-def run(args) -> int:
-    """`scenes`: the catalogue with each scene's description."""
-    for n in names():
-        e = load(n)
-        over = e.field if isinstance(e.field, str) else " and ".join(e.field or ())
-        seq = f" ({len(e.frames)} frames over {over})" if e.is_sequence else ""
-        print(f"{n:22s}{seq}\n    {e.description}")
-    return 0

@@ -1,11 +1,8 @@
-"""`compare [SCENE...] [--config C]... [--renderer M:O]... [--band K] [--images]`: renderers
-against the reference per pixel (`harness._core.compare_frame`), on the whole catalogue by
-default, the built-in "thesis" and "sigma" by default (`benchmarks.renderers`);
-compare.json, compare.csv, maps/<renderer>/<frame>.exr. Each row also says how well its
-truth is known: the reference's actual error on sampled pixels checked through mpmath
-(`_truth.reference_check`, ref_check_*)."""
-
-import os
+"""The report of compared frames (`compare`, `score`, and the commands that compare frames on
+the way): compare.json, compare.csv and the printed table, one row per (frame, renderer) from
+`harness._core.compare_frame`. Each row also says how well its truth is known: the
+reference's actual error on sampled pixels checked through mpmath (`_truth.reference_check`,
+ref_check_*)."""
 
 from . import _core as hz
 from ._output import write_results
@@ -48,29 +45,6 @@ def _print_table(rows):
         cells = (fmt(r.get(c)) if c != "render_ms" or r.get(c) is None else f"{r[c]:.1f}"
                  for c in cols)  # fmt: skip
         print("  ".join(f"{v:>14s}" for v in cells))
-
-
-def run(args) -> int:
-    cfgs = hz.resolve_renderers(args)
-    entries = hz.catalogue_entries(args.scene, args.size)
-    store = hz.Store(args.out, fresh=args.fresh)
-    cache = os.path.join(args.out, "reference-cache")
-    units = [(e, s, h, n, c) for e, _, s, h in hz.frames(entries) for n, c in cfgs.items()]
-    results = []
-    for e, s, h, n, c in hz.progress(units, args.progress, "compare", len(units)):
-        r = hz.compare_frame(
-            store,
-            s,
-            h,
-            n,
-            c,
-            args.band,
-            cache,
-            os.path.join(args.out, "maps"),
-            os.path.join(args.out, "images") if args.images else None,
-        )
-        results.append(dict(r, scene=e.name))
-    return report(args.out, results, store, "compare")
 
 
 def report(out_dir, results, store, cmd) -> int:

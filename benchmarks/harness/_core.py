@@ -1,8 +1,9 @@
-"""Shared machinery of the harness commands (one module each, `benchmarks._cli` lists them): a
-result store that makes every finished unit of work durable (atomic JSON per unit; a rerun
-resumes), a reference cache, fast-path renders that record a refusal instead of failing, the
-catalogue frames a command runs over, the configurations it runs (with --set overrides), and
-the one (frame, configuration) comparison that compare, horizon and regress share."""
+"""Shared machinery of the harness commands (one module each, listed in
+`benchmarks.commands.COMMANDS`): a result store that makes every finished unit of work
+durable (atomic JSON per unit; a rerun resumes), a reference cache, fast-path renders that
+record a refusal instead of failing, the catalogue frames a command runs over, the
+configurations it runs (with --set overrides), and the one (frame, configuration) comparison
+that compare, horizon and regress share."""
 
 import dataclasses
 import functools
