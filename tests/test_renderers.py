@@ -133,6 +133,14 @@ def test_set_works_on_the_families_as_before():
     got = renderers.resolve(["thesis"], ["thesis.table=sigma"])["thesis"].config
     assert got == fastpath.FastConfig(table="sigma")  # thesis's table_size, as before
     assert isinstance(got, fastpath.SigmaConfig) and got.table_size == 2000
+    # a family that holds few fields takes those it holds and leaves the rest, as the former
+    # record's unused fields were left (sigma's 2048 samples once refused the switch)
+    got = renderers.resolve(["sigma-f64"], ["sigma-f64.table=exact"])["sigma-f64"].config
+    assert got == fastpath.ExactConfig(dtype="float64")
+    got = renderers.resolve(["sigma"], ["sigma.table=psi"])["sigma"].config
+    assert isinstance(got, fastpath.PsiConfig) and (got.table_size, got.dtype) == (2048, "float32")
+    with pytest.raises(ValueError, match="table must be one of"):
+        renderers.resolve(["sigma"], ["sigma.table=grid"])
     with pytest.raises(ValueError, match="has no field 'interp'"):
         renderers.resolve(["thesis"], ["thesis.interp=cubic"])
 
