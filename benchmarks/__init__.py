@@ -1,5 +1,5 @@
 """The harness (`python -m benchmarks <command>`, one module per command, listed in
-`benchmarks._cli.COMMANDS`), the scene catalogue (`benchmarks/scenes/`), the CI baselines
+`benchmarks.commands.COMMANDS`), the scene catalogue (`benchmarks/scenes/`), the CI baselines
 (`benchmarks/baselines/`) and the `make bench` scripts. Speed goals live here, never in unit
 tests.
 
@@ -15,13 +15,15 @@ script can set XLA's CPU device count before JAX starts):
 - `catalogue_names()`: the catalogue's scene names;
 - `compare(reference, candidate, *, band=2, scene=None, maps=False)`: the per-pixel
   comparison of two renders, partial results (status + landing) included;
-- `benchmarks.renderers`: the renderer interface (`load`, `check_result`, `render_frame`,
-  `RendererError`, `Declined`)."""
+- `benchmarks.renderers`: the renderer interface as types (`Renderer`, `FrameRenderer`,
+  `RayRenderer`, `SupportsScenes`, `Configurable`, `Precomputes`: runtime-checkable
+  protocols; `RendererResult`: what `render` returns) and its machinery (`load`,
+  `check_result`, `render_frame`, `RendererError`, `Declined`)."""
 
 _LAZY = {
     "catalogue": ("_api", "catalogue"),
     "catalogue_frames": ("_api", "catalogue_frames"),
-    "catalogue_names": ("_catalogue", "names"),
+    "catalogue_names": ("harness._catalogue", "names"),
     "compare": ("_api", "compare"),
 }
 

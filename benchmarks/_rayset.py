@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 
+import scene as sc
+
 BC = 1.5 * math.sqrt(3.0)
 
 
@@ -17,13 +19,19 @@ def _n(x):
 
 
 def observer_state(kind, r, r_start):
-    """(E_o, u_r) of the radial observer (docs/physics.md §2)."""
-    h = 1 - 1 / r
-    if kind == "canonic":
-        return (math.sqrt(h), 0.0) if h > 0 else (0.0, -math.sqrt(-h))
-    if kind == "rain":
-        return 1.0, -math.sqrt(1 / r)
-    return math.sqrt(1 - 1 / r_start), -math.sqrt(max(1 / r - 1 / r_start, 0.0))
+    """(E_o, u_r) of the radial observer (docs/physics.md §2; R = 1), in Python floats."""
+    return _STATES[sc.radial_kind(kind)](1 - 1 / r, r, r_start)
+
+
+# each radial kind's (E_o, u_r) in Python floats (the sets' rays are made from these)
+_STATES = {
+    sc.CANONIC: lambda h, r, r_start: (math.sqrt(h), 0.0) if h > 0 else (0.0, -math.sqrt(-h)),
+    sc.RAIN: lambda h, r, r_start: (1.0, -math.sqrt(1 / r)),
+    sc.FALL: lambda h, r, r_start: (
+        math.sqrt(1 - 1 / r_start),
+        -math.sqrt(max(1 / r - 1 / r_start, 0.0)),
+    ),
+}
 
 
 def _bisect(g, lo, hi):
@@ -81,8 +89,8 @@ def rays(rng, n, fraction=1.0):
 
     k = max(1, n // 10_000) * fraction
     for r in (1e2, 1e3, 1e4, 1e5, 1e6, 1e7):  # far observers, spheres at infinity and inside
-        for rs in (math.inf, r / 2):
-            out.append(("far", "canonic", None, r, rs, near("canonic", r, None, _n(90 * k))))
+        for r_sph in (math.inf, r / 2):
+            out.append(("far", "canonic", None, r, r_sph, near("canonic", r, None, _n(90 * k))))
     ps = [1.5] + [1.5 * (1 + s * 10.0**-j) for j in range(1, 13) for s in (1, -1)]
     for kind, r_start in (("canonic", None), ("rain", None), ("fall", 10.0)):
         for r in ps:  # the photon sphere, exactly and 1e-1 ... 1e-12 either side
@@ -112,14 +120,14 @@ def rays(rng, n, fraction=1.0):
             out.append(("turning point", kind, r_start, r, 50.0, alpha))
     for j in range(40):  # ordinary rays anywhere, spheres inside and outside the observer
         r = 10.0 ** rng.uniform(-3, 7)
-        rs = float(rng.choice([math.inf, 1.0 + 10.0 ** rng.uniform(-2, 7)]))
-        if abs(rs - r) < 1e-3 * r:
-            rs = math.inf
+        r_sph = float(rng.choice([math.inf, 1.0 + 10.0 ** rng.uniform(-2, 7)]))
+        if abs(r_sph - r) < 1e-3 * r:
+            r_sph = math.inf
         kind = ["canonic", "rain", "fall"][j % 3]
-        if kind == "canonic" and r == 1.0:
+        if sc.radial_kind(kind) is sc.CANONIC and r == 1.0:
             r = 1.01
-        r_start = max(2.0 * r, 1.5) if kind == "fall" else None
-        out.append(("ordinary", kind, r_start, r, rs, rng.uniform(0, math.pi, _n(75 * k))))
+        r_start = max(2.0 * r, 1.5) if sc.radial_kind(kind).needs_r_start else None
+        out.append(("ordinary", kind, r_start, r, r_sph, rng.uniform(0, math.pi, _n(75 * k))))
     return out
 
 
@@ -165,6 +173,6 @@ def rays_v2(rng, n, fraction=1.0):
         out.append(("static, sky at inf", "canonic", None, r, math.inf, np.clip(alpha, 0, math.pi)))
     for kind, r_start, r in EDGE_OBSERVERS:
         alpha = np.concatenate([edge_ulps(a) for a in critical_alphas(kind, r, r_start)])
-        for rs in (100.0 if r < 50.0 else 1e3, math.inf):
-            out.append(("edge ulps", kind, r_start, r, rs, alpha))
+        for r_sph in (100.0 if r < 50.0 else 1e3, math.inf):
+            out.append(("edge ulps", kind, r_start, r, r_sph, alpha))
     return out

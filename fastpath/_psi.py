@@ -1,11 +1,11 @@
-"""The thesis's per-pixel pipeline (§5.1-§5.3) for its psi table (`_psi_table`), as the
-"psi" `Pipeline`.
+"""The thesis's per-pixel pipeline (§5.1-§5.3) for its psi table (`_psi_table`), the program of
+`PsiConfig` (`_families`) in its vector arithmetic.
 
 Per pixel: rest-space direction of the moving observer (the shared camera model) -> aberration
 into the canonic observer's rest space (5.2.1, with beta from psi = <O_can, O_moving>^2,
 5.2.2-5.2.3; written as the boost of the direction, which is what the thesis's rotation to
 the direction of motion, aberration and rotation back compute for radial and circular motion;
-FastConfig.frame = "thesis" adds its alpha frame (5.3.6) for the rest, docs/physics.md §15)
+PsiConfig.standard_frame = "thesis" adds its alpha frame (5.3.6) for the rest, docs/physics.md §15)
 -> angle psi to C_can -> table lookup -> landing point rotated by dphi in the plane of the ray
 -> texture.
 Orbiting observers: the tilt (5.3.7), `thesis_tilt`. The displayed frame takes the same
@@ -23,17 +23,27 @@ from scene import Status
 
 from . import _shift, _texture
 from ._config import FastConfig, pixel_dtype
-from ._pipeline import Pipeline, accepts
 from ._psi_table import Table, build_table
 
 
 def thesis_tilt(beta, obs):
-    """The thesis's tilt (5.3.7) applied to the velocity relative to the canonic observer
-    (right = phi-hat, up = theta-hat, forward): the pipeline orients the plane of motion with
-    gamma = zeta cos(phi), the small-zeta form of the exact sin(gamma) = sin(zeta) cos(phi)
-    (zeta: inclination of the orbit plane, phi: azimuth from its ascending node). The net
-    effect is the tangential velocity turned about the direction of centre by the difference;
-    docs/physics.md §9."""
+    """The thesis's tilt (5.3.7) applied to the velocity relative to the canonic observer.
+
+    The pipeline orients the plane of motion with gamma = zeta cos(phi), the small-zeta form of
+    the exact sin(gamma) = sin(zeta) cos(phi) (zeta: inclination of the orbit plane, phi:
+    azimuth from its ascending node). The net effect is the tangential velocity turned about the
+    direction of centre by the difference; docs/physics.md §9.
+
+    **Arguments:**
+
+    - `beta`: (3,) the velocity relative to the canonic observer (right = phi-hat, up =
+      theta-hat, forward), e.g. `relative_velocity`.
+    - `obs`: the `scene.Observer` (its theta and phi).
+
+    **Returns:**
+
+    The tilted velocity, (3,) in the same components (unchanged where the motion is radial).
+    """
     r_hat, th_hat, ph_hat = sc.unit_vectors(obs.theta, obs.phi)
     vt = beta[0] * ph_hat + beta[1] * th_hat
     n = jnp.cross(r_hat, vt)
@@ -49,10 +59,20 @@ def thesis_tilt(beta, obs):
 
 
 def relative_velocity(r, u, R):
-    """Velocity (right, up, forward components of the canonic observer's standard basis) of
-    an observer with 4-velocity u ((v, r, th, ph) components) relative to the canonic
-    observer at r.
-    gamma = -<u, O_can> (the thesis's psi = gamma^2); undefined at r = R."""
+    """The velocity of an observer relative to the canonic observer at its radius.
+
+    gamma = -<u, O_can> (the thesis's psi = gamma^2); undefined at r = R.
+
+    **Arguments:**
+
+    - `r`: the radius, a scalar.
+    - `u`: (4,) the observer's 4-velocity in (v, r, th, ph) components.
+    - `R`: the horizon radius, a scalar.
+
+    **Returns:**
+
+    beta, (3,): right, up, forward components of the canonic observer's standard basis.
+    """
     hr = sc.h(r, R)
     O, N = sc.canonic_vectors(hr)
     gamma = -sc.ef_inner(u, O, hr)
@@ -60,10 +80,21 @@ def relative_velocity(r, u, R):
 
 
 def aberrate(d, beta):
-    """Viewing direction d (..., 3) of an observer moving with velocity beta relative to the
-    canonic one -> the canonic observer's viewing direction of the same photon (5.2.1).
+    """The thesis's aberration (5.2.1): a moving observer's viewing direction to the canonic one's.
+
     With n = -d the propagation direction: n_can = (n + ((gamma - 1) n.b_hat + gamma |beta|)
-    b_hat) / (gamma (1 + beta.n))."""
+    b_hat) / (gamma (1 + beta.n)).
+
+    **Arguments:**
+
+    - `d`: (..., 3) viewing directions of an observer moving with velocity beta relative to the
+      canonic one (right, up, forward).
+    - `beta`: (3,) that velocity (`relative_velocity`).
+
+    **Returns:**
+
+    (..., 3) the canonic observer's unit viewing directions of the same photons.
+    """
     return jnp.stack(aberrate_components([d[..., k] for k in range(3)], beta), axis=-1)
 
 
@@ -92,11 +123,24 @@ def aberrate_doppler(d, beta):
 
 
 def lookup(table: Table, psi, cfg: FastConfig | None = None):
-    """Status and dphi at angles psi from the table: dphi interpolated linearly between the
-    two neighbouring samples where both reach the sphere; otherwise the nearest sample's
-    status (the thesis's ring "vibration" comes from this switch, §4). With cfg, the read
-    follows its storage, filtering and addressing (`texture_read`); the defaults are this
-    ideal read, bit for bit."""
+    """Status and dphi at angles psi from the thesis's table.
+
+    dphi is interpolated linearly between the two neighbouring samples where both reach the
+    sphere; otherwise the nearest sample's status (the thesis's ring "vibration" comes from
+    this switch, §4). With cfg, the read follows its storage, filtering and addressing
+    (`texture_read`); the defaults are this ideal read, bit for bit.
+
+    **Arguments:**
+
+    - `table`: the psi `Table` (N samples).
+    - `psi`: angles to the direction of centre (rad), any shape, in the pipeline's dtype.
+    - `cfg`: the `PsiConfig` whose read to model; None (default): the ideal read.
+
+    **Returns:**
+
+    A tuple `(status, dphi)` of the shape of `psi`: `status` int32 `scene.Status` codes, `dphi`
+    in psi's dtype (0 off the sphere).
+    """
     if cfg is not None and (cfg.storage, cfg.filtering, cfg.addressing) != (
         "pipeline",
         "exact",
@@ -122,12 +166,14 @@ def _blend(status_, texel, i, t, dt):
     return status, jnp.where(status == Status.SPHERE, dphi, 0.0)
 
 
-_STORAGE = {"r32f": jnp.float32, "r16f": jnp.float16}  # FastConfig.storage -> texel type
+_STORAGE = {"r32f": jnp.float32, "r16f": jnp.float16}  # PsiConfig.storage -> texel type
 
 
 def texture_read(table: Table, psi, cfg: FastConfig):
-    """The table read as a GPU reads a 1-D texture of N texels (thesis §5.1: "interpolating a
-    one dimensional function (using a texture)"; docs/physics.md §15):
+    """The table read as a GPU reads a 1-D texture of N texels.
+
+    Thesis §5.1: "interpolating a one dimensional function (using a texture)"; docs/physics.md
+    §15:
 
     - addressing "texel-centres": the shader's texture(table, psi/pi) puts the coordinate
       x = N psi/pi - 1/2 in texels (texel i's centre at (i + 1/2)/N), clamped to the edge
@@ -141,7 +187,19 @@ def texture_read(table: Table, psi, cfg: FastConfig):
       one half ulp in ~1 value in 15,000.)
 
     How the program stored the fates is not in the thesis: the port's rule is kept (both
-    neighbours SPHERE: blend; else the nearer texel's status), on the texture's texel pair."""
+    neighbours SPHERE: blend; else the nearer texel's status), on the texture's texel pair.
+
+    **Arguments:**
+
+    - `table`: the psi `Table` (N samples).
+    - `psi`: angles (rad), any shape, in the pipeline's dtype.
+    - `cfg`: the `PsiConfig` (its `storage`, `filtering` and `addressing`).
+
+    **Returns:**
+
+    A tuple `(status, dphi)` of the shape of `psi`: `status` int32 `scene.Status` codes, `dphi`
+    in psi's dtype (0 off the sphere).
+    """
     N = table.psi.shape[0]
     dt = psi.dtype
     if cfg.addressing == "texel-centres":
@@ -176,7 +234,7 @@ def exact_tilt(beta, obs):
     return beta
 
 
-TILT_RULES = {"thesis": thesis_tilt, "exact": exact_tilt}  # FastConfig.tilt -> rule
+TILT_RULES = {"thesis": thesis_tilt, "exact": exact_tilt}  # PsiConfig.tilt -> rule
 
 
 def mat_components(M, v):
@@ -185,11 +243,22 @@ def mat_components(M, v):
 
 
 def frame_angles(beta):
-    """(alpha_hat, alpha): the angle between the direction of centre and the direction of
-    motion in the canonic observer's rest space (5.3.4-5.3.5), and the thesis's angle between
-    the moving observer's own radial unit vector C_moving and D_moving (5.3.6). With
-    w = beta.C_can and s the tangential speed (docs/physics.md §15):
-    cos alpha_hat = w/|beta|, cos alpha = cos alpha_hat / sqrt(1 + gamma^2 s^2)."""
+    """The angles alpha_hat and alpha of the thesis's frame of a moving observer.
+
+    alpha_hat: the angle between the direction of centre and the direction of motion in the
+    canonic observer's rest space (5.3.4-5.3.5); alpha: the thesis's angle between the moving
+    observer's own radial unit vector C_moving and D_moving (5.3.6). With w = beta.C_can and s
+    the tangential speed (docs/physics.md §15): cos alpha_hat = w/|beta|, cos alpha =
+    cos alpha_hat / sqrt(1 + gamma^2 s^2).
+
+    **Arguments:**
+
+    - `beta`: (3,) the velocity relative to the canonic observer (right, up, forward).
+
+    **Returns:**
+
+    A tuple `(alpha_hat, alpha)` of scalars () (rad).
+    """
     b2 = jnp.sum(beta * beta)
     bm = jnp.sqrt(b2)
     safe = jnp.where(bm > 0, bm, 1.0)
@@ -199,13 +268,24 @@ def frame_angles(beta):
     return jnp.arccos(ca_hat), jnp.arccos(ca)
 
 
-def thesis_frame(beta):
-    """The rotation taking a direction's components in the thesis's standard frame of the
-    moving observer (forward = C_moving, its own radial unit vector, at the angle alpha of
-    (5.3.6) from the direction of motion) to its components in the boosted canonic frame
-    (forward at alpha_hat), both as (right, up, forward): a turn by alpha_hat - alpha about
-    the normal of the plane of motion. The identity for radial and circular motion (and for
-    beta = 0), where alpha = alpha_hat."""
+def thesis_basis(beta):
+    """The rotation from the thesis's standard frame of a moving observer to the boosted one.
+
+    The thesis's frame has forward = C_moving, its own radial unit vector, at the angle alpha of
+    (5.3.6) from the direction of motion; the boosted canonic frame has forward at alpha_hat
+    (`frame_angles`); both as (right, up, forward). The rotation is a turn by alpha_hat - alpha
+    about the normal of the plane of motion: the identity for radial and circular motion (and
+    for beta = 0), where alpha = alpha_hat.
+
+    **Arguments:**
+
+    - `beta`: (3,) the velocity relative to the canonic observer (right, up, forward).
+
+    **Returns:**
+
+    The (3, 3) rotation matrix M: components in the boosted canonic frame = M @ components in
+    the thesis's frame.
+    """
     a_hat, a = frame_angles(beta)
     n = jnp.stack([-beta[1], beta[0], jnp.zeros_like(beta[0])])  # forward x beta
     nn = jnp.sqrt(jnp.sum(n * n))
@@ -222,8 +302,8 @@ def _canonic_directions(obs, camera, cfg: FastConfig, doppler=False):
     beta = TILT_RULES[cfg.tilt](relative_velocity(obs.r, obs.u, obs.R), obs)
     dt = jnp.dtype(cfg.dtype)
     dirs = sc.pixel_direction_components(camera, pixel_dtype(dt))
-    if cfg.frame == "thesis":
-        dirs = mat_components(thesis_frame(beta), dirs)
+    if cfg.standard_frame == "thesis":
+        dirs = mat_components(thesis_basis(beta), dirs)
     d, den = aberrate_doppler([c.astype(dt) for c in dirs], beta.astype(dt))
     return (d, den) if doppler else d
 
@@ -236,7 +316,7 @@ def _ratio_program(obs, camera, r_sphere, cfg: FastConfig):
 
 
 def ratio(scene: sc.Scene, cfg: FastConfig, table):
-    """g per pixel (`Pipeline.ratio`): the Doppler factor of the pipeline's own aberration
+    """g per pixel (`FastConfig.ratio`): the Doppler factor of the pipeline's own aberration
     times the canonic observer's ratio (`_shift`)."""
     return _ratio_program(scene.observer, scene.camera, scene.r_sphere, cfg)
 
@@ -354,7 +434,7 @@ def texel_words(scene: sc.Scene, cfg: FastConfig, table, tex: _texture.PackedTex
     return _texture.texel_program(lon, lat, on, tex.height, tex.width, None)
 
 
-def frame(scene: sc.Scene, cfg: FastConfig, table, tex: _texture.PackedTexture):
+def display(scene: sc.Scene, cfg: FastConfig, table, tex: _texture.PackedTexture):
     """The displayed frame: `texel_words`, then the gathers and integer blend of `_texture`
     instead of `scene.sample` (whose two XLA arctan2 are far dearer, docs/performance.md)."""
     k, w = texel_words(scene, cfg, table, tex)
@@ -375,25 +455,11 @@ def deflection(observer, d, r_sphere, cfg: FastConfig, table: Table):
     """(status, dphi) of unit rest-space directions d (n, 3): aberration and lookup."""
     dt = jnp.dtype(cfg.dtype)
     beta = relative_velocity(observer.r, observer.u, observer.R)
-    if cfg.frame == "thesis":
-        d = d @ thesis_frame(beta).T.astype(d.dtype)
+    if cfg.standard_frame == "thesis":
+        d = d @ thesis_basis(beta).T.astype(d.dtype)
     d = aberrate(d.astype(dt), beta.astype(dt))
     return lookup(table, jnp.arccos(jnp.clip(d[..., 2], -1.0, 1.0)), cfg)
 
 
 def make_table(r_obs, r_sphere, R, cfg: FastConfig) -> Table:
     return build_table(r_obs, r_sphere, R, cfg)
-
-
-PIPELINE = Pipeline(
-    name="psi",
-    refusal=refusal,
-    make_table=make_table,
-    table_refusal=accepts,
-    render=render,
-    deflection=deflection,
-    frame=frame,
-    texel_words=texel_words,
-    coordinate=coordinate,
-    ratio=ratio,
-)

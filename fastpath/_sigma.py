@@ -1,6 +1,6 @@
 """The observer-frame sigma table's per-pixel pipeline (beyond the thesis; the table and its
-derivation: `_sigma_table`, docs/physics.md §9), as the "sigma" `Pipeline`: per pixel the
-momenta from the observer's own tetrad (`_momenta`), sigma, omega and p = k_perp/|k|, the
+derivation: `_sigma_table`, docs/physics.md §9), as `SigmaConfig`'s program (`_families`): per pixel
+the momenta from the observer's own tetrad (`_momenta`), sigma, omega and p = k_perp/|k|, the
 exact status from thresholds on omega, the graded node coordinate, and the landing direction
 A r_hat + Q (p_theta theta_hat + p_phi phi_hat) read from the table; no trig per pixel.
 
@@ -29,8 +29,6 @@ from ._momenta import (
     momentum_coefficients,
     pixel_momenta,
 )
-from ._pipeline import Pipeline, accepts
-from ._shift import momentum_ratio
 from ._sigma_table import (
     SigmaConstants,
     SigmaTable,
@@ -55,17 +53,50 @@ def _sigma_of(k):
 
 
 def sigma_rays(obs, camera, dt, rows=None, radial=None):
-    """(sigma, omega, p, E > 0, basis) per pixel; see `_sigma_of` and `fastpath._sigma`."""
+    """The sigma pipeline's rays per pixel: sigma, omega, p, the energy's sign and the basis.
+
+    See `_sigma_of` and `fastpath._sigma`: sigma = -k_r/|k|, omega = |k_perp|^2/|k|^2 =
+    1 - sigma^2 without cancellation, p = k_perp/|k|, from the momenta of the observer's own
+    tetrad (`_momenta.pixel_momenta`).
+
+    **Arguments:**
+
+    - `obs`: the `scene.Observer`.
+    - `camera`: the `scene.Camera` (H x W pixels).
+    - `dt`: the pixel dtype.
+    - `rows`: optional NDC y values of some rows instead of the whole image (None: all H).
+    - `radial`: static, as in `scene.tetrad` (None: the observer's).
+
+    **Returns:**
+
+    A tuple `(sigma, omega, p, e_pos, basis)`: `sigma`, `omega` (H, W) in dt, `p` a list of 2
+    (H, W) arrays (the theta and phi components), `e_pos` (H, W) bool (E > 0), and `basis`
+    (3, 3) in dt, rows r_hat, theta_hat, phi_hat. With `rows`, (len(rows), W) in place of
+    (H, W).
+    """
     k, e, basis = pixel_momenta(obs, camera, dt, rows, radial)
     sigma, omega, p = _sigma_of(k)
     return sigma, omega, p, e > 0, basis
 
 
 def sigma_landing(table: SigmaTable, sigma, omega, p, e_pos, basis, interp):
-    """Status, node coordinate x, and the landing direction's 3 Cartesian components
-    A r_hat + Q (p_theta theta_hat + p_phi phi_hat) (unit up to the interpolation error),
-    read from the table, for rays given by `sigma_rays` (one program; `render` and the
-    real-time shader use the same arithmetic from per-frame constants, `sigma_uniforms`)."""
+    """Status, node coordinate and landing direction of rays, read from the sigma table.
+
+    The landing direction's 3 Cartesian components are A r_hat + Q (p_theta theta_hat + p_phi
+    phi_hat) (unit up to the interpolation error). One program; `render` and the real-time
+    shader use the same arithmetic from per-frame constants (`sigma_uniforms`).
+
+    **Arguments:**
+
+    - `table`: the `SigmaTable`.
+    - `sigma`, `omega`, `p`, `e_pos`, `basis`: the rays, as `sigma_rays` returns them.
+    - `interp`: "linear" or "cubic" (`SigmaConfig.interp`).
+
+    **Returns:**
+
+    A tuple `(status, x, landing)`: `status` int32 `scene.Status` codes and `x` the fractional
+    node coordinate, both of sigma's shape, and `landing` a list of 3 arrays of that shape.
+    """
     status = sigma_status(sigma, e_pos, table, omega)
     x = sigma_coordinate(sigma, table, omega)
     A = interpolate(table.A, x, interp)
@@ -84,7 +115,7 @@ class SigmaUniforms(eqx.Module):
     per-pixel sigma pipeline reads: the momenta's coefficients, the table's scalars and its
     interpolation columns (`_sigma_table.node_columns`) for A, Q and dphi. Built by its own
     program (`sigma_uniforms`) and passed to the per-pixel ones, which `render` and
-    `fastpath.frame` share: fused into a per-pixel program, XLA CPU evaluates such scalar
+    `fastpath.display` share: fused into a per-pixel program, XLA CPU evaluates such scalar
     work (tan of the field of view, casts, 1/r_obs) inside every per-pixel loop, at a cost and
     with results that depend on the fusion (1-2 float32 ulp in k)."""
 
@@ -239,7 +270,7 @@ def texel_words(scene: sc.Scene, cfg: FastConfig, table: SigmaTable, tex):
     return _words(sf, tex, cfg, mesh)
 
 
-def frame(scene: sc.Scene, cfg: FastConfig, table: SigmaTable, tex):
+def display(scene: sc.Scene, cfg: FastConfig, table: SigmaTable, tex):
     """The displayed frame in seven compiled programs: the uniforms (`sigma_uniforms`), then
     per pixel the geometry (node coordinate with the status in its sign, p), the table lookup
     (A, Q), the angles (lon, lat), the texel words (k, w), the gathers and the blend. Each
@@ -318,18 +349,3 @@ def deflection(observer, d, r_sphere, cfg: FastConfig, table: SigmaTable):
 
 def make_table(r_obs, r_sphere, R, cfg: FastConfig) -> SigmaTable:
     return build_sigma_table(r_obs, r_sphere, R, table_size=cfg.table_size, grading=cfg.grading)
-
-
-PIPELINE = Pipeline(
-    name="sigma",
-    refusal=accepts,
-    make_table=make_table,
-    table_refusal=table_refusal,
-    render=render,
-    deflection=deflection,
-    frame=frame,
-    texel_words=texel_words,
-    coordinate=coordinate,
-    ratio=momentum_ratio,
-    footprint=footprint_render,
-)

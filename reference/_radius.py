@@ -13,7 +13,7 @@ from analytic import x_refine
 from ._chunks import run_chunks
 from ._deflection import _bucketed, _directions, _per_ray, _validated
 from ._initial import photon
-from ._mpmath import DIGITS, radius_mp
+from ._multiprecision import DIGITS, radius_mp
 from ._orbit import batch_angles, batch_closed, photon_plan, radius_of, rays_last
 from ._precision import require_x64
 from ._uncertainty import radius_bound_observers, velocity_rounding
@@ -21,10 +21,10 @@ from ._uncertainty import radius_bound_observers, velocity_rounding
 
 @jax.jit
 def _radius_plan(tetrads, xs, dirs, R, r_spheres, energies, phis):
-    def one(T, x, d, rs, en):
+    def one(T, x, d, r_sph, en):
         ph = photon(T, x, R, d, energies=en)
         r_obs = jnp.sqrt(jnp.sum(x * x))
-        return photon_plan(ph, r_obs, rs, R), r_obs
+        return photon_plan(ph, r_obs, r_sph, R), r_obs
 
     plan, r_obs = jax.vmap(one)(tetrads, xs, dirs, r_spheres, energies)
     return (*rays_last(plan, phis), r_obs)
@@ -44,7 +44,7 @@ def _radius_chunk(tetrads, xs, dirs, R, r_spheres, energies, phis):
 
 
 def _phi_validated(alpha, phi, r_obs, r_sphere):
-    a, p, ro, rs = np.broadcast_arrays(
+    a, p, ro, r_sph = np.broadcast_arrays(
         np.asarray(alpha, np.float64),
         np.asarray(phi, np.float64),
         np.asarray(r_obs, np.float64),
@@ -56,7 +56,7 @@ def _phi_validated(alpha, phi, r_obs, r_sphere):
             f"phi must be finite and >= 0 (the swept angle from the observer, rad), got "
             f"{p[bad][:3]}."
         )
-    return a, p.ravel(), ro, rs
+    return a, p.ravel(), ro, r_sph
 
 
 def radius_at(
@@ -71,33 +71,51 @@ def radius_at(
     formulation="elliptic",
     digits: int = DIGITS,
 ):
-    """The radius (float64, broadcast over the inputs) of the backward ray of `deflection`'s
-    (alpha, r_obs, r_sphere, observer, r_start, R) after it has swept the in-plane orbital
-    angle phi >= 0 from the observer (rad, windings included): the inverse of the swept angle.
+    """The radius along a backward ray after it has swept the orbital angle phi.
 
-    The ray is followed to the point where its status is decided: the sky sphere for SPHERE,
-    the horizon r = R for HOLE (the past horizon: after its turn at the apoapsis for a ray
-    that starts inside 1.5 R outward) and for OTHER_UNIVERSE (its first crossing), u = 0 for
-    ESCAPE (r = inf at its end). NaN where phi exceeds the angle swept to that point (the ray
-    has ended before phi). phi = 0 gives r_obs. A radial ray (alpha = 0 or pi) sweeps no
-    angle: r_obs at phi = 0, NaN beyond.
+    The ray is `deflection`'s (alpha, r_obs, r_sphere, observer, r_start, R), and phi >= 0 is
+    the in-plane orbital angle swept from the observer (rad, windings included): this is the
+    inverse of the swept angle. The ray is followed to the point where its status is decided:
+    the sky sphere for SPHERE, the horizon r = R for HOLE (the past horizon: after its turn at
+    the apoapsis for a ray that starts inside 1.5 R outward) and for OTHER_UNIVERSE (its first
+    crossing), u = 0 for ESCAPE (r = inf at its end). phi = 0 gives r_obs. A radial ray (alpha =
+    0 or pi) sweeps no angle: r_obs at phi = 0, NaN beyond.
 
-    formulation: "elliptic" (the exact solution in float64: Jacobi's closed form about the
-    orbit's turning point, or its real root for b < b_c, and one Newton step on Carlson's
-    swept angle; `analytic.x_at`, docs/physics.md §18) or "mpmath" (the same orbit in
-    mpmath at `digits` digits: the point where Carlson's swept angle equals phi, found by
-    bracketed root finding on each monotone leg; slow, for checks)."""
+    **Arguments:**
+
+    - `alpha`, `r_obs`, `r_sphere`: as `deflection` (broadcasting with `phi`).
+    - `phi`: the swept angle (rad), finite and >= 0.
+    - `observer`, `r_start`, `R` (keyword-only): as `deflection`.
+    - `formulation` (keyword-only): "elliptic" (default; the exact solution in float64:
+      Jacobi's closed form about the orbit's turning point, or its real root for b < b_c, and
+      one Newton step on Carlson's swept angle; `analytic.x_at`, docs/physics.md §18) or
+      "mpmath" (the same orbit in mpmath at `digits` digits: the point where Carlson's swept
+      angle equals phi, found by bracketed root finding on each monotone leg; slow, for checks).
+    - `digits` (keyword-only): mpmath's working precision, an integer in [16, 10000] (default
+      40).
+
+    **Returns:**
+
+    The radius (units of R) as a numpy float64 array of the broadcast shape; NaN where phi
+    exceeds the angle swept to the ray's end (the ray has ended before phi).
+
+    **Raises:**
+
+    - `ValueError` unless phi is finite and >= 0, for inputs `deflection` refuses, for `digits`
+      out of range, and for a formulation other than "elliptic" or "mpmath".
+    - `RuntimeError` unless JAX runs in float64 (`require_x64`).
+    """
     require_x64()
-    a, p, ro, rs = _phi_validated(alpha, phi, r_obs, r_sphere)
-    shape, a, ro, rs, rst, R = _validated(a, ro, rs, observer, r_start, R)
+    a, p, ro, r_sph = _phi_validated(alpha, phi, r_obs, r_sphere)
+    shape, a, ro, r_sph, rst, R, kind = _validated(a, ro, r_sph, observer, r_start, R)
     if formulation == "mpmath":
         if isinstance(digits, bool) or not isinstance(digits, int) or not 16 <= digits <= 10_000:
             raise ValueError(f"digits must be an integer in [16, 10000], got {digits!r}.")
         out = np.empty(a.size)
         for i in range(a.size):
             r_st = None if rst is None else float(rst[i])
-            out[i] = radius_mp(float(a[i]), float(p[i]), float(ro[i]), float(rs[i]), observer,
-                               r_st, R, digits)  # fmt: skip
+            out[i] = radius_mp(float(a[i]), float(p[i]), float(ro[i]), float(r_sph[i]), kind, r_st,
+                               R, digits)  # fmt: skip
         return out.reshape(shape)
     if formulation != "elliptic":
         raise ValueError(
@@ -105,33 +123,48 @@ def radius_at(
         )
     if a.size == 0:
         return np.zeros(shape)
-    r = _per_ray(_radius_chunk, a, ro, rs, rst, observer, R, 4096, extra=(p,))
+    r = _per_ray(_radius_chunk, a, ro, r_sph, rst, kind, R, 4096, extra=(p,))
     return np.asarray(r).reshape(shape)
 
 
 def radius_uncertainty(alpha, phi, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
-    """Per-ray bound (float64, broadcast over the inputs, in units of R) on |r - exact| of the
-    elliptic formulation's `radius_at`, exact meaning the radius for the float inputs taken
-    exactly: a posteriori, from the swept angle's residual at the computed point and the
-    first-order rounding of every float64 quantity from the observer's input to that swept
-    angle (`reference._uncertainty.radius_bound`, docs/physics.md §18). 0 at phi = 0; inf
-    where the ray's fate is not certain, where phi lies within rounding of the ray's end
-    angle (whether or not radius_at says NaN there), and at ESCAPE's end; NaN where radius_at
-    is NaN otherwise (the ray has certainly ended). Arguments as
-    `radius_at`."""
+    """Per-ray bound on |r - exact| of the elliptic formulation's `radius_at`.
+
+    Exact means the radius for the float inputs taken exactly: a posteriori, from the swept
+    angle's residual at the computed point and the first-order rounding of every float64
+    quantity from the observer's input to that swept angle
+    (`reference._uncertainty.radius_bound`, docs/physics.md §18).
+
+    **Arguments:**
+
+    As `radius_at` (`alpha`, `phi`, `r_obs`, `r_sphere`, broadcasting; keyword-only `observer`,
+    `r_start`, `R`).
+
+    **Returns:**
+
+    The bound (units of R) as a numpy float64 array of the broadcast shape: 0 at phi = 0; inf
+    where the ray's fate is not certain, where phi lies within rounding of the ray's end angle
+    (whether or not radius_at says NaN there), and at ESCAPE's end; NaN where radius_at is NaN
+    otherwise (the ray has certainly ended).
+
+    **Raises:**
+
+    - `ValueError` for inputs `radius_at` refuses.
+    - `RuntimeError` unless JAX runs in float64 (`require_x64`).
+    """
     require_x64()
-    a, p, ro, rs = _phi_validated(alpha, phi, r_obs, r_sphere)
-    shape, a, ro, rs, rst, R = _validated(a, ro, rs, observer, r_start, R)
+    a, p, ro, r_sph = _phi_validated(alpha, phi, r_obs, r_sphere)
+    shape, a, ro, r_sph, rst, R, kind = _validated(a, ro, r_sph, observer, r_start, R)
     if a.size == 0:
         return np.zeros(shape)
-    r_hat = radius_at(a, p, ro, rs, observer=observer, r_start=rst, R=R).ravel()
+    r_hat = radius_at(a, p, ro, r_sph, observer=kind, r_start=rst, R=R).ravel()
     rst_ = np.ones_like(ro) if rst is None else rst
-    n, chunk, (a, ro, rs, rst_, p, r_hat) = _bucketed(4096, a, ro, rs, rst_, p, r_hat)
-    du = velocity_rounding(observer, ro, rst_, R)
+    n, chunk, (a, ro, r_sph, rst_, p, r_hat) = _bucketed(4096, a, ro, r_sph, rst_, p, r_hat)
+    du = velocity_rounding(kind, ro, rst_, R)
 
     def run(rr, r, r_st, d_u, d, r_s, sw, rh):
-        return radius_bound_observers(r, r_st, d_u, d, rr, r_s, sw, rh, observer)
+        return radius_bound_observers(r, r_st, d_u, d, rr, r_s, sw, rh, kind)
 
-    per_ray = [ro, rst_, du, _directions(a), rs, p, r_hat]
+    per_ray = [ro, rst_, du, _directions(a), r_sph, p, r_hat]
     bound = run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="radius bound")
     return np.asarray(bound)[:n].reshape(shape)

@@ -15,9 +15,10 @@ import pytest
 import analytic
 import fastpath
 import scene as sc
-from benchmarks import _catalogue as cat
-from benchmarks import _cli, _harness, _metrics, renderers
-from benchmarks import _regress as rg
+from benchmarks import _cli, renderers
+from benchmarks.commands import _regress as rg
+from benchmarks.harness import _catalogue as cat
+from benchmarks.harness import _core, _metrics
 from scene import RenderResult, Status
 
 SIZE = "16x9"  # one size for every CLI test: the compiled programs are shared
@@ -188,9 +189,9 @@ def test_catalogue_covers_the_required_scenes():
         "asymptotic",
     ):
         assert needed in names
-    rs = {n: float(cat.load(n).frames[0].observer.r) for n in names}
-    assert rs["far-1e6"] == 1e6 and rs["photon-sphere"] == 1.5 and rs["interior-0.1"] == 0.1
-    assert rs["horizon-in-1e-6"] == 1 - 1e-6 and rs["horizon-out-1e-2"] == 1 + 1e-2
+    r_of = {n: float(cat.load(n).frames[0].observer.r) for n in names}
+    assert r_of["far-1e6"] == 1e6 and r_of["photon-sphere"] == 1.5 and r_of["interior-0.1"] == 0.1
+    assert r_of["horizon-in-1e-6"] == 1 - 1e-6 and r_of["horizon-out-1e-2"] == 1 + 1e-2
     assert math.isinf(float(cat.load("asymptotic").frames[0].r_sphere))
     s = cat.load("sphere-inside").frames[0]
     assert float(s.r_sphere) < float(s.observer.r)
@@ -300,7 +301,7 @@ def _compare_and_resume(tmp_path, capsys, scenes):
 
 def test_interrupted_compare_resumes(tmp_path, capsys, monkeypatch):
     out = str(tmp_path / "cmp")
-    real = _harness.compare_frame
+    real = _core.compare_frame
     calls = []
 
     def flaky(*a, **k):
@@ -309,11 +310,11 @@ def test_interrupted_compare_resumes(tmp_path, capsys, monkeypatch):
             raise KeyboardInterrupt
         return real(*a, **k)
 
-    monkeypatch.setattr(_harness, "compare_frame", flaky)
+    monkeypatch.setattr(_core, "compare_frame", flaky)
     rc, _, err = _run(capsys, "compare", "typical", "orbit", "--size", SIZE, "--out", out)
     assert rc == 130 and "rerun the same command to resume" in err
     assert len(os.listdir(os.path.join(out, "results"))) == 2
-    monkeypatch.setattr(_harness, "compare_frame", real)
+    monkeypatch.setattr(_core, "compare_frame", real)
     rc, text, _ = _run(capsys, "compare", "typical", "orbit", "--size", SIZE, "--out", out)
     assert rc == 0 and "2 computed, 2 reused" in text
 
@@ -325,7 +326,7 @@ def test_edited_code_is_never_scored_from_an_earlier_runs_units(tmp_path, capsys
     out = str(tmp_path / "cmp")
     rc, text, _ = _run(capsys, "compare", "typical", "--size", SIZE, "--out", out)
     assert rc == 0 and "2 computed, 0 reused" in text
-    monkeypatch.setattr(_harness, "code_fingerprint", lambda packages=(): f"edited{packages}")
+    monkeypatch.setattr(_core, "code_fingerprint", lambda packages=(): f"edited{packages}")
     rc, text, _ = _run(capsys, "compare", "typical", "--size", SIZE, "--out", out)
     assert rc == 0 and "2 computed, 0 reused" in text
     # one reference render per version of the reference's code, none overwritten
@@ -336,23 +337,23 @@ def test_edited_code_is_never_scored_from_an_earlier_runs_units(tmp_path, capsys
     (root / "scene").mkdir(parents=True)
     (root / "scene" / "a.py").write_text("x = 1\n")
     monkeypatch.undo()
-    monkeypatch.setattr(_harness, "_SUITE_ROOT", str(root))
-    _harness.code_fingerprint.cache_clear()
+    monkeypatch.setattr(_core, "_SUITE_ROOT", str(root))
+    _core.code_fingerprint.cache_clear()
     try:
-        before = _harness.code_fingerprint(("scene",))
-        _harness.code_fingerprint.cache_clear()
+        before = _core.code_fingerprint(("scene",))
+        _core.code_fingerprint.cache_clear()
         (root / "scene" / "a.py").write_text("x = 2\n")
-        assert _harness.code_fingerprint(("scene",)) != before
+        assert _core.code_fingerprint(("scene",)) != before
     finally:
         monkeypatch.undo()
-        _harness.code_fingerprint.cache_clear()
+        _core.code_fingerprint.cache_clear()
 
     plugin = tmp_path / "mine.py"
     plugin.write_text("from peers.weak_field import WeakField\nclass Mine(WeakField):\n"
                       "    name = 'mine'\nrenderer = Mine()\n")  # fmt: skip
-    first = _harness.renderer_code(renderers.load(f"{plugin}:renderer"))
+    first = _core.renderer_code(renderers.load(f"{plugin}:renderer"))
     plugin.write_text(plugin.read_text() + "# an edit, same version\n")
-    again = _harness.renderer_code(renderers.load(f"{plugin}:renderer"))
+    again = _core.renderer_code(renderers.load(f"{plugin}:renderer"))
     assert first is not None and again != first
 
 
@@ -478,12 +479,12 @@ def test_timing_command(tmp_path, capsys):
 
 
 def test_xla_costs_benchmark_records_every_unit_cost(tmp_path):
-    """`benchmarks.bench_xla_costs` (the unit costs behind docs/performance.md) at a small
+    """`benchmarks.bench.xla_costs` (the unit costs behind docs/performance.md) at a small
     size: every operation and gather is present with how it was measured, and the directly
     timed quantities (a copy, the gathers, a dispatch) are positive; chain differences may
     come out at or below zero at this size (noise against a few microseconds), so they are
     only required to be finite."""
-    from benchmarks import bench_xla_costs as bx
+    from benchmarks.bench import xla_costs as bx
 
     argv = ["--out", str(tmp_path), "--width", "64", "--height", "36", "--repeats", "2"]
     assert bx.main(argv) == 0
@@ -507,6 +508,25 @@ def test_cli_bad_input(capsys):
     with pytest.raises(SystemExit):
         _cli.main(["compare", "--size", "16by9"])
     assert "WIDTHxHEIGHT" in capsys.readouterr().err
+
+
+def test_one_writer_of_a_commands_results(tmp_path, capsys):
+    """write_results: <name>.json with the provenance (the writer's alone: a document with
+    its own is refused), <name>.csv and the further tables, and the line saying so."""
+    from benchmarks.harness._output import write_results
+
+    out = str(tmp_path / "o")
+    paths = write_results(out, "cmd", {"a": 1}, [{"x": 1, "y": 2.5}],
+                          tables={"more.csv": [{"z": "q"}]}, also=["maps/"])  # fmt: skip
+    assert [os.path.basename(p) for p in paths] == ["cmd.json", "cmd.csv", "more.csv"]
+    with open(paths[0]) as f:
+        doc = json.load(f)
+    assert set(doc) == {"provenance", "a"} and doc["provenance"]["versions"]["jax"]
+    with open(paths[1]) as f:
+        assert list(csv.DictReader(f)) == [{"x": "1", "y": "2.5"}]
+    assert capsys.readouterr().out.strip().endswith("cmd.json, cmd.csv, more.csv, maps/")
+    with pytest.raises(ValueError, match="its own 'provenance'"):
+        write_results(out, "cmd", {"provenance": {}}, [])
 
 
 # ---------------------------------------------------------------------------- gate
@@ -544,6 +564,16 @@ def test_regress_gate(tmp_path, capsys):
     assert err.count("settings differ") == 1 and "table_size: 2000 -> 250" in err
     assert "regress: 4 frame x renderer checks, 2 passed, 2 failed;" in text
     assert "1 of them renderer-level" in text
+    # regress.csv: the same verdicts, one row per frame x renderer, beside regress.json
+    with open(tmp_path / "rg" / "regress.csv") as f:
+        verdict = {(r["frame"], r["renderer"]): r for r in csv.DictReader(f)}
+    assert {k: r["result"] for k, r in verdict.items()} == {
+        ("typical", "thesis"): "fail", ("orbit", "thesis"): "fail",
+        ("typical", "sigma"): "pass", ("orbit", "sigma"): "pass",
+    }  # fmt: skip
+    assert "metric error" in verdict[("typical", "thesis")]["first_failure"]
+    with open(tmp_path / "rg" / "regress.json") as f:
+        assert json.load(f)["provenance"]["versions"]["jax"]  # the one writer's
     # frames the baselines do not hold: one failure of the renderer, naming them
     rc, text, err = _run(capsys, "regress", "typical", "orbit", "far-1e4", *common[2:])
     assert rc == 1 and err.count("have no baseline") == 2  # thesis and sigma, once each
@@ -651,7 +681,8 @@ def test_settings_added_after_a_baseline_leave_it_valid_at_their_defaults():
     older baselines: at its default it is a note, not a change; set otherwise it is a change."""
     import dataclasses
 
-    from benchmarks import _regress, renderers
+    from benchmarks import renderers
+    from benchmarks.commands import _regress
 
     thesis = renderers.builtins()["thesis"]
     old = {k: v for k, v in renderers.config_of(thesis).items() if k != "arithmetic"}

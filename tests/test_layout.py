@@ -79,15 +79,95 @@ def test_packages_import_only_the_layers_below():
     assert not bad, "\n".join(bad)
 
 
+# Subpackages private to their package though their names have no underscore: the rooms of
+# benchmarks (its public API is `benchmarks` and `benchmarks.renderers`).
+PRIVATE_SUBPACKAGES = ("benchmarks.harness", "benchmarks.commands", "benchmarks.bench")
+
+
 def test_no_package_imports_another_packages_private_modules():
     bad = []
     for name, path in _modules().items():
         top = name.split(".")[0]
         for mod, line in _imports(name, path):
             parts = mod.split(".")
-            if parts[0] in ALLOWED and parts[0] != top and any(p.startswith("_") for p in parts):
+            private = any(p.startswith("_") for p in parts) or any(
+                mod == s or mod.startswith(s + ".") for s in PRIVATE_SUBPACKAGES
+            )
+            if parts[0] in ALLOWED and parts[0] != top and private:
                 bad.append(f"{path}:{line} imports {mod}")
     assert not bad, "\n".join(bad)
+
+
+def test_each_command_is_a_module_of_benchmarks_commands_owning_its_arguments():
+    """The commands' room (issue 32): one module per command in `benchmarks.commands`, each with
+    HELP, arguments(parser) and run(args); at module level they import only the argument
+    types (`benchmarks.harness._args`), never JAX or the rest of the harness, so that the parser
+    is built before XLA's device count is set; the CLI's parser is exactly their subcommands.
+    A command's logic, where it is long, is the private module beside it (`_regress.py`)."""
+    from benchmarks import _cli
+    from benchmarks.commands import COMMANDS
+
+    folder = os.path.join(ROOT, "benchmarks", "commands")
+    files = sorted(f[:-3] for f in os.listdir(folder) if f.endswith(".py") and f[0] != "_")
+    assert sorted(COMMANDS) == files
+    for name in COMMANDS:
+        path = os.path.join(folder, f"{name}.py")
+        tree = ast.parse(_read(path), path)
+        top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
+        assert all(isinstance(n, ast.ImportFrom) and n.level == 2 and n.module == "harness._args"
+                   for n in top), (name, [ast.dump(n) for n in top])  # fmt: skip
+        defs = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+        assert {"arguments", "run"} <= defs, name
+        assert any(isinstance(n, ast.Assign) and n.targets[0].id == "HELP" for n in tree.body)
+    sub = next(a for a in _cli.parser()._actions if a.dest == "cmd")
+    assert list(sub.choices) == list(COMMANDS)
+    probe = subprocess.run(
+        [sys.executable, "-c", "import sys; from benchmarks import _cli; _cli.parser(); "
+         "print('jax' in sys.modules)"],
+        capture_output=True, text=True, cwd=ROOT, check=True,
+    )  # fmt: skip
+    assert probe.stdout.strip() == "False", probe.stdout + probe.stderr
+
+
+# The rooms of `benchmarks` (issue 32) and the rooms each may import: the interface imports
+# none; the machinery the commands share imports the interface; the commands import both; the
+# `make bench` scripts, the CLI and the public functions sit on top. `_rayset` is machinery
+# (the certification's and the conformance sets' rays) kept at benchmarks._rayset because the
+# frozen conformance manifests (benchmarks/conformance/rays-v*.json) name it as their generator.
+ROOMS = {
+    "interface": ({"benchmarks.renderers", "benchmarks._interface", "benchmarks._results"}, set()),
+    "harness": ({"benchmarks.harness", "benchmarks._rayset"}, {"interface"}),
+    "commands": ({"benchmarks.commands"}, {"harness", "interface"}),
+    "bench": ({"benchmarks.bench"}, {"commands", "harness", "interface", "api"}),
+    "cli": ({"benchmarks._cli", "benchmarks.__main__"}, {"commands", "harness"}),
+    "api": ({"benchmarks", "benchmarks._api"}, {"harness", "interface"}),
+}
+
+
+def _room(module):
+    for room, (members, _) in ROOMS.items():
+        if any(module == m or module.startswith(m + ".") and m != "benchmarks" for m in members):
+            return room
+    return None
+
+
+def test_benchmarks_rooms_import_only_the_rooms_below():
+    """Every module of `benchmarks` is in one room, and imports only the rooms below its own."""
+    mods = _modules()
+    bench_mods = [n for n in mods if n.split(".")[0] == "benchmarks"]
+    homeless = [n for n in bench_mods if _room(n) is None]
+    assert not homeless, homeless
+    bad = []
+    for name in bench_mods:
+        room = _room(name)
+        for mod, line in _imports(name, mods[name], mods):
+            if mod in mods and mod.split(".")[0] == "benchmarks":
+                other = _room(mod)
+                if other != room and other not in ROOMS[room][1]:
+                    bad.append(f"{mods[name]}:{line} ({room}) imports {mod} ({other})")
+    assert not bad, "\n".join(bad)
+    # and the test sees the rooms: each holds modules, and the commands do import the machinery
+    assert {_room(n) for n in bench_mods} == set(ROOMS)
 
 
 def test_no_import_cycle_between_modules():
@@ -123,11 +203,15 @@ def test_library_files_stay_small():
 def test_dispatch_tables_cover_their_configuration_fields():
     """Variants are chosen by tables of functions; each table has exactly the values its
     FastConfig field accepts (a value without a function would fail only when used)."""
-    from fastpath import _config, _psi, _psi_table, _render, _sigma_table
+    from fastpath import _config, _families, _psi, _psi_table, _sigma_table
 
-    # one pipeline per table kind, and the thesis's polar arithmetic on its psi table
-    arith = {_config.FastConfig(arithmetic=a).pipeline for a in _config.ARITHMETICS}
-    assert set(_render.PIPELINES) == set(_config.TABLES) | arith
+    # one configuration class per table kind, each a FastConfig with every capability a method
+    # (none abstract left), and the thesis's polar arithmetic a program of the psi family
+    assert set(_families.FAMILIES) == set(_config.TABLES)
+    for cls in _families.FAMILIES.values():
+        assert issubclass(cls, _config.FastConfig) and not cls.__abstractmethods__, cls
+    arith = {_families.PsiConfig(arithmetic=a).pipeline for a in _config.ARITHMETICS}
+    assert arith == {"psi", "psi-polar"}
     assert set(_psi._STORAGE) | {"pipeline"} == set(_config.STORAGES)
     assert set(_psi_table.STEPS) == set(_config.SCHEMES)
     assert set(_psi_table.CROSSINGS) == set(_config.ROOTS)

@@ -6,6 +6,8 @@ import csv
 import json
 import os
 import shutil
+import subprocess
+import sys
 import textwrap
 
 import numpy as np
@@ -13,9 +15,12 @@ import pytest
 
 import benchmarks
 import scene as sc
-from benchmarks import _cli, _harness, _metrics, renderers
+from benchmarks import _cli, renderers
+from benchmarks.harness import _core, _metrics
 from peers.weak_field import renderer as weak
 from scene import Status
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 SIZE = "16x9"  # as tests/test_harness.py: the compiled programs are shared
 W, H = 16, 9
@@ -89,6 +94,24 @@ def _run(capsys, *argv):
     return rc, out.out, out.err
 
 
+def test_every_named_configuration_is_an_entry_point_of_the_installed_suite():
+    """A named configuration is registered in pyproject.toml's renderer group (README, "Where
+    new work goes": the fourth place a new family touches), as the object
+    `benchmarks.renderers:<name with _ for ->`, which is that configuration's FastRenderer."""
+    import tomllib
+
+    import fastpath
+
+    with open(os.path.join(os.path.dirname(os.path.dirname(__file__)), "pyproject.toml"),
+              "rb") as f:  # fmt: skip
+        group = tomllib.load(f)["project"]["entry-points"][renderers.GROUP]
+    built_in = {n: v for n, v in group.items() if v.startswith("benchmarks.renderers:")}
+    assert set(built_in) == set(fastpath.configurations())
+    for name, value in built_in.items():
+        obj = getattr(renderers, value.partition(":")[2])
+        assert obj.name == name and obj.config == fastpath.resolve(name), name
+
+
 def test_renderers_are_found_by_entry_point_module_and_file(user_module):
     r = renderers.load("sigma")
     assert isinstance(r, renderers.FastRenderer) and r.config.table == "sigma"
@@ -97,6 +120,29 @@ def test_renderers_are_found_by_entry_point_module_and_file(user_module):
     assert renderers.load(f"{user_module}:good").name == "mine"
     assert renderers.load(f"{user_module}:factory").version == "0.3"  # called once
     assert renderers.resolve(["sigma"], ["sigma.grading=1"])["sigma"].config.grading == 1
+
+
+def test_set_works_on_the_families_as_before():
+    """--set on a family's own field, on a field under its former name (FastConfig's `frame`,
+    now `standard_frame`), and on `table` (another family, from the former record's fields);
+    a field another family holds is refused naming that family."""
+    import fastpath
+
+    got = renderers.resolve(["thesis"], ["thesis.frame=thesis"])["thesis"].config
+    assert got == fastpath.configurations()["thesis-frame"]
+    got = renderers.resolve(["thesis"], ["thesis.table=sigma"])["thesis"].config
+    assert got == fastpath.FastConfig(table="sigma")  # thesis's table_size, as before
+    assert isinstance(got, fastpath.SigmaConfig) and got.table_size == 2000
+    # a family that holds few fields takes those it holds and leaves the rest, as the former
+    # record's unused fields were left (sigma's 2048 samples once refused the switch)
+    got = renderers.resolve(["sigma-f64"], ["sigma-f64.table=exact"])["sigma-f64"].config
+    assert got == fastpath.ExactConfig(dtype="float64")
+    got = renderers.resolve(["sigma"], ["sigma.table=psi"])["sigma"].config
+    assert isinstance(got, fastpath.PsiConfig) and (got.table_size, got.dtype) == (2048, "float32")
+    with pytest.raises(ValueError, match="table must be one of"):
+        renderers.resolve(["sigma"], ["sigma.table=grid"])
+    with pytest.raises(ValueError, match="has no field 'interp'"):
+        renderers.resolve(["thesis"], ["thesis.interp=cubic"])
 
 
 @pytest.mark.parametrize(
@@ -155,10 +201,10 @@ def test_a_builtin_builds_its_table_once_a_frame(monkeypatch):
     built to the second (bit for bit the frame of a table of its own), for that scene object
     and that render only."""
     import fastpath
-    from fastpath import _render
 
-    real, calls = _render.make_table, []
-    monkeypatch.setattr(_render, "make_table", lambda *a, **k: calls.append(1) or real(*a, **k))
+    real, calls = fastpath.SigmaConfig.make_table, []
+    monkeypatch.setattr(fastpath.SigmaConfig, "make_table",
+                        lambda *a, **k: calls.append(1) or real(*a, **k))  # fmt: skip
     s = _scene()
     rend = renderers.builtins()["sigma"]
     res, refused, err = renderers.render_frame(rend, s)
@@ -207,7 +253,7 @@ def test_the_cli_and_the_python_api_score_alike(capsys, tmp_path):
     for name in ("far-1e4", "asymptotic"):
         e = benchmarks.catalogue(name, size=(W, H))
         s, h = e.frames[0], e.hashes[0]
-        ref = _harness.reference_result(s, h, cache_dir=os.path.join(out, "reference-cache"))
+        ref = _core.reference_result(s, h, cache_dir=os.path.join(out, "reference-cache"))
         api = benchmarks.compare(ref, weak.render(s), scene=s)
         api = json.loads(json.dumps(api))  # as stored
         cli[name].pop("reference_check")
@@ -286,10 +332,10 @@ def _answer(folder, rend, exr_frames=()):
     answer.npz (float64), answer.exr (float32, with the camera's dir.* channels) for the
     frames in exr_frames, unsupported.txt where it declines."""
     import diskio
-    from benchmarks import _files
+    from benchmarks.commands import _file_route
 
-    for _e, _i, s, _h in _files.scored_frames(folder):
-        d = os.path.join(folder, _harness.file_stem(s.name))
+    for _e, _i, s, _h in _file_route.scored_frames(folder):
+        d = os.path.join(folder, _core.file_stem(s.name))
         ok = rend.supports(s)
         if ok is not True:
             with open(os.path.join(d, "unsupported.txt"), "w") as f:
@@ -381,7 +427,7 @@ def test_the_shipped_conformance_sets_and_the_reference_on_them(name):
     mpmath): its error within 1e-10 rad plus its certified bound on each ray, which holds on
     any CPU (the bound covers the rounding of any correct float64 evaluation, docs/physics.md
     §13), and no status differs where the set's bound says the fate is certain."""
-    from benchmarks import _conformance as cf
+    from benchmarks.commands import _conformance as cf
 
     manifest, cols = cf.load_set(name=name)
     assert manifest["name"] == name and manifest["rays"] == cols["alpha"].size >= 2000
@@ -403,7 +449,7 @@ def test_the_shipped_conformance_sets_and_the_reference_on_them(name):
 
 
 def test_conformance_set_is_checksummed_and_scores_renderers(capsys, tmp_path):
-    from benchmarks import _conformance as cf
+    from benchmarks.commands import _conformance as cf
 
     # a tampered set is refused
     d = tmp_path / "set"
@@ -453,7 +499,7 @@ def test_declining_is_declined_and_any_other_exception_an_error(capsys, tmp_path
     """`Declined` from deflection declines the call's rays (the rest is scored); a plain
     ValueError is an ERROR that says how to decline; from render, Declined is "not
     supported", another exception an error."""
-    from benchmarks import _conformance as cf
+    from benchmarks.commands import _conformance as cf
 
     class Picky:
         name, version = "picky", "1"
@@ -505,3 +551,63 @@ def test_sweep_takes_a_renderers_knobs(capsys, tmp_path, user_module):
     med = {k: pts[k]["summary"]["error_rad"]["all"]["median"] for k in pts if k.startswith("mine")}
     assert len(set(med.values())) == 3, med
     assert all(pts[k]["timing"]["frame_ms"] > 0 for k in med)
+
+
+def test_the_interface_is_a_type_the_builtins_and_peers_satisfy():
+    """`benchmarks.renderers`' protocols hold at run time: every built-in is a frame and a ray
+    renderer that declines scenes and takes --set; the peers are what their docs say; an
+    object without render or deflection is neither, and `load` refuses it."""
+    from peers import bruneton, weak_field
+
+    for rend in renderers.builtins().values():
+        for proto in (renderers.FrameRenderer, renderers.RayRenderer,
+                      renderers.SupportsScenes, renderers.Configurable):  # fmt: skip
+            assert isinstance(rend, proto), (rend.name, proto)
+    assert isinstance(weak_field.renderer, renderers.FrameRenderer)
+    assert isinstance(weak_field.renderer, renderers.RayRenderer)
+    assert isinstance(bruneton.renderer, renderers.FrameRenderer)
+
+    class NameOnly:
+        name, version = "name-only", "1"
+
+    assert isinstance(NameOnly(), renderers.Renderer)
+    assert not isinstance(NameOnly(), renderers.FrameRenderer)
+    assert not isinstance(NameOnly(), renderers.RayRenderer)
+    with pytest.raises(ValueError, match="neither render"):
+        renderers.validate(NameOnly(), "name-only")
+
+
+def test_a_type_checker_accepts_a_conforming_renderer_and_names_what_is_missing(tmp_path):
+    """mypy, on a user's file written from the README: a class with name, version, render and
+    deflection is a FrameRenderer and a RayRenderer; one without render is refused at the
+    assignment, naming the missing member (and nothing else in the file is an error)."""
+    user = tmp_path / "user_renderer.py"
+    user.write_text(
+        "import numpy as np\n"
+        "from benchmarks.renderers import FrameRenderer, RayRenderer, RendererResult\n\n"
+        "class Mine:\n"
+        "    name = 'mine'\n"
+        "    version = '1.0'\n\n"
+        "    def render(self, scene) -> RendererResult:\n"
+        "        h, w = scene.camera.height, scene.camera.width\n"
+        "        return RendererResult(status=np.zeros((h, w), np.int32),\n"
+        "                              landing=np.zeros((h, w, 3)))\n\n"
+        "    def deflection(self, alpha, r_obs, r_sphere, *, observer='canonic', r_start=None,\n"
+        "                   R=1.0):\n"
+        "        return np.zeros(np.shape(alpha), np.int32), np.zeros(np.shape(alpha))\n\n"
+        "class NoRender:\n"
+        "    name = 'bad'\n"
+        "    version = '1.0'\n\n"
+        "ok: FrameRenderer = Mine()\n"
+        "rays: RayRenderer = Mine()\n"
+        "bad: FrameRenderer = NoRender()\n"
+    )
+    env = dict(os.environ, MYPYPATH=ROOT)
+    run = subprocess.run(
+        [sys.executable, "-m", "mypy", "--follow-imports=silent", "--ignore-missing-imports",
+         "--no-error-summary", "--cache-dir", str(tmp_path / "cache"), str(user)],
+        capture_output=True, text=True, env=env, cwd=tmp_path,
+    )  # fmt: skip
+    errors = [ln for ln in run.stdout.splitlines() if ": error:" in ln]
+    assert len(errors) == 1 and "user_renderer.py:23:" in errors[0], run.stdout + run.stderr
+    assert '"NoRender"' in errors[0] and "render" in run.stdout, run.stdout

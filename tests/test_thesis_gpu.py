@@ -10,8 +10,8 @@ import pytest
 import fastpath
 import reference
 import scene as sc
-from benchmarks import _catalogue as cat
-from benchmarks import _cone
+from benchmarks.commands import _cone
+from benchmarks.harness import _catalogue as cat
 from fastpath import FastConfig
 from reference import Status
 
@@ -58,7 +58,7 @@ def test_frame_angles_are_the_thesis_formulas_on_the_issue_example():
 def test_thesis_frame_looks_along_the_observers_own_radial_unit_vector(observer):
     """The thesis's forward C_moving is the unit vector of the observer's rest space in the
     (t, r) plane, toward the centre; built here from the Kerr-Schild metric and the reference's
-    tetrad, it is the third column of `thesis_frame` (its components in the boosted frame)."""
+    tetrad, it is the third column of `thesis_basis` (its components in the boosted frame)."""
     g, _ = reference.ks_metric(jnp.asarray(observer.position()), 1.0)
     g = np.asarray(g)
     T = np.asarray(sc.tetrad(observer))  # rows u, right, up, forward (boosted frame)
@@ -72,7 +72,7 @@ def test_thesis_frame_looks_along_the_observers_own_radial_unit_vector(observer)
     C = -X
     want = np.array([C @ g @ T[k] for k in (1, 2, 3)])
     beta = fastpath.relative_velocity(observer.r, observer.u, observer.R)
-    got = np.asarray(fastpath.thesis_frame(beta))[:, 2]
+    got = np.asarray(fastpath.thesis_basis(beta))[:, 2]
     # float64 through the tetrad (a few products of O(1) terms) and one rotation: 1e-13
     np.testing.assert_allclose(got, want, atol=1e-13)
     assert abs(np.linalg.norm(want) - 1) < 1e-13  # C_moving is in the rest space
@@ -85,7 +85,7 @@ def test_thesis_frame_looks_along_the_observers_own_radial_unit_vector(observer)
 def test_thesis_frame_is_the_boost_for_radial_and_circular_motion(observer):
     # alpha = alpha_hat when the motion has no tangential part (the rotation's normal is 0) or
     # no radial one (both 90 deg): F = I up to the rounding of arccos near 90 deg (~1e-16)
-    F = np.asarray(fastpath.thesis_frame(
+    F = np.asarray(fastpath.thesis_basis(
         fastpath.relative_velocity(observer.r, observer.u, observer.R)))  # fmt: skip
     np.testing.assert_allclose(F, np.eye(3), atol=4 * EPS64)
 
@@ -241,7 +241,7 @@ def test_trajectory_drift_is_second_order_and_zero_where_it_must_be():
     dtau divides the drift by ~4 (3-5: the orders' next terms); the circular orbit is a fixed
     point of the scheme (u' = 0, u'' = 0 exactly) and the controlled fall has no integrator:
     both drift by rounding only."""
-    from benchmarks import _drift
+    from benchmarks.commands import _drift
 
     ecc = {dt: _drift.orbit_drift(20.0, 2.0528388868009904, dt) for dt in (0.2, 0.1)}
     ratio = np.abs(ecc[0.2]["dr"]).max() / np.abs(ecc[0.1]["dr"]).max()
