@@ -84,15 +84,18 @@ def _prepared(observer, r_sphere, R, cfg: FastConfig, table):
     return table
 
 
-def _no_disk(scene: sc.Scene):
-    """The fast path draws the sky alone (the disk's tables are issue 33): a disk scene is
-    refused, never drawn without its disk."""
-    if getattr(scene, "disk", None) is not None:
-        raise ValueError(
-            f"scene {scene.name!r} has a [disk]: the fast path draws the sky alone and does "
-            "not take disk scenes yet; render it with reference.render (python -m reference "
-            "render)."
-        )
+def _no_disk(scene: sc.Scene, cfg: FastConfig, what="render"):
+    """A disk scene where the configuration declines it (`FastConfig.disk_refusal`), or for
+    `display` (the real-time disk frame is still to come, issue 33): refused with the reason,
+    never drawn without its disk."""
+    if getattr(scene, "disk", None) is None:
+        return
+    reason = cfg.disk_refusal() if what == "render" else (
+        "the real-time frame draws the sky alone (its disk is issue 33's part 2); "
+        "fastpath.render draws the disk with a sigma configuration"
+    )  # fmt: skip
+    if reason:
+        raise ValueError(f"scene {scene.name!r} has a [disk]: {reason}.")
 
 
 def supports(scene: sc.Scene, config="thesis"):
@@ -138,8 +141,8 @@ def table_for(scene: sc.Scene, config="thesis"):
     - `ValueError` with the reason it declines the scene, as `supports` gives it (a disk scene,
       a refusal of the observer or of the table, an unknown configuration).
     """
-    _no_disk(scene)
     cfg = resolve(config)
+    _no_disk(scene, cfg)
     return _prepared(scene.observer, scene.r_sphere, scene.R, cfg, None)
 
 
@@ -171,8 +174,8 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
       (`supports`), and where the frequency ratio g is not finite and positive on a SPHERE
       pixel (the dtype cannot hold the observer's Doppler factor).
     """
-    _no_disk(scene)
     cfg = resolve(config)
+    _no_disk(scene, cfg)
     table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     status, landing, colour, dphi, mu = cfg.render(scene, table)
     g = None
@@ -188,6 +191,14 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
                 "represent this observer's Doppler factor); use a float64 configuration."
             )
     cam = scene.camera
+    disk = {}
+    if getattr(scene, "disk", None) is not None:  # the disk over the sky (scene.composite_disk)
+        r, az, hit, gd = cfg.disk(scene, table)
+        K = r.shape[-1]
+        flat = [a.reshape(-1, K) for a in (r, az, hit, gd)]
+        colour = sc.composite_disk(scene, np.asarray(colour).reshape(-1, 3), *flat)
+        colour = colour.reshape(cam.height, cam.width, 3)
+        disk = {"disk_radius": r, "disk_phi": az, "disk_hit": hit, "disk_g": gd}
     z = np.zeros((cam.height, cam.width))
     return RenderResult(
         status=status,
@@ -200,6 +211,7 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
         ang_mom_residual=z,
         g=g,
         magnification=mu,
+        **disk,
     )
 
 
@@ -238,8 +250,8 @@ def display(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTextu
     - `ValueError` for a disk scene, a configuration without a real-time shader, a refusal of
       the scene (`supports`), and without JAX x64 (64-bit packed texels).
     """
-    _no_disk(scene)
     cfg = _displayed(config)
+    _no_disk(scene, cfg, "display")
     table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     if texture is None:
         texture = pack_texture(scene.sky.texture)

@@ -93,7 +93,9 @@ class FastConfig(abc.ABC, metaclass=_Families):
       its texture read, called where `display_refusal()` is None (`fastpath.display` and
       `fastpath.texel_words` ask it once, at the edge);
     - `coordinate(scene, table)`: the continuous table coordinate per pixel, where
-      `coordinate_refusal()` is None.
+      `coordinate_refusal()` is None;
+    - `disk(scene, table)`: the disk's crossings per pixel (r, azimuth, hit, g), each
+      (H, W, K), where `disk_refusal()` is None (a scene with a [disk]).
 
     **Class attributes:**
 
@@ -219,6 +221,13 @@ class FastConfig(abc.ABC, metaclass=_Families):
     def coordinate_refusal(self) -> str | None:
         """Why the configuration has no table coordinate (None: it has one)."""
         return None
+
+    @abc.abstractmethod
+    def disk_refusal(self) -> str | None:
+        """Why the configuration declines disk scenes (None: it takes them)."""
+
+    @abc.abstractmethod
+    def disk(self, scene, table): ...
 
     @abc.abstractmethod
     def coordinate(self, scene, table): ...

@@ -17,7 +17,7 @@ of one, and its name in `_CONFIGS`."""
 import dataclasses
 import math
 
-from . import _exact, _psi, _psi_polar, _sigma
+from . import _exact, _psi, _psi_polar, _sigma, _sigma_disk
 from ._config import (
     ADDRESSINGS,
     ARITHMETICS,
@@ -154,6 +154,17 @@ class PsiConfig(FastConfig):
     def ratio(self, scene, table):
         return self._program.ratio(scene, self, table)
 
+    def disk_refusal(self):
+        return (
+            "the thesis's psi table holds one number per viewing angle, the landing angle on "
+            "the sky sphere: it has no radius along the ray, so it cannot place a crossing of "
+            "the disk (the thesis has no disk; docs/physics.md §20 says what its table would "
+            "need); the sigma configurations take disk scenes"
+        )
+
+    def disk(self, scene, table):
+        raise ValueError(self.disk_refusal())
+
     def display_refusal(self):
         if self.polar:
             return (
@@ -236,6 +247,14 @@ class SigmaConfig(FastConfig):
     def deflection(self, observer, d, r_sphere, table):
         return _sigma.deflection(observer, d, r_sphere, self, table)
 
+    def disk_refusal(self):
+        return None
+
+    def disk(self, scene, table):
+        obs = scene.observer
+        sf = _sigma.sigma_uniforms(table, obs, scene.camera, self, obs.radial)
+        return _sigma_disk.render_disk(scene, self, table, sf)
+
     def ratio(self, scene, table):
         return momentum_ratio(scene, self, table)
 
@@ -296,6 +315,15 @@ class ExactConfig(FastConfig):
 
     def ratio(self, scene, table):
         return momentum_ratio(scene, self, table)
+
+    def disk_refusal(self):
+        return (
+            "the exact configuration's disk (each crossing solved analytically per pixel) is "
+            "not built yet (issue 33); the sigma configurations take disk scenes"
+        )
+
+    def disk(self, scene, table):
+        raise ValueError(self.disk_refusal())
 
     def display_refusal(self):
         return (

@@ -152,8 +152,11 @@ def build_sigma_table(r_obs, r_sphere, R, *, table_size=4096, grading=4) -> Sigm
     return _build(*args, table_size, grading, n_far)
 
 
-@ft.partial(jax.jit, static_argnames=("n", "grading", "n_far"))
-def _build(r_obs, r_sphere, R, n: int, grading: int, n_far: int = 0) -> SigmaTable:
+def node_rays(r_obs, r_sphere, R, n: int, grading: int, n_far: int = 0) -> dict:
+    """The table's node rays (traced inside a jitted builder): the node map's scalars and per
+    node sigma, omega (floored, `one_m`), b, (du/dphi)^2 at the observer (`v2`) and whether
+    the ray is outward, as `_build` makes them (the disk's table, `_sigma_disk`, reads the
+    same nodes)."""
     u0 = 1.0 / r_obs
     u_s = jnp.where(jnp.isfinite(r_sphere), 1.0 / r_sphere, 0.0)
     om_c, om_s = _thresholds(r_obs, u_s, R)
@@ -191,7 +194,17 @@ def _build(r_obs, r_sphere, R, n: int, grading: int, n_far: int = 0) -> SigmaTab
     # nodes no photon can have (z <= 0, inside R) keep the form from b
     v2_b = jnp.maximum(1.0 / (b * b) - u0 * u0 * (1.0 - R * u0), 0.0)
     v2 = jnp.where(z > 0, u0 * u0 * sigma * sigma / one_m, v2_b)
-    status, dphi = swept_angle(u0, u_s, b, sigma <= 0, R, v2, r_obs)
+    return dict(u0=u0, u_s=u_s, om_c=om_c, om_s=om_s, s_star=s_star, w_lo=w_lo, w_hi=w_hi,
+                c=c, sigma=sigma, one_m=one_m, b=b, v2=v2, outward=sigma <= 0)  # fmt: skip
+
+
+@ft.partial(jax.jit, static_argnames=("n", "grading", "n_far"))
+def _build(r_obs, r_sphere, R, n: int, grading: int, n_far: int = 0) -> SigmaTable:
+    nr = node_rays(r_obs, r_sphere, R, n, grading, n_far)
+    u0, u_s, sigma, one_m, b, v2 = (nr[k] for k in ("u0", "u_s", "sigma", "one_m", "b", "v2"))
+    om_c, om_s, s_star, w_lo, w_hi, c = (nr[k] for k in ("om_c", "om_s", "s_star", "w_lo",
+                                                          "w_hi", "c"))  # fmt: skip
+    status, dphi = swept_angle(u0, u_s, b, nr["outward"], R, v2, r_obs)
     ok = (status == Status.SPHERE) & jnp.isfinite(dphi) & (dphi < 1e3)
     A = jnp.cos(dphi)
     Q = jnp.sin(dphi) / jnp.sqrt(one_m)

@@ -325,45 +325,6 @@ def sky_and_disk(scene: sc.Scene, dirs, tetrad, x, energies, chunk=16384, progre
                       "reference + disk")  # fmt: skip
 
 
-def disk_emission(scene: sc.Scene, r, az, g):
-    """Linear sRGB (n, 3) float64 of crossings on the disk at radii r, azimuths az with
-    frequency ratios g (n,): the emission model of `scene._disk` (texture: the procedural
-    pattern, shifted by g with shift = "doppler"; blackbody: a Planck spectrum at g T(r), or T
-    with shift = "none", at the ratio g T / WHITE_K), each read between exact values at
-    nodes 2^-14 apart in log2 of its ratio (`scene.node_colour`, `scene.node_blackbody`: the
-    texture's error <= 1.5e-6 of M(g)'s largest entry, the blackbody's <= 6e-9 of its largest
-    channel for ratios in [1/8, 8]; docs/physics.md §19), ~10x faster than the exact sums per
-    crossing and, like them, a function of each crossing's own ratio only."""
-    disk = scene.disk
-    r = np.asarray(r, np.float64)
-    g = np.asarray(g, np.float64) if disk.shift == "doppler" else np.ones_like(r)
-    if disk.emission == "texture":
-        rgb = np.asarray(sc.disk_texture(r, az, float(disk.r_inner), float(disk.r_outer),
-                                         float(scene.R), np))  # fmt: skip
-        return sc.node_colour(g, rgb) if disk.shift == "doppler" else rgb
-    T = np.asarray(sc.page_thorne_temperature(r, disk, np))
-    return sc.node_blackbody(g * T / sc.WHITE_K)
-
-
-def composite(scene: sc.Scene, sky_colour, r, az, hit, g):
-    """The pixel colour (n, 3) float32 of the sky's colour (n, 3) and the disk's crossings
-    (n, K): "opaque", the first crossing on the disk (else the sky); "thin", every crossing
-    on the disk summed, plus the sky. Only the crossings shown are coloured (opaque: the
-    first on the disk of each pixel)."""
-    n = r.shape[0]
-    out = np.asarray(sky_colour, np.float64).copy()
-    if scene.disk.opacity == "thin":
-        p, k = np.nonzero(hit)  # (row-major: each pixel's crossings in order of k)
-        em = np.zeros_like(out)
-        np.add.at(em, p, disk_emission(scene, r[p, k], az[p, k], g[p, k]))
-        out += em
-    else:
-        p = np.flatnonzero(hit.any(axis=1))
-        k = np.argmax(hit[p], axis=1)
-        out[p] = disk_emission(scene, r[p, k], az[p, k], g[p, k])
-    return out.reshape(n, 3).astype(np.float32)
-
-
 def _ks_crossings_one(tetrad, x, d, R, r_sphere, energies, cfg, n_orders):
     """The first n_orders crossings of z = 0 of one ray by the Kerr-Schild ODE (the second,
     independent path: Hamiltonian flow in Cartesian Kerr-Schild, diffrax, an event at z = 0

@@ -245,10 +245,9 @@ def result_from_rays(ray: Ray, scene: sc.Scene, uncertainty=None, disk=None) -> 
     colour, g = ray_colour(shaped.status, shaped.landing, shaped.energy, scene)
     fields = {}
     if disk is not None:
-        from ._disk import composite
-
         r, az, hit, gd = (np.asarray(v) for v in disk)
-        colour = composite(scene, colour.reshape(-1, 3), r, az, hit, gd).reshape(H, W, 3)
+        colour = sc.composite_disk(scene, colour.reshape(-1, 3), r, az, hit, gd)
+        colour = colour.reshape(H, W, 3)
         K = r.shape[1]
         fields = {"disk_radius": r.reshape(H, W, K), "disk_phi": az.reshape(H, W, K),
                   "disk_hit": hit.reshape(H, W, K), "disk_g": gd.reshape(H, W, K)}  # fmt: skip

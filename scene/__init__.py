@@ -24,6 +24,8 @@ from ._disk import disk_ratio as disk_ratio
 from ._disk import disk_texture as disk_texture
 from ._disk import page_thorne_flux as page_thorne_flux
 from ._disk import page_thorne_temperature as page_thorne_temperature
+from ._disk_colour import composite_disk as composite_disk
+from ._disk_colour import disk_emission as disk_emission
 from ._nodes import NODE_ERROR as NODE_ERROR
 from ._nodes import NODES_PER_OCTAVE as NODES_PER_OCTAVE
 from ._nodes import node_blackbody as node_blackbody

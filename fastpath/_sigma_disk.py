@@ -1,0 +1,271 @@
+"""The sigma family's disk (issue 33, part 1): beside the sigma -> landing table, a table of the
+radius along each sigma node's ray against the swept angle, so that a pixel's crossings of the
+disk's plane z = 0 are the line of nodes (per-pixel arithmetic) and one table read each.
+docs/physics.md §20. G = c = 1; lengths in units of R.
+
+The table. Node i is the sky table's node ray (`_sigma_table.node_rays`: the same sigma_i, b_i
+and (du/dphi)^2 at the observer); along it x = u - u_obs is sampled at phi_j = (j - 1) h, j = 0
+.. M + 2, h = pi / P, M = K P for K crossings (P = `PER_PI` of the dtype; one sample before 0
+and two past K pi for the cubic stencils), from the exact solution (`analytic.ray_orbit`,
+`x_at`: the Jacobi form and one Newton step on Carlson's swept angle) up to the ray's end, and
+past it by the Jacobi form's own continuation (smooth; clipped to u in [-1/R, max(2/R, 2
+u_obs)] where it runs to the singularity, which only a stencil at the end of a nearly radial
+ray reaches). At fixed phi, x depends smoothly on sigma across the critical ray (the orbit
+equation's flow is analytic in its initial data: rays on either side of sigma* differ only
+after their windings), so the nodes' grading toward sigma*, made for the swept angle's log
+divergence, is where x(sigma) also varies fastest. Beside it, per node the angle where its ray
+ends (the sky sphere for SPHERE, the horizon for HOLE and OTHER_UNIVERSE, u = 0 for ESCAPE),
+carried per status as the sky table carries its values: `ends[S]` holds each node's own end
+where the node's status is S, else the nearest such node's, so that a pixel reads the end of
+rays of its own status.
+
+Per pixel (the sigma pipeline's k, E and basis): t_hat = k_perp / |k_perp| in Cartesian
+components, the line of nodes phi_0 = atan2(-r_hat_z, t_hat_z) mod pi (phi_0 = pi for an
+observer in the plane), phi_k = phi_0 + k pi; crossing k exists where phi_k <= the end read for
+the pixel's (exact) status, and an observer in the plane looking along it crosses nowhere
+(`reference._disk`'s rules); x_k is read cubically (4-point Lagrange) in phi on the four nodes
+around the pixel's node coordinate, then cubically between them (16 samples, one stencil:
+linear in sigma left 4e-6 of r at the median on the M87* view at 2048 nodes; the samples per pi
+in phi: `PER_PI`), r_k = 1 / (u_obs + x_k); the direction there n = cos phi_k r_hat + sin
+phi_k t_hat gives the azimuth; the crossing is on the disk where r_inner <= r_k <= r_outer; g =
+1 / (u^t (E + Omega L_z)) (`scene.disk_ratio`), with E and L_z = r (r_hat x k)_z of the
+backward tangent, both scaled by the pixel's NDC length n as the momenta are, which the ratio
+divides out."""
+
+import functools as ft
+import math
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import scene as sc
+from analytic import ray_orbit, x_closed, x_refine
+from scene import Status
+
+from ._momenta import momenta
+from ._sigma_table import SigmaTable, _offset_x, node_rays, sigma_offset, status_of
+
+# phi samples per pi, by the pipeline's dtype: the cubic's error ~ h^4 (3/128) |x^(4)| fell 16x
+# from 64 to 128 per pi on the M87* view (sigma-f64: median |dr|/r 7.1e-8 -> 4.4e-9), and 256
+# with 8192 nodes gave 2.8e-10; at float32 64 and 32 per pi gave the same (rounding rules).
+PER_PI = {"float16": 64, "float32": 64, "float64": 256}
+N_STATUS = len(Status)
+
+
+class SigmaDiskTable(eqx.Module):
+    """The radius along each sigma node's ray against the swept angle (`build_disk_table`).
+
+    **Fields:**
+
+    - `x`: (N, M + 3) x = u - u_obs at phi_j = (j - 1) h, j = 0 .. M + 2 (M = K per_pi).
+    - `ends`: (len(Status), N) the swept angle where the ray ends, per status S: each node's
+      own where its status is S, else the nearest such node's (0 where no node has S).
+    - `h`: () the sample spacing pi / per_pi.
+    - `u_obs`: () 1 / r_obs.
+    - `n_orders`: K, the crossings the table reaches (static).
+    """
+
+    x: jnp.ndarray
+    ends: jnp.ndarray
+    h: jnp.ndarray
+    u_obs: jnp.ndarray
+    n_orders: int = eqx.field(static=True)
+
+
+def build_disk_table(table: SigmaTable, n_orders: int, per_pi: int = 64) -> SigmaDiskTable:
+    """The disk table beside a sigma table, for crossings k = 0 .. n_orders - 1.
+
+    **Arguments:**
+
+    - `table`: the `SigmaTable` (its nodes and its observer, sphere and R).
+    - `n_orders`: K, the number of crossings (the disk's max_order + 1).
+    - `per_pi`: samples in phi per pi (default 64; `PER_PI` by dtype).
+
+    **Returns:**
+
+    A `SigmaDiskTable` (float64; float32 where JAX's x64 is off).
+    """
+    n = table.A.shape[0]
+    return _build(table.r_obs, table.r_sphere, table.R, n, table.grading, table.n_far,
+                  int(n_orders), int(per_pi))  # fmt: skip
+
+
+def _carried(values, status, n):
+    """(len(Status), n): per status S, values where the node's status is S, else the nearest
+    such node's (0 where none has S)."""
+    idx = jnp.arange(n)
+    rows = []
+    for s in range(N_STATUS):
+        ok = status == s
+        prev = jax.lax.cummax(jnp.where(ok, idx, -1))
+        nxt = jax.lax.cummin(jnp.where(ok, idx, n), reverse=True)
+        use_prev = (prev >= 0) & ((nxt >= n) | (idx - prev <= nxt - idx))
+        src = jnp.clip(jnp.where(ok, idx, jnp.where(use_prev, prev, nxt)), 0, n - 1)
+        rows.append(jnp.where(jnp.any(ok), values[src], 0.0))
+    return jnp.stack(rows)
+
+
+@ft.partial(jax.jit, static_argnames=("n", "grading", "n_far", "n_orders", "per_pi"))
+def _build(r_obs, r_sphere, R, n, grading, n_far, n_orders, per_pi):
+    nr = node_rays(r_obs, r_sphere, R, n, grading, n_far)
+    u0, u_s, b, v2, outward = (nr[k] for k in ("u0", "u_s", "b", "v2", "outward"))
+    orb = ray_orbit(u0, u_s, b, outward, R, v2, r_obs)
+    # OTHER_UNIVERSE (E <= 0 inside the horizon): the same orbit, ended at its first horizon
+    # crossing (`analytic.ray_orbit`'s `other`)
+    other = ray_orbit(u0, u_s, b, outward, R, v2, r_obs, other=jnp.ones_like(outward))
+    h = jnp.asarray(math.pi / per_pi, r_obs.dtype)
+    m = n_orders * per_pi
+    phi = (jnp.arange(m + 3, dtype=r_obs.dtype) - 1.0)[None, :] * h
+    o, oo = (ob._replace(**{f: getattr(ob, f)[:, None] for f in ("status", "form", "x_a",
+             "omega", "m1", "coef", "psi_obs", "sigma", "phi_end", "x_end", "small", "b",
+             "end_slack")}, roots=tuple(r[:, None] for r in ob.roots))
+             for ob in (orb, other))  # fmt: skip
+    xc, apsi = x_closed(o, phi)  # (one Jacobi form for both: the same orbit)
+    p0 = jnp.maximum(phi, 0.0)
+    # on the ray (Newton-refined, NaN past its end), up to the farther of the two ends
+    on_ray = x_refine(o, p0, xc, apsi, R)
+    on_ray = jnp.where(jnp.isfinite(on_ray), on_ray, x_refine(oo, p0, xc, apsi, R))
+    # the continuation past the end (and before 0): the nearly radial rays' line, else the
+    # Jacobi form itself
+    cont = jnp.where(o.small, jnp.where(o.sigma > 0, 1.0, -1.0) * phi / o.b, xc)
+    inside = (phi >= 0) & (phi <= jnp.maximum(o.phi_end, oo.phi_end)) & jnp.isfinite(on_ray)
+    x = jnp.where(inside, on_ray, cont)
+    u_hi = jnp.maximum(2.0 / R, 2.0 * u0)  # (an observer inside the horizon: u_obs > 1/R)
+    x = jnp.clip(jnp.where(jnp.isfinite(x), x, u_hi - u0), -1.0 / R - u0, u_hi - u0)
+    ends = _carried(orb.phi_end, orb.status, n)
+    o_u = int(Status.OTHER_UNIVERSE)
+    ends = ends.at[o_u].set(_carried(other.phi_end, other.status, n)[o_u])
+    return SigmaDiskTable(x=x, ends=ends, h=h, u_obs=u0, n_orders=n_orders)
+
+
+class DiskUniforms(eqx.Module):
+    """The disk table and the frame's constants in the pixel dtype (`disk_uniforms`)."""
+
+    x: jnp.ndarray  # (N (M + 3),) flattened
+    ends: jnp.ndarray  # (len(Status), N)
+    inv_h: jnp.ndarray
+    u_obs: jnp.ndarray
+    r_obs: jnp.ndarray
+    r_hat_z: jnp.ndarray
+    r_inner: jnp.ndarray
+    r_outer: jnp.ndarray
+    R: jnp.ndarray
+    stride: int = eqx.field(static=True)
+    n_orders: int = eqx.field(static=True)
+    per_pi: int = eqx.field(static=True)
+
+
+def disk_uniforms(dtab: SigmaDiskTable, scene, dt) -> DiskUniforms:
+    """`DiskUniforms` of a disk table and a disk scene in dtype dt."""
+    obs, disk = scene.observer, scene.disk
+    basis = jnp.stack(sc.unit_vectors(obs.theta, obs.phi))
+    return DiskUniforms(
+        x=dtab.x.reshape(-1).astype(dt),
+        ends=dtab.ends.astype(dt),
+        inv_h=(1.0 / dtab.h).astype(dt),
+        u_obs=dtab.u_obs.astype(dt),
+        r_obs=jnp.asarray(obs.r).astype(dt),
+        r_hat_z=basis[0, 2].astype(dt),
+        r_inner=jnp.asarray(disk.r_inner).astype(dt),
+        r_outer=jnp.asarray(disk.r_outer).astype(dt),
+        R=jnp.asarray(scene.R).astype(dt),
+        stride=dtab.x.shape[1],
+        n_orders=dtab.n_orders,
+        per_pi=(dtab.x.shape[1] - 3) // dtab.n_orders,
+    )
+
+
+def _cubic(t):
+    """The 4-point Lagrange weights at t in [0, 1] between the stencil's samples 1 and 2."""
+    return (
+        -t * (t - 1.0) * (t - 2.0) / 6.0,
+        (t + 1.0) * (t - 1.0) * (t - 2.0) / 2.0,
+        -(t + 1.0) * t * (t - 2.0) / 2.0,
+        (t + 1.0) * t * (t - 1.0) / 6.0,
+    )
+
+
+def crossings_at(du: DiskUniforms, sk, co, X, Y):
+    """Per pixel at NDC (X, Y): (r, azimuth, hit, g), each a list of K arrays (the crossings
+    k = 0 .. K - 1; r and the azimuth NaN where the ray has ended before the crossing or lies
+    in the plane, g 0 off the disk)."""
+    k, e = momenta(co, X, Y)
+    inv = 1.0 / jnp.sqrt(k[0] * k[0] + k[1] * k[1] + k[2] * k[2])
+    sigma, p = -k[0] * inv, [k[1] * inv, k[2] * inv]
+    omega = p[0] * p[0] + p[1] * p[1]
+    status = status_of(sk, sigma, omega, e > 0)
+    xn = _offset_x(sk, sigma_offset(sigma, omega, sk.s_star, sk.om_c))
+    basis = co.basis
+    kp = jnp.sqrt(omega)
+    safe = jnp.where(kp > 0, kp, 1.0)
+    t_hat = [(p[0] * basis[1, j] + p[1] * basis[2, j]) / safe for j in range(3)]
+    rz, tz = du.r_hat_z, t_hat[2]
+    in_plane = (rz == 0) & (tz == 0)
+    phi0 = jnp.mod(jnp.arctan2(-rz, tz), math.pi)
+    phi0 = jnp.where(rz == 0, math.pi, phi0)
+    n_nodes = du.ends.shape[1]
+    i0 = jnp.clip(jnp.floor(xn), 0, n_nodes - 2)
+    f = xn - i0
+    i0 = i0.astype(jnp.int32)
+    end = (1.0 - f) * du.ends[status, i0] + f * du.ends[status, i0 + 1]
+    # the cubic stencil in sigma: nodes i1 - 1 .. i1 + 2 around the pixel's coordinate
+    i1 = jnp.clip(jnp.floor(xn), 1, n_nodes - 3)
+    wn = _cubic(xn - i1)
+    i1 = i1.astype(jnp.int32)
+    # E and L_z = r (r_hat x k)_z of the backward tangent, both scaled by n = |(X, Y, 1)| (the
+    # momenta's NDC length): g = n / (u^t (n E + Omega n L_z))
+    v = [k[1] * basis[1, j] + k[2] * basis[2, j] for j in range(3)]
+    lz = du.r_obs * (basis[0, 0] * v[1] - basis[0, 1] * v[0])
+    q = X * X + Y * Y
+    n_ndc = 1.0 + q / (jnp.sqrt(q + 1.0) + 1.0)
+    m = du.stride
+    rs, azs, hits, gs = [], [], [], []
+    # phi_k = phi_0 + k pi sits k per_pi samples after phi_0: one fraction t for every k
+    # (phi_0 / h < per_pi rounds 3x less than phi_k / h at k = 2), and cos, sin of phi_k are
+    # those of phi_0 with the sign (-1)^k
+    t0 = phi0 * du.inv_h
+    j00 = jnp.clip(jnp.floor(t0), 0, du.per_pi - 1)
+    w = _cubic(t0 - j00)
+    j00 = j00.astype(jnp.int32)
+    c0, s0 = jnp.cos(phi0), jnp.sin(phi0)
+    for kk in range(du.n_orders):
+        phk = phi0 + kk * math.pi
+        base = (i1 - 1) * m + j00 + kk * du.per_pi
+        xk = 0.0
+        for a in range(4):  # 4 x 4 samples: cubic in phi on each node, then cubic in sigma
+            vals = [du.x[base + a * m + q] for q in range(4)]
+            xk = xk + wn[a] * (w[0] * vals[0] + w[1] * vals[1] + w[2] * vals[2] + w[3] * vals[3])
+        ok = (phk <= end) & ~in_plane
+        r = jnp.where(ok, 1.0 / (du.u_obs + xk), jnp.nan)
+        c, s = (c0, s0) if kk % 2 == 0 else (-c0, -s0)
+        nx = c * basis[0, 0] + s * t_hat[0]
+        ny = c * basis[0, 1] + s * t_hat[1]
+        az = jnp.where(ok, jnp.arctan2(ny, nx), jnp.nan)
+        hit = ok & (r >= du.r_inner) & (r <= du.r_outer)
+        rr = jnp.where(hit, r, 2.0 * du.R)  # (a radius where u^t is finite)
+        ut, om = sc.disk_matter(rr, du.R)
+        g = jnp.where(hit, n_ndc / (ut * (e + om * lz)), 0.0)
+        rs.append(r)
+        azs.append(az)
+        hits.append(hit)
+        gs.append(g)
+    return rs, azs, hits, gs
+
+
+@jax.jit
+def _disk_program(sf, du: DiskUniforms):
+    X, Y = sf.co.x1[None, :], sf.co.y1[:, None]
+    r, az, hit, g = crossings_at(du, sf.sk, sf.co, X, Y)
+    return tuple(jnp.stack(a, axis=-1) for a in (r, az, hit, g))
+
+
+def render_disk(scene, cfg, table: SigmaTable, uniforms):
+    """The disk's crossings per pixel, (r, azimuth, hit, g), each (H, W, K) numpy (r and the
+    azimuth in the configuration's dtype, NaN where the ray has ended before the crossing;
+    g 0 off the disk), from the sigma table's nodes and the frame's uniforms
+    (`_sigma.sigma_uniforms`)."""
+    dtab = build_disk_table(table, scene.disk.max_order + 1, PER_PI[cfg.dtype])
+    du = disk_uniforms(dtab, scene, jnp.dtype(cfg.dtype))
+    return tuple(np.asarray(a) for a in _disk_program(uniforms, du))
