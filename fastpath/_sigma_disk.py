@@ -30,7 +30,15 @@ in phi: `PER_PI`), r_k = 1 / (u_obs + x_k); the direction there n = cos phi_k r_
 phi_k t_hat gives the azimuth; the crossing is on the disk where r_inner <= r_k <= r_outer; g =
 1 / (u^t (E + Omega L_z)) (`scene.disk_ratio`), with E and L_z = r (r_hat x k)_z of the
 backward tangent, both scaled by the pixel's NDC length n as the momenta are, which the ratio
-divides out."""
+divides out.
+
+Measured (issue 33, 24x14 on the disk catalogue, against `reference.render`): no crossing
+that exists in one and not the other, none on the disk in one only; float64 (8192 nodes, 256
+samples per pi) median |dr|/r <= 4.2e-10, max 5.4e-9 where a disk can lie (r >= 1.5 R), and
+up to 8.3e-6 inside the horizon on rays of E near 0 seen from inside it (their neighbouring
+nodes hold no photon, z = 1/b^2 < 0, and the stencil straddles them); float32 k = 0 median
+<= 7.9e-7, p99 <= 3.4e-5, k = 1 median 4e-6 to 8.5e-6: the pixel's float32 sigma rounding,
+amplified e^pi per half winding as the photon ring demagnifies its images."""
 
 import functools as ft
 import math

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+import fastpath
 import reference
 import scene as sc
 from scene._disk import flux_peak, page_thorne_flux
@@ -279,7 +280,9 @@ def test_kerr_schild_finds_the_same_crossings():
 @pytest.mark.slow
 def test_disk_catalogue_scenes_render():
     """Every disk scene of the catalogue (benchmarks/scenes/disk/, not in the sky catalogue
-    that compare and regress take) loads and renders, the disk seen in each frame."""
+    that compare and regress take) loads and renders, the disk seen in each frame; the sigma
+    family's crossings (float64 and float32) agree with the reference's on three of them
+    (`SIGMA_CHECKED`, `_sigma_crossings_agree`)."""
     import os
 
     from benchmarks.harness import _catalogue as cat
@@ -301,6 +304,59 @@ def test_disk_catalogue_scenes_render():
         res = reference.render(s)
         assert np.asarray(res.disk_hit).any(), f
         assert np.all(np.isfinite(np.asarray(res.colour))), f
+        if f in SIGMA_CHECKED:
+            for name in ("sigma-f64", "sigma"):
+                _sigma_crossings_agree(s, res, fastpath.render(s, name), name, f)
+
+
+# The views on which CI holds the sigma family to the reference (each compiles its own disk
+# programs, ~10 s a view): far (the split node map, 1000 R), near (a static observer at 10 R)
+# and inside the horizon; the whole catalogue measured the same way (2026-12-24) met the same
+# bounds.
+SIGMA_CHECKED = ("m87.toml", "static-10.toml", "fall-inside.toml")
+
+
+# The sigma family's crossing radii against the reference's (issue 33's targets). float64
+# (sigma-f64, 8192 nodes, 256 samples per pi): median |dr|/r <= 1e-9 over every crossing
+# (measured <= 4.2e-10 on this catalogue at 24x14), each <= 1e-7 where a disk can lie
+# (r >= 1.5 R; measured max 5.4e-9); inside the horizon, on rays of E near 0 seen from inside
+# it (whose neighbouring nodes have no photon, z = 1/b^2 < 0: the table's stencil straddles
+# them), up to 8.3e-6 measured, held to the float32 p99 target 1e-4. float32
+# ("sigma"): k = 0 median <= 1e-6 and p99 <= 1e-4 (measured <= 7.9e-7 and 3.4e-5); a later
+# crossing's radius is the pixel's float32 sigma rounding amplified as the photon ring
+# demagnifies its images, e^(pi k) (the Lyapunov exponent of Schwarzschild's photon orbit is
+# 1 per radian of winding), so k's bounds are k = 0's times e^(pi k) (measured k = 1 median
+# 4.1e-6 to 8.5e-6, k = 2 9.7e-5).
+def _sigma_crossings_agree(s, ref, fast, name, label):
+    rr, rf = np.asarray(ref.disk_radius), np.asarray(fast.disk_radius, np.float64)
+    hr, hf = np.asarray(ref.disk_hit), np.asarray(fast.disk_hit)
+    # where a crossing exists and whether it lies on the disk: the same, except a crossing
+    # within the radius's error of an edge of the disk
+    edges = np.array([float(s.disk.r_inner), float(s.disk.r_outer)])
+    near = np.any(np.abs(rr[..., None] - edges) <= 1e-4 * edges, axis=-1)
+    assert np.array_equal(np.isfinite(rr), np.isfinite(rf)), (label, name)
+    assert np.array_equal(hr | near, hf | near), (label, name)
+    both = np.isfinite(rr) & np.isfinite(rf)
+    rel = np.where(both, np.abs(rf - rr) / np.where(both, rr, 1.0), 0.0)
+    if name == "sigma-f64":
+        disk_side = both & (rr >= 1.5 * float(s.R))
+        assert np.median(rel[both]) <= 1e-9, (label, np.median(rel[both]))
+        assert rel[disk_side].max() <= 1e-7 and rel.max() <= 1e-4, (label, rel.max())
+        g_floor = 1e-12
+    else:
+        for k in range(rr.shape[-1]):
+            on = both[..., k]
+            if on.any():
+                amp = math.exp(math.pi * k)
+                assert np.median(rel[..., k][on]) <= 1e-6 * amp, (label, k)
+                assert np.percentile(rel[..., k][on], 99) <= 1e-4 * amp, (label, k)
+        g_floor = 1e-5  # E + Omega L_z from float32 momenta: ~10 roundings, condition <= 10
+    # g per crossing on the disk: |d ln g / d ln r| <= 16 on these views (u^t's share is at
+    # most 1/2 at r >= 3 R, Omega L_z's (3/2) g u^t Omega |L_z| <= 12 with g <= 2 and
+    # |L_z| <= 20 R); plus g's own rounding
+    on = hr & hf
+    gr, gf = np.asarray(ref.disk_g)[on], np.asarray(fast.disk_g, np.float64)[on]
+    assert np.all(np.abs(gf / gr - 1.0) <= 16.0 * rel[on] + g_floor), (label, name)
 
 
 def _toml(path):
@@ -310,19 +366,25 @@ def _toml(path):
         return tomllib.load(fh)
 
 
-def test_the_fast_path_and_the_harness_refuse_disk_scenes():
-    """Until they draw and judge the disk (issues 33, 34), the fast path and the harness
-    refuse a disk scene with the reason, never render it as if it had no disk."""
+def test_what_declines_disk_scenes_says_why():
+    """The sigma configurations render disk scenes (issue 33); the thesis's family declines
+    them (its table has no radius along the ray), as do the exact configuration and the
+    real-time frame until they draw the disk, and the harness until it judges it (issue 34):
+    each with the reason, never drawing the scene as if it had no disk."""
     import os
 
-    import fastpath
     from benchmarks.harness import _catalogue as cat
 
     s = _disk_scene(60.0, 30.0, {"r_outer": 20.0}, size=(8, 6))
-    for call in (lambda: fastpath.render(s, "sigma"), lambda: fastpath.display(s, "sigma"),
-                 lambda: fastpath.table_for(s, "thesis")):  # fmt: skip
-        with pytest.raises(ValueError, match=r"has a \[disk\]: the fast path draws the sky"):
+    assert fastpath.supports(s, "sigma") is True
+    for call, why in (
+        (lambda: fastpath.render(s, "thesis"), "the thesis's psi table holds one number"),
+        (lambda: fastpath.table_for(s, "thesis-f64"), "it has no radius along the ray"),
+        (lambda: fastpath.render(s, "exact"), "exact configuration's disk"),
+        (lambda: fastpath.display(s, "sigma"), "the real-time frame draws the sky alone"),
+    ):
+        with pytest.raises(ValueError, match=r"has a \[disk\]: " + ".*" + why):
             call()
-    assert "has a [disk]" in fastpath.supports(s, "sigma")
+    assert "has a [disk]" in fastpath.supports(s, "thesis")
     with pytest.raises(ValueError, match=r"has a \[disk\]: the harness does not judge"):
         cat.load(os.path.join(cat.SCENE_DIR, "disk", "m87.toml"))
