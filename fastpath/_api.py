@@ -138,8 +138,9 @@ def table_for(scene: sc.Scene, config="thesis"):
 
     **Raises:**
 
-    - `ValueError` with the reason it declines the scene, as `supports` gives it (a disk scene,
-      a refusal of the observer or of the table, an unknown configuration).
+    - `ValueError` with the reason it declines the scene, as `supports` gives it (a disk scene
+      for a configuration without a disk, a refusal of the observer or of the table, an
+      unknown configuration).
     """
     cfg = resolve(config)
     _no_disk(scene, cfg)
@@ -149,8 +150,10 @@ def table_for(scene: sc.Scene, config="thesis"):
 def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
     """Fast-path render with a named configuration (or a `FastConfig`).
 
-    Returns the reference's result type. The fast path draws the sky alone: scenes with a disk
-    are refused.
+    Returns the reference's result type. A scene with a [disk] is drawn by the sigma
+    configurations (the disk's crossings from the radius table beside the sigma table,
+    `fastpath._sigma_disk`, composited over the sky as the reference does); the others decline
+    it with the reason (`FastConfig.disk_refusal`).
 
     **Arguments:**
 
@@ -166,13 +169,17 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
     ("exact": float64), `colour` (H, W, 3) float32 linear RGB (black off the sphere);
     `impact`, `null_residual`, `ang_mom_residual` (H, W) float64 zeros and `steps` (H, W) int32
     zeros; `g` (H, W) in the configuration's dtype where the sky has shift = "doppler" (0 off
-    the sphere), else None; `magnification` (H, W) for footprint="aniso", else None.
+    the sphere), else None; `magnification` (H, W) for footprint="aniso", else None; with a
+    disk, `disk_radius`, `disk_phi` (H, W, K) in the configuration's dtype (NaN where the ray
+    has ended before crossing k), `disk_hit` (H, W, K) bool and `disk_g` (H, W, K) (0 off the
+    disk), K = max_order + 1, and `colour` with the disk composited.
 
     **Raises:**
 
-    - `ValueError` for a disk scene, with the reason the configuration declines the scene
-      (`supports`), and where the frequency ratio g is not finite and positive on a SPHERE
-      pixel (the dtype cannot hold the observer's Doppler factor).
+    - `ValueError` with the reason the configuration declines the scene (`supports`; a disk
+      scene for a configuration without a disk), and where the frequency ratio g is not
+      finite and positive on a SPHERE pixel (the dtype cannot hold the observer's Doppler
+      factor).
     """
     cfg = resolve(config)
     _no_disk(scene, cfg)

@@ -1,7 +1,8 @@
 """Fast-path benchmark (`make bench`): per named configuration, the table build and the
 per-pixel work timed apart and the whole frame timed as one (warm medians; first calls apart),
-at 1920x1080 and 640x360. The per-pixel work is the real-time shader `fastpath.display` (RGBA8) for the
-table configurations (sigma and psi) and `render` (the full RenderResult) for "exact".
+at 1920x1080 and 640x360. The per-pixel work is the real-time shader `fastpath.display`
+(RGBA8) for the table configurations (sigma and psi) and `render` (the full RenderResult) for
+"exact".
 frame_ms: table build then per-pixel work, timed as one (`benchmarks.harness._timing.time_frame`;
 median, with p10 and p90), the number to hold against the 16 ms budget. Errors against the
 reference on the default scene (640x360) and near the horizon (rain observer at R(1 + 1e-6),
