@@ -304,16 +304,20 @@ def test_disk_catalogue_scenes_render():
         res = reference.render(s)
         assert np.asarray(res.disk_hit).any(), f
         assert np.all(np.isfinite(np.asarray(res.colour))), f
-        if f in SIGMA_CHECKED:
-            for name in ("sigma-f64", "sigma"):
-                _sigma_crossings_agree(s, res, fastpath.render(s, name), name, f)
+        for name in SIGMA_CHECKED.get(f, ()):
+            _sigma_crossings_agree(s, res, fastpath.render(s, name), name, f)
 
 
-# The views on which CI holds the sigma family to the reference (each compiles its own disk
-# programs, ~10 s a view): far (the split node map, 1000 R), near (a static observer at 10 R)
-# and inside the horizon; the whole catalogue measured the same way (2026-12-24) met the same
-# bounds.
-SIGMA_CHECKED = ("m87.toml", "static-10.toml", "fall-inside.toml")
+# The views on which CI holds the sigma family to the reference: far (the split node map,
+# 1000 R), near (a static observer at 10 R) and inside the horizon for "sigma"; the far view
+# alone for sigma-f64, whose table (8192 nodes x 771 samples, each a Newton step on Carlson's
+# R_F) costs most of the ~85 s the three views took with both. The whole catalogue measured
+# the same way (2026-12-24, both configurations) met the same bounds.
+SIGMA_CHECKED = {
+    "m87.toml": ("sigma-f64", "sigma"),
+    "static-10.toml": ("sigma",),
+    "fall-inside.toml": ("sigma",),
+}
 
 
 # The sigma family's crossing radii against the reference's (issue 33's targets). float64
