@@ -49,7 +49,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import scene as sc
-from analytic import ray_orbit, x_closed, x_refine
+from analytic import ray_orbit, x_clamp, x_closed, x_ends, x_newton
 from scene import Status
 
 from ._momenta import momenta
@@ -132,9 +132,11 @@ def _build(r_obs, r_sphere, R, n, grading, n_far, n_orders, per_pi):
              for ob in (orb, other))  # fmt: skip
     xc, apsi = x_closed(o, phi)  # (one Jacobi form for both: the same orbit)
     p0 = jnp.maximum(phi, 0.0)
-    # on the ray (Newton-refined, NaN past its end), up to the farther of the two ends
-    on_ray = x_refine(o, p0, xc, apsi, R)
-    on_ray = jnp.where(jnp.isfinite(on_ray), on_ray, x_refine(oo, p0, xc, apsi, R))
+    # on the ray (`x_refine`: clamped, one Newton step, NaN past its end), up to the farther
+    # of the two ends: the Newton step is the orbit's, taken once for both
+    xn = x_newton(o, x_clamp(o, xc), apsi, R)
+    on_ray = x_ends(o, p0, xn)
+    on_ray = jnp.where(jnp.isfinite(on_ray), on_ray, x_ends(oo, p0, xn))
     # the continuation past the end (and before 0): the nearly radial rays' line, else the
     # Jacobi form itself
     cont = jnp.where(o.small, jnp.where(o.sigma > 0, 1.0, -1.0) * phi / o.b, xc)
