@@ -84,15 +84,18 @@ def _prepared(observer, r_sphere, R, cfg: FastConfig, table):
     return table
 
 
-def _no_disk(scene: sc.Scene):
-    """The fast path draws the sky alone (the disk's tables are issue 33): a disk scene is
-    refused, never drawn without its disk."""
-    if getattr(scene, "disk", None) is not None:
-        raise ValueError(
-            f"scene {scene.name!r} has a [disk]: the fast path draws the sky alone and does "
-            "not take disk scenes yet; render it with reference.render (python -m reference "
-            "render)."
-        )
+def _no_disk(scene: sc.Scene, cfg: FastConfig, what="render"):
+    """A disk scene where the configuration declines it (`FastConfig.disk_refusal`), or for
+    `display` (the real-time disk frame is still to come, issue 33): refused with the reason,
+    never drawn without its disk."""
+    if getattr(scene, "disk", None) is None:
+        return
+    reason = cfg.disk_refusal() if what == "render" else (
+        "the real-time frame draws the sky alone (its disk is issue 33's part 2); "
+        "fastpath.render draws the disk with a sigma configuration"
+    )  # fmt: skip
+    if reason:
+        raise ValueError(f"scene {scene.name!r} has a [disk]: {reason}.")
 
 
 def supports(scene: sc.Scene, config="thesis"):
@@ -135,19 +138,22 @@ def table_for(scene: sc.Scene, config="thesis"):
 
     **Raises:**
 
-    - `ValueError` with the reason it declines the scene, as `supports` gives it (a disk scene,
-      a refusal of the observer or of the table, an unknown configuration).
+    - `ValueError` with the reason it declines the scene, as `supports` gives it (a disk scene
+      for a configuration without a disk, a refusal of the observer or of the table, an
+      unknown configuration).
     """
-    _no_disk(scene)
     cfg = resolve(config)
+    _no_disk(scene, cfg)
     return _prepared(scene.observer, scene.r_sphere, scene.R, cfg, None)
 
 
 def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
     """Fast-path render with a named configuration (or a `FastConfig`).
 
-    Returns the reference's result type. The fast path draws the sky alone: scenes with a disk
-    are refused.
+    Returns the reference's result type. A scene with a [disk] is drawn by the sigma
+    configurations (the disk's crossings from the radius table beside the sigma table,
+    `fastpath._sigma_disk`, composited over the sky as the reference does); the others decline
+    it with the reason (`FastConfig.disk_refusal`).
 
     **Arguments:**
 
@@ -163,16 +169,20 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
     ("exact": float64), `colour` (H, W, 3) float32 linear RGB (black off the sphere);
     `impact`, `null_residual`, `ang_mom_residual` (H, W) float64 zeros and `steps` (H, W) int32
     zeros; `g` (H, W) in the configuration's dtype where the sky has shift = "doppler" (0 off
-    the sphere), else None; `magnification` (H, W) for footprint="aniso", else None.
+    the sphere), else None; `magnification` (H, W) for footprint="aniso", else None; with a
+    disk, `disk_radius`, `disk_phi` (H, W, K) in the configuration's dtype (NaN where the ray
+    has ended before crossing k), `disk_hit` (H, W, K) bool and `disk_g` (H, W, K) (0 off the
+    disk), K = max_order + 1, and `colour` with the disk composited.
 
     **Raises:**
 
-    - `ValueError` for a disk scene, with the reason the configuration declines the scene
-      (`supports`), and where the frequency ratio g is not finite and positive on a SPHERE
-      pixel (the dtype cannot hold the observer's Doppler factor).
+    - `ValueError` with the reason the configuration declines the scene (`supports`; a disk
+      scene for a configuration without a disk), and where the frequency ratio g is not
+      finite and positive on a SPHERE pixel (the dtype cannot hold the observer's Doppler
+      factor).
     """
-    _no_disk(scene)
     cfg = resolve(config)
+    _no_disk(scene, cfg)
     table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     status, landing, colour, dphi, mu = cfg.render(scene, table)
     g = None
@@ -188,6 +198,14 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
                 "represent this observer's Doppler factor); use a float64 configuration."
             )
     cam = scene.camera
+    disk = {}
+    if getattr(scene, "disk", None) is not None:  # the disk over the sky (scene.composite_disk)
+        r, az, hit, gd = cfg.disk(scene, table)
+        K = r.shape[-1]
+        flat = [a.reshape(-1, K) for a in (r, az, hit, gd)]
+        colour = sc.composite_disk(scene, np.asarray(colour).reshape(-1, 3), *flat)
+        colour = colour.reshape(cam.height, cam.width, 3)
+        disk = {"disk_radius": r, "disk_phi": az, "disk_hit": hit, "disk_g": gd}
     z = np.zeros((cam.height, cam.width))
     return RenderResult(
         status=status,
@@ -200,6 +218,7 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
         ang_mom_residual=z,
         g=g,
         magnification=mu,
+        **disk,
     )
 
 
@@ -238,8 +257,8 @@ def display(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTextu
     - `ValueError` for a disk scene, a configuration without a real-time shader, a refusal of
       the scene (`supports`), and without JAX x64 (64-bit packed texels).
     """
-    _no_disk(scene)
     cfg = _displayed(config)
+    _no_disk(scene, cfg, "display")
     table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     if texture is None:
         texture = pack_texture(scene.sky.texture)
