@@ -21,6 +21,7 @@ from ._radius import OUTER as OUTER
 from ._radius import OrbitPlan as OrbitPlan
 from ._radius import RayOrbit as RayOrbit
 from ._radius import closed_error as closed_error
+from ._radius import line_of_nodes as line_of_nodes
 from ._radius import orbit_angles as orbit_angles
 from ._radius import orbit_finish as orbit_finish
 from ._radius import orbit_plan as orbit_plan

@@ -27,6 +27,7 @@ small the closed form loses ~eps/|cn| relative (`ellipj`); the Newton step x += 
 Psi(x)) dx/d|psi|, dx/d|psi| = -+sqrt(Q(x)), on the exact swept angle removes it (quadratic:
 the closed form's 1e-8 becomes ~eps). G = c = 1; lengths in units of R."""
 
+import math
 from typing import NamedTuple
 
 import jax.numpy as jnp
@@ -432,3 +433,23 @@ def slope(orb: RayOrbit, x, R):
     +sqrt(Q)."""
     s = jnp.sqrt(jnp.maximum(q_at(orb, x, R), 0.0))
     return jnp.where(orb.form == OUTER, -s, s)
+
+
+def line_of_nodes(r_hat_z, t_hat_z):
+    """Where a backward ray's orbit plane meets z = 0: its direction after sweeping phi,
+    cos(phi) r_hat + sin(phi) t_hat, is in the plane at phi_k = phi_0 + k pi (docs/physics.md
+    §19; both renderers' one rule).
+
+    **Arguments:**
+
+    - `r_hat_z`: the z component of the observer's unit position; float array.
+    - `t_hat_z`: the z component of the ray's unit tangent in its orbit plane; float array.
+
+    **Returns:**
+
+    `(phi_0, in_plane)`: phi_0 = atan2(-r_hat_z, t_hat_z) mod pi in [0, pi) (pi for an
+    observer in the plane, which is not a crossing of its own), and whether the orbit plane
+    is the plane itself (r_hat_z = t_hat_z = 0: no crossing is counted), broadcast arrays.
+    """
+    phi0 = jnp.mod(jnp.arctan2(-r_hat_z, t_hat_z), math.pi)
+    return jnp.where(r_hat_z == 0, math.pi, phi0), (r_hat_z == 0) & (t_hat_z == 0)

@@ -84,17 +84,17 @@ def _prepared(observer, r_sphere, R, cfg: FastConfig, table):
     return table
 
 
-def _no_disk(scene: sc.Scene, cfg: FastConfig, what="render"):
-    """A disk scene where the configuration declines it (`FastConfig.disk_refusal`), or for
-    `display` (the real-time disk frame is still to come, issue 33): refused with the reason,
-    never drawn without its disk."""
-    if getattr(scene, "disk", None) is None:
-        return
-    reason = cfg.disk_refusal() if what == "render" else (
-        "the real-time frame draws the sky alone (its disk is issue 33's part 2); "
-        "fastpath.render draws the disk with a sigma configuration"
-    )  # fmt: skip
-    if reason:
+# Why the real-time frame declines a disk scene (its disk is issue 33's part 2).
+_NO_DISK_FRAME = (
+    "the real-time frame draws the sky alone (its disk is issue 33's part 2); "
+    "fastpath.render draws the disk with a sigma configuration"
+)
+
+
+def _no_disk(scene: sc.Scene, reason):
+    """A disk scene refused with the reason (None: taken), never drawn without its disk:
+    `render` passes the configuration's `disk_refusal()`, `display` `_NO_DISK_FRAME`."""
+    if getattr(scene, "disk", None) is not None and reason:
         raise ValueError(f"scene {scene.name!r} has a [disk]: {reason}.")
 
 
@@ -143,7 +143,7 @@ def table_for(scene: sc.Scene, config="thesis"):
       unknown configuration).
     """
     cfg = resolve(config)
-    _no_disk(scene, cfg)
+    _no_disk(scene, cfg.disk_refusal())
     return _prepared(scene.observer, scene.r_sphere, scene.R, cfg, None)
 
 
@@ -182,7 +182,7 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
       factor).
     """
     cfg = resolve(config)
-    _no_disk(scene, cfg)
+    _no_disk(scene, cfg.disk_refusal())
     table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     status, landing, colour, dphi, mu = cfg.render(scene, table)
     g = None
@@ -258,7 +258,7 @@ def display(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTextu
       the scene (`supports`), and without JAX x64 (64-bit packed texels).
     """
     cfg = _displayed(config)
-    _no_disk(scene, cfg, "display")
+    _no_disk(scene, _NO_DISK_FRAME)
     table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     if texture is None:
         texture = pack_texture(scene.sky.texture)

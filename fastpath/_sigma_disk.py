@@ -49,11 +49,12 @@ import jax.numpy as jnp
 import numpy as np
 
 import scene as sc
-from analytic import ray_orbit, x_clamp, x_closed, x_ends, x_newton
+from analytic import line_of_nodes, ray_orbit, x_clamp, x_closed, x_ends, x_newton
 from scene import Status
 
 from ._momenta import momenta
-from ._sigma_table import SigmaTable, _offset_x, node_rays, sigma_offset, status_of
+from ._sigma import _sigma_of
+from ._sigma_table import SigmaTable, coordinate_of, nearest_source, node_rays, status_of
 
 # phi samples per pi, by the pipeline's dtype: the cubic's error ~ h^4 (3/128) |x^(4)| fell 16x
 # from 64 to 128 per pi on the M87* view (sigma-f64: median |dr|/r 7.1e-8 -> 4.4e-9), and 256
@@ -100,18 +101,14 @@ def build_disk_table(table: SigmaTable, n_orders: int, per_pi: int = 64) -> Sigm
                   int(n_orders), int(per_pi))  # fmt: skip
 
 
-def _carried(values, status, n):
-    """(len(Status), n): per status S, values where the node's status is S, else the nearest
-    such node's (0 where none has S)."""
-    idx = jnp.arange(n)
+def _carried(values, status):
+    """(len(Status), N): per status S, values where the node's status is S, else the nearest
+    such node's (`_sigma_table.nearest_source`, as the sky table carries A and Q; 0 where
+    none has S)."""
     rows = []
     for s in range(N_STATUS):
         ok = status == s
-        prev = jax.lax.cummax(jnp.where(ok, idx, -1))
-        nxt = jax.lax.cummin(jnp.where(ok, idx, n), reverse=True)
-        use_prev = (prev >= 0) & ((nxt >= n) | (idx - prev <= nxt - idx))
-        src = jnp.clip(jnp.where(ok, idx, jnp.where(use_prev, prev, nxt)), 0, n - 1)
-        rows.append(jnp.where(jnp.any(ok), values[src], 0.0))
+        rows.append(jnp.where(jnp.any(ok), values[nearest_source(ok)], 0.0))
     return jnp.stack(rows)
 
 
@@ -126,10 +123,7 @@ def _build(r_obs, r_sphere, R, n, grading, n_far, n_orders, per_pi):
     h = jnp.asarray(math.pi / per_pi, r_obs.dtype)
     m = n_orders * per_pi
     phi = (jnp.arange(m + 3, dtype=r_obs.dtype) - 1.0)[None, :] * h
-    o, oo = (ob._replace(**{f: getattr(ob, f)[:, None] for f in ("status", "form", "x_a",
-             "omega", "m1", "coef", "psi_obs", "sigma", "phi_end", "x_end", "small", "b",
-             "end_slack")}, roots=tuple(r[:, None] for r in ob.roots))
-             for ob in (orb, other))  # fmt: skip
+    o, oo = (jax.tree.map(lambda a: a[:, None], ob) for ob in (orb, other))  # (N, 1) fields
     xc, apsi = x_closed(o, phi)  # (one Jacobi form for both: the same orbit)
     p0 = jnp.maximum(phi, 0.0)
     # on the ray (`x_refine`: clamped, one Newton step, NaN past its end), up to the farther
@@ -144,9 +138,9 @@ def _build(r_obs, r_sphere, R, n, grading, n_far, n_orders, per_pi):
     x = jnp.where(inside, on_ray, cont)
     u_hi = jnp.maximum(2.0 / R, 2.0 * u0)  # (an observer inside the horizon: u_obs > 1/R)
     x = jnp.clip(jnp.where(jnp.isfinite(x), x, u_hi - u0), -1.0 / R - u0, u_hi - u0)
-    ends = _carried(orb.phi_end, orb.status, n)
+    ends = _carried(orb.phi_end, orb.status)
     o_u = int(Status.OTHER_UNIVERSE)
-    ends = ends.at[o_u].set(_carried(other.phi_end, other.status, n)[o_u])
+    ends = ends.at[o_u].set(_carried(other.phi_end, other.status)[o_u])
     return SigmaDiskTable(x=x, ends=ends, h=h, u_obs=u0, n_orders=n_orders)
 
 
@@ -202,19 +196,14 @@ def crossings_at(du: DiskUniforms, sk, co, X, Y):
     k = 0 .. K - 1; r and the azimuth NaN where the ray has ended before the crossing or lies
     in the plane, g 0 off the disk)."""
     k, e = momenta(co, X, Y)
-    inv = 1.0 / jnp.sqrt(k[0] * k[0] + k[1] * k[1] + k[2] * k[2])
-    sigma, p = -k[0] * inv, [k[1] * inv, k[2] * inv]
-    omega = p[0] * p[0] + p[1] * p[1]
+    sigma, omega, p = _sigma_of(k)
     status = status_of(sk, sigma, omega, e > 0)
-    xn = _offset_x(sk, sigma_offset(sigma, omega, sk.s_star, sk.om_c))
+    xn = coordinate_of(sk, sigma, omega)
     basis = co.basis
     kp = jnp.sqrt(omega)
     safe = jnp.where(kp > 0, kp, 1.0)
     t_hat = [(p[0] * basis[1, j] + p[1] * basis[2, j]) / safe for j in range(3)]
-    rz, tz = du.r_hat_z, t_hat[2]
-    in_plane = (rz == 0) & (tz == 0)
-    phi0 = jnp.mod(jnp.arctan2(-rz, tz), math.pi)
-    phi0 = jnp.where(rz == 0, math.pi, phi0)
+    phi0, in_plane = line_of_nodes(du.r_hat_z, t_hat[2])
     n_nodes = du.ends.shape[1]
     i0 = jnp.clip(jnp.floor(xn), 0, n_nodes - 2)
     f = xn - i0
@@ -225,7 +214,7 @@ def crossings_at(du: DiskUniforms, sk, co, X, Y):
     wn = _cubic(xn - i1)
     i1 = i1.astype(jnp.int32)
     # E and L_z = r (r_hat x k)_z of the backward tangent, both scaled by n = |(X, Y, 1)| (the
-    # momenta's NDC length): g = n / (u^t (n E + Omega n L_z))
+    # momenta's NDC length), which `scene.disk_ratio` takes divided out
     v = [k[1] * basis[1, j] + k[2] * basis[2, j] for j in range(3)]
     lz = du.r_obs * (basis[0, 0] * v[1] - basis[0, 1] * v[0])
     q = X * X + Y * Y
@@ -255,8 +244,7 @@ def crossings_at(du: DiskUniforms, sk, co, X, Y):
         az = jnp.where(ok, jnp.arctan2(ny, nx), jnp.nan)
         hit = ok & (r >= du.r_inner) & (r <= du.r_outer)
         rr = jnp.where(hit, r, 2.0 * du.R)  # (a radius where u^t is finite)
-        ut, om = sc.disk_matter(rr, du.R)
-        g = jnp.where(hit, n_ndc / (ut * (e + om * lz)), 0.0)
+        g = jnp.where(hit, sc.disk_ratio(e / n_ndc, lz / n_ndc, rr, du.R), 0.0)
         rs.append(r)
         azs.append(az)
         hits.append(hit)

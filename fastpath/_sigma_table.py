@@ -152,6 +152,17 @@ def build_sigma_table(r_obs, r_sphere, R, *, table_size=4096, grading=4) -> Sigm
     return _build(*args, table_size, grading, n_far)
 
 
+def nearest_source(ok):
+    """Per node, the index of the nearest node where ok holds (itself where it does; the
+    earlier one on a tie; clipped into range where none does)."""
+    n = ok.shape[0]
+    idx = jnp.arange(n)
+    prev = jax.lax.cummax(jnp.where(ok, idx, -1))
+    nxt = jax.lax.cummin(jnp.where(ok, idx, n), reverse=True)
+    use_prev = (prev >= 0) & ((nxt >= n) | (idx - prev <= nxt - idx))
+    return jnp.clip(jnp.where(ok, idx, jnp.where(use_prev, prev, nxt)), 0, n - 1)
+
+
 def node_rays(r_obs, r_sphere, R, n: int, grading: int, n_far: int = 0) -> dict:
     """The table's node rays (traced inside a jitted builder): the node map's scalars and per
     node sigma, omega (floored, `one_m`), b, (du/dphi)^2 at the observer (`v2`) and whether
@@ -209,11 +220,7 @@ def _build(r_obs, r_sphere, R, n: int, grading: int, n_far: int = 0) -> SigmaTab
     A = jnp.cos(dphi)
     Q = jnp.sin(dphi) / jnp.sqrt(one_m)
     # Nearest SPHERE node's values for the others (continuity at status edges).
-    idx = jnp.arange(n)
-    prev = jax.lax.cummax(jnp.where(ok, idx, -1))
-    nxt = jax.lax.cummin(jnp.where(ok, idx, n), reverse=True)
-    use_prev = (prev >= 0) & ((nxt >= n) | (idx - prev <= nxt - idx))
-    src = jnp.clip(jnp.where(ok, idx, jnp.where(use_prev, prev, nxt)), 0, n - 1)
+    src = nearest_source(ok)
     any_ok = jnp.any(ok)
     A, Q, dphi_f = (jnp.where(any_ok, a[src], 0.0) for a in (A, Q, jnp.where(ok, dphi, 0.0)))
     return SigmaTable(

@@ -22,7 +22,16 @@ import jax.numpy as jnp
 import numpy as np
 
 import scene as sc
-from analytic import OUTER, OrbitPlan, orbit_angles, x_clamp, x_closed, x_ends, x_newton
+from analytic import (
+    OUTER,
+    OrbitPlan,
+    line_of_nodes,
+    orbit_angles,
+    x_clamp,
+    x_closed,
+    x_ends,
+    x_newton,
+)
 from scene import Status
 
 from ._chunks import run_chunks
@@ -40,10 +49,7 @@ def crossing_geometry(ph, r_obs, n_orders):
     the ray's direction there, and the in-plane rule's mask."""
     r_hat = ph.x / r_obs
     t = ph.tangent
-    rz, tz = r_hat[2], t[2]
-    in_plane = (rz == 0) & (tz == 0)
-    phi0 = jnp.mod(jnp.arctan2(-rz, tz), math.pi)
-    phi0 = jnp.where(rz == 0, math.pi, phi0)
+    phi0, in_plane = line_of_nodes(r_hat[2], t[2])
     phis = phi0 + math.pi * jnp.arange(n_orders, dtype=jnp.float64)
     n = jnp.cos(phis)[:, None] * r_hat + jnp.sin(phis)[:, None] * t
     az = jnp.arctan2(n[:, 1], n[:, 0])

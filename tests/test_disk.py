@@ -310,9 +310,9 @@ def test_disk_catalogue_scenes_render():
 
 # The views on which CI holds the sigma family to the reference: far (the split node map,
 # 1000 R), near (a static observer at 10 R) and inside the horizon for "sigma"; the far view
-# alone for sigma-f64, whose table (8192 nodes x 771 samples, each a Newton step on Carlson's
-# R_F) costs most of the ~85 s the three views took with both. The whole catalogue measured
-# the same way (2026-12-24, both configurations) met the same bounds.
+# alone for sigma-f64. Each distinct disk-table shape compiles in ~12.6 s (measured
+# 2026-12-24: the split and unsplit node maps, sigma-f64's 8192 nodes); the whole catalogue
+# measured the same way (2026-12-24, both configurations) met the same bounds.
 SIGMA_CHECKED = {
     "m87.toml": ("sigma-f64", "sigma"),
     "static-10.toml": ("sigma",),
