@@ -317,13 +317,10 @@ class ExactConfig(FastConfig):
         return momentum_ratio(scene, self, table)
 
     def disk_refusal(self):
-        return (
-            "the exact configuration's disk (each crossing solved analytically per pixel) is "
-            "not built yet (issue 33); the sigma configurations take disk scenes"
-        )
+        return None
 
     def disk(self, scene, table):
-        raise ValueError(self.disk_refusal())
+        return _exact.render_disk(scene, self, table)
 
     def display_refusal(self):
         return (

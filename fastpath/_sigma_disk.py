@@ -181,6 +181,15 @@ def disk_uniforms(dtab: SigmaDiskTable, scene, dt) -> DiskUniforms:
     )
 
 
+def plane_tol(kp, dt):
+    """The tolerance on t_hat_z below which an observer in the plane sees a ray in it
+    (`analytic.line_of_nodes`), for kp = |k_perp| / |k|: k's components are sums of four
+    products of per-frame coefficients (each rounded to dt once) with the NDC terms, so an
+    exact 0 of (k_perp)_z comes out within ~8 eps |k| (on the edge-on view at 48x27 the
+    float64 middle row's was 1.3e-18 |k|, 0.006 eps), and t_hat_z divides it by |k_perp|."""
+    return 8.0 * float(jnp.finfo(dt).eps) / jnp.where(kp > 0, kp, 1.0)
+
+
 def _cubic(t):
     """The 4-point Lagrange weights at t in [0, 1] between the stencil's samples 1 and 2."""
     return (
@@ -203,7 +212,7 @@ def crossings_at(du: DiskUniforms, sk, co, X, Y):
     kp = jnp.sqrt(omega)
     safe = jnp.where(kp > 0, kp, 1.0)
     t_hat = [(p[0] * basis[1, j] + p[1] * basis[2, j]) / safe for j in range(3)]
-    phi0, in_plane = line_of_nodes(du.r_hat_z, t_hat[2])
+    phi0, in_plane = line_of_nodes(du.r_hat_z, t_hat[2], plane_tol(kp, kp.dtype))
     n_nodes = du.ends.shape[1]
     i0 = jnp.clip(jnp.floor(xn), 0, n_nodes - 2)
     f = xn - i0

@@ -86,6 +86,25 @@ def test_an_observer_in_the_plane_outside_the_disk_and_inner_orbits_are_accepted
     assert float(s.disk.r_inner) == 2.0 and s.disk.max_order == 2
 
 
+def test_an_observer_in_the_plane_sees_its_middle_row_edge_on():
+    """Edge-on from the plane (latitude 0) with an odd height: the middle row's rays lie in
+    the disk's plane (Y = 0 and the camera looks along it), so by the documented rule
+    (`analytic.line_of_nodes`) none of their crossings is counted, in the reference (whose
+    tangent is exactly in the plane there) and in the fast path, whose momenta leave a
+    rounding of (k_perp)_z that must not become a crossing at pi (`_sigma_disk.plane_tol`);
+    every other row's rays tilt by >= one row's angle and cross (k = 0) wherever they reach
+    phi_0 = pi, which the rays beside the shadow do (deflected by > 0, they run on past pi
+    to the sky sphere)."""
+    s = _disk_scene(0.0, 1000.0, {"r_inner": 3.0, "r_outer": 20.0, "max_order": 0},
+                    size=(9, 7), fov=2.6, r_sphere=math.inf)  # fmt: skip
+    mid = 3
+    ref = np.asarray(reference.render(s).disk_radius)[..., 0]
+    assert np.all(np.isnan(ref[mid])) and np.isfinite(np.delete(ref, mid, axis=0)).sum() > 20
+    for name in ("exact", "sigma"):
+        fast = np.asarray(fastpath.render(s, name).disk_radius)[..., 0]
+        assert np.array_equal(np.isnan(fast), np.isnan(ref)), name
+
+
 def test_face_on_direct_image_g_and_crossing_counts():
     """A canonic observer on the pole (latitude 90 deg) at 1000 R: every ray has L_z = 0 (its
     plane contains the axis), so a crossing at r has g = sqrt(1 - 3R/2r) / sqrt(h(r_obs))
@@ -310,13 +329,15 @@ def test_disk_catalogue_scenes_render():
 
 # The views on which CI holds the sigma family to the reference: far (the split node map,
 # 1000 R), near (a static observer at 10 R) and inside the horizon for "sigma"; the far view
-# alone for sigma-f64. Each distinct disk-table shape compiles in ~12.6 s (measured
-# 2026-12-24: the split and unsplit node maps, sigma-f64's 8192 nodes); the whole catalogue
-# measured the same way (2026-12-24, both configurations) met the same bounds.
+# alone for sigma-f64; "exact" inside the horizon (the OTHER_UNIVERSE ends, every order; its
+# per-pixel program compiles in ~17 s per observer kind, 2026-12-24). Each distinct disk-table
+# shape compiles in ~12.6 s (measured 2026-12-24: the split and unsplit node maps, sigma-f64's
+# 8192 nodes); the whole catalogue measured the same way (2026-12-24, both configurations, and
+# "exact" at 48x27) met the same bounds.
 SIGMA_CHECKED = {
     "m87.toml": ("sigma-f64", "sigma"),
     "static-10.toml": ("sigma",),
-    "fall-inside.toml": ("sigma",),
+    "fall-inside.toml": ("sigma", "exact"),
 }
 
 
@@ -342,7 +363,16 @@ def _sigma_crossings_agree(s, ref, fast, name, label):
     assert np.array_equal(hr | near, hf | near), (label, name)
     both = np.isfinite(rr) & np.isfinite(rf)
     rel = np.where(both, np.abs(rf - rr) / np.where(both, rr, 1.0), 0.0)
-    if name == "sigma-f64":
+    if name == "exact":
+        # the elliptic solution per pixel against the reference's: rounding only, the two
+        # constructions of the same ray (the reference's photon, the fast path's momenta
+        # linear in NDC) differing by a few eps in direction, amplified near the critical ray
+        # as 1 / |b - b_c| (measured on the whole catalogue at 48x27, 2026-12-24: median
+        # <= 6.0e-14, max 4.1e-13; the max bound 250x that, since the pixel nearest b_c is
+        # placed by the camera's grid, not chosen)
+        assert np.median(rel[both]) <= 1e-12 and rel.max() <= 1e-10, (label, rel.max())
+        g_floor = 1e-12
+    elif name == "sigma-f64":
         disk_side = both & (rr >= 1.5 * float(s.R))
         assert np.median(rel[both]) <= 1e-9, (label, np.median(rel[both]))
         assert rel[disk_side].max() <= 1e-7 and rel.max() <= 1e-4, (label, rel.max())
@@ -372,19 +402,18 @@ def _toml(path):
 
 def test_what_declines_disk_scenes_says_why():
     """The sigma configurations render disk scenes (issue 33); the thesis's family declines
-    them (its table has no radius along the ray), as do the exact configuration and the
-    real-time frame until they draw the disk, and the harness until it judges it (issue 34):
+    them (its table has no radius along the ray), as does the real-time frame until it draws
+    the disk, and the harness until it judges it (issue 34):
     each with the reason, never drawing the scene as if it had no disk."""
     import os
 
     from benchmarks.harness import _catalogue as cat
 
     s = _disk_scene(60.0, 30.0, {"r_outer": 20.0}, size=(8, 6))
-    assert fastpath.supports(s, "sigma") is True
+    assert fastpath.supports(s, "sigma") is True and fastpath.supports(s, "exact") is True
     for call, why in (
         (lambda: fastpath.render(s, "thesis"), "the thesis's psi table holds one number"),
         (lambda: fastpath.table_for(s, "thesis-f64"), "it has no radius along the ray"),
-        (lambda: fastpath.render(s, "exact"), "exact configuration's disk"),
         (lambda: fastpath.display(s, "sigma"), "the real-time frame draws the sky alone"),
     ):
         with pytest.raises(ValueError, match=r"has a \[disk\]: " + ".*" + why):
