@@ -435,7 +435,7 @@ def slope(orb: RayOrbit, x, R):
     return jnp.where(orb.form == OUTER, -s, s)
 
 
-def line_of_nodes(r_hat_z, t_hat_z, tol=0.0):
+def line_of_nodes(r_hat_z, t_hat_z, tol=0.0, atan2=jnp.arctan2):
     """Where a backward ray's orbit plane meets z = 0: its direction after sweeping phi,
     cos(phi) r_hat + sin(phi) t_hat, is in the plane at phi_k = phi_0 + k pi (docs/physics.md
     §19; both renderers' one rule).
@@ -447,6 +447,8 @@ def line_of_nodes(r_hat_z, t_hat_z, tol=0.0):
     - `tol`: |t_hat_z| <= tol counts as 0 (default 0: the reference's tangent is exactly 0
       there); the fast path passes the rounding of its momenta (docs/physics.md §20), so that
       its in-plane rays are the reference's and not crossings at pi by rounding.
+    - `atan2`: the arctan2 to use (default `jnp.arctan2`; the fast path's float32 pipelines
+      pass their polynomial).
 
     **Returns:**
 
@@ -454,5 +456,5 @@ def line_of_nodes(r_hat_z, t_hat_z, tol=0.0):
     observer in the plane, which is not a crossing of its own), and whether the orbit plane
     is the plane itself (r_hat_z = t_hat_z = 0: no crossing is counted), broadcast arrays.
     """
-    phi0 = jnp.mod(jnp.arctan2(-r_hat_z, t_hat_z), math.pi)
+    phi0 = jnp.mod(atan2(-r_hat_z, t_hat_z), math.pi)
     return jnp.where(r_hat_z == 0, math.pi, phi0), (r_hat_z == 0) & (jnp.abs(t_hat_z) <= tol)

@@ -15,6 +15,7 @@ from scene import Status as Status
 
 from ._api import canonic_directions as canonic_directions
 from ._api import deflection as deflection
+from ._api import disk_table_for as disk_table_for
 from ._api import display as display
 from ._api import has_display as has_display
 from ._api import make_table as make_table

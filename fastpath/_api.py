@@ -84,16 +84,9 @@ def _prepared(observer, r_sphere, R, cfg: FastConfig, table):
     return table
 
 
-# Why the real-time frame declines a disk scene (its disk is issue 33's part 2).
-_NO_DISK_FRAME = (
-    "the real-time frame draws the sky alone (its disk is issue 33's part 2); "
-    "fastpath.render draws the disk with a sigma configuration"
-)
-
-
 def _no_disk(scene: sc.Scene, reason):
     """A disk scene refused with the reason (None: taken), never drawn without its disk:
-    `render` passes the configuration's `disk_refusal()`, `display` `_NO_DISK_FRAME`."""
+    `render`, `display` and `disk_table_for` pass the configuration's `disk_refusal()`."""
     if getattr(scene, "disk", None) is not None and reason:
         raise ValueError(f"scene {scene.name!r} has a [disk]: {reason}.")
 
@@ -231,7 +224,8 @@ def _displayed(config) -> FastConfig:
     return cfg
 
 
-def display(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture | None = None):
+def display(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTexture | None = None,
+            disk_table=None):  # fmt: skip
     """One displayable image: the real-time shader of the table configurations (`frame` before).
 
     sRGB; with a sky shift = "doppler", the colour shifted by each pixel's g and tone mapped
@@ -247,6 +241,12 @@ def display(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTextu
       None (default): built here.
     - `texture` (keyword-only): the `pack_texture` result of the scene's sky texture, to skip
       that work between frames; None (default): packed here.
+    - `disk_table` (keyword-only): for a disk scene, the `disk_table_for` result to reuse
+      (rebuilt only when r_obs, r_sphere or the disk's max_order change); None (default):
+      built here.
+
+    A disk scene (sigma configurations) is drawn with the same crossings as `render`, its
+    emission composited over the sky and the frame tone mapped (`fastpath._disk_frame`).
 
     **Returns:**
 
@@ -254,18 +254,55 @@ def display(scene: sc.Scene, config="sigma", *, table=None, texture: PackedTextu
 
     **Raises:**
 
-    - `ValueError` for a disk scene, a configuration without a real-time shader, a refusal of
-      the scene (`supports`), and without JAX x64 (64-bit packed texels).
+    - `ValueError` for a disk scene of a configuration without a disk, a configuration without
+      a real-time shader, a refusal of the scene (`supports`), and without JAX x64 (64-bit
+      packed texels).
     """
     cfg = _displayed(config)
-    _no_disk(scene, _NO_DISK_FRAME)
+    _no_disk(scene, cfg.disk_refusal())
     table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     if texture is None:
         texture = pack_texture(scene.sky.texture)
     rgba = cfg.display(scene, table, texture)
-    if scene.sky.shift == "doppler":  # g, then M(g), tone map and sRGB8 (`_shift`)
-        rgba = _shift.shift_frame(rgba, cfg.ratio(scene, table))
+    g_sky = cfg.ratio(scene, table) if scene.sky.shift == "doppler" else None
+    if getattr(scene, "disk", None) is not None:  # the disk over the sky, tone mapped
+        return cfg.display_disk(scene, table, rgba, g_sky, disk_table)
+    if g_sky is not None:  # g, then M(g), tone map and sRGB8 (`_shift`)
+        rgba = _shift.shift_frame(rgba, g_sky)
     return rgba
+
+
+def disk_table_for(scene: sc.Scene, config="sigma", *, table=None):
+    """The disk's table of a disk scene for `display` to reuse between frames.
+
+    The radius along each sigma node's ray against the swept angle (`fastpath._sigma_disk`),
+    for the scene's observer radius, sky sphere and crossings k = 0 .. max_order; like the sky
+    table it depends on r_obs and r_sphere only.
+
+    **Arguments:**
+
+    - `scene`: a `scene.Scene` with a `[disk]`.
+    - `config`: a configuration name or a `FastConfig` with a disk (default "sigma").
+    - `table` (keyword-only): the configuration's sky table to build beside (None: built here).
+
+    **Returns:**
+
+    The `SigmaDiskTable`.
+
+    **Raises:**
+
+    - `ValueError` for a scene without a disk, a configuration without a disk table (its
+      reason), and the refusals of `table_for`.
+    """
+    cfg = resolve(config)
+    if getattr(scene, "disk", None) is None:
+        raise ValueError(f"scene {scene.name!r} has no [disk]: there is no disk table to build.")
+    _no_disk(scene, cfg.disk_refusal())
+    table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
+    dtab = cfg.disk_table(scene, table)
+    if dtab is None:
+        raise ValueError(f"config {config!r} draws the disk without a table (per pixel).")
+    return dtab
 
 
 def texel_words(scene: sc.Scene, config="sigma", *, table=None, texture=None):

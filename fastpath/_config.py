@@ -229,6 +229,16 @@ class FastConfig(abc.ABC, metaclass=_Families):
     @abc.abstractmethod
     def disk(self, scene, table): ...
 
+    def disk_table(self, scene, table):
+        """The disk's table beside `table` for a disk scene (None: the family needs none)."""
+        return None
+
+    def display_disk(self, scene, table, rgba, g_sky, disk_table):
+        """The real-time frame of a disk scene from the sky's frame rgba (families with a
+        disk and a real-time shader; the others decline before, by `disk_refusal` or
+        `display_refusal`)."""
+        raise ValueError(self.disk_refusal() or self.display_refusal())
+
     @abc.abstractmethod
     def coordinate(self, scene, table): ...
 

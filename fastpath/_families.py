@@ -17,7 +17,7 @@ of one, and its name in `_CONFIGS`."""
 import dataclasses
 import math
 
-from . import _exact, _psi, _psi_polar, _sigma, _sigma_disk
+from . import _disk_frame, _exact, _psi, _psi_polar, _sigma, _sigma_disk
 from ._config import (
     ADDRESSINGS,
     ARITHMETICS,
@@ -254,6 +254,12 @@ class SigmaConfig(FastConfig):
         obs = scene.observer
         sf = _sigma.sigma_uniforms(table, obs, scene.camera, self, obs.radial)
         return _sigma_disk.render_disk(scene, self, table, sf)
+
+    def disk_table(self, scene, table):
+        return _disk_frame.disk_table(scene, self, table)
+
+    def display_disk(self, scene, table, rgba, g_sky, disk_table):
+        return _disk_frame.display_disk(scene, self, table, rgba, g_sky, disk_table)
 
     def ratio(self, scene, table):
         return momentum_ratio(scene, self, table)

@@ -144,15 +144,30 @@ def _index_rows(tab, g):
     return sc.table_reading(tab, jnp.where(jnp.isfinite(g) & (g > 0), g, 1.0))
 
 
+def decode_rows(rgba):
+    """The sampler's sRGB8 (uint32 RGBA8, R in the low byte) decoded to linear float32 (a
+    256-entry table), 3 arrays."""
+    lut = jnp.asarray(_SRGB8_LINEAR)
+    return [lut[((rgba >> (8 * k)) & 255).astype(jnp.int32)] for k in range(3)]
+
+
+def sky_matrix(tab, g):
+    """M(g)'s 9 entries per pixel of the frame's g in float32 (`_index_rows`)."""
+    return sc.table_matrix(tab, *_index_rows(tab, g), jnp.float32)
+
+
 def _apply_rows(rgba, M):
     """Decode the sampler's sRGB8 (a 256-entry table), M(g) per pixel, Reinhard's tone map
     on the luminance and sRGB8 again."""
-    lut = jnp.asarray(_SRGB8_LINEAR)
-    c = [lut[((rgba >> (8 * k)) & 255).astype(jnp.int32)] for k in range(3)]
-    o = sc.apply_matrix(M, c)
+    return tone_encode(sc.apply_matrix(M, decode_rows(rgba)))
+
+
+def tone_encode(o):
+    """Linear float32 colour (3 arrays) to uint32 RGBA8: Reinhard's L / (1 + L) on the
+    luminance (`diskio.tone_map`, 0 EV), sRGB encoding, 8 bits (alpha 255)."""
     L = jnp.maximum(_LUMINANCE[0] * o[0] + _LUMINANCE[1] * o[1] + _LUMINANCE[2] * o[2], 0.0)
     inv = 1.0 / (1.0 + L)
-    out = jnp.full(rgba.shape, np.uint32(255 << 24), jnp.uint32)
+    out = jnp.full(o[0].shape, np.uint32(255 << 24), jnp.uint32)
     for k in range(3):
         v = jnp.floor(_encode(o[k] * inv) * 255.0 + 0.5).astype(jnp.uint32)
         out = out | (v << (8 * k))

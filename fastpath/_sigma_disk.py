@@ -54,6 +54,7 @@ from scene import Status
 
 from ._momenta import momenta
 from ._sigma import _sigma_of
+from ._texture import atan2_poly
 from ._sigma_table import SigmaTable, coordinate_of, nearest_source, node_rays, status_of
 
 # phi samples per pi, by the pipeline's dtype: the cubic's error ~ h^4 (3/128) |x^(4)| fell 16x
@@ -148,7 +149,7 @@ class DiskUniforms(eqx.Module):
     """The disk table and the frame's constants in the pixel dtype (`disk_uniforms`)."""
 
     x: jnp.ndarray  # (N (M + 3),) flattened
-    ends: jnp.ndarray  # (len(Status), N)
+    ends: jnp.ndarray  # (len(Status) + 1, N): the table's, and -inf (the rays in the plane)
     inv_h: jnp.ndarray
     u_obs: jnp.ndarray
     r_obs: jnp.ndarray
@@ -167,7 +168,7 @@ def disk_uniforms(dtab: SigmaDiskTable, scene, dt) -> DiskUniforms:
     basis = jnp.stack(sc.unit_vectors(obs.theta, obs.phi))
     return DiskUniforms(
         x=dtab.x.reshape(-1).astype(dt),
-        ends=dtab.ends.astype(dt),
+        ends=jnp.concatenate([dtab.ends, jnp.full((1, dtab.ends.shape[1]), -jnp.inf)]).astype(dt),
         inv_h=(1.0 / dtab.h).astype(dt),
         u_obs=dtab.u_obs.astype(dt),
         r_obs=jnp.asarray(obs.r).astype(dt),
@@ -200,10 +201,25 @@ def _cubic(t):
     )
 
 
-def crossings_at(du: DiskUniforms, sk, co, X, Y):
-    """Per pixel at NDC (X, Y): (r, azimuth, hit, g), each a list of K arrays (the crossings
-    k = 0 .. K - 1; r and the azimuth NaN where the ray has ended before the crossing or lies
-    in the plane, g 0 off the disk)."""
+class PixelGeometry(eqx.Module):
+    """Per pixel what a disk's crossings read (`pixel_geometry`), each (H, W) in the pixel
+    dtype: the node coordinate `xn`, the line of nodes `phi0`, the row of the disk table's
+    ends the pixel reads `row` (int32: its status; `N_STATUS`, whose ends are -inf, for a ray in
+    the plane: no crossing), the
+    direction at phi_0 in the plane `nx`, `ny` (global x, y), and E and L_z of the backward
+    tangent divided by the pixel's NDC length, `e`, `lz`."""
+
+    xn: jnp.ndarray
+    phi0: jnp.ndarray
+    row: jnp.ndarray
+    nx: jnp.ndarray
+    ny: jnp.ndarray
+    e: jnp.ndarray
+    lz: jnp.ndarray
+
+
+def pixel_geometry(du: DiskUniforms, sk, co, X, Y) -> PixelGeometry:
+    """The `PixelGeometry` at NDC (X, Y) (the sigma pipeline's k, E and basis)."""
     k, e = momenta(co, X, Y)
     sigma, omega, p = _sigma_of(k)
     status = status_of(sk, sigma, omega, e > 0)
@@ -212,60 +228,152 @@ def crossings_at(du: DiskUniforms, sk, co, X, Y):
     kp = jnp.sqrt(omega)
     safe = jnp.where(kp > 0, kp, 1.0)
     t_hat = [(p[0] * basis[1, j] + p[1] * basis[2, j]) / safe for j in range(3)]
-    phi0, in_plane = line_of_nodes(du.r_hat_z, t_hat[2], plane_tol(kp, kp.dtype))
-    n_nodes = du.ends.shape[1]
-    i0 = jnp.clip(jnp.floor(xn), 0, n_nodes - 2)
-    f = xn - i0
-    i0 = i0.astype(jnp.int32)
-    end = (1.0 - f) * du.ends[status, i0] + f * du.ends[status, i0 + 1]
-    # the cubic stencil in sigma: nodes i1 - 1 .. i1 + 2 around the pixel's coordinate
-    i1 = jnp.clip(jnp.floor(xn), 1, n_nodes - 3)
-    wn = _cubic(xn - i1)
-    i1 = i1.astype(jnp.int32)
+    phi0, in_plane = line_of_nodes(du.r_hat_z, t_hat[2], plane_tol(kp, kp.dtype), _atan2)
     # E and L_z = r (r_hat x k)_z of the backward tangent, both scaled by n = |(X, Y, 1)| (the
     # momenta's NDC length), which `scene.disk_ratio` takes divided out
     v = [k[1] * basis[1, j] + k[2] * basis[2, j] for j in range(3)]
     lz = du.r_obs * (basis[0, 0] * v[1] - basis[0, 1] * v[0])
     q = X * X + Y * Y
     n_ndc = 1.0 + q / (jnp.sqrt(q + 1.0) + 1.0)
-    m = du.stride
-    rs, azs, hits, gs = [], [], [], []
-    # phi_k = phi_0 + k pi sits k per_pi samples after phi_0: one fraction t for every k
-    # (phi_0 / h < per_pi rounds 3x less than phi_k / h at k = 2), and cos, sin of phi_k are
-    # those of phi_0 with the sign (-1)^k
+    # the direction at phi_0, cos(phi_0) r_hat + sin(phi_0) t_hat, without trig: the orbit
+    # plane's vector with no z component is t_hat_z r_hat - r_hat_z t_hat (norm rho, r_hat and
+    # t_hat orthonormal), which is the direction at atan2(-r_hat_z, t_hat_z); phi_0 adds pi
+    # to that angle where it is negative (r_hat_z > 0), and is pi for an observer in the plane
+    # (the direction -r_hat); at phi_k the sign (-1)^k
+    rz = du.r_hat_z
+    rho = jnp.sqrt(t_hat[2] * t_hat[2] + rz * rz)
+    sg = jnp.where(rz > 0, -1.0, 1.0) / jnp.where(rho > 0, rho, 1.0)
+    nx = jnp.where(rz == 0, -basis[0, 0], sg * (t_hat[2] * basis[0, 0] - rz * t_hat[0]))
+    ny = jnp.where(rz == 0, -basis[0, 1], sg * (t_hat[2] * basis[0, 1] - rz * t_hat[1]))
+    return PixelGeometry(
+        xn=xn,
+        phi0=phi0,
+        row=jnp.where(in_plane, N_STATUS, status),
+        nx=nx,
+        ny=ny,
+        e=e / n_ndc,
+        lz=lz / n_ndc,
+    )
+
+
+def x_of(du: DiskUniforms, xn, phi0, kk: int):
+    """x = u - u_obs at crossing kk of pixels at node coordinate xn and line of nodes phi0:
+    cubic (4-point Lagrange) in phi on the four nodes around xn, then cubic between them (16
+    samples). phi_k = phi_0 + k pi sits k per_pi samples after phi_0: one fraction for every
+    k (phi_0 / h < per_pi rounds 3x less than phi_k / h at k = 2)."""
+    n_nodes = du.ends.shape[1]
+    i1 = jnp.clip(jnp.floor(xn), 1, n_nodes - 3)
+    wn = _cubic(xn - i1)
+    i1 = i1.astype(jnp.int32)
     t0 = phi0 * du.inv_h
     j00 = jnp.clip(jnp.floor(t0), 0, du.per_pi - 1)
     w = _cubic(t0 - j00)
     j00 = j00.astype(jnp.int32)
-    c0, s0 = jnp.cos(phi0), jnp.sin(phi0)
-    for kk in range(du.n_orders):
-        phk = phi0 + kk * math.pi
-        base = (i1 - 1) * m + j00 + kk * du.per_pi
-        xk = 0.0
-        for a in range(4):  # 4 x 4 samples: cubic in phi on each node, then cubic in sigma
-            vals = [du.x[base + a * m + q] for q in range(4)]
-            xk = xk + wn[a] * (w[0] * vals[0] + w[1] * vals[1] + w[2] * vals[2] + w[3] * vals[3])
-        ok = (phk <= end) & ~in_plane
-        r = jnp.where(ok, 1.0 / (du.u_obs + xk), jnp.nan)
-        c, s = (c0, s0) if kk % 2 == 0 else (-c0, -s0)
-        nx = c * basis[0, 0] + s * t_hat[0]
-        ny = c * basis[0, 1] + s * t_hat[1]
-        az = jnp.where(ok, jnp.arctan2(ny, nx), jnp.nan)
-        hit = ok & (r >= du.r_inner) & (r <= du.r_outer)
-        rr = jnp.where(hit, r, 2.0 * du.R)  # (a radius where u^t is finite)
-        g = jnp.where(hit, sc.disk_ratio(e / n_ndc, lz / n_ndc, rr, du.R), 0.0)
-        rs.append(r)
-        azs.append(az)
-        hits.append(hit)
-        gs.append(g)
-    return rs, azs, hits, gs
+    m = du.stride
+    base = (i1 - 1) * m + j00 + kk * du.per_pi
+    xk = 0.0
+    for a in range(4):  # 4 x 4 samples: cubic in phi on each node, then cubic in sigma
+        vals = [du.x[base + a * m + q] for q in range(4)]
+        xk = xk + wn[a] * (w[0] * vals[0] + w[1] * vals[1] + w[2] * vals[2] + w[3] * vals[3])
+    return xk
+
+
+def end_of(du: DiskUniforms, pg: PixelGeometry):
+    """The swept angle where each pixel's ray ends: its status's row of the ends, linear
+    between the nodes around xn (-inf for a ray in the plane). One flat gather each side (from
+    the materialised row and xn: computed with the status in the gather's loop, XLA CPU took
+    40 ms at 1920x1080)."""
+    n_nodes = du.ends.shape[1]
+    i0 = jnp.clip(jnp.floor(pg.xn), 0, n_nodes - 2)
+    f = pg.xn - i0
+    j = pg.row * n_nodes + i0.astype(jnp.int32)
+    ends = du.ends.reshape(-1)
+    return (1.0 - f) * ends[j] + f * ends[j + 1]
+
+
+def radius_of(du: DiskUniforms, pg: PixelGeometry, xk, end, kk: int):
+    """(r, hit) of crossing kk from its x: r = 1 / (u_obs + x), NaN where the ray has ended
+    before phi_k (end: `end_of`; -inf for a ray in the plane); hit where r_inner <= r <=
+    r_outer."""
+    ok = pg.phi0 + kk * math.pi <= end
+    r = jnp.where(ok, 1.0 / (du.u_obs + xk), jnp.nan)
+    return r, ok & (r >= du.r_inner) & (r <= du.r_outer)
+
+
+def _atan2(y, x):
+    """arctan2 in the pipeline's dtype: float64's own; in float32 and float16 the shader's
+    polynomial (`_texture.atan2_poly`, |error| <= 1e-7 rad, below float32's ulp of angles
+    in [1, pi)), since XLA CPU's float32 arctan2 took 35 ms at 1920x1080, the polynomial 4."""
+    return jnp.arctan2(y, x) if y.dtype == jnp.float64 else atan2_poly(y, x)
+
+
+def azimuth_of(pg: PixelGeometry, r, kk: int):
+    """The global azimuth of the ray's direction at crossing kk (NaN where r is)."""
+    sg = 1.0 if kk % 2 == 0 else -1.0
+    return jnp.where(jnp.isnan(r), jnp.nan, _atan2(sg * pg.ny, sg * pg.nx))
+
+
+def ratio_of(du: DiskUniforms, pg: PixelGeometry, r, hit):
+    """g = 1 / (u^t (E + Omega L_z)) of crossings at r on the disk (`scene.disk_ratio`), 0
+    off it."""
+    rr = jnp.where(hit, r, 2.0 * du.R)  # (a radius where u^t is finite)
+    return jnp.where(hit, sc.disk_ratio(pg.e, pg.lz, rr, du.R), 0.0)
+
+
+# The crossings run as three programs, `render` and `fastpath.display` alike: the geometry, the
+# K stencils, the radii (with the azimuths and g). Fused into one, XLA CPU evaluated the
+# stencils once per output of the fusion (12 for K = 3): a 1920x1080 frame's crossings took
+# 245-323 ms, the sky's frame 36-49 ms (2026-12-24).
+@jax.jit
+def geometry_program(sf, du: DiskUniforms) -> PixelGeometry:
+    """The `PixelGeometry` of every pixel of the frame of uniforms sf."""
+    return pixel_geometry(du, sf.sk, sf.co, sf.co.x1[None, :], sf.co.y1[:, None])
 
 
 @jax.jit
-def _disk_program(sf, du: DiskUniforms):
-    X, Y = sf.co.x1[None, :], sf.co.y1[:, None]
-    r, az, hit, g = crossings_at(du, sf.sk, sf.co, X, Y)
-    return tuple(jnp.stack(a, axis=-1) for a in (r, az, hit, g))
+def stencil_program(du: DiskUniforms, pg: PixelGeometry):
+    """x at each crossing k = 0 .. K - 1, (H, W, K), and the ray's end (H, W)."""
+    xs = jnp.stack([x_of(du, pg.xn, pg.phi0, k) for k in range(du.n_orders)], axis=-1)
+    return xs, end_of(du, pg)
+
+
+@jax.jit
+def crossings_program(du: DiskUniforms, pg: PixelGeometry, xs, end):
+    """(r, azimuth, hit, g), each (H, W, K), of the K crossings from their x (H, W, K)."""
+    rs, azs, hits, gs = [], [], [], []
+    for k in range(du.n_orders):
+        r, hit = radius_of(du, pg, xs[..., k], end, k)
+        rs.append(r)
+        azs.append(azimuth_of(pg, r, k))
+        hits.append(hit)
+        gs.append(ratio_of(du, pg, r, hit))
+    return tuple(jnp.stack(a, axis=-1) for a in (rs, azs, hits, gs))
+
+
+@jax.jit
+def first_on_disk_program(du: DiskUniforms, pg: PixelGeometry, xs, end):
+    """(r, azimuth, g, shown), each (H, W), of each pixel's first crossing on the disk (what
+    an opaque disk shows; shown where there is one), the same numbers as `crossings_program`
+    gives that crossing."""
+    r, hit = radius_of(du, pg, xs[..., 0], end, 0)
+    first = jnp.zeros(r.shape, jnp.int32)
+    shown = hit
+    for k in range(1, du.n_orders):
+        rk, hk = radius_of(du, pg, xs[..., k], end, k)
+        take = hk & ~shown
+        r = jnp.where(take, rk, r)
+        first = jnp.where(take, k, first)
+        shown = shown | hk
+    odd = (first % 2) == 1
+    az = jnp.where(jnp.isnan(r), jnp.nan,
+                   _atan2(jnp.where(odd, -pg.ny, pg.ny), jnp.where(odd, -pg.nx, pg.nx)))  # fmt: skip
+    return r, az, ratio_of(du, pg, r, shown), shown
+
+
+def crossings(sf, du: DiskUniforms):
+    """The K crossings (r, azimuth, hit, g), each (H, W, K), of the frame of uniforms sf."""
+    pg = geometry_program(sf, du)
+    return crossings_program(du, pg, *stencil_program(du, pg))
 
 
 def render_disk(scene, cfg, table: SigmaTable, uniforms):
@@ -275,4 +383,4 @@ def render_disk(scene, cfg, table: SigmaTable, uniforms):
     (`_sigma.sigma_uniforms`)."""
     dtab = build_disk_table(table, scene.disk.max_order + 1, PER_PI[cfg.dtype])
     du = disk_uniforms(dtab, scene, jnp.dtype(cfg.dtype))
-    return tuple(np.asarray(a) for a in _disk_program(uniforms, du))
+    return tuple(np.asarray(a) for a in crossings(uniforms, du))

@@ -62,12 +62,14 @@ from ._shift import WHITE_K as WHITE_K
 from ._shift import ShiftTable as ShiftTable
 from ._shift import apply_matrix as apply_matrix
 from ._shift import blackbody_colour as blackbody_colour
+from ._shift import blackbody_table as blackbody_table
 from ._shift import exact_colour as exact_colour
 from ._shift import shift_colour as shift_colour
 from ._shift import shift_matrices as shift_matrices
 from ._shift import shift_table as shift_table
 from ._shift import spectral_data as spectral_data
 from ._shift import sqrt_h_sphere as sqrt_h_sphere
+from ._shift import table_colour as table_colour
 from ._shift import table_matrix as table_matrix
 from ._shift import table_reading as table_reading
 from ._sky import Sky as Sky

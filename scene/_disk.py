@@ -169,8 +169,8 @@ def disk_texture(r, phi, r_inner, r_outer, R, xp=jnp):
     A (..., 3) array, ... the broadcast shape of r and phi.
     """
     t = xp.clip((r - r_inner) / (r_outer - r_inner), 0.0, 1.0)
-    inner = xp.asarray([1.0, 0.85, 0.55])
-    outer = xp.asarray([0.75, 0.3, 0.08])
+    inner = xp.asarray([1.0, 0.85, 0.55], t.dtype)  # (in r's dtype: float32 in a frame)
+    outer = xp.asarray([0.75, 0.3, 0.08], t.dtype)
     base = inner * (1.0 - t[..., None]) + outer * t[..., None]
     ring = xp.floor((r - r_inner) / R).astype(np.int32)
     sector = xp.floor(xp.mod(phi, 2 * math.pi) / (2 * math.pi / 16)).astype(np.int32)

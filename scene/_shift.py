@@ -223,6 +223,49 @@ def shift_table(dtype="float32") -> ShiftTable:
     )
 
 
+@ft.cache
+def blackbody_table(dtype="float32") -> ShiftTable:
+    """The blackbody's colour (`blackbody_colour`) at the shift table's nodes, for the fast
+    path's disk frame (built once per dtype in float64, then cast).
+
+    A `ShiftTable` whose `m` holds 3 rows (the linear sRGB channels at each node of log2 of
+    the ratio g T / WHITE_K) and whose `log2_s` is 0 (no luminance factor): `table_reading`
+    finds a ratio's node and weight, `table_colour` blends the channels. A Planck colour is
+    smooth in log2 of the ratio, so linear reading at 1/256 octave is within ~h^2/8 of its
+    curvature (below 1e-5 of the largest channel at ratios 1/8 to 8, tests/test_shift.py);
+    above the table the colour grows as the ratio (Rayleigh-Jeans), below it is black.
+
+    **Arguments:**
+
+    - `dtype`: the table's dtype (default "float32").
+
+    **Returns:**
+
+    The `ShiftTable` (cached).
+    """
+    n = (LOG2_HI - LOG2_LO) * PER_OCTAVE + 1
+    rgb = blackbody_colour(np.exp2(LOG2_LO + np.arange(n) / PER_OCTAVE))
+    return ShiftTable(jnp.zeros(n, dtype), jnp.asarray(rgb.T, dtype), lo=LOG2_LO,
+                      per_octave=PER_OCTAVE)  # fmt: skip
+
+
+def table_colour(table: ShiftTable, i, t, scale, dt):
+    """The 3 channels per pixel of a colour table (`blackbody_table`) at a `table_reading`.
+
+    **Arguments:**
+
+    - `table`: the `ShiftTable` of a colour (3 rows in `m`).
+    - `i`, `t`, `scale`: a `table_reading`, arrays of one shape (...).
+    - `dt`: the dtype of the arithmetic and of the result.
+
+    **Returns:**
+
+    A list of 3 arrays (...): r, g, b.
+    """
+    m = table.m.astype(dt)
+    return [scale * (m[k][i] + t * (m[k][i + 1] - m[k][i])) for k in range(3)]
+
+
 def table_reading(table: ShiftTable, g):
     """Where ratios g read the table.
 

@@ -10,6 +10,7 @@ import sys
 import pytest
 
 import fastpath
+from benchmarks.bench.disk_frame import GPU_FRAMES
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -42,6 +43,11 @@ def test_bench_gpu_runs_without_image_colour_or_progress_libraries(tmp_path):
     # the shift's paired cost, without colour-science (the GPU machine has none)
     assert set(out["shift"]["configs"]) == {"sigma", "thesis"}
     assert all(r["doppler_ms"] > 0 and r["none_ms"] > 0 for r in out["shift"]["configs"].values())
+    # the disk's frame beside the sky-only one (issue 33), without colour-science either
+    disk = out["disk_frame"]["sigma"]
+    assert set(disk) == set(GPU_FRAMES)
+    assert all(r["disk_ms"] > 0 and r["sky_ms"] > 0 and r["disk_table_ms"] > 0
+               for r in disk.values())  # fmt: skip
     # the published method beside them, on the default scene or, where the paper's sky at
     # infinity declines its sky at 50 R, on the same view with the sky at infinity
     peers = out["peers"]

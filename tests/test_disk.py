@@ -402,8 +402,8 @@ def _toml(path):
 
 def test_what_declines_disk_scenes_says_why():
     """The sigma configurations render disk scenes (issue 33); the thesis's family declines
-    them (its table has no radius along the ray), as does the real-time frame until it draws
-    the disk, and the harness until it judges it (issue 34):
+    them (its table has no radius along the ray), in `render` and in the real-time frame, and
+    the harness until it judges it (issue 34):
     each with the reason, never drawing the scene as if it had no disk."""
     import os
 
@@ -413,8 +413,8 @@ def test_what_declines_disk_scenes_says_why():
     assert fastpath.supports(s, "sigma") is True and fastpath.supports(s, "exact") is True
     for call, why in (
         (lambda: fastpath.render(s, "thesis"), "the thesis's psi table holds one number"),
+        (lambda: fastpath.display(s, "thesis"), "the thesis's psi table holds one number"),
         (lambda: fastpath.table_for(s, "thesis-f64"), "it has no radius along the ray"),
-        (lambda: fastpath.display(s, "sigma"), "the real-time frame draws the sky alone"),
     ):
         with pytest.raises(ValueError, match=r"has a \[disk\]: " + ".*" + why):
             call()

@@ -10,6 +10,9 @@ tqdm, nothing installed), finishes in under 5 minutes on one GPU, and writes
   sample of rays;
 - the frequency shift's cost: sigma's and thesis's frames with sky.shift "doppler" against
   "none", paired (`benchmarks.bench.shift`);
+- the disk's frame: sigma's frame of disk scenes (the m87 and fall-inside views, a thin
+  blackbody disk) against the same scenes without the disk, paired, the tables apart
+  (`benchmarks.bench.disk_frame`);
 - accuracy of both on the same scene at --accuracy-size (default 640x360): every fast
   configuration and Kerr-Schild (rtol 1e-10) against the elliptic reference, median / p99 /
   max landing error (rad) and misclassified pixels;
@@ -46,6 +49,8 @@ from .. import renderers
 from ..harness._args import parse_size
 from ..harness._memory import Peak
 from ..harness._timing import time_calls, time_frame, time_renderer
+from .disk_frame import GPU_FRAMES
+from .disk_frame import measure as measure_disk
 from .shift import measure as measure_shift
 
 PEERS = ("peers.bruneton:sphere", "peers.bruneton:renderer")  # the published method
@@ -169,6 +174,9 @@ def main(argv=None) -> int:
 
     # the frequency shift's cost per frame, paired with the unshifted frame (issue 20)
     out["shift"] = measure_shift(args.size, args.repeats)
+
+    # the disk's frame beside the sky-only one, paired (issue 33; `benchmarks.bench.disk_frame`)
+    out["disk_frame"] = measure_disk(args.size, args.repeats, ("sigma",), GPU_FRAMES)
 
     cfg = reference.ReferenceConfig()
     n = args.size[0] * args.size[1]

@@ -16,12 +16,19 @@ def run(args) -> int:
     (every built-in by default); one that declines the scene is listed under "refused" with
     its reason, one that fails under "errors"."""
     cfgs = hz.resolve_renderers(args, default=list(fastpath.configurations()))
-    (entry,) = hz.catalogue_entries([args.scene], args.size)
+    (entry,) = hz.catalogue_entries([args.scene], args.size, disk=True)
     s = entry.frames[0]
     prov = diskio.provenance()
     rows, results, refused, errors = [], {}, {}, {}
     for name, rend in hz.progress(list(cfgs.items()), args.progress, "timing", len(cfgs)):
         ok = rend.supports(s) if callable(getattr(rend, "supports", None)) else True
+        if ok is True and getattr(s, "disk", None) is not None and not isinstance(
+            rend, renderers.FastRenderer
+        ):  # a plug-in's disk comes with the renderer interface's (issue 34)
+            ok = (
+                f"scene {s.name!r} has a [disk]: the renderer interface does not carry a "
+                "plug-in's disk yet (issue 34); timing it would time the sky alone"
+            )
         if ok is not True:
             refused[name] = ok
             print(f"{name:18s} not supported, {ok}")

@@ -1,5 +1,6 @@
 """`timing [--scene S] [--repeats N] [--cpu-devices K]`: ms and fps per frame against the
-16 ms budget."""
+16 ms budget. S may be a disk scene ("disk/m87": the disk catalogue, or a TOML path): the
+renderers that draw disks are timed, the others listed as refused with their reason."""
 
 from ..harness._args import common_arguments, positive_int
 
@@ -7,7 +8,9 @@ HELP = "ms and fps per frame against the 16 ms budget"
 
 
 def arguments(p):
-    p.add_argument("--scene", default="typical")
+    p.add_argument("--scene", default="typical",
+                   help="a catalogue scene, a disk catalogue scene as disk/<name>, or a TOML "
+                   "path (default typical)")  # fmt: skip
     common_arguments(p, "timing", size=(1920, 1080))
     p.add_argument("--repeats", type=positive_int, default=15)
     p.add_argument(

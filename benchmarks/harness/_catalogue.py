@@ -80,8 +80,11 @@ def _set(data, field, value):
     data.setdefault(sec, {})[key] = value
 
 
-def load(name_or_path: str, *, width: int | None = None, height: int | None = None) -> Entry:
-    """A catalogue scene by name (see `names()`) or a TOML file path, at the given size."""
+def load(name_or_path: str, *, width: int | None = None, height: int | None = None,
+         disk: bool = False) -> Entry:  # fmt: skip
+    """A catalogue scene by name (see `names()`; the disk catalogue's as "disk/<name>") or a
+    TOML file path, at the given size. A scene with a [disk] only with disk=True (commands
+    that time frames; the harness does not judge disks yet, issue 34)."""
     if os.path.isfile(name_or_path):
         path = name_or_path
     else:
@@ -98,11 +101,11 @@ def load(name_or_path: str, *, width: int | None = None, height: int | None = No
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"scene file {path!r} is not valid TOML: {e}") from None
     seq = data.pop("sequence", None)
-    if "disk" in data:  # the harness judges the sky (disk metrics are issue 34)
+    if "disk" in data and not disk:  # the harness judges the sky (disk metrics are issue 34)
         raise ValueError(
             f"scene {path!r} has a [disk]: the harness does not judge disk scenes yet (their "
-            "metrics, gate and renderers come with issues 33 and 34); render it with "
-            "python -m reference render."
+            "metrics, gate and renderers come with issue 34); render it with python -m "
+            "reference render, time its frame with timing --scene disk/<name>."
         )
     for key, val in (("width", width), ("height", height)):
         if val is not None:

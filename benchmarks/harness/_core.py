@@ -263,12 +263,12 @@ def resolve_renderers(args, default=DEFAULT_CONFIGS) -> dict:
     return renderers.resolve(names or list(default), getattr(args, "set", None))
 
 
-def catalogue_entries(scene_args, size) -> list:
+def catalogue_entries(scene_args, size, disk=False) -> list:
     """The catalogue entries named (names or TOML paths; all when none), at size (w, h) or
-    their own."""
+    their own; disk scenes where disk is True (`_catalogue.load`)."""
     names = scene_args or cat.names()
     w, h = size if size else (None, None)
-    return [cat.load(n, width=w, height=h) for n in names]
+    return [cat.load(n, width=w, height=h, disk=disk) for n in names]
 
 
 def frames(entries):

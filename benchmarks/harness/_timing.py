@@ -51,34 +51,41 @@ def time_frame(s, cfg, repeats: int = 15) -> dict:
     frame displays, or `fastpath.render` for "exact"), and the whole frame as a moving observer's
     loop runs it, table build then per-pixel work, timed as one: frame_ms is that median
     (with p10, p90 and min), parts_ms the sum of the two parts' medians. Without a table
-    ("exact") the frame is the per-pixel work."""
+    ("exact") the frame is the per-pixel work. A disk scene's tables are the sky table and
+    the disk's (`fastpath.disk_table_for`), both built per observer radius and timed together
+    as the table build."""
     obs = s.observer
     r_obs, r_sphere, R = float(obs.r), float(s.r_sphere), float(s.R)
+    disk = getattr(s, "disk", None) is not None and fastpath.has_display(cfg)
+
+    def tables():
+        t = fastpath.make_table(r_obs, r_sphere, R, cfg)
+        return t, (fastpath.disk_table_for(s, cfg, table=t) if disk else None)
 
     def build():
-        t = fastpath.make_table(r_obs, r_sphere, R, cfg)
-        return None if t is None else jax.tree.leaves(t)
+        t, d = tables()
+        return None if t is None else jax.tree.leaves((t, d))
 
     tb = time_calls(build, repeats) if fastpath.reads_table(cfg) else None
-    table = fastpath.make_table(r_obs, r_sphere, R, cfg)
+    table = tables()
     if fastpath.has_display(cfg):
         tex = fastpath.pack_texture(s.sky.texture)
 
         def shade(t):
-            return fastpath.display(s, cfg, table=t, texture=tex)
+            return fastpath.display(s, cfg, table=t[0], texture=tex, disk_table=t[1])
 
         kind = "frame (RGBA8 shader)"
     else:
 
         def shade(t):
-            return fastpath.render(s, cfg, table=t).colour
+            return fastpath.render(s, cfg, table=t[0]).colour
 
         kind = "render (RenderResult)"
     ts = time_calls(lambda: shade(table), repeats)
     if tb is None:
         tf = ts
     else:
-        tf = time_calls(lambda: shade(fastpath.make_table(r_obs, r_sphere, R, cfg)), repeats)
+        tf = time_calls(lambda: shade(tables()), repeats)
     t_build = 0.0 if tb is None else tb["warm_median_s"]
     frame_ms = 1e3 * tf["warm_median_s"]
     return {

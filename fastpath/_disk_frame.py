@@ -1,0 +1,149 @@
+"""The real-time disk frame (issue 33, part 2): `fastpath.display` of a disk scene with a sigma
+configuration, the same crossings as `fastpath.render` (`_sigma_disk`'s programs on the same
+uniforms and disk table), coloured by the disk's emission
+model (`scene._disk`: the procedural texture or the Page-Thorne blackbody, the shift on or
+off) and composited over the sky's own frame. docs/physics.md §20. G = c = 1; lengths in
+units of R.
+
+The frame, after the sky's seven programs (`_sigma.display`, RGBA8):
+
+1. the crossings, `render`'s three programs (the geometry, the K stencils, the radii): per
+   pixel the disk's K crossings (r, azimuth, hit, g) in the pipeline's dtype; for an opaque
+   disk the first crossing on the disk (the one it shows, its azimuth and g alone), for a thin
+   one all K;
+2. the composite program: the sky's sRGB8 decoded (a 256-entry table) and, with sky.shift
+   "doppler", shifted by its g (`_shift`: the shift table, as the sky-only frame does); the
+   emission of the crossings shown (texture: `scene.disk_texture`, M(g) from the same shift
+   table with the disk's shift "doppler"; blackbody: `scene.blackbody_table` at g T / WHITE_K,
+   T from `scene.page_thorne_temperature`); opaque: the first crossing's colour where there
+   is one, else the sky; thin: the sky plus every crossing's; then Reinhard's tone map on the
+   luminance (0 EV, `diskio.tone_map`'s) and sRGB8.
+
+A disk frame is always tone mapped: its emission is high dynamic range (a thin disk sums up
+to K images; beaming scales a blackbody's and the shifted texture's intensity ~g^4), where the
+sky-only frame is tone mapped only with its own shift. Against `render`'s colour the frame's
+colour differs by the tables' readings: M(g) and the blackbody linear in log2 g at 1/256
+octave (the render reads exact nodes 2^-14 apart), the sky's 8-bit texels, the output's 8 bits.
+
+The disk table (`_sigma_disk.SigmaDiskTable`) is built per observer radius, like the sky table
+(`fastpath.disk_table_for`); `display` takes it to skip that work between frames."""
+
+import dataclasses
+import functools as ft
+import types
+
+import jax
+import jax.numpy as jnp
+
+import scene as sc
+
+from . import _shift
+from ._sigma_disk import (
+    PER_PI,
+    DiskUniforms,
+    build_disk_table,
+    crossings_program,
+    disk_uniforms,
+    first_on_disk_program,
+    geometry_program,
+    stencil_program,
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class DiskLook:
+    """What the composite program reads of the disk, as static Python values (a change of
+    the disk compiles the program again; the frames of one scene share it)."""
+
+    emission: str
+    shift: str
+    opaque: bool
+    r_inner: float
+    r_outer: float
+    R: float
+    temperature: float
+
+    @classmethod
+    def of(cls, scene):
+        d = scene.disk
+        return cls(d.emission, d.shift, d.opacity == "opaque", float(d.r_inner),
+                   float(d.r_outer), float(scene.R), float(d.temperature))  # fmt: skip
+
+
+def disk_table(scene, cfg, table):
+    """The `SigmaDiskTable` of a disk scene for the sigma table `table` (crossings k = 0 ..
+    max_order, `PER_PI` samples per pi by the configuration's dtype)."""
+    return build_disk_table(table, scene.disk.max_order + 1, PER_PI[cfg.dtype])
+
+
+def frame_crossings(sf, du: DiskUniforms, opaque: bool):
+    """The disk's crossings per pixel by `render`'s programs (`_sigma_disk`: the geometry, the
+    stencils, the radii): (r, azimuth, g, shown), each (H, W) for an opaque disk (its first
+    crossing on the disk; shown where there is one), (H, W, K) for a thin one."""
+    pg = geometry_program(sf, du)
+    xs, end = stencil_program(du, pg)
+    if opaque:
+        return first_on_disk_program(du, pg, xs, end)
+    r, az, hit, g = crossings_program(du, pg, xs, end)
+    return r, az, g, hit
+
+
+def _emission(look: DiskLook, shift_tab, bb_tab, r, az, g, shown):
+    """The linear colour (3 arrays) of crossings at (r, az, g), 0 where not shown."""
+    dt = r.dtype
+    rr = jnp.where(shown, r, look.r_inner)  # (radii where the patterns are finite)
+    gg = jnp.where(shown & (g > 0), g, 1.0) if look.shift == "doppler" else jnp.ones_like(r)
+    if look.emission == "texture":
+        aa = jnp.where(shown, az, 0.0)
+        rgb = sc.disk_texture(rr, aa, look.r_inner, look.r_outer, look.R, jnp).astype(dt)
+        c = [rgb[..., k] for k in range(3)]
+        if look.shift == "doppler":
+            c = sc.apply_matrix(sc.table_matrix(shift_tab, *sc.table_reading(shift_tab, gg), dt),
+                                c)  # fmt: skip
+    else:
+        disk = types.SimpleNamespace(r_inner=look.r_inner, R=look.R,
+                                     temperature=look.temperature)  # fmt: skip
+        T = sc.page_thorne_temperature(rr, disk, jnp).astype(dt)
+        ratio = gg * T * (1.0 / sc.WHITE_K)
+        c = sc.table_colour(bb_tab, *sc.table_reading(bb_tab, ratio), dt)
+    return [jnp.where(shown, ck, 0.0) for ck in c]
+
+
+@ft.partial(jax.jit, static_argnames=("look", "sky_doppler"))
+def _composite_program(rgba, g_sky, shift_tab, bb_tab, r, az, g, shown, look, sky_doppler):
+    """The frame's pixels: the sky decoded (and shifted), the disk's crossings composited,
+    tone mapped, sRGB8 (module docstring)."""
+    dt = r.dtype
+    sky = _shift.decode_rows(rgba)
+    if sky_doppler:
+        sky = sc.apply_matrix(_shift.sky_matrix(shift_tab, g_sky), sky)
+    sky = [c.astype(dt) for c in sky]
+    if look.opaque:
+        em = _emission(look, shift_tab, bb_tab, r, az, g, shown)
+        out = [jnp.where(shown, em[k], sky[k]) for k in range(3)]
+    else:
+        out = sky
+        for k in range(r.shape[-1]):
+            em = _emission(look, shift_tab, bb_tab, r[..., k], az[..., k], g[..., k],
+                           shown[..., k])  # fmt: skip
+            out = [out[c] + em[c] for c in range(3)]
+    return _shift.tone_encode([c.astype(jnp.float32) for c in out])
+
+
+def display_disk(scene, cfg, table, rgba, g_sky, dtab=None):
+    """The disk frame (H, W) uint32 RGBA8 from the sky's own (unshifted) frame rgba, the sky's
+    g (None without its shift) and the disk table (built here when None)."""
+    from ._sigma import sigma_uniforms
+
+    if dtab is None:
+        dtab = disk_table(scene, cfg, table)
+    dt = jnp.dtype(cfg.dtype)
+    obs = scene.observer
+    sf = sigma_uniforms(table, obs, scene.camera, cfg, obs.radial)
+    du = disk_uniforms(dtab, scene, dt)
+    look = DiskLook.of(scene)
+    r, az, g, shown = frame_crossings(sf, du, look.opaque)
+    sky_doppler = g_sky is not None
+    return _composite_program(rgba, g_sky if sky_doppler else jnp.zeros((), dt),
+                              sc.shift_table("float32"), sc.blackbody_table("float32"), r, az,
+                              g, shown, look, sky_doppler)  # fmt: skip

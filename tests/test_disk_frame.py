@@ -1,0 +1,135 @@
+"""The real-time disk frame (issue 33, part 2): `fastpath.display` of disk scenes with the sigma
+family, the same crossings as `fastpath.render`, its colour the render's composite of its own
+sky sampler, tone mapped."""
+
+import dataclasses
+import math
+
+import colour
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import diskio
+import fastpath
+import scene as sc
+from fastpath import _disk_frame, _sigma, _sigma_disk
+from scene import Status
+from scene import _shift as sh
+
+
+def _disk_scene(emission="texture", opacity="opaque", shift="doppler", sky_shift="none",
+                size=(40, 24)):  # fmt: skip
+    """A static observer (canonic) at 12 R, 60 deg from the pole (latitude 30): the direct
+    image, the lensed far side and the photon ring's k = 1, 2 in one small frame."""
+    data = {
+        "observer": {"kind": "canonic", "r": 12.0, "theta_deg": 30.0},
+        "sky": {"r_sphere": 2000.0, "texture_width": 64, "shift": sky_shift},
+        "camera": {"width": size[0], "height": size[1], "fov_deg": 70.0},
+        "disk": {"r_inner": 3.0, "r_outer": 11.0, "emission": emission, "opacity": opacity,
+                 "shift": shift},  # fmt: skip
+    }
+    if emission == "blackbody":
+        data["disk"]["temperature"] = 8000.0
+    return sc.from_dict(data, name="disk-frame")
+
+
+def _channels(rgba):
+    rgba = np.asarray(rgba)
+    return np.stack([(rgba >> (8 * k)) & 255 for k in range(3)], -1).astype(int)
+
+
+def test_the_frame_reads_the_renders_crossings():
+    """The frame's crossings are `render`'s, number for number: the thin disk's K crossings
+    (r, azimuth, hit, g) from the same programs on the same uniforms; the opaque disk's shown
+    crossing is the first of them on the disk, with its radius, azimuth and g."""
+    s = _disk_scene(opacity="thin")
+    res = fastpath.render(s, "sigma")
+    cfg = fastpath.resolve("sigma")
+    table = fastpath.table_for(s, "sigma")
+    sf = _sigma.sigma_uniforms(table, s.observer, s.camera, cfg, s.observer.radial)
+    du = _sigma_disk.disk_uniforms(fastpath.disk_table_for(s, "sigma", table=table), s,
+                                   jnp.float32)  # fmt: skip
+    r, az, g, hit = (np.asarray(a) for a in _disk_frame.frame_crossings(sf, du, False))
+    want = [np.asarray(getattr(res, f)) for f in ("disk_radius", "disk_phi", "disk_g",
+                                                  "disk_hit")]  # fmt: skip
+    for got, w in zip((r, az, g, hit), want):
+        assert np.array_equal(got, w, equal_nan=got.dtype != bool)
+    assert hit[..., 0].sum() > 100 and hit[..., 1].sum() > 5  # the view has both orders
+    r1, az1, g1, shown = (np.asarray(a) for a in _disk_frame.frame_crossings(sf, du, True))
+    first = np.argmax(want[3], axis=-1)
+    assert np.array_equal(shown, want[3].any(-1))
+    pick = lambda a: np.take_along_axis(a, first[..., None], -1)[..., 0]  # noqa: E731
+    for got, w in zip((r1, az1, g1), want[:3]):
+        assert np.array_equal(got[shown], pick(w)[shown])
+
+
+def _edge_of_pattern(r, az, disk, R):
+    """Crossings within 1e-5 of a ring or sector edge of the procedural texture, where the
+    frame's float32 pattern and the render's float64 one may pick different sides."""
+    ring = (r - float(disk.r_inner)) / R
+    sector = np.mod(az, 2 * math.pi) / (2 * math.pi / 16)
+    near = lambda v: np.abs(v - np.round(v)) <= 1e-5  # noqa: E731
+    return near(ring) | near(sector)
+
+
+@pytest.mark.parametrize(
+    "emission, opacity, shift, sky_shift",
+    [
+        ("texture", "opaque", "doppler", "none"),
+        ("texture", "thin", "none", "doppler"),
+        ("blackbody", "opaque", "doppler", "doppler"),
+        ("blackbody", "thin", "none", "none"),
+    ],
+)
+def test_the_frame_is_the_tone_mapped_render_of_its_own_sky(emission, opacity, shift, sky_shift):
+    """The disk frame against the render's composite (`scene.composite_disk`, the emission at
+    exact nodes in float64) over the frame's own sky sampler (the sky-only frame's sRGB8,
+    decoded and, with the sky's shift, shifted by the pipeline's g), tone mapped
+    (`diskio.tone_map`) and encoded: within one 8-bit level, as the sky's shifted frame is
+    (`test_shift`): the frame reads M(g) and the blackbody linearly at 1/256 octave (M's
+    reading within 1.5e-6 of its largest entry, the blackbody's ~1e-5 of a channel: below a
+    level), and its float32 composite, tone map and encoding move a value across at most one
+    rounding boundary. Crossings within 1e-5 of an edge of the texture's pattern are left
+    out (`_edge_of_pattern`)."""
+    s = _disk_scene(emission, opacity, shift, sky_shift)
+    got = _channels(fastpath.display(s, "sigma"))
+    sky0 = dataclasses.replace(s, disk=None, sky=dataclasses.replace(s.sky, shift="none"))
+    lin = colour.cctf_decoding(_channels(fastpath.display(sky0, "sigma")) / 255.0,
+                               function="sRGB")  # fmt: skip
+    res = fastpath.render(s, "sigma")
+    if sky_shift == "doppler":
+        on = np.asarray(res.status) == Status.SPHERE
+        g = np.asarray(res.g, np.float64)
+        lin[on] = np.einsum("nij,nj->ni", sh.shift_matrices(g[on], np), lin[on])
+    r, az = (np.asarray(getattr(res, f), np.float64) for f in ("disk_radius", "disk_phi"))
+    hit, gd = np.asarray(res.disk_hit), np.asarray(res.disk_g, np.float64)
+    n = r.shape[0] * r.shape[1]
+    K = r.shape[-1]
+    comp = sc.composite_disk(s, lin.reshape(n, 3), r.reshape(n, K), az.reshape(n, K),
+                             hit.reshape(n, K), gd.reshape(n, K))  # fmt: skip
+    tone = diskio.tone_map(comp.astype(np.float64)).reshape(lin.shape)
+    want = np.round(colour.cctf_encoding(tone, function="sRGB") * 255).astype(int)
+    keep = ~np.any(hit & _edge_of_pattern(r, az, s.disk, float(s.R)), axis=-1)
+    if emission == "blackbody":
+        keep = np.ones_like(keep)
+    assert hit.any(-1).sum() > 200 and keep.mean() > 0.99
+    assert np.abs(got - want)[keep].max() <= 1
+
+
+def test_a_disk_frame_reuses_its_tables_and_what_declines_it_says_why():
+    """`display` takes the sky and disk tables to reuse between frames (the same pixels as
+    building them); `disk_table_for` refuses a scene without a disk and the psi family; the
+    thesis's frame declines the disk scene with its reason."""
+    s = _disk_scene(size=(16, 10))
+    table = fastpath.table_for(s, "sigma")
+    dtab = fastpath.disk_table_for(s, "sigma", table=table)
+    a = np.asarray(fastpath.display(s, "sigma"))
+    b = np.asarray(fastpath.display(s, "sigma", table=table, disk_table=dtab))
+    assert np.array_equal(a, b)
+    with pytest.raises(ValueError, match=r"has no \[disk\]"):
+        fastpath.disk_table_for(dataclasses.replace(s, disk=None), "sigma")
+    for call in (lambda: fastpath.disk_table_for(s, "thesis"),
+                 lambda: fastpath.display(s, "thesis")):  # fmt: skip
+        with pytest.raises(ValueError, match=r"has a \[disk\]: .*the thesis's psi table"):
+            call()
