@@ -88,44 +88,64 @@ def frame_crossings(sf, du: DiskUniforms, opaque: bool):
     return r, az, g, hit
 
 
-def _emission(look: DiskLook, shift_tab, bb_tab, r, az, g, shown):
-    """The linear colour (3 arrays) of crossings at (r, az, g), 0 where not shown."""
+def _reading(look: DiskLook, shift_tab, bb_tab, r, g, shown):
+    """Where each crossing reads its table (`scene.table_reading`): M(g)'s for the shifted
+    texture, the blackbody's at g T / WHITE_K; None for the unshifted texture."""
     dt = r.dtype
-    rr = jnp.where(shown, r, look.r_inner)  # (radii where the patterns are finite)
     gg = jnp.where(shown & (g > 0), g, 1.0) if look.shift == "doppler" else jnp.ones_like(r)
     if look.emission == "texture":
+        return sc.table_reading(shift_tab, gg) if look.shift == "doppler" else None
+    disk = types.SimpleNamespace(r_inner=look.r_inner, R=look.R, temperature=look.temperature)
+    T = sc.page_thorne_temperature(jnp.where(shown, r, look.r_inner), disk, jnp).astype(dt)
+    return sc.table_reading(bb_tab, gg * T * (1.0 / sc.WHITE_K))
+
+
+def _emission(look: DiskLook, shift_tab, bb_tab, r, az, shown, reading):
+    """The linear colour (3 arrays) of crossings at (r, az) with their table reading, 0 where
+    not shown."""
+    dt = r.dtype
+    if look.emission == "texture":
+        rr = jnp.where(shown, r, look.r_inner)  # (radii where the pattern is finite)
         aa = jnp.where(shown, az, 0.0)
         rgb = sc.disk_texture(rr, aa, look.r_inner, look.r_outer, look.R, jnp).astype(dt)
         c = [rgb[..., k] for k in range(3)]
-        if look.shift == "doppler":
-            c = sc.apply_matrix(sc.table_matrix(shift_tab, *sc.table_reading(shift_tab, gg), dt),
-                                c)  # fmt: skip
+        if reading is not None:
+            c = sc.apply_matrix(sc.table_matrix(shift_tab, *reading, dt), c)
     else:
-        disk = types.SimpleNamespace(r_inner=look.r_inner, R=look.R,
-                                     temperature=look.temperature)  # fmt: skip
-        T = sc.page_thorne_temperature(rr, disk, jnp).astype(dt)
-        ratio = gg * T * (1.0 / sc.WHITE_K)
-        c = sc.table_colour(bb_tab, *sc.table_reading(bb_tab, ratio), dt)
+        c = sc.table_colour(bb_tab, *reading, dt)
     return [jnp.where(shown, ck, 0.0) for ck in c]
 
 
 @ft.partial(jax.jit, static_argnames=("look", "sky_doppler"))
-def _composite_program(rgba, g_sky, shift_tab, bb_tab, r, az, g, shown, look, sky_doppler):
+def _reading_program(g_sky, shift_tab, bb_tab, r, g, shown, look, sky_doppler):
+    """The table readings (index, weight, scale) of the sky's g and of each crossing shown,
+    materialised: gathered from inside the composite's loops with their index computation,
+    XLA CPU took ~2x (as `_shift.shift_frame` found for the sky)."""
+    sky = _shift._index_rows(shift_tab, g_sky) if sky_doppler else None
+    if look.opaque:
+        return sky, _reading(look, shift_tab, bb_tab, r, g, shown)
+    K = r.shape[-1]
+    return sky, [_reading(look, shift_tab, bb_tab, r[..., k], g[..., k], shown[..., k])
+                 for k in range(K)]  # fmt: skip
+
+
+@ft.partial(jax.jit, static_argnames=("look",))
+def _composite_program(rgba, shift_tab, bb_tab, r, az, shown, sky_reading, readings, look):
     """The frame's pixels: the sky decoded (and shifted), the disk's crossings composited,
     tone mapped, sRGB8 (module docstring)."""
     dt = r.dtype
     sky = _shift.decode_rows(rgba)
-    if sky_doppler:
-        sky = sc.apply_matrix(_shift.sky_matrix(shift_tab, g_sky), sky)
+    if sky_reading is not None:
+        sky = sc.apply_matrix(sc.table_matrix(shift_tab, *sky_reading, jnp.float32), sky)
     sky = [c.astype(dt) for c in sky]
     if look.opaque:
-        em = _emission(look, shift_tab, bb_tab, r, az, g, shown)
+        em = _emission(look, shift_tab, bb_tab, r, az, shown, readings)
         out = [jnp.where(shown, em[k], sky[k]) for k in range(3)]
     else:
         out = sky
         for k in range(r.shape[-1]):
-            em = _emission(look, shift_tab, bb_tab, r[..., k], az[..., k], g[..., k],
-                           shown[..., k])  # fmt: skip
+            em = _emission(look, shift_tab, bb_tab, r[..., k], az[..., k], shown[..., k],
+                           readings[k])  # fmt: skip
             out = [out[c] + em[c] for c in range(3)]
     return _shift.tone_encode([c.astype(jnp.float32) for c in out])
 
@@ -144,6 +164,7 @@ def display_disk(scene, cfg, table, rgba, g_sky, dtab=None):
     look = DiskLook.of(scene)
     r, az, g, shown = frame_crossings(sf, du, look.opaque)
     sky_doppler = g_sky is not None
-    return _composite_program(rgba, g_sky if sky_doppler else jnp.zeros((), dt),
-                              sc.shift_table("float32"), sc.blackbody_table("float32"), r, az,
-                              g, shown, look, sky_doppler)  # fmt: skip
+    tabs = sc.shift_table("float32"), sc.blackbody_table("float32")
+    sky_reading, readings = _reading_program(g_sky if sky_doppler else jnp.zeros((), dt), *tabs,
+                                             r, g, shown, look, sky_doppler)  # fmt: skip
+    return _composite_program(rgba, *tabs, r, az, shown, sky_reading, readings, look)

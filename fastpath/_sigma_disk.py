@@ -54,8 +54,8 @@ from scene import Status
 
 from ._momenta import momenta
 from ._sigma import _sigma_of
-from ._texture import atan2_poly
 from ._sigma_table import SigmaTable, coordinate_of, nearest_source, node_rays, status_of
+from ._texture import atan2_poly
 
 # phi samples per pi, by the pipeline's dtype: the cubic's error ~ h^4 (3/128) |x^(4)| fell 16x
 # from 64 to 128 per pi on the M87* view (sigma-f64: median |dr|/r 7.1e-8 -> 4.4e-9), and 256
@@ -365,8 +365,8 @@ def first_on_disk_program(du: DiskUniforms, pg: PixelGeometry, xs, end):
         first = jnp.where(take, k, first)
         shown = shown | hk
     odd = (first % 2) == 1
-    az = jnp.where(jnp.isnan(r), jnp.nan,
-                   _atan2(jnp.where(odd, -pg.ny, pg.ny), jnp.where(odd, -pg.nx, pg.nx)))  # fmt: skip
+    ny, nx = jnp.where(odd, -pg.ny, pg.ny), jnp.where(odd, -pg.nx, pg.nx)
+    az = jnp.where(jnp.isnan(r), jnp.nan, _atan2(ny, nx))
     return r, az, ratio_of(du, pg, r, shown), shown
 
 

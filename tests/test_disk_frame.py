@@ -26,8 +26,13 @@ def _disk_scene(emission="texture", opacity="opaque", shift="doppler", sky_shift
         "observer": {"kind": "canonic", "r": 12.0, "theta_deg": 30.0},
         "sky": {"r_sphere": 2000.0, "texture_width": 64, "shift": sky_shift},
         "camera": {"width": size[0], "height": size[1], "fov_deg": 70.0},
-        "disk": {"r_inner": 3.0, "r_outer": 11.0, "emission": emission, "opacity": opacity,
-                 "shift": shift},  # fmt: skip
+        "disk": {
+            "r_inner": 3.0,
+            "r_outer": 11.0,
+            "emission": emission,
+            "opacity": opacity,
+            "shift": shift,
+        },  # fmt: skip
     }
     if emission == "blackbody":
         data["disk"]["temperature"] = 8000.0
@@ -53,14 +58,14 @@ def test_the_frame_reads_the_renders_crossings():
     r, az, g, hit = (np.asarray(a) for a in _disk_frame.frame_crossings(sf, du, False))
     want = [np.asarray(getattr(res, f)) for f in ("disk_radius", "disk_phi", "disk_g",
                                                   "disk_hit")]  # fmt: skip
-    for got, w in zip((r, az, g, hit), want):
+    for got, w in zip((r, az, g, hit), want, strict=True):
         assert np.array_equal(got, w, equal_nan=got.dtype != bool)
     assert hit[..., 0].sum() > 100 and hit[..., 1].sum() > 5  # the view has both orders
     r1, az1, g1, shown = (np.asarray(a) for a in _disk_frame.frame_crossings(sf, du, True))
     first = np.argmax(want[3], axis=-1)
     assert np.array_equal(shown, want[3].any(-1))
     pick = lambda a: np.take_along_axis(a, first[..., None], -1)[..., 0]  # noqa: E731
-    for got, w in zip((r1, az1, g1), want[:3]):
+    for got, w in zip((r1, az1, g1), want[:3], strict=True):
         assert np.array_equal(got[shown], pick(w)[shown])
 
 

@@ -114,8 +114,10 @@ def table(rows) -> str:
                 c = r[k]
                 if not c["n"]:
                     continue
-                lines.append(f"| {view} | {name} | {k[1:]} | {c['n']} | {c['median']:.2e} | "
-                             f"{c['p99']:.2e} | {c['max']:.2e} | {c['exist_mismatch']} |")  # fmt: skip
+                lines.append(
+                    f"| {view} | {name} | {k[1:]} | {c['n']} | {c['median']:.2e} | "
+                    f"{c['p99']:.2e} | {c['max']:.2e} | {c['exist_mismatch']} |"
+                )
     return "\n".join(lines) + "\n"
 
 

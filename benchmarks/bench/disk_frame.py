@@ -83,8 +83,12 @@ def pair(s, config, repeats):
     med = {k: statistics.median(v) for k, v in runs.items()}
     d = s.disk
     return {
-        "disk": {"emission": d.emission, "opacity": d.opacity, "shift": d.shift,
-                 "max_order": d.max_order},  # fmt: skip
+        "disk": {
+            "emission": d.emission,
+            "opacity": d.opacity,
+            "shift": d.shift,
+            "max_order": d.max_order,
+        },  # fmt: skip
         "disk_ms": 1e3 * med["disk"],
         "sky_ms": 1e3 * med["sky"],
         "ratio": med["disk"] / med["sky"],

@@ -22,8 +22,10 @@ def run(args) -> int:
     rows, results, refused, errors = [], {}, {}, {}
     for name, rend in hz.progress(list(cfgs.items()), args.progress, "timing", len(cfgs)):
         ok = rend.supports(s) if callable(getattr(rend, "supports", None)) else True
-        if ok is True and getattr(s, "disk", None) is not None and not isinstance(
-            rend, renderers.FastRenderer
+        if (
+            ok is True
+            and getattr(s, "disk", None) is not None
+            and not isinstance(rend, renderers.FastRenderer)
         ):  # a plug-in's disk comes with the renderer interface's (issue 34)
             ok = (
                 f"scene {s.name!r} has a [disk]: the renderer interface does not carry a "
