@@ -25,8 +25,25 @@ u = 1/r; here u = R/r):
 Scope, as the paper's: cameras outside the horizon (the static basis, eq. 2, is undefined
 inside; it declines views from inside) and the sky at infinity (its table gives escape
 directions; it declines finite sky spheres). Any camera motion outside the horizon works (the
-paper's Lorentz transform Lambda; the tetrad here). The accretion disc, the retarded time and
-the star filtering are not part of what the suite measures and are left out."""
+paper's Lorentz transform Lambda; the tetrad here). The retarded time and the star filtering
+are not part of what the suite measures and are left out.
+
+The accretion disc (issue 33; paper §3.3.3, Appendix A; the code's TraceRay and
+ComputeRayInverseRadiusTexture): a second table U(e, phi), the u = 1/r of the ray from
+infinity after sweeping phi (64 x 32: tex_u = 1/(1 + 6 e^2), tex_v = phi / phi_ub(e) with
+phi_ub = (1 + e^2) / (1/3 + 2 e^3), the same Euler steps as D, linear resampling at the texel
+centres), and per pixel the disc's line in the ray's plane at the angle alpha from e_x'
+(t = e_z x e_z', t . e_y' >= 0), the camera's angle on the reference ray phi = D(e, u) +
+(pi - delta or delta) + s alpha (s the sign of du/dphi), and at most two crossings: slot 0 at
+phi mod pi (before the apsis, with the code's side test), slot 1 at the mirror 2 phi_a - phi
+mod pi (rays that turn, e^2 < mu, inward); each crossing's u is U's reading and its angle in
+the camera's plane alpha + phi - (phi mod pi); on the disc where FilteredPulse(u_oc, u_ic, u,
+1e-6) > 0 (no screen derivative: the code's C++ test's hard test). Its Doppler factor is
+the code's: the camera's energy of the photon over the disc matter's, e sqrt(2/(2 - 3u)) -
+u sqrt(u/(2 - 3u)) (e_z . e_z') in the units of L = 1 (`disc_crossings`). It has no third
+crossing and no camera inside the horizon: it declines disk scenes with max_order > 1, a
+camera in the disc's plane (the disc's line passes through it in every ray plane), and (as
+for the sky) views from inside."""
 
 import dataclasses
 import functools
@@ -216,32 +233,43 @@ def cache_dir() -> str:
     return os.path.join(base, "bh-validation")
 
 
+def _cached(path, shape, compute) -> np.ndarray:
+    """A precomputed float32 table: the copy at path when it is whole (its shape, finite),
+    else compute() (float64, on the default device) saved there atomically (a read-only
+    home: recomputed next time)."""
+    try:
+        tab = np.load(path)
+        if tab.shape == shape and tab.dtype == np.float32 and np.all(np.isfinite(tab)):
+            return tab
+    except (OSError, ValueError):
+        pass
+    if not jax.config.jax_enable_x64:
+        raise ValueError("bruneton2020's precompute runs in float64: enable jax_enable_x64.")
+    tab = np.asarray(compute(), np.float32)
+    buf = io.BytesIO()
+    np.save(buf, tab)
+    try:
+        diskio.write_bytes(path, buf.getvalue())
+    except OSError:
+        pass
+    return tab
+
+
 @functools.cache
 def deflection_table(width=512, height=512, dphi=1e-5) -> np.ndarray:
     """D(e, u) as a (width, height) float32 texture (rows: tex_u; columns: tex_v), computed
     once (the paper's 512 x 512 at dphi = 1e-5: 33 s measured on 2 busy cores) and kept in
     `cache_dir()` (written atomically; a damaged file is recomputed)."""
     path = os.path.join(cache_dir(), f"bruneton-D-v{CACHE_VERSION}-{width}x{height}-{dphi!r}.npy")
-    try:
-        tab = np.load(path)
-        if tab.shape == (width, height) and tab.dtype == np.float32 and np.all(np.isfinite(tab)):
-            return tab
-    except (OSError, ValueError):
-        pass
-    max_steps = int(60.0 / dphi)  # 60 rad: beyond any row's winding at 512 texels
-    if not jax.config.jax_enable_x64:
-        raise ValueError("bruneton2020's precompute runs in float64: enable jax_enable_x64.")
-    table, unfinished = _precompute(jnp.float64(dphi), width, height, max_steps)
-    if int(unfinished):
-        raise RuntimeError(f"the precompute left {int(unfinished)} rows unfinished.")
-    tab = np.asarray(table, np.float32)
-    buf = io.BytesIO()
-    np.save(buf, tab)
-    try:
-        diskio.write_bytes(path, buf.getvalue())
-    except OSError:
-        pass  # a read-only home: the table is recomputed next time
-    return tab
+
+    def compute():
+        max_steps = int(60.0 / dphi)  # 60 rad: beyond any row's winding at 512 texels
+        table, unfinished = _precompute(jnp.float64(dphi), width, height, max_steps)
+        if int(unfinished):
+            raise RuntimeError(f"the precompute left {int(unfinished)} rows unfinished.")
+        return table
+
+    return _cached(path, (width, height), compute)
 
 
 def _bilinear(tex, tu, tv, bits):
@@ -291,6 +319,169 @@ def trace(tex, u, k_r, k_perp, bits, u_s=0.0, sphere=True):
     return captured, delta + defl - jnp.where(u_s > 0, phi_s, 0.0)
 
 
+# ---- the accretion disc (issue 33): the table U(e, phi) and TraceRay's two crossings ----
+
+U_WIDTH, U_HEIGHT = 64, 32  # the code's inverse-radius texture (preprocess/definitions.h)
+
+
+def phi_ub(e2):
+    """The upper bound of U's phi axis for the ray e^2 (functions.glsl)."""
+    return (1.0 + e2) / (1.0 / 3.0 + 2.0 * e2 * jnp.sqrt(e2))
+
+
+@functools.partial(jax.jit, static_argnames=("width", "height", "max_steps"))
+def _precompute_u(dphi, width, height, max_steps):
+    """ComputeRayInverseRadiusTexture: per column e^2 = (1/tex_u - 1)/6 (tex_u = i/(W - 1)
+    clamped to [0.001, 0.999]), Euler steps of u'' = 3u^2/2 - u from infinity (u = 0, u' = e,
+    phi = 0; u' first, then u, as D's), each texel k crossed by j = phi / phi_ub (H - 1)
+    (j_prev <= k < j) filled by linear interpolation in j of the steps' u; texel 0 is u = 0.
+    float64."""
+    tu = jnp.clip(jnp.arange(width, dtype=jnp.float64) / (width - 1), 0.001, 0.999)
+    e2 = (1.0 / tu - 1.0) / 6.0
+    ub = phi_ub(e2)
+    rows = jnp.arange(width)
+    z = jnp.zeros(width)
+    state = (0, z, jnp.sqrt(e2), z, z, z, jnp.ones(width, jnp.int32),
+             jnp.zeros((width, height)))  # fmt: skip
+
+    def body(st):
+        n, u, ud, phi, pu, pj, nk, table = st
+        j = phi / ub * (height - 1)
+        for _ in range(2):  # at most one texel a step (j grows by < 1e-4 per step)
+            k = nk.astype(jnp.float64)
+            hit = (k < j) & (nk < height)
+            val = pu + (u - pu) * (k - pj) / jnp.where(j > pj, j - pj, 1.0)
+            kk = jnp.minimum(nk, height - 1)
+            table = table.at[rows, kk].set(jnp.where(hit, val, table[rows, kk]))
+            nk = jnp.where(hit, nk + 1, nk)
+        ud_n = ud + (1.5 * u * u - u) * dphi
+        return n + 1, u + ud_n * dphi, ud_n, phi + dphi, u, j, nk, table
+
+    out = jax.lax.while_loop(lambda st: (st[0] < max_steps) & jnp.any(st[6] < height), body,
+                             state)  # fmt: skip
+    return out[7], jnp.sum(out[6] < height)
+
+
+@functools.cache
+def inverse_radius_table(width=U_WIDTH, height=U_HEIGHT, dphi=1e-5) -> np.ndarray:
+    """U(e, phi) as a (width, height) float32 texture (rows: tex_u; columns: tex_v), computed
+    once and kept in `cache_dir()` as `deflection_table` is (the code's 64 x 32 at dphi = 1e-5:
+    ~3e5 steps, ~1 s)."""
+    path = os.path.join(cache_dir(), f"bruneton-U-v{CACHE_VERSION}-{width}x{height}-{dphi!r}.npy")
+
+    def compute():
+        max_steps = int(3.5 / dphi)  # phi_ub <= 3 (e -> 0)
+        table, unfinished = _precompute_u(jnp.float64(dphi), width, height, max_steps)
+        if int(unfinished):
+            raise RuntimeError(f"the precompute of U left {int(unfinished)} rows unfinished.")
+        return table
+
+    return _cached(path, (width, height), compute)
+
+
+def lookup_u(tex_u_table, e2, phi, bits):
+    """LookupRayInverseRadius: u of the ray e^2 after sweeping phi from infinity."""
+    W, H = tex_u_table.shape
+    tu = _unit_range(1.0 / (1.0 + 6.0 * e2), W)
+    return _bilinear(tex_u_table, tu, _unit_range(phi / phi_ub(e2), H), bits)
+
+
+def _pulse(u_oc, u_ic, x, fw=1e-6):
+    """FilteredPulse: the fraction of [x - fw/2, x + fw/2] inside [u_oc, u_ic]."""
+    x0 = x - fw / 2.0
+    return jnp.maximum(0.0, (jnp.minimum(x0 + fw, u_ic) - jnp.maximum(x0, u_oc)) / fw)
+
+
+@functools.partial(jax.jit, static_argnames=("bits",))
+def trace_disc(tex_d, tex_u, u, delta, alpha, u_ic, u_oc, bits):
+    """TraceRay's disc crossings (functions.glsl), per ray from u = R/r, the angle delta
+    between e_x' and the ray and the disc line's angle alpha: (u0, phi0, a0, u1, phi1, a1),
+    u_i = -1 where slot i has no crossing, phi_i the crossing's angle in the camera's ray
+    plane from e_x', a_i = FilteredPulse(u_oc, u_ic, u_i) (0: off the disc)."""
+    W, H = tex_d.shape
+    ud = -u / jnp.tan(delta)
+    e2 = ud * ud + u * u * (1.0 - u)
+    tu = _unit_range(tex_u_of(e2), W)
+    d = _bilinear(tex_d, tu, _unit_range(tex_v_of(e2, u), H), bits)
+    d_apsis = _bilinear(tex_d, tu, jnp.full_like(tu, _unit_range(1.0, H)), bits)
+    s = jnp.where(ud >= 0.0, 1.0, -1.0)  # the C++ port's sign(0) = +1
+    pi = math.pi
+    phi = d + jnp.where(s == 1.0, pi - delta, delta) + s * alpha
+    phi_apsis = d_apsis + pi / 2.0
+    p0 = jnp.mod(phi, pi)
+    ui0 = lookup_u(tex_u, e2, p0, bits)
+    side = s * (ui0 - u)
+    take0 = (p0 < phi_apsis) & ((side > 1e-3) | ((side > -1e-3) & (alpha < delta)))
+    phi_m = 2.0 * phi_apsis - phi
+    p1 = jnp.mod(phi_m, pi)
+    ui1 = lookup_u(tex_u, e2, p1, bits)
+    take1 = (e2 < MU) & (s == 1.0) & (p1 < phi_apsis)
+    trapped = (e2 < MU) & (u > 2.0 / 3.0)
+    u0 = jnp.where(take0 & ~trapped, ui0, -1.0)
+    u1 = jnp.where(take1 & ~trapped, ui1, -1.0)
+    phi0 = alpha + phi - p0
+    phi1 = alpha + phi_m - p1
+    return u0, phi0, _pulse(u_oc, u_ic, u0), u1, phi1, _pulse(u_oc, u_ic, u1)
+
+
+def disc_crossings(tex_d, tex_u, rh, k, u, R, u_ic, u_oc, bits, n_orders):
+    """Per pixel (k: the backward ray's spatial Kerr-Schild components, three arrays; rh: the
+    camera's unit position e_x'): the disc's crossings in the suite's form, (r, azimuth,
+    hit, g) as lists of n_orders (<= 2) arrays: the crossings along the backward ray (slot 0,
+    then slot 1; a slot 1 alone is the first crossing, as the code's test reads them), r = R /
+    u_i, the azimuth of the hit point e_x' cos(phi_i) + e_y' sin(phi_i), on the disc where
+    a_i > 0, and the code's Doppler factor (module docstring) with e = -sqrt(e^2) and the
+    camera's energy of the photon per unit angular momentum 1 / (r |k_perp|) (the backward
+    tangent K = d - u has camera energy 1 and angular momentum r |k_perp|)."""
+    k_r = k[0] * rh[0] + k[1] * rh[1] + k[2] * rh[2]
+    perp = [k[i] - k_r * rh[i] for i in range(3)]
+    kp = jnp.sqrt(perp[0] * perp[0] + perp[1] * perp[1] + perp[2] * perp[2])
+    inv = 1.0 / jnp.where(kp > 0, kp, 1.0)
+    ey = [p * inv for p in perp]  # e_y' = normalize(e_z' x e_x'), in the ray's plane
+    # e_z' = e_x' x e_y' (normalised); t = e_z x e_z' = (-e_z'_y, e_z'_x, 0), t . e_y' >= 0
+    ezx = rh[1] * ey[2] - rh[2] * ey[1]
+    ezy = rh[2] * ey[0] - rh[0] * ey[2]
+    ezz = rh[0] * ey[1] - rh[1] * ey[0]
+    tn = jnp.sqrt(ezx * ezx + ezy * ezy)
+    tinv = 1.0 / jnp.where(tn > 0, tn, 1.0)
+    tx, ty = -ezy * tinv, ezx * tinv
+    flip = jnp.where(tx * ey[0] + ty * ey[1] < 0, -1.0, 1.0)
+    tx, ty = tx * flip, ty * flip
+    alpha = jnp.arccos(jnp.clip(rh[0] * tx + rh[1] * ty, -1.0, 1.0))
+    delta = jnp.arctan2(kp, k_r)
+    uu = jnp.full_like(k_r, u)
+    u0, phi0, a0, u1, phi1, a1 = trace_disc(tex_d, tex_u, uu, delta, alpha, u_ic, u_oc, bits)
+    edge_on = tn == 0  # the ray's plane is the disc's: no crossing (the suite's rule)
+    slots = [(u0, phi0, a0), (u1, phi1, a1)]
+    first_missing = u0 < 0
+    order = [
+        tuple(jnp.where(first_missing, b, a) for a, b in zip(slots[0], slots[1], strict=True)),
+        tuple(
+            jnp.where(first_missing, -1.0, b) if i == 0 else b for i, b in enumerate(slots[1])
+        ),  # fmt: skip
+    ]
+    ud = -uu / jnp.tan(delta)
+    e = -jnp.sqrt(ud * ud + uu * uu * (1.0 - uu))
+    recv = u / jnp.where(kp > 0, kp, 1.0)  # 1 / L, L = r |k_perp| with r = 1 / u (r_s = R = 1)
+    rs, azs, hits, gs = [], [], [], []
+    for ui, ph, a in order[:n_orders]:
+        ok = (ui >= 0) & ~edge_on
+        r = jnp.where(ok, R / jnp.where(ok, ui, 1.0), jnp.nan)
+        c, s_ = jnp.cos(ph), jnp.sin(ph)
+        px = c * rh[0] + s_ * ey[0]
+        py = c * rh[1] + s_ * ey[1]
+        hit = ok & (a > 0)
+        u_e = jnp.where(hit, ui, 0.5)
+        src = e * jnp.sqrt(2.0 / (2.0 - 3.0 * u_e)) - u_e * jnp.sqrt(u_e / (2.0 - 3.0 * u_e)) * ezz
+        # (the code's e < 0 is the photon's, which travels against the backward ray: its
+        # ratio of the two energies is the suite's g with the sign of the backward tangent)
+        rs.append(r)
+        azs.append(jnp.where(ok, jnp.arctan2(py, px), jnp.nan))
+        hits.append(hit)
+        gs.append(jnp.where(hit, -recv / src, 0.0))
+    return rs, azs, hits, gs
+
+
 class Bruneton:
     """The renderer (`benchmarks.renderers`): name, version, config, supports, render,
     deflection, with_config, knobs (the table's size, for `sweep`)."""
@@ -319,6 +510,19 @@ class Bruneton:
             )
         if not r_sph > r:
             return f"the sky sphere (r = {r_sph:g} R) must lie outside the observer (r = {r:g} R)"
+        disk = getattr(scene, "disk", None)
+        if disk is not None and float(np.asarray(scene.observer.position())[2]) == 0.0:
+            return (
+                "a camera in the disc's plane has the disc's line through itself in every ray "
+                "plane (alpha = 0 or pi), where TraceRay's two slots are not the ray's "
+                "crossings (measured on the edge-on view: radii off by 25x at the median)"
+            )
+        if disk is not None and disk.max_order > 1:
+            return (
+                f"the paper's TraceRay finds at most two crossings of the disc (one each side "
+                f"of the apsis); the scene's disk asks for max_order = {disk.max_order} (set "
+                "disk.max_order = 1 for this renderer)"
+            )
         return True
 
     def _table(self):
@@ -373,8 +577,17 @@ class Bruneton:
         tet = jnp.asarray(sc.tetrad(o), dt)  # the camera basis: the shader's uniforms
         x = jnp.asarray(o.position(), dt)
         u_s = float(scene.R) / float(scene.r_sphere)  # 0 at infinity
-        return _render(self._table(), tet, x, scene.camera, float(scene.R), u_s,
-                       self.config.weight_bits, self.config.sky == "sphere")  # fmt: skip
+        out = _render(self._table(), tet, x, scene.camera, float(scene.R), u_s,
+                      self.config.weight_bits, self.config.sky == "sphere")  # fmt: skip
+        disk = getattr(scene, "disk", None)
+        if disk is not None:  # the disc's crossings (module docstring), K = max_order + 1
+            R = float(scene.R)
+            c = self.config
+            tex_u = _device_u_table(U_WIDTH, U_HEIGHT, c.dphi, c.dtype)
+            out.update(_render_disc(self._table(), tex_u, tet, x, scene.camera, R,
+                                    R / float(disk.r_inner), R / float(disk.r_outer),
+                                    c.weight_bits, disk.max_order + 1))  # fmt: skip
+        return out
 
 
 @functools.cache
@@ -401,6 +614,28 @@ def _render(tex, tet, x, camera, R, u_s, bits, sphere):
     landing = jnp.stack([c * rh[i] + s_ * perp[i] * inv for i in range(3)], axis=-1)
     status = jnp.where(cap, Status.HOLE, Status.SPHERE).astype(jnp.int32)
     return {"status": status, "landing": landing, "dphi": jnp.where(cap, 0.0, dphi)}
+
+
+@functools.cache
+def _device_u_table(width, height, dphi, dtype):
+    return jnp.asarray(inverse_radius_table(width, height, dphi), jnp.dtype(dtype))
+
+
+@functools.partial(jax.jit, static_argnames=("bits", "n_orders"))
+def _render_disc(tex_d, tex_u, tet, x, camera, R, u_ic, u_oc, bits, n_orders):
+    """The disc's crossings per pixel (`disc_crossings`) as the suite's fields, (H, W, K)."""
+    dr, du, df = sc.pixel_direction_components(camera, tet.dtype)
+    k = [dr * tet[1, i] + du * tet[2, i] + df * tet[3, i] - tet[0, i] for i in (1, 2, 3)]
+    r = jnp.sqrt(jnp.sum(x * x))
+    rh = [x[i] / r for i in range(3)]
+    rs, azs, hits, gs = disc_crossings(tex_d, tex_u, rh, k, R / r, R, u_ic, u_oc, bits,
+                                       n_orders)  # fmt: skip
+    return {
+        "disk_radius": jnp.stack(rs, -1),
+        "disk_phi": jnp.stack(azs, -1),
+        "disk_hit": jnp.stack(hits, -1),
+        "disk_g": jnp.stack(gs, -1),
+    }
 
 
 class BrunetonSphere(Bruneton):

@@ -11,6 +11,7 @@ import pytest
 
 import benchmarks
 import reference
+import scene as sc
 from benchmarks import renderers
 from peers import bruneton as B
 from scene import Status
@@ -174,3 +175,163 @@ def test_bruneton_renders_through_the_harness():
         ref = reference.render(s)
         summary = benchmarks.compare(ref, got, scene=s)
         assert summary["error_rad"]["interior"]["median"] < 1e-3, summary["error_rad"]
+
+
+# ---- the disc (issue 33): the table U, TraceRay's crossings, functions_test.cc's rays ----
+
+MU = 4.0 / 27.0
+
+
+def _orbit(u0, ud0, phi_max, events=None):
+    """The orbit u'' = 3u^2/2 - u (horizon radius 1) from (u0, ud0) at phi = 0, by scipy at
+    rtol 1e-12 (the truth the code's Euler reference approximates), stopped at the horizon
+    (u = 1) and at u = 0 (escape)."""
+    from scipy.integrate import solve_ivp
+
+    def horizon(phi, y):
+        return y[0] - 1.0
+
+    def escape(phi, y):
+        return y[0] if phi > 0 else 1.0
+
+    horizon.terminal = escape.terminal = True
+    return solve_ivp(lambda p, y: [y[1], 1.5 * y[0] ** 2 - y[0]], (0.0, phi_max), [u0, ud0],
+                     rtol=1e-12, atol=1e-14, dense_output=True,
+                     events=[horizon, escape, *(events or [])])  # fmt: skip
+
+
+def test_the_inverse_radius_table_is_the_orbit_at_its_texels():
+    """U(e, phi) (ComputeRayInverseRadiusTexture at 32 x 16, dphi = 1e-4) against the orbit
+    from infinity (u = 0, u' = e) at each texel's e^2 = (1/tex_u - 1)/6 and phi = v phi_ub(e):
+    within 5e-4. The code's Euler steps (u' first, then u: symplectic Euler) have a global
+    error ~ (dphi / 2) |u'| <= 5e-5 |u'|, and |u'| <= e stays below 10 on these rows (tex_u >=
+    1/31 (rows 1..): e^2 <= 5; row 0 is clamped to tex_u = 0.001, e^2 = 166.5, and is checked
+    apart at 5e-3); the texels' linear resampling between steps dphi apart adds
+    (dphi^2 / 8) |u''|, below 1e-8."""
+    W, H = 32, 16
+    tab = B.inverse_radius_table(W, H, 1e-4)
+    assert tab.shape == (W, H) and np.all(tab[:, 0] == 0.0)
+    for i in range(W):
+        tu = min(max(i / (W - 1), 0.001), 0.999)
+        e2 = (1.0 / tu - 1.0) / 6.0
+        ub = (1.0 + e2) / (1.0 / 3.0 + 2.0 * e2 * math.sqrt(e2))
+        sol = _orbit(0.0, math.sqrt(e2), ub * 1.0001)
+        want = sol.sol(np.arange(H) / (H - 1) * ub)[0]
+        assert np.abs(tab[i] - want).max() <= (5e-3 if i == 0 else 5e-4), i
+
+
+def _disc_reference(p_r, delta, alpha, u_ic, u_oc):
+    """functions_test.cc's RayDiscIntersectionsReference, exactly instead of by Euler steps:
+    the ray from u = 1/p_r with du/dphi = -u cot(delta), its first two crossings of the disc
+    line (the swept angle phi where sin(alpha - phi) = 0, i.e. phi = alpha + k pi) with
+    u_oc <= u <= u_ic: [(u, phi), ...] (fewer where the ray ends first)."""
+    u0 = 1.0 / p_r
+    ud0 = -u0 / math.tan(delta)
+    out = []
+    for k in range(12):
+        phi = alpha + k * math.pi
+        sol = _orbit(u0, ud0, phi)
+        if sol.status == 1 or sol.t[-1] < phi:  # ended before phi (a terminal event)
+            break
+        u = float(sol.y[0, -1])
+        if u_oc <= u <= u_ic:
+            out.append((u, phi))
+        if len(out) == 2:
+            break
+    return out
+
+
+def _get_delta(p_r, e2):
+    u = 1.0 / p_r
+    return math.pi - math.atan(u / math.sqrt(e2 - u * u * (1.0 - u)))
+
+
+# functions_test.cc's TestTraceRayIntersections rays (p_r, delta, alpha), its l. 452-470
+PI = math.pi
+DISC_RAYS = [
+    (4.0, 3 * PI / 4, 3 * PI / 4),  # escapes (initial direction inward)
+    (20.0, _get_delta(20.0, MU - 1e-4), 3 * PI / 4),
+    (20.0, _get_delta(20.0, MU - 1e-4), 0.01),
+    (20.0, _get_delta(20.0, MU - 1e-4), PI / 4),
+    (20.0, _get_delta(20.0, MU - 0.05), PI / 4),
+    (4.0, 7 * PI / 16, PI / 4),  # escapes (initial direction outward)
+    (4.0, 13 * PI / 16, PI / 8),  # falls in (inward)
+    (1.1, PI - _get_delta(1.1, MU + 0.05), 3 * PI / 4),  # falls in (outward)
+    (1.1, 1.26, PI / 4),
+    (4.0, _get_delta(4.0, MU - 1e-3), PI / 3),  # other cases
+    (4.0, PI / 4, PI / 3),
+    (4.0, 3 * PI / 4, PI / 3),
+    (4.0, 3 * PI / 4, 2 * PI / 3),
+]
+
+
+@pytest.mark.slow  # the paper's 512 x 512 deflection table: 33 s to build here
+def test_trace_ray_reproduces_functions_test_disc_intersections():
+    """functions_test.cc's TestTraceRayIntersections: the 13 rays through TraceRay's port
+    (`bruneton.trace_disc`) with the code's tables (D 512 x 512, U 64 x 32, dphi = 1e-5; the
+    test's double precision and exact bilinear weights), u_ic = 0.5, u_oc = 0: each slot's u
+    and its angle phi within the file's 1e-3 (ExpectNear, absolute) of the exact crossings
+    (`_disc_reference`), read as the file reads them (a slot off the disc is no crossing; a
+    slot 1 alone is the first). The file's own reference, Euler at dphi = 1e-5, printed
+    (u0, phi0; u1, phi1) = (0.397462, 2.3562), -, (0.053818, 0.01001; 0.382783, 9.43478),
+    (0.316657, 0.7854; 0.148039, 10.21018), (0.262638, 0.7854; 0.143472, 3.927), (0.164718,
+    0.7854), (0.384352, 0.3927), (0.259949, 2.3562), (0.157033, 3.927), (0.493459, 1.0472;
+    0.153435, 7.33039), -, (0.422185, 1.0472), (0.423215, 2.0944) when run (2026-12-24)."""
+    tex_d = jnp.asarray(B.deflection_table(512, 512, 1e-5), jnp.float64)
+    tex_u = jnp.asarray(B.inverse_radius_table(64, 32, 1e-5), jnp.float64)
+    p = jnp.asarray([r[0] for r in DISC_RAYS])
+    got = B.trace_disc(tex_d, tex_u, 1.0 / p, jnp.asarray([r[1] for r in DISC_RAYS]),
+                       jnp.asarray([r[2] for r in DISC_RAYS]), 0.5, 0.0, 0)  # fmt: skip
+    u0, phi0, a0, u1, phi1, a1 = (np.asarray(v) for v in got)
+    for i, ray in enumerate(DISC_RAYS):
+        slots = [(u0[i], phi0[i]) if a0[i] > 0 else None, (u1[i], phi1[i]) if a1[i] > 0 else None]
+        found = [s for s in slots if s is not None]
+        want = _disc_reference(*ray, 0.5, 0.0)
+        assert len(found) == len(want), (i + 1, found, want)
+        for (u, phi), (wu, wphi) in zip(found, want, strict=True):
+            assert abs(u - wu) <= 1e-3 and abs(phi - wphi) <= 1e-3, (i + 1, u, wu, phi, wphi)
+
+
+def test_brunetons_disc_against_the_reference_and_what_it_declines():
+    """Its disc's crossings per pixel (a static camera at 10 R, 60 deg from the pole, the
+    paper's demo disc 3-12 R, max_order 1: its two slots) against the reference's: on the disc
+    |dr|/r <= 1e-2 each and <= 2e-3 at the median. U's linear reading in phi at its texel
+    spacing phi_ub / 31 <= 0.1 rad errs by <= (h^2 / 8) |u''| <= 1.25e-3 x 1/3 = 4e-4 in u,
+    and as much again across its rows in e; at u >= 1/12 (r <= 12) that is <= 1e-2 of r
+    (measured 2026-12-24: median 6.9e-4, max 1.7e-3; the D table's size moves neither). g
+    per crossing within |d ln g / d ln r| (<= 16, as for the sigma family) times that, plus
+    float32's 1e-5. Crossings one finds and the other does not: under 2 % of the direct
+    image's (the code's side test's 1e-3 slack, rays ending at a crossing; 6 of 918). It
+    declines a third crossing, a camera in the disc's plane and views from inside the horizon,
+    with the reasons."""
+    s = sc.from_dict({"observer": {"kind": "canonic", "r": 10.0, "theta_deg": 30.0},
+                      "sky": {"r_sphere": 2000.0, "texture_width": 64},
+                      "camera": {"width": 48, "height": 27, "fov_deg": 70.0},
+                      "disk": {"r_inner": 3.0, "r_outer": 12.0, "max_order": 1}},
+                     name="disc")  # fmt: skip
+    rend = B.BrunetonSphere(dataclasses.replace(SMALL, sky="sphere"))
+    assert rend.supports(s) is True
+    ref, out = reference.render(s), rend.render(s)
+    rr, rf = np.asarray(ref.disk_radius), np.asarray(out["disk_radius"], np.float64)
+    hr, hf = np.asarray(ref.disk_hit), np.asarray(out["disk_hit"])
+    assert rf.shape == rr.shape == (27, 48, 2)
+    on = hr & hf & np.isfinite(rr) & np.isfinite(rf)
+    rel = np.abs(rf - rr)[on] / rr[on]
+    assert on[..., 0].sum() > 500 and on[..., 1].sum() > 5
+    assert rel.max() <= 1e-2 and np.median(rel) <= 2e-3, (rel.max(), np.median(rel))
+    g, gr = np.asarray(out["disk_g"], np.float64)[on], np.asarray(ref.disk_g)[on]
+    assert np.all(np.abs(g / gr - 1.0) <= 16.0 * rel + 1e-5)
+    miss = np.isfinite(rr[..., 0]) != np.isfinite(rf[..., 0])
+    assert miss.sum() <= 0.02 * np.isfinite(rr[..., 0]).sum()
+    three = dataclasses.replace(s, disk=dataclasses.replace(s.disk, max_order=2))
+    assert "at most two crossings" in rend.supports(three)
+    inside = sc.from_dict({"observer": {"kind": "fall", "r": 0.5, "r_start": 4.0},
+                           "sky": {"r_sphere": 2000.0},
+                           "disk": {"r_inner": 3.0, "r_outer": 12.0, "max_order": 1}},
+                          name="inside")  # fmt: skip
+    assert "outside the horizon" in rend.supports(inside)
+    edge = sc.from_dict({"observer": {"kind": "canonic", "r": 30.0, "theta_deg": 0.0},
+                         "sky": {"r_sphere": 2000.0},
+                         "disk": {"r_inner": 3.0, "r_outer": 12.0, "max_order": 1}},
+                        name="edge")  # fmt: skip
+    assert "in the disc's plane" in rend.supports(edge)

@@ -36,6 +36,7 @@ import reference  # noqa: E402
 import scene as sc  # noqa: E402
 
 from ..harness._catalogue import SCENE_DIR  # noqa: E402
+from .disk_frame import settings  # noqa: E402
 
 GOAL = 2.0  # issue 31: the disk frame at most 2x the sky-only frame of the same view
 
@@ -115,12 +116,7 @@ def catalogue(width, height, repeats):
         med = {k: statistics.median(v) for k, v in runs.items()}
         d = s.disk
         rows[f[:-5]] = {
-            "disk": {
-                "emission": d.emission,
-                "opacity": d.opacity,
-                "shift": d.shift,
-                "max_order": d.max_order,
-            },  # fmt: skip
+            "disk": settings(d),
             "first_call_s": first["disk"],
             "warm_runs_s": runs["disk"],
             "warm_median_s": med["disk"],

@@ -7,12 +7,16 @@ Per view, configuration and order k: the crossings both find (n), |dr|/r's media
 max over them and over those on the disk; the crossings one finds and the other does not
 (`exist_mismatch`: each a crossing-order mismatch of the pixel, where the ray ends within its
 rounding of phi_k); the crossings on the disk in one only (`hit_mismatch`, those within 1e-4
-of an edge of the disk apart). Targets (issue 33): sigma k = 0, 1 median <= 1e-6
-and p99 <= 1e-4; sigma-f64 median <= 1e-9.
+of an edge of the disk apart). Beside them the published method, Bruneton 2020's disc
+(`peers.bruneton`, its paper's tables), on each view with max_order = 1 (its two crossings)
+against the reference's first two; it declines views from inside the horizon. Targets (issue
+33): sigma k = 0, 1 median <= 1e-6 and p99 <= 1e-4; sigma-f64 median <= 1e-9.
 
 Writes <out>/disk_accuracy.json and disk_accuracy.md (the table)."""
 
 import argparse
+import dataclasses
+import math
 import os
 import sys
 import time
@@ -33,6 +37,7 @@ from ..harness._args import parse_size  # noqa: E402
 from ..harness._catalogue import SCENE_DIR  # noqa: E402
 
 CONFIGS = ("sigma-f64", "sigma", "sigma-f16", "exact")
+PEER = "bruneton2020"  # the published method (`peers.bruneton`): its two crossings, K = 2
 TARGETS = {"sigma": {"median": 1e-6, "p99": 1e-4, "orders": (0, 1)},
            "sigma-f64": {"median": 1e-9, "orders": (0, 1, 2)}}  # fmt: skip
 
@@ -69,7 +74,7 @@ def compare(s, ref, fast) -> dict:
     return rows
 
 
-def measure(size, configs=CONFIGS):
+def measure(size, configs=CONFIGS, peers=True):
     folder = os.path.join(SCENE_DIR, "disk")
     out = {}
     for f in sorted(x for x in os.listdir(folder) if x.endswith(".toml")):
@@ -98,7 +103,32 @@ def measure(size, configs=CONFIGS):
                 if r["n"]
             )
             print(f"{f[:-5]:12s} {name:10s} median/p99 (order mismatches): {brief}", flush=True)
+        if peers:
+            view["configs"][PEER] = _peer(s, ref)
     return out
+
+
+def _peer(s, ref) -> dict:
+    """Bruneton 2020's disc on the view with max_order = 1 (its two crossings), against the
+    reference's first two (the paper's renderer at infinity, its sphere extension where the
+    sky sphere is finite); refused with its reason where it declines."""
+    from types import SimpleNamespace
+
+    from peers import bruneton
+
+    s1 = dataclasses.replace(s, disk=dataclasses.replace(s.disk, max_order=1))
+    rend = bruneton.renderer if not math.isfinite(float(s.r_sphere)) else bruneton.sphere
+    ok = rend.supports(s1)
+    if ok is not True:
+        return {"refused": ok, "renderer": rend.name}
+    t0 = time.perf_counter()
+    out = rend.render(s1)
+    fast = SimpleNamespace(disk_radius=out["disk_radius"], disk_hit=out["disk_hit"])
+    two = SimpleNamespace(disk_radius=np.asarray(ref.disk_radius)[..., :2],
+                          disk_hit=np.asarray(ref.disk_hit)[..., :2])  # fmt: skip
+    rows = compare(s1, two, fast)
+    rows.update(seconds=time.perf_counter() - t0, renderer=rend.name)
+    return rows
 
 
 def table(rows) -> str:
@@ -110,7 +140,7 @@ def table(rows) -> str:
             if "refused" in r:
                 lines.append(f"| {view} | {name} | - | - | refused | | | |")
                 continue
-            for k in sorted(x for x in r if x.startswith("k")):
+            for k in sorted(x for x in r if x.startswith("k") and isinstance(r[x], dict)):
                 c = r[k]
                 if not c["n"]:
                     continue
@@ -127,8 +157,9 @@ def main(argv=None) -> int:
     ap.add_argument("--size", type=parse_size, default=None,
                     help="WIDTHxHEIGHT (default: each view's own, 160x90)")  # fmt: skip
     ap.add_argument("--config", action="append", help=f"configurations (default {CONFIGS})")
+    ap.add_argument("--no-peer", action="store_true", help=f"leave out {PEER}")
     args = ap.parse_args(argv)
-    rows = measure(args.size, tuple(args.config or CONFIGS))
+    rows = measure(args.size, tuple(args.config or CONFIGS), not args.no_peer)
     out = {"provenance": diskio.provenance(), "size": args.size, "targets": TARGETS,
            "views": rows}  # fmt: skip
     os.makedirs(args.out, exist_ok=True)

@@ -36,6 +36,12 @@ CPU_GOAL = 1.5  # issue 33: the disk frame at most 1.5x the sky-only frame on CP
 VIEWS = ("m87", "static-10", "fall-inside")
 
 
+def settings(disk) -> dict:
+    """The disk's emission, opacity, shift and max_order, as a benchmark row records them."""
+    return {"emission": disk.emission, "opacity": disk.opacity, "shift": disk.shift,
+            "max_order": disk.max_order}  # fmt: skip
+
+
 def frames(size):
     """{name: disk scene} at size (w, h): the catalogue's VIEWS and the m87 variants."""
     out = {}
@@ -81,14 +87,8 @@ def pair(s, config, repeats):
         for k, f in calls.items():
             runs[k].append(_timed(f))
     med = {k: statistics.median(v) for k, v in runs.items()}
-    d = s.disk
     return {
-        "disk": {
-            "emission": d.emission,
-            "opacity": d.opacity,
-            "shift": d.shift,
-            "max_order": d.max_order,
-        },  # fmt: skip
+        "disk": settings(s.disk),
         "disk_ms": 1e3 * med["disk"],
         "sky_ms": 1e3 * med["sky"],
         "ratio": med["disk"] / med["sky"],
