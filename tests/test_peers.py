@@ -14,6 +14,7 @@ import reference
 import scene as sc
 from benchmarks import renderers
 from peers import bruneton as B
+from peers import bruneton_disc as BD
 from scene import Status
 
 
@@ -209,7 +210,7 @@ def test_the_inverse_radius_table_is_the_orbit_at_its_texels():
     apart at 5e-3); the texels' linear resampling between steps dphi apart adds
     (dphi^2 / 8) |u''|, below 1e-8."""
     W, H = 32, 16
-    tab = B.inverse_radius_table(W, H, 1e-4)
+    tab = BD.inverse_radius_table(W, H, 1e-4)
     assert tab.shape == (W, H) and np.all(tab[:, 0] == 0.0)
     for i in range(W):
         tu = min(max(i / (W - 1), 0.001), 0.999)
@@ -268,7 +269,7 @@ DISC_RAYS = [
 @pytest.mark.slow  # the paper's 512 x 512 deflection table: 33 s to build here
 def test_trace_ray_reproduces_functions_test_disc_intersections():
     """functions_test.cc's TestTraceRayIntersections: the 13 rays through TraceRay's port
-    (`bruneton.trace_disc`) with the code's tables (D 512 x 512, U 64 x 32, dphi = 1e-5; the
+    (`bruneton_disc.trace_disc`) with the code's tables (D 512 x 512, U 64 x 32, dphi = 1e-5; the
     test's double precision and exact bilinear weights), u_ic = 0.5, u_oc = 0: each slot's u
     and its angle phi within the file's 1e-3 (ExpectNear, absolute) of the exact crossings
     (`_disc_reference`), read as the file reads them (a slot off the disc is no crossing; a
@@ -278,9 +279,9 @@ def test_trace_ray_reproduces_functions_test_disc_intersections():
     0.7854), (0.384352, 0.3927), (0.259949, 2.3562), (0.157033, 3.927), (0.493459, 1.0472;
     0.153435, 7.33039), -, (0.422185, 1.0472), (0.423215, 2.0944) when run (2026-12-24)."""
     tex_d = jnp.asarray(B.deflection_table(512, 512, 1e-5), jnp.float64)
-    tex_u = jnp.asarray(B.inverse_radius_table(64, 32, 1e-5), jnp.float64)
+    tex_u = jnp.asarray(BD.inverse_radius_table(64, 32, 1e-5), jnp.float64)
     p = jnp.asarray([r[0] for r in DISC_RAYS])
-    got = B.trace_disc(tex_d, tex_u, 1.0 / p, jnp.asarray([r[1] for r in DISC_RAYS]),
+    got = BD.trace_disc(tex_d, tex_u, 1.0 / p, jnp.asarray([r[1] for r in DISC_RAYS]),
                        jnp.asarray([r[2] for r in DISC_RAYS]), 0.5, 0.0, 0)  # fmt: skip
     u0, phi0, a0, u1, phi1, a1 = (np.asarray(v) for v in got)
     for i, ray in enumerate(DISC_RAYS):

@@ -114,10 +114,10 @@ def _peer(s, ref) -> dict:
     sky sphere is finite); refused with its reason where it declines."""
     from types import SimpleNamespace
 
-    from peers import bruneton
+    from .. import renderers
 
     s1 = dataclasses.replace(s, disk=dataclasses.replace(s.disk, max_order=1))
-    rend = bruneton.renderer if not math.isfinite(float(s.r_sphere)) else bruneton.sphere
+    rend = renderers.load(PEER if not math.isfinite(float(s.r_sphere)) else f"{PEER}-sphere")
     ok = rend.supports(s1)
     if ok is not True:
         return {"refused": ok, "renderer": rend.name}
