@@ -26,7 +26,8 @@ colour differs by the tables' readings: M(g) and the blackbody linear in log2 g 
 octave (the render reads exact nodes 2^-14 apart), the sky's 8-bit texels, the output's 8 bits.
 
 The disk table (`_sigma_disk.SigmaDiskTable`) is built per observer radius, like the sky table
-(`fastpath.disk_table_for`); `display` takes it to skip that work between frames."""
+(`fastpath.disk_table_for`, `_sigma_disk.disk_table`); `display` takes it to skip that work
+between frames."""
 
 import dataclasses
 import functools as ft
@@ -38,11 +39,11 @@ import jax.numpy as jnp
 import scene as sc
 
 from . import _shift
+from ._sigma import sigma_uniforms
 from ._sigma_disk import (
-    PER_PI,
     DiskUniforms,
-    build_disk_table,
     crossings_program,
+    disk_table,
     disk_uniforms,
     first_on_disk_program,
     geometry_program,
@@ -68,12 +69,6 @@ class DiskLook:
         d = scene.disk
         return cls(d.emission, d.shift, d.opacity == "opaque", float(d.r_inner),
                    float(d.r_outer), float(scene.R), float(d.temperature))  # fmt: skip
-
-
-def disk_table(scene, cfg, table):
-    """The `SigmaDiskTable` of a disk scene for the sigma table `table` (crossings k = 0 ..
-    max_order, `PER_PI` samples per pi by the configuration's dtype)."""
-    return build_disk_table(table, scene.disk.max_order + 1, PER_PI[cfg.dtype])
 
 
 def frame_crossings(sf, du: DiskUniforms, opaque: bool):
@@ -153,8 +148,6 @@ def _composite_program(rgba, shift_tab, bb_tab, r, az, shown, sky_reading, readi
 def display_disk(scene, cfg, table, rgba, g_sky, dtab=None):
     """The disk frame (H, W) uint32 RGBA8 from the sky's own (unshifted) frame rgba, the sky's
     g (None without its shift) and the disk table (built here when None)."""
-    from ._sigma import sigma_uniforms
-
     if dtab is None:
         dtab = disk_table(scene, cfg, table)
     dt = jnp.dtype(cfg.dtype)

@@ -256,7 +256,7 @@ class SigmaConfig(FastConfig):
         return _sigma_disk.render_disk(scene, self, table, sf)
 
     def disk_table(self, scene, table):
-        return _disk_frame.disk_table(scene, self, table)
+        return _sigma_disk.disk_table(scene, self, table)
 
     def display_disk(self, scene, table, rgba, g_sky, disk_table):
         return _disk_frame.display_disk(scene, self, table, rgba, g_sky, disk_table)

@@ -376,11 +376,17 @@ def crossings(sf, du: DiskUniforms):
     return crossings_program(du, pg, *stencil_program(du, pg))
 
 
+def disk_table(scene, cfg, table: SigmaTable) -> SigmaDiskTable:
+    """The `SigmaDiskTable` of a disk scene for the sigma table `table` (crossings k = 0 ..
+    max_order, `PER_PI` samples per pi by the configuration's dtype): `render`'s and the
+    frame's."""
+    return build_disk_table(table, scene.disk.max_order + 1, PER_PI[cfg.dtype])
+
+
 def render_disk(scene, cfg, table: SigmaTable, uniforms):
     """The disk's crossings per pixel, (r, azimuth, hit, g), each (H, W, K) numpy (r and the
     azimuth in the configuration's dtype, NaN where the ray has ended before the crossing;
     g 0 off the disk), from the sigma table's nodes and the frame's uniforms
     (`_sigma.sigma_uniforms`)."""
-    dtab = build_disk_table(table, scene.disk.max_order + 1, PER_PI[cfg.dtype])
-    du = disk_uniforms(dtab, scene, jnp.dtype(cfg.dtype))
+    du = disk_uniforms(disk_table(scene, cfg, table), scene, jnp.dtype(cfg.dtype))
     return tuple(np.asarray(a) for a in crossings(uniforms, du))

@@ -158,12 +158,9 @@ def disc_crossings(tex_d, tex_u, rh, k, u, R, u_ic, u_oc, bits, n_orders):
     edge_on = tn == 0  # the ray's plane is the disc's: no crossing (the suite's rule)
     slots = [(u0, phi0, a0), (u1, phi1, a1)]
     first_missing = u0 < 0
-    order = [
-        tuple(jnp.where(first_missing, b, a) for a, b in zip(slots[0], slots[1], strict=True)),
-        tuple(
-            jnp.where(first_missing, -1.0, b) if i == 0 else b for i, b in enumerate(slots[1])
-        ),  # fmt: skip
-    ]
+    first = tuple(jnp.where(first_missing, b, a) for a, b in zip(*slots, strict=True))
+    second = (jnp.where(first_missing, -1.0, u1), phi1, a1)
+    order = [first, second]
     ud = -uu / jnp.tan(delta)
     e = -jnp.sqrt(ud * ud + uu * uu * (1.0 - uu))
     recv = u / jnp.where(kp > 0, kp, 1.0)  # 1 / L, L = r |k_perp| with r = 1 / u (r_s = R = 1)

@@ -231,8 +231,10 @@ def blackbody_table(dtype="float32") -> ShiftTable:
     A `ShiftTable` whose `m` holds 3 rows (the linear sRGB channels at each node of log2 of
     the ratio g T / WHITE_K) and whose `log2_s` is 0 (no luminance factor): `table_reading`
     finds a ratio's node and weight, `table_colour` blends the channels. A Planck colour is
-    smooth in log2 of the ratio, so linear reading at 1/256 octave is within ~h^2/8 of its
-    curvature (below 1e-5 of the largest channel at ratios 1/8 to 8, tests/test_shift.py);
+    smooth in log2 of the ratio, so linear reading at 1/256 octave errs by ~h^2/8 of its
+    curvature, which grows down Wien's tail: against `blackbody_colour` on 4e4 ratios
+    (2026-12-24), relative to the largest channel, max 6.7e-4 at ratios 1/8 to 1/4, 1.7e-4 at
+    1/4 to 1/2, 3.8e-5 at 1/2 to 2, 4.9e-6 at 2 to 8 (0.17 of an 8-bit level at the worst);
     above the table the colour grows as the ratio (Rayleigh-Jeans), below it is black.
 
     **Arguments:**

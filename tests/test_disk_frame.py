@@ -92,11 +92,12 @@ def test_the_frame_is_the_tone_mapped_render_of_its_own_sky(emission, opacity, s
     exact nodes in float64) over the frame's own sky sampler (the sky-only frame's sRGB8,
     decoded and, with the sky's shift, shifted by the pipeline's g), tone mapped
     (`diskio.tone_map`) and encoded: within one 8-bit level, as the sky's shifted frame is
-    (`test_shift`): the frame reads M(g) and the blackbody linearly at 1/256 octave (M's
-    reading within 1.5e-6 of its largest entry, the blackbody's ~1e-5 of a channel: below a
-    level), and its float32 composite, tone map and encoding move a value across at most one
-    rounding boundary. Crossings within 1e-5 of an edge of the texture's pattern are left
-    out (`_edge_of_pattern`)."""
+    (`test_shift`): the frame reads M(g) and the blackbody linearly at 1/256 octave (measured
+    against the exact sums on 4e4 ratios in 1/8 to 8, 2026-12-24: M within 2.0e-4 of its
+    largest entry, the blackbody within 6.7e-4 of its largest channel, `scene.blackbody_table`:
+    at most 0.17 of a level), and its float32 composite, tone map and encoding move a value
+    across at most one rounding boundary. Crossings within 1e-5 of an edge of the texture's
+    pattern are left out (`_edge_of_pattern`)."""
     s = _disk_scene(emission, opacity, shift, sky_shift)
     got = _channels(fastpath.display(s, "sigma"))
     sky0 = dataclasses.replace(s, disk=None, sky=dataclasses.replace(s.sky, shift="none"))

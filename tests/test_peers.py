@@ -302,7 +302,7 @@ def test_brunetons_disc_against_the_reference_and_what_it_declines():
     (measured 2026-12-24: median 6.9e-4, max 1.7e-3; the D table's size moves neither). g
     per crossing within |d ln g / d ln r| (<= 16, as for the sigma family) times that, plus
     float32's 1e-5. Crossings one finds and the other does not: under 2 % of the direct
-    image's (the code's side test's 1e-3 slack, rays ending at a crossing; 6 of 918). It
+    image's (the code's side test's 1e-3 slack, rays ending at a crossing; 6 measured). It
     declines a third crossing, a camera in the disc's plane and views from inside the horizon,
     with the reasons."""
     s = sc.from_dict({"observer": {"kind": "canonic", "r": 10.0, "theta_deg": 30.0},

@@ -71,17 +71,22 @@ def _timed(f):
 def pair(s, config, repeats):
     """The disk scene s and its sky alone: per-pixel work interleaved, the tables apart."""
     sky = dataclasses.replace(s, disk=None)
-    table = fastpath.table_for(sky, config)
     tex = fastpath.pack_texture(s.sky.texture)
     r_obs, r_sphere, R = float(s.observer.r), float(s.r_sphere), float(s.R)
-    dtab = fastpath.disk_table_for(s, config, table=table)
+    # the tables' first builds (trace + compile + run), timed as their first calls
+    t0 = time.perf_counter()
+    table = jax.block_until_ready(fastpath.table_for(sky, config))
+    t1 = time.perf_counter()
+    dtab = jax.block_until_ready(fastpath.disk_table_for(s, config, table=table))
+    first_tables = {"sky_table": t1 - t0, "disk_table": time.perf_counter() - t1}
     calls = {
         "disk": lambda: fastpath.display(s, config, table=table, texture=tex, disk_table=dtab),
         "sky": lambda: fastpath.display(sky, config, table=table, texture=tex),
         "sky_table": lambda: jax.tree.leaves(fastpath.make_table(r_obs, r_sphere, R, config)),
         "disk_table": lambda: jax.tree.leaves(fastpath.disk_table_for(s, config, table=table)),
     }
-    first = {k: _timed(f) for k, f in calls.items()}
+    first = {k: _timed(f) for k, f in calls.items() if k not in first_tables}
+    first.update(first_tables)
     runs = {k: [] for k in calls}
     for _ in range(repeats):
         for k, f in calls.items():
