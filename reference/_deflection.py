@@ -17,7 +17,7 @@ from ._config import ReferenceConfig
 from ._image import trace_chunk_observers
 from ._multiprecision import DIGITS, deflection_mp
 from ._precision import require_x64
-from ._uncertainty import trace_uncertainty_observers, velocity_rounding
+from ._uncertainty import BOUND_CHUNK, kind_index, trace_uncertainty_observers, velocity_rounding
 
 
 def _validated(alpha, r_obs, r_sphere, observer, r_start, R):
@@ -73,18 +73,15 @@ def _validated(alpha, r_obs, r_sphere, observer, r_start, R):
     return shape, a, ro, r_sph, rst, R, kind
 
 
-_MIN_BUCKET = 64
-
-
-def _bucketed(chunk, a, *more):
+def _bucketed(chunk, a, *more, minimum=_shard.MIN_BUCKET):
     """(n, chunk, arrays): a call of n rays that fits in one chunk is padded to m rays, n
-    rounded up to a power of two (at least _MIN_BUCKET), and runs as one chunk of m; a larger
+    rounded up to a power of two (at least `minimum`), and runs as one chunk of m; a larger
     call runs in chunks of the configured size as given (`run_chunks` pads the last). Programs
     compile once per array shape, so calls of nearby sizes share them: the conformance set's
     55 calls of 1 to 450 rays compiled 55 times (40 s) before. The padding repeats the first
     ray (valid input); rays are independent, and callers keep the first n results."""
     n = a.size
-    m = max(_MIN_BUCKET, 1 << (n - 1).bit_length())
+    m = max(minimum, 1 << (n - 1).bit_length())
     if m > chunk:
         return n, _shard.chunk_multiple(chunk), [a, *more]
     m = _shard.chunk_multiple(m)
@@ -233,12 +230,14 @@ def uncertainty(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1
     if a.size == 0:
         return np.zeros(shape)
     rst_ = np.ones_like(ro) if rst is None else rst
-    n, chunk, (a, ro, r_sph, rst_) = _bucketed(4096, a, ro, r_sph, rst_)
+    n, chunk, (a, ro, r_sph, rst_) = _bucketed(BOUND_CHUNK, a, ro, r_sph, rst_, minimum=BOUND_CHUNK)
     du = velocity_rounding(kind, ro, rst_, R)
 
-    def run(rr, r, r_st, d_u, d, r_s):
-        return trace_uncertainty_observers(r, r_st, d_u, d, rr, r_s, kind)[0]
+    def run(rr, k, r, r_st, d_u, d, r_s):
+        return trace_uncertainty_observers(r, r_st, d_u, d, rr, r_s, k)[0]
 
     per_ray = [ro, rst_, du, _directions(a), r_sph]
-    bound = run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="uncertainty")
+    bound = run_chunks(
+        run, [jnp.asarray(R), kind_index(kind)], per_ray, a.size, chunk, desc="uncertainty"
+    )
     return np.asarray(bound)[:n].reshape(shape)

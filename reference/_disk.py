@@ -37,7 +37,7 @@ from scene import Status
 from ._chunks import run_chunks
 from ._initial import photon
 from ._orbit import batch_angles, batch_closed, photon_plan, radius_of, rays_last
-from ._shard import chunk_multiple
+from ._shard import bucket
 from ._trace import trace_finish_legs, trace_plan
 
 _EPS64 = float(np.finfo(np.float64).eps)
@@ -310,7 +310,7 @@ def disk_crossings(scene: sc.Scene, dirs, tetrad, x, energies, chunk=16384):
     def program(te, xx, rr, r_sph, en, ri, ro, dd):
         return _disk_chunk(te, xx, rr, r_sph, en, ri, ro, dd, K)
 
-    size = chunk_multiple(min(chunk, max(dirs.shape[0], 1)))
+    size = bucket(dirs.shape[0], chunk)
     return run_chunks(program, _rep(scene, tetrad, x, energies), [dirs], dirs.shape[0], size,
                       desc="disk")  # fmt: skip
 
@@ -322,7 +322,7 @@ def sky_and_disk(scene: sc.Scene, dirs, tetrad, x, energies, chunk=16384, progre
     dirs = jnp.asarray(dirs, jnp.float64)
     n = dirs.shape[0]
     K = scene.disk.max_order + 1
-    size = chunk_multiple(min(chunk, max(n, 1)))
+    size = bucket(n, chunk)
 
     def program(te, xx, rr, r_sph, en, ri, ro, dd):
         return _sky_disk_chunk(te, xx, rr, r_sph, en, ri, ro, dd, K)
@@ -407,7 +407,7 @@ def ks_disk_crossings(scene: sc.Scene, config=None, dirs=None):
     x = scene.observer.position()
     K = scene.disk.max_order + 1
     n = dirs.shape[0]
-    chunk = chunk_multiple(min(cfg.chunk, max(n, 1)))
+    chunk = bucket(n, cfg.chunk)
 
     def program(te, xx, rr, r_sph, en, d):
         return _ks_chunk(te, xx, rr, r_sph, en, d, cfg, K)

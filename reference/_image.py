@@ -22,7 +22,7 @@ from ._config import ReferenceConfig
 from ._initial import photon
 from ._precision import require_x64
 from ._trace import Ray, trace_finish, trace_plan, trace_ray
-from ._uncertainty import trace_uncertainty
+from ._uncertainty import BOUND_CHUNK, trace_uncertainty
 
 
 @ft.partial(jax.jit, static_argnames=("cfg",))
@@ -123,7 +123,7 @@ def trace_directions(
     require_x64()
     dirs = jnp.asarray(dirs, jnp.float64)
     n = dirs.shape[0]
-    chunk = _shard.chunk_multiple(min(config.chunk, max(n, 1)))
+    chunk = _shard.bucket(n, config.chunk)
     order = None
     if config.integrates and n > chunk:
         b = np.asarray(_impacts(tetrad, x, dirs, R, energies))
@@ -207,7 +207,7 @@ def render(
     bound = None
     if uncertainty:
         n = dirs.shape[0]
-        chunk = _shard.chunk_multiple(min(config.chunk, max(n, 1)))
+        chunk = _shard.bucket(max(n, BOUND_CHUNK), config.chunk)  # one shape for small frames
         o = scene.observer
 
         def program(r, th, ph, u, xx, rr, r_sph, d):

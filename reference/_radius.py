@@ -16,7 +16,7 @@ from ._initial import photon
 from ._multiprecision import DIGITS, radius_mp
 from ._orbit import batch_angles, batch_closed, photon_plan, radius_of, rays_last
 from ._precision import require_x64
-from ._uncertainty import radius_bound_observers, velocity_rounding
+from ._uncertainty import BOUND_CHUNK, kind_index, radius_bound_observers, velocity_rounding
 
 
 @jax.jit
@@ -159,12 +159,16 @@ def radius_uncertainty(alpha, phi, r_obs, r_sphere, *, observer="canonic", r_sta
         return np.zeros(shape)
     r_hat = radius_at(a, p, ro, r_sph, observer=kind, r_start=rst, R=R).ravel()
     rst_ = np.ones_like(ro) if rst is None else rst
-    n, chunk, (a, ro, r_sph, rst_, p, r_hat) = _bucketed(4096, a, ro, r_sph, rst_, p, r_hat)
+    n, chunk, (a, ro, r_sph, rst_, p, r_hat) = _bucketed(
+        BOUND_CHUNK, a, ro, r_sph, rst_, p, r_hat, minimum=BOUND_CHUNK
+    )
     du = velocity_rounding(kind, ro, rst_, R)
 
-    def run(rr, r, r_st, d_u, d, r_s, sw, rh):
-        return radius_bound_observers(r, r_st, d_u, d, rr, r_s, sw, rh, kind)
+    def run(rr, k, r, r_st, d_u, d, r_s, sw, rh):
+        return radius_bound_observers(r, r_st, d_u, d, rr, r_s, sw, rh, k)
 
     per_ray = [ro, rst_, du, _directions(a), r_sph, p, r_hat]
-    bound = run_chunks(run, [jnp.asarray(R)], per_ray, a.size, chunk, desc="radius bound")
+    bound = run_chunks(
+        run, [jnp.asarray(R), kind_index(kind)], per_ray, a.size, chunk, desc="radius bound"
+    )
     return np.asarray(bound)[:n].reshape(shape)

@@ -47,6 +47,20 @@ def place(replicated, per_ray):
     )
 
 
+MIN_BUCKET = 64
+
+
+def bucket(n: int, chunk: int) -> int:
+    """The chunk a program of n rays runs in: n rounded up to a power of two (at least
+    MIN_BUCKET), at most the configured chunk, then a multiple of the device count
+    (`chunk_multiple`). Programs compile once per array shape, so calls of nearby sizes
+    share them: `make test`'s frames of 48 to 6,561 pixels compiled each reference program
+    once per frame size (the bound program 12-34 s each). The padding costs at most as many
+    rays again, on calls that fit one chunk."""
+    m = max(MIN_BUCKET, 1 << (max(int(n), 1) - 1).bit_length())
+    return chunk_multiple(min(chunk, m))
+
+
 def chunk_multiple(chunk: int) -> int:
     """The chunk rounded up to a multiple of the local device count (even shards)."""
     d = device_count()

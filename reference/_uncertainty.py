@@ -260,10 +260,50 @@ def trace_uncertainty(r, theta, phi, u, x, dirs, R, r_sphere, radial):
     return jax.vmap(one)(dirs)
 
 
-@ft.partial(jax.jit, static_argnames=("kind",))
+# The bound programs (`trace_uncertainty`, `trace_uncertainty_observers`,
+# `radius_bound_observers`) compile in 20-34 s each and run 4096 rays in 0.16 s (a 2-core AMD
+# EPYC): calls of fewer rays run at that one shape (`reference.uncertainty`,
+# `reference.radius_uncertainty`, a render's bound), so one compile serves them all.
+BOUND_CHUNK = 4096
+
+
+class _KindOf(sc.RadialKind):
+    """The radial kind whose index in `KINDS` is traced: one program serves the three kinds
+    (`lax.switch` on a per-call index, so each call runs its own kind's arithmetic alone and
+    the numbers are that kind's). The bound programs compile in ~20 s each; a static kind
+    compiled them once per kind."""
+
+    name = "traced"
+
+    def __init__(self, index):
+        self.index = index
+
+    def energy_and_velocity(self, r, r_start, R, xp, hr):
+        def branch(k):
+            def f():
+                E, u_r = k.energy_and_velocity(r, r_start, R, xp, hr)
+                return tuple(jnp.asarray(v, jnp.float64) for v in jnp.broadcast_arrays(E, u_r))
+
+            return f
+
+        return jax.lax.switch(self.index, [branch(k) for k in KINDS])
+
+
+KINDS = tuple(sc.RADIAL_KINDS.values())
+
+
+def kind_index(kind) -> jnp.ndarray:
+    """The index in `KINDS` of a radial kind (a name or a `scene.RadialKind`), as the bound
+    programs take it (traced)."""
+    return jnp.asarray(KINDS.index(sc.radial_kind(kind)), jnp.int32)
+
+
+@jax.jit
 def trace_uncertainty_observers(r, r_start, du, dirs, R, r_spheres, kind):
-    """`ray_uncertainty` per ray, each from its own radial observer of the given kind at
-    (r, 0, 0) (the per-ray API), looking along dirs (sin alpha, 0, cos alpha)."""
+    """`ray_uncertainty` per ray, each from its own radial observer at (r, 0, 0) (the
+    per-ray API), looking along dirs (sin alpha, 0, cos alpha); kind: its index in `KINDS`
+    (`kind_index`), traced."""
+    kind = _KindOf(kind)
 
     def one(r, rst, du, d, r_sph):
         x = jnp.stack([r, 0.0 * r, 0.0 * r])
@@ -347,10 +387,12 @@ def radius_bound(r, theta, phi, u, du, x, direction, d_err, R, r_sphere, sweep, 
     return jnp.where(sweep == 0, 0.0, bound)
 
 
-@ft.partial(jax.jit, static_argnames=("kind",))
+@jax.jit
 def radius_bound_observers(r, r_start, du, dirs, R, r_spheres, sweeps, r_hats, kind):
-    """`radius_bound` per ray, each from its own radial observer of the given kind at (r, 0,
-    0) (the per-ray API), looking along dirs (sin alpha, 0, cos alpha)."""
+    """`radius_bound` per ray, each from its own radial observer at (r, 0, 0) (the per-ray
+    API), looking along dirs (sin alpha, 0, cos alpha); kind: its index in `KINDS`
+    (`kind_index`), traced."""
+    kind = _KindOf(kind)
 
     def one(r, rst, du, d, r_sph, sw, rh):
         x = jnp.stack([r, 0.0 * r, 0.0 * r])

@@ -95,9 +95,10 @@ def test_an_observer_in_the_plane_sees_its_middle_row_edge_on():
     every other row's rays tilt by >= one row's angle and cross (k = 0) wherever they reach
     phi_0 = pi, which the rays beside the shadow do (deflected by > 0, they run on past pi
     to the sky sphere)."""
-    s = _disk_scene(0.0, 1000.0, {"r_inner": 3.0, "r_outer": 20.0, "max_order": 0},
-                    size=(9, 7), fov=2.6, r_sphere=math.inf)  # fmt: skip
-    mid = 3
+    # (the file's default camera and max_order: its programs are the other tests' programs)
+    s = _disk_scene(0.0, 1000.0, {"r_inner": 3.0, "r_outer": 20.0}, fov=2.6, r_sphere=math.inf)
+    mid = s.camera.height // 2
+    assert s.camera.height % 2 == 1
     ref = np.asarray(reference.render(s).disk_radius)[..., 0]
     assert np.all(np.isnan(ref[mid])) and np.isfinite(np.delete(ref, mid, axis=0)).sum() > 20
     for name in ("exact", "sigma"):
