@@ -86,6 +86,7 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks.bench.disk --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench.disk_frame --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench.disk_accuracy --out reports/out/bench
+	$(BIN)/python -m benchmarks.bench.disk_rays --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench.pixel_truth --out reports/out/bench
 	$(BIN)/python -m benchmarks timing --out reports/out/bench/timing
 	$(BIN)/python -m benchmarks.bench.xla_costs --out reports/out/bench

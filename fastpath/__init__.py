@@ -14,7 +14,6 @@ interface (`_families`: `PsiConfig`, `SigmaConfig`, `ExactConfig`), and the name
 from scene import Status as Status
 
 from ._api import canonic_directions as canonic_directions
-from ._api import deflection as deflection
 from ._api import disk_table_for as disk_table_for
 from ._api import display as display
 from ._api import has_display as has_display
@@ -32,6 +31,8 @@ from ._families import PsiConfig as PsiConfig
 from ._families import SigmaConfig as SigmaConfig
 from ._families import configurations as configurations
 from ._families import resolve as resolve
+from ._per_ray import deflection as deflection
+from ._per_ray import radius_at as radius_at
 from ._psi import aberrate as aberrate
 from ._psi import frame_angles as frame_angles
 from ._psi import lookup as lookup

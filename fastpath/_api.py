@@ -4,9 +4,6 @@ interface): the thesis's psi table (`PsiConfig`), the observer-frame sigma table
 (`SigmaConfig`) or the per-pixel analytic variant (`ExactConfig`). G = c = 1; lengths in
 units of R."""
 
-import math
-
-import jax.numpy as jnp
 import numpy as np
 
 import scene as sc
@@ -359,63 +356,6 @@ def table_coordinate(scene: sc.Scene, config="thesis", *, table=None):
         raise ValueError(f"config {config!r}: {reason}")
     table = _prepared(scene.observer, scene.r_sphere, scene.R, cfg, table)
     return cfg.coordinate(scene, table)
-
-
-def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r_start=None, R=1.0):
-    """Per-ray fast path mirroring `reference.deflection`: (status, dphi) through the table.
-
-    One table is built per distinct (r_obs, r_sphere, r_start). `alpha`, `r_obs` and `r_sphere`
-    broadcast against each other.
-
-    **Arguments:**
-
-    - `alpha`: angle (rad, in [0, pi]) between the viewing direction and the direction of the
-      centre in the observer's rest space.
-    - `r_obs`: the observers' radii.
-    - `r_sphere`: the sky sphere's radii (> R, different from `r_obs`).
-    - `config` (keyword-only): a configuration name (`configurations()`; default "thesis") or a
-      `FastConfig`.
-    - `observer` (keyword-only): "canonic" (default), "fall" (from rest at `r_start`) or "rain".
-    - `r_start` (keyword-only): the radius of rest of observer="fall", broadcast to the shape
-      of the other inputs; None (default) otherwise.
-    - `R` (keyword-only): the horizon radius (default 1.0).
-
-    **Returns:**
-
-    A tuple `(status, dphi)` of numpy arrays of the broadcast shape: `status` int32
-    `scene.Status` codes, `dphi` float64 (0 off the sphere).
-
-    **Raises:**
-
-    - `ValueError` for an observer other than "canonic", "rain" or "fall", alpha outside
-      [0, pi], an r_sphere not > R or equal to r_obs, and the configuration's refusals.
-    """
-    cfg = resolve(config)
-    kind = sc.radial_kind(observer)  # the radial observers of the per-ray API
-    a, ro, r_sph = np.broadcast_arrays(
-        np.asarray(alpha, float), np.asarray(r_obs, float), np.asarray(r_sphere, float)
-    )
-    rst = np.broadcast_to(np.asarray(r_start if r_start is not None else np.nan, float), a.shape)
-    if np.any((a < 0) | (a > math.pi) | ~np.isfinite(a)):
-        raise ValueError("alpha must lie in [0, pi] rad.")
-    status = np.zeros(a.shape, np.int32)
-    dphi = np.zeros(a.shape)
-    keys = np.stack([ro.ravel(), r_sph.ravel(), rst.ravel()], axis=-1)
-    uniq, inv = np.unique(keys, axis=0, return_inverse=True)
-    inv = inv.reshape(a.shape)
-    for j, (r0, r1, r2) in enumerate(uniq):
-        o = kind.observer(r0, r2 if kind.needs_r_start else None, R=R)
-        reason = cfg.refusal(o)
-        if reason:
-            raise ValueError(reason)
-        if not (r1 > R) or r1 == r0:
-            raise ValueError(f"r_sphere must be > R = {R} and differ from r_obs, got {r1}.")
-        table = _prepared(o, r1, R, cfg, None)
-        m = inv == j
-        d = jnp.stack([jnp.sin(a[m]), jnp.zeros(m.sum()), jnp.cos(a[m])], axis=-1)
-        st_, dp = cfg.deflection(o, d, r1, table)
-        status[m], dphi[m] = np.asarray(st_), np.asarray(dp, float)
-    return status, dphi
 
 
 def _psi_config(config, what) -> PsiConfig:

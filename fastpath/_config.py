@@ -233,6 +233,15 @@ class FastConfig(abc.ABC, metaclass=_Families):
         """The disk's table beside `table` for a disk scene (None: the family needs none)."""
         return None
 
+    def radius_rays(self, observer, d, phi, table):
+        """(n,) radii of the rays of unit rest-space directions d (n, 3) after sweeping phi
+        (n,) (`fastpath.radius_at`; families with a disk table); the others decline with
+        the reason."""
+        raise ValueError(
+            self.disk_refusal()
+            or f"config {self.family!r} has no per-ray radius (its disk is solved per pixel)"
+        )
+
     def display_disk(self, scene, table, rgba, g_sky, disk_table):
         """The real-time frame of a disk scene from the sky's frame rgba (families with a
         disk and a real-time shader; the others decline before, by `disk_refusal` or

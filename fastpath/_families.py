@@ -261,6 +261,9 @@ class SigmaConfig(FastConfig):
     def display_disk(self, scene, table, rgba, g_sky, disk_table):
         return _disk_frame.display_disk(scene, self, table, rgba, g_sky, disk_table)
 
+    def radius_rays(self, observer, d, phi, table):
+        return _sigma_disk.radius_rays(observer, d, phi, self, table)
+
     def ratio(self, scene, table):
         return momentum_ratio(scene, self, table)
 

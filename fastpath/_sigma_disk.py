@@ -52,9 +52,17 @@ import scene as sc
 from analytic import line_of_nodes, ray_orbit, x_clamp, x_closed, x_ends, x_newton
 from scene import Status
 
-from ._momenta import momenta
+from ._momenta import direction_momenta, momenta
 from ._sigma import _sigma_of
-from ._sigma_table import SigmaTable, coordinate_of, nearest_source, node_rays, status_of
+from ._sigma_table import (
+    SigmaTable,
+    coordinate_of,
+    nearest_source,
+    node_rays,
+    sigma_constants,
+    sigma_status,
+    status_of,
+)
 from ._texture import atan2_poly
 
 # phi samples per pi, by the pipeline's dtype: the cubic's error ~ h^4 (3/128) |x^(4)| fell 16x
@@ -390,3 +398,47 @@ def render_disk(scene, cfg, table: SigmaTable, uniforms):
     (`_sigma.sigma_uniforms`)."""
     du = disk_uniforms(disk_table(scene, cfg, table), scene, jnp.dtype(cfg.dtype))
     return tuple(np.asarray(a) for a in crossings(uniforms, du))
+
+
+# crossings k = 0, 1, 2: what `radius_rays` reads (phi < 3 pi)
+RAY_ORDERS = 3
+
+
+def radius_rays(observer, d, phi, cfg, table: SigmaTable):
+    """(n,) numpy radii, in the configuration's dtype, of the rays of unit rest-space
+    directions d (n, 3) from a radial observer after sweeping phi (n,) in [0, 3 pi): the disk
+    table of `RAY_ORDERS` crossings beside `table` (float64 nodes), read as a pixel reads its
+    crossing k = floor(phi / pi) at phi_0 = phi - k pi (`x_of`, `end_of`, `radius_of`); NaN
+    where the ray has ended before phi (`fastpath.radius_at`)."""
+    dtab = build_disk_table(table, RAY_ORDERS, PER_PI[cfg.dtype])
+    return np.asarray(_radius_program(observer, d, jnp.asarray(phi), table, dtab, cfg))
+
+
+@ft.partial(jax.jit, static_argnames=("cfg",))
+def _radius_program(observer, d, phi, table, dtab, cfg):
+    dt = jnp.dtype(cfg.dtype)
+    k, e, _ = direction_momenta(observer, d)
+    sigma, omega, _ = _sigma_of([c.astype(dt) for c in k])
+    status = sigma_status(sigma, e > 0, table, omega)
+    xn = coordinate_of(sigma_constants(table, dt), sigma, omega)
+    du = DiskUniforms(
+        x=dtab.x.reshape(-1).astype(dt),
+        ends=jnp.concatenate([dtab.ends, jnp.full((1, dtab.ends.shape[1]), -jnp.inf)]).astype(dt),
+        inv_h=(1.0 / dtab.h).astype(dt),
+        u_obs=dtab.u_obs.astype(dt),
+        r_obs=jnp.asarray(observer.r).astype(dt),
+        r_hat_z=jnp.zeros((), dt),
+        r_inner=jnp.zeros((), dt),
+        r_outer=jnp.asarray(jnp.inf, dt),
+        R=table.R.astype(dt),
+        stride=dtab.x.shape[1],
+        n_orders=dtab.n_orders,
+        per_pi=(dtab.x.shape[1] - 3) // dtab.n_orders,
+    )
+    p = phi.astype(dt)
+    kk = jnp.clip(jnp.floor(p / math.pi), 0, RAY_ORDERS - 1).astype(jnp.int32)
+    phi0 = jnp.maximum(p - kk.astype(dt) * math.pi, 0.0)
+    pg = PixelGeometry(xn=xn, phi0=phi0, row=status.astype(jnp.int32), nx=xn, ny=xn, e=xn, lz=xn)
+    xk = x_of(du, xn, phi0, kk)
+    r, _ = radius_of(du, pg, xk, end_of(du, pg), kk)
+    return r
