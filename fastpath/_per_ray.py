@@ -24,6 +24,29 @@ def _observer_groups(ro, r_sph, rst):
     return uniq, inv.reshape(ro.shape)
 
 
+def _groups(cfg, observer, a, ro, r_sph, r_start, R):
+    """Per distinct observer and sphere (`_observer_groups`): (its rays' mask, their (n, 3)
+    rest-space directions (sin alpha, 0, cos alpha), the observer, r_sphere, its table), after
+    the checks both per-ray functions share: alpha in [0, pi], the configuration's refusal of
+    the observer, r_sphere > R and != r_obs."""
+    kind = sc.radial_kind(observer)  # the radial observers of the per-ray API
+    rst = np.broadcast_to(np.asarray(r_start if r_start is not None else np.nan, float), a.shape)
+    if np.any((a < 0) | (a > math.pi) | ~np.isfinite(a)):
+        raise ValueError("alpha must lie in [0, pi] rad.")
+    uniq, inv = _observer_groups(ro, r_sph, rst)
+    for j, (r0, r1, r2) in enumerate(uniq):
+        o = kind.observer(r0, r2 if kind.needs_r_start else None, R=R)
+        reason = cfg.refusal(o)
+        if reason:
+            raise ValueError(reason)
+        if not (r1 > R) or r1 == r0:
+            raise ValueError(f"r_sphere must be > R = {R} and differ from r_obs, got {r1}.")
+        table = _prepared(o, r1, R, cfg, None)
+        m = inv == j
+        d = jnp.stack([jnp.sin(a[m]), jnp.zeros(m.sum()), jnp.cos(a[m])], axis=-1)
+        yield m, d, o, r1, table
+
+
 def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r_start=None, R=1.0):
     """Per-ray fast path mirroring `reference.deflection`: (status, dphi) through the table.
 
@@ -54,26 +77,12 @@ def deflection(alpha, r_obs, r_sphere, *, config="thesis", observer="canonic", r
       [0, pi], an r_sphere not > R or equal to r_obs, and the configuration's refusals.
     """
     cfg = resolve(config)
-    kind = sc.radial_kind(observer)  # the radial observers of the per-ray API
     a, ro, r_sph = np.broadcast_arrays(
         np.asarray(alpha, float), np.asarray(r_obs, float), np.asarray(r_sphere, float)
     )
-    rst = np.broadcast_to(np.asarray(r_start if r_start is not None else np.nan, float), a.shape)
-    if np.any((a < 0) | (a > math.pi) | ~np.isfinite(a)):
-        raise ValueError("alpha must lie in [0, pi] rad.")
     status = np.zeros(a.shape, np.int32)
     dphi = np.zeros(a.shape)
-    uniq, inv = _observer_groups(ro, r_sph, rst)
-    for j, (r0, r1, r2) in enumerate(uniq):
-        o = kind.observer(r0, r2 if kind.needs_r_start else None, R=R)
-        reason = cfg.refusal(o)
-        if reason:
-            raise ValueError(reason)
-        if not (r1 > R) or r1 == r0:
-            raise ValueError(f"r_sphere must be > R = {R} and differ from r_obs, got {r1}.")
-        table = _prepared(o, r1, R, cfg, None)
-        m = inv == j
-        d = jnp.stack([jnp.sin(a[m]), jnp.zeros(m.sum()), jnp.cos(a[m])], axis=-1)
+    for m, d, o, r1, table in _groups(cfg, observer, a, ro, r_sph, r_start, R):
         st_, dp = cfg.deflection(o, d, r1, table)
         status[m], dphi[m] = np.asarray(st_), np.asarray(dp, float)
     return status, dphi
@@ -111,24 +120,13 @@ def radius_at(alpha, phi, r_obs, r_sphere, *, config="sigma", observer="canonic"
     cfg = resolve(config)
     if cfg.disk_refusal():
         raise ValueError(f"config {config!r}: {cfg.disk_refusal()}.")
-    kind = sc.radial_kind(observer)
     a, p, ro, r_sph = np.broadcast_arrays(*(np.asarray(v, float) for v in (alpha, phi, r_obs,
                                                                          r_sphere)))  # fmt: skip
-    rst = np.broadcast_to(np.asarray(r_start if r_start is not None else np.nan, float), a.shape)
-    if np.any((a < 0) | (a > math.pi) | ~np.isfinite(a)):
-        raise ValueError("alpha must lie in [0, pi] rad.")
     if np.any(~(p >= 0) | ~(p < 3 * math.pi)):
         raise ValueError(
             "phi must lie in [0, 3 pi) rad: the disk table holds the crossings k = 0, 1, 2."
         )
     out = np.full(a.shape, np.nan)
-    uniq, inv = _observer_groups(ro, r_sph, rst)
-    for j, (r0, r1, r2) in enumerate(uniq):
-        o = kind.observer(r0, r2 if kind.needs_r_start else None, R=R)
-        if not (r1 > R) or r1 == r0:
-            raise ValueError(f"r_sphere must be > R = {R} and differ from r_obs, got {r1}.")
-        table = _prepared(o, r1, R, cfg, None)
-        m = inv == j
-        d = jnp.stack([jnp.sin(a[m]), jnp.zeros(m.sum()), jnp.cos(a[m])], axis=-1)
+    for m, d, o, _, table in _groups(cfg, observer, a, ro, r_sph, r_start, R):
         out[m] = np.asarray(cfg.radius_rays(o, d, p[m], table), float)
     return out
