@@ -26,7 +26,10 @@ def _rays(n=300, seed=33):
     return alpha, phi0 + k * math.pi, k
 
 
-@pytest.mark.parametrize("name", ["sigma-f64", "sigma"])
+# sigma-f64 in make test-all only (55 s here, a quarter of it its 8192-node tables' compile):
+# the f64 table is read by the same code as the float32 one, and the f64 disk table itself is
+# held to its targets in make test by tests/test_disk.py (the m87 view, every crossing)
+@pytest.mark.parametrize("name", [pytest.param("sigma-f64", marks=pytest.mark.slow), "sigma"])
 def test_radius_at_reads_the_renders_table_to_its_targets(name):
     """The rays' radii at phi = phi_0 + k pi (the crossings of some plane through the
     observer) to the bounds the disk render is held to (tests/test_disk.py,
