@@ -27,6 +27,7 @@ from ._pixels import magnification as magnification
 from ._pixels import pixel_strata as pixel_strata
 from ._pixels import render_pixels as render_pixels
 from ._precision import require_x64 as require_x64
+from ._radius import end_angle as end_angle
 from ._radius import radius_at as radius_at
 from ._radius import radius_uncertainty as radius_uncertainty
 from ._shard import barrier as barrier

@@ -366,26 +366,38 @@ def _invert_leg(start, end, target, rts, signs, R):
     return mp.findroot(f, (start, end), solver="anderson", tol=tol**2, verify=False)
 
 
+def _ray_path_mp(alpha, r_obs, r_sphere, kind, r_start, R):
+    """(u0, segments, roots, signs) of `ray_mp`'s backward ray (`path_mp`), mp numbers at the
+    caller's precision; None for a radial ray (it sweeps no angle)."""
+    a, r, Rm = mp.mpf(alpha), mp.mpf(r_obs), mp.mpf(R)
+    u_s = mp.mpf(0) if math.isinf(r_sphere) else 1 / mp.mpf(r_sphere)
+    rst = None if r_start is None else mp.mpf(r_start)
+    E_o, u_r = observer_mp(kind, r, rst, Rm)
+    ca, sa = mp.cos(a), mp.sin(a)
+    E = E_o + u_r * ca
+    k_r = -(E_o * ca + u_r)
+    if sa == 0:
+        return None
+    u0 = 1 / r
+    v0 = -k_r / (r * sa)
+    _, segs, rts, signs = path_mp(u0, v0 * v0, u_s, k_r >= 0, r < Rm and E <= 0, Rm)
+    return u0, segs, rts, signs
+
+
 def radius_mp(alpha, phi, r_obs, r_sphere, kind, r_start, R, digits=DIGITS):
     """The radius (a Python float; nan beyond the ray's end, inf at ESCAPE's end) of the
     backward ray of `ray_mp`'s (alpha, r_obs, r_sphere, kind, r_start, R) after sweeping phi
     from the observer: the point where Carlson's swept angle (mpmath.elliprf) equals phi, on
     the leg that holds it (`path_mp`), to `digits` digits; the float inputs taken exactly."""
     with mp.workdps(digits):
-        a, r, Rm, ph = mp.mpf(alpha), mp.mpf(r_obs), mp.mpf(R), mp.mpf(phi)
+        ph = mp.mpf(phi)
         if ph == 0:
             return float(r_obs)
-        u_s = mp.mpf(0) if math.isinf(r_sphere) else 1 / mp.mpf(r_sphere)
-        rst = None if r_start is None else mp.mpf(r_start)
-        E_o, u_r = observer_mp(kind, r, rst, Rm)
-        ca, sa = mp.cos(a), mp.sin(a)
-        E = E_o + u_r * ca
-        k_r = -(E_o * ca + u_r)
-        if sa == 0:  # radial: no angle is swept
+        path = _ray_path_mp(alpha, r_obs, r_sphere, kind, r_start, R)
+        if path is None:  # radial: no angle is swept
             return math.nan
-        u0 = 1 / r
-        v0 = -k_r / (r * sa)
-        st, segs, rts, signs = path_mp(u0, v0 * v0, u_s, k_r >= 0, r < Rm and E <= 0, Rm)
+        u0, segs, rts, signs = path
+        Rm = mp.mpf(R)
         acc = mp.mpf(0)
         for x_from, x_to in segs:
             seg = _leg(min(x_from, x_to), max(x_from, x_to), rts, signs, Rm)
@@ -395,3 +407,16 @@ def radius_mp(alpha, phi, r_obs, r_sphere, kind, r_start, R, digits=DIGITS):
                 return float(1 / u) if u > 0 else math.inf
             acc += seg
         return math.nan
+
+
+def end_angle_mp(alpha, r_obs, r_sphere, kind, r_start, R, digits=DIGITS):
+    """The orbital angle (rad, a Python float) `ray_mp`'s backward ray sweeps to its end (the
+    point where its status is decided, `path_mp`): `radius_mp` is finite for phi below it and
+    nan above; 0 for a radial ray. To `digits` digits, the float inputs taken exactly."""
+    with mp.workdps(digits):
+        path = _ray_path_mp(alpha, r_obs, r_sphere, kind, r_start, R)
+        if path is None:
+            return 0.0
+        _, segs, rts, signs = path
+        Rm = mp.mpf(R)
+        return float(mp.fsum(_leg(min(a, b), max(a, b), rts, signs, Rm) for a, b in segs))

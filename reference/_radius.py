@@ -13,7 +13,7 @@ from analytic import x_refine
 from ._chunks import run_chunks
 from ._deflection import _bucketed, _directions, _per_ray, _validated
 from ._initial import photon
-from ._multiprecision import DIGITS, radius_mp
+from ._multiprecision import DIGITS, end_angle_mp, radius_mp
 from ._orbit import batch_angles, batch_closed, photon_plan, radius_of, rays_last
 from ._precision import require_x64
 from ._uncertainty import BOUND_CHUNK, kind_index, radius_bound_observers, velocity_rounding
@@ -172,3 +172,37 @@ def radius_uncertainty(alpha, phi, r_obs, r_sphere, *, observer="canonic", r_sta
         run, [jnp.asarray(R), kind_index(kind)], per_ray, a.size, chunk, desc="radius bound"
     )
     return np.asarray(bound)[:n].reshape(shape)
+
+
+def end_angle(alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0,
+              digits: int = DIGITS):  # fmt: skip
+    """The orbital angle a backward ray sweeps to its end, in mpmath (exact to float64).
+
+    The ray is `deflection`'s; its end is where `radius_at` stops (the sky sphere for SPHERE,
+    the horizon for HOLE and OTHER_UNIVERSE, u = 0 for ESCAPE): `radius_at(alpha, phi, ...)`
+    is finite for phi below this angle and NaN above. For SPHERE it is `deflection`'s dphi.
+    Each ray's path in mpmath at `digits` digits (`reference._multiprecision.end_angle_mp`),
+    the float inputs taken exactly; slow (ms a ray), for checks and shipped truths.
+
+    **Arguments:**
+
+    - `alpha`, `r_obs`, `r_sphere`: as `deflection` (broadcasting).
+    - `observer`, `r_start`, `R` (keyword-only): as `deflection`.
+    - `digits` (keyword-only): mpmath's working precision, an integer in [16, 10000].
+
+    **Returns:**
+
+    The angle (rad) as a numpy float64 array of the broadcast shape; 0 for a radial ray.
+
+    **Raises:**
+
+    - `ValueError` for inputs `deflection` refuses and for `digits` out of range.
+    """
+    shape, a, ro, r_sph, rst, R, kind = _validated(alpha, r_obs, r_sphere, observer, r_start, R)
+    if isinstance(digits, bool) or not isinstance(digits, int) or not 16 <= digits <= 10_000:
+        raise ValueError(f"digits must be an integer in [16, 10000], got {digits!r}.")
+    out = np.empty(a.size)
+    for i in range(a.size):
+        r_st = None if rst is None else float(rst[i])
+        out[i] = end_angle_mp(float(a[i]), float(ro[i]), float(r_sph[i]), kind, r_st, R, digits)
+    return out.reshape(shape)
