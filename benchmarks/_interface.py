@@ -1,8 +1,8 @@
 """The renderer interface as types (issue 32), public in `benchmarks.renderers`: the
 runtime-checkable protocols a renderer satisfies (`Renderer`, `FrameRenderer`,
-`RayRenderer`; the optional `SupportsScenes`, `Configurable`, `Precomputes`), the typed
-record `RendererResult` its `render` returns, and the exceptions of the interface
-(`Declined`, `RendererError`)."""
+`RayRenderer`, `DiskRayRenderer`; the optional `SupportsScenes`, `Configurable`,
+`Precomputes`), the typed record `RendererResult` its `render` returns, and the exceptions
+of the interface (`Declined`, `RendererError`)."""
 
 import dataclasses
 import typing
@@ -24,7 +24,13 @@ class RendererResult:
     - `dphi`: optional (H, W) swept angle (rad);
     - `g`: optional (H, W) frequency ratio nu_observed / nu_emitted, finite and > 0 where
       SPHERE, scored where the sky has shift = "doppler";
-    - `magnification`: optional (H, W) signed lensing magnification, finite where SPHERE."""
+    - `magnification`: optional (H, W) signed lensing magnification, finite where SPHERE;
+    - `disk_radius`, `disk_phi`, `disk_hit`, `disk_g`: optional, on a scene with a [disk]
+      (issue 34), each (H, W, K) with K = disk.max_order + 1: crossing k's radius (units of R,
+      NaN where the ray has ended before it), global azimuth atan2(y, x) (rad), whether it
+      lies on the disk (default: r_inner <= r <= r_outer) and the disk matter's frequency ratio
+      nu_obs / nu_emit (finite, > 0 on the disk), as `reference.render`'s; scored by crossing
+      order (without them only the colour is scored)."""
 
     status: np.ndarray
     landing: np.ndarray
@@ -32,6 +38,10 @@ class RendererResult:
     dphi: np.ndarray | None = None
     g: np.ndarray | None = None
     magnification: np.ndarray | None = None
+    disk_radius: np.ndarray | None = None
+    disk_phi: np.ndarray | None = None
+    disk_hit: np.ndarray | None = None
+    disk_g: np.ndarray | None = None
 
 
 @typing.runtime_checkable
@@ -82,6 +92,35 @@ class RayRenderer(Renderer, typing.Protocol):
         r_start: typing.Any = None,
         R: float = 1.0,
     ) -> tuple[typing.Any, typing.Any]: ...
+
+
+@typing.runtime_checkable
+class DiskRayRenderer(Renderer, typing.Protocol):
+    """The interface of a renderer's per-ray disk intersection (issue 34: scored on the disk
+    crossing set, `conformance --rays disk-v1`).
+
+    **Members:**
+    - `name`, `version`: as `Renderer`;
+    - `radius_at(alpha, phi, r_obs, r_sphere, *, observer, r_start, R)`: the radius (units of
+      R) of each backward ray after it has swept the orbital angle phi (rad, windings
+      included) from the observer, as `reference.radius_at`: alpha, phi (N,), r_obs and
+      r_sphere broadcast to (N,), observer "canonic" | "rain" | "fall"; returns (N,) radii,
+      NaN where the ray has ended before phi (reached the sky sphere, the horizon, or escaped);
+      raises `Declined(reason)` to decline the call's rows (one observer kind, one sky sphere,
+      one side of the horizon per call). A disk in the observer's equatorial plane is crossed
+      at phi = phi_0 + k pi, k = 0, 1, 2, ...: the k-th crossing's radius is radius_at there."""
+
+    def radius_at(
+        self,
+        alpha: typing.Any,
+        phi: typing.Any,
+        r_obs: typing.Any,
+        r_sphere: typing.Any,
+        *,
+        observer: str = "canonic",
+        r_start: typing.Any = None,
+        R: float = 1.0,
+    ) -> typing.Any: ...
 
 
 @typing.runtime_checkable

@@ -176,3 +176,29 @@ def rays_v2(rng, n, fraction=1.0):
         for r_sph in (100.0 if r < 50.0 else 1e3, math.inf):
             out.append(("edge ulps", kind, r_start, r, r_sph, alpha))
     return out
+
+
+CROSSING_ORDERS = 3  # k = 0, 1, 2: the direct image, the lensing ring, the photon ring
+CROSSING_COLUMNS = ("regime", "kind", "r_start", "r_obs", "r_sphere", "alpha", "phi", "k")
+
+
+def crossings(rng, n, fraction=1.0) -> dict:
+    """The crossing rows of `rays_v2`'s rays (issue 33's crossing set, issue 34's disk
+    conformance set): each ray at phi = phi_0 + k pi for k = 0 .. CROSSING_ORDERS - 1, phi_0
+    uniform in [0, pi) (the crossings of a plane through the observer at a random
+    inclination: the disk's plane meets the ray's orbital plane in a line through the centre,
+    crossed every pi of swept angle). Columns CROSSING_COLUMNS as numpy arrays (r_start NaN
+    for observers without one), the rows of one ray k-major within its group."""
+    groups = rays_v2(rng, n, fraction)
+    rows = {c: [] for c in CROSSING_COLUMNS}
+    for regime, kind, r_start, r_obs, r_sph, alpha in groups:
+        m = alpha.size
+        phi0 = rng.uniform(0.0, math.pi, m)
+        for k in range(CROSSING_ORDERS):
+            for name, v in (("regime", [regime] * m), ("kind", [kind] * m),
+                            ("r_start", np.full(m, np.nan if r_start is None else r_start)),
+                            ("r_obs", np.full(m, r_obs)), ("r_sphere", np.full(m, r_sph)),
+                            ("alpha", alpha), ("phi", phi0 + k * math.pi),
+                            ("k", np.full(m, k))):  # fmt: skip
+                rows[name].append(np.asarray(v))
+    return {c: np.concatenate(v) for c, v in rows.items()}

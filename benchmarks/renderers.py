@@ -51,6 +51,7 @@ import sys
 # the interface as types (`_interface`), re-exported: this is their public home
 from ._interface import Configurable as Configurable
 from ._interface import Declined as Declined
+from ._interface import DiskRayRenderer as DiskRayRenderer
 from ._interface import FrameRenderer as FrameRenderer
 from ._interface import Precomputes as Precomputes
 from ._interface import RayRenderer as RayRenderer
@@ -79,7 +80,8 @@ def _suite_version() -> str:
 @dataclasses.dataclass(frozen=True)
 class FastRenderer:
     """A built-in fast-path configuration as a renderer (`fastpath.render` and friends): a
-    `FrameRenderer`, `RayRenderer`, `SupportsScenes` and `Configurable`.
+    `FrameRenderer`, `RayRenderer`, `DiskRayRenderer` (`fastpath.radius_at`: the sigma family;
+    the others decline), `SupportsScenes` and `Configurable`.
 
     **Fields:**
     - `name`: the configuration's name ("sigma", "thesis", ...);
@@ -123,6 +125,17 @@ class FastRenderer:
                 r_start=r_start, R=R,
             )  # fmt: skip
         except ValueError as e:  # fastpath's refusals (host-side checks, before any work)
+            raise Declined(str(e)) from None
+
+    def radius_at(self, alpha, phi, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
+        import fastpath
+
+        try:
+            return fastpath.radius_at(
+                alpha, phi, r_obs, r_sphere, config=self.config, observer=observer,
+                r_start=r_start, R=R,
+            )  # fmt: skip
+        except ValueError as e:  # the configurations without a disk table per ray decline
             raise Declined(str(e)) from None
 
     def with_config(self, **fields):
@@ -216,11 +229,11 @@ def validate(obj, spec: str):
     - `obj`: the renderer, or a callable that returns it;
     - `spec`: how the user named it (for the messages).
 
-    **Returns:** the renderer: a `Renderer` that is a `FrameRenderer`, a `RayRenderer` or
-    both.
+    **Returns:** the renderer: a `Renderer` that is a `FrameRenderer`, a `RayRenderer`, a
+    `DiskRayRenderer` or several of them.
 
-    **Raises:** ValueError naming what is missing or wrong (name, version, neither render
-    nor deflection, the callable's failure)."""
+    **Raises:** ValueError naming what is missing or wrong (name, version, none of render,
+    deflection and radius_at, the callable's failure)."""
     if not hasattr(obj, "name") and callable(obj):
         try:
             obj = obj()
@@ -240,10 +253,10 @@ def validate(obj, spec: str):
     # by the methods themselves, not isinstance against the protocols: from Python 3.12 that
     # looks attributes up statically, and would refuse a proxy that forwards through
     # __getattr__ (and accept a `render` that is not callable)
-    if not (callable(getattr(obj, "render", None)) or callable(getattr(obj, "deflection", None))):
+    if not any(callable(getattr(obj, m, None)) for m in ("render", "deflection", "radius_at")):
         raise ValueError(
-            f"renderer {spec!r} ({name}) has neither render(scene) nor deflection(...): "
-            "it must have one of them."
+            f"renderer {spec!r} ({name}) has neither render(scene) nor deflection(...) nor "
+            "radius_at(...): it must have one of them."
         )
     return obj
 

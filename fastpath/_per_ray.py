@@ -119,7 +119,8 @@ def radius_at(alpha, phi, r_obs, r_sphere, *, config="sigma", observer="canonic"
     """
     cfg = resolve(config)
     if cfg.disk_refusal():
-        raise ValueError(f"config {config!r}: {cfg.disk_refusal()}.")
+        label = repr(config) if isinstance(config, str) else f"of the {cfg.family} family"
+        raise ValueError(f"config {label}: {cfg.disk_refusal()}.")
     a, p, ro, r_sph = np.broadcast_arrays(*(np.asarray(v, float) for v in (alpha, phi, r_obs,
                                                                          r_sphere)))  # fmt: skip
     if np.any(~(p >= 0) | ~(p < 3 * math.pi)):

@@ -561,7 +561,8 @@ def test_the_interface_is_a_type_the_builtins_and_peers_satisfy():
 
     for rend in renderers.builtins().values():
         for proto in (renderers.FrameRenderer, renderers.RayRenderer,
-                      renderers.SupportsScenes, renderers.Configurable):  # fmt: skip
+                      renderers.DiskRayRenderer, renderers.SupportsScenes,
+                      renderers.Configurable):  # fmt: skip
             assert isinstance(rend, proto), (rend.name, proto)
     assert isinstance(weak_field.renderer, renderers.FrameRenderer)
     assert isinstance(weak_field.renderer, renderers.RayRenderer)
@@ -573,6 +574,7 @@ def test_the_interface_is_a_type_the_builtins_and_peers_satisfy():
     assert isinstance(NameOnly(), renderers.Renderer)
     assert not isinstance(NameOnly(), renderers.FrameRenderer)
     assert not isinstance(NameOnly(), renderers.RayRenderer)
+    assert not isinstance(NameOnly(), renderers.DiskRayRenderer)
     with pytest.raises(ValueError, match="neither render"):
         renderers.validate(NameOnly(), "name-only")
 

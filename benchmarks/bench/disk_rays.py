@@ -12,7 +12,6 @@ those where a disk can lie (1.5 R <= r <= 1000 R), and the rows where one has th
 and the other not (`end_mismatch`). Writes <out>/disk_rays.json and disk_rays.md."""
 
 import argparse
-import math
 import os
 import sys
 import time
@@ -35,22 +34,9 @@ SEED = 33
 
 
 def crossing_set(fraction: float):
-    """The rows (regime, kind, r_start, r_obs, r_sphere, alpha, phi, k) of the set."""
-    rng = np.random.default_rng(SEED)
-    groups = _rayset.rays_v2(rng, 10_000, fraction)
-    rows = {k: [] for k in ("regime", "kind", "r_start", "r_obs", "r_sphere", "alpha", "phi",
-                            "k")}  # fmt: skip
-    for regime, kind, r_start, r_obs, r_sph, alpha in groups:
-        n = alpha.size
-        phi0 = rng.uniform(0.0, math.pi, n)
-        for k in range(3):
-            for name, v in (("regime", [regime] * n), ("kind", [kind] * n),
-                            ("r_start", np.full(n, np.nan if r_start is None else r_start)),
-                            ("r_obs", np.full(n, r_obs)), ("r_sphere", np.full(n, r_sph)),
-                            ("alpha", alpha), ("phi", phi0 + k * math.pi),
-                            ("k", np.full(n, k))):  # fmt: skip
-                rows[name].append(np.asarray(v))
-    return {k: np.concatenate(v) for k, v in rows.items()}
+    """The rows (regime, kind, r_start, r_obs, r_sphere, alpha, phi, k) of the set
+    (`_rayset.crossings`, seed SEED)."""
+    return _rayset.crossings(np.random.default_rng(SEED), 10_000, fraction)
 
 
 def radii(fn, cols, **kw):

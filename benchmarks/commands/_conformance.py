@@ -56,6 +56,13 @@ COLUMNS = (
 )  # fmt: skip
 
 
+def _known() -> list:
+    """Every set's name: the deflection sets (SETS) and the disk crossing sets."""
+    from ._disk_conformance import DISK_SETS
+
+    return sorted(SETS) + sorted(DISK_SETS)
+
+
 def _f(v) -> str:
     return "" if v is None else repr(float(v))
 
@@ -65,7 +72,7 @@ def write_set(folder=SET_DIR, name=SET_NAME) -> dict:
     groups): CSV rows in COLUMNS, then the manifest with the CSV's sha256. The frozen sets
     (FROZEN) are refused: a changed set is a new version."""
     if name not in SETS:
-        raise ValueError(f"--rays: unknown conformance set {name!r}; known: {sorted(SETS)}.")
+        raise ValueError(f"--rays: unknown conformance set {name!r}; known: {_known()}.")
     if name in FROZEN and folder == SET_DIR:
         raise ValueError(
             f"{name} is frozen (its sha256 is what users pinned): add a new version to "
@@ -135,7 +142,7 @@ def load_set(folder=SET_DIR, name=SET_NAME) -> tuple:
     """(manifest, columns as numpy arrays) of the set `name`, the CSV checked against the
     manifest's sha256."""
     if name not in SETS:
-        raise ValueError(f"--rays: unknown conformance set {name!r}; known: {sorted(SETS)}.")
+        raise ValueError(f"--rays: unknown conformance set {name!r}; known: {_known()}.")
     try:
         with open(os.path.join(folder, f"{name}.json")) as f:
             manifest = json.load(f)
@@ -307,6 +314,10 @@ def _short(text, n=70) -> str:
 
 def run(args) -> int:
     set_name = getattr(args, "rays", None) or SET_NAME
+    from . import _disk_conformance as disk
+
+    if set_name in disk.DISK_SETS:  # disk crossings, scored through radius_at (issue 34)
+        return disk.run(args, set_name)
     if args.write_set:
         m = write_set(name=set_name)
         print(f"wrote {m['rays']} rays to {SET_DIR}/{m['file']} (sha256 {m['sha256'][:16]}...)")

@@ -1,7 +1,8 @@
 """`conformance --renderer M:O [--rays NAME] [--require TIER]`: a renderer's `deflection` on
-a shipped conformance ray set."""
+a shipped conformance ray set, or its `radius_at` on the disk crossing set (`--rays
+disk-v1`)."""
 
-HELP = "a renderer's deflection on the committed ray set"
+HELP = "a renderer's deflection (or radius_at) on a committed ray set"
 
 
 def arguments(p):
@@ -15,7 +16,9 @@ def arguments(p):
         metavar="NAME",
         help="the conformance set (default rays-v2, 2,875 rays: rays-v1's seven regimes plus "
         "static observers near the hole with the sky at infinity and rays within 4 ulps of "
-        "the shadow's edge); rays-v1 is issue 18's 2,064 rays, frozen",
+        "the shadow's edge); rays-v1 is issue 18's 2,064 rays, frozen; disk-v1 is a set of disk "
+        "crossings (k = 0, 1, 2 of rays-v2's rays, exact radii from mpmath), scored through the "
+        "renderer's radius_at",
     )
     p.add_argument("--write-set", action="store_true", help="regenerate the ray set (maintainers)")
     p.add_argument("--no-progress", dest="progress", action="store_false")
