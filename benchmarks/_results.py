@@ -37,7 +37,7 @@ def check_result(scene, res):
 
     **Returns:** a `scene.RenderResult`: status (H, W) int32, landing (H, W, 3) float64,
     colour (H, W, 3) float32 or None, dphi (H, W) float64 or None, g and magnification (H, W)
-    or None; the reference-only fields None.
+    or None, the disk's crossings (`_disk_fields`) or None; the reference-only fields None.
 
     **Raises:** `RendererError` saying what is wrong: a missing field, a shape other than
     (H, W) / (H, W, 3), a status code outside `scene.Status`, a landing that is not a finite
@@ -96,6 +96,7 @@ def check_result(scene, res):
     # optional: the frequency ratio, scored on shifted skies (docs/physics.md §16)
     g = _sphere_field(res, "g", (H, W), on, lambda v: np.isfinite(v) & (v > 0),
                       "(nu_observed / nu_emitted) must be finite and > 0")  # fmt: skip
+    own_colour = colour is not None
     if colour is None:  # the sky at the landing point; shifted by g as the reference shifts it
         sky = np.asarray(sc.sample(scene.sky.texture, jnp.asarray(land)))
         colour = np.zeros(sky.shape)
@@ -108,6 +109,19 @@ def check_result(scene, res):
             raise RendererError(f"'dphi' has shape {dphi.shape}; the scene needs {(H, W)}.")
     # optional: the signed lensing magnification (docs/physics.md §17)
     mu = _sphere_field(res, "magnification", (H, W), on, np.isfinite, "must be finite")
+    disk = _disk_fields(scene, res, H, W)
+    if disk and not own_colour:  # the disk's crossings over that sky, as the reference's
+        K = disk["disk_radius"].shape[-1]
+        flat = {k: v.reshape(H * W, K) for k, v in disk.items() if v is not None}
+        gk = flat.get("disk_g", np.ones((H * W, K)))
+        colour = sc.composite_disk(
+            scene,
+            colour.reshape(H * W, 3),
+            flat["disk_radius"],
+            flat["disk_phi"],
+            flat["disk_hit"],
+            gk,
+        ).reshape(H, W, 3)
     return RenderResult(
         status=st,
         landing=land,
@@ -119,7 +133,51 @@ def check_result(scene, res):
         ang_mom_residual=None,
         g=g,
         magnification=mu,
+        **disk,
     )
+
+
+def _disk_fields(scene, res, H, W) -> dict:
+    """The optional disk crossings of a result on a scene with a [disk] (issue 34): disk_radius
+    (H, W, K), K = max_order + 1, NaN where the ray has ended before crossing k, else > 0;
+    disk_phi (H, W, K) the global azimuth, finite where the radius is; disk_g (H, W, K),
+    finite and > 0 on the disk (optional); disk_hit (H, W, K) bool, or where r_inner <= r <=
+    r_outer when absent. {} without disk_radius (a renderer that returns only the colour)."""
+    r = result_field(res, "disk_radius")
+    if r is None or getattr(scene, "disk", None) is None:
+        return {}
+    K = int(scene.disk.max_order) + 1
+    shape = (H, W, K)
+    r = np.asarray(r, np.float64)
+    if r.shape != shape:
+        raise RendererError(f"'disk_radius' has shape {r.shape}; the scene needs {shape}.")
+    if np.any(~np.isnan(r) & ~(r > 0)):
+        raise RendererError("'disk_radius' must be > 0 or NaN (the ray ended before crossing k).")
+    az = result_field(res, "disk_phi")
+    if az is None:
+        raise RendererError("the result has 'disk_radius' but no 'disk_phi' (both or neither).")
+    az = np.asarray(az, np.float64)
+    if az.shape != shape or np.any(np.isfinite(r) & ~np.isfinite(az)):
+        raise RendererError(
+            f"'disk_phi' must have shape {shape} and be finite where disk_radius is, got "
+            f"shape {az.shape}."
+        )
+    hit = result_field(res, "disk_hit")
+    if hit is None:
+        hit = (r >= float(scene.disk.r_inner)) & (r <= float(scene.disk.r_outer))
+    hit = np.asarray(hit)
+    if hit.shape != shape:
+        raise RendererError(f"'disk_hit' has shape {hit.shape}; the scene needs {shape}.")
+    hit = hit.astype(bool) & np.isfinite(r)
+    g = result_field(res, "disk_g")
+    if g is not None:
+        g = np.asarray(g, np.float64)
+        if g.shape != shape or np.any(hit & ~(np.isfinite(g) & (g > 0))):
+            raise RendererError(f"'disk_g' must have shape {shape} and be finite and > 0 on "
+                                "the disk (disk_hit).")  # fmt: skip
+        g = np.where(hit, g, 0.0)
+    return {"disk_radius": r, "disk_phi": np.where(np.isfinite(r), az, np.nan), "disk_hit": hit,
+            "disk_g": g}  # fmt: skip
 
 
 def _sphere_field(res, key, shape, on, valid, rule):
@@ -143,7 +201,8 @@ def _sphere_field(res, key, shape, on, valid, rule):
 
 def _materialise(res):
     """Every array field of a result on the host (a JAX renderer's work ends here)."""
-    for key in ("status", "landing", "colour", "dphi", "g", "magnification"):
+    for key in ("status", "landing", "colour", "dphi", "g", "magnification", "disk_radius",
+                "disk_phi", "disk_hit", "disk_g"):  # fmt: skip
         v = result_field(res, key)
         if v is not None:
             np.asarray(v)

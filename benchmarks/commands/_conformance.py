@@ -56,11 +56,12 @@ COLUMNS = (
 )  # fmt: skip
 
 
+DISK_SET_NAMES = ("disk-v1",)  # the disk crossing sets (`_disk_conformance.DISK_SETS`)
+
+
 def _known() -> list:
     """Every set's name: the deflection sets (SETS) and the disk crossing sets."""
-    from ._disk_conformance import DISK_SETS
-
-    return sorted(SETS) + sorted(DISK_SETS)
+    return sorted(SETS) + list(DISK_SET_NAMES)
 
 
 def _f(v) -> str:
@@ -314,10 +315,6 @@ def _short(text, n=70) -> str:
 
 def run(args) -> int:
     set_name = getattr(args, "rays", None) or SET_NAME
-    from . import _disk_conformance as disk
-
-    if set_name in disk.DISK_SETS:  # disk crossings, scored through radius_at (issue 34)
-        return disk.run(args, set_name)
     if args.write_set:
         m = write_set(name=set_name)
         print(f"wrote {m['rays']} rays to {SET_DIR}/{m['file']} (sha256 {m['sha256'][:16]}...)")

@@ -47,6 +47,7 @@ from . import _conformance as conf
 # name -> (version, generator); each set is generator(np.random.default_rng(SEED), 0,
 # fraction=FRACTION), cut to the disk's radii
 DISK_SETS = {"disk-v1": (1, _rayset.crossings)}
+assert tuple(DISK_SETS) == conf.DISK_SET_NAMES  # (the names the CLI dispatches on)
 SEED, FRACTION = 34, 0.5  # ~7,000 rays of rays-v2's 315 groups, three crossings each
 R_MIN, R_MAX = 1.5, 1000.0  # the radii where a disk can lie (R): the photon sphere to far out
 TIERS = conf.TIERS  # the same names and numbers: relative radius error, and end angle (rad)

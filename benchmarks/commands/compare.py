@@ -7,7 +7,12 @@ HELP = "fast path against the reference, per pixel"
 
 
 def arguments(p):
-    p.add_argument("scene", nargs="*", help="catalogue names or TOML files (default: all)")
+    p.add_argument(
+        "scene",
+        nargs="*",
+        help="catalogue names or TOML files (default: all); disk/<name> for the disk "
+        "catalogue's, judged by crossing order too",
+    )
     common_arguments(p, "compare")
     p.add_argument("--band", type=int, default=2, help="edge band width, pixels")
     p.add_argument("--fresh", action="store_true", help="recompute stored results")
@@ -28,7 +33,7 @@ def run(args) -> int:
     from ..harness._compare import report
 
     cfgs = hz.resolve_renderers(args)
-    entries = hz.catalogue_entries(args.scene, args.size)
+    entries = hz.catalogue_entries(args.scene, args.size, disk=True)  # disk/<name>: by order
     store = hz.Store(args.out, fresh=args.fresh)
     cache = os.path.join(args.out, "reference-cache")
     units = [(e, s, h, n, c) for e, _, s, h in hz.frames(entries) for n, c in cfgs.items()]

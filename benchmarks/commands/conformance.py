@@ -25,6 +25,12 @@ def arguments(p):
 
 
 def run(args) -> int:
+    from ._conformance import DISK_SET_NAMES
+
+    if args.rays in DISK_SET_NAMES:  # disk crossings, scored through radius_at (issue 34)
+        from ._disk_conformance import run as disk
+
+        return disk(args, args.rays)
     from ._conformance import run as conformance
 
     return conformance(args)

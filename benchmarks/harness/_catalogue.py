@@ -83,8 +83,9 @@ def _set(data, field, value):
 def load(name_or_path: str, *, width: int | None = None, height: int | None = None,
          disk: bool = False) -> Entry:  # fmt: skip
     """A catalogue scene by name (see `names()`; the disk catalogue's as "disk/<name>") or a
-    TOML file path, at the given size. A scene with a [disk] only with disk=True (commands
-    that time frames; the harness does not judge disks yet, issue 34)."""
+    TOML file path, at the given size. A scene with a [disk] only with disk=True (compare,
+    which judges it by crossing order, and the commands that time frames; the others do not
+    judge disks yet, issue 34)."""
     if os.path.isfile(name_or_path):
         path = name_or_path
     else:
@@ -103,9 +104,9 @@ def load(name_or_path: str, *, width: int | None = None, height: int | None = No
     seq = data.pop("sequence", None)
     if "disk" in data and not disk:  # the harness judges the sky (disk metrics are issue 34)
         raise ValueError(
-            f"scene {path!r} has a [disk]: the harness does not judge disk scenes yet (their "
-            "metrics, gate and renderers come with issue 34); render it with python -m "
-            "reference render, time its frame with timing --scene disk/<name>."
+            f"scene {path!r} has a [disk]: this command does not judge disk scenes yet (issue "
+            "34); compare judges them by crossing order (compare disk/<name>), timing --scene "
+            "disk/<name> times their frame."
         )
     for key, val in (("width", width), ("height", height)):
         if val is not None:

@@ -47,6 +47,29 @@ def _print_table(rows):
         print("  ".join(f"{v:>14s}" for v in cells))
 
 
+def _print_disk_table(rows):
+    """The disk's rows by crossing order (frames of disk scenes only): |dr|/r, the azimuth's
+    error (rad), the pixels on the disk in one render only, the order's flux against the
+    reference's, and the pixels whose visible order differs."""
+    disk = [r for r in rows if "disk_order_mismatch" in r]
+    if not disk:
+        return
+    cols = ("frame", "config", "k", "r_rel_median", "r_rel_p99", "r_rel_max", "az_p99_rad",
+            "hit_mismatch", "flux_rel", "order_mismatch")  # fmt: skip
+    print("disk, by crossing order k:")
+    print("  ".join(f"{c:>14s}" for c in cols))
+    for r in disk:
+        k = 0
+        while f"disk_k{k}_hit_mismatch" in r:
+            p = f"disk_k{k}_"
+            cells = (r["frame"], r["config"], str(k), fmt(r[p + "radius_rel_all_median"]),
+                     fmt(r[p + "radius_rel_all_p99"]), fmt(r[p + "radius_rel_all_max"]),
+                     fmt(r[p + "azimuth_all_p99"]), fmt(r[p + "hit_mismatch"]),
+                     fmt(r[p + "flux_rel"]), fmt(r["disk_order_mismatch"]))  # fmt: skip
+            print("  ".join(f"{v:>14s}" for v in cells))
+            k += 1
+
+
 def report(out_dir, results, store, cmd) -> int:
     """<cmd>.json, <cmd>.csv and the printed table of compared frames (compare, score)."""
     rows = [
@@ -71,6 +94,7 @@ def report(out_dir, results, store, cmd) -> int:
     }
     write_results(out_dir, cmd, doc, rows, say=False)
     _print_table(rows)
+    _print_disk_table(rows)
     errors = sum(1 for r in results if r["error"])
     print(
         f"{store.computed} computed, {store.reused} reused"

@@ -26,6 +26,7 @@ from .. import renderers
 from . import _catalogue as cat
 from . import _metrics as metrics
 from . import _truth
+from ._disk_metrics import disk_compare, flat_columns
 
 FORMAT_VERSION = 2  # of every JSON the harness writes; bumped when fields change meaning
 DEFAULT_CONFIGS = ("thesis", "sigma")
@@ -235,6 +236,7 @@ def flat_row(prefix: dict, summary: dict) -> dict:
     for metric in ("nmse", "dssim"):
         for ch, v in ((summary.get("image") or {}).get(metric) or {}).items():
             row[f"{metric}_{ch}"] = v
+    row.update(flat_columns(summary.get("disk")))
     check = summary.get("reference_check", {}).get("all")
     if check:  # the reference's actual error on pixels checked through mpmath
         for k in ("pixels", "status_mismatches", "median_rad", "max_rad", "over_bound"):
@@ -359,6 +361,9 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
     if fast is not None:
         mag = reference_magnification(s, hsh) if fast.magnification is not None else None
         summary, maps = metrics.compare(ref, fast, band=band, ref_magnification=mag)
+        if getattr(s, "disk", None) is not None:  # by crossing order (None: no crossings)
+            summary["disk"], disk_maps = disk_compare(s, ref, fast, band)
+            maps.update(disk_maps)
         if check is not None:
             summary["reference_check"] = check
         if maps_dir:

@@ -136,7 +136,8 @@ def compare(ref, fast, *, band: int = 2, ref_magnification=None) -> tuple:
     and "interior", None unless both carry g; mu_rel: |mu / mu_ref - 1| of the magnification
     by band where the reference's stencil reached the sphere (`magnification_error`), with
     parity mismatches and the reference's own relative error bound, None unless fast carries
-    a magnification and ref_magnification (a `reference.Magnification`) is given.
+    a magnification and ref_magnification (a `reference.Magnification`) is given (a disk
+    scene's metrics by crossing order: `_disk_metrics.disk_compare`).
     maps: error_rad (NaN where not both SPHERE), misclassified (bool), delta_e (0 without
     colours), edge (bool), g_rel where both carry g, mu_rel where it is scored."""
     s_ref, s_fast = np.asarray(ref.status), np.asarray(fast.status)
@@ -283,7 +284,8 @@ def image_metrics(ref_colour, colour) -> dict:
 
 def error_image(maps) -> tuple:
     """The EXR error map: (h, w, 4) float32 channels and their names, and g_rel where the
-    renders carry g, mu_rel where the magnification is scored. error_rad, g_rel and mu_rel
+    renders carry g, mu_rel where the magnification is scored, disk_order_mismatch (0/1) and
+    disk_radius_rel_k<k> on a disk scene. error_rad, g_rel and mu_rel
     are 0 where undefined (not SPHERE in both); misclassified and edge are 0/1."""
     err = np.nan_to_num(maps["error_rad"], nan=0.0)
     chans = [err, maps["misclassified"], maps["delta_e"], maps["edge"]]
@@ -294,6 +296,9 @@ def error_image(maps) -> tuple:
     if "mu_rel" in maps:
         chans.append(np.nan_to_num(maps["mu_rel"], nan=0.0, posinf=np.finfo(np.float32).max))
         names += ("mu_rel",)
+    for name in sorted(k for k in maps if k.startswith("disk_")):  # the disk's, by order
+        chans.append(np.nan_to_num(np.asarray(maps[name], np.float64), nan=0.0))
+        names += (name,)
     return np.stack(chans, axis=-1).astype(np.float32), names
 
 
