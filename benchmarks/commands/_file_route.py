@@ -152,13 +152,42 @@ def camera_json(e, i, s, hsh) -> dict:
             "unsupported.txt": "the reason the renderer declines the frame",
         },
         "status_codes": {st.name: int(st) for st in Status},
+        **_disk_json(s),
     }
 
 
-def export(out, entries) -> list:
+def _disk_json(s) -> dict:
+    """camera.json's "disk" section on a scene with a [disk] (issue 34): the disk and the
+    crossings an answer may carry, scored by crossing order; {} without a disk."""
+    disk = getattr(s, "disk", None)
+    if disk is None:
+        return {}
+    K = int(disk.max_order) + 1
+    return {"disk": {
+        "plane": "z = 0 of the global Cartesian axes (the equatorial plane), a thin disk "
+        f"from r_inner = {float(disk.r_inner)!r} to r_outer = {float(disk.r_outer)!r}",
+        "orders": f"k = 0 .. {K - 1}: the backward ray's k-th crossing of z = 0 (its orbital "
+        "angle from the observer phi_0 + k pi, phi_0 in [0, pi)); 0 the direct image, 1 the "
+        "lensing ring, 2 the photon ring",
+        "opacity": disk.opacity, "emission": disk.emission, "shift": disk.shift,
+        "max_order": int(disk.max_order),
+        "answer.npz": f"optional arrays disk_radius (H, W, {K}) (units of R; NaN where the ray "
+        f"has ended before crossing k), disk_phi (H, W, {K}) (the crossing's azimuth "
+        "atan2(y, x), rad), disk_hit (H, W, K) (bool: on the disk; default r_inner <= r <= "
+        "r_outer), disk_g (H, W, K) (nu_obs / nu_emit of the disk's matter, > 0 on the disk)",
+        "answer.exr": "optional float channels disk_radius.k<k>, disk_phi.k<k>, disk_g.k<k> "
+        "and disk_hit.k<k> (0/1) for each k, as answer.npz's",
+        "scored": "by crossing order (compare.csv's disk_k<k>_* columns); without R, G, B "
+        "the harness composites the crossings over the sky as the reference does",
+    }}  # fmt: skip
+
+
+def export(out, entries, refs=None) -> list:
     """Write the file route's inputs for every frame of the entries; returns frames.json's
-    list."""
+    list. refs: how each entry was named (a catalogue name, "disk/<name>", a TOML path),
+    recorded so that `score` loads it the same way (default: the entries' names)."""
     index = []
+    ref_of = dict(zip([id(e) for e in entries], refs or [e.name for e in entries], strict=True))
     for e, i, s, hsh in hz.frames(entries):
         stem = hz.file_stem(s.name)
         d = os.path.join(out, stem)
@@ -180,7 +209,13 @@ def export(out, entries) -> list:
         np.savez_compressed(buf, alpha=r["alpha"], dir=r["dir"], rest=r["rest"])
         diskio.write_bytes(os.path.join(d, "rays.npz"), buf.getvalue())
         index.append(
-            {"frame": s.name, "file_stem": stem, "scene": e.name, "index": i, "scene_hash": hsh}
+            {
+                "frame": s.name,
+                "file_stem": stem,
+                "scene": ref_of[id(e)],
+                "index": i,
+                "scene_hash": hsh,
+            }  # fmt: skip
         )
     return index
 
@@ -247,6 +282,7 @@ class FileRenderer:
                     res[key] = chan[key]
             if all(f"dir.{c}" in chan for c in "xyz"):
                 res["dir"] = np.stack([chan[f"dir.{c}"] for c in "xyz"], axis=-1)
+            res.update(_disk_channels(scene, chan))
         else:
             raise renderers.RendererError(
                 f"no answer in {d}: answer.exr, answer.npz or unsupported.txt expected."
@@ -274,6 +310,28 @@ class FileRenderer:
         return path, res
 
 
+def _disk_channels(scene, chan) -> dict:
+    """The disk's crossings from answer.exr's channels <field>.k<k> (k = 0 .. max_order),
+    stacked (H, W, K); disk_hit read as > 0.5; {} where the answer has none."""
+    disk = getattr(scene, "disk", None)
+    if disk is None:
+        return {}
+    K = int(disk.max_order) + 1
+    out = {}
+    for field in ("disk_radius", "disk_phi", "disk_g", "disk_hit"):
+        names = [f"{field}.k{k}" for k in range(K)]
+        have = [n in chan for n in names]
+        if any(have) and not all(have):
+            raise renderers.RendererError(
+                f"channels {[n for n, h in zip(names, have, strict=True) if not h]} missing "
+                f"(the disk's {field} needs one channel per order k = 0 .. {K - 1})."
+            )
+        if all(have):
+            v = np.stack([np.asarray(chan[n], np.float64) for n in names], axis=-1)
+            out[field] = v > 0.5 if field == "disk_hit" else v
+    return out
+
+
 def load_index(folder) -> list:
     p = os.path.join(folder, "frames.json")
     try:
@@ -297,7 +355,7 @@ def scored_frames(folder):
     entries = {}
     for fr in frames:
         if fr["scene"] not in entries:
-            entries[fr["scene"]] = hz.catalogue_entries([fr["scene"]], size)[0]
+            entries[fr["scene"]] = hz.catalogue_entries([fr["scene"]], size, disk=True)[0]
         e = entries[fr["scene"]]
         i = fr["index"]
         if e.hashes[i] != fr["scene_hash"]:
@@ -309,8 +367,8 @@ def scored_frames(folder):
 
 
 def run_export(args) -> int:
-    entries = hz.catalogue_entries(args.scene, args.size)
-    index = export(args.folder, entries)
+    entries = hz.catalogue_entries(args.scene, args.size, disk=True)
+    index = export(args.folder, entries, list(args.scene) if args.scene else None)
     size = list(args.size) if args.size else None
     diskio.write_json(
         os.path.join(args.folder, "frames.json"),
