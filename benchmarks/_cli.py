@@ -4,7 +4,7 @@ arguments and `run(args) -> int`, which imports what it runs after the arguments
 and XLA's CPU device count is set, since JAX reads that when it starts.
 
 Commands: scenes, render, compare, sweep, horizon, geodesics, cone, drift, shift, antialias,
-timing, regress, conformance, export, score.
+timing, regress, conformance, export, score, ring.
 Every command writes JSON (with provenance) and CSV under --out; every finished unit of work
 is stored atomically under <out>/results/ and reused by a rerun (resume; --fresh
 recomputes). Ctrl-C keeps what is finished. Exit codes: 0 done, 1 regression found, 2 bad

@@ -21,4 +21,5 @@ COMMANDS = (
     "conformance",
     "export",
     "score",
+    "ring",
 )
