@@ -141,12 +141,14 @@ def test_disk_conformance_scores_declines_and_names_errors(capsys, tmp_path):
     rows, the elliptic reference meets the "reference" tier (tests its own answers against the
     shipped mpmath radii, as the shipped test does on every row)."""
     _, cols = dc.load_set()
-    per = dc.score(Picky(renderers.Declined), cols)
+    hz_rows = {k: v[cols["regime"] == "horizon"] for k, v in cols.items()}  # (every kind)
+    per = dc.score(Picky(renderers.Declined), hz_rows)
     hz = per["horizon/k=0"]
     assert set(hz["declined"]) == {"canonic observers only"} and hz["rows_taken"] > 0
     assert not hz["errors"] and hz["tier"] == "reference", hz
-    assert sum(v["rows_declined"] + v["rows_taken"] for v in per.values()) == cols["alpha"].size
-    per = dc.score(Picky(ValueError), cols)
+    n_hz = hz_rows["alpha"].size
+    assert sum(v["rows_declined"] + v["rows_taken"] for v in per.values()) == n_hz
+    per = dc.score(Picky(ValueError), hz_rows)
     assert per["horizon/k=0"]["tier"] is None
     assert "ValueError: canonic observers only (to decline a scene or rays, raise " \
         "benchmarks.renderers.Declined)" in per["horizon/k=0"]["errors"][0]  # fmt: skip

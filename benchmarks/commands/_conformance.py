@@ -139,11 +139,10 @@ def write_set(folder=SET_DIR, name=SET_NAME) -> dict:
     return manifest
 
 
-def load_set(folder=SET_DIR, name=SET_NAME) -> tuple:
-    """(manifest, columns as numpy arrays) of the set `name`, the CSV checked against the
-    manifest's sha256."""
-    if name not in SETS:
-        raise ValueError(f"--rays: unknown conformance set {name!r}; known: {_known()}.")
+def read_checked(folder, name, write_hint) -> tuple:
+    """(manifest, the CSV's rows as dicts) of the set `name` in folder, the CSV checked
+    against the manifest's sha256; a ValueError naming what is missing or changed
+    (write_hint: how to regenerate it)."""
     try:
         with open(os.path.join(folder, f"{name}.json")) as f:
             manifest = json.load(f)
@@ -158,9 +157,17 @@ def load_set(folder=SET_DIR, name=SET_NAME) -> tuple:
         raise ValueError(
             f"the conformance set {manifest['file']!r} does not match its manifest (sha256 "
             f"{digest[:16]}..., manifest {manifest['sha256'][:16]}...): it was changed; "
-            "regenerate it with `conformance --write-set`."
+            f"regenerate it with `{write_hint}`."
         )
-    rows = list(csv.DictReader(io.StringIO(raw.decode())))
+    return manifest, list(csv.DictReader(io.StringIO(raw.decode())))
+
+
+def load_set(folder=SET_DIR, name=SET_NAME) -> tuple:
+    """(manifest, columns as numpy arrays) of the set `name`, the CSV checked against the
+    manifest's sha256."""
+    if name not in SETS:
+        raise ValueError(f"--rays: unknown conformance set {name!r}; known: {_known()}.")
+    manifest, rows = read_checked(folder, name, "conformance --write-set")
     num = ("r_obs", "r_sphere", "alpha", "dphi", "uncertainty_rad")
     cols = {k: np.array([float(r[k]) for r in rows]) for k in num}
     cols["r_start"] = np.array([float(r["r_start"]) if r["r_start"] else np.nan for r in rows])

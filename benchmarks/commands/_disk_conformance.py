@@ -28,7 +28,6 @@ grouped as the deflection sets' (`_conformance._groups`); a renderer declines a 
 import csv
 import hashlib
 import io
-import json
 import math
 import os
 import sys
@@ -164,23 +163,7 @@ def load_set(folder=conf.SET_DIR, name="disk-v1") -> tuple:
     manifest's sha256 (radius and radius_uncertainty NaN where the ray has ended)."""
     if name not in DISK_SETS:
         raise ValueError(f"unknown disk conformance set {name!r}; known: {sorted(DISK_SETS)}.")
-    try:
-        with open(os.path.join(folder, f"{name}.json")) as f:
-            manifest = json.load(f)
-        with open(os.path.join(folder, manifest["file"]), "rb") as f:
-            raw = f.read()
-    except (OSError, json.JSONDecodeError, KeyError) as e:
-        raise ValueError(
-            f"the disk conformance set in {folder!r} is missing or unreadable: {e}"
-        ) from None
-    digest = hashlib.sha256(raw).hexdigest()
-    if digest != manifest["sha256"]:
-        raise ValueError(
-            f"the conformance set {manifest['file']!r} does not match its manifest (sha256 "
-            f"{digest[:16]}..., manifest {manifest['sha256'][:16]}...): it was changed; "
-            "regenerate it with `conformance --rays disk-v1 --write-set`."
-        )
-    rows = list(csv.DictReader(io.StringIO(raw.decode())))
+    manifest, rows = conf.read_checked(folder, name, f"conformance --rays {name} --write-set")
     num = ("r_obs", "r_sphere", "alpha", "phi", "end_angle_rad")
     cols = {k: np.array([float(r[k]) for r in rows]) for k in num}
     for k in ("r_start", "radius", "radius_uncertainty"):  # empty: NaN
