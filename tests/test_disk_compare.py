@@ -132,8 +132,8 @@ def test_compare_judges_a_disk_scene_by_crossing_order(capsys, tmp_path):
     """`compare disk/static-10`: per order the columns the README lists; "exact" (the elliptic
     solution per pixel) within 1e-10 of the reference's radii (tests/test_disk.py's bound for
     it: rounding of two constructions of one ray) with no order mismatch; sigma within issue
-    33's k = 0 targets (median <= 1e-6, p99 <= 1e-4); a renderer of colour only gets its image
-    scored and no disk columns; the error map gains the disk's channels."""
+    33's k = 0 targets (median <= 1e-6, p99 <= 1e-4); a renderer of colour only gets its disk
+    image scored and no crossing columns; the error map gains the disk's channels."""
     out = str(tmp_path / "cmp")
     rc = _cli.main(["compare", "disk/static-10", "--size", f"{SIZE[0]}x{SIZE[1]}", "--config",
                     "sigma", "--config", "exact", "--renderer", f"{__file__}:colour_only",
@@ -148,12 +148,16 @@ def test_compare_judges_a_disk_scene_by_crossing_order(capsys, tmp_path):
                     "azimuth_interior_max", "g_rel_all_p99", "flux_rel"):  # fmt: skip
             assert f"disk_k{k}_{col}" in ex, col
     assert ex["disk_order_mismatch"] == "0" and float(ex["disk_k0_radius_rel_all_max"]) <= 1e-10
+    # the disk image's own dE2000 and NMSE / DSSIM columns, for colour-only's too (its
+    # crossings' columns empty)
+    for col in ("disk_dE2000_p99", "disk_nmse_G", "disk_dssim_R"):
+        assert ex[col] != "" and co[col] != "", col
     assert float(sg["disk_k0_radius_rel_all_median"]) <= 1e-6
     assert float(sg["disk_k0_radius_rel_all_p99"]) <= 1e-4
-    assert not co.get("disk_order_mismatch") and co["dE2000_p99"]
+    assert not co.get("disk_order_mismatch") and not co.get("disk_k0_hit_mismatch")
     with open(os.path.join(out, "compare.json")) as f:
         res = {r["config_name"]: r for r in json.load(f)["results"]}
-    assert res["colour-only"]["summary"]["disk"] is None
+    assert res["colour-only"]["summary"]["disk"]["orders"] is None
     d = res["exact"]["summary"]["disk"]
     assert d["order_names"] == ["none", "k=0", "k=1", "k=2"] and len(d["order_confusion"]) == 4
     import diskio

@@ -13,7 +13,7 @@ import numpy as np
 import diskio
 import scene as sc
 
-from ._metrics import edge_band, stats
+from ._metrics import delta_e_2000, edge_band, image_metrics, stats
 
 BANDS = ("all", "edge", "interior")
 
@@ -52,6 +52,16 @@ def _wrapped(d) -> np.ndarray:
     return np.minimum(d, 2 * np.pi - d)
 
 
+def _disk_image(ref, fast, on):
+    """(CIEDE2000 statistics over the pixels on, NMSE and DSSIM of the two images with every
+    other pixel black), (None, None) without both colours."""
+    if getattr(ref, "colour", None) is None or getattr(fast, "colour", None) is None:
+        return None, None
+    cr, cf = (np.where(on[..., None], np.asarray(c, np.float64), 0.0)
+              for c in (ref.colour, fast.colour))  # fmt: skip
+    return stats(delta_e_2000(ref.colour, fast.colour)[on]), image_metrics(cr, cf)
+
+
 def disk_compare(s: sc.Scene, ref, fast, band: int = 2) -> tuple:
     """(summary, maps) of a renderer's disk against the reference's on one frame.
 
@@ -60,16 +70,24 @@ def disk_compare(s: sc.Scene, ref, fast, band: int = 2) -> tuple:
     pixels where both have: |dr| / r (`radius_rel`), the azimuth error (`azimuth_rad`,
     |d phi| folded into [0, pi]) and |g / g_ref - 1| (`g_rel`, where both carry g), each by
     band (BANDS); the order's flux (`order_flux`) in each and its relative difference
-    (`flux_rel`); `order_confusion` ((K + 1) x (K + 1): rows the reference's visible order,
-    columns the renderer's, index 0 = none, k + 1 = order k) and `order_mismatch` (pixels
-    off its diagonal). None when the renderer returned no crossings (its colour is still
-    scored by the image metrics).
+    (`flux_rel`); the disk image, the pixels where either render shows the disk
+    (`disk_pixels`; the reference's alone for a renderer without crossings): CIEDE2000
+    statistics over them (`delta_e_2000`) and NMSE and DSSIM per channel of the two images
+    with every other pixel black (`image`; both None without colours); `order_confusion`
+    ((K + 1) x (K + 1): rows the reference's visible order, columns the renderer's, index
+    0 = none, k + 1 = order k) and `order_mismatch` (pixels off its diagonal). For a
+    renderer that returned no crossings, only the disk image (`orders` None).
     maps: disk_radius_rel_k<k> (0 where not both on the disk) and disk_order_mismatch."""
+    hr = np.asarray(ref.disk_hit, bool)
+    vr = visible_order(hr)
     if getattr(fast, "disk_radius", None) is None:
-        return None, {}
-    K = np.asarray(ref.disk_radius).shape[-1]
-    hr, hf = np.asarray(ref.disk_hit, bool), np.asarray(fast.disk_hit, bool)
-    vr, vf = visible_order(hr), visible_order(hf)
+        on = vr >= 0
+        de, image = _disk_image(ref, fast, on)
+        return {"orders": None, "disk_pixels": int(on.sum()), "delta_e_2000": de,
+                "image": image, "opacity": s.disk.opacity, "band_px": band}, {}  # fmt: skip
+    K = hr.shape[-1]
+    hf = np.asarray(fast.disk_hit, bool)
+    vf = visible_order(hf)
     edge = edge_band(vr, vf, band)
     cm = np.bincount((vr + 1).ravel() * (K + 1) + (vf + 1).ravel(), minlength=(K + 1) ** 2)
     cm = cm.reshape(K + 1, K + 1)
@@ -100,8 +118,14 @@ def disk_compare(s: sc.Scene, ref, fast, band: int = 2) -> tuple:
             o["g_rel"] = {b: stats(g[m]) for b, m in masks.items()}
         orders[str(k)] = o
         maps[f"disk_radius_rel_k{k}"] = rel
+    # the disk image: the pixels where either render shows the disk (the rest black in both)
+    on = (vr >= 0) | (vf >= 0)
+    de, image = _disk_image(ref, fast, on)
     summary = {
         "orders": orders,
+        "disk_pixels": int(on.sum()),
+        "delta_e_2000": de,
+        "image": image,
         "order_names": ["none"] + [f"k={k}" for k in range(K)],
         "order_confusion": cm.tolist(),
         "order_mismatch": int(cm.sum() - np.trace(cm)),
@@ -114,9 +138,17 @@ def disk_compare(s: sc.Scene, ref, fast, band: int = 2) -> tuple:
 def flat_columns(summary) -> dict:
     """The CSV columns of a disk summary (`disk_compare`): per order k, disk_k<k>_ then
     hit_mismatch, radius_rel_<band>_{median,p99,max}, azimuth_<band>_{median,p99,max} (rad),
-    g_rel_all_{median,p99,max}, flux_rel; and disk_order_mismatch."""
+    g_rel_all_{median,p99,max}, flux_rel; disk_order_mismatch, disk_dE2000_{median,p99,max}
+    and disk_{nmse,dssim}_{R,G,B} (the disk image)."""
     row = {}
     if not summary:
+        return row
+    for q in ("median", "p99", "max"):
+        row[f"disk_dE2000_{q}"] = (summary.get("delta_e_2000") or {}).get(q)
+    for metric in ("nmse", "dssim"):
+        for ch, v in ((summary.get("image") or {}).get(metric) or {}).items():
+            row[f"disk_{metric}_{ch}"] = v
+    if summary["orders"] is None:  # a renderer without crossings: the disk image only
         return row
     row["disk_order_mismatch"] = summary["order_mismatch"]
     for k, o in summary["orders"].items():
