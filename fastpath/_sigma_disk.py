@@ -301,10 +301,12 @@ def end_of(du: DiskUniforms, pg: PixelGeometry):
 
 def radius_of(du: DiskUniforms, pg: PixelGeometry, xk, end, kk: int):
     """(r, hit) of crossing kk from its x: r = 1 / (u_obs + x), NaN where the ray has ended
-    before phi_k (end: `end_of`; -inf for a ray in the plane); hit where r_inner <= r <=
-    r_outer."""
-    ok = pg.phi0 + kk * math.pi <= end
-    r = jnp.where(ok, 1.0 / (du.u_obs + xk), jnp.nan)
+    before phi_k (end: `end_of`; -inf for a ray in the plane) and where u = u_obs + x <= 0
+    (past infinity: no radius; the stencil of a nearly radial ray, whose x runs like
+    +-phi / b, can read there, docs/physics.md §21); hit where r_inner <= r <= r_outer."""
+    u = du.u_obs + xk
+    ok = (pg.phi0 + kk * math.pi <= end) & (u > 0)
+    r = jnp.where(ok, 1.0 / jnp.where(u > 0, u, 1.0), jnp.nan)
     return r, ok & (r >= du.r_inner) & (r <= du.r_outer)
 
 

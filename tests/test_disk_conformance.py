@@ -204,13 +204,15 @@ def test_sigmas_disk_table_per_ray_on_the_set():
 @pytest.mark.xfail(strict=True, reason="sigma's disk table near radial outward rays (issue 33)")
 def test_sigma_places_the_crossings_of_nearly_radial_outward_rays():
     """Known defect, found by this set: rays looking nearly straight away from the hole
-    (alpha within 0.13 rad of pi at 20 and 30 R) read a radius of the wrong sign at small phi
-    (|dr|/r = 2.0 on 2 rows of the static observers at 20 and 30 R). Their x = u - u_obs
+    (alpha within 0.13 rad of pi at 20 and 30 R) read u = 1/r of the wrong sign at small phi
+    (|dr|/r = 2.0 on 2 rows of the static observers at 20 and 30 R; now NaN, the ray said
+    ended: 2 end mismatches). Their x = u - u_obs
     runs like -phi / b with b -> 0, which the cubic stencil across nodes of very different b
     does not follow. Passes (and so fails, strictly) once the table is mended."""
     _, cols = dc.load_set()
     m = (cols["regime"] == "static, sky at inf") & np.isin(cols["r_obs"], (20.0, 30.0))
     m &= (cols["k"] == 0) & np.isfinite(cols["radius"]) & (cols["alpha"] > math.pi - 0.15)
     sub = {k: v[m] for k, v in cols.items()}
-    per = dc.score(renderers.builtins()["sigma"], sub)
-    assert per["static, sky at inf/k=0"]["rel_error"]["max"] <= 1e-3
+    per = dc.score(renderers.builtins()["sigma"], sub)["static, sky at inf/k=0"]
+    # (a radius read past infinity, u <= 0, is NaN since 2026-12-24: an end mismatch then)
+    assert per["end_mismatches"] == 0 and per["rel_error"]["max"] <= 1e-3, per

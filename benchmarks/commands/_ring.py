@@ -178,7 +178,8 @@ def run(args) -> int:
             got = measure(view, rend, args.width, args.size, args.ring_size)
             doc["views"][view][name] = got
             if isinstance(got, str):
-                print(f"{view:13s} {name:14s} not supported, {got}")
+                why = got if got.startswith("ERROR") else f"not supported, {got}"
+                print(f"{view:13s} {name:14s} {why}")
                 rows.append({"view": view, "renderer": name, "refused": got})
                 continue
             for k, w in enumerate(got["width_b_R"]):
