@@ -65,9 +65,15 @@ def test_ring_widths_are_those_of_the_crossings(capsys, tmp_path):
     b3 = _b_where(3.0, 1, 1000.0, 2.61, 3.2)
     b20 = _b_where(20.0, 1, 1000.0, b3, 3.3)
     db = (_ring.B_NARROW[1] - _ring.B_NARROW[0]) / 2048
-    assert abs(face["width_b_R"][1] - (b20 - b3)) <= 2 * db + 1e-6, (face["width_b_R"], b3, b20)
-    w, fl = face["width_b_R"], face["flux_sr"]
-    assert face["width_ratio"] == [w[1] / w[0], w[2] / w[1]]
+    w = face["width_b_R"]["major"]
+    assert abs(w[1] - (b20 - b3)) <= 2 * db + 1e-6, (w, b3, b20)
+    fl = face["flux_sr"]
+    assert face["width_ratio"]["major"] == [w[1] / w[0], w[2] / w[1]]
+    # inclined: the major axis's widths are the face-on view's (crossings at phi_0 = pi/2 on
+    # that line, whatever the inclination: to the pixels' db), the minor axis's differ
+    inc = doc["views"]["inclined-60"]["reference"]["width_b_R"]
+    assert all(abs(a - c) <= 2 * db for a, c in zip(inc["major"][1:], w[1:], strict=True))
+    assert abs(inc["minor, far side"][1] - inc["minor, near side"][1]) > 10 * db
     assert face["flux_ratio"] == [fl[1] / fl[0], fl[2] / fl[1]]
     assert face["lensing_ring_over_direct"] == fl[1] / fl[0] and 0 < fl[1] < fl[0]
     with open(os.path.join(out, "ring.csv")) as f:

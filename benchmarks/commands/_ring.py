@@ -6,11 +6,11 @@ part 2). docs/physics.md §21.
    beside the paper's published values (their Fig. 2: 2.848, 5.015, 5.188, 5.228, 6.168 M),
    the lensing ring's (3/4 < n < 5/4) and photon ring's (n > 5/4) widths and their ratio.
 2. **Each renderer's images by order** on the catalogue's far views, face-on (disk/face-on)
-   and inclined (disk/inclined-60): along a radial cut from the image's centre (one camera
-   row through the centre, WIDTH pixels; a second, narrower cut around the critical impact
-   parameter b_c for the rings), the width in b of the pixels where crossing k lies on the
-   disk (each pixel's b from the reference's impact parameter, widths summed as |db| per
-   pixel), and the ratio of successive orders' widths; over the view's whole frame, each
+   and inclined (disk/inclined-60): along radial cuts from the image's centre (`CUTS`: one
+   camera row or column through the centre, WIDTH pixels; a second, narrower cut around the
+   critical impact parameter b_c for the rings), the width in b of the pixels where crossing
+   k lies on the disk (each pixel's b from the reference's impact parameter, widths summed as
+   |db| per pixel), and the ratio of successive orders' widths; over the view's whole frame, each
    order's flux (`_disk_metrics.order_flux` times each pixel's solid angle: order 0 over the
    view's frame at --size, the rings over a RING_SIZE^2 frame zoomed on b <= B_RING) and the
    ratio of successive orders' flux (the lensing ring's brightness against the direct
@@ -34,6 +34,11 @@ from ..harness._disk_metrics import order_flux
 from ..harness._output import write_results
 
 VIEWS = ("face-on", "inclined-60")
+# the radial cuts per view: along the image's horizontal axis (the disk's major axis: its
+# crossings are at phi_0 = pi / 2 as seen face-on, so the widths there do not depend on the
+# inclination) and, inclined, along the vertical one above and below the centre (the far
+# side's images, lensed over the hole, and the near side's)
+CUTS = {"face-on": ("major",), "inclined-60": ("major", "minor, far side", "minor, near side")}
 # GHW 2019's band edges in M (their Fig. 2 and text), for a disk reaching the horizon
 GHW_PUBLISHED_M = {"n=1/4": 2.848, "n=3/4 below b_c": 5.015, "n=5/4 below b_c": 5.188,
                    "n=5/4 above b_c": 5.228, "n=3/4 above b_c": 6.168}  # fmt: skip
@@ -71,19 +76,25 @@ def ghw_table() -> dict:
     }
 
 
-def _cut(view, b_lo, b_hi, width):
-    """The view's scene as one camera row along a radial line, its pixels spanning impact
-    parameters ~[b_lo, b_hi] (R): yaw to the cut's middle, the row's horizontal extent its
-    width (a camera of height 1: the pixel's angle is fov)."""
+def _cut(view, b_lo, b_hi, width, cut="major"):
+    """The view's scene as one camera row (or column) along a radial line, its pixels spanning
+    impact parameters ~[b_lo, b_hi] (R): yaw (pitch, up for the far side and down for the
+    near one) to the cut's middle, the line's extent its width (a camera of height 1: the
+    pixel's angle is fov; of width 1: fov is the line's)."""
     e = cat.load(f"disk/{view}", disk=True)
     data = dict(e.data[0])
     r = float(data["observer"]["r"])
     sq = math.sqrt(1.0 - 1.0 / r)  # a static observer: sin(alpha) = b sqrt(h) / r
     a_lo, a_hi = (math.asin(min(1.0, b * sq / r)) for b in (b_lo, b_hi))
     mid, half = 0.5 * (a_lo + a_hi), 0.5 * (a_hi - a_lo)
-    fov = 2.0 * math.atan(math.tan(half) / width)  # tan(fov/2) = tan(half) / W, H = 1
-    data["camera"] = {"width": width, "height": 1, "fov_deg": math.degrees(fov),
-                      "yaw_deg": math.degrees(mid)}  # fmt: skip
+    if cut == "major":
+        fov = 2.0 * math.atan(math.tan(half) / width)  # tan(fov/2) = tan(half) / W, H = 1
+        data["camera"] = {"width": width, "height": 1, "fov_deg": math.degrees(fov),
+                          "yaw_deg": math.degrees(mid)}  # fmt: skip
+    else:
+        sign = 1.0 if cut == "minor, far side" else -1.0
+        data["camera"] = {"width": 1, "height": width, "fov_deg": math.degrees(2.0 * half),
+                          "pitch_deg": sign * math.degrees(mid)}  # fmt: skip
     import scene as sc
 
     return sc.from_dict(data, name=f"{view}-cut")
@@ -100,21 +111,24 @@ def measure(view, rend, width, frame_size, ring_size) -> dict | str:
     wide cut for k = 0, the narrow one for k >= 1), successive ratios, flux per order and
     successive ratios; the reason (str) when the renderer declines, "ERROR ..." when it
     fails."""
-    out = {}
-    for label, (lo, hi) in (("wide", (0.0, B_WIDE)), ("narrow", B_NARROW)):
-        s = _cut(view, lo, hi, width)
-        ref = reference.render(s)
-        b = np.asarray(ref.impact, np.float64)[0]
-        if rend is None:
-            res = ref
-        else:
-            res, refused, error = renderers.render_frame(rend, s)
-            if res is None:
-                return refused or f"ERROR {error}"
-            if res.disk_radius is None:
-                return "the renderer returned no crossings"
-        out[label] = _widths(b, np.asarray(res.disk_hit, bool)[0])
-    widths = [out["wide"][0]] + out["narrow"][1:]
+    widths = {}
+    for cut in CUTS[view]:
+        out = {}
+        for label, (lo, hi) in (("wide", (0.0, B_WIDE)), ("narrow", B_NARROW)):
+            s = _cut(view, lo, hi, width, cut)
+            ref = reference.render(s)
+            b = np.asarray(ref.impact, np.float64).ravel()
+            if rend is None:
+                res = ref
+            else:
+                res, refused, error = renderers.render_frame(rend, s)
+                if res is None:
+                    return refused or f"ERROR {error}"
+                if res.disk_radius is None:
+                    return "the renderer returned no crossings"
+            hit = np.asarray(res.disk_hit, bool)
+            out[label] = _widths(b, hit.reshape(-1, hit.shape[-1]))
+        widths[cut] = [out["wide"][0]] + out["narrow"][1:]
     # flux: order 0 over the view's frame, the rings over a frame zoomed on them (b <= B_RING),
     # each pixel's luminance times its solid angle (a pinhole near its axis: (2 tan(fov/2) /
     # H)^2 sr), so that the two frames add up
@@ -132,7 +146,8 @@ def measure(view, rend, width, frame_size, ring_size) -> dict | str:
         flux = [float(f[0])] if label == "view" else flux + [float(v) for v in f[1:]]
     ratio = lambda v: [v[k] / v[k - 1] if v[k - 1] > 0 else None  # noqa: E731
                        for k in range(1, len(v))]  # fmt: skip
-    return {"width_b_R": widths, "width_ratio": ratio(widths), "flux_sr": flux,
+    return {"width_b_R": widths, "width_ratio": {c: ratio(w) for c, w in widths.items()},
+            "flux_sr": flux,
             "flux_ratio": ratio(flux),
             "lensing_ring_over_direct": flux[1] / flux[0] if flux[0] > 0 else None}  # fmt: skip
 
@@ -171,7 +186,8 @@ def run(args) -> int:
           f"({pub['lensing_ring_width_M']:.3f}), photon ring {ghw['photon_ring_width_M']:.4f} M "
           f"({pub['photon_ring_width_M']:.3f}), ratio {ghw['photon_over_lensing']:.4f} "
           f"({pub['photon_over_lensing']:.4f}); Lyapunov limit e^-pi = {LYAPUNOV:.4f}")  # fmt: skip
-    print("view          renderer        k   width_b_R  width_ratio     flux_sr   flux_ratio")
+    print("view          renderer        k     flux_sr   flux_ratio  width_b_R (ratio) per cut: "
+          + "; ".join(f"{v}: {', '.join(c)}" for v, c in CUTS.items()))  # fmt: skip
     for view in VIEWS:
         doc["views"][view] = {}
         for name, rend in rends.items():
@@ -182,14 +198,19 @@ def run(args) -> int:
                 print(f"{view:13s} {name:14s} {why}")
                 rows.append({"view": view, "renderer": name, "refused": got})
                 continue
-            for k, w in enumerate(got["width_b_R"]):
-                wr = got["width_ratio"][k - 1] if k else None
+            for k in range(len(got["flux_sr"])):
                 fr = got["flux_ratio"][k - 1] if k else None
-                rows.append({"view": view, "renderer": name, "k": k, "width_b_R": w,
-                             "width_ratio": wr, "flux_sr": got["flux_sr"][k], "flux_ratio": fr,
-                             "lyapunov_limit": LYAPUNOV if k else None})  # fmt: skip
-                print(f"{view:13s} {name:14s} {k:2d}  {fmt(w):>10s}  {fmt(wr):>11s}  "
-                      f"{fmt(got['flux_sr'][k]):>10s}  {fmt(fr):>11s}")  # fmt: skip
+                row = {"view": view, "renderer": name, "k": k, "flux_sr": got["flux_sr"][k],
+                       "flux_ratio": fr, "lyapunov_limit": LYAPUNOV if k else None}  # fmt: skip
+                cells = []
+                for cut, w in got["width_b_R"].items():
+                    wr = got["width_ratio"][cut][k - 1] if k else None
+                    key = cut.replace(", ", "_").replace(" ", "_")
+                    row[f"width_b_R_{key}"], row[f"width_ratio_{key}"] = w[k], wr
+                    cells.append(f"{fmt(w[k])} ({fmt(wr)})")
+                rows.append(row)
+                print(f"{view:13s} {name:14s} {k:2d}  {fmt(got['flux_sr'][k]):>10s}  "
+                      f"{fmt(fr):>11s}  " + "  ".join(cells))  # fmt: skip
     write_results(args.out, "ring", doc, rows, say=False)
     print(f"wrote {args.out}/ring.json, ring.csv")
     failed = [(v, n) for v, d in doc["views"].items() for n, g in d.items()
