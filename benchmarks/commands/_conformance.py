@@ -56,6 +56,14 @@ COLUMNS = (
 )  # fmt: skip
 
 
+DISK_SET_NAMES = ("disk-v1",)  # the disk crossing sets (`_disk_conformance.DISK_SETS`)
+
+
+def _known() -> list:
+    """Every set's name: the deflection sets (SETS) and the disk crossing sets."""
+    return sorted(SETS) + list(DISK_SET_NAMES)
+
+
 def _f(v) -> str:
     return "" if v is None else repr(float(v))
 
@@ -65,7 +73,7 @@ def write_set(folder=SET_DIR, name=SET_NAME) -> dict:
     groups): CSV rows in COLUMNS, then the manifest with the CSV's sha256. The frozen sets
     (FROZEN) are refused: a changed set is a new version."""
     if name not in SETS:
-        raise ValueError(f"--rays: unknown conformance set {name!r}; known: {sorted(SETS)}.")
+        raise ValueError(f"--rays: unknown conformance set {name!r}; known: {_known()}.")
     if name in FROZEN and folder == SET_DIR:
         raise ValueError(
             f"{name} is frozen (its sha256 is what users pinned): add a new version to "
@@ -131,11 +139,10 @@ def write_set(folder=SET_DIR, name=SET_NAME) -> dict:
     return manifest
 
 
-def load_set(folder=SET_DIR, name=SET_NAME) -> tuple:
-    """(manifest, columns as numpy arrays) of the set `name`, the CSV checked against the
-    manifest's sha256."""
-    if name not in SETS:
-        raise ValueError(f"--rays: unknown conformance set {name!r}; known: {sorted(SETS)}.")
+def read_checked(folder, name, write_hint) -> tuple:
+    """(manifest, the CSV's rows as dicts) of the set `name` in folder, the CSV checked
+    against the manifest's sha256; a ValueError naming what is missing or changed
+    (write_hint: how to regenerate it)."""
     try:
         with open(os.path.join(folder, f"{name}.json")) as f:
             manifest = json.load(f)
@@ -150,9 +157,17 @@ def load_set(folder=SET_DIR, name=SET_NAME) -> tuple:
         raise ValueError(
             f"the conformance set {manifest['file']!r} does not match its manifest (sha256 "
             f"{digest[:16]}..., manifest {manifest['sha256'][:16]}...): it was changed; "
-            "regenerate it with `conformance --write-set`."
+            f"regenerate it with `{write_hint}`."
         )
-    rows = list(csv.DictReader(io.StringIO(raw.decode())))
+    return manifest, list(csv.DictReader(io.StringIO(raw.decode())))
+
+
+def load_set(folder=SET_DIR, name=SET_NAME) -> tuple:
+    """(manifest, columns as numpy arrays) of the set `name`, the CSV checked against the
+    manifest's sha256."""
+    if name not in SETS:
+        raise ValueError(f"--rays: unknown conformance set {name!r}; known: {_known()}.")
+    manifest, rows = read_checked(folder, name, "conformance --write-set")
     num = ("r_obs", "r_sphere", "alpha", "dphi", "uncertainty_rad")
     cols = {k: np.array([float(r[k]) for r in rows]) for k in num}
     cols["r_start"] = np.array([float(r["r_start"]) if r["r_start"] else np.nan for r in rows])
