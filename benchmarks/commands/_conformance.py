@@ -320,18 +320,24 @@ def _short(text, n=70) -> str:
     return text if len(text) <= n else text[: n - 3] + "..."
 
 
+def renderers_for(args) -> dict:
+    """The renderers a conformance run scores ({name: renderer}), after checking --require
+    and that some renderer is named (both sets' runs)."""
+    if args.require is not None and args.require not in TIERS:
+        raise ValueError(f"--require must be one of {list(TIERS)}, got {args.require!r}.")
+    names = list(args.config or []) + list(args.renderer or [])
+    if not names:
+        raise ValueError("conformance needs --renderer M:O (or --config NAME).")
+    return renderers.resolve(names, args.set)
+
+
 def run(args) -> int:
     set_name = getattr(args, "rays", None) or SET_NAME
     if args.write_set:
         m = write_set(name=set_name)
         print(f"wrote {m['rays']} rays to {SET_DIR}/{m['file']} (sha256 {m['sha256'][:16]}...)")
         return 0
-    if args.require is not None and args.require not in TIERS:
-        raise ValueError(f"--require must be one of {list(TIERS)}, got {args.require!r}.")
-    names = list(args.config or []) + list(args.renderer or [])
-    if not names:
-        raise ValueError("conformance needs --renderer M:O (or --config NAME).")
-    rends = renderers.resolve(names, args.set)
+    rends = renderers_for(args)
     manifest, cols = load_set(name=set_name)
     doc = {"set": manifest, "tiers": TIERS, "renderers": {}}
     failed, rows = [], []

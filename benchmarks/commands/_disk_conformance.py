@@ -287,12 +287,7 @@ def run(args, set_name) -> int:
         print(f"wrote {m['rows']} rows to {conf.SET_DIR}/{m['file']} (sha256 "
               f"{m['sha256'][:16]}...)")  # fmt: skip
         return 0
-    if args.require is not None and args.require not in TIERS:
-        raise ValueError(f"--require must be one of {list(TIERS)}, got {args.require!r}.")
-    names = list(args.config or []) + list(args.renderer or [])
-    if not names:
-        raise ValueError("conformance needs --renderer M:O (or --config NAME).")
-    rends = renderers.resolve(names, args.set)
+    rends = conf.renderers_for(args)  # (the tiers are the deflection sets': TIERS)
     manifest, cols = load_set(name=set_name)
     doc = {"set": manifest, "tiers": TIERS, "renderers": {}}
     failed, rows = [], []
