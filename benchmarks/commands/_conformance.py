@@ -105,12 +105,7 @@ def write_set(folder=SET_DIR, name=SET_NAME) -> dict:
                  _f(bound[j]))
             )  # fmt: skip
             rid += 1
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(COLUMNS)
-    w.writerows(rows)
-    text = buf.getvalue()
-    diskio.write_text(os.path.join(folder, f"{name}.csv"), text)
+    digest = write_rows(folder, name, COLUMNS, rows)
     counts = {}
     for row in rows:
         counts[row[1]] = counts.get(row[1], 0) + 1
@@ -119,7 +114,7 @@ def write_set(folder=SET_DIR, name=SET_NAME) -> dict:
         "name": name,
         "version": version,
         "file": f"{name}.csv",
-        "sha256": hashlib.sha256(text.encode()).hexdigest(),
+        "sha256": digest,
         "rays": len(rows),
         "regimes": counts,
         "fates": fates,
@@ -137,6 +132,18 @@ def write_set(folder=SET_DIR, name=SET_NAME) -> dict:
     }
     diskio.write_json(os.path.join(folder, f"{name}.json"), manifest)
     return manifest
+
+
+def write_rows(folder, name, columns, rows) -> str:
+    """<folder>/<name>.csv written atomically (a header of columns, then the rows); returns
+    the file's sha256 (hex), the manifest's."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    w.writerows(rows)
+    text = buf.getvalue()
+    diskio.write_text(os.path.join(folder, f"{name}.csv"), text)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def read_checked(folder, name, write_hint) -> tuple:
@@ -180,8 +187,7 @@ def load_set(folder=SET_DIR, name=SET_NAME) -> tuple:
 def landing_error(dphi, ref) -> np.ndarray:
     """The angle between the landing points of two swept angles in one orbital plane:
     |dphi - ref| folded into [0, pi]."""
-    d = np.abs(np.asarray(dphi, np.float64) - ref) % (2 * math.pi)
-    return np.minimum(d, 2 * math.pi - d)
+    return metrics.folded_angle(np.asarray(dphi, np.float64) - ref)
 
 
 def _groups(cols, regime):
@@ -295,14 +301,22 @@ def declined_text(declined: dict) -> str | None:
                      for r, labels in declined.items())  # fmt: skip
 
 
+def untaken_line(r, taken) -> str | None:
+    """The printed line of a regime (or regime and order) none of whose calls was taken (r[taken]
+    is 0): its first error, or its first reason and how many more; None when some was taken."""
+    if r[taken]:
+        return None
+    if r["errors"]:
+        return f"ERROR in {len(r['errors'])} call(s): {_short(r['errors'][0])}"
+    n = len(r["declined"])
+    more = f" (+{n - 1} more reason{'s' * (n > 2)})" if n > 1 else ""
+    return f"not supported: {_short(next(iter(r['declined'])))}{more}"
+
+
 def _line(r, fmt) -> str:
     """One printed line of a regime (the reasons and errors in full are in the JSON/CSV)."""
-    if not r["rays_taken"] and r["errors"]:
-        return f"ERROR in {len(r['errors'])} call(s): {_short(r['errors'][0])}"
-    if not r["rays_taken"]:
-        n = len(r["declined"])
-        more = f" (+{n - 1} more reason{'s' * (n > 2)})" if n > 1 else ""
-        return f"not supported: {_short(next(iter(r['declined'])))}{more}"
+    if (untaken := untaken_line(r, "rays_taken")) is not None:
+        return untaken
     what = (
         f"mismatches {r['status_mismatches']:3d}  median {fmt(r['err_median_rad'])}  "
         f"p99 {fmt(r['err_p99_rad'])}  max {fmt(r['err_max_rad'])}  tier {r['tier'] or '-'}"

@@ -25,9 +25,6 @@ reference cannot certify (bound inf) are counted apart ("uncertain") and excused
 grouped as the deflection sets' (`_conformance._groups`); a renderer declines a call by raising
 `benchmarks.renderers.Declined`. G = c = 1, R = 1."""
 
-import csv
-import hashlib
-import io
 import math
 import os
 import sys
@@ -60,35 +57,48 @@ def _f(v) -> str:
     return "" if v is None or (isinstance(v, float) and math.isnan(v)) else repr(float(v))
 
 
+def _by_kind(cols, fn, out):
+    """out[m] = fn(m, kind, r_start) for the rows m of each observer kind (r_start None for
+    a kind without one): the per-ray APIs take one kind per call."""
+    for kind in dict.fromkeys(cols["kind"].tolist()):
+        m = cols["kind"] == kind
+        out[m] = fn(m, kind, cols["r_start"][m] if sc.radial_kind(kind).needs_r_start else None)
+    return out
+
+
 def _exact(cols):
     """(radius, end angle) of every row from mpmath (`reference.radius_at`'s mpmath
     formulation, `reference.end_angle`), one end angle per ray."""
-    n = cols["alpha"].size
-    radius, end = np.empty(n), np.empty(n)
-    for kind in dict.fromkeys(cols["kind"].tolist()):
-        m = cols["kind"] == kind
-        needs = sc.radial_kind(kind).needs_r_start
-        rst = cols["r_start"][m] if needs else None
-        args = (cols["alpha"][m], cols["r_obs"][m], cols["r_sphere"][m])
-        radius[m] = reference.radius_at(args[0], cols["phi"][m], *args[1:], observer=kind,
-                                        r_start=rst, formulation="mpmath", digits=40)  # fmt: skip
-        rays = np.stack([*args, cols["r_start"][m] if needs else np.zeros(int(m.sum()))], 1)
+
+    def radius(m, kind, rst):
+        return reference.radius_at(cols["alpha"][m], cols["phi"][m], cols["r_obs"][m],
+                                   cols["r_sphere"][m], observer=kind, r_start=rst,
+                                   formulation="mpmath", digits=40)  # fmt: skip
+
+    def end(m, kind, rst):
+        rays = np.stack([cols["alpha"][m], cols["r_obs"][m], cols["r_sphere"][m],
+                         np.zeros(int(m.sum())) if rst is None else rst], 1)  # fmt: skip
         uniq, inv = np.unique(rays, axis=0, return_inverse=True)
         e = reference.end_angle(uniq[:, 0], uniq[:, 1], uniq[:, 2], observer=kind,
-                                r_start=uniq[:, 3] if needs else None, digits=40)  # fmt: skip
-        end[m] = e[inv.ravel()]
-    return radius, end
+                                r_start=None if rst is None else uniq[:, 3], digits=40)  # fmt: skip
+        return e[inv.ravel()]
+
+    n = cols["alpha"].size
+    return _by_kind(cols, radius, np.empty(n)), _by_kind(cols, end, np.empty(n))
 
 
 def _bounds(cols):
-    out = np.empty(cols["alpha"].size)
-    for kind in dict.fromkeys(cols["kind"].tolist()):
-        m = cols["kind"] == kind
-        rst = cols["r_start"][m] if sc.radial_kind(kind).needs_r_start else None
-        out[m] = reference.radius_uncertainty(cols["alpha"][m], cols["phi"][m], cols["r_obs"][m],
-                                              cols["r_sphere"][m], observer=kind,
-                                              r_start=rst)  # fmt: skip
-    return out
+    def bound(m, kind, rst):
+        return reference.radius_uncertainty(
+            cols["alpha"][m],
+            cols["phi"][m],
+            cols["r_obs"][m],
+            cols["r_sphere"][m],
+            observer=kind,
+            r_start=rst,
+        )
+
+    return _by_kind(cols, bound, np.empty(cols["alpha"].size))
 
 
 def write_set(folder=conf.SET_DIR, name="disk-v1") -> dict:
@@ -114,12 +124,7 @@ def write_set(folder=conf.SET_DIR, name="disk-v1") -> dict:
              _f(cols["r_sphere"][j]), _f(cols["alpha"][j]), int(cols["k"][j]),
              _f(cols["phi"][j]), _f(radius[j]), _f(end[j]), _f(bound[j]))
         )  # fmt: skip
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(COLUMNS)
-    w.writerows(rows)
-    text = buf.getvalue()
-    diskio.write_text(os.path.join(folder, f"{name}.csv"), text)
+    digest = conf.write_rows(folder, name, COLUMNS, rows)
     regimes, orders = {}, {}
     for row in rows:
         regimes[row[1]] = regimes.get(row[1], 0) + 1
@@ -129,7 +134,7 @@ def write_set(folder=conf.SET_DIR, name="disk-v1") -> dict:
         "kind": "disk crossings",
         "version": version,
         "file": f"{name}.csv",
-        "sha256": hashlib.sha256(text.encode()).hexdigest(),
+        "sha256": digest,
         "rows": len(rows),
         "rays": len({(r[2], r[3], r[4], r[5], r[6]) for r in rows}),
         "regimes": regimes,
@@ -259,12 +264,9 @@ def score(rend, cols) -> dict:
 
 
 def _line(r, fmt) -> str:
-    if not r["rows_taken"] and r["errors"]:
-        return f"ERROR in {len(r['errors'])} call(s): {conf._short(r['errors'][0])}"
-    if not r["rows_taken"]:
-        n = len(r["declined"])
-        more = f" (+{n - 1} more reason{'s' * (n > 2)})" if n > 1 else ""
-        return f"not supported: {conf._short(next(iter(r['declined'])))}{more}"
+    """One printed line of a (regime, k) (the reasons and errors in full are in the JSON/CSV)."""
+    if (untaken := conf.untaken_line(r, "rows_taken")) is not None:
+        return untaken
     st = r["rel_error"]
     what = (
         f"end mismatches {r['end_mismatches']:3d}  |dr|/r median {fmt(st['median'])}  "

@@ -21,6 +21,7 @@ part 2). docs/physics.md §21.
 
 Writes ring.json and ring.csv (one row per view, renderer and order)."""
 
+import functools
 import math
 import sys
 
@@ -76,6 +77,19 @@ def ghw_table() -> dict:
     }
 
 
+def _alpha(b, r):
+    """The viewing angle (rad) from the centre of a static observer at r of impact parameter
+    b: sin(alpha) = b sqrt(h) / r (clipped at pi / 2)."""
+    return math.asin(min(1.0, b * math.sqrt(1.0 - 1.0 / r) / r))
+
+
+@functools.cache
+def _cut_truth(view, b_lo, b_hi, width, cut):
+    """(the cut's scene, the reference's render of it), once per cut for every renderer."""
+    s = _cut(view, b_lo, b_hi, width, cut)
+    return s, reference.render(s)
+
+
 def _cut(view, b_lo, b_hi, width, cut="major"):
     """The view's scene as one camera row (or column) along a radial line, its pixels spanning
     impact parameters ~[b_lo, b_hi] (R): yaw (pitch, up for the far side and down for the
@@ -84,8 +98,7 @@ def _cut(view, b_lo, b_hi, width, cut="major"):
     e = cat.load(f"disk/{view}", disk=True)
     data = dict(e.data[0])
     r = float(data["observer"]["r"])
-    sq = math.sqrt(1.0 - 1.0 / r)  # a static observer: sin(alpha) = b sqrt(h) / r
-    a_lo, a_hi = (math.asin(min(1.0, b * sq / r)) for b in (b_lo, b_hi))
+    a_lo, a_hi = (_alpha(b, r) for b in (b_lo, b_hi))
     mid, half = 0.5 * (a_lo + a_hi), 0.5 * (a_hi - a_lo)
     if cut == "major":
         fov = 2.0 * math.atan(math.tan(half) / width)  # tan(fov/2) = tan(half) / W, H = 1
@@ -115,8 +128,7 @@ def measure(view, rend, width, frame_size, ring_size) -> dict | str:
     for cut in CUTS[view]:
         out = {}
         for label, (lo, hi) in (("wide", (0.0, B_WIDE)), ("narrow", B_NARROW)):
-            s = _cut(view, lo, hi, width, cut)
-            ref = reference.render(s)
+            s, ref = _cut_truth(view, lo, hi, width, cut)
             b = np.asarray(ref.impact, np.float64).ravel()
             if rend is None:
                 res = ref
@@ -161,8 +173,7 @@ def _frame(view, size, b_max):
     if b_max is None:
         return e.frames[0]
     data = dict(e.data[0])
-    r = float(data["observer"]["r"])
-    half = math.asin(b_max * math.sqrt(1.0 - 1.0 / r) / r)
+    half = _alpha(b_max, float(data["observer"]["r"]))
     data["camera"] = dict(data["camera"], fov_deg=math.degrees(2.0 * half))
     return sc.from_dict(data, name=f"{view}-rings")
 

@@ -362,7 +362,8 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
         mag = reference_magnification(s, hsh) if fast.magnification is not None else None
         summary, maps = metrics.compare(ref, fast, band=band, ref_magnification=mag)
         if getattr(s, "disk", None) is not None:  # by crossing order (None: no crossings)
-            summary["disk"], disk_maps = disk_compare(s, ref, fast, band)
+            de = maps["delta_e"] if summary["delta_e_2000"] is not None else None
+            summary["disk"], disk_maps = disk_compare(s, ref, fast, band, delta_e=de)
             maps.update(disk_maps)
         if check is not None:
             summary["reference_check"] = check

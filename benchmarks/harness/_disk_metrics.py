@@ -13,7 +13,7 @@ import numpy as np
 import diskio
 import scene as sc
 
-from ._metrics import delta_e_2000, edge_band, image_metrics, stats
+from ._metrics import delta_e_2000, edge_band, folded_angle, image_metrics, stats
 
 BANDS = ("all", "edge", "interior")
 
@@ -47,22 +47,19 @@ def order_flux(s: sc.Scene, res) -> np.ndarray:
     return out
 
 
-def _wrapped(d) -> np.ndarray:
-    d = np.abs(d) % (2 * np.pi)
-    return np.minimum(d, 2 * np.pi - d)
-
-
-def _disk_image(ref, fast, on):
+def _disk_image(ref, fast, on, delta_e):
     """(CIEDE2000 statistics over the pixels on, NMSE and DSSIM of the two images with every
-    other pixel black), (None, None) without both colours."""
+    other pixel black), (None, None) without both colours; delta_e: the frame's CIEDE2000
+    map when the caller has it (`metrics.compare`'s), else computed here."""
     if getattr(ref, "colour", None) is None or getattr(fast, "colour", None) is None:
         return None, None
     cr, cf = (np.where(on[..., None], np.asarray(c, np.float64), 0.0)
               for c in (ref.colour, fast.colour))  # fmt: skip
-    return stats(delta_e_2000(ref.colour, fast.colour)[on]), image_metrics(cr, cf)
+    de = delta_e_2000(ref.colour, fast.colour) if delta_e is None else delta_e
+    return stats(np.asarray(de)[on]), image_metrics(cr, cf)
 
 
-def disk_compare(s: sc.Scene, ref, fast, band: int = 2) -> tuple:
+def disk_compare(s: sc.Scene, ref, fast, band: int = 2, delta_e=None) -> tuple:
     """(summary, maps) of a renderer's disk against the reference's on one frame.
 
     summary: `orders`, one entry per k with the pixels where each has a crossing on the disk
@@ -77,12 +74,13 @@ def disk_compare(s: sc.Scene, ref, fast, band: int = 2) -> tuple:
     ((K + 1) x (K + 1): rows the reference's visible order, columns the renderer's, index
     0 = none, k + 1 = order k) and `order_mismatch` (pixels off its diagonal). For a
     renderer that returned no crossings, only the disk image (`orders` None).
+    delta_e: the frame's CIEDE2000 map if already computed (`metrics.compare`'s maps).
     maps: disk_radius_rel_k<k> (0 where not both on the disk) and disk_order_mismatch."""
     hr = np.asarray(ref.disk_hit, bool)
     vr = visible_order(hr)
     if getattr(fast, "disk_radius", None) is None:
         on = vr >= 0
-        de, image = _disk_image(ref, fast, on)
+        de, image = _disk_image(ref, fast, on, delta_e)
         return {"orders": None, "disk_pixels": int(on.sum()), "delta_e_2000": de,
                 "image": image, "opacity": s.disk.opacity, "band_px": band}, {}  # fmt: skip
     K = hr.shape[-1]
@@ -99,7 +97,7 @@ def disk_compare(s: sc.Scene, ref, fast, band: int = 2) -> tuple:
     for k in range(K):
         both = hr[..., k] & hf[..., k]
         rel = np.where(both, np.abs(rf[..., k] / np.where(both, rr[..., k], 1.0) - 1.0), 0.0)
-        az = np.where(both, _wrapped(pf[..., k] - pr[..., k]), 0.0)
+        az = np.where(both, folded_angle(pf[..., k] - pr[..., k]), 0.0)
         masks = {"all": both, "edge": both & edge, "interior": both & ~edge}
         o = {
             "hits_reference": int(hr[..., k].sum()),
@@ -120,7 +118,7 @@ def disk_compare(s: sc.Scene, ref, fast, band: int = 2) -> tuple:
         maps[f"disk_radius_rel_k{k}"] = rel
     # the disk image: the pixels where either render shows the disk (the rest black in both)
     on = (vr >= 0) | (vf >= 0)
-    de, image = _disk_image(ref, fast, on)
+    de, image = _disk_image(ref, fast, on, delta_e)
     summary = {
         "orders": orders,
         "disk_pixels": int(on.sum()),

@@ -26,6 +26,13 @@ def stats(values) -> dict:
     return out
 
 
+def folded_angle(d) -> np.ndarray:
+    """|d| folded into [0, pi] (rad): the angle between two directions that differ by d in one
+    plane (windings dropped)."""
+    d = np.abs(np.asarray(d, np.float64)) % (2 * np.pi)
+    return np.minimum(d, 2 * np.pi - d)
+
+
 def angular_error(landing_a, landing_b, mask) -> np.ndarray:
     """Angle (rad) between two landing-direction maps (h, w, 3), stably as
     atan2(|a x b|, a . b) (scene.angle_between); NaN outside mask. A non-finite landing
