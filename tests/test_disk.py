@@ -86,6 +86,8 @@ def test_an_observer_in_the_plane_outside_the_disk_and_inner_orbits_are_accepted
     assert float(s.disk.r_inner) == 2.0 and s.disk.max_order == 2
 
 
+# 52-78 s, a view no other CI test compiles; CI's 12-minute aim (docs/testing.md)
+@pytest.mark.slow
 def test_an_observer_in_the_plane_sees_its_middle_row_edge_on():
     """Edge-on from the plane (latitude 0) with an odd height: the middle row's rays lie in
     the disk's plane (Y = 0 and the camera looks along it), so by the documented rule

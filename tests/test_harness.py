@@ -221,10 +221,11 @@ def test_catalogue_bad_input(tmp_path):
 
 
 # ---------------------------------------------------------------------------- CLI
-# The scenes make test's compare checks by name (the thesis's refusals in the falls, g on the
-# shifted orbit, the maps); every other catalogue scene goes through regress in make test and
-# through compare in the slow whole-catalogue test below (CI's 12-minute aim).
-COMPARE_SCENES = ["typical", "fall-crossing", "fall-doppler", "orbit-doppler"]
+# The scenes make test's compare checks by name (provenance, the CSV, g on the shifted orbit,
+# the maps); every other catalogue scene, and the thesis's refusals at r = R in the falls, go
+# through regress in make test and through compare in the slow whole-catalogue test below
+# (CI's 12-minute aim: the falls' frames doubled this test's 75 s).
+COMPARE_SCENES = ["typical", "orbit-doppler"]
 
 
 def test_compare_and_resume(tmp_path, capsys):
@@ -250,10 +251,10 @@ def _compare_and_resume(tmp_path, capsys, scenes):
     assert len(doc["results"]) == 2 * n_frames
     refused = [r for r in doc["results"] if r["refused"]]
     # only the thesis at r = R exactly (the falls' frames at r = 1.0) is refused
-    assert [(r["frame"], r["config_name"]) for r in refused] == [
-        ("fall-crossing[4]", "thesis"),
-        ("fall-doppler[2]", "thesis"),
-    ]
+    expected = [("fall-crossing[4]", "thesis"), ("fall-doppler[2]", "thesis")]
+    names = scenes or cat.names()
+    expected = [e for e in expected if e[0].split("[")[0] in names]
+    assert [(r["frame"], r["config_name"]) for r in refused] == expected
     typ = next(r for r in doc["results"] if r["frame"] == "typical" and r["config_name"] == "sigma")
     s = typ["summary"]
     assert s["reference_ill_conditioned"] >= 0

@@ -178,6 +178,7 @@ def _conditioning(alpha, r_obs, r_sphere):
         return float(abs(f(a + h) - f(a - h)) / (2 * h)) * math.ulp(alpha)
 
 
+@pytest.mark.slow  # 33-43 s of mpmath; CI's 12-minute aim (docs/testing.md)
 def test_elliptic_is_right_at_the_photon_sphere():
     """Canonic observer at r = 1.5 R, sphere at 100 R, alpha = pi/2 + d (issue 17's table):
     the elliptic formulation within 10x the problem's conditioning or 1e-12 rad, whichever is

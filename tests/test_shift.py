@@ -482,6 +482,7 @@ def test_a_bad_g_is_refused_with_the_pixel(renders):
     assert res is None and "'g'" in err and "> 0 where status is SPHERE" in err
 
 
+@pytest.mark.slow  # 46-62 s; CI's 12-minute aim (docs/testing.md)
 def test_compare_says_which_renderers_ignored_the_shift(tmp_path):
     """A renderer that returns no g on a shifted scene is named as such (g_scored False), not
     silently scored on colour alone; the built-ins return g; a refusal is neither."""
