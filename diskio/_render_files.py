@@ -12,6 +12,10 @@ A render folder holds:
               (float32, 0 off the sphere);
 - status.png  the status map in the legend's colours (`STATUS_COLOURS`), for viewing;
 - status.exr  the status codes as floats, one channel named "status", for reading back;
+- disk.exr    with a disk's crossings (`disk_radius`, ...), their channels disk_radius.k<k>,
+              disk_phi.k<k>, disk_hit.k<k> (1 or 0) and, where the render has g, disk_g.k<k>,
+              float32 (NaN where a ray ended before crossing k): the names the file route's
+              answer.exr uses;
 - render.json what the caller records (scene, renderer, configuration, timing, provenance)
               with the status counts and the solver diagnostics added.
 
@@ -37,6 +41,24 @@ STATUS_COLOURS = {
 _LEGEND = np.array(list(STATUS_COLOURS.values()), dtype=np.float32)
 
 IMAGE_FILES = ("image.exr", "image.png", "status.png", "status.exr")
+
+
+DISK_FIELDS = ("disk_radius", "disk_phi", "disk_hit", "disk_g")
+
+
+def disk_channels(result) -> tuple:
+    """A render's disk crossings as disk.exr holds them: ((h, w, c) float32, channel names
+    "<field>.k<k>" for each of `DISK_FIELDS` the render carries and each order k)."""
+    chans, names = [], []
+    for f in DISK_FIELDS:
+        v = getattr(result, f, None)
+        if v is None:
+            continue
+        v = np.asarray(v, np.float32)
+        for k in range(v.shape[-1]):
+            chans.append(v[..., k])
+            names.append(f"{f}.k{k}")
+    return np.stack(chans, axis=-1), tuple(names)
 
 
 def status_image(status) -> np.ndarray:
@@ -87,6 +109,10 @@ def write_render(folder: str, result, info: dict) -> list:
             write_image(paths[-1], np.asarray(g, np.float32), channels=("g",))
         write_image(paths[2], status_image(status))
         write_image(paths[3], status.astype(np.float32), channels=("status",))
+        if getattr(result, "disk_radius", None) is not None:
+            paths.append(os.path.join(folder, "disk.exr"))
+            chans, names = disk_channels(result)
+            write_image(paths[-1], chans, channels=names)
         names = list(STATUS_COLOURS)
         info["status_counts"] = {n: int(np.sum(status == i)) for i, n in enumerate(names)}
         info["width"], info["height"] = int(status.shape[1]), int(status.shape[0])

@@ -162,7 +162,7 @@ def test_compare_judges_a_disk_scene_by_crossing_order(capsys, tmp_path):
     assert d["order_names"] == ["none", "k=0", "k=1", "k=2"] and len(d["order_confusion"]) == 4
     import diskio
 
-    _, chans, _ = diskio.read_image(os.path.join(out, "maps", "exact", "static-10.exr"))
+    _, chans, _ = diskio.read_image(os.path.join(out, "maps", "exact", "disk-static-10.exr"))
     assert {"disk_order_mismatch", "disk_radius_rel_k0", "disk_radius_rel_k2"} <= set(chans)
 
 
@@ -178,7 +178,7 @@ def test_the_file_route_takes_a_disk_renderers_crossings(capsys, tmp_path):
     size = f"{SIZE[0]}x{SIZE[1]}"
     assert _cli.main(["export", str(folder), "disk/static-10", "disk/face-on", "--size", size,
                       "--no-progress"]) == 0  # fmt: skip
-    with open(folder / "static-10" / "camera.json") as f:
+    with open(folder / "disk-static-10" / "camera.json") as f:  # the frame "disk/static-10"
         cam = json.load(f)
     assert cam["disk"]["max_order"] == 2 and "disk_radius" in cam["disk"]["answer.npz"]
     import diskio
@@ -188,8 +188,9 @@ def test_the_file_route_takes_a_disk_renderers_crossings(capsys, tmp_path):
         res = fastpath.render(s, "exact")
         keys = ("status", "landing", "disk_radius", "disk_phi", "disk_hit", "disk_g")
         fields = {k: np.asarray(getattr(res, k)) for k in keys}
+        d = folder / f"disk-{name}"
         if kind == "npz":
-            np.savez(folder / name / "answer.npz", **fields)
+            np.savez(d / "answer.npz", **fields)
             continue
         chans = [fields["status"].astype(np.float32)] + [
             fields["landing"][..., c] for c in range(3)
@@ -200,7 +201,7 @@ def test_the_file_route_takes_a_disk_renderers_crossings(capsys, tmp_path):
                 chans.append(fields[f][..., k].astype(np.float32))
                 names.append(f"{f}.k{k}")
         img = np.stack(chans, axis=-1).astype(np.float32)
-        diskio.write_image(str(folder / name / "answer.exr"), img, channels=tuple(names))
+        diskio.write_image(str(d / "answer.exr"), img, channels=tuple(names))
     out = str(tmp_path / "score")
     rc = _cli.main(["score", str(folder), "--name", "files-exact", "--out", out, "--no-progress"])
     got = capsys.readouterr()
@@ -208,13 +209,13 @@ def test_the_file_route_takes_a_disk_renderers_crossings(capsys, tmp_path):
     assert rc == 0 and "disk, by crossing order k:" in printed, got.err
     with open(os.path.join(out, "score.csv")) as f:
         rows = {r["frame"]: r for r in csv.DictReader(f)}
-    npz, exr = rows["static-10"], rows["face-on"]
+    npz, exr = rows["disk/static-10"], rows["disk/face-on"]
     assert npz["disk_order_mismatch"] == "0" and float(npz["disk_k0_radius_rel_all_max"]) <= 1e-10
     assert exr["disk_order_mismatch"] == "0" and float(exr["disk_k0_radius_rel_all_max"]) <= 2**-23
     # a missing order's channel is named with its file
-    img, names, _ = diskio.read_image(str(folder / "face-on" / "answer.exr"))
+    img, names, _ = diskio.read_image(str(folder / "disk-face-on" / "answer.exr"))
     keep = [i for i, n in enumerate(names) if n != "disk_radius.k2"]
-    diskio.write_image(str(folder / "face-on" / "answer.exr"), img[..., keep],
+    diskio.write_image(str(folder / "disk-face-on" / "answer.exr"), img[..., keep],
                        channels=tuple(names[i] for i in keep))  # fmt: skip
     rc = _cli.main(["score", str(folder), "--name", "files-exact", "--out", out, "--no-progress"])
     printed = capsys.readouterr().out

@@ -694,3 +694,21 @@ def test_settings_added_after_a_baseline_leave_it_valid_at_their_defaults():
     assert diff == {"arithmetic": (None, "polar")} and added == {}
     diff, _ = _regress.config_changes({**old, "step": 0.1}, thesis)
     assert set(diff) == {"step"}
+
+
+def test_scene_set_overrides_a_field_in_every_scene():
+    """compare --scene-set SECTION.KEY=VALUE: the value read as TOML, set before the scene is
+    built (its hash changes with it); a malformed one, a section no scene has, or a disk
+    field on a scene without a [disk] is refused, naming it."""
+    assert cat.parse_override("disk.max_order=1") == ("disk.max_order", 1)
+    assert cat.parse_override("disk.opacity = thin") == ("disk.opacity", "thin")
+    a = cat.load("disk/face-on", width=4, height=3, disk=True)
+    b = cat.load("disk/face-on", width=4, height=3, disk=True, overrides=[("disk.max_order", 1)])
+    assert (a.frames[0].disk.max_order, b.frames[0].disk.max_order) == (2, 1)
+    assert a.hashes != b.hashes
+    with pytest.raises(ValueError, match="SECTION.KEY=VALUE"):
+        cat.parse_override("disk.max_order")
+    with pytest.raises(ValueError, match="has no \\[disk\\]"):
+        cat.load("typical", width=4, height=3, overrides=[("disk.max_order", 1)])
+    with pytest.raises(ValueError, match="section one of observer, camera, sky, spacetime, disk"):
+        cat.load("typical", width=4, height=3, overrides=[("lens.k", 1)])

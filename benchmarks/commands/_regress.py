@@ -36,7 +36,9 @@ recomputes them and fails, naming scene and metric, when
   term they pass, as do AVX2 baselines checked under --xla_cpu_max_isa=SSE4_2;
 - the frequency ratio's relative error (scenes with sky.shift = "doppler") grows beyond
   base * (1 + rel) + G_ABS, rel as for the landing error, G_ABS = 1e-6 (below);
-- a scene's definition changed (hash), or a frame is missing: rerun with --update.
+- a scene's definition changed (hash), or a frame is missing: rerun with --update;
+- on a disk frame (the disk catalogue's, "disk/<name>"), the disk's summary by crossing order
+  moved beyond its tolerances (`_regress_disk`, derived there as these are).
 
 `--update` is the only way baselines are written; it refuses a frame holding pixels whose
 reference fate is not certain (`uncertain_fates`), whose statuses another CPU may decide
@@ -60,6 +62,7 @@ from ..harness import _core as hz
 from ..harness import _metrics as metrics
 from ..harness._catalogue import BENCHMARKS_DIR
 from ..harness._output import write_results
+from ._regress_disk import check_disk, disk_rounding, near_disk_edges
 
 CI_SIZE = (48, 27)
 DEFAULT_BASELINES = os.path.join(BENCHMARKS_DIR, "baselines")  # package data
@@ -128,15 +131,21 @@ def own_rounding(s, cfg) -> dict:
     st, st64 = np.asarray(fast.status), np.asarray(f64.status)
     both = (st == S) & (st64 == S)
     r = metrics.angular_error(fast.landing, f64.landing, both)
-    return {"rounding_rad": metrics.stats(r[both]), "rounding_statuses": int(np.sum(st != st64))}
+    out = {"rounding_rad": metrics.stats(r[both]), "rounding_statuses": int(np.sum(st != st64))}
+    if getattr(s, "disk", None) is not None:  # the disk's r and m (_regress_disk)
+        out["disk_rounding"] = disk_rounding(s, fast, f64)
+    return out
 
 
 def uncertain_fates(s) -> int:
     """Pixels of frame s whose reference bound is inf (`reference.uncertainty`: the fate not
-    certain, or the bound unknown); `--update` refuses frames with any (the gate keeps the
-    reference's statuses exact, and such a pixel's status is the CPU's to decide)."""
+    certain, or the bound unknown), and on a disk scene those with a crossing within
+    `_regress_disk.EDGE_MARGIN` of the disk's edges; `--update` refuses frames with any (the
+    gate keeps the reference's statuses and crossings on the disk exact, and such a pixel's
+    is the CPU's to decide)."""
     res = reference.render(s, uncertainty=True)
-    return int(np.sum(~np.isfinite(np.asarray(res.uncertainty))))
+    n = int(np.sum(~np.isfinite(np.asarray(res.uncertainty))))
+    return n + (near_disk_edges(s, res) if getattr(s, "disk", None) is not None else 0)
 
 
 # g's relative error may move by this much between machines: a float32 g is ~10 rounded
@@ -209,6 +218,9 @@ def check_frame(scene, name, base, new) -> list:
                     f"{where}: metric g_rel {metric} grew from {bv:.3e} to {nv:.3e} "
                     f"(tolerance {lim:.3e} = base * {1 + rel:g} + {G_ABS:g})"
                 )
+    if "disk" in b or "disk" in n:  # a disk scene: by crossing order (_regress_disk)
+        fails += check_disk(where, b.get("disk"), n.get("disk"), new.get("disk_rounding"),
+                            TOLERANCES)  # fmt: skip
     return fails
 
 
@@ -281,7 +293,8 @@ def regress(
     size = tuple(size or CI_SIZE)
     store = hz.Store(out, fresh=True)  # the gate always recomputes
     cache = os.path.join(out, "reference-cache")
-    entries = [cat.load(n, width=size[0], height=size[1]) for n in (scenes or cat.names())]
+    names = scenes or (cat.names() + cat.disk_names())
+    entries = [cat.load(n, width=size[0], height=size[1], disk=True) for n in names]
     failures, frames, notes, rows = [], [], [], []
     renderer_failures, failed_frames, checked, missing, unsure = [], set(), 0, {}, {}
     skip = set()  # renderers whose baseline cannot be compared at all (another size)

@@ -15,6 +15,13 @@ def arguments(p):
     )
     common_arguments(p, "compare")
     p.add_argument("--band", type=int, default=2, help="edge band width, pixels")
+    p.add_argument(
+        "--scene-set",
+        action="append",
+        metavar="SECTION.KEY=VALUE",
+        help="set one field in every scene named (repeatable; before its [sequence]), e.g. "
+        "disk.max_order=1 for a renderer of one crossing",
+    )
     p.add_argument("--fresh", action="store_true", help="recompute stored results")
     p.add_argument(
         "--images",
@@ -33,7 +40,8 @@ def run(args) -> int:
     from ..harness._compare import report
 
     cfgs = hz.resolve_renderers(args)
-    entries = hz.catalogue_entries(args.scene, args.size, disk=True)  # disk/<name>: by order
+    entries = hz.catalogue_entries(args.scene, args.size, disk=True,  # disk/<name>: by order
+                                   overrides=args.scene_set)  # fmt: skip
     store = hz.Store(args.out, fresh=args.fresh)
     cache = os.path.join(args.out, "reference-cache")
     units = [(e, s, h, n, c) for e, _, s, h in hz.frames(entries) for n, c in cfgs.items()]

@@ -51,6 +51,14 @@ def names() -> list:
     return sorted(f[:-5] for f in os.listdir(SCENE_DIR) if f.endswith(".toml"))
 
 
+def disk_names() -> list:
+    """The disk catalogue's scene names, "disk/<name>", sorted: the TOML files of
+    `benchmarks/scenes/disk/` (their frames are named so: the sky's "orbit" and the disk's
+    "disk/orbit" are two frames)."""
+    folder = os.path.join(SCENE_DIR, "disk")
+    return sorted(f"disk/{f[:-5]}" for f in os.listdir(folder) if f.endswith(".toml"))
+
+
 def _description(path):
     lines = []
     with open(path) as f:
@@ -70,22 +78,48 @@ def scene_hash(data: dict, texture) -> str:
     return h.hexdigest()[:16]
 
 
-def _set(data, field, value):
+def _set(data, field, value, what="sequence.field", sections=("observer", "camera", "sky",
+                                                                 "spacetime")):  # fmt: skip
     sec, _, key = field.partition(".")
-    if not key or sec not in ("observer", "camera", "sky", "spacetime"):
+    if not key or sec not in sections:
         raise ValueError(
-            f"sequence.field must be 'section.key' with section one of observer, camera, sky, "
-            f"spacetime; got {field!r}."
+            f"{what} must be 'section.key' with section one of {', '.join(sections)}; got "
+            f"{field!r}."
         )
     data.setdefault(sec, {})[key] = value
 
 
+def parse_override(text: str) -> tuple:
+    """ "section.key=value" (compare --scene-set) -> (field, value), the value read as a TOML
+    value (3, 1.5, true, "opaque"; a bare word as a string)."""
+    field, eq, value = text.partition("=")
+    if not eq or not field.strip():
+        raise ValueError(f"--scene-set takes SECTION.KEY=VALUE (e.g. disk.max_order=1); got "
+                         f"{text!r}.")  # fmt: skip
+    try:
+        v = tomllib.loads(f"v = {value.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        v = value.strip()
+    return field.strip(), v
+
+
+def _override(data, overrides, path):
+    """Every scene's fields set by --scene-set (before its [sequence]); a disk field on a
+    scene without a [disk] is refused (it would make one)."""
+    for field, value in overrides:
+        if field.startswith("disk.") and "disk" not in data:
+            raise ValueError(f"--scene-set {field}: scene {path!r} has no [disk].")
+        _set(data, field, value, "--scene-set",
+             ("observer", "camera", "sky", "spacetime", "disk"))  # fmt: skip
+
+
 def load(name_or_path: str, *, width: int | None = None, height: int | None = None,
-         disk: bool = False) -> Entry:  # fmt: skip
+         disk: bool = False, overrides=()) -> Entry:  # fmt: skip
     """A catalogue scene by name (see `names()`; the disk catalogue's as "disk/<name>") or a
-    TOML file path, at the given size. A scene with a [disk] only with disk=True (compare,
-    which judges it by crossing order, and the commands that time frames; the others do not
-    judge disks yet, issue 34)."""
+    TOML file path, at the given size. A scene with a [disk] only with disk=True (compare and
+    regress, which judge it by crossing order, and the commands that time frames).
+    overrides: (field, value) pairs set in the scene first (`parse_override`; compare
+    --scene-set), e.g. ("disk.max_order", 1) for a renderer of one crossing."""
     if os.path.isfile(name_or_path):
         path = name_or_path
     else:
@@ -96,6 +130,8 @@ def load(name_or_path: str, *, width: int | None = None, height: int | None = No
                 f"catalogue: {', '.join(names())}."
             )
     name = os.path.splitext(os.path.basename(path))[0]
+    if not os.path.isfile(name_or_path) and "/" in name_or_path:  # the disk catalogue's
+        name = f"{os.path.dirname(name_or_path)}/{name}"  # "disk/orbit" beside the sky's "orbit"
     try:
         with open(path, "rb") as f:
             data = tomllib.load(f)
@@ -108,6 +144,7 @@ def load(name_or_path: str, *, width: int | None = None, height: int | None = No
             "34); compare judges them by crossing order (compare disk/<name>), timing --scene "
             "disk/<name> times their frame."
         )
+    _override(data, overrides, path)
     for key, val in (("width", width), ("height", height)):
         if val is not None:
             if isinstance(val, bool) or not isinstance(val, int) or val < 1:

@@ -26,7 +26,7 @@ from .. import renderers
 from . import _catalogue as cat
 from . import _metrics as metrics
 from . import _truth
-from ._disk_metrics import disk_compare, flat_columns
+from ._disk_metrics import disk_compare, flat_columns, order_images
 
 FORMAT_VERSION = 2  # of every JSON the harness writes; bumped when fields change meaning
 DEFAULT_CONFIGS = ("thesis", "sigma")
@@ -265,12 +265,14 @@ def resolve_renderers(args, default=DEFAULT_CONFIGS) -> dict:
     return renderers.resolve(names or list(default), getattr(args, "set", None))
 
 
-def catalogue_entries(scene_args, size, disk=False) -> list:
+def catalogue_entries(scene_args, size, disk=False, overrides=()) -> list:
     """The catalogue entries named (names or TOML paths; all when none), at size (w, h) or
-    their own; disk scenes where disk is True (`_catalogue.load`)."""
+    their own; disk scenes where disk is True; overrides: fields set in every scene
+    (`_catalogue.load`)."""
     names = scene_args or cat.names()
     w, h = size if size else (None, None)
-    return [cat.load(n, width=w, height=h, disk=disk) for n in names]
+    ov = [cat.parse_override(o) if isinstance(o, str) else o for o in overrides or ()]
+    return [cat.load(n, width=w, height=h, disk=disk, overrides=ov) for n in names]
 
 
 def frames(entries):
@@ -281,8 +283,9 @@ def frames(entries):
 
 
 def file_stem(frame_name: str) -> str:
-    """A frame's name as a file stem: "fall-crossing[4]" -> "fall-crossing-4"."""
-    return frame_name.replace("[", "-").replace("]", "")
+    """A frame's name as a file stem: "fall-crossing[4]" -> "fall-crossing-4", "disk/orbit" ->
+    "disk-orbit"."""
+    return frame_name.replace("[", "-").replace("]", "").replace("/", "-")
 
 
 def pixel_rad(s: sc.Scene) -> float:
@@ -353,6 +356,12 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
         diskio.write_render(ref_dir, ref, dict(info, renderer="reference"))
         fast_info = dict(info, renderer=ident, config_name=name, refused=refused, error=error)
         diskio.write_render(os.path.join(images_dir, name, fn), fast, fast_info)
+        if getattr(s, "disk", None) is not None:  # each order's image apart (the report's)
+            for who, res in (("reference", ref), (name, fast)):
+                if res is not None and getattr(res, "disk_radius", None) is not None:
+                    img, chans = order_images(s, res)
+                    diskio.write_image(os.path.join(images_dir, who, fn, "orders.exr"), img,
+                                       channels=chans)  # fmt: skip
     if got is not None:
         return got
     summary = None

@@ -47,6 +47,25 @@ def order_flux(s: sc.Scene, res) -> np.ndarray:
     return out
 
 
+def order_images(s: sc.Scene, res) -> tuple:
+    """Each order's image apart (the report's sub-images): ((H, W, 3K) float32 linear RGB,
+    channels "R.k<k>", "G.k<k>", "B.k<k>"), order k's emission (`scene.disk_emission`, with
+    the render's g where it has one) wherever its crossing k lies on the disk, whatever lies
+    in front of it, black elsewhere: the n = k image of a disk seen through its other
+    crossings (GHW 2019's Fig. 2)."""
+    r, az, hit = (np.asarray(getattr(res, f)) for f in ("disk_radius", "disk_phi", "disk_hit"))
+    g = np.asarray(res.disk_g) if res.disk_g is not None else np.ones(r.shape)
+    hit = hit.astype(bool)
+    H, W, K = r.shape
+    out, names = np.zeros((H, W, 3 * K), np.float32), []
+    for k in range(K):
+        m = hit[..., k]
+        if m.any():
+            out[m, 3 * k : 3 * k + 3] = sc.disk_emission(s, r[m, k], az[m, k], g[m, k])
+        names += [f"{c}.k{k}" for c in "RGB"]
+    return out, tuple(names)
+
+
 def _disk_image(ref, fast, on, delta_e):
     """(CIEDE2000 statistics over the pixels on, NMSE and DSSIM of the two images with every
     other pixel black), (None, None) without both colours; delta_e: the frame's CIEDE2000
