@@ -103,6 +103,8 @@ REPORT_DATA ?= reports/out/report-data
 REPORT_SIZE ?= 160x90
 REPORT_CONFIGS := --config thesis --config thesis-linear --config thesis-f16 --config thesis-f64 \
 	--config thesis-gpu --config thesis-gpu-f16 --config sigma --config sigma-f16 --config sigma-f64
+# the disk catalogue by name (disk/<name>: its frames are named so)
+DISK_SCENES := $(patsubst benchmarks/scenes/%.toml,%,$(sort $(wildcard benchmarks/scenes/disk/*.toml)))
 # the published methods and the example beside them (peers/: the public interface only)
 REPORT_PEERS := --renderer bruneton2020 --renderer bruneton2020-sphere --renderer weak-field
 report: $(STAMP)
@@ -122,6 +124,16 @@ report: $(STAMP)
 	$(BIN)/python -m benchmarks antialias --out $(REPORT_DATA)/antialias
 	$(BIN)/python -m reference bands --out $(REPORT_DATA)/bands
 	$(BIN)/python -m reference luminet --out $(REPORT_DATA)/luminet
+	$(BIN)/python -m benchmarks compare $(DISK_SCENES) --images --size $(REPORT_SIZE) \
+		--config sigma --config sigma-f16 --config sigma-f64 --config exact \
+		--out $(REPORT_DATA)/compare-disk
+	$(BIN)/python -m benchmarks compare $(DISK_SCENES) --images --size $(REPORT_SIZE) \
+		--config sigma --renderer bruneton2020 --scene-set disk.max_order=1 \
+		--out $(REPORT_DATA)/compare-disk-k1
+	$(BIN)/python -m benchmarks compare reports/scenes/disk-fall.toml --images --config sigma \
+		--out $(REPORT_DATA)/disk-fall
+	$(BIN)/python -m benchmarks ring --config sigma --config exact --renderer bruneton2020 \
+		--out $(REPORT_DATA)/ring
 	$(BIN)/python -m reports --data $(REPORT_DATA) --run $(RUN)
 
 lint: $(STAMP)

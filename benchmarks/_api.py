@@ -11,8 +11,9 @@ def catalogue(name_or_path=None, *, size=None, width=None, height=None):
 
     **Arguments:**
 
-    - `name_or_path`: a catalogue name (`catalogue_names()`) or a TOML file; None for the
-      whole catalogue.
+    - `name_or_path`: a catalogue name (`catalogue_names()`; the disk catalogue's as
+      "disk/<name>") or a TOML file, with or without a [disk]; None for the whole (sky)
+      catalogue.
     - `size`: (width, height) in pixels, or `width` and `height` apart; None: the scenes' own.
 
     **Returns:**
@@ -34,7 +35,7 @@ def catalogue(name_or_path=None, *, size=None, width=None, height=None):
             raise ValueError(f"size must be (width, height), got {size!r}.") from None
     if name_or_path is None:
         return [cat.load(n, width=width, height=height) for n in cat.names()]
-    return cat.load(name_or_path, width=width, height=height)
+    return cat.load(name_or_path, width=width, height=height, disk=True)
 
 
 def catalogue_frames(names=None, *, size=None, width=None, height=None) -> list:

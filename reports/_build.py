@@ -13,6 +13,9 @@ import numpy as np
 
 import benchmarks
 
+from ._disk import DISK_DATA
+from ._disk import disk_sections as _disk_sections
+from ._disk import load_result as _disk_load
 from ._index import write_index as _index
 from ._sections import fig7_cone as _fig7_cone
 from ._sections import fig9_drift as _fig9_drift
@@ -81,7 +84,9 @@ def build(data: str, out: str) -> dict:
 
     docs = {n: _maybe(os.path.join(data, n, f"{n}.json")) for n in HARNESS}
     missing = [n for n, d in docs.items() if d is None]
-    if len(missing) == len(HARNESS):
+    disk_present = [n for n in DISK_DATA if os.path.isdir(os.path.join(data, n))]
+    missing += [n for n in DISK_DATA if n not in disk_present]
+    if len(missing) == len(HARNESS) + len(DISK_DATA):
         raise ValueError(
             f"missing harness result: none of {', '.join(f'{n}/{n}.json' for n in HARNESS)} "
             f"under {data!r}: run `make report` (or a harness command, e.g. `python -m "
@@ -135,9 +140,12 @@ def build(data: str, out: str) -> dict:
     if lum is not None:
         figures += _fig13_luminet(figs_dir, tab_dir, dat_dir, lum, os.path.join(data, "luminet"),
                                   sections)  # fmt: skip
+    figures += _disk_sections(F, figs_dir, tab_dir, dat_dir, data, sections)  # Figs. 14-18
     t_md = _timing_table(tab_dir, timing) if timing is not None else ""
     summary = _summary(typ, hor, sweep, timing, geo, res)
-    prov = next(d for d in docs.values() if d is not None)["provenance"]
+    present = [d for d in docs.values() if d is not None]
+    present += [d for d in (_disk_load(data, n) for n in disk_present) if d is not None]
+    prov = present[0]["provenance"]
     _index(out, summary, sections, t_md, prov, missing)
     return {
         "figures": figures,

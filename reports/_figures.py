@@ -354,9 +354,10 @@ def precision_figure(out_dir, images, maps, frame, families, results, pixel_rad)
     return save(fig, out_dir, "fig7_precision")
 
 
-def fall_strip(out_dir, images, frames, rows, values):
-    """Fig. 8: the fall through the horizon as a strip (rows: reference and fast paths), and
-    a GIF of the reference beside the first fast path where Pillow can write one."""
+def fall_strip(out_dir, images, frames, rows, values, stem="fig8_fall"):
+    """Fig. 8 (and Fig. 18, the fall looking at the disk): the fall through the horizon as a
+    strip (rows: reference and fast paths), and a GIF of the reference beside the first fast
+    path where Pillow can write one; stem names both."""
     fig, axes = plt.subplots(
         len(rows), len(frames), figsize=(1.6 * len(frames), 1.1 * len(rows) + 0.5), squeeze=False
     )
@@ -374,7 +375,7 @@ def fall_strip(out_dir, images, frames, rows, values):
                 ax.set_title(f"r = {values[j]:g} R", fontsize=7)
             if j == 0:
                 ax.set_ylabel(cfg, fontsize=7)
-    paths = save(fig, out_dir, "fig8_fall")
+    paths = save(fig, out_dir, stem)
     try:
         from matplotlib.animation import FuncAnimation, PillowWriter
     except ImportError:  # pragma: no cover - Pillow ships with matplotlib
@@ -397,7 +398,7 @@ def fall_strip(out_dir, images, frames, rows, values):
         return ims
 
     anim = FuncAnimation(fig, update, frames=len(frames))
-    gif = os.path.join(out_dir, "fig8_fall.gif")
+    gif = os.path.join(out_dir, f"{stem}.gif")
     anim.save(gif + ".tmp.gif", writer=PillowWriter(fps=2))
     os.replace(gif + ".tmp.gif", gif)
     plt.close(fig)

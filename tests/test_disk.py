@@ -422,5 +422,5 @@ def test_what_declines_disk_scenes_says_why():
         with pytest.raises(ValueError, match=r"has a \[disk\]: " + ".*" + why):
             call()
     assert "has a [disk]" in fastpath.supports(s, "thesis")
-    with pytest.raises(ValueError, match=r"has a \[disk\]: this command does not judge"):
-        cat.load(os.path.join(cat.SCENE_DIR, "disk", "m87.toml"))
+    with pytest.raises(ValueError, match=r"has a \[disk\]: this command judges the sky only"):
+        cat.load(os.path.join(cat.SCENE_DIR, "disk", "m87.toml"))  # sweep, horizon, ...

@@ -138,11 +138,11 @@ def load(name_or_path: str, *, width: int | None = None, height: int | None = No
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"scene file {path!r} is not valid TOML: {e}") from None
     seq = data.pop("sequence", None)
-    if "disk" in data and not disk:  # the harness judges the sky (disk metrics are issue 34)
+    if "disk" in data and not disk:  # sweep, horizon, shift, antialias: the sky's only
         raise ValueError(
-            f"scene {path!r} has a [disk]: this command does not judge disk scenes yet (issue "
-            "34); compare judges them by crossing order (compare disk/<name>), timing --scene "
-            "disk/<name> times their frame."
+            f"scene {path!r} has a [disk]: this command judges the sky only; compare and "
+            "regress judge disk scenes by crossing order (disk/<name>), export and score take "
+            "them through files, timing --scene disk/<name> times their frame."
         )
     _override(data, overrides, path)
     for key, val in (("width", width), ("height", height)):
