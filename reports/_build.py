@@ -4,7 +4,6 @@ reports/out/<run>/: index.md and index.html, figures/ (PDF and PNG, each with it
 data/), tables/ (CSV and LaTeX). Plots and tabulates only."""
 
 import argparse
-import json
 import os
 import shutil
 import sys
@@ -15,7 +14,7 @@ import benchmarks
 
 from ._disk import DISK_DATA
 from ._disk import disk_sections as _disk_sections
-from ._disk import load_result as _disk_load
+from ._disk import load_disk_result as _disk_load
 from ._index import write_index as _index
 from ._sections import fig7_cone as _fig7_cone
 from ._sections import fig9_drift as _fig9_drift
@@ -24,6 +23,7 @@ from ._sections import fig11_antialias as _fig11_antialias
 from ._sections import fig12_bands as _fig12_bands
 from ._sections import fig13_luminet as _fig13_luminet
 from ._tables import _data, table
+from ._tables import maybe_result as _maybe
 
 PRECISION_FAMILIES = (("thesis-f16", "thesis", "thesis-f64"), ("sigma-f16", "sigma", "sigma-f64"))
 SCENE_ROWS = ("thesis", "sigma", "bruneton2020-sphere")  # renderers drawn per frame (Fig. 3)
@@ -40,24 +40,6 @@ REPORT_CONFIGS = (
     "sigma-f16",
     "sigma-f64",
 )
-
-
-def _load(path):
-    if not os.path.isfile(path):
-        raise ValueError(
-            f"missing harness result {path!r}: run `make report` (or the "
-            "harness command that writes it) first."
-        )
-    try:
-        with open(path) as f:
-            return json.load(f)
-    except json.JSONDecodeError as e:
-        raise ValueError(f"harness result {path!r} is not valid JSON: {e}") from None
-
-
-def _maybe(path):
-    """A harness result, or None when the command that writes it has not run."""
-    return _load(path) if os.path.isfile(path) else None
 
 
 HARNESS = (

@@ -15,18 +15,17 @@ import os
 
 import numpy as np
 
-from ._tables import _data, table
+from ._tables import _data, maybe_result, table
 
 DISK_DATA = ("compare-disk", "compare-disk-k1", "disk-fall", "ring")
 SUBIMAGE_VIEWS = ("disk/face-on", "disk/m87")  # Fig. 15's rows
 ORDERS = 3  # k = 0, 1, 2: the catalogue's max_order
 
 
-def load_result(data, name):
-    from ._build import _maybe
-
+def load_disk_result(data, name):
+    """One disk result (`DISK_DATA`) under the data folder, or None where it has not run."""
     file = "ring.json" if name == "ring" else "compare.json"
-    return _maybe(os.path.join(data, name, file))
+    return maybe_result(os.path.join(data, name, file))
 
 
 def _by_frame(doc):
@@ -218,7 +217,7 @@ def _pareto(F, figs_dir, dat_dir, docs):
 def disk_sections(F, figs_dir, tab_dir, dat_dir, data, sections) -> list:
     """Figs. 14-18 from the disk results present under data (module docstring); each
     section only where its results exist. Returns the figure files written."""
-    docs = {n: load_result(data, n) for n in DISK_DATA}
+    docs = {n: load_disk_result(data, n) for n in DISK_DATA}
     figures = []
     cmp, k1 = _by_frame(docs["compare-disk"]), _by_frame(docs["compare-disk-k1"])
     runs = [(n, r) for n, r in (("compare-disk", cmp), ("compare-disk-k1", k1)) if r]

@@ -2,6 +2,7 @@
 
 import csv
 import io
+import json
 import os
 
 import diskio
@@ -58,3 +59,22 @@ def _write(path, text):
 
 def _data(data_dir, stem, obj):
     diskio.write_json(os.path.join(data_dir, f"{stem}.json"), obj)
+
+
+def load_result(path):
+    """A harness result (JSON), or a ValueError naming the file and what writes it."""
+    if not os.path.isfile(path):
+        raise ValueError(
+            f"missing harness result {path!r}: run `make report` (or the "
+            "harness command that writes it) first."
+        )
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"harness result {path!r} is not valid JSON: {e}") from None
+
+
+def maybe_result(path):
+    """A harness result, or None when the command that writes it has not run."""
+    return load_result(path) if os.path.isfile(path) else None

@@ -290,7 +290,7 @@ def test_a_report_from_compare_alone_puts_every_renderer_side_by_side(tmp_path):
     m = reports.build(str(data), str(tmp_path / "r"))
     assert set(m["missing"]) == {
         "sweep", "horizon", "geodesics", "timing", "cone", "drift", "shift", "antialias",
-        "bands", "luminet",
+        "bands", "luminet", "compare-disk", "compare-disk-k1", "disk-fall", "ring",
     }  # fmt: skip
     assert m["sections"] == ["Table: every catalogue scene, every renderer of the run"]
     with open(tmp_path / "r" / "tables" / "catalogue.csv") as f:
