@@ -234,6 +234,8 @@ def _compare_sections(F, figs_dir, tab_dir, dat_dir, res, typ, images, maps, has
 
 
 def _fig5(F, figs_dir, tab_dir, dat_dir, sweep, budget_ms, sections):
+    # a sweep of a disk scene records the points its renderers decline (no summary): off it
+    sweep = dict(sweep, points=[p for p in sweep["points"] if p.get("summary") is not None])
     figures = F.pareto_figure(figs_dir, sweep, budget_ms)
     sw_rows = [
         [

@@ -220,3 +220,27 @@ def test_the_file_route_takes_a_disk_renderers_crossings(capsys, tmp_path):
     rc = _cli.main(["score", str(folder), "--name", "files-exact", "--out", out, "--no-progress"])
     printed = capsys.readouterr().out
     assert rc == 1 and "['disk_radius.k2'] missing" in printed, printed
+
+
+@pytest.mark.slow  # ~80-160 s here (three sigma points timed, the reference's bound); test-all
+def test_sweep_on_a_disk_scene_scores_each_point_by_order(tmp_path, capsys):
+    """sweep --scene disk/<name>: every sigma point carries the disk's summary by order and
+    the (time, |dr|/r p99 at k = 0) front is among them; the thesis's base point, whose table
+    has no radius along the ray, is recorded with that reason and stays off every front."""
+    size = f"{SIZE[0]}x{SIZE[1]}"
+    out = tmp_path / "sw"
+    rc = _cli.main(["sweep", "--scene", "disk/static-10", "--factors", "grading", "--size", size,
+                    "--timing-size", size, "--repeats", "1", "--out", str(out),
+                    "--no-progress"])  # fmt: skip
+    printed = capsys.readouterr().out
+    assert rc == 0 and "not supported" in printed and "disk k=0 |dr|/r p99" in printed
+    with open(out / "sweep.json") as f:
+        doc = json.load(f)
+    pts = {p["label"]: p for p in doc["points"]}
+    assert set(pts) == {"thesis", "sigma", "sigma-grading=1", "sigma-grading=2"}
+    assert "no radius along the ray" in pts["thesis"]["refused"]
+    assert pts["thesis"]["summary"] is None and not pts["thesis"]["pareto_disk_p99"]
+    for label in ("sigma", "sigma-grading=1", "sigma-grading=2"):
+        o = pts[label]["summary"]["disk"]["orders"]["0"]
+        assert o["hits_reference"] > 0 and o["radius_rel"]["all"]["p99"] is not None
+    assert doc["pareto_disk_p99"] and set(doc["pareto_disk_p99"]) <= set(pts) - {"thesis"}

@@ -2,7 +2,11 @@
 time around "thesis" and "sigma" (table_size, step, scheme, root, interp, grading, dtype),
 "exact", and the reference's Kerr-Schild formulation against rtol; each point's frame time
 (median of --repeats warm runs; fast-path points timed at --timing-size, errors measured at
---size) and error statistics; the Pareto fronts in (time, p99) and (time, max).
+--size) and error statistics; the Pareto fronts in (time, p99) and (time, max). On a disk
+scene (--scene disk/<name>) each point also carries the disk's summary by crossing order
+(`harness._disk_metrics.disk_compare`) and the front in (time, |dr|/r p99 at k = 0); a
+point whose renderer declines the scene (the thesis's table has no radius along the ray) is
+recorded with its reason, off every front.
 sweep.json, sweep.csv."""
 
 import contextlib
@@ -22,6 +26,7 @@ from ..harness import _core as hz
 from ..harness import _metrics as metrics
 from ..harness._args import SWEEP_FACTORS
 from ..harness._compare import fmt
+from ..harness._disk_metrics import disk_compare
 from ..harness._output import write_results
 from ..harness._timing import time_calls, time_frame, time_renderer
 
@@ -114,6 +119,12 @@ def _sweep_key(hsh, cfg, args) -> dict:
 def _sweep_point(store, key, point: SweepPoint, s, s_t, hsh, args) -> dict:
     """One sweep point measured (timing and errors against the reference) and stored."""
     cfg = point.config
+    record = {"label": point.label, "family": point.family, "factor": point.factor,
+              "value": point.value, "config": _describe(cfg)}  # fmt: skip
+    if isinstance(cfg, fastpath.FastConfig) and fastpath.supports(s, cfg) is not True:
+        why = fastpath.supports(s, cfg)  # declined: recorded, off every front
+        return store.put(f"sweep-{point.label}", key,
+                         dict(record, refused=why, timing=None, summary=None))  # fmt: skip
     truth = hz.reference_result(s, hsh, cache_dir=os.path.join(args.out, "reference-cache"))
     if point.family == "reference":
         t = time_calls(lambda cfg=cfg: reference.render(s, cfg), max(1, args.repeats // 2))
@@ -139,19 +150,17 @@ def _sweep_point(store, key, point: SweepPoint, s, s_t, hsh, args) -> dict:
         timing["size"] = [s_t.camera.width, s_t.camera.height]
         res, _ = hz.fast_result(s, cfg)
     summary, _ = metrics.compare(truth, res, band=args.band)
-    return store.put(
-        f"sweep-{point.label}",
-        key,
-        {
-            "label": point.label,
-            "family": point.family,
-            "factor": point.factor,
-            "value": point.value,
-            "config": _describe(cfg),
-            "timing": timing,
-            "summary": summary,
-        },
-    )
+    if getattr(s, "disk", None) is not None:  # by crossing order
+        summary["disk"] = disk_compare(s, truth, res, args.band)[0]
+    return store.put(f"sweep-{point.label}", key,
+                     dict(record, refused=None, timing=timing, summary=summary))  # fmt: skip
+
+
+def _disk_p99(r):
+    """A point's |dr|/r p99 at k = 0 (NaN where it has none: declined, no crossings)."""
+    o = (((r.get("summary") or {}).get("disk") or {}).get("orders") or {}).get("0")
+    v = o["radius_rel"]["all"]["p99"] if o else None
+    return np.nan if v is None else v
 
 
 def run(args) -> int:
@@ -159,13 +168,13 @@ def run(args) -> int:
     bad = [f for f in factors if f not in SWEEP_FACTORS]
     if bad:
         raise ValueError(f"unknown sweep factor(s) {bad}; known: {list(SWEEP_FACTORS)}.")
-    (entry,) = hz.catalogue_entries([args.scene], args.size)
+    (entry,) = hz.catalogue_entries([args.scene], args.size, disk=True)
     if entry.is_sequence:
         raise ValueError(f"sweep needs a single-frame scene; {entry.name!r} is a sequence.")
     s, hsh = entry.frames[0], entry.hashes[0]
     s_t = s
     if args.timing_size:  # fast-path frames timed at this size (the budget's 1920x1080)
-        (te,) = hz.catalogue_entries([args.scene], args.timing_size)
+        (te,) = hz.catalogue_entries([args.scene], args.timing_size, disk=True)
         s_t = te.frames[0]
     store = hz.Store(args.out, fresh=args.fresh)
     extra = renderers.resolve(args.renderer or []).values()
@@ -192,12 +201,19 @@ def run(args) -> int:
     # points are timed at --size, so their times are not comparable and stay off the front).
     size_t = [s_t.camera.width, s_t.camera.height]
     t = [
-        r["timing"]["frame_ms"] if r["timing"].get("size", size_t) == size_t else np.nan
+        r["timing"]["frame_ms"]
+        if r.get("timing") and r["timing"].get("size", size_t) == size_t
+        else np.nan
         for r in results
     ]
-    for stat in ("p99", "max"):
-        e = [r["summary"]["error_rad"]["all"][stat] for r in results]
-        e = [np.nan if v is None else v for v in e]
+    disk = getattr(s, "disk", None) is not None
+    for stat in ("p99", "max", "disk_p99") if disk else ("p99", "max"):
+        if stat == "disk_p99":
+            e = [_disk_p99(r) for r in results]
+        else:
+            e = [(r["summary"] or {}).get("error_rad", {}).get("all", {}).get(stat)
+                 if r.get("summary") else None for r in results]  # fmt: skip
+            e = [np.nan if v is None else v for v in e]
         front = metrics.pareto_front(t, e)
         for r, f in zip(results, front, strict=True):
             r[f"pareto_{stat}"] = bool(f)
@@ -208,9 +224,10 @@ def run(args) -> int:
                 "family": r["family"],
                 "factor": r["factor"],
                 "value": r["value"],
-                "frame_ms": r["timing"]["frame_ms"],
+                "frame_ms": (r.get("timing") or {}).get("frame_ms"),
                 "pareto_p99": r["pareto_p99"],
                 "pareto_max": r["pareto_max"],
+                "refused": r.get("refused") or "",
             },
             r["summary"],
         )
@@ -228,12 +245,18 @@ def run(args) -> int:
         "pareto_p99": [r["label"] for r in results if r["pareto_p99"]],
         "pareto_max": [r["label"] for r in results if r["pareto_max"]],
     }
+    if disk:
+        out["pareto_disk_p99"] = [r["label"] for r in results if r["pareto_disk_p99"]]
     write_results(args.out, "sweep", out, rows, say=False)
-    for r in rows:
+    for r, res in zip(rows, results, strict=True):
         mark = "*" if r["pareto_p99"] else " "
+        if r["refused"]:
+            print(f"  {r['label']:34s} not supported: {r['refused']}")
+            continue
+        dk = f"  disk k=0 |dr|/r p99 {fmt(_disk_p99(res))}" if disk else ""
         print(
             f"{mark} {r['label']:34s} {r['frame_ms']:9.2f} ms  p99 {fmt(r['err_all_p99'])}"
-            f"  max {fmt(r['err_all_max'])}  misclassified {r['misclassified']}"
+            f"  max {fmt(r['err_all_max'])}  misclassified {r['misclassified']}{dk}"
         )
     print(
         f"* = on the (time, p99) Pareto front. {store.computed} computed, {store.reused} "
