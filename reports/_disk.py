@@ -48,8 +48,9 @@ def _error_grid(F, figs_dir, folder, res, renderer, stem):
     if not frames:
         return []
     images, maps = os.path.join(folder, "images"), os.path.join(folder, "maps")
-    fig, axes = plt.subplots(len(frames), 2 + ORDERS, squeeze=False,
-                             figsize=(1.9 * (2 + ORDERS), 1.25 * len(frames) + 0.6))  # fmt: skip
+    K = max(len(_orders(res[f][renderer])) for f in frames)  # max_order + 1 of the run
+    fig, axes = plt.subplots(len(frames), 2 + K, squeeze=False,
+                             figsize=(1.9 * (2 + K), 1.25 * len(frames) + 0.6))  # fmt: skip
     im = None
     for i, frame in enumerate(frames):
         fs = res[frame][renderer]["file_stem"]
@@ -65,7 +66,7 @@ def _error_grid(F, figs_dir, folder, res, renderer, stem):
             if j == 0:
                 ax.set_ylabel(frame.removeprefix("disk/"), fontsize=7)
         px, names = F.read_exr(os.path.join(maps, renderer, f"{fs}.exr"))
-        for k in range(ORDERS):
+        for k in range(K):
             ax = axes[i, 2 + k]
             ax.set_xticks([])
             ax.set_yticks([])

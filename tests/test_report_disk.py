@@ -32,6 +32,7 @@ def _ring_doc():
             "views": views}  # fmt: skip
 
 
+@pytest.mark.slow  # 49 s in make test (two disk compares with images); CI's 12-minute aim
 def test_the_reports_disk_sections_tabulate_the_harness_results(tmp_path, capsys):
     """compare on two disk scenes with --images and a ring.json give Figs. 14-17: the
     reference beside sigma with |dr|/r per order, the orders apart, the rings, the Pareto
