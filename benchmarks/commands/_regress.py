@@ -103,7 +103,7 @@ def load_baseline(path) -> dict:
     return b
 
 
-def own_rounding(s, cfg) -> dict:
+def own_rounding(s, cfg, fast=None) -> dict:
     """A built-in renderer's (or a FastConfig's) own rounding on frame s, from one render of
     its configuration and one of it in float64 (the same table and interpolation):
 
@@ -115,7 +115,8 @@ def own_rounding(s, cfg) -> dict:
 
     None and 0 for float64 configurations (their rounding is far below the gate's 1e-6 rad),
     where either refuses the scene, and for renderers other than the built-ins (the gate
-    knows no float64 twin of theirs)."""
+    knows no float64 twin of theirs). fast: the configuration's render of s when the caller
+    has it (the gate's compare_frame made it), else rendered here."""
     none = {"rounding_rad": None, "rounding_statuses": 0}
     if isinstance(cfg, renderers.FastRenderer):
         cfg = cfg.config
@@ -123,7 +124,8 @@ def own_rounding(s, cfg) -> dict:
         return none
     if cfg.dtype == "float64" or not fastpath.reads_table(cfg):  # "exact" computes in float64
         return none
-    fast, _ = hz.fast_result(s, cfg)
+    if fast is None:
+        fast, _ = hz.fast_result(s, cfg)
     f64, _ = hz.fast_result(s, dataclasses.replace(cfg, dtype="float64"))
     if fast is None or f64 is None:
         return none
@@ -330,12 +332,13 @@ def regress(
         if name in skip:
             continue
         # what the gate judges only: no mpmath check, no reference bound (compare reports them)
-        r = hz.compare_frame(store, s, h, name, cfg, 2, cache, gate=True)
+        made = {}
+        r = hz.compare_frame(store, s, h, name, cfg, 2, cache, gate=True, renders=made)
         rec = {"scene_hash": h, "refused": r["refused"], "summary": r["summary"]}
         if r["error"]:
             rec["error"] = r["error"]
         if r["summary"] is not None:
-            rec.update(own_rounding(s, cfg))
+            rec.update(own_rounding(s, cfg, made.get("fast")))
         new[name][s.name] = rec
         frames.append((s.name, name))
         row = {"frame": s.name, "renderer": name, "refused": r["refused"] or "",

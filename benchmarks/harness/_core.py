@@ -320,7 +320,7 @@ def reference_magnification(s, hsh):
 
 
 def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, images_dir=None,
-                  gate=False):  # fmt: skip
+                  gate=False, renders=None):  # fmt: skip
     """One (frame, renderer) comparison against the reference, stored (or reused).
     maps_dir: write the EXR error map; images_dir: also both renders, each as the files of a
     render (`diskio.write_render`) in <images_dir>/<renderer>/<file stem>/, for figures.
@@ -329,7 +329,8 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
     gate=True computes only what the gate judges (benchmarks/commands/_regress.py): no check of the
     reference through mpmath (~0.3 s a frame), no per-pixel bound of the reference (its
     compile and run are most of a frame's cost at CI size; the "conditioned" band then uses
-    the estimate from dphi), no warm second render."""
+    the estimate from dphi), no warm second render. renders: a dict that receives the
+    renderer's render as "fast" when one is made (the gate's own-rounding reuses it)."""
     ident = renderers.identity(renderer)
     key = {
         "cmd": "compare",
@@ -349,6 +350,8 @@ def compare_frame(store, s, hsh, name, renderer, band, cache, maps_dir=None, ima
     ref = reference_result(s, hsh, cache_dir=cache, uncertainty=not gate)
     timing = {}
     fast, refused, error = renderers.render_frame(renderer, s, timing)
+    if renders is not None:
+        renders["fast"] = fast
     if fast is not None and not gate:  # the frame's time warm: a second call, not scored
         timing["render_warm_s"] = renderers.rerender_seconds(renderer, s)
     if images_dir:

@@ -30,13 +30,22 @@ def _luminance(rgb) -> np.ndarray:
     return np.asarray(rgb, np.float64) @ colour.RGB_COLOURSPACES["sRGB"].matrix_RGB_to_XYZ[1]
 
 
+def _crossings(res) -> tuple:
+    """A render's crossings as the emission model takes them: r, azimuth and g in float64
+    whatever the render's dtype (a float32 render's crossings evaluated in float32 moved a
+    texel edge under a few pixels: m87's order-0 flux by 3.2e-3 between the same crossings
+    in float32 and float64), and hit as bool."""
+    r = np.asarray(res.disk_radius, np.float64)
+    az = np.asarray(res.disk_phi, np.float64)
+    g = np.asarray(res.disk_g, np.float64) if res.disk_g is not None else np.ones(r.shape)
+    return r, az, g, np.asarray(res.disk_hit).astype(bool)
+
+
 def order_flux(s: sc.Scene, res) -> np.ndarray:
     """(K,) the luminance (CIE Y of linear sRGB, summed over pixels) each order adds to the
     image, by the scene's one emission model (`scene.disk_emission`): for an opaque disk a
     pixel's first crossing on the disk, for a thin disk every crossing on it."""
-    r, az, hit = (np.asarray(getattr(res, f)) for f in ("disk_radius", "disk_phi", "disk_hit"))
-    g = np.asarray(res.disk_g) if res.disk_g is not None else np.ones(r.shape)
-    hit = hit.astype(bool)
+    r, az, g, hit = _crossings(res)
     K = r.shape[-1]
     shown = hit if s.disk.opacity == "thin" else visible_order(hit)[..., None] == np.arange(K)
     out = np.zeros(K)
@@ -53,9 +62,7 @@ def order_images(s: sc.Scene, res) -> tuple:
     the render's g where it has one) wherever its crossing k lies on the disk, whatever lies
     in front of it, black elsewhere: the n = k image of a disk seen through its other
     crossings (GHW 2019's Fig. 2)."""
-    r, az, hit = (np.asarray(getattr(res, f)) for f in ("disk_radius", "disk_phi", "disk_hit"))
-    g = np.asarray(res.disk_g) if res.disk_g is not None else np.ones(r.shape)
-    hit = hit.astype(bool)
+    r, az, g, hit = _crossings(res)
     H, W, K = r.shape
     out, names = np.zeros((H, W, 3 * K), np.float32), []
     for k in range(K):
