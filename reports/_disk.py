@@ -126,7 +126,7 @@ def _subimages(F, figs_dir, folder, res):
             top = np.percentile(rgb.max(axis=-1), 99.9)
             axes[i, 1 + k].imshow(F.srgb(rgb / top if top > 0 else rgb), interpolation="nearest")
             if i == 0:
-                axes[i, 1 + k].set_title(f"n = {k} (scaled to its own max)", fontsize=7)
+                axes[i, 1 + k].set_title(f"n = {k} (scaled to its own p99.9)", fontsize=7)
         if i == 0:
             axes[i, 0].set_title("reference", fontsize=8)
     for ax in axes.ravel():

@@ -121,8 +121,8 @@ def _sweep_point(store, key, point: SweepPoint, s, s_t, hsh, args) -> dict:
     cfg = point.config
     record = {"label": point.label, "family": point.family, "factor": point.factor,
               "value": point.value, "config": _describe(cfg)}  # fmt: skip
-    if isinstance(cfg, fastpath.FastConfig) and fastpath.supports(s, cfg) is not True:
-        why = fastpath.supports(s, cfg)  # declined: recorded, off every front
+    why = fastpath.supports(s, cfg) if isinstance(cfg, fastpath.FastConfig) else True
+    if why is not True:  # declined: recorded, off every front
         return store.put(f"sweep-{point.label}", key,
                          dict(record, refused=why, timing=None, summary=None))  # fmt: skip
     truth = hz.reference_result(s, hsh, cache_dir=os.path.join(args.out, "reference-cache"))
