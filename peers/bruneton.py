@@ -184,18 +184,20 @@ class Bruneton:
         c = self.config
         deflection_table(c.width, c.height, c.dphi)
 
-    def deflection(self, alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
+    def _rays(self, what, r_obs, r_sphere, alpha, observer, r_start, R):
+        """The calls' refusals (`Declined`) and the backward rays K = d - u of a radial
+        observer (E_o, u_r): dr/dl and r dphi/dl, float64."""
         a, ro, r_sph = np.broadcast_arrays(
             *(np.asarray(v, np.float64) for v in (alpha, r_obs, r_sphere))
         )
         if np.any(ro <= R):
-            raise Declined("bruneton2020: observers outside the horizon only")
+            raise Declined(f"bruneton2020 {what}: observers outside the horizon only")
         if self.config.sky == "infinity" and np.any(np.isfinite(r_sph)):
-            raise Declined("bruneton2020: the sky at infinity only (the paper's table)")
+            raise Declined(f"bruneton2020 {what}: the sky at infinity only (the paper's table)")
         if np.any(r_sph <= ro):
-            raise Declined("bruneton2020: the sky sphere must lie outside the observer")
+            raise Declined(f"bruneton2020 {what}: the sky sphere must lie outside the observer")
         if len(set(np.unique(r_sph).tolist())) > 1:
-            raise Declined("bruneton2020: one sky sphere per call")
+            raise Declined(f"bruneton2020 {what}: one sky sphere per call")
         h = 1.0 - R / ro
         if observer == "canonic":
             E_o, u_r = np.sqrt(h), np.zeros_like(ro)
@@ -206,19 +208,42 @@ class Bruneton:
             E_o, u_r = np.sqrt(1.0 - R / rst), -np.sqrt(np.maximum(R / ro - R / rst, 0.0))
         else:
             raise Declined(
-                f"bruneton2020: observer must be canonic, rain or fall, got {observer!r}"
+                f"bruneton2020 {what}: observer must be canonic, rain or fall, got {observer!r}"
             )
-        # the backward ray K = d - u of a radial observer (E_o, u_r): dr/dl and r dphi/dl
-        k_r = -(E_o * np.cos(a) + u_r)
-        k_perp = np.sin(a)
-        dt = jnp.dtype(self.config.dtype)
         u_s = float(R / r_sph.flat[0]) if r_sph.size else 0.0
+        return ro, -(E_o * np.cos(a) + u_r), np.sin(a), u_s
+
+    def deflection(self, alpha, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
+        ro, k_r, k_perp, u_s = self._rays("deflection", r_obs, r_sphere, alpha, observer,
+                                          r_start, R)  # fmt: skip
+        dt = jnp.dtype(self.config.dtype)
         cap, dphi = trace(self._table(), jnp.asarray(R / ro, dt), jnp.asarray(k_r, dt),
                           jnp.asarray(k_perp, dt), self.config.weight_bits, u_s,
                           self.config.sky == "sphere")  # fmt: skip
         cap = np.asarray(cap)
         st = np.where(cap, Status.HOLE, Status.SPHERE).astype(np.int32)
         return st, np.where(cap, 0.0, np.asarray(dphi, np.float64))
+
+    def radius_at(self, alpha, phi, r_obs, r_sphere, *, observer="canonic", r_start=None, R=1.0):
+        """The disc's per-ray form (`benchmarks.renderers.DiskRayRenderer`): the radius of the
+        backward ray after sweeping phi (rad, >= 0) from the camera, read from the U table as
+        the disc's crossings are (`peers.bruneton_disc.radius_along`), float64 of the
+        broadcast shape, NaN where the method says the ray has ended before phi. Declines
+        (`Declined`) what `deflection` declines and phi < 0."""
+        p = np.asarray(phi, np.float64)
+        ro, k_r, k_perp, u_s = self._rays("radius_at", r_obs, r_sphere, alpha, observer,
+                                          r_start, R)  # fmt: skip
+        ro, k_r, k_perp, p = np.broadcast_arrays(ro, k_r, k_perp, p)
+        if np.any(~(p >= 0)):
+            raise Declined("bruneton2020 radius_at: phi must be >= 0 (swept from the camera)")
+        c = self.config
+        dt = jnp.dtype(c.dtype)
+        tex_u = bd.device_u_table(bd.U_WIDTH, bd.U_HEIGHT, c.dphi, c.dtype)
+        got = bd.radius_along(self._table(), tex_u, *(jnp.asarray(v, dt) for v in
+                              (R / ro, k_r, k_perp, p)), jnp.asarray(u_s, dt), c.weight_bits,
+                              c.sky == "sphere")  # fmt: skip
+        got = np.asarray(got, np.float64)
+        return np.where(got > 0.0, R / np.where(got > 0.0, got, 1.0), np.nan)
 
     def render(self, scene):
         dt = jnp.dtype(self.config.dtype)

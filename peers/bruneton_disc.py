@@ -128,6 +128,44 @@ def trace_disc(tex_d, tex_u, u, delta, alpha, u_ic, u_oc, bits):
     return u0, phi0, _pulse(u_oc, u_ic, u0), u1, phi1, _pulse(u_oc, u_ic, u1)
 
 
+@functools.partial(jax.jit, static_argnames=("bits", "sphere"))
+def radius_along(tex_d, tex_u, u, k_r, k_perp, phi, u_s, bits, sphere):
+    """The method's radius along one backward ray (the per-ray form of TraceRay's crossing
+    lookups, for `Bruneton.radius_at`): u = R/r of the ray from u (the camera), its dr/dl and
+    r dphi/dl, after sweeping phi from the camera; -1 where the method says the ray has ended
+    before phi. The camera sits at phi_c = D(e, u) + (pi - delta, inward; delta, outward) on
+    the reference ray from infinity (TraceRay's phi less the disc line's angle); the ray
+    reads U at phi_c + phi inward (mirrored about the apsis phi_a = D(e, u_a) + pi/2 past it,
+    e^2 < mu) and at phi_c - phi outward. Ended: past infinity (the angle read < 0), at the
+    horizon (e^2 >= mu inward: past phi_ub(e), the table's last column, or U >= 1), trapped
+    rays (e^2 < mu, u > 2/3: TraceRay gives them no crossing), and with a sky sphere at u_s
+    ("sphere") on the way out past it (U < u_s). Beyond the angles TraceRay reads (U at phi
+    mod pi, on each side of the apsis, within U's axis phi < phi_ub(e)) the method has no
+    crossing: -1 there too (its second and later windings, the photon ring's)."""
+    W, H = tex_d.shape
+    delta = jnp.arctan2(k_perp, k_r)
+    ud = -u * k_r / jnp.where(k_perp > 0, k_perp, 1.0)  # -u cot(delta)
+    e2 = jnp.where(k_perp > 0, ud * ud + u * u * (1.0 - u), jnp.inf)
+    e2t = jnp.where(jnp.isfinite(e2), e2, 1e30)  # a radial ray: the table's e -> inf edge
+    tu = _unit_range(tex_u_of(e2t), W)
+    d = _bilinear(tex_d, tu, _unit_range(tex_v_of(e2t, u), H), bits)
+    d_apsis = _bilinear(tex_d, tu, jnp.full_like(tu, _unit_range(1.0, H)), bits)
+    inward = ud >= 0.0  # the C++ port's sign(0) = +1
+    pi = math.pi
+    p = d + jnp.where(inward, pi - delta + phi, delta - phi)
+    turning = e2t < MU
+    phi_apsis = d_apsis + pi / 2.0
+    past = inward & turning & (p > phi_apsis)
+    p = jnp.where(past, 2.0 * phi_apsis - p, p)
+    outgoing = ~inward | past
+    got = lookup_u(tex_u, e2t, jnp.maximum(p, 0.0), bits)
+    ended = (p < 0.0) | (turning & (u > 2.0 / 3.0)) | (p >= jnp.minimum(pi, phi_ub(e2t)))
+    ended |= inward & ~turning & (got >= 1.0)
+    if sphere:
+        ended |= outgoing & (got < u_s)
+    return jnp.where(ended, -1.0, got)
+
+
 def disc_crossings(tex_d, tex_u, rh, k, u, R, u_ic, u_oc, bits, n_orders):
     """Per pixel (k: the backward ray's spatial Kerr-Schild components, three arrays; rh: the
     camera's unit position e_x'): the disc's crossings in the suite's form, (r, azimuth,

@@ -336,3 +336,56 @@ def test_brunetons_disc_against_the_reference_and_what_it_declines():
                          "disk": {"r_inner": 3.0, "r_outer": 12.0, "max_order": 1}},
                         name="edge")  # fmt: skip
     assert "in the disc's plane" in rend.supports(edge)
+
+
+def test_brunetons_radius_along_a_ray_is_its_discs_crossing():
+    """`Bruneton.radius_at` (the disc's per-ray form, for `conformance --rays disk-v1`) is
+    the per-pixel disc's method: at the swept angle of each crossing its render puts on the
+    disc (from the crossing's azimuth in the pixel's ray plane, modulo 2 pi: a second crossing
+    is tried one winding on as well), both read the same texels, so the radii differ by
+    float32 rounding only (exact filter weights here: with 8-bit weights a rounding flips a
+    weight by 1/256). Its bound: the crossing's angle passes through float32 cos, sin and the
+    camera's per-pixel arithmetic (<= 1e-6 rad) and the ray's e^2 through other float32
+    operations (a few ulps, ~2e-7); the first image's rays here have |d ln r / d phi| < 10
+    (measured 2026-12-24: max 1.3e-6): <= 1e-5. The second image lies near the critical
+    ray, where |d ln r / d ln b| reaches 1e2-1e3: <= 1e-3 each (measured 8.1e-5), its median
+    within the first's 1e-5 (measured 2.0e-6). It declines views from inside the horizon
+    and phi < 0, naming the rule."""
+    s = sc.from_dict({"observer": {"kind": "canonic", "r": 10.0, "theta_deg": 30.0},
+                      "sky": {"r_sphere": 2000.0, "texture_width": 64},
+                      "camera": {"width": 48, "height": 27, "fov_deg": 70.0},
+                      "disk": {"r_inner": 3.0, "r_outer": 12.0, "max_order": 1}},
+                     name="disc")  # fmt: skip
+    rend = B.BrunetonSphere(dataclasses.replace(SMALL, sky="sphere", weight_bits=0))
+    out = rend.render(s)
+    rf = np.asarray(out["disk_radius"], np.float64)
+    az = np.asarray(out["disk_phi"], np.float64)
+    hit = np.asarray(out["disk_hit"])
+    # the pixels' backward rays as the shader builds them, in float64: alpha from the
+    # static observer's k_r = -sqrt(h) cos(alpha), k_perp = sin(alpha)
+    tet = np.asarray(sc.tetrad(s.observer), np.float64)
+    dr, du, df = (np.asarray(v) for v in sc.pixel_direction_components(s.camera, jnp.float64))
+    k = np.stack([dr * tet[1, i] + du * tet[2, i] + df * tet[3, i] - tet[0, i]
+                  for i in (1, 2, 3)], -1)  # fmt: skip
+    x = np.asarray(s.observer.position(), np.float64)
+    r0 = float(np.linalg.norm(x))
+    rh = x / r0
+    k_r = k @ rh
+    perp = k - k_r[..., None] * rh
+    k_perp = np.linalg.norm(perp, axis=-1)
+    ey = perp / k_perp[..., None]
+    alpha = np.arctan2(k_perp, -k_r / math.sqrt(1.0 - 1.0 / r0))
+    for order, windings, worst in ((0, 1, 1e-5), (1, 2, 1e-3)):
+        m = hit[..., order]
+        assert m.sum() > (500 if order == 0 else 10)
+        p = np.stack([np.cos(az[..., order]), np.sin(az[..., order])], -1)[m]
+        swept = np.mod(np.arctan2(np.sum(p * ey[m][:, :2], -1), p @ rh[:2]), 2 * np.pi)
+        got = np.stack([rend.radius_at(alpha[m], swept + 2 * np.pi * n, r0, 2000.0)
+                        for n in range(windings)], -1)  # fmt: skip
+        rel = np.nanmin(np.abs(got / rf[..., order][m][:, None] - 1.0), -1)
+        assert np.all(rel <= worst), (order, np.nanmax(rel))
+        assert np.median(rel) <= 1e-5, (order, np.median(rel))
+    with pytest.raises(renderers.Declined, match="outside the horizon"):
+        rend.radius_at(0.5, 1.0, 0.9, 2000.0, observer="rain")
+    with pytest.raises(renderers.Declined, match="phi must be >= 0"):
+        rend.radius_at(0.5, -1.0, 10.0, 2000.0)
