@@ -244,3 +244,34 @@ def test_sweep_on_a_disk_scene_scores_each_point_by_order(tmp_path, capsys):
         o = pts[label]["summary"]["disk"]["orders"]["0"]
         assert o["hits_reference"] > 0 and o["radius_rel"]["all"]["p99"] is not None
     assert doc["pareto_disk_p99"] and set(doc["pareto_disk_p99"]) <= set(pts) - {"thesis"}
+
+
+@pytest.mark.slow  # ~40-70 s here (15 frames, three renderers); test-all
+def test_horizon_judges_disk_frames_by_crossing_order(capsys, tmp_path):
+    """`horizon --disk`: at r = R(1 +- 0.1), for static and falling observers (and the
+    raindrop at r = R), a disk (3-20 R) 10 deg below the observer is in every frame, and each
+    frame is judged by crossing order: "exact" within 1e-10 of the reference's radii with no
+    order mismatch (the bound of the compare test above: two constructions of one ray), sigma
+    within issue 33's k = 0 p99 target (1e-4) on every frame, inside the horizon too; the
+    thesis declines each frame naming the disk."""
+    out = str(tmp_path / "hzd")
+    rc = _cli.main(["horizon", "--disk", "--size", f"{SIZE[0]}x{SIZE[1]}", "--max-k", "1",
+                    "--config", "sigma", "--config", "exact", "--config", "thesis",
+                    "--out", out, "--no-progress"])  # fmt: skip
+    printed = capsys.readouterr().out
+    assert rc == 0 and "k0 |dr|/r median" in printed
+    with open(os.path.join(out, "horizon-disk.json")) as f:
+        doc = json.load(f)
+    assert doc["disk"]["theta_deg"] == 10.0 and "shadow_trajectory" not in doc
+    pts = {(p["observer"], p["r_over_R_minus_1"], p["config_name"]): p for p in doc["points"]}
+    points = [("canonic", 0.1), ("canonic", -0.1), ("rain", 0.1), ("rain", -0.1), ("rain", 0.0)]
+    for obs, x in points:
+        assert "disk" in pts[(obs, x, "thesis")]["refused"]
+        ex = pts[(obs, x, "exact")]["summary"]["disk"]
+        sg = pts[(obs, x, "sigma")]["summary"]["disk"]
+        assert ex["order_mismatch"] == 0, (obs, x)
+        assert ex["orders"]["0"]["radius_rel"]["all"]["max"] <= 1e-10, (obs, x)
+        assert sg["orders"]["0"]["radius_rel"]["all"]["p99"] <= 1e-4, (obs, x)
+    with open(os.path.join(out, "horizon-disk.csv")) as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 3 * len(points) and "disk_k1_radius_rel_all_median" in rows[0]

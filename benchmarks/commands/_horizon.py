@@ -1,7 +1,13 @@
-"""`horizon [--max-k K] [--frames F]`: error, misclassification and blockiness at
+"""`horizon [--max-k K] [--frames F] [--disk]`: error, misclassification and blockiness at
 r = R(1 +- 10^-k), k = 1..K, for canonic and rain observers (and rain at r = R exactly); the
 apparent shadow radius along a radial free fall from 6 R to 1.6 R and its jitter against the
-reference. horizon.json, horizon.csv, shadow.csv."""
+reference. horizon.json, horizon.csv, shadow.csv.
+
+With --disk (issue 34), the same points with a thin disk in every frame (`HORIZON_DISK`, the
+observer `DISK_LATITUDE_DEG` above its plane), each judged by crossing order as compare
+judges disk scenes (`harness._disk_metrics`: |dr|/r, azimuth and g by band, the visible
+order's confusion, flux per order, the disk image's CIEDE2000): horizon-disk.json and
+horizon-disk.csv; no trajectory (the shadow is the sky's)."""
 
 import math
 import os
@@ -17,11 +23,18 @@ from ..harness import _metrics as metrics
 from ..harness._compare import fmt
 from ..harness._output import write_results
 
+# --disk: the disk of the catalogue's views near the hole (3-20 R, opaque, crossings k <= 2),
+# seen from 10 deg above its plane: near r = R a static observer's whole exterior, the disk
+# with it, lies in the cap it looks at; a raindrop's wide field holds the disk's near side
+HORIZON_DISK = {"r_inner": 3.0, "r_outer": 20.0}
+DISK_LATITUDE_DEG = 10.0
 
-def horizon_scene(kind, r, size, R=1.0):
+
+def horizon_scene(kind, r, size, R=1.0, disk=False):
     """The horizon sweep's scene for an observer kind at r: canonic observers look straight
     out at the sky's cap, of half-angle asin(b_c sqrt|h|/r) (the field fits it to 1.2 cap
-    diameters); rain observers keep the default scene's view."""
+    diameters); rain observers keep the default scene's view. disk: with `HORIZON_DISK`, the
+    observer `DISK_LATITUDE_DEG` above its plane, the frame named "disk/<kind>-r<r>"."""
     w, h = size
     if sc.radial_kind(kind) is sc.CANONIC:
         hr = abs(sc.h(r, R))
@@ -36,7 +49,10 @@ def horizon_scene(kind, r, size, R=1.0):
         "observer": {"kind": kind, "r": r},
         "camera": cam,
     }
-    return data, sc.from_dict(data, name=f"{kind}-r{r!r}")
+    if disk:
+        data["disk"] = dict(HORIZON_DISK)
+        data["observer"]["theta_deg"] = DISK_LATITUDE_DEG
+    return data, sc.from_dict(data, name=("disk/" if disk else "") + f"{kind}-r{r!r}")
 
 
 def run(args) -> int:
@@ -51,8 +67,9 @@ def run(args) -> int:
                 units.append((kind, side * e))
     units.append(("rain", 0.0))  # r = R exactly: regular for the falling observer
     results = []
+    disk = getattr(args, "disk", False)
     for kind, x in hz.progress(units, args.progress, "horizon", len(units)):
-        data, s = horizon_scene(kind, 1.0 + x, args.size)
+        data, s = horizon_scene(kind, 1.0 + x, args.size, disk=disk)
         hsh = cat.scene_hash(data, s.sky.texture)
         for name, cfg in cfgs.items():
             r = hz.compare_frame(store, s, hsh, name, cfg, args.band, cache)
@@ -63,7 +80,7 @@ def run(args) -> int:
                     f"blockiness-{name}-{s.name}", blk_key, {"blockiness": _blockiness(cfg, s)}
                 )
             results.append(dict(r, observer=kind, r_over_R_minus_1=x, blockiness=blk["blockiness"]))
-    traj = _shadow_trajectory(cfgs, args, store, cache)
+    traj = None if disk else _shadow_trajectory(cfgs, args, store, cache)
     rows = []
     for r in results:
         summ = r["summary"]
@@ -88,8 +105,15 @@ def run(args) -> int:
         "width": args.size[0],
         "height": args.size[1],
         "points": results,
-        "shadow_trajectory": traj,
     }
+    if disk:
+        out["disk"] = dict(HORIZON_DISK, theta_deg=DISK_LATITUDE_DEG)
+        write_results(args.out, "horizon-disk", out, rows, say=False)
+        for row in rows:
+            print(_disk_line(row))
+        print(f"wrote {args.out}/horizon-disk.json, horizon-disk.csv")
+        return 0
+    out["shadow_trajectory"] = traj
     write_results(args.out, "horizon", out, rows, tables={"shadow.csv": traj["frames"]},
                   say=False)  # fmt: skip
     for row in rows:
@@ -109,6 +133,26 @@ def run(args) -> int:
         print(f"shadow jitter {name}: {j}")
     print(f"wrote {args.out}/horizon.json, horizon.csv, shadow.csv")
     return 0
+
+
+def _disk_line(row) -> str:
+    """One printed line of `horizon --disk`: per order k, |dr|/r's median and p99 over the
+    pixels both put on the disk, and its hit mismatches; the visible order's confusion."""
+    head = f"{row['observer']:8s} r/R-1 = {row['r_over_R_minus_1']:+.0e} {row['config']:8s} "
+    if row.get("refused"):
+        return head + f"not supported, {row['refused'][:60]}"
+    if row.get("error"):
+        return head + f"ERROR {row['error'][:60]}"
+    parts = []
+    for k in range(3):
+        p = f"disk_k{k}_"
+        if p + "hit_mismatch" in row:
+            parts.append(f"k{k} |dr|/r median {fmt(row.get(p + 'radius_rel_all_median'))} p99 "
+                         f"{fmt(row.get(p + 'radius_rel_all_p99'))} hit mismatches "
+                         f"{row[p + 'hit_mismatch']}")  # fmt: skip
+    if not parts:
+        return head + "no crossings scored (colour only)"
+    return head + "  ".join(parts) + f"  order mismatches {row.get('disk_order_mismatch')}"
 
 
 def _shadow_trajectory(cfgs, args, store, cache):

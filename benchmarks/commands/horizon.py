@@ -1,4 +1,5 @@
-"""`horizon [--max-k K] [--frames F]`: errors against r/R - 1, blockiness, shadow jitter."""
+"""`horizon [--max-k K] [--frames F] [--disk]`: errors against r/R - 1 (by crossing order
+with --disk), blockiness, shadow jitter."""
 
 from ..harness._args import common_arguments, parse_size, positive_int
 
@@ -14,6 +15,12 @@ def arguments(p):
     )
     p.add_argument("--band", type=int, default=2)
     p.add_argument("--fresh", action="store_true")
+    p.add_argument(
+        "--disk",
+        action="store_true",
+        help="every point with a thin disk (3-20 R, 10 deg below the observer), judged by "
+        "crossing order: horizon-disk.json, horizon-disk.csv (no trajectory)",
+    )
 
 
 def run(args) -> int:
