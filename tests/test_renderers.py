@@ -219,6 +219,7 @@ def test_a_builtin_builds_its_table_once_a_frame(monkeypatch):
     assert len(calls) == 5
 
 
+@pytest.mark.slow  # ~31 s here; make test keeps the test of declining and raising above
 def test_a_failing_renderer_gets_per_frame_errors_and_the_run_goes_on(
     capsys, tmp_path, user_module
 ):

@@ -123,6 +123,7 @@ def _run_two_processes(args) -> list:
             p.kill()
 
 
+@pytest.mark.slow  # ~64 s here (two jax.distributed processes start and compile); test-all
 def test_two_processes_on_localhost_give_the_single_process_result(tmp_path, single):
     """jax.distributed with 2 CPU processes (gloo collectives): chunks spread over the
     processes and exchanged; each process ends with the whole frame."""
