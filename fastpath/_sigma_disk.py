@@ -77,7 +77,9 @@ class SigmaDiskTable(eqx.Module):
 
     **Fields:**
 
-    - `x`: (N, M + 3) x = u - u_obs at phi_j = (j - 1) h, j = 0 .. M + 2 (M = K per_pi).
+    - `xw`: (N, M + 3) x sqrt(1 - sigma_i^2), x = u - u_obs at phi_j = (j - 1) h, j = 0 ..
+      M + 2 (M = K per_pi), sigma_i the node's (1 - sigma_i^2 floored as the sky table's
+      `one_m`: min(1e-6 om_c, 1e-12)).
     - `ends`: (len(Status), N) the swept angle where the ray ends, per status S: each node's
       own where its status is S, else the nearest such node's (0 where no node has S).
     - `h`: () the sample spacing pi / per_pi.
@@ -85,7 +87,7 @@ class SigmaDiskTable(eqx.Module):
     - `n_orders`: K, the crossings the table reaches (static).
     """
 
-    x: jnp.ndarray
+    xw: jnp.ndarray
     ends: jnp.ndarray
     h: jnp.ndarray
     u_obs: jnp.ndarray
@@ -147,16 +149,27 @@ def _build(r_obs, r_sphere, R, n, grading, n_far, n_orders, per_pi):
     x = jnp.where(inside, on_ray, cont)
     u_hi = jnp.maximum(2.0 / R, 2.0 * u0)  # (an observer inside the horizon: u_obs > 1/R)
     x = jnp.clip(jnp.where(jnp.isfinite(x), x, u_hi - u0), -1.0 / R - u0, u_hi - u0)
+    # tabulated as x sqrt(1 - sigma^2): a nearly radial ray's x runs like -+phi cot(psi) u_obs,
+    # steeper without bound as its sigma -> +-1, which a stencil across nodes of other sigma
+    # cannot follow; times sin(psi) = sqrt(1 - sigma^2) it is smooth in sigma (docs/physics.md
+    # §20), and a pixel divides its own factor back out
+    xw = x * jnp.sqrt(nr["one_m"])[:, None]
+    # the exactly radial nodes (sigma = -1, +1: the first and last) sweep no angle (their rays
+    # end at phi ~ 0), so their whole row is continuation, which for b -> 0 runs to a pole
+    # within phi ~ b: they hold the quadratic extrapolation, in node index, of the next three
+    # nodes' rows, the smooth extension a stencil reaching them reads
+    xw = xw.at[0].set(3.0 * xw[1] - 3.0 * xw[2] + xw[3])
+    xw = xw.at[-1].set(3.0 * xw[-2] - 3.0 * xw[-3] + xw[-4])
     ends = _carried(orb.phi_end, orb.status)
     o_u = int(Status.OTHER_UNIVERSE)
     ends = ends.at[o_u].set(_carried(other.phi_end, other.status)[o_u])
-    return SigmaDiskTable(x=x, ends=ends, h=h, u_obs=u0, n_orders=n_orders)
+    return SigmaDiskTable(xw=xw, ends=ends, h=h, u_obs=u0, n_orders=n_orders)
 
 
 class DiskUniforms(eqx.Module):
     """The disk table and the frame's constants in the pixel dtype (`disk_uniforms`)."""
 
-    x: jnp.ndarray  # (N (M + 3),) flattened
+    xw: jnp.ndarray  # (N (M + 3),) flattened
     ends: jnp.ndarray  # (len(Status) + 1, N): the table's, and -inf (the rays in the plane)
     inv_h: jnp.ndarray
     u_obs: jnp.ndarray
@@ -175,7 +188,7 @@ def disk_uniforms(dtab: SigmaDiskTable, scene, dt) -> DiskUniforms:
     obs, disk = scene.observer, scene.disk
     basis = jnp.stack(sc.unit_vectors(obs.theta, obs.phi))
     return DiskUniforms(
-        x=dtab.x.reshape(-1).astype(dt),
+        xw=dtab.xw.reshape(-1).astype(dt),
         ends=jnp.concatenate([dtab.ends, jnp.full((1, dtab.ends.shape[1]), -jnp.inf)]).astype(dt),
         inv_h=(1.0 / dtab.h).astype(dt),
         u_obs=dtab.u_obs.astype(dt),
@@ -184,9 +197,9 @@ def disk_uniforms(dtab: SigmaDiskTable, scene, dt) -> DiskUniforms:
         r_inner=jnp.asarray(disk.r_inner).astype(dt),
         r_outer=jnp.asarray(disk.r_outer).astype(dt),
         R=jnp.asarray(scene.R).astype(dt),
-        stride=dtab.x.shape[1],
+        stride=dtab.xw.shape[1],
         n_orders=dtab.n_orders,
-        per_pi=(dtab.x.shape[1] - 3) // dtab.n_orders,
+        per_pi=(dtab.xw.shape[1] - 3) // dtab.n_orders,
     )
 
 
@@ -214,8 +227,9 @@ class PixelGeometry(eqx.Module):
     dtype: the node coordinate `xn`, the line of nodes `phi0`, the row of the disk table's
     ends the pixel reads `row` (int32: its status; `N_STATUS`, whose ends are -inf, for a ray in
     the plane: no crossing), the
-    direction at phi_0 in the plane `nx`, `ny` (global x, y), and E and L_z of the backward
-    tangent divided by the pixel's NDC length, `e`, `lz`."""
+    direction at phi_0 in the plane `nx`, `ny` (global x, y), E and L_z of the backward
+    tangent divided by the pixel's NDC length, `e`, `lz`, and the pixel's sqrt(1 - sigma^2),
+    `w` (`weight_of`), which divides the table's x sqrt(1 - sigma^2) back to x."""
 
     xn: jnp.ndarray
     phi0: jnp.ndarray
@@ -224,6 +238,14 @@ class PixelGeometry(eqx.Module):
     ny: jnp.ndarray
     e: jnp.ndarray
     lz: jnp.ndarray
+    w: jnp.ndarray
+
+
+def weight_of(sk, omega):
+    """A ray's sqrt(1 - sigma^2) from omega = |k_perp|^2 / |k|^2 (`_sigma._sigma_of`: the
+    same quantity without cancellation), floored as the nodes' `one_m` is (min(1e-6 om_c,
+    1e-12), `_sigma_table.node_rays`): the factor the disk table's x carries."""
+    return jnp.sqrt(jnp.maximum(omega, jnp.minimum(1e-6 * sk.om_c, 1e-12)))
 
 
 def pixel_geometry(du: DiskUniforms, sk, co, X, Y) -> PixelGeometry:
@@ -261,29 +283,31 @@ def pixel_geometry(du: DiskUniforms, sk, co, X, Y) -> PixelGeometry:
         ny=ny,
         e=e / n_ndc,
         lz=lz / n_ndc,
+        w=weight_of(sk, omega),
     )
 
 
-def x_of(du: DiskUniforms, xn, phi0, kk: int):
-    """x = u - u_obs at crossing kk of pixels at node coordinate xn and line of nodes phi0:
-    cubic (4-point Lagrange) in phi on the four nodes around xn, then cubic between them (16
-    samples). phi_k = phi_0 + k pi sits k per_pi samples after phi_0: one fraction for every
-    k (phi_0 / h < per_pi rounds 3x less than phi_k / h at k = 2)."""
+def x_of(du: DiskUniforms, xn, phi0, kk: int, w):
+    """x = u - u_obs at crossing kk of pixels at node coordinate xn and line of nodes phi0,
+    of sqrt(1 - sigma^2) w (`weight_of`): the table's x sqrt(1 - sigma^2), cubic (4-point
+    Lagrange) in phi on the four nodes around xn, then cubic between them (16 samples),
+    divided by w. phi_k = phi_0 + k pi sits k per_pi samples after phi_0: one fraction for
+    every k (phi_0 / h < per_pi rounds 3x less than phi_k / h at k = 2)."""
     n_nodes = du.ends.shape[1]
     i1 = jnp.clip(jnp.floor(xn), 1, n_nodes - 3)
     wn = _cubic(xn - i1)
     i1 = i1.astype(jnp.int32)
     t0 = phi0 * du.inv_h
     j00 = jnp.clip(jnp.floor(t0), 0, du.per_pi - 1)
-    w = _cubic(t0 - j00)
+    wp = _cubic(t0 - j00)
     j00 = j00.astype(jnp.int32)
     m = du.stride
     base = (i1 - 1) * m + j00 + kk * du.per_pi
     xk = 0.0
     for a in range(4):  # 4 x 4 samples: cubic in phi on each node, then cubic in sigma
-        vals = [du.x[base + a * m + q] for q in range(4)]
-        xk = xk + wn[a] * (w[0] * vals[0] + w[1] * vals[1] + w[2] * vals[2] + w[3] * vals[3])
-    return xk
+        vals = [du.xw[base + a * m + q] for q in range(4)]
+        xk = xk + wn[a] * (wp[0] * vals[0] + wp[1] * vals[1] + wp[2] * vals[2] + wp[3] * vals[3])
+    return xk / w
 
 
 def end_of(du: DiskUniforms, pg: PixelGeometry):
@@ -343,7 +367,7 @@ def geometry_program(sf, du: DiskUniforms) -> PixelGeometry:
 @jax.jit
 def stencil_program(du: DiskUniforms, pg: PixelGeometry):
     """x at each crossing k = 0 .. K - 1, (H, W, K), and the ray's end (H, W)."""
-    xs = jnp.stack([x_of(du, pg.xn, pg.phi0, k) for k in range(du.n_orders)], axis=-1)
+    xs = jnp.stack([x_of(du, pg.xn, pg.phi0, k, pg.w) for k in range(du.n_orders)], axis=-1)
     return xs, end_of(du, pg)
 
 
@@ -422,9 +446,10 @@ def _radius_program(observer, d, phi, table, dtab, cfg):
     k, e, _ = direction_momenta(observer, d)
     sigma, omega, _ = _sigma_of([c.astype(dt) for c in k])
     status = sigma_status(sigma, e > 0, table, omega)
-    xn = coordinate_of(sigma_constants(table, dt), sigma, omega)
+    sk = sigma_constants(table, dt)
+    xn = coordinate_of(sk, sigma, omega)
     du = DiskUniforms(
-        x=dtab.x.reshape(-1).astype(dt),
+        xw=dtab.xw.reshape(-1).astype(dt),
         ends=jnp.concatenate([dtab.ends, jnp.full((1, dtab.ends.shape[1]), -jnp.inf)]).astype(dt),
         inv_h=(1.0 / dtab.h).astype(dt),
         u_obs=dtab.u_obs.astype(dt),
@@ -433,14 +458,16 @@ def _radius_program(observer, d, phi, table, dtab, cfg):
         r_inner=jnp.zeros((), dt),
         r_outer=jnp.asarray(jnp.inf, dt),
         R=table.R.astype(dt),
-        stride=dtab.x.shape[1],
+        stride=dtab.xw.shape[1],
         n_orders=dtab.n_orders,
-        per_pi=(dtab.x.shape[1] - 3) // dtab.n_orders,
+        per_pi=(dtab.xw.shape[1] - 3) // dtab.n_orders,
     )
     p = phi.astype(dt)
     kk = jnp.clip(jnp.floor(p / math.pi), 0, RAY_ORDERS - 1).astype(jnp.int32)
     phi0 = jnp.maximum(p - kk.astype(dt) * math.pi, 0.0)
-    pg = PixelGeometry(xn=xn, phi0=phi0, row=status.astype(jnp.int32), nx=xn, ny=xn, e=xn, lz=xn)
-    xk = x_of(du, xn, phi0, kk)
+    w = weight_of(sk, omega)
+    pg = PixelGeometry(xn=xn, phi0=phi0, row=status.astype(jnp.int32), nx=xn, ny=xn, e=xn, lz=xn,
+                       w=w)  # fmt: skip
+    xk = x_of(du, xn, phi0, kk, w)
     r, _ = radius_of(du, pg, xk, end_of(du, pg), kk)
     return r

@@ -201,18 +201,20 @@ def test_sigmas_disk_table_per_ray_on_the_set():
     assert k0["rel_error"]["median"] <= 1e-6 and k0["rel_error"]["p99"] <= 1e-4, k0["rel_error"]
 
 
-@pytest.mark.xfail(strict=True, reason="sigma's disk table near radial outward rays (issue 33)")
 def test_sigma_places_the_crossings_of_nearly_radial_outward_rays():
-    """Known defect, found by this set: rays looking nearly straight away from the hole
-    (alpha within 0.13 rad of pi at 20 and 30 R) read u = 1/r of the wrong sign at small phi
-    (|dr|/r = 2.0 on 2 rows of the static observers at 20 and 30 R; now NaN, the ray said
-    ended: 2 end mismatches). Their x = u - u_obs
-    runs like -phi / b with b -> 0, which the cubic stencil across nodes of very different b
-    does not follow. Passes (and so fails, strictly) once the table is mended."""
+    """A defect this set found, mended (issue 33; docs/physics.md §21): rays looking nearly
+    straight away from the hole (alpha within 0.15 rad of pi at 20 and 30 R) read u = 1/r of
+    the wrong sign at small phi (|dr|/r = 2.0, later NaN: the ray said ended). Their x = u -
+    u_obs runs like -phi / b with b -> 0, and the cubic stencil across nodes of very different
+    b, one of them the exactly radial node (all continuation), did not follow it; the table
+    now holds x sqrt(1 - sigma^2), smooth there, and the radial nodes the extrapolation of
+    their neighbours. Held to issue 33's k = 0 p99 target, 1e-4 (measured 2026-12-24: 1.1e-5
+    and 1.7e-5 on the two rows, float32 sigma), with no end mismatch."""
     _, cols = dc.load_set()
     m = (cols["regime"] == "static, sky at inf") & np.isin(cols["r_obs"], (20.0, 30.0))
     m &= (cols["k"] == 0) & np.isfinite(cols["radius"]) & (cols["alpha"] > math.pi - 0.15)
     sub = {k: v[m] for k, v in cols.items()}
     per = dc.score(renderers.builtins()["sigma"], sub)["static, sky at inf/k=0"]
     # (a radius read past infinity, u <= 0, is NaN since 2026-12-24: an end mismatch then)
-    assert per["end_mismatches"] == 0 and per["rel_error"]["max"] <= 1e-3, per
+    assert per["rows_scored"] == int(m.sum()) >= 2
+    assert per["end_mismatches"] == 0 and per["rel_error"]["max"] <= 1e-4, per
