@@ -10,7 +10,7 @@ SCENE ?=
 TEST_WORKERS ?= 2  # make test's pytest-xdist workers: one per core of the CI machine (2)
 OUT ?= reports/out/demo
 
-.PHONY: install demo test test-unit gate-after-unit test-gate test-other-isa check-wheel test-all bench bench-gpu regress report stress lint format clean
+.PHONY: install demo test test-unit test-gate test-other-isa check-wheel test-all bench bench-gpu regress report stress lint format clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -35,24 +35,20 @@ test test-unit test-gate check-wheel: export JAX_COMPILATION_CACHE_DIR := $(TEST
 test test-unit test-gate test-other-isa check-wheel: export JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS := 0.05
 # CI certifies a fifth of the ray set (tests/test_certify.py; test-all and stress: all of it)
 test test-unit: export CERTIFY_FRACTION := 0.2
-# The four parts at once where they can be (docs/testing.md, "make test's time"): the tests
-# (two workers), the other-ISA run and the wheel check (whose install waits on the package
-# index, not on the CPU) from the start; the gate when the tests are done, reading the
-# programs they compiled from the run's cache. Each part's output is printed when it ends.
+# The four parts at once (docs/testing.md, "make test's time"): the tests (two workers), the
+# gate, the other-ISA run and the wheel check (whose install waits on the package index, not
+# on the CPU). The first two share compiled programs through the run's cache, whichever
+# compiles one first; each part's output is printed when it ends.
 test: $(STAMP)
 	rm -rf $(TEST_JAX_CACHE) $(OTHER_ISA_JAX_CACHE)
-	$(MAKE) --no-print-directory -j4 --output-sync=target test-unit test-other-isa check-wheel \
-		gate-after-unit
+	$(MAKE) --no-print-directory -j4 --output-sync=target test-unit test-gate test-other-isa \
+		check-wheel
 
 test-unit: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow and not gpu and not shipped" -q -n $(TEST_WORKERS) --durations=25 \
 		--dist loadfile
 
-gate-after-unit: test-unit
-	@$(MAKE) --no-print-directory test-gate
-
-# The checks of shipped data (pytest -m shipped) and the gate against benchmarks/baselines/
-# (in make test after the tests, whose compiled programs it reads).
+# The checks of shipped data (pytest -m shipped) and the gate against benchmarks/baselines/.
 test-gate: $(STAMP)
 	$(BIN)/python -m pytest -m shipped -q -p no:cacheprovider
 	$(BIN)/python -m benchmarks regress --no-progress
