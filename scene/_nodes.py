@@ -93,15 +93,30 @@ def _node_reading(program, ratio, shape, per_octave, rgb=None):
         s_t = s_t.reshape(t.shape)
     else:
         c = np.asarray(rgb, np.float64)[ok]
-        Ua, Ub = (np.einsum("nij,nj->ni", U[i], c) for i in (a, b))
+        Ua, Ub = _applied(U, a, c), _applied(U, b, c)
         t, s_t = t[:, None], s_t[:, None]
     out[ok] = s_t * (Ua + t * (Ub - Ua))
     lin = np.flatnonzero(~(pos[a] & pos[b]))  # (s = 0 at a node: far below the table's use)
     if lin.size:
-        Va, Vb = V[a[lin]], V[b[lin]]
-        if rgb is not None:
-            Va, Vb = (np.einsum("nij,nj->ni", v, c[lin]) for v in (Va, Vb))
+        if rgb is None:
+            Va, Vb = V[a[lin]], V[b[lin]]
+        else:
+            Va, Vb = _applied(V, a[lin], c[lin]), _applied(V, b[lin], c[lin])
         out[ok[lin]] = Va + t[lin] * (Vb - Va)
+    return out
+
+
+def _applied(M, idx, c):
+    """(n, 3) M[idx] c, the node matrices M (N, 3, 3) at the indices idx (n,) applied to the
+    colours c (n, 3), row by row from M's nine columns (each gathered from the N nodes, which
+    fit in cache): no (n, 3, 3) array. At 1920x1080 (1.26e6 crossings) ~0.1 s against ~0.5 s
+    for the gather of M[idx] and an einsum (the same sums to rounding: einsum adds the three
+    products in another order)."""
+    cols = [np.ascontiguousarray(c[:, j]) for j in range(3)]
+    out = np.empty((idx.size, 3))
+    for i in range(3):
+        m = [np.ascontiguousarray(M[:, i, j])[idx] for j in range(3)]
+        out[:, i] = m[0] * cols[0] + m[1] * cols[1] + m[2] * cols[2]
     return out
 
 
