@@ -128,7 +128,6 @@ class ColourOnly:
 colour_only = ColourOnly()
 
 
-@pytest.mark.slow  # ~40-60 s on the 2-core CI machine (docs/testing.md, what make test leaves)
 def test_compare_judges_a_disk_scene_by_crossing_order(capsys, tmp_path):
     """`compare disk/static-10`: per order the columns the README lists; "exact" (the elliptic
     solution per pixel) within 1e-10 of the reference's radii (tests/test_disk.py's bound for

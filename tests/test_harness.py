@@ -228,7 +228,6 @@ def test_catalogue_bad_input(tmp_path):
 COMPARE_SCENES = ["typical", "orbit-doppler"]
 
 
-@pytest.mark.slow  # ~40-60 s on the 2-core CI machine (docs/testing.md, what make test leaves)
 def test_compare_and_resume(tmp_path, capsys):
     _compare_and_resume(tmp_path, capsys, COMPARE_SCENES)
 

@@ -241,7 +241,6 @@ def test_a_failing_renderer_gets_per_frame_errors_and_the_run_goes_on(
     assert {"renderer_version", "error", "nmse_R", "dssim_G"} <= set(header)
 
 
-@pytest.mark.slow  # ~40-60 s on the 2-core CI machine (docs/testing.md, what make test leaves)
 def test_the_cli_and_the_python_api_score_alike(capsys, tmp_path):
     """--renderer and benchmarks.compare on the same frames give the same statistics."""
     out = str(tmp_path / "c")
