@@ -11,7 +11,7 @@ TEST_WORKERS ?= 2  # make test's pytest-xdist workers: one per core of the CI ma
 DURATIONS ?= 25  # the slowest tests make test prints (0: every test)
 OUT ?= reports/out/demo
 
-.PHONY: install demo test test-main background-other-isa background-check-wheel test-unit test-gate test-other-isa check-wheel test-all bench bench-gpu regress report stress lint format clean
+.PHONY: install demo test test-main background-other-isa background-check-wheel test-gate test-other-isa check-wheel test-all bench bench-gpu regress report stress lint format clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -32,17 +32,17 @@ demo: $(STAMP)
 # Only here: a benchmark's compile time is its measurement, so bench, bench-gpu and report
 # never use it (their JSON records `compilation_cache`).
 TEST_JAX_CACHE := $(CURDIR)/$(VENV)/jax-cache
-test test-main test-unit test-gate check-wheel: export JAX_COMPILATION_CACHE_DIR := $(TEST_JAX_CACHE)
-test test-main test-unit test-gate test-other-isa check-wheel: export JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS := 0.05
+test test-main test-gate check-wheel: export JAX_COMPILATION_CACHE_DIR := $(TEST_JAX_CACHE)
+test test-main test-gate test-other-isa check-wheel: export JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS := 0.05
 # CI certifies a fifth of the ray set (tests/test_certify.py; test-all and stress: all of it)
-test test-main test-unit: export CERTIFY_FRACTION := 0.2
+test test-main: export CERTIFY_FRACTION := 0.2
 # The parts of make test (docs/testing.md, "make test's time"): the tests with the checks of
 # shipped data (two workers), then the gate (which reads the programs the tests compiled from
 # the run's cache); beside them from the start, at the lowest CPU priority (nice 19: they take
 # the cores only when the tests leave one idle), the other-ISA run and the wheel check (whose
 # install waits on the package index, not on the CPU). Each part's output is printed when it
-# ends. (All four at full priority, 2026-12-24: 17:10 against 13:57, the two gates compiling
-# beside the tests what the cache would have given them.)
+# ends. (All four at full priority, 2026-12-24: 17:10 against 14:23 this way, the gate
+# compiling beside the tests what the cache would have given it.)
 test: $(STAMP)
 	rm -rf $(TEST_JAX_CACHE) $(OTHER_ISA_JAX_CACHE)
 	$(MAKE) --no-print-directory -j3 --output-sync=target test-main background-other-isa \
@@ -58,10 +58,6 @@ background-other-isa: $(STAMP)
 
 background-check-wheel: $(STAMP)
 	@nice -n 19 $(MAKE) --no-print-directory check-wheel
-
-test-unit: $(STAMP)
-	$(BIN)/python -m pytest -m "not slow and not gpu and not shipped" -q -n $(TEST_WORKERS) --durations=$(DURATIONS) \
-		--dist loadfile
 
 # The checks of shipped data (pytest -m shipped) and the gate against benchmarks/baselines/.
 test-gate: $(STAMP)

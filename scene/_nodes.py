@@ -109,9 +109,10 @@ def _node_reading(program, ratio, shape, per_octave, rgb=None):
 def _applied(M, idx, c):
     """(n, 3) M[idx] c, the node matrices M (N, 3, 3) at the indices idx (n,) applied to the
     colours c (n, 3), row by row from M's nine columns (each gathered from the N nodes, which
-    fit in cache): no (n, 3, 3) array. At 1920x1080 (1.26e6 crossings) ~0.1 s against ~0.5 s
-    for the gather of M[idx] and an einsum (the same sums to rounding: einsum adds the three
-    products in another order)."""
+    fit in cache): no (n, 3, 3) array. Both readings of 1.26e6 random crossings 0.12 s against
+    0.53 s for the gathers of M[idx] and an einsum; the composite of the static observer's
+    disk at 1920x1080 1.07 -> 0.98 s (2026-12-25, 2-core AMD EPYC). The same sums to
+    rounding: einsum adds the three products in another order."""
     cols = [np.ascontiguousarray(c[:, j]) for j in range(3)]
     out = np.empty((idx.size, 3))
     for i in range(3):

@@ -9,6 +9,7 @@ judges disk scenes (`harness._disk_metrics`: |dr|/r, azimuth and g by band, the 
 order's confusion, flux per order, the disk image's CIEDE2000): horizon-disk.json and
 horizon-disk.csv; no trajectory (the shadow is the sky's)."""
 
+import itertools
 import math
 import os
 
@@ -67,7 +68,7 @@ def run(args) -> int:
                 units.append((kind, side * e))
     units.append(("rain", 0.0))  # r = R exactly: regular for the falling observer
     results = []
-    disk = getattr(args, "disk", False)
+    disk = args.disk
     for kind, x in hz.progress(units, args.progress, "horizon", len(units)):
         data, s = horizon_scene(kind, 1.0 + x, args.size, disk=disk)
         hsh = cat.scene_hash(data, s.sky.texture)
@@ -144,10 +145,11 @@ def _disk_line(row) -> str:
     if row.get("error"):
         return head + f"ERROR {row['error'][:60]}"
     parts = []
-    for k in range(3):
+    for k in itertools.count():  # the orders the row scores (the disk's max_order + 1)
         p = f"disk_k{k}_"
-        if p + "hit_mismatch" in row:
-            parts.append(f"k{k} |dr|/r median {fmt(row.get(p + 'radius_rel_all_median'))} p99 "
+        if p + "hit_mismatch" not in row:
+            break
+        parts.append(f"k{k} |dr|/r median {fmt(row.get(p + 'radius_rel_all_median'))} p99 "
                          f"{fmt(row.get(p + 'radius_rel_all_p99'))} hit mismatches "
                          f"{row[p + 'hit_mismatch']}")  # fmt: skip
     if not parts:
