@@ -118,8 +118,8 @@ def initial_data(psi, r_obs, R, inside: bool):
 def build_table(r_obs, r_sphere, R, cfg: FastConfig) -> Table:
     """The thesis's table for the canonic observer at r_obs.
 
-    Compiled once per (cfg, inside/outside); r_obs, r_sphere and R are traced, so a moving
-    observer reuses it.
+    Compiled once per `TABLE_FIELDS` of cfg and inside/outside; r_obs, r_sphere and R are
+    traced, so a moving observer reuses it.
 
     **Arguments:**
 
@@ -144,9 +144,17 @@ def build_table(r_obs, r_sphere, R, cfg: FastConfig) -> Table:
             f"r = R = {R}; use r = R(1 +- 1e-6)."
         )
     dt = jnp.zeros(()).dtype  # float64 under x64
+    key = type(cfg)(**{f: getattr(cfg, f) for f in TABLE_FIELDS})
     return _build(
-        jnp.asarray(r_obs, dt), jnp.asarray(r_sphere, dt), jnp.asarray(R, dt), cfg, r_obs < R
+        jnp.asarray(r_obs, dt), jnp.asarray(r_sphere, dt), jnp.asarray(R, dt), key, r_obs < R
     )
+
+
+# The fields of a `PsiConfig` the table reads: the build is compiled for these alone (the
+# rest, the per-pixel pipeline's, left at their defaults), so that configurations that differ
+# only per pixel (thesis, thesis-f16, thesis-f64, thesis-gpu, thesis-gpu-f16) share one table
+# program instead of compiling it once each (~1 s a compile on a 2-core CPU).
+TABLE_FIELDS = ("table_size", "step", "scheme", "root", "newton_iters", "max_phi")
 
 
 @ft.partial(jax.jit, static_argnames=("cfg", "inside"))

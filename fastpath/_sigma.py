@@ -22,6 +22,7 @@ from scene import Status
 
 from . import _footprint, _texture
 from ._config import FastConfig
+from ._interp import interpolate, interpolate_columns, node_columns
 from ._momenta import (
     MomentumCoefficients,
     direction_momenta,
@@ -34,9 +35,6 @@ from ._sigma_table import (
     SigmaTable,
     build_sigma_table,
     coordinate_of,
-    interpolate,
-    interpolate_columns,
-    node_columns,
     sigma_constants,
     sigma_coordinate,
     sigma_status,
@@ -113,7 +111,7 @@ def landing_direction(basis, A, Q, p0, p1):
 class SigmaUniforms(eqx.Module):
     """The per-frame constants (a shader's uniforms), in the pixel dtype, of everything the
     per-pixel sigma pipeline reads: the momenta's coefficients, the table's scalars and its
-    interpolation columns (`_sigma_table.node_columns`) for A, Q and dphi. Built by its own
+    interpolation columns (`_interp.node_columns`) for A, Q and dphi. Built by its own
     program (`sigma_uniforms`) and passed to the per-pixel ones, which `render` and
     `fastpath.display` share: fused into a per-pixel program, XLA CPU evaluates such scalar
     work (tan of the field of view, casts, 1/r_obs) inside every per-pixel loop, at a cost and

@@ -58,7 +58,8 @@ from ._sigma_table import (
     SigmaTable,
     coordinate_of,
     nearest_source,
-    node_rays,
+    node_bucket,
+    padded_nodes,
     sigma_constants,
     sigma_status,
     status_of,
@@ -123,17 +124,17 @@ def _carried(values, status):
     return jnp.stack(rows)
 
 
-@ft.partial(jax.jit, static_argnames=("n", "grading", "n_far", "n_orders", "per_pi"))
-def _build(r_obs, r_sphere, R, n, grading, n_far, n_orders, per_pi):
-    nr = node_rays(r_obs, r_sphere, R, n, grading, n_far)
-    u0, u_s, b, v2, outward = (nr[k] for k in ("u0", "u_s", "b", "v2", "outward"))
+@jax.jit
+def _rows(u0, u_s, b, outward, R, v2, r_obs, one_m, phi):
+    """The table's rows x sqrt(1 - sigma^2) at swept angles phi for the (padded) nodes, and
+    the ends' inputs: one program for every table (`_sigma_table.node_bucket`: the orbits are
+    computed here too, as the rows read them, so that the rows are the same bit for bit
+    whatever the bucket)."""
     orb = ray_orbit(u0, u_s, b, outward, R, v2, r_obs)
     # OTHER_UNIVERSE (E <= 0 inside the horizon): the same orbit, ended at its first horizon
     # crossing (`analytic.ray_orbit`'s `other`)
     other = ray_orbit(u0, u_s, b, outward, R, v2, r_obs, other=jnp.ones_like(outward))
-    h = jnp.asarray(math.pi / per_pi, r_obs.dtype)
-    m = n_orders * per_pi
-    phi = (jnp.arange(m + 3, dtype=r_obs.dtype) - 1.0)[None, :] * h
+    phi = phi[None, :]
     o, oo = (jax.tree.map(lambda a: a[:, None], ob) for ob in (orb, other))  # (N, 1) fields
     xc, apsi = x_closed(o, phi)  # (one Jacobi form for both: the same orbit)
     p0 = jnp.maximum(phi, 0.0)
@@ -153,17 +154,38 @@ def _build(r_obs, r_sphere, R, n, grading, n_far, n_orders, per_pi):
     # steeper without bound as its sigma -> +-1, which a stencil across nodes of other sigma
     # cannot follow; times sin(psi) = sqrt(1 - sigma^2) it is smooth in sigma (docs/physics.md
     # §20), and a pixel divides its own factor back out
-    xw = x * jnp.sqrt(nr["one_m"])[:, None]
+    xw = x * jnp.sqrt(one_m)[:, None]
+    return xw, (orb.phi_end, orb.status, other.phi_end, other.status)
+
+
+@ft.partial(jax.jit, static_argnames=("n", "n_orders"))
+def _finish(xw, ends_in, h, u0, n, n_orders):
+    xw = xw[:n]
+    phi_end, status, o_end, o_status = (a[:n] for a in ends_in)
     # the exactly radial nodes (sigma = -1, +1: the first and last) sweep no angle (their rays
     # end at phi ~ 0), so their whole row is continuation, which for b -> 0 runs to a pole
     # within phi ~ b: they hold the quadratic extrapolation, in node index, of the next three
     # nodes' rows, the smooth extension a stencil reaching them reads
     xw = xw.at[0].set(3.0 * xw[1] - 3.0 * xw[2] + xw[3])
     xw = xw.at[-1].set(3.0 * xw[-2] - 3.0 * xw[-3] + xw[-4])
-    ends = _carried(orb.phi_end, orb.status)
+    ends = _carried(phi_end, status)
     o_u = int(Status.OTHER_UNIVERSE)
-    ends = ends.at[o_u].set(_carried(other.phi_end, other.status)[o_u])
+    ends = ends.at[o_u].set(_carried(o_end, o_status)[o_u])
     return SigmaDiskTable(xw=xw, ends=ends, h=h, u_obs=u0, n_orders=n_orders)
+
+
+def _build(r_obs, r_sphere, R, n, grading, n_far, n_orders, per_pi, bucket=None):
+    """The disk table of the n-node sigma table's nodes, its rows' program run at `bucket`
+    nodes (default `_sigma_table.node_bucket(n)`; any bucket >= n gives the same table) and
+    at the M + 3 angles phi_j = (j - 1) h (the same products the program used to form)."""
+    bucket = node_bucket(n) if bucket is None else int(bucket)
+    nr, p = padded_nodes(r_obs, r_sphere, R, n, grading, n_far, bucket)
+    dt = np.dtype(r_obs.dtype)
+    h = dt.type(math.pi / per_pi)
+    phi = (np.arange(n_orders * per_pi + 3, dtype=dt) - dt.type(1.0)) * h
+    xw, ends_in = _rows(nr["u0"], nr["u_s"], p["b"], p["outward"], R, p["v2"], r_obs,
+                        p["one_m"], phi)  # fmt: skip
+    return _finish(xw, ends_in, jnp.asarray(h), nr["u0"], n, n_orders)
 
 
 class DiskUniforms(eqx.Module):

@@ -128,8 +128,9 @@ def split_scale(r_obs, R) -> float | None:
 def build_sigma_table(r_obs, r_sphere, R, *, table_size=4096, grading=4) -> SigmaTable:
     """The exact node values of the observer-frame table for r_obs and r_sphere.
 
-    Compiled once per (table_size, grading) and per whether the observer is far enough for the
-    split node map (`split_scale`).
+    Its exact node values compile once per power of two of table_size (`node_bucket`); the
+    node map, cheap, once per (table_size, grading) and per whether the observer is far enough
+    for the split node map (`split_scale`).
 
     **Arguments:**
 
@@ -209,37 +210,81 @@ def node_rays(r_obs, r_sphere, R, n: int, grading: int, n_far: int = 0) -> dict:
                 c=c, sigma=sigma, one_m=one_m, b=b, v2=v2, outward=sigma <= 0)  # fmt: skip
 
 
-@ft.partial(jax.jit, static_argnames=("n", "grading", "n_far"))
-def _build(r_obs, r_sphere, R, n: int, grading: int, n_far: int = 0) -> SigmaTable:
+# A table's per-node program (the exact node values: Carlson's swept angle here, the disk's
+# rows in `_sigma_disk`) compiles in seconds; it used to compile once per (table size,
+# grading, split), 76 times in the tests. It runs at the node count rounded up to a power of
+# two (`node_bucket`), the node map and the finish (cheap) in programs of their own, so one
+# compile serves every grading and split and every size up to the bucket. Each node's value is
+# its own arithmetic whatever the batch (the Carlson and Jacobi loops freeze the elements that
+# have converged), and the pieces meet where no product crosses them (b, v2 and one_m end in a
+# division, a select and a max, which FMA contraction cannot absorb): the table is the same bit
+# for bit at every bucket (tests/test_fastpath_sigma.py). One call, not fixed chunks: a chunk
+# per call costs ~4.5 ms of loop overhead each on this CPU (8192 nodes: 12 ms in one call, 28
+# ms in 512-node chunks), and the frame of a moving observer builds its table every frame.
+MIN_BUCKET = 512
+
+
+def node_bucket(n: int) -> int:
+    """The node count a table's per-node programs run at: n rounded up to a power of two, at
+    least `MIN_BUCKET` (the nodes past n repeat the last one and are cut off)."""
+    return max(MIN_BUCKET, 1 << (int(n) - 1).bit_length())
+
+
+@ft.partial(jax.jit, static_argnames=("n", "grading", "n_far", "bucket"))
+def padded_nodes(r_obs, r_sphere, R, n: int, grading: int, n_far: int, bucket: int):
+    """`node_rays`, and its per-node b, outward, v2 and one_m padded to `bucket` nodes with
+    copies of the last node (the per-node programs' input)."""
     nr = node_rays(r_obs, r_sphere, R, n, grading, n_far)
-    u0, u_s, sigma, one_m, b, v2 = (nr[k] for k in ("u0", "u_s", "sigma", "one_m", "b", "v2"))
-    om_c, om_s, s_star, w_lo, w_hi, c = (nr[k] for k in ("om_c", "om_s", "s_star", "w_lo",
-                                                          "w_hi", "c"))  # fmt: skip
-    status, dphi = swept_angle(u0, u_s, b, nr["outward"], R, v2, r_obs)
+
+    def pad(a):
+        return jnp.concatenate([a, jnp.broadcast_to(a[-1:], (bucket - n,))])
+
+    return nr, {k: pad(nr[k]) for k in ("b", "outward", "v2", "one_m")}
+
+
+@jax.jit
+def _node_values(u0, u_s, R, r_obs, b, outward, v2, one_m):
+    status, dphi = swept_angle(u0, u_s, b, outward, R, v2, r_obs)
     ok = (status == Status.SPHERE) & jnp.isfinite(dphi) & (dphi < 1e3)
     A = jnp.cos(dphi)
     Q = jnp.sin(dphi) / jnp.sqrt(one_m)
+    return status.astype(jnp.int32), ok, A, Q, jnp.where(ok, dphi, 0.0)
+
+
+@ft.partial(jax.jit, static_argnames=("n", "grading", "n_far"))
+def _finish(nr, values, r_obs, r_sphere, R, n: int, grading: int, n_far: int) -> SigmaTable:
+    status, ok, A, Q, dphi = (v[:n] for v in values)
     # Nearest SPHERE node's values for the others (continuity at status edges).
     src = nearest_source(ok)
     any_ok = jnp.any(ok)
-    A, Q, dphi_f = (jnp.where(any_ok, a[src], 0.0) for a in (A, Q, jnp.where(ok, dphi, 0.0)))
+    A, Q, dphi_f = (jnp.where(any_ok, a[src], 0.0) for a in (A, Q, dphi))
     return SigmaTable(
         A=A,
         Q=Q,
         dphi=dphi_f,
-        node_status=status.astype(jnp.int32),
-        w_lo=w_lo,
-        inv_dw=(n - n_far - 1) / (w_hi - w_lo),
-        s_star=s_star,
-        om_c=om_c,
-        om_s=om_s,
+        node_status=status,
+        w_lo=nr["w_lo"],
+        inv_dw=(n - n_far - 1) / (nr["w_hi"] - nr["w_lo"]),
+        s_star=nr["s_star"],
+        om_c=nr["om_c"],
+        om_s=nr["om_s"],
         r_obs=r_obs,
         r_sphere=r_sphere,
         R=R,
         grading=grading,
-        c=c if n_far else None,
+        c=nr["c"] if n_far else None,
         n_far=n_far,
     )
+
+
+def _build(r_obs, r_sphere, R, n: int, grading: int, n_far: int = 0, bucket=None) -> SigmaTable:
+    """The table of n nodes (scalar arrays in the table's dtype), its per-node program run at
+    `bucket` nodes (default `node_bucket(n)`; any bucket >= n gives the same table)."""
+    bucket = node_bucket(n) if bucket is None else int(bucket)
+    nr, p = padded_nodes(r_obs, r_sphere, R, n, grading, n_far, bucket)
+    values = _node_values(nr["u0"], nr["u_s"], R, r_obs, p["b"], p["outward"], p["v2"],
+                          p["one_m"])  # fmt: skip
+    return _finish(nr, values, r_obs, r_sphere, R, n, grading, n_far)
 
 
 class SigmaConstants(eqx.Module):
@@ -389,81 +434,3 @@ def _root(a, p: int):
     if p == 1:
         return a
     return a ** (1.0 / p)
-
-
-# Reading a table between its nodes (SigmaConfig.interp). Each interpolant is written three
-# ways with the same arithmetic in the same dtype, so that they agree bit for bit: from the
-# node values (`interpolate`), as per-interval coefficient columns (`node_columns`), and from
-# the columns gathered with one index (`interpolate_columns`, what the per-pixel programs do).
-
-
-def _linear_columns(v):
-    v0, v1 = v[:-1], v[1:]
-    return (v0, v1 - v0)
-
-
-def _linear_poly(g, t):
-    return g[0] + t * g[1]
-
-
-def _linear_read(v, i, t):
-    v0, v1 = v[i], v[i + 1]
-    return v0 + t * (v1 - v0)
-
-
-def _cubic_coefficients(vm, v0, v1, v2):
-    """Catmull-Rom (cubic Hermite with central-difference slopes): interpolation error
-    O(h^3) per node spacing h, against O(h^2 f"/8) for linear."""
-    c1 = v1 - vm
-    c2 = 2.0 * vm - 5.0 * v0 + 4.0 * v1 - v2
-    c3 = -vm + 3.0 * v0 - 3.0 * v1 + v2
-    return c1, c2, c3
-
-
-def _cubic_columns(v):
-    vm = jnp.concatenate([v[:1], v[:-2]])
-    v2 = jnp.concatenate([v[2:], v[-1:]])
-    return (v[:-1], *_cubic_coefficients(vm, v[:-1], v[1:], v2))
-
-
-def _cubic_poly(g, t):
-    return g[0] + 0.5 * t * (g[1] + t * (g[2] + t * g[3]))
-
-
-def _cubic_read(v, i, t):
-    n = v.shape[0]
-    vm = v[jnp.maximum(i - 1, 0)]
-    v2 = v[jnp.minimum(i + 2, n - 1)]
-    v0 = v[i]
-    return _cubic_poly((v0, *_cubic_coefficients(vm, v0, v[i + 1], v2)), t)
-
-
-INTERPOLANTS = {  # SigmaConfig.interp -> (columns, polynomial in t, read from node values)
-    "linear": (_linear_columns, _linear_poly, _linear_read),
-    "cubic": (_cubic_columns, _cubic_poly, _cubic_read),
-}
-
-
-def node_columns(values, interp: str, dt):
-    """The per-interval coefficients of `interpolate` as columns ((N - 1,) arrays in dt), so
-    that a per-pixel program gathers finished numbers with one index: linear (v_i,
-    v_i+1 - v_i); cubic (v_i, c1, c2, c3) with the clamped neighbours of `interpolate`."""
-    return INTERPOLANTS[interp][0](values.astype(dt))
-
-
-def interpolate_columns(columns, x, interp: str):
-    """`interpolate` from `node_columns`: one index, 2 (linear) or 4 (cubic) gathers."""
-    dt = x.dtype
-    i = jnp.clip(jnp.floor(x).astype(jnp.int32), 0, columns[0].shape[0] - 1)
-    t = x - i.astype(dt)
-    return INTERPOLANTS[interp][1]([c.at[i].get(mode="clip") for c in columns], t)
-
-
-def interpolate(values, x, interp: str):
-    """values (N,) at integer nodes, x fractional coordinates: linear, or Catmull-Rom cubic
-    (clamped at the ends)."""
-    n = values.shape[0]
-    dt = x.dtype
-    i = jnp.clip(jnp.floor(x).astype(jnp.int32), 0, n - 2)
-    t = x - i.astype(dt)
-    return INTERPOLANTS[interp][2](values.astype(dt), i, t)

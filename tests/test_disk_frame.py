@@ -139,3 +139,24 @@ def test_a_disk_frame_reuses_its_tables_and_what_declines_it_says_why():
                  lambda: fastpath.display(s, "thesis")):  # fmt: skip
         with pytest.raises(ValueError, match=r"has a \[disk\]: .*the thesis's psi table"):
             call()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("r_obs,r_sphere", [(0.5, 30.0), (10.0, 1e3), (1e4, np.inf)])
+def test_a_disk_tables_rows_do_not_depend_on_the_batch_they_are_computed_in(r_obs, r_sphere):
+    """The disk table's rows run at the sky table's node bucket (64 nodes at 512); at exactly
+    64 nodes (another compiled program, ~10 s to compile: slow) the table is the same bit for
+    bit, as the sky table's (tests/test_fastpath_sigma.py), with its orbits and ends."""
+    import jax
+
+    from fastpath._sigma_table import split_scale
+
+    n = 64
+    n_far = n // 4 if split_scale(r_obs, 1.0) is not None else 0
+    args = tuple(np.asarray(v, np.float64) for v in (r_obs, r_sphere, 1.0))
+    a = _sigma_disk._build(*args, n, 4, n_far, 3, 64)
+    b = _sigma_disk._build(*args, n, 4, n_far, 3, 64, bucket=n)
+    for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True):
+        x, y = np.asarray(x), np.asarray(y)
+        assert x.shape == y.shape and x.dtype == y.dtype
+        assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f")

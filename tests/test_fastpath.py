@@ -3,6 +3,7 @@
 import dataclasses
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -54,6 +55,27 @@ def test_newton_crossing_is_unbiased_where_linear_is_not():
     assert abs(np.mean(lin)) > 100 * abs(np.mean(newton))
     # The chord of a convex arc errs to one side: >90 % of the linear errors share a sign.
     assert abs(np.mean(np.sign(lin))) > 0.9
+
+
+def test_configurations_differing_per_pixel_share_one_table_program():
+    """The thesis's table reads only `TABLE_FIELDS`: the configurations that differ per pixel
+    (dtype, storage, arithmetic, filtering, addressing) build it with one compiled program and
+    get the same table bit for bit (one run, one machine); another step compiles another."""
+    from fastpath import _psi_table
+
+    names = ["thesis", "thesis-f16", "thesis-f64", "thesis-gpu", "thesis-gpu-f16"]
+    cfgs = [fastpath.configurations()[n] for n in names]
+    assert len({dataclasses.astuple(c) for c in cfgs}) == len(names)  # they do differ
+    before = _psi_table._build._cache_size()
+    tables = [fastpath.build_table(7.0, 40.0, 1.0, c) for c in cfgs]
+    n1 = _psi_table._build._cache_size()
+    assert n1 - before <= 1
+    for t in tables[1:]:
+        for a, b in zip(jax.tree.leaves(tables[0]), jax.tree.leaves(t), strict=True):
+            assert np.array_equal(np.asarray(a), np.asarray(b), equal_nan=True)
+    other = dataclasses.replace(cfgs[0], step=math.pi / 50)
+    fastpath.build_table(7.0, 40.0, 1.0, other)
+    assert _psi_table._build._cache_size() == n1 + 1
 
 
 @pytest.mark.parametrize("name", ["thesis", "thesis-rk2", "thesis-verlet"])

@@ -3,6 +3,7 @@ real-time shader, the thesis's tilt for orbiting observers and the §6.3-6.4 tra
 
 import dataclasses
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -11,7 +12,8 @@ import analytic
 import fastpath
 import reference
 import scene as sc
-from fastpath._sigma_table import interpolate, interpolate_columns, node_columns, node_offset
+from fastpath._interp import interpolate, interpolate_columns, node_columns
+from fastpath._sigma_table import node_offset
 from fastpath._texture import _blend_rows
 from scene import Status
 
@@ -168,6 +170,32 @@ def test_node_map_round_trip(r_obs):
         x = x[np.abs(x - tab.n_far) >= 2]
     back = np.asarray(offset_coordinate(node_offset(tab, x), tab))
     np.testing.assert_allclose(back, x, rtol=0, atol=5e-7)
+
+
+def _leaves_equal(a, b):
+    """Every leaf of two pytrees equal bit for bit (NaN where NaN), shapes and dtypes too."""
+    la, lb = jax.tree.leaves(a), jax.tree.leaves(b)
+    assert len(la) == len(lb)
+    for x, y in zip(la, lb, strict=True):
+        x, y = np.asarray(x), np.asarray(y)
+        assert x.shape == y.shape and x.dtype == y.dtype
+        assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f")
+
+
+@pytest.mark.parametrize("r_obs,r_sphere", [(0.5, 30.0), (10.0, 1e3), (1e4, np.inf)])
+def test_a_tables_nodes_do_not_depend_on_the_batch_they_are_computed_in(r_obs, r_sphere):
+    """The per-node program runs at the node count's bucket (`node_bucket`: 64 nodes run at
+    512, the rest repeating the last node); at exactly 64 nodes (another compiled program)
+    the table is the same bit for bit (numbers of one run on one machine: each node's
+    arithmetic is its own whatever the batch). Inside the horizon, outside the photon sphere,
+    and with the far split (1e4 R)."""
+    from fastpath._sigma_table import _build, node_bucket, split_scale
+
+    n = 64
+    n_far = n // 4 if split_scale(r_obs, 1.0) is not None else 0
+    assert node_bucket(n) == 512 and (n_far > 0) == (r_obs > 260)
+    args = tuple(np.asarray(v, np.float64) for v in (r_obs, r_sphere, 1.0))
+    _leaves_equal(_build(*args, n, 4, n_far), _build(*args, n, 4, n_far, bucket=n))
 
 
 def _far_errors(n_far):

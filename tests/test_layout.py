@@ -203,7 +203,7 @@ def test_library_files_stay_small():
 def test_dispatch_tables_cover_their_configuration_fields():
     """Variants are chosen by tables of functions; each table has exactly the values its
     FastConfig field accepts (a value without a function would fail only when used)."""
-    from fastpath import _config, _families, _psi, _psi_table, _sigma_table
+    from fastpath import _config, _families, _interp, _psi, _psi_table
 
     # one configuration class per table kind, each a FastConfig with every capability a method
     # (none abstract left), and the thesis's polar arithmetic a program of the psi family
@@ -215,7 +215,7 @@ def test_dispatch_tables_cover_their_configuration_fields():
     assert set(_psi._STORAGE) | {"pipeline"} == set(_config.STORAGES)
     assert set(_psi_table.STEPS) == set(_config.SCHEMES)
     assert set(_psi_table.CROSSINGS) == set(_config.ROOTS)
-    assert set(_sigma_table.INTERPOLANTS) == set(_config.INTERPS)
+    assert set(_interp.INTERPOLANTS) == set(_config.INTERPS)
     assert set(_psi.TILT_RULES) == set(_config.TILTS)
 
 
