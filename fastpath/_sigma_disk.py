@@ -209,16 +209,22 @@ def disk_uniforms(dtab: SigmaDiskTable, scene, dt) -> DiskUniforms:
     """`DiskUniforms` of a disk table and a disk scene in dtype dt."""
     obs, disk = scene.observer, scene.disk
     basis = jnp.stack(sc.unit_vectors(obs.theta, obs.phi))
+    return table_uniforms(dtab, dt, obs.r, basis[0, 2], disk.r_inner, disk.r_outer, scene.R)
+
+
+def table_uniforms(dtab: SigmaDiskTable, dt, r_obs, r_hat_z, r_inner, r_outer, R) -> DiskUniforms:
+    """`DiskUniforms` of a disk table and the frame's scalars (each cast to dt): the
+    observer's radius, the z component of its r_hat, the disk's radii and the horizon's."""
     return DiskUniforms(
         xw=dtab.xw.reshape(-1).astype(dt),
         ends=jnp.concatenate([dtab.ends, jnp.full((1, dtab.ends.shape[1]), -jnp.inf)]).astype(dt),
         inv_h=(1.0 / dtab.h).astype(dt),
         u_obs=dtab.u_obs.astype(dt),
-        r_obs=jnp.asarray(obs.r).astype(dt),
-        r_hat_z=basis[0, 2].astype(dt),
-        r_inner=jnp.asarray(disk.r_inner).astype(dt),
-        r_outer=jnp.asarray(disk.r_outer).astype(dt),
-        R=jnp.asarray(scene.R).astype(dt),
+        r_obs=jnp.asarray(r_obs).astype(dt),
+        r_hat_z=jnp.asarray(r_hat_z).astype(dt),
+        r_inner=jnp.asarray(r_inner).astype(dt),
+        r_outer=jnp.asarray(r_outer).astype(dt),
+        R=jnp.asarray(R).astype(dt),
         stride=dtab.xw.shape[1],
         n_orders=dtab.n_orders,
         per_pi=(dtab.xw.shape[1] - 3) // dtab.n_orders,
@@ -470,20 +476,9 @@ def _radius_program(observer, d, phi, table, dtab, cfg):
     status = sigma_status(sigma, e > 0, table, omega)
     sk = sigma_constants(table, dt)
     xn = coordinate_of(sk, sigma, omega)
-    du = DiskUniforms(
-        xw=dtab.xw.reshape(-1).astype(dt),
-        ends=jnp.concatenate([dtab.ends, jnp.full((1, dtab.ends.shape[1]), -jnp.inf)]).astype(dt),
-        inv_h=(1.0 / dtab.h).astype(dt),
-        u_obs=dtab.u_obs.astype(dt),
-        r_obs=jnp.asarray(observer.r).astype(dt),
-        r_hat_z=jnp.zeros((), dt),
-        r_inner=jnp.zeros((), dt),
-        r_outer=jnp.asarray(jnp.inf, dt),
-        R=table.R.astype(dt),
-        stride=dtab.xw.shape[1],
-        n_orders=dtab.n_orders,
-        per_pi=(dtab.xw.shape[1] - 3) // dtab.n_orders,
-    )
+    # the radius at the given swept angle: no line of nodes (r_hat_z unread) and no disk (the
+    # hit flag radius_of returns with r_inner, r_outer is dropped)
+    du = table_uniforms(dtab, dt, observer.r, 0.0, 0.0, jnp.inf, table.R)
     p = phi.astype(dt)
     kk = jnp.clip(jnp.floor(p / math.pi), 0, RAY_ORDERS - 1).astype(jnp.int32)
     phi0 = jnp.maximum(p - kk.astype(dt) * math.pi, 0.0)
