@@ -7,7 +7,7 @@ units of R.
 
 The frame, after the sky's seven programs (`_sigma.display`, RGBA8):
 
-1. the crossings, `render`'s three programs (the geometry, the K stencils, the radii): per
+1. the crossings, `render`'s programs (`_disk_programs`: the geometry, the stencils, the radii): per
    pixel the disk's K crossings (r, azimuth, hit, g) in the pipeline's dtype; for an opaque
    disk the first crossing on the disk (the one it shows, its azimuth and g alone), for a thin
    one all K;
@@ -39,16 +39,9 @@ import jax.numpy as jnp
 import scene as sc
 
 from . import _shift
+from ._disk_programs import crossings_program, first_on_disk_program, geometry_program, stencils
 from ._sigma import sigma_uniforms
-from ._sigma_disk import (
-    DiskUniforms,
-    crossings_program,
-    disk_table,
-    disk_uniforms,
-    first_on_disk_program,
-    geometry_program,
-    stencil_program,
-)
+from ._sigma_disk import DiskUniforms, disk_table, disk_uniforms
 
 
 @dataclasses.dataclass(frozen=True)
@@ -72,11 +65,11 @@ class DiskLook:
 
 
 def frame_crossings(sf, du: DiskUniforms, opaque: bool):
-    """The disk's crossings per pixel by `render`'s programs (`_sigma_disk`: the geometry, the
-    stencils, the radii): (r, azimuth, g, shown), each (H, W) for an opaque disk (its first
+    """The disk's crossings per pixel by `render`'s programs (`_disk_programs`: the geometry,
+    the stencils, the radii): (r, azimuth, g, shown), each (H, W) for an opaque disk (its first
     crossing on the disk; shown where there is one), (H, W, K) for a thin one."""
     pg = geometry_program(sf, du)
-    xs, end = stencil_program(du, pg)
+    xs, end = stencils(du, pg)
     if opaque:
         return first_on_disk_program(du, pg, xs, end)
     r, az, hit, g = crossings_program(du, pg, xs, end)

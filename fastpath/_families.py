@@ -17,7 +17,7 @@ of one, and its name in `_CONFIGS`."""
 import dataclasses
 import math
 
-from . import _disk_frame, _exact, _psi, _psi_polar, _sigma, _sigma_disk
+from . import _disk_frame, _disk_programs, _exact, _psi, _psi_polar, _sigma, _sigma_disk
 from ._config import (
     ADDRESSINGS,
     ARITHMETICS,
@@ -253,7 +253,7 @@ class SigmaConfig(FastConfig):
     def disk(self, scene, table):
         obs = scene.observer
         sf = _sigma.sigma_uniforms(table, obs, scene.camera, self, obs.radial)
-        return _sigma_disk.render_disk(scene, self, table, sf)
+        return _disk_programs.render_disk(scene, self, table, sf)
 
     def disk_table(self, scene, table):
         return _sigma_disk.disk_table(scene, self, table)

@@ -382,76 +382,11 @@ def ratio_of(du: DiskUniforms, pg: PixelGeometry, r, hit):
     return jnp.where(hit, sc.disk_ratio(pg.e, pg.lz, rr, du.R), 0.0)
 
 
-# The crossings run as three programs, `render` and `fastpath.display` alike: the geometry, the
-# K stencils, the radii (with the azimuths and g). Fused into one, XLA CPU evaluated the
-# stencils once per output of the fusion (12 for K = 3): a 1920x1080 frame's crossings took
-# 245-323 ms, the sky's frame 36-49 ms (2026-12-24).
-@jax.jit
-def geometry_program(sf, du: DiskUniforms) -> PixelGeometry:
-    """The `PixelGeometry` of every pixel of the frame of uniforms sf."""
-    return pixel_geometry(du, sf.sk, sf.co, sf.co.x1[None, :], sf.co.y1[:, None])
-
-
-@jax.jit
-def stencil_program(du: DiskUniforms, pg: PixelGeometry):
-    """x at each crossing k = 0 .. K - 1, (H, W, K), and the ray's end (H, W)."""
-    xs = jnp.stack([x_of(du, pg.xn, pg.phi0, k, pg.w) for k in range(du.n_orders)], axis=-1)
-    return xs, end_of(du, pg)
-
-
-@jax.jit
-def crossings_program(du: DiskUniforms, pg: PixelGeometry, xs, end):
-    """(r, azimuth, hit, g), each (H, W, K), of the K crossings from their x (H, W, K)."""
-    rs, azs, hits, gs = [], [], [], []
-    for k in range(du.n_orders):
-        r, hit = radius_of(du, pg, xs[..., k], end, k)
-        rs.append(r)
-        azs.append(azimuth_of(pg, r, k))
-        hits.append(hit)
-        gs.append(ratio_of(du, pg, r, hit))
-    return tuple(jnp.stack(a, axis=-1) for a in (rs, azs, hits, gs))
-
-
-@jax.jit
-def first_on_disk_program(du: DiskUniforms, pg: PixelGeometry, xs, end):
-    """(r, azimuth, g, shown), each (H, W), of each pixel's first crossing on the disk (what
-    an opaque disk shows; shown where there is one), the same numbers as `crossings_program`
-    gives that crossing."""
-    r, hit = radius_of(du, pg, xs[..., 0], end, 0)
-    first = jnp.zeros(r.shape, jnp.int32)
-    shown = hit
-    for k in range(1, du.n_orders):
-        rk, hk = radius_of(du, pg, xs[..., k], end, k)
-        take = hk & ~shown
-        r = jnp.where(take, rk, r)
-        first = jnp.where(take, k, first)
-        shown = shown | hk
-    odd = (first % 2) == 1
-    ny, nx = jnp.where(odd, -pg.ny, pg.ny), jnp.where(odd, -pg.nx, pg.nx)
-    az = jnp.where(jnp.isnan(r), jnp.nan, _atan2(ny, nx))
-    return r, az, ratio_of(du, pg, r, shown), shown
-
-
-def crossings(sf, du: DiskUniforms):
-    """The K crossings (r, azimuth, hit, g), each (H, W, K), of the frame of uniforms sf."""
-    pg = geometry_program(sf, du)
-    return crossings_program(du, pg, *stencil_program(du, pg))
-
-
 def disk_table(scene, cfg, table: SigmaTable) -> SigmaDiskTable:
     """The `SigmaDiskTable` of a disk scene for the sigma table `table` (crossings k = 0 ..
     max_order, `PER_PI` samples per pi by the configuration's dtype): `render`'s and the
     frame's."""
     return build_disk_table(table, scene.disk.max_order + 1, PER_PI[cfg.dtype])
-
-
-def render_disk(scene, cfg, table: SigmaTable, uniforms):
-    """The disk's crossings per pixel, (r, azimuth, hit, g), each (H, W, K) numpy (r and the
-    azimuth in the configuration's dtype, NaN where the ray has ended before the crossing;
-    g 0 off the disk), from the sigma table's nodes and the frame's uniforms
-    (`_sigma.sigma_uniforms`)."""
-    du = disk_uniforms(disk_table(scene, cfg, table), scene, jnp.dtype(cfg.dtype))
-    return tuple(np.asarray(a) for a in crossings(uniforms, du))
 
 
 # crossings k = 0, 1, 2: what `radius_rays` reads (phi < 3 pi)

@@ -13,7 +13,7 @@ import pytest
 import diskio
 import fastpath
 import scene as sc
-from fastpath import _disk_frame, _sigma, _sigma_disk
+from fastpath import _disk_frame, _disk_programs, _sigma, _sigma_disk
 from scene import Status
 from scene import _shift as sh
 
@@ -67,6 +67,30 @@ def test_the_frame_reads_the_renders_crossings():
     pick = lambda a: np.take_along_axis(a, first[..., None], -1)[..., 0]  # noqa: E731
     for got, w in zip((r1, az1, g1), want[:3], strict=True):
         assert np.array_equal(got[shown], pick(w)[shown])
+
+
+def test_the_gathered_later_stencils_are_every_pixels_stencils():
+    """The crossings k >= 1 read on the gathered blocks (`_disk_programs.stencils`) are, number
+    for number, those of every stencil on every pixel: gathered into room for every block (the
+    blocks not holding a ray that reaches phi_0 + pi padded and dropped), into the default
+    room, and into 4 blocks (fewer than the view needs: every pixel's stencils instead)."""
+    s = _disk_scene(opacity="thin")
+    cfg = fastpath.resolve("sigma")
+    table = fastpath.table_for(s, "sigma")
+    sf = _sigma.sigma_uniforms(table, s.observer, s.camera, cfg, s.observer.radial)
+    du = _sigma_disk.disk_uniforms(fastpath.disk_table_for(s, "sigma", table=table), s,
+                                   jnp.float32)  # fmt: skip
+    pg = _disk_programs.geometry_program(sf, du)
+    n_blocks = -(-pg.xn.size // _disk_programs.LATER_BLOCK)
+    count = int(_disk_programs.first_stencil_program(du, pg, n_blocks)[3])
+    assert 4 < count < n_blocks  # all three paths below are taken
+    want = _disk_programs.crossings_program(du, pg, *_disk_programs.stencil_program(du, pg))
+    for capacity in (n_blocks, None, 4):
+        xs, end = _disk_programs.stencils(du, pg, capacity)
+        got = _disk_programs.crossings_program(du, pg, xs, end)
+        for g, w in zip(got, want, strict=True):
+            assert np.array_equal(np.asarray(g), np.asarray(w), equal_nan=g.dtype != bool)
+    assert np.asarray(want[2])[..., 1].sum() > 5  # the view has crossings k = 1 on the disk
 
 
 def _edge_of_pattern(r, az, disk, R):
