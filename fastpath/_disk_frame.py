@@ -31,15 +31,29 @@ between frames."""
 
 import dataclasses
 import functools as ft
+import math
 import types
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 import scene as sc
 
 from . import _shift
-from ._disk_programs import crossings_program, first_on_disk_program, geometry_program, stencils
+from ._disk_programs import (
+    LATER_SHARE,
+    MIN_GATHERED,
+    block_gather,
+    block_scatter,
+    blocks_holding,
+    blocks_shown,
+    crossings_program,
+    first_on_disk_program,
+    geometry_program,
+    n_blocks,
+    stencils,
+)
 from ._sigma import sigma_uniforms
 from ._sigma_disk import DiskUniforms, disk_table, disk_uniforms
 
@@ -104,6 +118,29 @@ def _emission(look: DiskLook, shift_tab, bb_tab, r, az, shown, reading):
     return [jnp.where(shown, ck, 0.0) for ck in c]
 
 
+def emission_capacity(count: int, n_blk: int):
+    """The blocks (`_disk_programs.LATER_BLOCK` pixels each) a crossing's emission is computed
+    on when count of the frame's n_blk blocks show it: count, at least n_blk / 8, rounded up to
+    a power of two (at most three gathered programs per frame size, each compiled once as a
+    moving view's count changes); None, every pixel, where that is not below n_blk."""
+    cap = 1 << max(2, math.ceil(math.log2(max(1.0, count, n_blk * LATER_SHARE))))
+    return cap if cap < n_blk else None
+
+
+def _shown_emission(look, shift_tab, bb_tab, r, az, shown, reading, capacity):
+    """`_emission` of one crossing's (H, W) arrays on the blocks that show it (`capacity` of
+    them, `emission_capacity`; None: on every pixel): the same numbers, 0 where not shown.
+    The M(g) reading alone took 51 ms on every pixel of a 1920x1080 m87 frame, 34 % of whose
+    pixels show the disk (a thin disk's k >= 1: 0.1 %)."""
+    if capacity is None:
+        return _emission(look, shift_tab, bb_tab, r, az, shown, reading)
+    idx, _ = blocks_holding(shown, capacity)
+    rd = None if reading is None else tuple(block_gather(a, idx) for a in reading)
+    em = _emission(look, shift_tab, bb_tab, block_gather(r, idx), block_gather(az, idx),
+                   block_gather(shown, idx), rd)  # fmt: skip
+    return [block_scatter(c, idx, r.shape) for c in em]
+
+
 @ft.partial(jax.jit, static_argnames=("look", "sky_doppler"))
 def _reading_program(g_sky, shift_tab, bb_tab, r, g, shown, look, sky_doppler):
     """The table readings (index, weight, scale) of the sky's g and of each crossing shown,
@@ -117,23 +154,25 @@ def _reading_program(g_sky, shift_tab, bb_tab, r, g, shown, look, sky_doppler):
                  for k in range(K)]  # fmt: skip
 
 
-@ft.partial(jax.jit, static_argnames=("look",))
-def _composite_program(rgba, shift_tab, bb_tab, r, az, shown, sky_reading, readings, look):
+@ft.partial(jax.jit, static_argnames=("look", "capacities"))
+def _composite_program(rgba, shift_tab, bb_tab, r, az, shown, sky_reading, readings, look,
+                       capacities):  # fmt: skip
     """The frame's pixels: the sky decoded (and shifted), the disk's crossings composited,
-    tone mapped, sRGB8 (module docstring)."""
+    tone mapped, sRGB8 (module docstring); each crossing's emission on `capacities[k]` blocks
+    (`_shown_emission`)."""
     dt = r.dtype
     sky = _shift.decode_rows(rgba)
     if sky_reading is not None:
         sky = sc.apply_matrix(sc.table_matrix(shift_tab, *sky_reading, jnp.float32), sky)
     sky = [c.astype(dt) for c in sky]
     if look.opaque:
-        em = _emission(look, shift_tab, bb_tab, r, az, shown, readings)
+        em = _shown_emission(look, shift_tab, bb_tab, r, az, shown, readings, capacities[0])
         out = [jnp.where(shown, em[k], sky[k]) for k in range(3)]
     else:
         out = sky
         for k in range(r.shape[-1]):
-            em = _emission(look, shift_tab, bb_tab, r[..., k], az[..., k], shown[..., k],
-                           readings[k])  # fmt: skip
+            em = _shown_emission(look, shift_tab, bb_tab, r[..., k], az[..., k], shown[..., k],
+                                 readings[k], capacities[k])  # fmt: skip
             out = [out[c] + em[c] for c in range(3)]
     return _shift.tone_encode([c.astype(jnp.float32) for c in out])
 
@@ -153,4 +192,15 @@ def display_disk(scene, cfg, table, rgba, g_sky, dtab=None):
     tabs = sc.shift_table("float32"), sc.blackbody_table("float32")
     sky_reading, readings = _reading_program(g_sky if sky_doppler else jnp.zeros((), dt), *tabs,
                                              r, g, shown, look, sky_doppler)  # fmt: skip
-    return _composite_program(rgba, *tabs, r, az, shown, sky_reading, readings, look)
+    n_pix = r.shape[0] * r.shape[1]
+    K = 1 if look.opaque else r.shape[-1]
+    # Gathered only where the emission reads M(g) (the shifted texture; `_shown_emission`)
+    # and the frame is large (as the stencils: one program for a small frame). The
+    # blackbody's colour is 6 reads of its table: gathered, the m87 frame took 12-18 ms more
+    # (1920x1080, paired); the unshifted texture's pattern is 5 ms on every pixel.
+    if n_pix < MIN_GATHERED or not (look.emission == "texture" and look.shift == "doppler"):
+        caps = (None,) * K
+    else:
+        n_blk = n_blocks(n_pix)
+        caps = tuple(emission_capacity(int(c), n_blk) for c in np.asarray(blocks_shown(shown)))
+    return _composite_program(rgba, *tabs, r, az, shown, sky_reading, readings, look, caps)

@@ -47,13 +47,17 @@ from ._sigma_disk import (
 # 7.3 %; of 64: 1.4, 5.5 and 13.7 %). LATER_SHARE 1/8 holds fall-inside's.
 LATER_BLOCK = 16
 LATER_SHARE = 1 / 8
+# Frames of fewer pixels read every stencil on every pixel (one program; a 256x256 frame's
+# stencils are < 2 ms here): the gathered path compiles two more programs per frame size,
+# ~0.7-1.1 s each size on this CPU, which the tests' and the gate's small frames (16x9 to
+# 160x90) would pay for nothing.
+MIN_GATHERED = 1 << 16
 
 
 def later_capacity(n_pixels: int) -> int:
     """The gathered stencils' size in blocks for a frame of n_pixels: LATER_SHARE of its
     blocks rounded up to a power of two, at least 4 (one program per frame size)."""
-    blocks = -(-n_pixels // LATER_BLOCK)
-    return 1 << max(2, math.ceil(math.log2(max(1.0, blocks * LATER_SHARE))))
+    return 1 << max(2, math.ceil(math.log2(max(1.0, n_blocks(n_pixels) * LATER_SHARE))))
 
 
 def _blocks(a, fill):
@@ -61,6 +65,42 @@ def _blocks(a, fill):
     flat = a.reshape(-1)
     pad = -flat.size % LATER_BLOCK
     return jnp.pad(flat, (0, pad), constant_values=fill).reshape(-1, LATER_BLOCK)
+
+
+def n_blocks(n_pixels: int) -> int:
+    """The blocks of LATER_BLOCK pixels a frame of n_pixels is read in (the last padded)."""
+    return -(-n_pixels // LATER_BLOCK)
+
+
+def blocks_holding(mask, capacity: int):
+    """The blocks (capacity,) holding a pixel of the frame's mask (H, W), padded with the
+    block count, and their number (in a jitted caller)."""
+    held = _blocks(mask, False).any(axis=1)
+    (idx,) = jnp.nonzero(held, size=capacity, fill_value=held.size)
+    return idx, jnp.sum(held, dtype=jnp.int32)
+
+
+@jax.jit
+def blocks_shown(shown):
+    """The number of blocks holding a pixel that shows each crossing, (K,), of a thin disk's
+    shown (H, W, K) or an opaque disk's (H, W) (then (1,))."""
+    s = shown[..., None] if shown.ndim == 2 else shown
+    return jnp.stack([jnp.sum(_blocks(s[..., k], False).any(axis=1), dtype=jnp.int32)
+                      for k in range(s.shape[-1])])  # fmt: skip
+
+
+def block_gather(a, idx, fill=0):
+    """The frame a (H, W) at the blocks idx: (len(idx), LATER_BLOCK) (an index past the last
+    block reads it)."""
+    return _blocks(a, fill).at[idx].get(mode="clip")
+
+
+def block_scatter(v, idx, shape):
+    """The blocks v (len(idx), LATER_BLOCK) at idx in a frame of shape (H, W), 0 elsewhere
+    (an index past the last block is dropped)."""
+    n = math.prod(shape)
+    out = jnp.zeros((n_blocks(n), LATER_BLOCK), v.dtype).at[idx].set(v, mode="drop")
+    return out.reshape(-1)[:n].reshape(shape)
 
 
 @jax.jit
@@ -82,33 +122,29 @@ def first_stencil_program(du: DiskUniforms, pg: PixelGeometry, capacity: int):
     whose ray reaches phi_0 + pi (padded with the block count) and their number."""
     x0 = x_of(du, pg.xn, pg.phi0, 0, pg.w)
     end = end_of(du, pg)
-    later = _blocks(pg.phi0 + math.pi <= end, False).any(axis=1)  # radius_of's test at k = 1
-    (idx,) = jnp.nonzero(later, size=capacity, fill_value=later.size)
-    return x0, end, idx, jnp.sum(later, dtype=jnp.int32)
+    idx, count = blocks_holding(pg.phi0 + math.pi <= end, capacity)  # radius_of's test, k = 1
+    return x0, end, idx, count
 
 
 @jax.jit
 def later_stencil_program(du: DiskUniforms, pg: PixelGeometry, x0, idx):
     """x at each crossing (H, W, K): x0, and at crossings k >= 1 the stencils of the blocks
     idx (`first_stencil_program`'s), 0 in the others (whose rays end before phi_0 + pi)."""
-    n = x0.size
-    xn, phi0, w = (_blocks(a, 1.0).at[idx].get(mode="clip") for a in (pg.xn, pg.phi0, pg.w))
+    xn, phi0, w = (block_gather(a, idx, 1.0) for a in (pg.xn, pg.phi0, pg.w))
     cols = [x0]
     for k in range(1, du.n_orders):
-        xk = x_of(du, xn, phi0, k, w)
-        blocks = jnp.zeros((-(-n // LATER_BLOCK), LATER_BLOCK), x0.dtype)
-        xk = blocks.at[idx].set(xk, mode="drop").reshape(-1)[:n]
-        cols.append(xk.reshape(x0.shape))
+        cols.append(block_scatter(x_of(du, xn, phi0, k, w), idx, x0.shape))
     return jnp.stack(cols, axis=-1)
 
 
 def stencils(du: DiskUniforms, pg: PixelGeometry, capacity: int | None = None):
     """(x at each crossing (H, W, K), the ray's end (H, W)): crossing 0 on every pixel, the
     later ones on the blocks gathered (module docstring), at most `capacity` (default
-    `later_capacity` of the frame), or on every pixel where more blocks than that hold a ray
-    reaching phi_0 + pi. Where a ray ends before phi_k, x_k is not its stencil's (0, or the
-    stencil of a block gathered for a neighbour): `radius_of` reads no x there."""
-    if du.n_orders == 1:
+    `later_capacity` of the frame); on every pixel where more blocks than that hold a ray
+    reaching phi_0 + pi and (capacity None) in frames of fewer than `MIN_GATHERED` pixels.
+    Where a ray ends before phi_k, x_k is not its stencil's (0, or the stencil of a block
+    gathered for a neighbour): `radius_of` reads no x there."""
+    if du.n_orders == 1 or (capacity is None and pg.xn.size < MIN_GATHERED):
         return stencil_program(du, pg)
     cap = later_capacity(pg.xn.size) if capacity is None else int(capacity)
     x0, end, idx, count = first_stencil_program(du, pg, cap)

@@ -72,8 +72,9 @@ def test_the_frame_reads_the_renders_crossings():
 def test_the_gathered_later_stencils_are_every_pixels_stencils():
     """The crossings k >= 1 read on the gathered blocks (`_disk_programs.stencils`) are, number
     for number, those of every stencil on every pixel: gathered into room for every block (the
-    blocks not holding a ray that reaches phi_0 + pi padded and dropped), into the default
-    room, and into 4 blocks (fewer than the view needs: every pixel's stencils instead)."""
+    blocks not holding a ray that reaches phi_0 + pi padded and dropped), by default (a frame
+    below `MIN_GATHERED` pixels: every pixel's), and into 4 blocks (fewer than the view needs:
+    every pixel's stencils instead)."""
     s = _disk_scene(opacity="thin")
     cfg = fastpath.resolve("sigma")
     table = fastpath.table_for(s, "sigma")
@@ -91,6 +92,36 @@ def test_the_gathered_later_stencils_are_every_pixels_stencils():
         for g, w in zip(got, want, strict=True):
             assert np.array_equal(np.asarray(g), np.asarray(w), equal_nan=g.dtype != bool)
     assert np.asarray(want[2])[..., 1].sum() > 5  # the view has crossings k = 1 on the disk
+
+
+@pytest.mark.parametrize("opacity", ["opaque", "thin"])
+def test_the_emission_on_the_shown_blocks_is_every_pixels(opacity):
+    """The shifted texture's emission computed on the blocks that show each crossing
+    (`_disk_frame._shown_emission`, room for all of them and for every block) gives the frame
+    computed on every pixel, bit for bit."""
+    s = _disk_scene(opacity=opacity)
+    cfg = fastpath.resolve("sigma")
+    table = fastpath.table_for(s, "sigma")
+    sf = _sigma.sigma_uniforms(table, s.observer, s.camera, cfg, s.observer.radial)
+    du = _sigma_disk.disk_uniforms(fastpath.disk_table_for(s, "sigma", table=table), s,
+                                   jnp.float32)  # fmt: skip
+    look = _disk_frame.DiskLook.of(s)
+    r, az, g, shown = _disk_frame.frame_crossings(sf, du, look.opaque)
+    tabs = sc.shift_table("float32"), sc.blackbody_table("float32")
+    sky_reading, readings = _disk_frame._reading_program(jnp.zeros((), jnp.float32), *tabs, r,
+                                                         g, shown, look, False)  # fmt: skip
+    rgba = cfg.display(s, table, fastpath.pack_texture(s.sky.texture))
+    counts = [int(c) for c in np.asarray(_disk_programs.blocks_shown(shown))]
+    n_blk = _disk_programs.n_blocks(r.shape[0] * r.shape[1])
+    assert 0 < counts[0] < n_blk  # blocks shown and not: both kinds are gathered or left
+
+    def frame(caps):
+        return np.asarray(_disk_frame._composite_program(rgba, *tabs, r, az, shown, sky_reading,
+                                                         readings, look, caps))  # fmt: skip
+
+    want = frame((None,) * len(counts))
+    assert np.array_equal(frame(tuple(max(4, c) for c in counts)), want)
+    assert np.array_equal(frame((n_blk,) * len(counts)), want)
 
 
 def _edge_of_pattern(r, az, disk, R):
