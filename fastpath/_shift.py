@@ -137,6 +137,64 @@ def _encode(c):
     return _texture.srgb_encode(c, xp=jnp)
 
 
+def encode8_formula(c):
+    """The 8-bit sRGB code of linear float32 values c: floor(encode(c) 255 + 0.5), by the
+    power (`_texture.srgb_encode`); what `encode8` reads from its table."""
+    return jnp.floor(_encode(c) * 255.0 + 0.5).astype(jnp.uint32)
+
+
+# The 8-bit code by table (`encode8`): bins of 1/ENCODE_BINS in linear value, each holding
+# the code at its lower edge and the one threshold inside it, if any, where the code steps
+# by 1. The thresholds are 3.0e-4 apart at the least (sRGB's linear segment, slope 12.92:
+# 1/(12.92 255)), wider than a bin (2.4e-4), so a bin holds at most one. Read so: two
+# gathers from 16 KiB tables instead of a power per value, 25 -> 5-7 ms for the three
+# channels of a 1920x1080 frame on XLA CPU (2026-12-25).
+ENCODE_BINS = 4096
+_encode_formula_program = jax.jit(encode8_formula)
+
+
+@ft.cache
+def _encode_table():
+    """(base (ENCODE_BINS,) uint32, threshold (ENCODE_BINS,) float32, inf where the bin
+    holds none): the code at each bin's lower edge, and the least float32 value in the bin
+    whose code is one more, both from `encode8_formula` as this device's XLA compiles it
+    (bisected over the float32 bit patterns of [0, 1]). So `encode8` gives the formula's
+    code for every float32 value where the formula's code does not decrease as the value
+    grows (over all of [0, 1] on this CPU; tests/test_shift.py checks it around every
+    threshold and bin edge on the machine it runs on, and everywhere in [0, 1] in `make
+    test-all`)."""
+
+    def code(bits):  # the formula's code at float32 bit patterns (int64 holding int32)
+        return np.asarray(_encode_formula_program(bits.astype(np.int32).view(np.float32)))
+
+    with jax.ensure_compile_time_eval():  # (first met inside a traced program)
+        want = np.arange(1, 256)
+        lo = np.zeros(255, np.int64)  # code(lo) < want <= code(hi), as float32 bit patterns
+        hi = np.full(255, np.float32(1.0).view(np.int32), np.int64)
+        while np.any(hi - lo > 1):
+            mid = (lo + hi) // 2
+            up = code(mid) >= want
+            hi, lo = np.where(up, mid, hi), np.where(up, lo, mid)
+        thresholds = hi.astype(np.int32).view(np.float32)
+        edges = (np.arange(ENCODE_BINS) / ENCODE_BINS).astype(np.float32)
+        base = code(edges.view(np.int32)).astype(np.uint32)
+    bins = np.floor(thresholds.astype(np.float64) * ENCODE_BINS).astype(np.int64)
+    if len(np.unique(bins)) != 255:
+        raise RuntimeError("sRGB8 thresholds: a bin of the encoding table holds two")
+    threshold = np.full(ENCODE_BINS, np.inf, np.float32)
+    threshold[bins] = thresholds
+    return base, threshold
+
+
+def encode8(c):
+    """`encode8_formula`'s code of linear float32 values c, from the table
+    (`_encode_table`)."""
+    base, threshold = (jnp.asarray(a) for a in _encode_table())
+    cc = jnp.clip(c, 0.0, 1.0)
+    j = jnp.clip(jnp.floor(cc * ENCODE_BINS), 0, ENCODE_BINS - 1).astype(jnp.int32)
+    return base[j] + (cc >= threshold[j]).astype(jnp.uint32)
+
+
 def _index_rows(tab, g):
     """`scene.table_reading` of the frame's g in float32; off the sphere the pixel is black
     and g may be anything (E <= 0 inside the horizon), read as 1."""
@@ -164,12 +222,12 @@ def _apply_rows(rgba, M):
 
 def tone_encode(o):
     """Linear float32 colour (3 arrays) to uint32 RGBA8: Reinhard's L / (1 + L) on the
-    luminance (`diskio.tone_map`, 0 EV), sRGB encoding, 8 bits (alpha 255)."""
+    luminance (`diskio.tone_map`, 0 EV), sRGB encoding, 8 bits (alpha 255; `encode8`)."""
     L = jnp.maximum(_LUMINANCE[0] * o[0] + _LUMINANCE[1] * o[1] + _LUMINANCE[2] * o[2], 0.0)
     inv = 1.0 / (1.0 + L)
     out = jnp.full(o[0].shape, np.uint32(255 << 24), jnp.uint32)
     for k in range(3):
-        v = jnp.floor(_encode(o[k] * inv) * 255.0 + 0.5).astype(jnp.uint32)
+        v = encode8(o[k] * inv)
         out = out | (v << (8 * k))
     return out
 

@@ -460,6 +460,55 @@ class _GRenderer:
                 "g": np.asarray(self.ref.g) * self.scale}  # fmt: skip
 
 
+def _encode8_pair(c):
+    from fastpath import _shift as fsh
+
+    c = jnp.asarray(np.asarray(c, np.float32))
+    return np.asarray(fsh.encode8(c)), np.asarray(fsh._encode_formula_program(c))
+
+
+def test_encode8_by_table_is_the_power_formulas_code():
+    """The 8-bit sRGB code read from its table (`fastpath._shift.encode8`, what the shifted and
+    the disk frames encode with) is the power formula's on this machine: every float32 within
+    256 ulps of each of the 255 code thresholds and of each bin's lower edge (where a table
+    built from another CPU's rounding, or a formula whose code decreased, would show), and
+    2^20 values across [-0.5, 1.5]. Against colour-science's float64 encoding (an independent
+    definition): the same code wherever its 255 c + 0.5 lies more than 1e-4 from an integer;
+    the float32 formula's own error is below that (pow within 2 ulps and three roundings on a
+    value <= 255.5: ~5 x 255.5 x 6e-8 = 7.7e-5)."""
+    from fastpath import _shift as fsh
+
+    base, threshold = fsh._encode_table()
+    steps = threshold[np.isfinite(threshold)]
+    assert len(steps) == 255 and np.all(np.diff(steps) > 0)
+    edges = (np.arange(fsh.ENCODE_BINS) / fsh.ENCODE_BINS).astype(np.float32)
+    around = np.concatenate([steps, edges]).view(np.int32)[:, None] + np.arange(-256, 257)
+    around = around[(around >= 0) & (around <= np.float32(1.5).view(np.int32))]
+    rng = np.random.default_rng(8)
+    values = np.concatenate([around.astype(np.int32).view(np.float32),
+                             rng.uniform(-0.5, 1.5, 1 << 20).astype(np.float32),
+                             np.float32([0.0, -0.0, 1.0, 1e-30, 2.0, 1e30])])  # fmt: skip
+    got, want = _encode8_pair(values)
+    assert np.array_equal(got, want), values[got != want][:5]
+    c64 = np.clip(values.astype(np.float64), 0.0, 1.0)
+    x = colour.cctf_encoding(c64, function="sRGB") * 255.0 + 0.5
+    clear = np.abs(x - np.round(x)) > 1e-4
+    assert clear.mean() > 0.9  # (the neighbourhoods of the steps are excluded)
+    assert np.array_equal(got[clear], np.floor(x[clear]).astype(np.uint32))
+
+
+@pytest.mark.slow  # ~30 s here: 1.07e9 values in 64 chunks
+def test_encode8_by_table_is_the_formulas_code_at_every_float32_in_0_1():
+    """Every float32 in [0, 1] (the values the tone map's output takes): the table's code is
+    the power formula's (tests/test_shift.py's neighbourhood check, exhaustively)."""
+    top = int(np.float32(1.0).view(np.int32)) + 1
+    step = 1 << 24
+    for start in range(0, top, step):
+        got, want = _encode8_pair(np.arange(start, min(start + step, top), dtype=np.int32)
+                                  .view(np.float32))  # fmt: skip
+        assert np.array_equal(got, want), start
+
+
 def test_harness_scores_a_plugins_g(renders):
     s, ref = renders["orbit"]
     res, refused, err = renderers.render_frame(_GRenderer(ref, 1.0 + 1e-3), s)
