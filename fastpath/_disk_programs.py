@@ -54,6 +54,14 @@ LATER_SHARE = 1 / 8
 MIN_GATHERED = 1 << 16
 
 
+def gathers_here() -> bool:
+    """Whether the frames gather (the stencils of k >= 1 here, the shifted texture's emission
+    in `_disk_frame`): on XLA CPU, where they were measured. On a GPU every pixel's programs
+    run, as `make bench-gpu` timed them: the gathered path's two host round trips a frame (the
+    counts that pick its programs) are unmeasured there against its 1 ms goal."""
+    return jax.default_backend() == "cpu"
+
+
 def later_capacity(n_pixels: int) -> int:
     """The gathered stencils' size in blocks for a frame of n_pixels: LATER_SHARE of its
     blocks rounded up to a power of two, at least 4 (one program per frame size)."""
@@ -141,10 +149,12 @@ def stencils(du: DiskUniforms, pg: PixelGeometry, capacity: int | None = None):
     """(x at each crossing (H, W, K), the ray's end (H, W)): crossing 0 on every pixel, the
     later ones on the blocks gathered (module docstring), at most `capacity` (default
     `later_capacity` of the frame); on every pixel where more blocks than that hold a ray
-    reaching phi_0 + pi and (capacity None) in frames of fewer than `MIN_GATHERED` pixels.
+    reaching phi_0 + pi and (capacity None) in frames of fewer than `MIN_GATHERED` pixels
+    or off XLA CPU (`gathers_here`).
     Where a ray ends before phi_k, x_k is not its stencil's (0, or the stencil of a block
     gathered for a neighbour): `radius_of` reads no x there."""
-    if du.n_orders == 1 or (capacity is None and pg.xn.size < MIN_GATHERED):
+    small = pg.xn.size < MIN_GATHERED or not gathers_here()
+    if du.n_orders == 1 or (capacity is None and small):
         return stencil_program(du, pg)
     cap = later_capacity(pg.xn.size) if capacity is None else int(capacity)
     x0, end, idx, count = first_stencil_program(du, pg, cap)
