@@ -43,14 +43,13 @@ import scene as sc
 from . import _shift
 from ._disk_programs import (
     LATER_SHARE,
-    MIN_GATHERED,
     block_gather,
     block_scatter,
     blocks_holding,
     blocks_shown,
     crossings_program,
     first_on_disk_program,
-    gathers_here,
+    gathers,
     geometry_program,
     n_blocks,
     stencils,
@@ -195,13 +194,12 @@ def display_disk(scene, cfg, table, rgba, g_sky, dtab=None):
                                              r, g, shown, look, sky_doppler)  # fmt: skip
     n_pix = r.shape[0] * r.shape[1]
     K = 1 if look.opaque else r.shape[-1]
-    # Gathered only where the emission reads M(g) (the shifted texture; `_shown_emission`),
-    # the frame is large and the backend XLA CPU (as the stencils: one program for a small
-    # frame; `gathers_here`). The blackbody's colour is 6 reads of its table: gathered, the
-    # m87 frame took 12-18 ms more (1920x1080, paired); the unshifted texture's pattern is 5
-    # ms on every pixel.
+    # Gathered only where the emission reads M(g) (the shifted texture; `_shown_emission`)
+    # in a frame that gathers (`gathers`, as the stencils). The blackbody's colour is 6 reads
+    # of its table: gathered, the m87 frame took 12-18 ms more (1920x1080, paired); the
+    # unshifted texture's pattern is 5 ms on every pixel.
     shifted_texture = look.emission == "texture" and look.shift == "doppler"
-    if n_pix < MIN_GATHERED or not shifted_texture or not gathers_here():
+    if not (shifted_texture and gathers(n_pix)):
         caps = (None,) * K
     else:
         n_blk = n_blocks(n_pix)

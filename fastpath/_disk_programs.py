@@ -48,18 +48,19 @@ from ._sigma_disk import (
 LATER_BLOCK = 16
 LATER_SHARE = 1 / 8
 # Frames of fewer pixels read every stencil on every pixel (one program; a 256x256 frame's
-# stencils are < 2 ms here): the gathered path compiles two more programs per frame size,
+# stencils took 1.5 ms here): the gathered path compiles two more programs per frame size,
 # ~0.7-1.1 s each size on this CPU, which the tests' and the gate's small frames (16x9 to
 # 160x90) would pay for nothing.
 MIN_GATHERED = 1 << 16
 
 
-def gathers_here() -> bool:
-    """Whether the frames gather (the stencils of k >= 1 here, the shifted texture's emission
-    in `_disk_frame`): on XLA CPU, where they were measured. On a GPU every pixel's programs
-    run, as `make bench-gpu` timed them: the gathered path's two host round trips a frame (the
-    counts that pick its programs) are unmeasured there against its 1 ms goal."""
-    return jax.default_backend() == "cpu"
+def gathers(n_pixels: int) -> bool:
+    """Whether a frame of n_pixels gathers (the stencils of k >= 1 here, the shifted texture's
+    emission in `_disk_frame`): at `MIN_GATHERED` pixels or more, on XLA CPU, where it was
+    measured. On a GPU every pixel's programs run, as `make bench-gpu` timed them: the
+    gathered path's two host round trips a frame (the counts that pick its programs) are
+    unmeasured there against its 1 ms goal."""
+    return n_pixels >= MIN_GATHERED and jax.default_backend() == "cpu"
 
 
 def later_capacity(n_pixels: int) -> int:
@@ -80,10 +81,15 @@ def n_blocks(n_pixels: int) -> int:
     return -(-n_pixels // LATER_BLOCK)
 
 
+def _held(mask):
+    """Per block (n_blocks,) whether it holds a pixel of the frame's mask (H, W)."""
+    return _blocks(mask, False).any(axis=1)
+
+
 def blocks_holding(mask, capacity: int):
     """The blocks (capacity,) holding a pixel of the frame's mask (H, W), padded with the
     block count, and their number (in a jitted caller)."""
-    held = _blocks(mask, False).any(axis=1)
+    held = _held(mask)
     (idx,) = jnp.nonzero(held, size=capacity, fill_value=held.size)
     return idx, jnp.sum(held, dtype=jnp.int32)
 
@@ -93,8 +99,7 @@ def blocks_shown(shown):
     """The number of blocks holding a pixel that shows each crossing, (K,), of a thin disk's
     shown (H, W, K) or an opaque disk's (H, W) (then (1,))."""
     s = shown[..., None] if shown.ndim == 2 else shown
-    return jnp.stack([jnp.sum(_blocks(s[..., k], False).any(axis=1), dtype=jnp.int32)
-                      for k in range(s.shape[-1])])  # fmt: skip
+    return jnp.stack([jnp.sum(_held(s[..., k]), dtype=jnp.int32) for k in range(s.shape[-1])])
 
 
 def block_gather(a, idx, fill=0):
@@ -149,12 +154,10 @@ def stencils(du: DiskUniforms, pg: PixelGeometry, capacity: int | None = None):
     """(x at each crossing (H, W, K), the ray's end (H, W)): crossing 0 on every pixel, the
     later ones on the blocks gathered (module docstring), at most `capacity` (default
     `later_capacity` of the frame); on every pixel where more blocks than that hold a ray
-    reaching phi_0 + pi and (capacity None) in frames of fewer than `MIN_GATHERED` pixels
-    or off XLA CPU (`gathers_here`).
+    reaching phi_0 + pi and (capacity None) in frames that do not gather (`gathers`).
     Where a ray ends before phi_k, x_k is not its stencil's (0, or the stencil of a block
     gathered for a neighbour): `radius_of` reads no x there."""
-    small = pg.xn.size < MIN_GATHERED or not gathers_here()
-    if du.n_orders == 1 or (capacity is None and small):
+    if du.n_orders == 1 or (capacity is None and not gathers(pg.xn.size)):
         return stencil_program(du, pg)
     cap = later_capacity(pg.xn.size) if capacity is None else int(capacity)
     x0, end, idx, count = first_stencil_program(du, pg, cap)

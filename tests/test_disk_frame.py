@@ -73,7 +73,7 @@ def test_the_gathered_later_stencils_are_every_pixels_stencils():
     """The crossings k >= 1 read on the gathered blocks (`_disk_programs.stencils`) are, number
     for number, those of every stencil on every pixel: gathered into room for every block (the
     blocks not holding a ray that reaches phi_0 + pi padded and dropped), by default (a frame
-    below `MIN_GATHERED` pixels: every pixel's), and into 4 blocks (fewer than the view needs:
+    that does not gather, `gathers`: every pixel's), and into 4 blocks (fewer than the view needs:
     every pixel's stencils instead)."""
     s = _disk_scene(opacity="thin")
     cfg = fastpath.resolve("sigma")
@@ -82,7 +82,7 @@ def test_the_gathered_later_stencils_are_every_pixels_stencils():
     du = _sigma_disk.disk_uniforms(fastpath.disk_table_for(s, "sigma", table=table), s,
                                    jnp.float32)  # fmt: skip
     pg = _disk_programs.geometry_program(sf, du)
-    n_blocks = -(-pg.xn.size // _disk_programs.LATER_BLOCK)
+    n_blocks = _disk_programs.n_blocks(pg.xn.size)
     count = int(_disk_programs.first_stencil_program(du, pg, n_blocks)[3])
     assert 4 < count < n_blocks  # all three paths below are taken
     want = _disk_programs.crossings_program(du, pg, *_disk_programs.stencil_program(du, pg))
