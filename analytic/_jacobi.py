@@ -1,6 +1,8 @@
 """Jacobi's elliptic functions sn, cn, dn of a real argument, vectorised in JAX, from the
-complementary parameter m1 = k'^2 = 1 - m (DLMF 22.20.ii: the arithmetic-geometric mean and
-the descending recursion of the amplitude).
+complementary parameter m1 = k'^2 = 1 - m: the arithmetic-geometric mean (DLMF 22.20.ii) and
+Bulirsch's ascent through the descending Gauss transformation (R. Bulirsch, Numer. Math. 7,
+78-90, 1965; Press et al., Numerical Recipes, `sncndn`), one sine and one cosine per argument
+and otherwise only arithmetic.
 
 The orbits of `analytic._radius` need them with k -> 1 (rays near the critical one, whose
 turning points nearly coincide): k'^2 is then a small number known to full relative accuracy
@@ -8,22 +10,24 @@ from a difference of roots, and the mean starts from b0 = k' itself, so that not
 by forming 1 - m. The mean runs a fixed number of steps (branch-free under jit/vmap): it
 converges quadratically once b_n/a_n is O(1), which from k' = 1e-300 takes ~10 halvings of
 log(a/b) and then ~5 quadratic steps; `_STEPS` = 16 covers k' down to the smallest normal
-double.
+double. The mean depends on m alone (`agm`: once per ray, shared by all of a ray's arguments).
 
-The mean depends on m alone (`agm`: once per ray, shared by all of a ray's arguments z) and
-the descent on z (`descend`). A descent step whose ratio c_n/a_n is below `_NEGLIGIBLE` =
-2^-55 is an exact halving: |arcsin((c_n/a_n) sin phi)| <= 2^-55 |phi| (1 + 2^-52) is under
-half an ulp of phi, so phi + arcsin(...) rounds to phi. The descent therefore starts at the
-last step N whose ratio is not negligible, from phi_N = 2^N a_16 z (the exact image of
-2^16 a_16 z after 16 - N exact halvings), and takes N steps instead of 16: the same numbers,
-bit for bit (tests/test_radius.py checks it), in ~6 steps for most rays (c_n/a_n falls as
-its square: 0.5, 0.06, 1e-3, 3e-7, 2e-14, 1e-28 from k' = 0.3), all 16 only near the critical
-ray. Under vmap the descent loops as long as the slowest ray of a batch needs.
+The ascent (`sncndn`), per argument z: u = a_16 z, s = sin u, a = cos u / s, c = a_16 a,
+dn = 1, then for the levels n = 15 .. 0 (a_n, b_n of the mean): t = a c, dn' = (b_n + t) /
+(a_n + t), c' = c dn, a' = c' / a_n; finally sn = sign(s) / sqrt(1 + c^2), cn = c sn. Every
+t is a square (a_16 a^2 at the first level, c'^2 / a_n after it), so each dn' is a ratio
+of sums of positive terms and the recursion is multiplicative: its rounding stays a few eps
+relative, and cn and dn keep their relative accuracy where they are tiny (k -> 1 after many
+windings, where the amplitude's descent of DLMF 22.20.ii, the form used here before
+2026-12-25, lost up to ~9e6 eps absolute: docs/physics.md, "The inverse of the swept
+angle"). A level whose mean has
+converged (a_n = b_n exactly, so that dn' = 1 and c' = c) is the identity and is skipped.
+Against mpmath at 80 digits on k'^2 from 1e-300 to 1 and |z| <= 60: at most ~3.4 eps (1 + |z|)
+absolute, and tiny cn, dn to a few eps relative; with error=True a running first-order bound
+(module function `sncndn`) that the tests hold it to.
 
-Accuracy: the amplitude am(z) is found to a few eps relative; sn, cn and dn then carry an
-absolute error of a few eps, so where cn or dn is small (z near an odd multiple of K) their
-relative error grows as eps/|cn|, eps/|dn|. `analytic._radius` follows the closed forms with
-one Newton step on the exact swept angle, which removes that loss."""
+Accuracy of sin and cos: XLA's float64 sin and cos reduce their argument exactly (measured
+within 0.88 ulp of mpmath for |u| up to 1e5 and down to 1e-300): the bound takes 1 ulp."""
 
 from typing import NamedTuple
 
@@ -33,90 +37,125 @@ import jax.numpy as jnp
 from ._roots import _EPS
 
 _STEPS = 16
-_NEGLIGIBLE = 2.0**-55
+_TINY = 1e-150  # below it |sin u| means z ~ 0: sn = z, cn = dn = 1 (a = cos/sin would overflow)
 
 
 class Mean(NamedTuple):
-    """The arithmetic-geometric mean of a parameter (`agm`): a_16, the ratios c_n/a_n
-    (n = 1 .. 16, last axis), the number of descent steps N (the ratios from N + 1 on are
-    below `_NEGLIGIBLE`) and m1 itself."""
+    """The arithmetic-geometric mean of a parameter (`agm`): a_16, the levels a_n and b_n
+    (n = 0 .. 15, last axis), the number of levels N whose a_n and b_n differ (from N on the
+    mean is exact: a_n = b_n = a_16) and m1 itself."""
 
     a: jnp.ndarray
-    ratios: jnp.ndarray
-    steps: jnp.ndarray
+    levels_a: jnp.ndarray
+    levels_b: jnp.ndarray
+    active: jnp.ndarray
     m1: jnp.ndarray
 
 
 def agm(m1) -> Mean:
     """The `Mean` of m = 1 - m1, 0 <= m1 <= 1 (m1 = k'^2, given accurately): a0 = 1, b0 = k',
-    c0 = k; a_{n+1} = (a_n + b_n)/2, b_{n+1} = sqrt(a_n b_n), c_{n+1} = c_n^2 / (4 a_{n+1})
-    (the cancellation-free form of (a_n - b_n)/2). Arrays of any shape."""
+    a_{n+1} = (a_n + b_n)/2, b_{n+1} = sqrt(a_n b_n). Arrays of any shape."""
     m1 = jnp.clip(jnp.asarray(m1, jnp.float64), 0.0, 1.0)
     b0 = jnp.sqrt(jnp.maximum(m1, 1e-300))  # k' = 0 exactly (sn = tanh) as the smallest k'
-    c0 = jnp.sqrt(1.0 - m1)
 
     def mean(carry, _):
-        a, b, c = carry
-        a1 = 0.5 * (a + b)
-        b1 = jnp.sqrt(a * b)
-        c1 = c * c / (4.0 * a1)
-        return (a1, b1, c1), c1 / a1
+        a, b = carry
+        return (0.5 * (a + b), jnp.sqrt(a * b)), (a, b)
 
-    (aN, _, _), ratios = jax.lax.scan(mean, (jnp.ones_like(m1), b0, c0), None, length=_STEPS)
-    ratios = jnp.moveaxis(ratios, 0, -1)
-    steps = jnp.sum(ratios >= _NEGLIGIBLE, axis=-1).astype(jnp.int32)  # the ratios decrease
-    return Mean(aN, ratios, steps, m1)
+    (aN, _), (A, B) = jax.lax.scan(mean, (jnp.ones_like(m1), b0), None, length=_STEPS)
+    active = jnp.sum(A != B, axis=0).astype(jnp.float64)
+    return Mean(aN, jnp.moveaxis(A, 0, -1), jnp.moveaxis(B, 0, -1), active, m1)
 
 
-def descend(z, mean: Mean, error=False):
-    """(sn, cn, dn)(z | m) for real z and the `Mean` of m (broadcast against z): phi_N =
-    2^N a_16 z, phi_{n-1} = (phi_n + arcsin((c_n/a_n) sin phi_n))/2 for n = N .. 1; sn =
-    sin phi_0, cn = cos phi_0, dn = sqrt(k'^2 + k^2 cn^2) (module docstring). With error, also
-    a running bound on the absolute error of sn, cn and dn (module docstring: the descent's
-    rounding, with arcsin's 1 / sqrt(1 - s^2) near s = +-1)."""
+def _level_error(n, active):
+    """The mean's relative rounding at level n (a_n and b_n): b_0 = sqrt(m1) half an eps, and
+    each level that is not yet exact adds at most half an eps to a (a sum of positive terms)
+    and 0.75 eps to b (half the product's half, and the square root's); levels from `active`
+    on are exact copies."""
+    return (0.5 + 0.75 * jnp.minimum(n, active)) * _EPS
+
+
+def sncndn(z, mean: Mean, error=False):
+    """(sn, cn, dn)(z | m) for real z and the `Mean` of m (broadcast against z): Bulirsch's
+    ascent (module docstring). With error, also a first-order bound on each one's absolute
+    error, `(e_sn, e_cn, e_dn)`, from:
+
+    - the mean's rounding: a_n and b_n within (0.5 + 0.75 min(n, N)) eps relative
+      (`_level_error`; N the levels not yet exact, `Mean.active`);
+    - the argument: u = a_16 z within a_16's error and half an eps, and sin and cos within
+      1 ulp each, which with the division a = cos u / sin u is the exact cotangent at an
+      argument within 2.5 eps |sin u cos u| of u; together an error dz in z, which moves sn,
+      cn, dn by at most dz times their derivatives |cn dn|, |sn dn|, m |sn cn|;
+    - the ascent's rounding, relative: per level t = a c gets the errors of a and c, dn' =
+      (b_n + t)/(a_n + t) their effect t |a_n - b_n| / ((b_n + t)(a_n + t)) <= 1 times that
+      plus the levels' own and 1.5 eps, c' = c dn and a' = c' / a_n theirs and half an eps;
+      at the end sn = 1/sqrt(1 + c^2) carries c^2/(1 + c^2) of c's and 1.25 eps, cn = c sn
+      both.
+    """
     z = jnp.asarray(z, jnp.float64)
     shape = jnp.broadcast_shapes(jnp.shape(z), jnp.shape(mean.a))
     z = jnp.broadcast_to(z, shape)
-    n_steps = jnp.broadcast_to(mean.steps, shape)
-    ratios = jnp.broadcast_to(mean.ratios, (*shape, _STEPS))
-    phi = jnp.ldexp(jnp.broadcast_to(mean.a, shape) * z, n_steps)
+    aN = jnp.broadcast_to(mean.a, shape)
+    A = jnp.broadcast_to(mean.levels_a, (*shape, _STEPS))
+    B = jnp.broadcast_to(mean.levels_b, (*shape, _STEPS))
+    u = z * aN
+    s, co = jnp.sin(u), jnp.cos(u)
+    tiny = jnp.abs(s) < _TINY
+    a = co / jnp.where(tiny, 1.0, s)
+    c = aN * a
+    one = jnp.ones(shape)
+    half = 0.5 * _EPS
+    active = jnp.broadcast_to(mean.active, shape)
+    rho_N = _level_error(_STEPS, active)  # a_16's
 
-    def cond(c):
-        return jnp.any(c[0] < n_steps)
+    def up(carry, level):
+        a, c, dn, ea, ec, ed = carry
+        em, en, n = level
+        r = _level_error(n, active) if error else None
+        t = a * c
+        dn1 = (en + t) / (em + t)
+        c1 = c * dn
+        a1 = c1 / em
+        keep = em == en
+        if error:
+            et = ea + ec + half
+            sens = t * jnp.abs(em - en) / ((en + t) * (em + t))
+            ed1 = sens * et + r * (en / (en + t) + em / (em + t)) + 3.0 * half
+            ec1 = ec + ed + half
+            ea1 = ec1 + r + half
+            ea, ec, ed = (jnp.where(keep, v, w) for v, w in ((ea, ea1), (ec, ec1), (ed, ed1)))
+        a, c, dn = (jnp.where(keep, v, w) for v, w in ((a, a1), (c, c1), (dn, dn1)))
+        return (a, c, dn, ea, ec, ed), None
 
-    def step(c):
-        i, phi, e = c
-        n = jnp.clip(n_steps - 1 - i, 0, _STEPS - 1)
-        r = jnp.take_along_axis(ratios, n[..., None], axis=-1)[..., 0]
-        s = jnp.clip(r * jnp.sin(phi), -1.0, 1.0)
-        t = jnp.arcsin(s)
-        new = 0.5 * (phi + t)
-        if error:  # s to e |r cos phi| + 3 eps |s| (sin, r, the product); arcsin's slope
-            ds = e * jnp.abs(r * jnp.cos(phi)) + 3.0 * _EPS * jnp.abs(s)
-            c2 = 1.0 - s * s
-            dt = jnp.where(c2 > 0, ds / jnp.sqrt(jnp.where(c2 > 0, c2, 1.0)), jnp.inf)
-            e_new = 0.5 * (e + dt + _EPS * jnp.abs(t)) + _EPS * jnp.abs(new)
-            e = jnp.where(i < n_steps, e_new, e)
-        return i + 1, jnp.where(i < n_steps, new, phi), e
-
-    e0 = 4.0 * _EPS * jnp.abs(phi)  # a_16 to a few eps, times z, times 2^N (exact)
-    _, phi0, e = jax.lax.while_loop(cond, step, (jnp.zeros(shape, jnp.int32), phi, e0))
-    sn, cn = jnp.sin(phi0), jnp.cos(phi0)
-    # dn = sqrt(k'^2 + k^2 cn^2): a sum of positive terms, so dn carries cn's absolute error
-    # at most (m |cn| dcn / dn <= dcn); DLMF's cos(phi_0) / cos(phi_1 - phi_0) loses ~10x that
-    # where cos(phi_1 - phi_0) is small
-    m1 = jnp.broadcast_to(mean.m1, shape)
-    dn = jnp.sqrt(m1 + (1.0 - m1) * cn * cn)
+    levels = (jnp.moveaxis(A, -1, 0), jnp.moveaxis(B, -1, 0), jnp.arange(_STEPS, dtype=jnp.float64))
+    zero = jnp.zeros(shape)
+    init = (a, c, one, zero, rho_N + half, zero)  # c = a_16 cos/sin: a_16's and the product's
+    (a, c, dn, _, ec, ed), _ = jax.lax.scan(up, init, levels, reverse=True)
+    q = c * c + 1.0
+    sn = jnp.where(s < 0, -1.0, 1.0) / jnp.sqrt(q)
+    cn = c * sn
+    sn, cn, dn = jnp.where(tiny, z, sn), jnp.where(tiny, 1.0, cn), jnp.where(tiny, 1.0, dn)
     if not error:
         return sn, cn, dn
-    return sn, cn, dn, e + 2.0 * _EPS  # (sin, cos: half an ulp each of at most 1, and dn's)
+    esn = (c * c / q) * ec + 2.5 * half
+    ecn = ec + esn + half
+    # the argument's error dz: a_16's (17 eps) and the product's in u, sin's, cos's and the
+    # division's as 2.5 eps |s co| of u, both in z's units
+    dz = jnp.abs(z) * (rho_N + half) + 2.5 * _EPS * jnp.abs(s * co) / aN
+    m = 1.0 - jnp.broadcast_to(mean.m1, shape)
+    e_sn = jnp.abs(sn) * esn + dz * jnp.abs(cn * dn)
+    e_cn = jnp.abs(cn) * ecn + dz * jnp.abs(sn * dn)
+    e_dn = jnp.abs(dn) * ed + dz * m * jnp.abs(sn * cn)
+    small = 2.0 * _EPS * (1.0 + jnp.abs(z))  # z ~ 0: sn = z to z^3/6, cn and dn = 1 to z^2/2
+    e = tuple(jnp.where(tiny, small, v) for v in (e_sn, e_cn, e_dn))
+    return sn, cn, dn, e
 
 
 def ellipj(z, m1):
     """Jacobi's elliptic functions (sn, cn, dn)(z | m) for real z and m = 1 - m1.
 
-    The mean is taken on m1's own shape (`agm`), the descent on the broadcast shape
-    (`descend`).
+    The mean is taken on m1's own shape (`agm`), the ascent on the broadcast shape
+    (`sncndn`).
 
     **Arguments:**
 
@@ -128,4 +167,4 @@ def ellipj(z, m1):
 
     `(sn, cn, dn)`: three float64 arrays of the broadcast shape.
     """
-    return descend(z, agm(m1))
+    return sncndn(z, agm(m1))

@@ -22,8 +22,9 @@ sky sphere for SPHERE, the horizon for HOLE and OTHER_UNIVERSE, u = 0 for ESCAPE
 signed anchor angle psi_end = +-Psi(x_end): phi_end = sigma (psi_end - psi_obs).
 
 k -> 1 near the critical ray (x2, x3 nearly equal): m1 = k'^2 is formed from the roots'
-differences, not as 1 - k^2, and the Jacobi functions take it directly. Where cn or dn is
-small the closed form loses ~eps/|cn| relative (`ellipj`); the Newton step x += (|psi| -
+differences, not as 1 - k^2, and the Jacobi functions take it directly. Where the form is
+ill-conditioned (D = 1 + cn near 0, or its terms large against x: `closed_error`) the closed
+form loses accuracy; the Newton step x += (|psi| -
 Psi(x)) dx/d|psi|, dx/d|psi| = -+sqrt(Q(x)), on the exact swept angle removes it (quadratic:
 the closed form's 1e-8 becomes ~eps). G = c = 1; lengths in units of R."""
 
@@ -36,7 +37,7 @@ from scene import Status, exact_rounding
 
 from ._elliptic import _leg, nearly_radial
 from ._fate import fate, turning_points
-from ._jacobi import agm, descend
+from ._jacobi import agm, sncndn
 from ._roots import _EPS
 
 OUTER, INNER, COMPLEX = 0, 1, 2  # RayOrbit.form
@@ -274,7 +275,7 @@ def x_closed(orb: RayOrbit, phi, error=False):
     broadcast shape; with `error`, `(x, apsi, err)`.
     """
     psi = orb.psi_obs + orb.sigma * phi
-    jac = descend(orb.omega * psi, agm(orb.m1), error)
+    jac = sncndn(orb.omega * psi, agm(orb.m1), error)
     sn, cn, dn = jac[:3]
     sn2 = sn * sn
     outer = orb.form == OUTER
@@ -285,17 +286,20 @@ def x_closed(orb: RayOrbit, phi, error=False):
     if not error:
         return x, jnp.abs(psi)
     d = jnp.sqrt(den)  # |D|: dn (outer), |cn| (inner), 1 + cn (complex)
-    return x, jnp.abs(psi), closed_error(orb.coef, orb.x_a, sn, d, jac[3], x)
+    e_sn, e_cn, e_dn = jac[3]
+    e_d = jnp.where(outer, e_dn, e_cn)
+    return x, jnp.abs(psi), closed_error(orb.coef, orb.x_a, sn, d, e_sn, x, e_d)
 
 
-def closed_error(coef, x_a, sn, d, delta, x):
+def closed_error(coef, x_a, sn, d, delta, x, delta_d=None):
     """A bound on the closed form's rounding in x.
 
-    sn and D (dn, cn or 1 + cn) are each within delta (`analytic._jacobi.descend`'s running
-    bound), so x = x_a -+ coef sn^2 / D^2 moves by at most 2 coef delta (|sn| / D^2 +
-    sn^2 / |D|^3) to first order (inf where D - delta <= 0: the first order does not hold),
-    plus the rounding of the form itself (3 eps of |x_a| + |x - x_a|). Where D is small it is
-    the eps / |D| loss the Newton step removes.
+    sn is within delta and D (dn, cn or 1 + cn) within delta_d (`analytic._jacobi.sncndn`'s
+    bounds, error=True), so x = x_a -+ coef sn^2 / D^2 moves by at most 2 coef (delta |sn| /
+    D^2 + delta_d sn^2 / |D|^3) to first order (inf where D - delta_d <= 0: the first order
+    does not hold), plus the rounding of the form itself (3 eps of |x_a| + |x - x_a|). Where D
+    is small and its error is not relative to it, this is the eps / |D| loss the Newton step
+    removes.
 
     **Arguments:**
 
@@ -303,17 +307,19 @@ def closed_error(coef, x_a, sn, d, delta, x):
     - `x_a`: the anchor.
     - `sn`: sn at the point.
     - `d`: |D|: dn (outer), |cn| (inner) or 1 + cn (complex).
-    - `delta`: the absolute error bound on sn and D.
+    - `delta`: the absolute error bound on sn (and on D, without delta_d).
     - `x`: the closed form's x.
+    - `delta_d`: the absolute error bound on D; default None: delta.
 
     Float64 arrays that broadcast.
 
     **Returns:**
 
-    The bound, a float64 array of the broadcast shape (inf where d <= delta).
+    The bound, a float64 array of the broadcast shape (inf where d <= delta_d).
     """
-    lin = 2.0 * jnp.abs(coef) * delta * (jnp.abs(sn) / (d * d) + sn * sn / (d * d * d))
-    lin = jnp.where(d > delta, lin, jnp.inf)
+    delta_d = delta if delta_d is None else delta_d
+    lin = 2.0 * jnp.abs(coef) * (delta * jnp.abs(sn) / (d * d) + delta_d * sn * sn / (d * d * d))
+    lin = jnp.where(d > delta_d, lin, jnp.inf)
     return lin + 3.0 * _EPS * (jnp.abs(x_a) + jnp.abs(x - x_a))
 
 

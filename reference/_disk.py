@@ -126,8 +126,9 @@ def _disk_gate(x, orb, xk, err):
     closed form's rounding (`analytic.closed_error`) exceeds 8 eps |u|, so that a crossing
     without the step is within 8 eps of r (on the disk catalogue at 160x90 the step moves
     those by at most 2.0 eps |u|; tests/test_disk.py checks its bound) and the step is taken
-    where it matters (near the critical ray, where D is small; 1.0 % of the m87 view's
-    crossings, 57 % of the static observer's at 10 R)."""
+    where it matters (near the critical ray, where D is small, and where x's terms are large
+    against u; at 960x540 3.8 % of the m87 view's crossings, 74 % of the static observer's at
+    10 R)."""
     xc = x_clamp(orb, xk)
     u = 1.0 / jnp.sqrt(jnp.sum(x * x)) + xc
     return xc, jnp.isfinite(xc) & ~(err <= 8.0 * _EPS64 * jnp.abs(u))
@@ -232,7 +233,7 @@ def _crossings(x, R, r_in, r_out, plan, psis, phis, az, in_plane, energy, lz):
     """A chunk's crossings (r, azimuth, hit, g), each (n, K), from its plan, anchor angles and
     crossing geometry (phis (K, n), az (n, K)). Every ray's first crossing: the closed form,
     and the Newton step gathered to the crossings whose closed form is ill-conditioned (few
-    where the observer is far: 1.0 % of the m87 view's; most where it is near; the gather
+    where the observer is far: 3.8 % of the m87 view's; most where it is near; the gather
     needs the mask on the host: one small transfer per chunk). Then the crossings k >= 1 of
     the few rays that reach them (0.3 % of the m87 view's rays, 3 % of the static observer's
     at 10 R, 7 % of the fall's), gathered in batches of `_MORE` from the same orbits (their

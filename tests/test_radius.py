@@ -26,63 +26,49 @@ def _phis(rng, st, dphi):
     return np.where(st == Status.SPHERE, frac * dphi, rng.uniform(0.0, 2 * math.pi, st.size))
 
 
-def _ellipj_16(z, m1):
-    """DLMF 22.20.ii as written: 16 mean steps and 16 descent steps, whatever m (the form
-    `analytic.ellipj`'s shortened descent must equal)."""
+def test_ellipj_against_mpmath_within_its_bound():
+    """analytic.ellipj (Bulirsch's ascent, `analytic._jacobi`) against mpmath's Jacobi
+    functions for k'^2 from 1e-300 to 1, |z| <= 60 and z down to 1e-200: sn, cn and dn within
+    the ascent's own first-order bound (`analytic._jacobi.sncndn`, error=True) everywhere.
+
+    mpmath at 80 digits: its theta-function route loses digits as m -> 1 (at 30 digits its cn
+    at m = 1 - 6e-27, z = -58 was off by 7e6 eps absolute, where the ascent is within 1 eps of
+    the 80-digit value). And the bound is informative: for k'^2 >= 1e-4 the mean is exact
+    after at most 6 levels (its ratio c_n / a_n falls as its square, from 1 to 1e-34), so the
+    first-order terms are at most ~5 eps per level for the mean's roundings (two per level, of
+    at most (0.5 + 0.75 * 6) eps), 2 eps per level for the ascent's own, and (0.5 + 0.75 * 6 +
+    1) eps |z| for the argument: with all six levels' sensitivities at their largest (1), below
+    128 eps (1 + |z|). (Measured: at most 26 eps (1 + |z|) there, and the errors at most 1 eps
+    (1 + |z|) everywhere.) At k'^2 = 1 (m = 0) the functions are sin, cos and 1: the mean is
+    exact from level 0, and the ascent is the identity."""
     import jax
     import jax.numpy as jnp
-
-    z, m1 = jnp.broadcast_arrays(jnp.asarray(z, jnp.float64), jnp.asarray(m1, jnp.float64))
-    b0, c0 = jnp.sqrt(jnp.maximum(m1, 1e-300)), jnp.sqrt(1.0 - m1)
-
-    def mean(c, _):
-        a, b, cc = c
-        a1 = 0.5 * (a + b)
-        c1 = cc * cc / (4.0 * a1)
-        return (a1, jnp.sqrt(a * b), c1), c1 / a1
-
-    (aN, _, _), ratios = jax.lax.scan(mean, (jnp.ones_like(z), b0, c0), None, length=16)
-
-    def descend(p, r):
-        return 0.5 * (p + jnp.arcsin(jnp.clip(r * jnp.sin(p), -1.0, 1.0))), None
-
-    phi0, _ = jax.lax.scan(descend, (2.0**16) * aN * z, ratios, reverse=True)
-    return jnp.sin(phi0), jnp.cos(phi0)
-
-
-def test_ellipj_against_mpmath_and_its_shortened_descent():
-    """analytic.ellipj against mpmath's Jacobi functions (30 digits) for k'^2 from 1e-300 to 1
-    and |z| <= 40: sn, cn and dn within the descent's own running bound
-    (`analytic._jacobi.descend`, error=True) everywhere, which is at most 16 eps (1 + |z|)
-    for k'^2 >= 1e-4 (the amplitude is found to a few eps relative, ~|z| in size, and
-    arcsin's slope is bounded there) and grows as 1/k' towards k = 1 (arcsin near 1: the
-    error itself reaches 2e6 eps (1 + |z|) at k'^2 = 1e-300, where the Newton step on the
-    exact swept angle, taken where this bound is large, recovers it). And its descent, which
-    stops at the last step whose ratio c_n/a_n is not below 2^-55, gives sn and cn bit for
-    bit as the 16-step descent does (the steps it leaves out are exact halvings), in the
-    same run."""
-    import jax
     import mpmath
 
     import analytic
-    from analytic._jacobi import agm, descend
+    from analytic._jacobi import agm, sncndn
 
     rng = np.random.default_rng(5)
     m1 = np.concatenate([[0.0, 1e-300, 1e-100, 1e-30, 1e-16, 1e-10, 1e-4, 0.3, 0.9, 1.0],
-                         rng.uniform(0, 1, 100), 10 ** rng.uniform(-300, 0, 100)])  # fmt: skip
-    z = rng.uniform(-40, 40, m1.size)
-    ours = [np.asarray(v) for v in jax.jit(analytic.ellipj)(z, m1)]
-    full = [np.asarray(v) for v in jax.jit(_ellipj_16)(z, m1)]
-    assert np.array_equal(ours[0], full[0]) and np.array_equal(ours[1], full[1])
-    bound = np.asarray(jax.jit(lambda z, m: descend(z, agm(m), True)[3])(z, m1))
+                         rng.uniform(0, 1, 100), 10 ** rng.uniform(-300, 0, 150)])  # fmt: skip
+    z = rng.uniform(-60, 60, m1.size)
+    z[-20:] = 10 ** rng.uniform(-200, 0, 20) * rng.choice([-1.0, 1.0], 20)
+    out = jax.jit(lambda z, m: sncndn(z, agm(m), True))(z, m1)
+    ours, bound = [np.asarray(v) for v in out[:3]], [np.asarray(v) for v in out[3]]
     scale = EPS * (1 + np.abs(z))
-    assert np.all(bound[m1 >= 1e-4] <= 16 * scale[m1 >= 1e-4])
-    mpmath.mp.dps = 30
-    for i in range(0, m1.size, 2):
+    for b in bound:
+        assert np.all(np.isfinite(b)) and np.all(b[m1 >= 1e-4] <= 128 * scale[m1 >= 1e-4])
+    mpmath.mp.dps = 80
+    for i in range(m1.size):
         m = mpmath.mpf(1) - mpmath.mpf(float(m1[i]))
         for j, name in enumerate(("sn", "cn", "dn")):
             want = mpmath.ellipfun(name, mpmath.mpf(float(z[i])), m=m)
-            assert abs(float(ours[j][i] - want)) <= bound[i], (name, z[i], m1[i])
+            assert abs(float(ours[j][i] - want)) <= bound[j][i], (name, z[i], m1[i])
+    one = [np.asarray(v) for v in jax.jit(analytic.ellipj)(z, jnp.ones_like(z))]
+    # sin's and cos's ulp, then the ascent's final normalisation 1 / sqrt(1 + c^2) and c sn
+    assert np.all(np.abs(one[0] - np.sin(z)) <= 4 * EPS)
+    assert np.all(np.abs(one[1] - np.cos(z)) <= 4 * EPS)
+    assert np.all(one[2] == 1.0)
 
 
 def test_radius_at_is_one_programs_numbers():
