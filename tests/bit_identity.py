@@ -4,8 +4,7 @@ at the commit before and the commit after, then compare the two files bit for bi
     python tests/bit_identity.py snapshot OUT.npz     # writes OUT.npz (arrays by name)
     python tests/bit_identity.py compare A.npz B.npz  # counts, lists every array that differs
 
-What it holds, at 24x14 pixels on every catalogue scene's frames (disk scenes: the reference
-only, the fast path refuses them):
+What it holds, at 24x14 pixels on every catalogue scene's frames (disk scenes included):
 - `fastpath.render` of every named configuration that accepts the frame (every field it
   returns), `fastpath.display` where the configuration has one, its table's arrays, the table
   coordinate, the texel words;
@@ -42,21 +41,25 @@ def _put(out, key, value):
     out[key] = a
 
 
-def snapshot(path):
+def snapshot(path, scenes=None, configs=None, rays=True):
+    """Write the arrays to path (.npz, atomically). scenes: the catalogue names to take (default
+    every one, disk scenes included) with only their first frame when given; configs: the fast
+    path's configurations (default every one); rays: also the per-ray functions."""
     import benchmarks
     import fastpath
     import reference
 
     out = {}
     refused = []
-    entries = benchmarks.catalogue(width=W, height=H)
-    configs = sorted(fastpath.configurations())
+    from benchmarks.harness._catalogue import disk_names
+
+    names = [*benchmarks.catalogue_names(), *disk_names()] if scenes is None else scenes
+    entries = [benchmarks.catalogue(n, width=W, height=H) for n in names]
+    configs = sorted(fastpath.configurations()) if configs is None else configs
     for entry in entries:
-        for i, scn in enumerate(entry.frames):
+        for i, scn in enumerate(entry.frames if scenes is None else entry.frames[:1]):
             tag = f"{entry.name}[{i}]"
             _put(out, f"ref/{tag}", reference.render(scn))
-            if getattr(scn, "disk", None) is not None:
-                continue
             for name in configs:
                 reason = fastpath.supports(scn, name)
                 if reason is not True:
@@ -73,7 +76,8 @@ def snapshot(path):
                     _put(out, f"fast/{tag}/{name}/coordinate",
                          fastpath.table_coordinate(scn, name, table=table))  # fmt: skip
     alpha = np.linspace(0.0, np.pi, 97)
-    for kind, r, r_start in (("canonic", 6.0, None), ("rain", 0.7, None), ("fall", 2.5, 8.0)):
+    kinds = (("canonic", 6.0, None), ("rain", 0.7, None), ("fall", 2.5, 8.0)) if rays else ()
+    for kind, r, r_start in kinds:
         kw = {"observer": kind, "r_start": r_start}
         _put(out, f"refdefl/{kind}", reference.deflection(alpha, r, 40.0, **kw))
         _put(out, f"refunc/{kind}", reference.uncertainty(alpha, r, 40.0, **kw))
