@@ -21,10 +21,12 @@ relative, and cn and dn keep their relative accuracy where they are tiny (k -> 1
 windings, where the amplitude's descent of DLMF 22.20.ii, the form used here before
 2026-12-25, lost up to ~9e6 eps absolute: docs/physics.md, "The inverse of the swept
 angle"). A level whose mean has
-converged (a_n = b_n exactly, so that dn' = 1 and c' = c) is the identity and is skipped.
-Against mpmath at 80 digits on k'^2 from 1e-300 to 1 and |z| <= 60: at most ~3.4 eps (1 + |z|)
-absolute, and tiny cn, dn to a few eps relative; with error=True a running first-order bound
-(module function `sncndn`) that the tests hold it to.
+converged exactly (a_n = b_n, so that dn' = 1 and c' = c) is the identity and is skipped; for
+about a quarter of parameters the mean never gets there (a_n and b_n keep differing by an ulp),
+and its later levels are then steps of an ulp. Against mpmath at 80 digits on k'^2 from 1e-300
+to 1 and |z| <= 60: at most 1 eps (1 + |z|) absolute, and tiny cn, dn to a few eps relative;
+with error=True a running first-order bound (module function `sncndn`) that the tests hold it
+to.
 
 Accuracy of sin and cos: XLA's float64 sin and cos reduce their argument exactly (measured
 within 0.88 ulp of mpmath for |u| up to 1e5 and down to 1e-300): the bound takes 1 ulp."""
@@ -43,7 +45,8 @@ _TINY = 1e-150  # below it |sin u| means z ~ 0: sn = z, cn = dn = 1 (a = cos/sin
 class Mean(NamedTuple):
     """The arithmetic-geometric mean of a parameter (`agm`): a_16, the levels a_n and b_n
     (n = 0 .. 15, last axis), the number of levels N whose a_n and b_n differ (from N on the
-    mean is exact: a_n = b_n = a_16) and m1 itself."""
+    mean is exact: a_n = b_n = a_16; N = 16 where a_n and b_n keep differing by an ulp) and m1
+    itself."""
 
     a: jnp.ndarray
     levels_a: jnp.ndarray
@@ -71,7 +74,8 @@ def _level_error(n, active):
     """The mean's relative rounding at level n (a_n and b_n): b_0 = sqrt(m1) half an eps, and
     each level that is not yet exact adds at most half an eps to a (a sum of positive terms)
     and 0.75 eps to b (half the product's half, and the square root's); levels from `active`
-    on are exact copies."""
+    on are exact copies. (Where the mean oscillates by an ulp, `active` is 16 and every level
+    is counted, although the converged ones add no error in fact: the bound's tail.)"""
     return (0.5 + 0.75 * jnp.minimum(n, active)) * _EPS
 
 
@@ -139,7 +143,7 @@ def sncndn(z, mean: Mean, error=False):
         return sn, cn, dn
     esn = (c * c / q) * ec + 2.5 * half
     ecn = ec + esn + half
-    # the argument's error dz: a_16's (17 eps) and the product's in u, sin's, cos's and the
+    # the argument's error dz: a_16's (rho_N) and the product's in u, sin's, cos's and the
     # division's as 2.5 eps |s co| of u, both in z's units
     dz = jnp.abs(z) * (rho_N + half) + 2.5 * _EPS * jnp.abs(s * co) / aN
     m = 1.0 - jnp.broadcast_to(mean.m1, shape)

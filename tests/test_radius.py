@@ -33,14 +33,15 @@ def test_ellipj_against_mpmath_within_its_bound():
 
     mpmath at 80 digits: its theta-function route loses digits as m -> 1 (at 30 digits its cn
     at m = 1 - 6e-27, z = -58 was off by 7e6 eps absolute, where the ascent is within 1 eps of
-    the 80-digit value). And the bound is informative: for k'^2 >= 1e-4 the mean is exact
-    after at most 6 levels (its ratio c_n / a_n falls as its square, from 1 to 1e-34), so the
-    first-order terms are at most ~5 eps per level for the mean's roundings (two per level, of
-    at most (0.5 + 0.75 * 6) eps), 2 eps per level for the ascent's own, and (0.5 + 0.75 * 6 +
-    1) eps |z| for the argument: with all six levels' sensitivities at their largest (1), below
-    128 eps (1 + |z|). (Measured: at most 26 eps (1 + |z|) there, and the errors at most 1 eps
-    (1 + |z|) everywhere.) At k'^2 = 1 (m = 0) the functions are sin, cos and 1: the mean is
-    exact from level 0, and the ascent is the identity."""
+    the 80-digit value). And the bound is informative for k'^2 >= 1e-4: 128 eps (1 + |z|) is
+    a third above its largest value measured there (96 eps (1 + |z|), cn, on 2e5 random
+    k'^2 in [1e-4, 1] and |z| <= 3, where the terms that do not grow with |z| weigh most; 26
+    on this test's own sample). It is not a derived ceiling: the first-order terms added at
+    their largest (two level roundings of up to (0.5 + 0.75 * 16) eps per level where the mean
+    keeps differing by an ulp and counts all 16 levels, 2 eps per level of the ascent's own)
+    reach ~2x more. The errors are at most 1 eps (1 + |z|) everywhere measured. At k'^2 = 1
+    (m = 0) the functions are sin, cos and 1: the mean is exact from level 0, and the ascent
+    is the identity."""
     import jax
     import jax.numpy as jnp
     import mpmath
