@@ -216,13 +216,27 @@ def _newton(R, orb, xc, apsi, need):
 
 
 @jax.jit
+def _first_closed(plan, psis, phis):
+    """`batch_closed` with its rounding estimate at the first crossing phis[:1] of phis (K, n),
+    the slice inside the program (eager, a slice of an array split over the devices cost
+    ~1.5 ms a chunk: 0.15-0.2 s of a 1920x1080 frame)."""
+    return batch_closed(plan, psis, phis[:1], True)
+
+
+@jax.jit
+def _first_finish(x, R, r_in, r_out, orb, phis, xc, in_plane, energy, lz):
+    """`_disk_finish` at the first crossing phis[:1] of phis (K, n) (`_first_closed`)."""
+    return _disk_finish(x, R, r_in, r_out, orb, phis[:1], xc, in_plane, energy, lz)
+
+
+@jax.jit
 def _later(x, R, r_in, r_out, orb, phis, in_plane, energy, lz, j):
-    """(r, hit, g) (m, K - 1) of the rays j's later crossings phis (K - 1, n), from their
-    orbits gathered from the chunk's (rays last): the closed form and the Newton step at every
-    one (these rays pass near the photon sphere, where most crossings need it), in one
+    """(r, hit, g) (m, K - 1) of the rays j's later crossings phis[1:] (phis (K, n)), from
+    their orbits gathered from the chunk's (rays last): the closed form and the Newton step at
+    every one (these rays pass near the photon sphere, where most crossings need it), in one
     program."""
     sub = jax.tree.map(lambda f: f[..., j], orb)
-    ph = phis[:, j]
+    ph = phis[1:, j]
     xk, apsi = x_closed(sub, ph)
     xc = x_clamp(sub, xk)
     xc = jnp.where(jnp.isfinite(xc), x_newton(sub, xc, apsi, R, True), xc)
@@ -236,14 +250,14 @@ def _crossings(x, R, r_in, r_out, plan, psis, phis, az, in_plane, energy, lz):
     where the observer is far: 3.8 % of the m87 view's; most where it is near; the gather
     needs the mask on the host: one small transfer per chunk). Then the crossings k >= 1 of
     the few rays that reach them (0.3 % of the m87 view's rays, 3 % of the static observer's
-    at 10 R, 7 % of the fall's), gathered in batches of `_MORE` from the same orbits (their
-    plan and anchor angles are not computed again), each with the Newton step (`_later`);
+    at 10 R, 7 % of the fall's), gathered in one batch (`_later_size`) from the same orbits
+    (their plan and anchor angles are not computed again), each with the Newton step (`_later`);
     NaN for the others, as the full computation gives them, and no azimuth where there is no
     crossing."""
-    orb, xk, apsi, err = batch_closed(plan, psis, phis[:1], True)
+    orb, xk, apsi, err = _first_closed(plan, psis, phis)
     xc, need = _disk_gate(x, orb, xk, err)
     xc = _newton(R, orb, xc, apsi, need)
-    first = _disk_finish(x, R, r_in, r_out, orb, phis[:1], xc, in_plane, energy, lz)
+    first = _first_finish(x, R, r_in, r_out, orb, phis, xc, in_plane, energy, lz)
     rk, hit, g, nxt = (np.asarray(v) for v in first)
     K = phis.shape[0]
     n = rk.shape[0]
@@ -251,12 +265,11 @@ def _crossings(x, R, r_in, r_out, plan, psis, phis, az, in_plane, energy, lz):
         r_all, hit_all, g_all = np.full((n, K), np.nan), np.zeros((n, K), bool), np.zeros((n, K))
         r_all[:, :1], hit_all[:, :1], g_all[:, :1] = rk, hit, g
         rk, hit, g = r_all, hit_all, g_all
-        idx = np.flatnonzero(nxt)
-        later = phis[1:]
-        for s in range(0, idx.size, _MORE):
-            j = idx[s : s + _MORE]
-            jj = jnp.asarray(np.pad(j, (0, _MORE - j.size), mode="edge"), jnp.int32)
-            out = _later(x, R, r_in, r_out, orb, later, in_plane, energy, lz, jj)
+        j = np.flatnonzero(nxt)
+        if j.size:
+            jj = jnp.asarray(np.pad(j, (0, _later_size(j.size, n) - j.size), mode="edge"),
+                             jnp.int32)  # fmt: skip
+            out = _later(x, R, r_in, r_out, orb, phis, in_plane, energy, lz, jj)
             rk[j, 1:], hit[j, 1:], g[j, 1:] = (np.asarray(v)[: j.size] for v in out)
     az = np.where(np.isnan(rk), np.nan, np.asarray(az))
     return rk, az, hit, g
@@ -291,7 +304,15 @@ def _sky_disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_order
     return ray, _crossings(x, R, r_in, r_out, plan, psis, phis, *rest)
 
 
-_MORE = 512  # a batch of later crossings (one compiled size whatever their number)
+_MORE = 512  # the smallest batch of later crossings
+
+
+def _later_size(m, n):
+    """The batch that m of a chunk's n rays' later crossings run in, one call a chunk: m
+    rounded up to a power of two, at least `_MORE`, at most n (a few compiled sizes). In
+    batches of 512 the fall's view at 1920x1080 (137,026 such rays) took 0.58-0.69 s, one
+    call a chunk 0.40-0.46 s, the same numbers (2026-12-25, 2-core AMD EPYC)."""
+    return min(max(_MORE, 1 << (m - 1).bit_length()), n)
 
 
 def _rep(scene, tetrad, x, energies):
