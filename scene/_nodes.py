@@ -3,6 +3,8 @@ shifted colour M(g) rgb (`scene._shift`'s spectral sum) and the blackbody's Plan
 each exact at fixed nodes log2 g = k / NODES_PER_OCTAVE and read linearly in log2 g between
 them, so that a reading depends on its own g only."""
 
+import functools as ft
+
 import numpy as np
 
 from ._shift import _per_ratio, _planck_program, _program, spectral_data, white_luminance
@@ -87,23 +89,82 @@ def _node_reading(program, ratio, shape, per_octave, rgb=None):
     log_s, U = np.log2(one), V / one.reshape(-1, *(1,) * len(shape))
     t = x - k
     s_t = np.exp2(log_s[a] + t * (log_s[b] - log_s[a]))
-    if rgb is None:
-        Ua, Ub = U[a], U[b]
-        t = t.reshape(-1, *(1,) * len(shape))
-        s_t = s_t.reshape(t.shape)
-    else:
-        c = np.asarray(rgb, np.float64)[ok]
-        Ua, Ub = _applied(U, a, c), _applied(U, b, c)
-        t, s_t = t[:, None], s_t[:, None]
-    out[ok] = s_t * (Ua + t * (Ub - Ua))
+    c = None if rgb is None else np.asarray(rgb, np.float64)[ok]
+    out[ok] = _blended(U, a, b, t, s_t, c)
     lin = np.flatnonzero(~(pos[a] & pos[b]))  # (s = 0 at a node: far below the table's use)
     if lin.size:
+        t = t[:, None]
         if rgb is None:
             Va, Vb = V[a[lin]], V[b[lin]]
         else:
             Va, Vb = _applied(V, a[lin], c[lin]), _applied(V, b[lin], c[lin])
         out[ok[lin]] = Va + t[lin] * (Vb - Va)
     return out
+
+
+_BLEND = 1 << 16  # readings per call of the blend's program (one compiled shape)
+
+
+def _blended(U, a, b, t, s_t, c=None):
+    """(m, 3) s_t (U[a] + t (U[b] - U[a])), each node's value U (N, 3) or matrix U (N, 3, 3)
+    applied to its colour c (m, 3) before the blend, float64: one XLA program over chunks of
+    `_BLEND` readings (the node table padded to a power of two, the last chunk with node 0,
+    so that a few shapes compile), the nodes' entries gathered in it from rows of N
+    (`_blend_program`). Every reading is its own: the same number in a chunk of any
+    content (tests/test_shift.py). Against numpy's products (`_applied`) it differs by
+    rounding (XLA contracts a product and a sum into one fused multiply-add): at most
+    8.9e-16 on the static observer's 1.22e6 crossings at 1920x1080, float32 colours the
+    same; there the blend took ~0.02 s against ~0.13 s (2026-12-25, 2-core AMD EPYC). Without
+    JAX's 64-bit mode (a Python caller's choice) the program would run in float32: numpy's
+    products then (`_blended_numpy`)."""
+    import jax
+
+    if not jax.config.read("jax_enable_x64"):
+        return _blended_numpy(U, a, b, t, s_t, c)
+    rows = np.ascontiguousarray(U.reshape(U.shape[0], -1).T)  # (3 or 9, N)
+    N = max(1024, 1 << (rows.shape[1] - 1).bit_length())
+    rows = np.pad(rows, ((0, 0), (0, N - rows.shape[1])))
+    m = a.size
+    size = min(_BLEND, max(1024, 1 << (m - 1).bit_length()))
+    M = -(-m // size) * size
+    cols = [a, b, t, s_t] + ([] if c is None else [c[:, 0], c[:, 1], c[:, 2]])
+    cols = [np.pad(v, (0, M - m)) for v in cols]
+    program = _blend_program(c is not None)
+    out = np.empty((M, 3))
+    for s in range(0, M, size):
+        part = [v[s : s + size] for v in cols]
+        out[s : s + size] = np.asarray(program(rows, *part)).T
+    return out[:m]
+
+
+def _blended_numpy(U, a, b, t, s_t, c=None):
+    """`_blended` in numpy (float64 whatever JAX's mode)."""
+    if c is None:
+        Ua, Ub = U[a], U[b]
+    else:
+        Ua, Ub = _applied(U, a, c), _applied(U, b, c)
+    return s_t[:, None] * (Ua + t[:, None] * (Ub - Ua))
+
+
+@ft.cache
+def _blend_program(applied):
+    """The blend of `_blended`, jitted: rows (9 or 3, N), a, b (n,) int, t, s_t (n,), and the
+    colours' three columns (n,) where applied; (3, n) out."""
+    import jax
+    import jax.numpy as jnp
+
+    def value(rows, j, i, c):
+        if c is None:
+            return rows[i][j]
+        return rows[3 * i][j] * c[0] + rows[3 * i + 1][j] * c[1] + rows[3 * i + 2][j] * c[2]
+
+    def blend(rows, a, b, t, s_t, *c):
+        c = c or None
+        ua = [value(rows, a, i, c) for i in range(3)]
+        ub = [value(rows, b, i, c) for i in range(3)]
+        return jnp.stack([s_t * (ua[i] + t * (ub[i] - ua[i])) for i in range(3)])
+
+    return jax.jit(blend)
 
 
 def _applied(M, idx, c):

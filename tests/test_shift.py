@@ -716,10 +716,14 @@ def test_node_blackbody_is_within_its_derived_bound():
     assert rel.max() <= 6e-9  # the documented figure for ratios in [1/8, 8]
 
 
-def test_node_readings_depend_on_their_own_ratio_only():
+def test_node_readings_depend_on_their_own_ratio_only(monkeypatch):
     """A crossing's colour is the same whatever else is read beside it (the nodes are fixed,
-    each computed by the same program in chunks of 1024): a subset, a permutation and a
-    single ratio give the numbers of the whole, bit for bit; 0 for ratios <= 0."""
+    each computed by the same program in chunks of 1024; the blend runs in chunks, here of
+    1024 so that the 3002 readings span several, the last padded): a subset, a permutation
+    and a single ratio give the numbers of the whole, bit for bit; 0 for ratios <= 0."""
+    from scene import _nodes
+
+    monkeypatch.setattr(_nodes, "_BLEND", 1024)
     rng = np.random.default_rng(13)
     g = np.concatenate([np.exp2(rng.uniform(-4.0, 4.0, 3000)), [0.0, -1.0]])
     rgb = rng.uniform(0.0, 1.0, (g.size, 3))
@@ -731,6 +735,35 @@ def test_node_readings_depend_on_their_own_ratio_only():
     bb = sc.node_blackbody(g)
     assert np.array_equal(sc.node_blackbody(g[perm[:500]]), bb[perm[:500]])
     assert np.all(bb[-2:] == 0.0)
+
+
+def test_the_blend_program_against_numpys_products():
+    """The blend of the node readings (`scene._nodes._blended`, one XLA program) against the
+    same sums in numpy (`_blended_numpy`, what runs without JAX's 64-bit mode), on random
+    nodes, colours and weights. Each is within 8 u s_t S of the exact value (u = 2^-53;
+    S = sum_j |U[a]_ij c_j| + sum_j |U[b]_ij c_j|): the two dot products of three terms
+    3 u of their sums, the blend's subtraction, product and sum with 0 <= t < 1 3 u of S,
+    the product by s_t u of S, 7 u S in all; so they differ by at most 16 u s_t S. (They
+    do differ: XLA fuses a product and a sum into one multiply-add.) The three-channel
+    values (the blackbody's) likewise, with S = |U[a]_i| + |U[b]_i|."""
+    from scene import _nodes
+
+    rng = np.random.default_rng(29)
+    n, N = 5000, 700
+    U = rng.uniform(-1.0, 1.0, (N, 3, 3))
+    a = rng.integers(0, N - 1, n)
+    b = a + 1
+    t = rng.uniform(0.0, 1.0, n)
+    s_t = np.exp2(rng.uniform(-20.0, 20.0, n))
+    c = rng.uniform(0.0, 1.0, (n, 3))
+    u = 2.0**-53
+    got, want = _nodes._blended(U, a, b, t, s_t, c), _nodes._blended_numpy(U, a, b, t, s_t, c)
+    S = np.einsum("nij,nj->ni", np.abs(U[a]), c) + np.einsum("nij,nj->ni", np.abs(U[b]), c)
+    assert np.all(np.abs(got - want) <= 16.0 * u * s_t[:, None] * S)
+    V = U[:, 0, :]
+    got, want = _nodes._blended(V, a, b, t, s_t), _nodes._blended_numpy(V, a, b, t, s_t)
+    S = np.abs(V[a]) + np.abs(V[b])
+    assert np.all(np.abs(got - want) <= 16.0 * u * s_t[:, None] * S)
 
 
 def test_node_readings_where_the_luminance_underflows():
