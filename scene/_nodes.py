@@ -102,7 +102,7 @@ def _node_reading(program, ratio, shape, per_octave, rgb=None):
     return out
 
 
-_BLEND = 1 << 16  # readings per call of the blend's program (one compiled shape)
+_BLEND = 1 << 16  # the most readings per call of the blend's program (from 1024 by powers of 2)
 
 
 def _blended(U, a, b, t, s_t, c=None):
