@@ -126,15 +126,16 @@ def _blended(U, a, b, t, s_t, c=None):
     rows = np.pad(rows, ((0, 0), (0, N - rows.shape[1])))
     m = a.size
     size = min(_BLEND, max(1024, 1 << (m - 1).bit_length()))
-    M = -(-m // size) * size
     cols = [a, b, t, s_t] + ([] if c is None else [c[:, 0], c[:, 1], c[:, 2]])
-    cols = [np.pad(v, (0, M - m)) for v in cols]
     program = _blend_program(c is not None)
-    out = np.empty((M, 3))
-    for s in range(0, M, size):
+    out = np.empty((m, 3))
+    for s in range(0, m, size):
         part = [v[s : s + size] for v in cols]
-        out[s : s + size] = np.asarray(program(rows, *part)).T
-    return out[:m]
+        e = part[0].size
+        if e < size:  # the last chunk, padded (np.pad of every whole column cost ~0.13 s)
+            part = [np.pad(v, (0, size - e)) for v in part]
+        out[s : s + e] = np.asarray(program(rows, *part))[:, :e].T
+    return out
 
 
 def _blended_numpy(U, a, b, t, s_t, c=None):
