@@ -170,6 +170,9 @@ def render(scene: sc.Scene, config="thesis", *, table=None) -> RenderResult:
       scene for a configuration without a disk), and where the frequency ratio g is not
       finite and positive on a SPHERE pixel (the dtype cannot hold the observer's Doppler
       factor).
+    - `RuntimeError` for a disk scene whose colours are spectral sums (blackbody emission, or
+      the texture with shift = "doppler") without JAX's 64-bit mode (`scene.composite_disk`'s
+      sums run in float64).
     """
     cfg = resolve(config)
     _no_disk(scene, cfg.disk_refusal())

@@ -40,6 +40,10 @@ def node_colour(g, rgb, per_octave=NODES_PER_OCTAVE):
     **Returns:**
 
     A (n, 3) NumPy float64 array; 0 where g <= 0.
+
+    **Raises:**
+
+    - `RuntimeError` without JAX's 64-bit mode (the sums run in float64).
     """
     return _node_reading(_program(), g, (3, 3), per_octave, rgb)
 
@@ -60,6 +64,10 @@ def node_blackbody(ratio, per_octave=NODES_PER_OCTAVE):
     **Returns:**
 
     A (n, 3) NumPy float64 array of linear sRGB; 0 where ratio <= 0.
+
+    **Raises:**
+
+    - `RuntimeError` without JAX's 64-bit mode (the sums run in float64).
     """
     return _node_reading(_planck_program(), ratio, (3,), per_octave)
 
@@ -114,13 +122,8 @@ def _blended(U, a, b, t, s_t, c=None):
     content (tests/test_shift.py). Against numpy's products (`_applied`) it differs by
     rounding (XLA contracts a product and a sum into one fused multiply-add): at most
     8.9e-16 on the static observer's 1.22e6 crossings at 1920x1080, float32 colours the
-    same; there the blend took ~0.02 s against ~0.13 s (2026-12-25, 2-core AMD EPYC). Without
-    JAX's 64-bit mode (a Python caller's choice) the program would run in float32: numpy's
-    products then (`_blended_numpy`)."""
-    import jax
-
-    if not jax.config.read("jax_enable_x64"):
-        return _blended_numpy(U, a, b, t, s_t, c)
+    same; there the blend took ~0.02 s against ~0.13 s (2026-12-25, 2-core AMD EPYC). It runs
+    in float64: its callers' node sums have required JAX's 64-bit mode (`_per_ratio`)."""
     rows = np.ascontiguousarray(U.reshape(U.shape[0], -1).T)  # (3 or 9, N)
     N = max(1024, 1 << (rows.shape[1] - 1).bit_length())
     rows = np.pad(rows, ((0, 0), (0, N - rows.shape[1])))
@@ -136,15 +139,6 @@ def _blended(U, a, b, t, s_t, c=None):
             part = [np.pad(v, (0, size - e)) for v in part]
         out[s : s + e] = np.asarray(program(rows, *part))[:, :e].T
     return out
-
-
-def _blended_numpy(U, a, b, t, s_t, c=None):
-    """`_blended` in numpy (float64 whatever JAX's mode)."""
-    if c is None:
-        Ua, Ub = U[a], U[b]
-    else:
-        Ua, Ub = _applied(U, a, c), _applied(U, b, c)
-    return s_t[:, None] * (Ua + t[:, None] * (Ub - Ua))
 
 
 @ft.cache

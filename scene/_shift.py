@@ -29,6 +29,7 @@ import functools as ft
 import os
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -386,6 +387,10 @@ def exact_colour(g, rgb, chunk=1024):
     **Returns:**
 
     A (n, 3) NumPy float64 array; 0 where g <= 0.
+
+    **Raises:**
+
+    - `RuntimeError` without JAX's 64-bit mode (the sums run in float64).
     """
     g = np.asarray(g, np.float64)
     rgb = np.asarray(rgb, np.float64)
@@ -398,7 +403,21 @@ def exact_colour(g, rgb, chunk=1024):
 
 def _per_ratio(program, ratio, shape, chunk):
     """program's value (shape) per ratio > 0 (n,), 0 elsewhere, float64: in chunks of `chunk`
-    ratios, the last padded with 1 (one compiled shape)."""
+    ratios, the last padded with 1 (one compiled shape).
+
+    **Raises:**
+
+    - `RuntimeError` without JAX's 64-bit mode: the programs would silently run in float32
+      (JAX truncates their float64 inputs), outside the bounds documented for every colour
+      read through here (`exact_colour`, `blackbody_colour`, `node_colour`, `node_blackbody`:
+      the Doppler-shifted sky of the reference and the disk's colours of every renderer).
+    """
+    if not jax.config.read("jax_enable_x64"):
+        raise RuntimeError(
+            "scene's spectral sums (the Doppler-shifted sky's colours and the disk's) run in "
+            "float64: set JAX_ENABLE_X64=1, or call jax.config.update('jax_enable_x64', True) "
+            "before creating any array."
+        )
     ratio = np.asarray(ratio, np.float64)
     out = np.zeros((ratio.size, *shape))
     idx = np.flatnonzero(ratio > 0)
@@ -441,6 +460,10 @@ def blackbody_colour(ratio, chunk=4096):
     **Returns:**
 
     A (n, 3) NumPy float64 array; 0 where ratio <= 0.
+
+    **Raises:**
+
+    - `RuntimeError` without JAX's 64-bit mode (the sums run in float64).
     """
     return _per_ratio(_planck_program(), ratio, (3,), chunk)
 

@@ -737,10 +737,22 @@ def test_node_readings_depend_on_their_own_ratio_only(monkeypatch):
     assert np.all(bb[-2:] == 0.0)
 
 
+def _blended_numpy(U, a, b, t, s_t, c=None):
+    """`scene._nodes._blended`'s sums in numpy (as the node readings took them before
+    2026-12-25): the nodes' matrices applied row by row (`_applied`), then the blend."""
+    from scene import _nodes
+
+    if c is None:
+        Ua, Ub = U[a], U[b]
+    else:
+        Ua, Ub = _nodes._applied(U, a, c), _nodes._applied(U, b, c)
+    return s_t[:, None] * (Ua + t[:, None] * (Ub - Ua))
+
+
 def test_the_blend_program_against_numpys_products():
     """The blend of the node readings (`scene._nodes._blended`, one XLA program) against the
-    same sums in numpy (`_blended_numpy`, what runs without JAX's 64-bit mode), on random
-    nodes, colours and weights. Each is within 8 u s_t S of the exact value (u = 2^-53;
+    same sums in numpy (`_blended_numpy`), on random nodes, colours and weights. Each is
+    within 8 u s_t S of the exact value (u = 2^-53;
     S = sum_j |U[a]_ij c_j| + sum_j |U[b]_ij c_j|): the two dot products of three terms
     3 u of their sums, the blend's subtraction, product and sum with 0 <= t < 1 3 u of S,
     the product by s_t u of S, 7 u S in all; so they differ by at most 16 u s_t S. (They
@@ -757,13 +769,31 @@ def test_the_blend_program_against_numpys_products():
     s_t = np.exp2(rng.uniform(-20.0, 20.0, n))
     c = rng.uniform(0.0, 1.0, (n, 3))
     u = 2.0**-53
-    got, want = _nodes._blended(U, a, b, t, s_t, c), _nodes._blended_numpy(U, a, b, t, s_t, c)
+    got, want = _nodes._blended(U, a, b, t, s_t, c), _blended_numpy(U, a, b, t, s_t, c)
     S = np.einsum("nij,nj->ni", np.abs(U[a]), c) + np.einsum("nij,nj->ni", np.abs(U[b]), c)
     assert np.all(np.abs(got - want) <= 16.0 * u * s_t[:, None] * S)
     V = U[:, 0, :]
-    got, want = _nodes._blended(V, a, b, t, s_t), _nodes._blended_numpy(V, a, b, t, s_t)
+    got, want = _nodes._blended(V, a, b, t, s_t), _blended_numpy(V, a, b, t, s_t)
     S = np.abs(V[a]) + np.abs(V[b])
     assert np.all(np.abs(got - want) <= 16.0 * u * s_t[:, None] * S)
+
+
+def test_the_spectral_sums_refuse_to_run_without_x64():
+    """Without JAX's 64-bit mode the spectral sums' programs would take float32 inputs (JAX
+    truncates them) and miss their documented bounds: the sky's exact colour and the disk's
+    node colour refuse, with the rule (a process of its own: the mode is global)."""
+    import subprocess
+    import sys
+
+    for call in ("scene.exact_colour(np.ones(3), np.ones((3, 3)))",
+                 "scene.node_colour(np.ones(3), np.ones((3, 3)))"):  # fmt: skip
+        p = subprocess.run(
+            [sys.executable, "-c", f"import scene, numpy as np; {call}"],
+            capture_output=True,
+            text=True,
+            env={"JAX_ENABLE_X64": "0", "PATH": "/usr/bin"},
+        )
+        assert p.returncode != 0 and "spectral sums" in p.stderr and "JAX_ENABLE_X64=1" in p.stderr
 
 
 def test_node_readings_where_the_luminance_underflows():
