@@ -103,6 +103,7 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks.bench.disk_frame --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench.disk_accuracy --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench.disk_rays --out reports/out/bench
+	$(BIN)/python -m benchmarks.bench.disk_gate --out reports/out/bench
 	$(BIN)/python -m benchmarks.bench.pixel_truth --out reports/out/bench
 	$(BIN)/python -m benchmarks timing --out reports/out/bench/timing
 	$(BIN)/python -m benchmarks.bench.xla_costs --out reports/out/bench
