@@ -14,6 +14,7 @@ from ._config import FORMULATIONS as FORMULATIONS
 from ._config import ReferenceConfig as ReferenceConfig
 from ._deflection import deflection as deflection
 from ._deflection import uncertainty as uncertainty
+from ._gate import first_crossing_errors as first_crossing_errors
 from ._image import render as render
 from ._image import result_from_rays as result_from_rays
 from ._image import trace_directions as trace_directions

@@ -4,6 +4,7 @@ integral, not the closed form), the frequency ratio of a face-on observer's dire
 against its closed form, the number of crossings a face-on far observer's rays make against
 GHW 2019's published bands, compositing, and a sky-only scene untouched."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -206,6 +207,23 @@ def test_the_newton_step_is_skipped_only_where_it_changes_nothing():
         got = np.asarray(_disk_newton(s.R, orb, jnp.asarray(xc), apsi, j))
         every = np.asarray(_disk_newton_where(s.R, orb, jnp.asarray(xc), apsi, jnp.asarray(need)))
         assert np.array_equal(got, every.reshape(-1)[np.asarray(j)])
+
+
+def test_first_crossing_errors_keep_the_gates_promise():
+    """`reference.first_crossing_errors` (what `benchmarks.bench.disk_gate` reports): where the
+    bound is within the gate's 8 eps |u|, so that a render skips the Newton step, the actual
+    error is within 8 eps |u| too (the gate's promise, `reference._disk._disk_gate`; measured
+    up to 2.9 on the disk catalogue at 480x270). A far view and a near one; a scene without a
+    disk is refused."""
+    for th, r, fov in [(73.0, 1000.0, 2.6), (80.0, 10.0, 60.0)]:
+        s = _disk_scene(th, r, {"r_outer": 20.0}, size=(32, 18), fov=fov, r_sphere=np.inf)
+        actual, bound = reference.first_crossing_errors(s)
+        assert actual.shape == bound.shape and actual.size >= 100, (r, actual.size)
+        assert np.all(np.isfinite(actual)) and np.all(bound > 0)
+        skip = bound <= 8.0
+        assert skip.sum() >= 50 and np.all(actual[skip] <= 8.0), r
+    with pytest.raises(ValueError, match="needs a scene with a disk"):
+        reference.first_crossing_errors(dataclasses.replace(s, disk=None))
 
 
 def test_a_disk_render_shares_the_sky_programs_and_changes_no_number():

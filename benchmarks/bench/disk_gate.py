@@ -23,18 +23,15 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 import diskio  # noqa: E402
+import reference  # noqa: E402
 import scene as sc  # noqa: E402
-from analytic import x_clamp, x_ends, x_newton  # noqa: E402
-from reference import _disk, _orbit  # noqa: E402
 
 from ..harness._catalogue import SCENE_DIR  # noqa: E402
 
 GATES = (8, 64, 1024)  # in eps |u|; 8 is the reference's (`reference._disk._disk_gate`)
-EPS = float(np.finfo(np.float64).eps)
 
 
 def _pct(v):
@@ -48,22 +45,10 @@ def view(name, width, height):
     """The row of one disk catalogue view (module docstring)."""
     s = sc.load(os.path.join(SCENE_DIR, "disk", f"{name}.toml"))
     s = dataclasses.replace(s, camera=dataclasses.replace(s.camera, width=width, height=height))
-    dirs = sc.pixel_directions(s.camera, jnp.float64).reshape(-1, 3)
-    tetrad, energies = sc.tetrad(s.observer), sc.tetrad_energies(s.observer)
-    x, R = s.observer.position(), s.R
-    _, (plan, phis, *_), _ = _disk._sky_disk_plan(tetrad, x, R, s.r_sphere, energies, dirs, 1)
-    orb, xk, apsi, err = _orbit.batch_closed(plan, _orbit.batch_angles(plan, R), phis, True)
-    xc = x_clamp(orb, xk)
-    xn = x_newton(orb, x_newton(orb, xc, apsi, R, True), apsi, R, True)
-    closed, truth = np.asarray(x_ends(orb, phis, xc)), np.asarray(x_ends(orb, phis, xn))
-    u = 1.0 / float(np.linalg.norm(np.asarray(x))) + truth
-    ended = np.asarray(jnp.broadcast_to(orb.small, closed.shape) | (phis >= orb.phi_end))
-    ok = np.isfinite(closed) & np.isfinite(u) & ~ended
-    actual = (np.abs(closed - truth) / (EPS * np.abs(u)))[ok]
-    bound = (np.asarray(err) / (EPS * np.abs(u)))[ok]
+    actual, bound = reference.first_crossing_errors(s)
     skipped = bound <= GATES[0]
     return {
-        "crossings": int(ok.sum()),
+        "crossings": int(actual.size),
         "actual_above": {str(g): float(np.mean(actual > g)) for g in GATES},
         "bound_above": {str(g): float(np.mean(bound > g)) for g in GATES},
         "actual_eps_u": _pct(actual),
