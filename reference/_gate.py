@@ -2,6 +2,7 @@
 bound against its actual error (docs/performance.md, "fifth session";
 `benchmarks.bench.disk_gate`). G = c = 1; lengths in units of R."""
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -46,13 +47,20 @@ def first_crossing_errors(scene: sc.Scene):
     tetrad, energies = sc.tetrad(scene.observer), sc.tetrad_energies(scene.observer)
     x, R = scene.observer.position(), scene.R
     _, (plan, phis, *_), _ = _sky_disk_plan(tetrad, x, R, scene.r_sphere, energies, dirs, 1)
+    # the closed form and its bound as the disk's own chain computes them (its programs)
     orb, xk, apsi, err = batch_closed(plan, batch_angles(plan, R), phis, True)
+    actual, bound, ok = (np.asarray(v) for v in _errors(orb, xk, apsi, err, phis, x, R))
+    return actual[ok], bound[ok]
+
+
+@jax.jit
+def _errors(orb, xk, apsi, err, phis, x, R):
+    """(actual, bound, kept) (1, n) of `first_crossing_errors` from the closed form's x, |psi|
+    and bound: the clamp (exact), the reference x by two Newton steps, in one program."""
     xc = x_clamp(orb, xk)
     xn = x_newton(orb, x_newton(orb, xc, apsi, R, True), apsi, R, True)
-    closed, truth = np.asarray(x_ends(orb, phis, xc)), np.asarray(x_ends(orb, phis, xn))
-    u = 1.0 / float(np.linalg.norm(np.asarray(x))) + truth
-    ended = np.asarray(jnp.broadcast_to(orb.small, closed.shape) | (phis >= orb.phi_end))
-    ok = np.isfinite(closed) & np.isfinite(u) & np.isfinite(np.asarray(err)) & ~ended
-    actual = np.abs(closed - truth) / (_EPS * np.abs(u))
-    bound = np.asarray(err) / (_EPS * np.abs(u))
-    return actual[ok], bound[ok]
+    closed, truth = x_ends(orb, phis, xc), x_ends(orb, phis, xn)
+    u = 1.0 / jnp.sqrt(jnp.sum(x * x)) + truth
+    ended = orb.small | (phis >= orb.phi_end)
+    ok = jnp.isfinite(closed) & jnp.isfinite(u) & jnp.isfinite(err) & ~ended
+    return jnp.abs(closed - truth) / (_EPS * jnp.abs(u)), err / (_EPS * jnp.abs(u)), ok

@@ -3,8 +3,8 @@ shifted colour M(g) rgb (`scene._shift`'s spectral sum) and the blackbody's Plan
 each exact at fixed nodes log2 g = k / NODES_PER_OCTAVE and read linearly in log2 g between
 them, so that a reading depends on its own g only."""
 
-import functools as ft
-
+import jax
+import jax.numpy as jnp
 import numpy as np
 
 from ._shift import _per_ratio, _planck_program, _program, spectral_data, white_luminance
@@ -130,45 +130,37 @@ def _blended(U, a, b, t, s_t, c=None):
     m = a.size
     size = min(_BLEND, max(1024, 1 << (m - 1).bit_length()))
     cols = [a, b, t, s_t] + ([] if c is None else [c[:, 0], c[:, 1], c[:, 2]])
-    program = _blend_program(c is not None)
     out = np.empty((m, 3))
     for s in range(0, m, size):
         part = [v[s : s + size] for v in cols]
         e = part[0].size
         if e < size:  # the last chunk, padded (np.pad of every whole column cost ~0.13 s)
             part = [np.pad(v, (0, size - e)) for v in part]
-        out[s : s + e] = np.asarray(program(rows, *part))[:, :e].T
+        out[s : s + e] = np.asarray(_blend_program(rows, *part))[:, :e].T
     return out
 
 
-@ft.cache
-def _blend_program(applied):
-    """The blend of `_blended`, jitted: rows (9 or 3, N), a, b (n,) int, t, s_t (n,), and the
-    colours' three columns (n,) where applied; (3, n) out."""
-    import jax
-    import jax.numpy as jnp
+def _blend_value(rows, j, i, c):
+    if c is None:
+        return rows[i][j]
+    return rows[3 * i][j] * c[0] + rows[3 * i + 1][j] * c[1] + rows[3 * i + 2][j] * c[2]
 
-    def value(rows, j, i, c):
-        if c is None:
-            return rows[i][j]
-        return rows[3 * i][j] * c[0] + rows[3 * i + 1][j] * c[1] + rows[3 * i + 2][j] * c[2]
 
-    def blend(rows, a, b, t, s_t, *c):
-        c = c or None
-        ua = [value(rows, a, i, c) for i in range(3)]
-        ub = [value(rows, b, i, c) for i in range(3)]
-        return jnp.stack([s_t * (ua[i] + t * (ub[i] - ua[i])) for i in range(3)])
-
-    return jax.jit(blend)
+@jax.jit
+def _blend_program(rows, a, b, t, s_t, *c):
+    """The blend of `_blended`: rows (9 or 3, N), a, b (n,) int, t, s_t (n,), and, for the
+    matrices, the colours' three columns (n,); (3, n) out."""
+    c = c or None
+    ua = [_blend_value(rows, a, i, c) for i in range(3)]
+    ub = [_blend_value(rows, b, i, c) for i in range(3)]
+    return jnp.stack([s_t * (ua[i] + t * (ub[i] - ua[i])) for i in range(3)])
 
 
 def _applied(M, idx, c):
     """(n, 3) M[idx] c, the node matrices M (N, 3, 3) at the indices idx (n,) applied to the
     colours c (n, 3), row by row from M's nine columns (each gathered from the N nodes, which
-    fit in cache): no (n, 3, 3) array. Both readings of 1.26e6 random crossings 0.12 s against
-    0.53 s for the gathers of M[idx] and an einsum; the composite of the static observer's
-    disk at 1920x1080 1.07 -> 0.98 s (2026-12-25, 2-core AMD EPYC). The same sums to
-    rounding: einsum adds the three products in another order."""
+    fit in cache): no (n, 3, 3) array. Where the white luminance is 0 at a node (the linear
+    reading of `_node_reading`); the usual reading's blend is `_blended`'s program."""
     cols = [np.ascontiguousarray(c[:, j]) for j in range(3)]
     out = np.empty((idx.size, 3))
     for i in range(3):

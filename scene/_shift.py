@@ -470,16 +470,12 @@ def blackbody_colour(ratio, chunk=4096):
 
 @ft.cache
 def _planck_program():
-    import jax
-
     white = _planck_white()
     return jax.jit(lambda r: _planck_rgb(r, jnp) / jnp.asarray(white))
 
 
 @ft.cache
 def _program():
-    import jax
-
     return jax.jit(shift_matrices)
 
 
