@@ -60,14 +60,18 @@ def composite_disk(scene, sky_colour, r, az, hit, g):
     (n, 3) float32 linear sRGB.
     """
     n = r.shape[0]
-    out = np.asarray(sky_colour, np.float64).copy()
+    # The sum in float64, then float32, only on the pixels that show the disk: the others'
+    # float32 is the sky's (one float32 copy, where a float64 copy of the whole frame cost
+    # 0.14-0.17 s of a 1920x1080 frame's first-touch page faults on a 2-core VM).
+    out = np.asarray(sky_colour).reshape(n, 3).astype(np.float32)
+    shown = hit.any(axis=1)
+    p = np.flatnonzero(shown)
     if scene.disk.opacity == "thin":
-        p, k = np.nonzero(hit)  # (row-major: each pixel's crossings in order of k)
-        em = np.zeros_like(out)
-        np.add.at(em, p, disk_emission(scene, r[p, k], az[p, k], g[p, k]))
-        out += em
+        q, k = np.nonzero(hit)  # (row-major: each pixel's crossings in order of k)
+        em = np.zeros((p.size, 3))
+        np.add.at(em, (np.cumsum(shown) - 1)[q], disk_emission(scene, r[q, k], az[q, k], g[q, k]))
+        out[p] = np.asarray(sky_colour, np.float64).reshape(n, 3)[p] + em
     else:
-        p = np.flatnonzero(hit.any(axis=1))
         k = np.argmax(hit[p], axis=1)
         out[p] = disk_emission(scene, r[p, k], az[p, k], g[p, k])
-    return out.reshape(n, 3).astype(np.float32)
+    return out

@@ -7,7 +7,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._shift import _per_ratio, _planck_program, _program, spectral_data, white_luminance
+from ._shift import (
+    _per_ratio,
+    _planck_program,
+    _program,
+    _require_x64,
+    spectral_data,
+    white_luminance,
+)
 
 # The disk's colours read exact values at fixed nodes log2 g = k / NODES_PER_OCTAVE (integer k),
 # between them linearly in log2 g (`node_colour`, `node_blackbody`): every reading depends only
@@ -22,8 +29,9 @@ def node_colour(g, rgb, per_octave=NODES_PER_OCTAVE):
     """M(g) rgb per pixel (the disk's texture with its shift), float64, read between nodes.
 
     M is read between its exact values (`shift_matrices`) at the two nodes
-    log2 g = k / per_octave around each g (`_node_reading`), each node computed once for all
-    the pixels that use it (at most two per pixel, ~per_octave per octave of the frame's g).
+    log2 g = k / per_octave around each g (`_node_reading`), each node computed once per
+    process for all the pixels and frames that use it (at most two per pixel, ~per_octave per
+    octave of the frame's g; kept: `_node_values`).
     M is rough at the basis's 0.1 nm cells (every wavelength's term kinks where g lambda
     crosses a basis node; the steep ones dominate), so the error falls only ~as h at the
     worst: against `exact_colour` on 4e4 g in 1/8 < g < 8, relative to M's largest entry,
@@ -75,12 +83,14 @@ def node_blackbody(ratio, per_octave=NODES_PER_OCTAVE):
 def _node_reading(program, ratio, shape, per_octave, rgb=None):
     """program's value (shape) per ratio > 0 (n,), 0 elsewhere, float64, from its values at
     the nodes log2 ratio = k / per_octave (k integer) either side, each node computed once
-    (`_per_ratio` in chunks of 1024: a node's value does not depend on the others computed
-    beside it, tests/test_shift.py). As the fast path's `ShiftTable`, the reading is linear in
-    log2 ratio of log2 of the white luminance s (which spans hundreds of octaves in Wien's
-    tail) and of the value / s (bounded); where s is 0 at either node, of the value itself.
+    per process (`_node_values`; `_per_ratio` in chunks of 1024: a node's value does not
+    depend on the others computed beside it, tests/test_shift.py). As the fast path's
+    `ShiftTable`, the reading is linear in log2 ratio of log2 of the white luminance s
+    (which spans hundreds of octaves in Wien's tail) and of the value / s (bounded); where s
+    is 0 at either node, of the value itself.
     rgb (n, 3), for values (3, 3): the values applied to rgb, (n, 3), each node's matrix
     applied before the blend (the same reading, to rounding, without (n, 3, 3) arrays)."""
+    _require_x64()  # (before the cache: its hits would skip `_per_ratio`'s check)
     ratio = np.asarray(ratio, np.float64)
     out = np.zeros((ratio.size, *(shape if rgb is None else shape[:1])))
     ok = np.flatnonzero(ratio > 0)
@@ -89,7 +99,7 @@ def _node_reading(program, ratio, shape, per_octave, rgb=None):
     x = np.log2(ratio[ok]) * per_octave
     k = np.floor(x)
     nodes, a, b = _nodes_used(k)
-    V = _per_ratio(program, np.exp2(nodes / per_octave), shape, 1024)
+    V = _node_values(program, nodes, shape, per_octave)
     y = spectral_data()["rgb_to_xyz"][1]
     s = V @ y if len(shape) == 1 else white_luminance(V, np)
     pos = s > 0
@@ -107,6 +117,38 @@ def _node_reading(program, ratio, shape, per_octave, rgb=None):
         else:
             Va, Vb = _applied(V, a[lin], c[lin]), _applied(V, b[lin], c[lin])
         out[ok[lin]] = Va + t[lin] * (Vb - Va)
+    return out
+
+
+# A node's value depends on its index alone (`_per_ratio` in chunks: the same number beside any
+# others, tests/test_shift.py), so each is computed once per process and kept, per program and
+# node spacing: the frames of one view, or of a moving camera, read mostly the same nodes (the
+# static observer's frame at 1920x1080 reads 24.6k, ~0.2 s of sums on a 2-core CPU). At most
+# `_KEPT` nodes a program (~38 MB of matrices); past it the cache starts again from the frame's.
+_KEPT = 1 << 19
+_kept = {}  # (program, shape, per_octave) -> (sorted node indices, their values)
+
+
+def _node_values(program, nodes, shape, per_octave):
+    """The values (len(nodes), *shape) of program at the sorted distinct node indices nodes
+    (float64 integers; ratio 2^(node / per_octave)), those not kept computed (`_per_ratio`)
+    and kept."""
+    key = (program, shape, per_octave)
+    keys, vals = _kept.get(key, (np.empty(0), np.empty((0, *shape))))
+    i = np.minimum(np.searchsorted(keys, nodes), max(keys.size - 1, 0))
+    have = keys[i] == nodes if keys.size else np.zeros(nodes.size, bool)
+    out = np.empty((nodes.size, *shape))
+    out[have] = vals[i[have]]
+    new = nodes[~have]
+    if new.size:
+        V = _per_ratio(program, np.exp2(new / per_octave), shape, 1024)
+        out[~have] = V
+        if keys.size + new.size > _KEPT:
+            keys, vals = (nodes, out.copy()) if nodes.size <= _KEPT else (keys[:0], vals[:0])
+        else:
+            at = np.searchsorted(keys, new)
+            keys, vals = np.insert(keys, at, new), np.insert(vals, at, V, axis=0)
+        _kept[key] = (keys, vals)
     return out
 
 

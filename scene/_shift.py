@@ -412,12 +412,7 @@ def _per_ratio(program, ratio, shape, chunk):
       read through here (`exact_colour`, `blackbody_colour`, `node_colour`, `node_blackbody`:
       the Doppler-shifted sky of the reference and the disk's colours of every renderer).
     """
-    if not jax.config.read("jax_enable_x64"):
-        raise RuntimeError(
-            "scene's spectral sums (the Doppler-shifted sky's colours and the disk's) run in "
-            "float64: set JAX_ENABLE_X64=1, or call jax.config.update('jax_enable_x64', True) "
-            "before creating any array."
-        )
+    _require_x64()
     ratio = np.asarray(ratio, np.float64)
     out = np.zeros((ratio.size, *shape))
     idx = np.flatnonzero(ratio > 0)
@@ -426,6 +421,15 @@ def _per_ratio(program, ratio, shape, chunk):
         rj = np.pad(ratio[j], (0, chunk - j.size), constant_values=1.0)
         out[j] = np.asarray(program(jnp.asarray(rj)))[: j.size]
     return out
+
+
+def _require_x64():
+    if not jax.config.read("jax_enable_x64"):
+        raise RuntimeError(
+            "scene's spectral sums (the Doppler-shifted sky's colours and the disk's) run in "
+            "float64: set JAX_ENABLE_X64=1, or call jax.config.update('jax_enable_x64', True) "
+            "before creating any array."
+        )
 
 
 def _planck_rgb(ratio, xp):

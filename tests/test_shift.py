@@ -720,21 +720,55 @@ def test_node_readings_depend_on_their_own_ratio_only(monkeypatch):
     """A crossing's colour is the same whatever else is read beside it (the nodes are fixed,
     each computed by the same program in chunks of 1024; the blend runs in chunks, here of
     1024 so that the 3002 readings span several, the last padded): a subset, a permutation
-    and a single ratio give the numbers of the whole, bit for bit; 0 for ratios <= 0."""
+    and a single ratio give the numbers of the whole, bit for bit; 0 for ratios <= 0. Each
+    call computes its nodes afresh (nothing kept: what makes keeping them sound is this)."""
     from scene import _nodes
 
     monkeypatch.setattr(_nodes, "_BLEND", 1024)
+
+    def afresh(read, *args):
+        monkeypatch.setattr(_nodes, "_kept", {})
+        return read(*args)
+
     rng = np.random.default_rng(13)
     g = np.concatenate([np.exp2(rng.uniform(-4.0, 4.0, 3000)), [0.0, -1.0]])
     rgb = rng.uniform(0.0, 1.0, (g.size, 3))
-    whole = sc.node_colour(g, rgb)
+    whole = afresh(sc.node_colour, g, rgb)
     perm = rng.permutation(g.size)
-    assert np.array_equal(sc.node_colour(g[perm], rgb[perm]), whole[perm])
-    assert np.array_equal(sc.node_colour(g[17:18], rgb[17:18]), whole[17:18])
+    assert np.array_equal(afresh(sc.node_colour, g[perm], rgb[perm]), whole[perm])
+    assert np.array_equal(afresh(sc.node_colour, g[17:18], rgb[17:18]), whole[17:18])
     assert np.all(whole[-2:] == 0.0)
-    bb = sc.node_blackbody(g)
-    assert np.array_equal(sc.node_blackbody(g[perm[:500]]), bb[perm[:500]])
+    bb = afresh(sc.node_blackbody, g)
+    assert np.array_equal(afresh(sc.node_blackbody, g[perm[:500]]), bb[perm[:500]])
     assert np.all(bb[-2:] == 0.0)
+
+
+def test_kept_nodes_give_the_numbers_computed_afresh(monkeypatch):
+    """Each node's value is computed once per process and kept (`scene._nodes._node_values`):
+    readings from nodes all kept, half kept and half new, and after the cache starts again
+    past its size (`_KEPT`, here 600 nodes; each set of ratios reads ~330) are the numbers of
+    a reading with nothing kept, bit for bit, texture and blackbody; the cache stays sorted,
+    within its size, one value per node."""
+    from scene import _nodes
+
+    rng = np.random.default_rng(31)
+    h = 0.02  # octaves: ~330 nodes at 2^14 an octave
+    sets = [np.exp2(rng.uniform(lo, lo + h, 500)) for lo in (0.0, h / 2, 5 * h, 0.0, h / 2)]
+    rgb = rng.uniform(0.0, 1.0, (500, 3))
+
+    def afresh(read, *args):
+        monkeypatch.setattr(_nodes, "_kept", {})
+        return read(*args)
+
+    want = [(afresh(sc.node_colour, g, rgb), afresh(sc.node_blackbody, g)) for g in sets]
+    monkeypatch.setattr(_nodes, "_kept", {})
+    monkeypatch.setattr(_nodes, "_KEPT", 600)
+    for g, (tex, bb) in zip(sets, want, strict=True):
+        assert np.array_equal(sc.node_colour(g, rgb), tex)
+        assert np.array_equal(sc.node_blackbody(g), bb)
+        for keys, vals in _nodes._kept.values():
+            assert 0 < keys.size <= 600 and np.all(np.diff(keys) > 0)
+            assert vals.shape[0] == keys.size
 
 
 def _blended_numpy(U, a, b, t, s_t, c=None):
