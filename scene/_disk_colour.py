@@ -9,6 +9,12 @@ from ._disk import disk_texture, page_thorne_temperature
 from ._nodes import node_blackbody, node_colour
 from ._shift import WHITE_K
 
+# Crossings coloured per pass (`disk_emission`): (m, 3) float64 temporaries of 3 MB, where
+# those of a 1920x1080 frame's 1.5e6 crossings (~36 MB) are mapped afresh by the allocator on
+# every use, each page faulted in: the texture took 0.29-0.37 s in the orbit's frame, its
+# sums 0.045 s where their memory was reused (2-core VM, 2026-12-25).
+_EMIT = 1 << 17
+
 
 def disk_emission(scene, r, az, g):
     """Linear sRGB (n, 3) float64 of crossings on the disk at radii r, azimuths az with
@@ -33,6 +39,13 @@ def disk_emission(scene, r, az, g):
     disk = scene.disk
     r = np.asarray(r, np.float64)
     g = np.asarray(g, np.float64) if disk.shift == "doppler" else np.ones_like(r)
+    if r.size > _EMIT:  # (each crossing's colour its own: the same numbers in any pass)
+        az = np.asarray(az)
+        out = np.empty((r.size, 3))
+        for s in range(0, r.size, _EMIT):
+            e = slice(s, s + _EMIT)
+            out[e] = disk_emission(scene, r[e], az[e], g[e])
+        return out
     if disk.emission == "texture":
         rgb = np.asarray(
             disk_texture(r, az, float(disk.r_inner), float(disk.r_outer), float(scene.R), np)
@@ -60,18 +73,23 @@ def composite_disk(scene, sky_colour, r, az, hit, g):
     (n, 3) float32 linear sRGB.
     """
     n = r.shape[0]
+    sky = np.asarray(sky_colour).reshape(n, 3)
     # The sum in float64, then float32, only on the pixels that show the disk: the others'
-    # float32 is the sky's (one float32 copy, where a float64 copy of the whole frame cost
-    # 0.14-0.17 s of a 1920x1080 frame's first-touch page faults on a 2-core VM).
-    out = np.asarray(sky_colour).reshape(n, 3).astype(np.float32)
-    shown = hit.any(axis=1)
-    p = np.flatnonzero(shown)
-    if scene.disk.opacity == "thin":
-        q, k = np.nonzero(hit)  # (row-major: each pixel's crossings in order of k)
-        em = np.zeros((p.size, 3))
-        np.add.at(em, (np.cumsum(shown) - 1)[q], disk_emission(scene, r[q, k], az[q, k], g[q, k]))
-        out[p] = np.asarray(sky_colour, np.float64).reshape(n, 3)[p] + em
-    else:
-        k = np.argmax(hit[p], axis=1)
-        out[p] = disk_emission(scene, r[p, k], az[p, k], g[p, k])
+    # float32 is the sky's (a float64 copy of the whole frame cost 0.14-0.17 s of first-touch
+    # page faults at 1920x1080 on a 2-core VM); in passes of `_EMIT` pixels, as the emission.
+    out = sky.astype(np.float32)
+    for s in range(0, n, _EMIT):
+        e = slice(s, s + _EMIT)
+        hit_e, r_e, az_e, g_e = hit[e], r[e], az[e], g[e]
+        shown = hit_e.any(axis=1)
+        p = np.flatnonzero(shown)
+        if scene.disk.opacity == "thin":
+            q, k = np.nonzero(hit_e)  # (row-major: each pixel's crossings in order of k)
+            em = np.zeros((p.size, 3))
+            colour = disk_emission(scene, r_e[q, k], az_e[q, k], g_e[q, k])
+            np.add.at(em, (np.cumsum(shown) - 1)[q], colour)
+            out[s + p] = np.asarray(sky[e][p], np.float64) + em
+        else:
+            k = np.argmax(hit_e[p], axis=1)
+            out[s + p] = disk_emission(scene, r_e[p, k], az_e[p, k], g_e[p, k])
     return out

@@ -164,6 +164,32 @@ def test_opaque_and_thin_composite():
     assert np.array_equal(np.isnan(np.asarray(op.disk_phi)), np.isnan(np.asarray(op.disk_radius)))
 
 
+@pytest.mark.parametrize("emission", ["texture", "blackbody"])
+@pytest.mark.parametrize("opacity", ["opaque", "thin"])
+def test_the_composite_in_passes_is_the_composite_in_one(monkeypatch, emission, opacity):
+    """`scene.composite_disk` colours the pixels in passes of `_EMIT` (and `disk_emission`
+    its crossings), so that no temporary spans the frame: each pixel's colour is its own, so
+    passes of 7 (the last one short) give one pass's numbers bit for bit, on random
+    crossings, some pixels on the disk at several orders, some at none."""
+    from scene import _disk_colour
+
+    disk = {"r_inner": 3.0, "r_outer": 12.0, "shift": "doppler", "emission": emission,
+            "opacity": opacity}  # fmt: skip
+    s = _disk_scene(80.0, 30.0, disk)
+    rng = np.random.default_rng(37)
+    n, K = 1000, 3
+    r = rng.uniform(2.0, 13.0, (n, K))
+    hit = (r >= 3.0) & (r <= 12.0) & (rng.uniform(size=(n, K)) < 0.6)
+    az = rng.uniform(-math.pi, math.pi, (n, K))
+    g = np.where(hit, rng.uniform(0.5, 1.5, (n, K)), 0.0)
+    sky = rng.uniform(0.0, 1.0, (n, 3)).astype(np.float32)
+    whole = sc.composite_disk(s, sky, r, az, hit, g)
+    monkeypatch.setattr(_disk_colour, "_EMIT", 7)
+    assert hit.any(axis=1).sum() > 100 and (hit.sum(axis=1) > 1).sum() > 50
+    assert np.array_equal(sc.composite_disk(s, sky, r, az, hit, g), whole)
+    assert np.array_equal(whole[~hit.any(axis=1)], sky[~hit.any(axis=1)])
+
+
 def test_the_newton_step_is_skipped_only_where_it_changes_nothing():
     """The disk's crossings take the Newton step on the exact swept angle only where the bound
     on the closed form's rounding (`analytic.closed_error`) exceeds 8 eps |u|
