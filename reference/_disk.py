@@ -20,6 +20,7 @@ import math
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.sharding import PartitionSpec
 
 import scene as sc
 from analytic import (
@@ -34,6 +35,7 @@ from analytic import (
 )
 from scene import Status
 
+from . import _local
 from ._chunks import run_chunks
 from ._initial import photon
 from ._orbit import batch_angles, batch_closed, photon_plan, radius_of, rays_last
@@ -121,6 +123,22 @@ def _fill_angles(plan, psis, j, R):
 
 
 @jax.jit
+def _fill_angles_local(plan, psis, jj, R):
+    """`_fill_angles` on each device's block: jj (D m,) the rays' indices local to their
+    device's block (`reference._local.split`)."""
+    specs = (jax.tree.map(_local.rays_last, plan), _local.rays_last(psis), _local.rays_last(jj),
+             PartitionSpec())  # fmt: skip
+    return _local.on_devices(_fill_body, specs, specs[1], plan, psis, jj, R)
+
+
+def _fill_body(plan, psis, j, R):
+    """`_fill_angles`' arithmetic, indices out of range dropped (a device without rays to
+    fill: `reference._local.split`)."""
+    sub = jax.tree.map(lambda f: f[..., j], plan)
+    return psis.at[:, j].set(orbit_angles(sub, R), mode="drop")
+
+
+@jax.jit
 def _disk_gate(x, orb, xk, err):
     """The clamped closed form and where the Newton step is taken: where the bound on the
     closed form's rounding (`analytic.closed_error`) exceeds 8 eps |u|, so that a crossing
@@ -203,12 +221,31 @@ def _gathered(mask, dense=_DENSE):
     return [jnp.asarray(jj[s : s + _GATHER], jnp.int32) for s in range(0, jj.size, _GATHER)]
 
 
+@jax.jit
+def _newton_local(R, orb, xc, apsi, jj):
+    """`_disk_newton_into` from xc (1, n) on each device's block: jj (D m,) the crossings'
+    indices local to their device's block (`reference._local.split`), out of range dropped."""
+    last = _local.rays_last
+    specs = (PartitionSpec(), jax.tree.map(last, orb), last(xc), last(apsi), last(jj))
+    return _local.on_devices(_newton_body, specs, specs[2], R, orb, xc, apsi, jj)
+
+
+def _newton_body(R, orb, xc, apsi, j):
+    sub = jax.tree.map(lambda f: f[..., j], orb)
+    return xc.at[0, j].set(x_newton(sub, xc[0, j], apsi[0, j], R, True), mode="drop")
+
+
 def _newton(R, orb, xc, apsi, need):
     """xc (K, n) with the Newton step taken where need holds: gathered to those crossings
-    where they are few (`_DENSE_NEWTON`), else everywhere and kept where need holds."""
+    where they are few (`_DENSE_NEWTON`), else everywhere and kept where need holds. With
+    several devices and K = 1 (the first crossings), one call a chunk, each device stepping
+    its own (`reference._local`)."""
     batches = _gathered(need, _DENSE_NEWTON)
     if batches is None:
         return _disk_newton_where(R, orb, xc, apsi, need)
+    if batches and _local.devices() > 1 and xc.shape[0] == 1:
+        need = np.asarray(need)
+        return _newton_local(R, orb, xc, apsi, _local.split(np.flatnonzero(need), need.size)[0])
     out = xc
     for js in batches:
         out = _disk_newton_into(R, orb, xc, apsi, js, out)
@@ -243,6 +280,18 @@ def _later(x, R, r_in, r_out, orb, phis, in_plane, energy, lz, j):
     return _disk_finish(x, R, r_in, r_out, sub, ph, xc, in_plane[j], energy[j], lz[j])[:3]
 
 
+@jax.jit
+def _later_local(x, R, r_in, r_out, orb, phis, in_plane, energy, lz, jj):
+    """`_later` on each device's block: jj (D m,) the rays' indices local to their device's
+    block (`reference._local.split`); rows (D m, K - 1) in jj's order."""
+    rep, last = PartitionSpec(), _local.rays_last
+    specs = (rep, rep, rep, rep, jax.tree.map(last, orb), last(phis), last(in_plane),
+             last(energy), last(lz), last(jj))  # fmt: skip
+    rows = PartitionSpec(sc.MESH_AXIS, None)
+    return _local.on_devices(_later.__wrapped__, specs, (rows,) * 3, x, R, r_in, r_out, orb, phis,
+                             in_plane, energy, lz, jj)  # fmt: skip
+
+
 def _crossings(x, R, r_in, r_out, plan, psis, phis, az, in_plane, energy, lz):
     """A chunk's crossings (r, azimuth, hit, g), each (n, K), from its plan, anchor angles and
     crossing geometry (phis (K, n), az (n, K)). Every ray's first crossing: the closed form,
@@ -266,7 +315,12 @@ def _crossings(x, R, r_in, r_out, plan, psis, phis, az, in_plane, energy, lz):
         r_all[:, :1], hit_all[:, :1], g_all[:, :1] = rk, hit, g
         rk, hit, g = r_all, hit_all, g_all
         j = np.flatnonzero(nxt)
-        if j.size:
+        if j.size and _local.devices() > 1:  # (each device its own rays: `reference._local`)
+            jj, parts, m = _local.split(j, n)
+            out = _later_local(x, R, r_in, r_out, orb, phis, in_plane, energy, lz, jj)
+            for v, o in zip(out, (rk, hit, g), strict=True):
+                _local.scatter(np.asarray(v), parts, m, n // len(parts), o[:, 1:])
+        elif j.size:
             jj = jnp.asarray(np.pad(j, (0, _later_size(j.size, n) - j.size), mode="edge"),
                              jnp.int32)  # fmt: skip
             out = _later(x, R, r_in, r_out, orb, phis, in_plane, energy, lz, jj)
@@ -295,9 +349,12 @@ def _sky_disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_order
     ep, (plan, phis, *rest), share = _sky_disk_plan(tetrad, x, R, r_sphere, energies, dirs,
                                                     n_orders)  # fmt: skip
     ray, psis = _sky_finish_legs(ep, R)
-    batches = _gathered(~np.asarray(share))
+    own = ~np.asarray(share)
+    batches = _gathered(own)
     if batches is None:
         psis = _angles_where(plan, psis, share, R)
+    elif batches and _local.devices() > 1:  # (each device its own rays: `reference._local`)
+        psis = _fill_angles_local(plan, psis, _local.split(np.flatnonzero(own), own.size)[0], R)
     else:
         for js in batches:
             psis = _fill_angles(plan, psis, js, R)
@@ -351,99 +408,3 @@ def sky_and_disk(scene: sc.Scene, dirs, tetrad, x, energies, chunk=16384, progre
 
     return run_chunks(program, _rep(scene, tetrad, x, energies), [dirs], n, size, progress,
                       "reference + disk")  # fmt: skip
-
-
-def _ks_crossings_one(tetrad, x, d, R, r_sphere, energies, cfg, n_orders):
-    """The first n_orders crossings of z = 0 of one ray by the Kerr-Schild ODE (the second,
-    independent path: Hamiltonian flow in Cartesian Kerr-Schild, diffrax, an event at z = 0
-    root-found on the dense output): n_orders solves, each from the last crossing to the
-    next one (z changes sign; its condition sign(z) z with a downcrossing), or to the ray's
-    own end (the sphere, the hole, escape: the formulation's events). Returns (r_k, phi_k,
-    azimuth_k, E, L_z): r at each crossing, the swept angle and the global azimuth there (NaN
-    where the ray ended first), and the photon's Killing energy and angular momentum about z
-    (for g)."""
-    import diffrax
-    import optimistix as optx
-
-    from ._geodesic import ks_rhs, ks_velocity
-    from ._trace import _ev_escape, _ev_hole, _ev_sphere, _radii
-
-    ph = photon(tetrad, x, R, d, energies=energies)
-    r_obs = jnp.sqrt(jnp.sum(x * x))
-    r_target, r_trig, r_esc = _radii(r_obs, r_sphere, ph.impact, R, cfg)
-    side = jnp.where(r_obs < r_target, 1.0, -1.0)
-    y = jnp.concatenate([ph.x, ph.p[1:], jnp.zeros((1,))])
-    args = {"R": R, "r_target": r_target, "r_trig": r_trig, "r_esc": r_esc, "side": side,
-            "E": ph.energy, "vel": ks_velocity}  # fmt: skip
-    vz0 = ks_velocity(y, args)[2]
-    s = jnp.where(x[2] != 0, jnp.sign(x[2]), jnp.where(vz0 != 0, jnp.sign(vz0), 1.0))
-
-    def ev_plane(t, y, args, **kw):
-        return args["s"] * y[2]
-
-    event = diffrax.Event(
-        (ev_plane, _ev_sphere, _ev_hole, _ev_escape),
-        root_finder=optx.Newton(rtol=1e-14, atol=1e-14),
-        direction=(False, False, None, None),
-    )
-    t0 = jnp.zeros(())
-    alive = jnp.ones((), bool)
-    radii, phis, azs = [], [], []
-    for k in range(n_orders):
-        sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(ks_rhs), diffrax.Dopri8(), t0=t0, t1=1e30, dt0=None, y0=y,
-            args=dict(args, s=s * (-1.0) ** k), event=event, max_steps=cfg.max_steps,
-            stepsize_controller=diffrax.PIDController(rtol=cfg.rtol, atol=cfg.atol),
-            throw=False,
-        )  # fmt: skip
-        yf = sol.ys[-1]
-        crossed = sol.event_mask[0] & alive
-        radii.append(jnp.where(crossed, jnp.sqrt(jnp.sum(yf[0:3] ** 2)), jnp.nan))
-        phis.append(jnp.where(crossed, yf[6], jnp.nan))
-        azs.append(jnp.where(crossed, jnp.arctan2(yf[1], yf[0]), jnp.nan))
-        alive = crossed
-        y, t0 = yf, sol.ts[-1]
-    return jnp.stack(radii), jnp.stack(phis), jnp.stack(azs), ph.energy, ph.ang_mom[2]
-
-
-@ft.partial(jax.jit, static_argnames=("cfg", "n_orders"))
-def _ks_chunk(tetrad, x, R, r_sphere, energies, dirs, cfg, n_orders):
-    return jax.vmap(
-        lambda d: _ks_crossings_one(tetrad, x, d, R, r_sphere, energies, cfg, n_orders)
-    )(dirs)
-
-
-def ks_disk_crossings(scene: sc.Scene, config=None, dirs=None):
-    """(r (n, K), phi (n, K), azimuth (n, K), E (n,), L_z (n,)) of the scene's pixels' (or
-    the given directions') crossings of z = 0 by the Kerr-Schild ODE formulation
-    (`_ks_crossings_one`), K = max_order + 1: the check of the analytic crossings
-    (`disk_crossings`) by an independent path, and what `reference.render` reads for a disk
-    scene under formulation = "kerr_schild" (`ks_disk_result`)."""
-    from ._config import ReferenceConfig
-
-    cfg = config or ReferenceConfig(formulation="kerr_schild", rtol=1e-13, atol=1e-13)
-    if dirs is None:
-        dirs = sc.pixel_directions(scene.camera, jnp.float64).reshape(-1, 3)
-    tetrad = sc.tetrad(scene.observer)
-    energies = sc.tetrad_energies(scene.observer)
-    x = scene.observer.position()
-    K = scene.disk.max_order + 1
-    n = dirs.shape[0]
-    chunk = bucket(n, cfg.chunk)
-
-    def program(te, xx, rr, r_sph, en, d):
-        return _ks_chunk(te, xx, rr, r_sph, en, d, cfg, K)
-
-    rep = [tetrad, x, scene.R, scene.r_sphere, energies]
-    return run_chunks(program, rep, [jnp.asarray(dirs, jnp.float64)], n, chunk, desc="ks disk")
-
-
-def ks_disk_result(scene: sc.Scene, config):
-    """(r, azimuth, hit, g), each (n, K), of the scene's pixels by the Kerr-Schild ODE
-    (`ks_disk_crossings` at the render's own tolerances): `disk_crossings`' form."""
-    r, _, az, E, Lz = (np.asarray(v) for v in ks_disk_crossings(scene, config))
-    disk = scene.disk
-    hit = (r >= float(disk.r_inner)) & (r <= float(disk.r_outer))
-    rr = np.where(hit, r, 2.0 * float(scene.R))
-    g = np.asarray(sc.disk_ratio(E[:, None], Lz[:, None], rr, float(scene.R), np))
-    return r, az, hit, np.where(hit, g, 0.0)

@@ -216,7 +216,7 @@ def render(
         rep = [o.r, o.theta, o.phi, o.u, x, scene.R, scene.r_sphere]
         bound = run_chunks(program, rep, [dirs], n, chunk, desc="uncertainty")
     if scene.disk is not None and config.formulation == "kerr_schild":  # events at z = 0
-        from ._disk import ks_disk_result
+        from ._disk_ks import ks_disk_result
 
         disk = ks_disk_result(scene, config)
     return result_from_rays(ray, scene, bound, disk)

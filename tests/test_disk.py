@@ -190,6 +190,26 @@ def test_the_composite_in_passes_is_the_composite_in_one(monkeypatch, emission, 
     assert np.array_equal(whole[~hit.any(axis=1)], sky[~hit.any(axis=1)])
 
 
+def test_each_device_gathers_its_own_rays():
+    """With several devices a chunk's gathered work (the shadow's anchor angles, the sparse
+    Newton steps, the later crossings) runs on each device's own rays (`reference._local`):
+    on two XLA CPU devices (a process of its own: the count is fixed at start) the m87 view
+    at 96x54 takes all three paths, and its frame is the single programs' bit for bit
+    (tests/local_worker.py; the same elementwise arithmetic on the same rays)."""
+    import ast
+    import os
+    import subprocess
+    import sys
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
+    worker = [sys.executable, os.path.join(here, "local_worker.py"), "m87"]
+    p = subprocess.run(worker, capture_output=True, text=True, env=env, cwd=os.path.dirname(here))
+    assert p.returncode == 0, p.stderr[-3000:]
+    calls = ast.literal_eval(p.stdout.strip().splitlines()[-1])
+    assert set(calls) == {"_sky_disk_chunk", "_newton", "_crossings"}, calls
+
+
 def test_the_newton_step_is_skipped_only_where_it_changes_nothing():
     """The disk's crossings take the Newton step on the exact swept angle only where the bound
     on the closed form's rounding (`analytic.closed_error`) exceeds 8 eps |u|
@@ -314,7 +334,7 @@ def test_kerr_schild_finds_the_same_crossings():
     stop at 1.5 R there (where their fate is decided), so crossings inside it, which no disk
     (r_inner > 1.5 R) can hold, are the analytic path's alone. Three views: from above at
     30 R, nearly in the plane at 15 R, and at 6 R."""
-    from reference._disk import ks_disk_crossings
+    from reference._disk_ks import ks_disk_crossings
 
     for th, r, fov in [(10.0, 30.0, 60.0), (80.0, 15.0, 50.0), (45.0, 6.0, 90.0)]:
         s = _disk_scene(th, r, {"r_outer": 20.0}, size=(16, 9), fov=fov, r_sphere=1000.0)
