@@ -203,19 +203,22 @@ _DENSE = 1 / 5
 _DENSE_NEWTON = 1 / 3
 
 
-def _gathered(mask, dense=_DENSE):
+def _gathered(mask, dense=_DENSE, local=False):
     """The flat indices where mask (host) holds, padded with the first to a multiple of
     `_GATHER`, as device batches of `_GATHER`; None where more than the fraction dense of the mask
     holds (then the caller computes everywhere: inside the horizon no ray's legs are its
     anchor angles, and most crossings near the hole take the Newton step; in batches of 512
     the fall's view at 960x540 took 4.1 s against the sky's 0.6, computed everywhere 1.3-1.6 s,
-    on 2026-12-23)."""
+    on 2026-12-23). With local and several devices, one batch: the indices split by device
+    (`reference._local.split`)."""
     mask = np.asarray(mask)
     j = np.flatnonzero(mask)
     if j.size > dense * mask.size:
         return None
     if not j.size:
         return []
+    if local and _local.devices() > 1:
+        return _local.split(j, mask.size)[0]
     jj = np.full(-(-j.size // _GATHER) * _GATHER, j[0])
     jj[: j.size] = j
     return [jnp.asarray(jj[s : s + _GATHER], jnp.int32) for s in range(0, jj.size, _GATHER)]
@@ -240,12 +243,11 @@ def _newton(R, orb, xc, apsi, need):
     where they are few (`_DENSE_NEWTON`), else everywhere and kept where need holds. With
     several devices and K = 1 (the first crossings), one call a chunk, each device stepping
     its own (`reference._local`)."""
-    batches = _gathered(need, _DENSE_NEWTON)
+    batches = _gathered(need, _DENSE_NEWTON, xc.shape[0] == 1)
     if batches is None:
         return _disk_newton_where(R, orb, xc, apsi, need)
-    if batches and _local.devices() > 1 and xc.shape[0] == 1:
-        need = np.asarray(need)
-        return _newton_local(R, orb, xc, apsi, _local.split(np.flatnonzero(need), need.size)[0])
+    if not isinstance(batches, list):
+        return _newton_local(R, orb, xc, apsi, batches)
     out = xc
     for js in batches:
         out = _disk_newton_into(R, orb, xc, apsi, js, out)
@@ -349,12 +351,11 @@ def _sky_disk_chunk(tetrad, x, R, r_sphere, energies, r_in, r_out, dirs, n_order
     ep, (plan, phis, *rest), share = _sky_disk_plan(tetrad, x, R, r_sphere, energies, dirs,
                                                     n_orders)  # fmt: skip
     ray, psis = _sky_finish_legs(ep, R)
-    own = ~np.asarray(share)
-    batches = _gathered(own)
+    batches = _gathered(~np.asarray(share), local=True)
     if batches is None:
         psis = _angles_where(plan, psis, share, R)
-    elif batches and _local.devices() > 1:  # (each device its own rays: `reference._local`)
-        psis = _fill_angles_local(plan, psis, _local.split(np.flatnonzero(own), own.size)[0], R)
+    elif not isinstance(batches, list):  # (each device its own rays: `reference._local`)
+        psis = _fill_angles_local(plan, psis, batches, R)
     else:
         for js in batches:
             psis = _fill_angles(plan, psis, js, R)

@@ -1,7 +1,7 @@
 """Run by tests/test_disk.py in a process of two XLA CPU devices: a disk frame with each device
 gathering its own rays (`reference._local`) and with the single programs on the same two
 devices (`_local.devices` taken as 1), compared bit for bit; prints the count of per-device
-calls by caller."""
+calls by caller (past `_gathered`)."""
 
 import collections
 import dataclasses
@@ -26,7 +26,8 @@ split = local.split
 
 
 def counted(j, n):
-    calls[traceback.extract_stack(limit=2)[0].name] += 1
+    callers = [f.name for f in traceback.extract_stack(limit=4)[:-1] if f.name != "_gathered"]
+    calls[callers[-1]] += 1
     return split(j, n)
 
 
