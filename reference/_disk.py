@@ -117,9 +117,10 @@ def _sky_finish_legs(plans, R):
 
 @jax.jit
 def _fill_angles(plan, psis, j, R):
-    """psis (P, n) with the anchor angles of rays j computed (`analytic.orbit_angles`)."""
+    """psis (P, n) with the anchor angles of rays j computed (`analytic.orbit_angles`); an
+    index out of range changes nothing (a device without rays to fill: `_fill_angles_local`)."""
     sub = jax.tree.map(lambda f: f[..., j], plan)
-    return psis.at[:, j].set(orbit_angles(sub, R))
+    return psis.at[:, j].set(orbit_angles(sub, R), mode="drop")
 
 
 @jax.jit
@@ -128,14 +129,7 @@ def _fill_angles_local(plan, psis, jj, R):
     device's block (`reference._local.split`)."""
     specs = (jax.tree.map(_local.rays_last, plan), _local.rays_last(psis), _local.rays_last(jj),
              PartitionSpec())  # fmt: skip
-    return _local.on_devices(_fill_body, specs, specs[1], plan, psis, jj, R)
-
-
-def _fill_body(plan, psis, j, R):
-    """`_fill_angles`' arithmetic, indices out of range dropped (a device without rays to
-    fill: `reference._local.split`)."""
-    sub = jax.tree.map(lambda f: f[..., j], plan)
-    return psis.at[:, j].set(orbit_angles(sub, R), mode="drop")
+    return _local.on_devices(_fill_angles.__wrapped__, specs, specs[1], plan, psis, jj, R)
 
 
 @jax.jit
@@ -165,8 +159,10 @@ def _disk_newton_into(R, orb, xc, apsi, j, out):
     """out (K, n) with the Newton step from xc taken at the gathered crossings j
     (`_disk_newton`; a batch padded with a repeated index steps it from xc again, the same
     number), the gather, step and scatter in one program (an eager scatter per batch cost
-    ~0.9 ms, more than the step on 512 crossings)."""
-    return out.reshape(-1).at[j].set(_disk_newton(R, orb, xc, apsi, j)).reshape(out.shape)
+    ~0.9 ms, more than the step on 512 crossings); an index out of range changes nothing (a
+    device without crossings to step: `_newton_local`)."""
+    new = _disk_newton(R, orb, xc, apsi, j)
+    return out.reshape(-1).at[j].set(new, mode="drop").reshape(out.shape)
 
 
 @jax.jit
@@ -229,13 +225,9 @@ def _newton_local(R, orb, xc, apsi, jj):
     """`_disk_newton_into` from xc (1, n) on each device's block: jj (D m,) the crossings'
     indices local to their device's block (`reference._local.split`), out of range dropped."""
     last = _local.rays_last
-    specs = (PartitionSpec(), jax.tree.map(last, orb), last(xc), last(apsi), last(jj))
-    return _local.on_devices(_newton_body, specs, specs[2], R, orb, xc, apsi, jj)
-
-
-def _newton_body(R, orb, xc, apsi, j):
-    sub = jax.tree.map(lambda f: f[..., j], orb)
-    return xc.at[0, j].set(x_newton(sub, xc[0, j], apsi[0, j], R, True), mode="drop")
+    specs = (PartitionSpec(), jax.tree.map(last, orb), last(xc), last(apsi), last(jj), last(xc))
+    return _local.on_devices(_disk_newton_into.__wrapped__, specs, specs[2], R, orb, xc, apsi, jj,
+                             xc)  # fmt: skip
 
 
 def _newton(R, orb, xc, apsi, need):
@@ -321,7 +313,7 @@ def _crossings(x, R, r_in, r_out, plan, psis, phis, az, in_plane, energy, lz):
             jj, parts, m = _local.split(j, n)
             out = _later_local(x, R, r_in, r_out, orb, phis, in_plane, energy, lz, jj)
             for v, o in zip(out, (rk, hit, g), strict=True):
-                _local.scatter(np.asarray(v), parts, m, n // len(parts), o[:, 1:])
+                _local.scatter(np.asarray(v), parts, m, o[:, 1:])
         elif j.size:
             jj = jnp.asarray(np.pad(j, (0, _later_size(j.size, n) - j.size), mode="edge"),
                              jnp.int32)  # fmt: skip

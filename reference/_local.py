@@ -28,15 +28,16 @@ def split(j, n):
     the D local devices: parts[d] device d's indices, local to its block of n / D rays; jj
     (D m,) int32 their concatenation, each padded with its first to m (a power of two, at
     least `_MIN`, at most the block), placed split over the devices. A device without any
-    has m copies of its block's size, out of range: its programs' scatters must drop them."""
-    d = devices()
+    has m copies of its block's size, out of range: XLA's gathers clamp them, and its
+    programs' scatters must drop them (mode="drop"; JAX assumes indices in range)."""
+    mesh = sc.local_mesh()
+    d = mesh.size
     block = n // d
     parts = [j[(j >= i * block) & (j < (i + 1) * block)] - i * block for i in range(d)]
     most = max(p.size for p in parts)
     m = min(max(_MIN, 1 << (max(most, 1) - 1).bit_length()), block)
     jj = np.concatenate([np.pad(p, (0, m - p.size), mode="edge") if p.size else np.full(m, block)
                          for p in parts])  # fmt: skip
-    mesh = sc.local_mesh()
     spec = NamedSharding(mesh, PartitionSpec(sc.MESH_AXIS))
     return jax.device_put(jnp.asarray(jj, jnp.int32), spec), parts, m
 
@@ -54,9 +55,11 @@ def on_devices(body, in_specs, out_specs, *args):
     return f(*args)
 
 
-def scatter(rows, parts, m, block, out):
-    """out[i block + parts[i]] = rows[i m : i m + len(parts[i])] for each device i: the rows
-    (D m, ...) of a per-device program back at the chunk's indices (out modified, returned)."""
+def scatter(rows, parts, m, out):
+    """out[i block + parts[i]] = rows[i m : i m + len(parts[i])] for each device i (block =
+    len(out) / D): the rows (D m, ...) of a per-device program back at the chunk's indices
+    (out modified, returned)."""
+    block = out.shape[0] // len(parts)
     for i, p in enumerate(parts):
         if p.size:
             out[p + i * block] = rows[i * m : i * m + p.size]

@@ -11,8 +11,8 @@ from ._shift import WHITE_K
 
 # Crossings coloured per pass (`disk_emission`): (m, 3) float64 temporaries of 3 MB, where
 # those of a 1920x1080 frame's 1.5e6 crossings (~36 MB) are mapped afresh by the allocator on
-# every use, each page faulted in: the texture took 0.29-0.37 s in the orbit's frame, its
-# sums 0.045 s where their memory was reused (2-core VM, 2026-12-25).
+# every use, each page faulted in: the texture took 0.29-0.37 s in the orbit's frame, 0.06 s
+# in passes (2-core VM, 2026-12-25).
 _EMIT = 1 << 17
 
 
